@@ -1,0 +1,78 @@
+//! The command line: `decant vessel info|query`, `decant bench`. `run` returns the exit code.
+
+mod bench;
+mod vessel;
+
+use std::ffi::OsString;
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::error::Error;
+
+/// decant: liquid in convex vessels (Funahashi & Iwahori), stepped and logged to Rerun.
+#[derive(Debug, Parser)]
+#[command(name = "decant", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Inspect a vessel file and query its exact functions.
+    Vessel {
+        #[command(subcommand)]
+        command: VesselCommand,
+    },
+    /// Measure speed: medians, with a baseline measured in the same run.
+    Bench(bench::BenchArgs),
+}
+
+#[derive(Debug, Subcommand)]
+enum VesselCommand {
+    /// Print one JSON object describing the vessel (centre, radius, volumes, hull, mouth).
+    Info {
+        /// Vessel file (.json or .obj).
+        file: PathBuf,
+    },
+    /// Answer JSON-line queries from stdin, one JSON line per query on stdout.
+    ///
+    /// A query: {"theta": deg, "phi": deg, "psi": deg (optional), "height": cm} or with "volume": cc.
+    Query {
+        /// Vessel file (.json or .obj).
+        file: PathBuf,
+        /// How to evaluate the vessel functions.
+        #[arg(long, value_enum, default_value_t = Method::Exact)]
+        method: Method,
+    },
+}
+
+/// How vessel functions are evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// Exact f64 clipping of the convex hull.
+    Exact,
+    /// A look-up table (not available yet).
+    Lut,
+}
+
+/// Parse `args` and run the command; returns the process exit code.
+pub fn run<I, T>(args: I) -> Result<i32, Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return Ok(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match cli.command {
+        Command::Vessel { command: VesselCommand::Info { file } } => vessel::info(&file),
+        Command::Vessel { command: VesselCommand::Query { file, method } } => vessel::query(&file, method),
+        Command::Bench(args) => bench::run(&args),
+    }
+}

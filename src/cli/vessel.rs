@@ -1,0 +1,148 @@
+//! `decant vessel info` and `decant vessel query`.
+
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use super::Method;
+use crate::error::{Error, InputError};
+use crate::pose::Tilt;
+use crate::vessel::file::{self, LoadedVessel};
+
+fn load(path: &Path) -> Result<LoadedVessel, Error> {
+    let loaded = file::load(path)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(loaded)
+}
+
+fn write_line(out: &mut impl Write, value: &serde_json::Value) -> Result<bool, Error> {
+    match writeln!(out, "{value}").and_then(|_| out.flush()) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
+        Err(e) => Err(Error::Other(format!("cannot write to stdout: {e}"))),
+    }
+}
+
+/// `decant vessel info FILE`: one JSON object on stdout.
+pub fn info(path: &Path) -> Result<i32, Error> {
+    let LoadedVessel { vessel, warnings, .. } = load(path)?;
+    let arr = |v: glam::DVec3| [v.x, v.y, v.z];
+    let value = json!({
+        "name": vessel.name,
+        "file": path.display().to_string(),
+        "center": arr(vessel.center),
+        "radius": vessel.radius,
+        "volume": vessel.cavity.volume,
+        "outer_volume": vessel.outer.volume,
+        "thickness": vessel.thickness,
+        "faces": vessel.faces,
+        "triangles": vessel.cavity.triangles.len(),
+        "vertices": vessel.cavity.vertices.iter().map(|v| arr(*v)).collect::<Vec<_>>(),
+        "mouth": vessel.mouth_points().into_iter().map(arr).collect::<Vec<_>>(),
+        "mouth_normal": arr(vessel.mouth_normal),
+        "upright_max_volume": vessel.at(Tilt::from_degrees(0.0, 0.0)).max_volume(),
+        "warnings": warnings,
+    });
+    write_line(&mut std::io::stdout().lock(), &value)?;
+    Ok(0)
+}
+
+/// One query line.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Query {
+    theta: f64,
+    phi: f64,
+    #[serde(default)]
+    psi: f64,
+    height: Option<f64>,
+    volume: Option<f64>,
+}
+
+/// One answer line (vessel frame heights relative to C; `overflow` on world-aligned axes).
+#[derive(Debug, Serialize)]
+struct Answer {
+    theta: f64,
+    phi: f64,
+    psi: f64,
+    height: f64,
+    volume: f64,
+    area: f64,
+    max_volume: f64,
+    overflow: [f64; 3],
+    outer_volume: f64,
+    bottom: f64,
+    clamped: bool,
+}
+
+fn answer(vessel: &crate::Vessel, line: &str) -> Result<Answer, String> {
+    let q: Query = serde_json::from_str(line).map_err(|e| e.to_string())?;
+    for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
+        if !x.is_finite() || x.abs() > 1e6 {
+            return Err(format!("`{name}` is {x}: give an angle in degrees"));
+        }
+    }
+    let tilt = Tilt::from_degrees(q.theta, q.phi);
+    let at = vessel.at(tilt);
+    let (height, clamped) = match (q.height, q.volume) {
+        (Some(h), None) if h.is_finite() => (h, h < at.bottom() || h > at.overflow_height()),
+        (None, Some(v)) if v.is_finite() && v >= 0.0 => (at.height(v), v > at.max_volume()),
+        (Some(h), None) => return Err(format!("`height` is {h}: give a finite height in cm relative to C")),
+        (None, Some(v)) => return Err(format!("`volume` is {v}: give a finite volume ≥ 0 cc")),
+        (Some(_), Some(_)) => return Err("give either `height` or `volume`, not both".into()),
+        (None, None) => return Err("missing `height` or `volume`: give one of them".into()),
+    };
+    let (volume, area) = at.volume_and_area(height);
+    let f = vessel.overflow_point(tilt, q.psi.to_radians());
+    Ok(Answer {
+        theta: q.theta,
+        phi: q.phi,
+        psi: q.psi,
+        height,
+        volume,
+        area,
+        max_volume: at.max_volume(),
+        overflow: [f.x, f.y, f.z],
+        outer_volume: at.outer_volume(height),
+        bottom: at.bottom(),
+        clamped,
+    })
+}
+
+/// `decant vessel query FILE`: JSON lines in, JSON lines out; exit code 2 if any line was bad.
+pub fn query(path: &Path, method: Method) -> Result<i32, Error> {
+    if method == Method::Lut {
+        return Err(InputError::new(
+            None,
+            "--method",
+            "`lut` is not available yet: look-up tables arrive with the table work (issue 5)",
+            "use --method exact",
+        )
+        .into());
+    }
+    let LoadedVessel { vessel, .. } = load(path)?;
+    let stdin = std::io::stdin().lock();
+    let mut out = std::io::stdout().lock();
+    let mut bad = 0;
+    for (n, line) in stdin.lines().enumerate() {
+        let line = line.map_err(|e| Error::Other(format!("cannot read stdin: {e}")))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let value = match answer(&vessel, &line) {
+            Ok(a) => serde_json::to_value(a).expect("answers serialise"),
+            Err(e) => {
+                bad += 1;
+                json!({ "error": format!("line {}: {e}", n + 1) })
+            }
+        };
+        if !write_line(&mut out, &value)? {
+            break;
+        }
+    }
+    Ok(if bad > 0 { 2 } else { 0 })
+}

@@ -1,0 +1,73 @@
+//! Errors that reach the user: bad input (exit code 2) names the file, the field or line, and the fix.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Bad input: which file (or command-line value), where in it, what is wrong, and what would be valid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputError {
+    /// The file, or `None` for a command-line value or standard input.
+    pub file: Option<PathBuf>,
+    /// The field (`mouth[2]`), line (`line 12`) or option (`--method`) at fault.
+    pub location: String,
+    /// What is wrong.
+    pub problem: String,
+    /// What would be valid.
+    pub fix: String,
+}
+
+impl InputError {
+    /// An error in `file` at `location`.
+    pub fn new(
+        file: Option<&Path>,
+        location: impl Into<String>,
+        problem: impl Into<String>,
+        fix: impl Into<String>,
+    ) -> Self {
+        InputError {
+            file: file.map(Path::to_path_buf),
+            location: location.into(),
+            problem: problem.into(),
+            fix: fix.into(),
+        }
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(file) = &self.file {
+            write!(f, "{}: ", file.display())?;
+        }
+        if !self.location.is_empty() {
+            write!(f, "{}: ", self.location)?;
+        }
+        write!(f, "{}", self.problem)?;
+        if !self.fix.is_empty() {
+            write!(f, "\n  fix: {}", self.fix)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// Any error `decant` reports.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Bad input (exit code 2).
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// Anything else, e.g. an output that could not be written (exit code 1).
+    #[error("{0}")]
+    Other(String),
+}
+
+impl Error {
+    /// The process exit code for this error: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Input(_) => 2,
+            Error::Other(_) => 1,
+        }
+    }
+}

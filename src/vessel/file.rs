@@ -1,0 +1,319 @@
+//! Vessel files: JSON (vertex form or `generate` form) and Wavefront OBJ, validated into a [`Vessel`].
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use serde::Deserialize;
+
+use super::Vessel;
+use super::shapes::Generate;
+use crate::error::InputError;
+
+/// A vessel as loaded from a file, with the warnings loading produced.
+#[derive(Clone, Debug)]
+pub struct LoadedVessel {
+    /// The validated vessel.
+    pub vessel: Vessel,
+    /// Where it came from.
+    pub path: PathBuf,
+    /// Non-fatal findings (e.g. a non-convex mesh replaced by its hull, with the volume difference).
+    pub warnings: Vec<String>,
+}
+
+/// The JSON vessel file as written (validated into a [`Vessel`] by [`load`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVessel {
+    name: Option<String>,
+    description: Option<String>,
+    vertices: Option<Vec<[f64; 3]>>,
+    mouth: Option<Vec<usize>>,
+    generate: Option<Generate>,
+    #[serde(default)]
+    thickness: f64,
+}
+
+/// Load and validate a vessel file (`.json` or `.obj`).
+pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(
+            Some(path),
+            "",
+            format!("cannot read the vessel file: {e}"),
+            "give the path of a .json or .obj vessel file",
+        )
+    })?;
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
+    let (vessel, warnings) = match ext.as_str() {
+        "json" => from_json(&text, &stem),
+        "obj" => from_obj(&text, &stem),
+        _ => Err(InputError::new(
+            None,
+            "",
+            format!("unknown vessel format `.{ext}`"),
+            "use a .json vessel file or a Wavefront .obj mesh",
+        )),
+    }
+    .map_err(|mut e| {
+        e.file = Some(path.to_path_buf());
+        e
+    })?;
+    Ok(LoadedVessel { vessel, path: path.to_path_buf(), warnings })
+}
+
+fn build(name: &str, points: &[DVec3], mouth: &[usize], thickness: f64) -> Result<(Vessel, Vec<String>), InputError> {
+    Vessel::build(name, points, mouth, thickness).map_err(|e| InputError::new(None, e.field, e.problem, e.fix))
+}
+
+/// Parse a JSON vessel (file name added by the caller).
+pub fn from_json(text: &str, default_name: &str) -> Result<(Vessel, Vec<String>), InputError> {
+    if text.trim().is_empty() {
+        return Err(InputError::new(
+            None,
+            "",
+            "the file is empty",
+            "write a JSON object with `vertices` and `mouth`, or `generate`",
+        ));
+    }
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let raw: RawVessel = serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let location =
+            if path == "." { format!("line {}", inner.line()) } else { format!("{path} (line {})", inner.line()) };
+        InputError::new(None, location, inner.to_string(), "see the vessel file format in README.md")
+    })?;
+    let _ = raw.description;
+    let name = raw.name.unwrap_or_else(|| default_name.to_string());
+    let (points, mouth) = match (raw.vertices, raw.mouth, raw.generate) {
+        (Some(v), Some(m), None) => (v.into_iter().map(DVec3::from_array).collect::<Vec<_>>(), m),
+        (None, None, Some(g)) => {
+            g.validate().map_err(|(field, problem, fix)| InputError::new(None, field, problem, fix))?;
+            g.points()
+        }
+        (Some(_), None, None) => {
+            return Err(InputError::new(
+                None,
+                "mouth",
+                "is missing",
+                "list the indices of the mouth polygon's vertices",
+            ));
+        }
+        (None, Some(_), None) => {
+            return Err(InputError::new(
+                None,
+                "vertices",
+                "is missing",
+                "list the vessel's vertices as [x, y, z] in cm",
+            ));
+        }
+        (None, None, None) => {
+            return Err(InputError::new(
+                None,
+                "vertices",
+                "is missing",
+                "give `vertices` and `mouth`, or a `generate` shape",
+            ));
+        }
+        (_, _, Some(_)) => {
+            return Err(InputError::new(
+                None,
+                "generate",
+                "cannot be combined with `vertices`/`mouth`",
+                "give either `vertices` and `mouth`, or `generate`",
+            ));
+        }
+    };
+    build(&name, &points, &mouth, raw.thickness)
+}
+
+/// Parse a Wavefront OBJ mesh: its convex hull is the cavity and its one open boundary loop the mouth.
+pub fn from_obj(text: &str, name: &str) -> Result<(Vessel, Vec<String>), InputError> {
+    let mut points: Vec<DVec3> = Vec::new();
+    let mut faces: Vec<Vec<usize>> = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let at = format!("line {}", n + 1);
+        let line = line.split('#').next().unwrap_or("").trim();
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let mut xyz = [0.0; 3];
+                for c in &mut xyz {
+                    let w = words.next().ok_or_else(|| {
+                        InputError::new(
+                            None,
+                            &at,
+                            format!("`{line}` has fewer than 3 coordinates"),
+                            "write `v x y z` in cm",
+                        )
+                    })?;
+                    *c = w.parse::<f64>().map_err(|_| {
+                        InputError::new(
+                            None,
+                            &at,
+                            format!("`{w}` is not a number"),
+                            "write `v x y z` with decimal numbers",
+                        )
+                    })?;
+                    if !c.is_finite() {
+                        return Err(InputError::new(
+                            None,
+                            &at,
+                            format!("`{w}` is not a finite number"),
+                            "give finite coordinates in cm",
+                        ));
+                    }
+                }
+                points.push(DVec3::from_array(xyz));
+            }
+            Some("f") => {
+                let mut face = Vec::new();
+                for w in words {
+                    let first = w.split('/').next().unwrap_or("");
+                    let i: i64 = first.parse().map_err(|_| {
+                        InputError::new(
+                            None,
+                            &at,
+                            format!("`{w}` is not a vertex index"),
+                            "write `f i j k` with 1-based vertex indices",
+                        )
+                    })?;
+                    let nv = points.len() as i64;
+                    let idx = if i > 0 { i - 1 } else { nv + i };
+                    if i == 0 || idx < 0 || idx >= nv {
+                        return Err(InputError::new(
+                            None,
+                            &at,
+                            format!("vertex index {i} is out of range: {nv} vertices are defined so far"),
+                            "use 1..=N, or -N..=-1 counting back",
+                        ));
+                    }
+                    face.push(idx as usize);
+                }
+                if face.len() < 3 {
+                    return Err(InputError::new(None, &at, "a face needs at least 3 vertices", "write `f i j k ...`"));
+                }
+                faces.push(face);
+            }
+            _ => {} // comments, vt, vn, o, g, s, usemtl, mtllib: not needed for a hull
+        }
+    }
+    if points.is_empty() || faces.is_empty() {
+        return Err(InputError::new(
+            None,
+            "",
+            "the mesh has no vertices or no faces",
+            "export an open mesh (the vessel without its mouth face) as OBJ",
+        ));
+    }
+    let mouth = boundary_loop(&faces)?;
+    let (vessel, mut warnings) = build(name, &points, &mouth, 0.0)?;
+    let mesh_volume = closed_volume(&points, &faces, &mouth);
+    let diff = vessel.cavity.volume - mesh_volume;
+    if diff.abs() > 1e-6 * vessel.cavity.volume {
+        warnings.push(format!(
+            "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull",
+            vessel.cavity.volume, mesh_volume, diff
+        ));
+    }
+    Ok((vessel, warnings))
+}
+
+/// The mesh's single open boundary loop, walked along its faces' edge direction.
+fn boundary_loop(faces: &[Vec<usize>]) -> Result<Vec<usize>, InputError> {
+    let mut count: HashMap<(usize, usize), i32> = HashMap::new();
+    for f in faces {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            *count.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    let mut next: HashMap<usize, usize> = HashMap::new();
+    for f in faces {
+        for k in 0..f.len() {
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            if count[&(a.min(b), a.max(b))] == 1 && next.insert(a, b).is_some() {
+                return Err(InputError::new(
+                    None,
+                    "faces",
+                    format!("the open boundary touches vertex {} twice", a + 1),
+                    "the mesh's open edges must form one simple loop (the mouth)",
+                ));
+            }
+        }
+    }
+    if next.is_empty() {
+        return Err(InputError::new(
+            None,
+            "faces",
+            "the mesh is closed: it has no open edge loop for a mouth",
+            "leave the mouth face out of the mesh",
+        ));
+    }
+    let mut loops: Vec<Vec<usize>> = Vec::new();
+    let mut seen: Vec<usize> = Vec::new();
+    let mut starts: Vec<usize> = next.keys().copied().collect();
+    starts.sort_unstable();
+    for s in starts {
+        if seen.contains(&s) {
+            continue;
+        }
+        let mut l = vec![s];
+        seen.push(s);
+        let mut v = s;
+        loop {
+            v = *next.get(&v).ok_or_else(|| {
+                InputError::new(
+                    None,
+                    "faces",
+                    format!("the open boundary ends at vertex {}", v + 1),
+                    "the mesh's open edges must form one closed loop",
+                )
+            })?;
+            if v == s {
+                break;
+            }
+            if seen.contains(&v) {
+                return Err(InputError::new(
+                    None,
+                    "faces",
+                    "the open boundary is not a simple loop",
+                    "fix the mesh so its open edges form one loop",
+                ));
+            }
+            seen.push(v);
+            l.push(v);
+        }
+        loops.push(l);
+    }
+    if loops.len() > 1 {
+        let sizes: Vec<String> = loops.iter().map(|l| l.len().to_string()).collect();
+        return Err(InputError::new(
+            None,
+            "faces",
+            format!("the mesh has {} open boundary loops (of {} edges)", loops.len(), sizes.join(", ")),
+            "a vessel has one mouth: close every hole but the mouth",
+        ));
+    }
+    Ok(loops.pop().unwrap())
+}
+
+/// Volume enclosed by the mesh with its mouth capped (|signed volume|), cc.
+fn closed_volume(points: &[DVec3], faces: &[Vec<usize>], mouth: &[usize]) -> f64 {
+    let o = points[0];
+    let mut six = 0.0;
+    let mut fan = |poly: &mut dyn Iterator<Item = usize>| {
+        let idx: Vec<usize> = poly.collect();
+        for k in 1..idx.len() - 1 {
+            let (a, b, c) = (points[idx[0]] - o, points[idx[k]] - o, points[idx[k + 1]] - o);
+            six += a.dot(b.cross(c));
+        }
+    };
+    for f in faces {
+        fan(&mut f.iter().copied());
+    }
+    fan(&mut mouth.iter().rev().copied());
+    (six / 6.0).abs()
+}

@@ -1,0 +1,343 @@
+//! The exact vessel functions of the paper (Eq. 1–4) at one tilt: v, A, h, F, Vm and v⁺.
+//!
+//! Everything is in the vessel frame (origin C, cm) with heights measured along the world up
+//! vector `n` seen in that frame. See `README.md` in this folder for the derivations.
+
+use std::cell::OnceCell;
+
+use glam::DVec3;
+
+use super::Vessel;
+use super::hull::Hull;
+use crate::pose::Tilt;
+
+/// Heights `n·x` of a hull's vertices for one up vector `n`, with their extremes.
+#[derive(Clone, Debug)]
+struct Heights {
+    of: Vec<f64>,
+    min: f64,
+    max: f64,
+    lowest: usize,
+}
+
+impl Heights {
+    fn new(hull: &Hull, up: DVec3) -> Self {
+        let of: Vec<f64> = hull.vertices.iter().map(|v| up.dot(*v)).collect();
+        let (mut lowest, mut min, mut max) = (0, f64::INFINITY, f64::NEG_INFINITY);
+        for (i, &h) in of.iter().enumerate() {
+            if h < min {
+                min = h;
+                lowest = i;
+            }
+            max = max.max(h);
+        }
+        Heights { of, min, max, lowest }
+    }
+}
+
+/// Volume (cc) and cross-section area (cm²) of `hull` below the plane `n·x = level`.
+///
+/// Each triangle is clipped to `n·x ≤ level` and its signed tetrahedron summed from an apex on
+/// the plane, so the cap adds nothing. A clipped triangle's tetrahedron and vector area are the
+/// whole triangle's times `t_b·t_c` (one corner below) or `1 − t_b·t_c` (two below), t being where
+/// the cut falls on the two edges from the odd corner. The area is `−n·S`, with S the vector area
+/// of the clipped triangles (the clipped solid is closed). See README.md here.
+fn below(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> (f64, f64) {
+    if level <= hs.min {
+        return (0.0, 0.0);
+    }
+    if level >= hs.max {
+        return (hull.volume, 0.0);
+    }
+    let apex = hull.vertices[hs.lowest] + (level - hs.min) * up;
+    let (mut six, mut s_up) = (0.0, 0.0);
+    let (x, of) = (&hull.vertices, &hs.of);
+    for (t, n) in hull.triangles.iter().zip(&hull.areas) {
+        let [i, j, k] = t.map(|i| i as usize);
+        let d = [of[i] - level, of[j] - level, of[k] - level];
+        let mask = (d[0] <= 0.0) as usize | ((d[1] <= 0.0) as usize) << 1 | ((d[2] <= 0.0) as usize) << 2;
+        let f = match mask {
+            0 => continue,
+            7 => 1.0,
+            _ => {
+                // The odd corner (alone on its side) and the other two.
+                let (a, below_one) = match mask {
+                    1 => (0, true),
+                    2 => (1, true),
+                    4 => (2, true),
+                    6 => (0, false),
+                    5 => (1, false),
+                    _ => (2, false),
+                };
+                let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+                let tt = d[a] / (d[a] - d[b]) * (d[a] / (d[a] - d[c]));
+                if below_one { tt } else { 1.0 - tt }
+            }
+        };
+        six += f * (x[i] - apex).dot(*n);
+        s_up += f * up.dot(*n);
+    }
+    (six / 6.0, (-s_up / 2.0).max(0.0))
+}
+
+/// A height solve: the level found and how many clipping passes (v evaluations) it took.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeightSolve {
+    /// Level H relative to C, cm.
+    pub height: f64,
+    /// Number of evaluations of v (each one clipping pass over the hull).
+    pub evaluations: u32,
+}
+
+/// A vessel at one tilt: the paper's functions with the tilt fixed (vessel frame, cm, cc).
+#[derive(Debug)]
+pub struct VesselAt<'a> {
+    vessel: &'a Vessel,
+    up: DVec3,
+    cavity: Heights,
+    outer: OnceCell<Heights>,
+    overflow: usize,
+    overflow_height: f64,
+    max_volume: OnceCell<f64>,
+}
+
+impl Vessel {
+    /// The vessel at tilt (θ, φ).
+    pub fn at(&self, tilt: Tilt) -> VesselAt<'_> {
+        self.at_up(tilt.up_in_vessel())
+    }
+
+    /// The vessel with world up `up` (unit vector, vessel frame), e.g. from `pose::up_in_vessel(q)`.
+    pub fn at_up(&self, up: DVec3) -> VesselAt<'_> {
+        let cavity = Heights::new(&self.cavity, up);
+        let tie = 1e-9 * self.radius;
+        let mut overflow = 0;
+        let mut overflow_height = f64::INFINITY;
+        for (k, &m) in self.mouth.iter().enumerate() {
+            let h = cavity.of[m as usize];
+            overflow_height = overflow_height.min(h);
+            if h < cavity.of[self.mouth[overflow] as usize] - tie {
+                overflow = k;
+            }
+        }
+        VesselAt {
+            vessel: self,
+            up,
+            cavity,
+            outer: OnceCell::new(),
+            overflow,
+            overflow_height,
+            max_volume: OnceCell::new(),
+        }
+    }
+}
+
+impl VesselAt<'_> {
+    /// World up in the vessel frame (unit).
+    pub fn up(&self) -> DVec3 {
+        self.up
+    }
+
+    /// Height of the cavity's lowest point relative to C, cm (where v starts to grow).
+    pub fn bottom(&self) -> f64 {
+        self.cavity.min
+    }
+
+    /// Height of the cavity's highest point relative to C, cm.
+    pub fn top(&self) -> f64 {
+        self.cavity.max
+    }
+
+    /// F_y: height of the overflow point relative to C, cm (the lowest mouth vertex).
+    pub fn overflow_height(&self) -> f64 {
+        self.overflow_height
+    }
+
+    /// Which mouth vertex is the overflow point (index into `Vessel::mouth`); ties within
+    /// 1e-9·r go to the first in mouth order, so the choice is deterministic.
+    pub fn overflow_index(&self) -> usize {
+        self.overflow
+    }
+
+    /// The overflow point in the vessel frame, cm.
+    pub fn overflow_local(&self) -> DVec3 {
+        self.vessel.cavity.vertices[self.vessel.mouth[self.overflow] as usize]
+    }
+
+    /// Vm(θ, φ) = v(F_y): the most the vessel holds at this tilt, cc.
+    pub fn max_volume(&self) -> f64 {
+        *self.max_volume.get_or_init(|| below(&self.vessel.cavity, &self.cavity, self.up, self.overflow_height).0)
+    }
+
+    /// v(H): cavity volume below the level H (relative to C), clamped to Vm above F_y, cc.
+    pub fn volume(&self, height: f64) -> f64 {
+        self.volume_and_area(height).0
+    }
+
+    /// A(H) = dv/dH: area of the free surface at level H, cm²; 0 above F_y (v is constant there).
+    pub fn area(&self, height: f64) -> f64 {
+        self.volume_and_area(height).1
+    }
+
+    /// (v(H), A(H)) from one clipping pass.
+    pub fn volume_and_area(&self, height: f64) -> (f64, f64) {
+        if height > self.overflow_height {
+            return (self.max_volume(), 0.0);
+        }
+        below(&self.vessel.cavity, &self.cavity, self.up, height)
+    }
+
+    /// Cavity volume and cross-section below H without the overflow clamp (the closed hull), cc and cm².
+    pub fn volume_and_area_unclamped(&self, height: f64) -> (f64, f64) {
+        below(&self.vessel.cavity, &self.cavity, self.up, height)
+    }
+
+    /// v⁺(H): volume below H of the outer hull (walls included), clamped at F_y, cc.
+    pub fn outer_volume(&self, height: f64) -> f64 {
+        self.outer_volume_and_area(height).0
+    }
+
+    /// (v⁺(H), dv⁺/dH): outer-hull volume (cc) and cross-section (cm²) below H, clamped at F_y.
+    pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
+        let v = self.vessel;
+        if v.thickness == 0.0 {
+            return self.volume_and_area(height);
+        }
+        let hs = self.outer.get_or_init(|| Heights::new(&v.outer, self.up));
+        if height > self.overflow_height {
+            return (below(&v.outer, hs, self.up, self.overflow_height).0, 0.0);
+        }
+        below(&v.outer, hs, self.up, height)
+    }
+
+    /// h(V): the level holding volume V, cm relative to C; bottom for V ≤ 0, F_y for V ≥ Vm.
+    pub fn height(&self, volume: f64) -> f64 {
+        self.height_near(volume, None).height
+    }
+
+    /// h(V) by safeguarded Newton (derivative A, bisection fallback), started at `guess` if given.
+    ///
+    /// Stops when the residual is below 1e-13·V and 1e-13·r·A (so H is right to 1e-13·r), or when
+    /// it can get there without another pass: between two vertex heights v is an exact cubic, so
+    /// two evaluations in one such piece give it by Hermite interpolation; and v″ is bounded through
+    /// the concavity of √A, so a Newton step can be known to land before it is evaluated.
+    pub fn height_near(&self, volume: f64, guess: Option<f64>) -> HeightSolve {
+        let (bottom, top) = (self.cavity.min, self.overflow_height);
+        if !(volume > 0.0) || top <= bottom {
+            return HeightSolve { height: bottom, evaluations: 0 };
+        }
+        if let Some(vm) = self.max_volume.get()
+            && volume >= *vm
+        {
+            return HeightSolve { height: top, evaluations: 0 };
+        }
+        let r = self.vessel.radius;
+        let tol_h = 4.0 * f64::EPSILON * r;
+        let (mut lo, mut hi) = (bottom, top);
+        let mut top_checked = false;
+        let mut h = guess.unwrap_or(0.5 * (bottom + top)).clamp(bottom, top);
+        let mut evaluations = 0;
+        let mut prev: Option<Sample> = None;
+        for _ in 0..200 {
+            let (v, a) = below(&self.vessel.cavity, &self.cavity, self.up, h);
+            evaluations += 1;
+            if h == top {
+                top_checked = true;
+                let _ = self.max_volume.set(v);
+                if v <= volume {
+                    return HeightSolve { height: top, evaluations };
+                }
+            }
+            let res = v - volume;
+            if res.abs() <= 1e-13 * volume.min(r * a) {
+                return HeightSolve { height: h, evaluations };
+            }
+            if res < 0.0 {
+                lo = h;
+            } else {
+                hi = h;
+            }
+            let here = Sample { h, v, a, piece: self.piece(h) };
+            if let Some(p) = prev.filter(|p| p.piece == here.piece && p.h != h) {
+                let (from, to) = (lo.max(here.piece.0), hi.min(here.piece.1));
+                if let Some(root) = hermite_root(&p, &here, volume, from, to, tol_h) {
+                    return HeightSolve { height: root, evaluations };
+                }
+            }
+            prev = Some(here);
+            let step = if a > 0.0 { -res / a } else { f64::NAN };
+            let next = h + step;
+            if next > lo && next < hi {
+                // |v″| = |A′| ≤ 2A/dist by concavity of √A; doubled for safety across vertex heights.
+                let room = (h - self.cavity.min).min(self.cavity.max - h).max(f64::MIN_POSITIVE);
+                let predicted = 2.0 * a / room * step * step;
+                if predicted <= 1e-13 * volume.min(r * a) || step.abs() <= tol_h {
+                    return HeightSolve { height: next, evaluations };
+                }
+                h = next;
+            } else if next >= hi && hi == top && !top_checked {
+                h = top;
+            } else {
+                h = 0.5 * (lo + hi);
+            }
+            if hi - lo <= tol_h {
+                return HeightSolve { height: 0.5 * (lo + hi), evaluations };
+            }
+        }
+        HeightSolve { height: h, evaluations }
+    }
+
+    /// The vertex heights just at-or-below and just above `h`: inside, v is one cubic.
+    fn piece(&self, h: f64) -> (f64, f64) {
+        let (mut below, mut above) = (f64::NEG_INFINITY, f64::INFINITY);
+        for &x in &self.cavity.of {
+            if x <= h {
+                below = below.max(x);
+            } else {
+                above = above.min(x);
+            }
+        }
+        (below, above)
+    }
+}
+
+/// One evaluation of v during a height solve.
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    h: f64,
+    v: f64,
+    a: f64,
+    piece: (f64, f64),
+}
+
+/// Solve the cubic Hermite interpolant of two samples for `volume` within [from, to], if it is there.
+fn hermite_root(p: &Sample, q: &Sample, volume: f64, from: f64, to: f64, tol_h: f64) -> Option<f64> {
+    let d = q.h - p.h;
+    let s = (q.v - p.v) / d;
+    let c2 = (3.0 * s - 2.0 * p.a - q.a) / d;
+    let c3 = (p.a + q.a - 2.0 * s) / (d * d);
+    let f = |h: f64| {
+        let t = h - p.h;
+        (p.v + t * (p.a + t * (c2 + t * c3)) - volume, p.a + t * (2.0 * c2 + 3.0 * t * c3))
+    };
+    let (mut lo, mut hi) = (from, to);
+    if !(lo < hi) || f(lo).0 > 0.0 || f(hi).0 < 0.0 {
+        return None;
+    }
+    let mut h = q.h.clamp(lo, hi);
+    for _ in 0..100 {
+        let (res, slope) = f(h);
+        if res < 0.0 {
+            lo = h;
+        } else {
+            hi = h;
+        }
+        let next = h - res / slope;
+        let next = if slope > 0.0 && next >= lo && next <= hi { next } else { 0.5 * (lo + hi) };
+        if (next - h).abs() <= tol_h || hi - lo <= tol_h {
+            return Some(next);
+        }
+        h = next;
+    }
+    Some(h)
+}

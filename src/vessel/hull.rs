@@ -1,0 +1,385 @@
+//! Convex hulls in f64: an incremental hull with a tolerance relative to the point set's extent.
+//!
+//! parry3d 0.31's hull is f32 and drops convex corners of fine meshes (a 1024-gon rim of radius
+//! 4 cm, 1.9e-5 cm of sagitta, lost vertex 22), so the cavity hull is built here in f64.
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+
+/// A closed convex polyhedron in one frame (cm): its vertices and outward-facing triangles.
+#[derive(Clone, Debug)]
+pub struct Hull {
+    /// Hull vertices, cm.
+    pub vertices: Vec<DVec3>,
+    /// Triangles as indices into `vertices`, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+    /// Per triangle, `(b − a) × (c − a)`: outward, twice its area, cm².
+    pub areas: Vec<DVec3>,
+    /// Enclosed volume, cc.
+    pub volume: f64,
+}
+
+/// Why a point set has no usable hull.
+#[derive(Clone, Debug, PartialEq)]
+pub enum HullProblem {
+    /// Fewer than four distinct points.
+    TooFewPoints(usize),
+    /// All points on one line (max distance from it, cm).
+    Collinear(f64),
+    /// All points in one plane (max distance from it, cm).
+    Coplanar(f64),
+    /// The hull encloses (almost) no volume, cc.
+    ZeroVolume(f64),
+    /// The hull could not be built consistently (numerical trouble).
+    Failed(String),
+}
+
+impl std::fmt::Display for HullProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            HullProblem::TooFewPoints(n) => {
+                write!(f, "only {n} distinct points; a vessel needs at least 4 that are not coplanar")
+            }
+            HullProblem::Collinear(d) => write!(
+                f,
+                "all points lie on one line (farthest is {d:.3e} cm from it); a vessel needs at least 4 points that are not coplanar"
+            ),
+            HullProblem::Coplanar(d) => write!(
+                f,
+                "all points lie in one plane (farthest is {d:.3e} cm from it); a vessel needs depth: add a point off that plane"
+            ),
+            HullProblem::ZeroVolume(v) => {
+                write!(f, "the hull encloses almost no volume ({v:.3e} cc); spread the points out")
+            }
+            HullProblem::Failed(m) => write!(f, "the convex hull could not be computed ({m})"),
+        }
+    }
+}
+
+/// Relative tolerance (of the point set's extent) below which points count as flat.
+const FLAT: f64 = 1e-9;
+
+/// Relative tolerance (of the extent) for a point to count as outside a face.
+const OUTSIDE: f64 = 1e-11;
+
+#[derive(Clone, Copy)]
+struct Face {
+    v: [usize; 3],
+    normal: DVec3,
+    offset: f64,
+    alive: bool,
+}
+
+impl Face {
+    fn new(v: [usize; 3], pts: &[DVec3]) -> Face {
+        let n = (pts[v[1]] - pts[v[0]]).cross(pts[v[2]] - pts[v[0]]);
+        let normal = n / n.length();
+        Face { v, normal, offset: normal.dot(pts[v[0]]), alive: true }
+    }
+    fn distance(&self, p: DVec3) -> f64 {
+        self.normal.dot(p) - self.offset
+    }
+}
+
+/// Convex hull of `points` (all finite), with f64 vertices taken from the input.
+///
+/// Returns the hull and, for each hull vertex, the index of the input point it came from.
+pub fn convex_hull(points: &[DVec3]) -> Result<(Hull, Vec<usize>), HullProblem> {
+    let seed = check_spread(points)?;
+    let centre = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+    let extent = points.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
+    let eps = OUTSIDE * extent;
+    let mut faces: Vec<Face> = Vec::new();
+    let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
+    let add = |faces: &mut Vec<Face>, edges: &mut HashMap<(usize, usize), usize>, v: [usize; 3]| {
+        let id = faces.len();
+        faces.push(Face::new(v, points));
+        for k in 0..3 {
+            edges.insert((v[k], v[(k + 1) % 3]), id);
+        }
+    };
+    let [a, b, c, d] = seed;
+    let inner = (points[a] + points[b] + points[c] + points[d]) / 4.0;
+    for tri in [[a, b, c], [a, b, d], [a, c, d], [b, c, d]] {
+        let f = Face::new(tri, points);
+        let t = if f.distance(inner) > 0.0 { [tri[0], tri[2], tri[1]] } else { tri };
+        add(&mut faces, &mut edges, t);
+    }
+    // Farthest points first: fewer slivers, and interior points are rejected cheaply at the end.
+    let mut order: Vec<usize> = (0..points.len()).filter(|i| !seed.contains(i)).collect();
+    order.sort_by(|&i, &j| (points[j] - inner).length().total_cmp(&(points[i] - inner).length()).then(i.cmp(&j)));
+    let mut visible: Vec<usize> = Vec::new();
+    let mut is_visible: Vec<bool> = vec![false; 4];
+    for &p in &order {
+        let x = points[p];
+        let Some(start) = (0..faces.len())
+            .filter(|&f| faces[f].alive)
+            .max_by(|&f, &g| faces[f].distance(x).total_cmp(&faces[g].distance(x)))
+        else {
+            return Err(HullProblem::Failed("no faces left".into()));
+        };
+        if faces[start].distance(x) <= eps {
+            continue; // inside or on the hull
+        }
+        // The visible region, grown from the most visible face so that it stays connected.
+        is_visible.resize(faces.len(), false);
+        visible.clear();
+        visible.push(start);
+        is_visible[start] = true;
+        let mut k = 0;
+        while k < visible.len() {
+            let f = faces[visible[k]];
+            for e in 0..3 {
+                let twin = edges[&(f.v[(e + 1) % 3], f.v[e])];
+                if !is_visible[twin] && faces[twin].distance(x) > eps {
+                    is_visible[twin] = true;
+                    visible.push(twin);
+                }
+            }
+            k += 1;
+        }
+        let mut horizon: Vec<(usize, usize)> = Vec::new();
+        for &f in &visible {
+            let v = faces[f].v;
+            for e in 0..3 {
+                let (s, t) = (v[e], v[(e + 1) % 3]);
+                if !is_visible[edges[&(t, s)]] {
+                    horizon.push((s, t));
+                }
+            }
+        }
+        for &f in &visible {
+            faces[f].alive = false;
+            let v = faces[f].v;
+            for e in 0..3 {
+                edges.remove(&(v[e], v[(e + 1) % 3]));
+            }
+        }
+        for f in visible.iter() {
+            is_visible[*f] = false;
+        }
+        for (s, t) in horizon {
+            if edges.contains_key(&(s, t)) {
+                return Err(HullProblem::Failed("the horizon is not a simple loop".into()));
+            }
+            add(&mut faces, &mut edges, [s, t, p]);
+        }
+    }
+    // Check: closed, and every input point inside every face.
+    let alive: Vec<&Face> = faces.iter().filter(|f| f.alive).collect();
+    for f in &alive {
+        for e in 0..3 {
+            if !edges.contains_key(&(f.v[(e + 1) % 3], f.v[e])) {
+                return Err(HullProblem::Failed("the hull is not closed".into()));
+            }
+        }
+    }
+    if let Some(worst) =
+        points.iter().map(|p| alive.iter().map(|f| f.distance(*p)).fold(f64::MIN, f64::max)).max_by(f64::total_cmp)
+        && worst > 1e3 * eps
+    {
+        return Err(HullProblem::Failed(format!("a point lies {worst:.3e} cm outside the hull")));
+    }
+    let mut source: Vec<usize> = Vec::new();
+    let mut index_of: HashMap<usize, u32> = HashMap::new();
+    let mut triangles = Vec::with_capacity(alive.len());
+    for f in &alive {
+        triangles.push(f.v.map(|i| {
+            *index_of.entry(i).or_insert_with(|| {
+                source.push(i);
+                (source.len() - 1) as u32
+            })
+        }));
+    }
+    let vertices: Vec<DVec3> = source.iter().map(|&i| points[i]).collect();
+    let hull = orient(vertices, triangles)?;
+    Ok((hull, source))
+}
+
+/// Reject point sets that are too few, collinear or coplanar; else four points spanning a tetrahedron.
+fn check_spread(points: &[DVec3]) -> Result<[usize; 4], HullProblem> {
+    let mut distinct: Vec<DVec3> = Vec::new();
+    for p in points {
+        if !distinct.contains(p) {
+            distinct.push(*p);
+            if distinct.len() >= 4 {
+                break;
+            }
+        }
+    }
+    if distinct.len() < 4 {
+        return Err(HullProblem::TooFewPoints(distinct.len()));
+    }
+    let far =
+        |f: &dyn Fn(DVec3) -> f64| (0..points.len()).max_by(|&i, &j| f(points[i]).total_cmp(&f(points[j]))).unwrap();
+    let ia = far(&|p| -p.x);
+    let a = points[ia];
+    let ib = far(&|p| (p - a).length());
+    let extent = (points[ib] - a).length();
+    let axis = (points[ib] - a) / extent;
+    let off_line = |p: DVec3| (p - a).reject_from_normalized(axis).length();
+    let ic = far(&|p| off_line(p));
+    if off_line(points[ic]) <= FLAT * extent {
+        return Err(HullProblem::Collinear(off_line(points[ic])));
+    }
+    let normal = axis.cross(points[ic] - a).normalize();
+    let id = far(&|p| (p - a).dot(normal).abs());
+    let off_plane = (points[id] - a).dot(normal).abs();
+    if off_plane <= FLAT * extent {
+        return Err(HullProblem::Coplanar(off_plane));
+    }
+    Ok([ia, ib, ic, id])
+}
+
+/// The hull from outward triangles, with its volume; refuses a (nearly) flat one.
+fn orient(vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Result<Hull, HullProblem> {
+    let inner = vertices.iter().copied().sum::<DVec3>() / vertices.len() as f64;
+    let extent = vertices.iter().map(|v| (*v - inner).length()).fold(0.0, f64::max);
+    let six: f64 = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| vertices[i as usize] - inner);
+            a.dot(b.cross(c))
+        })
+        .sum();
+    let volume = six / 6.0;
+    if !(volume > FLAT * extent.powi(3)) {
+        return Err(HullProblem::ZeroVolume(volume));
+    }
+    Ok(Hull::new(vertices, triangles, volume))
+}
+
+/// A face plane of a hull: outward unit normal and offset (`normal·x = offset` on the plane).
+#[derive(Clone, Copy, Debug)]
+pub struct Plane {
+    /// Outward unit normal.
+    pub normal: DVec3,
+    /// Signed offset, cm.
+    pub offset: f64,
+}
+
+impl Hull {
+    /// A hull from its parts; the triangle area vectors are derived here.
+    pub fn new(vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>, volume: f64) -> Hull {
+        let areas = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| vertices[i as usize]);
+                (b - a).cross(c - a)
+            })
+            .collect();
+        Hull { vertices, triangles, areas, volume }
+    }
+
+    /// The distinct face planes (coplanar triangles merged), outward.
+    pub fn planes(&self) -> Vec<Plane> {
+        let scale = self.vertices.iter().map(|v| v.length()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let mut planes: Vec<Plane> = Vec::new();
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.vertices[i as usize]);
+            let n = (b - a).cross(c - a);
+            if n.length() <= 1e-14 * scale * scale {
+                continue;
+            }
+            let normal = n.normalize();
+            let offset = normal.dot(a);
+            let same =
+                planes.iter().any(|p| p.normal.dot(normal) > 1.0 - 1e-10 && (p.offset - offset).abs() <= 1e-9 * scale);
+            if !same {
+                planes.push(Plane { normal, offset });
+            }
+        }
+        planes
+    }
+
+    /// The hull's volume centroid (cm).
+    pub fn centroid(&self) -> DVec3 {
+        let o = self.vertices[0];
+        let (mut sum, mut vol) = (DVec3::ZERO, 0.0);
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.vertices[i as usize] - o);
+            let six = a.dot(b.cross(c));
+            sum += six * (a + b + c) / 4.0;
+            vol += six;
+        }
+        o + sum / vol
+    }
+
+    /// The same hull moved by `-origin` (vertices re-expressed relative to `origin`).
+    pub fn relative_to(&self, origin: DVec3) -> Hull {
+        Hull { vertices: self.vertices.iter().map(|v| *v - origin).collect(), ..self.clone() }
+    }
+}
+
+/// The convex polyhedron `{x : nᵢ·x ≤ dᵢ}` for planes around an interior point `inner`.
+///
+/// Vertex enumeration by duality: each plane maps to the dual point `nᵢ/(dᵢ − nᵢ·inner)`; every
+/// facet of the dual hull is a vertex of the primal, found by intersecting its three planes in f64.
+pub fn intersect_halfspaces(planes: &[Plane], inner: DVec3) -> Result<Hull, HullProblem> {
+    let dual: Vec<DVec3> = planes.iter().map(|p| p.normal / (p.offset - p.normal.dot(inner))).collect();
+    if dual.iter().any(|d| !d.is_finite()) {
+        return Err(HullProblem::Failed("interior point on a face plane".into()));
+    }
+    let (dual_hull, source) = convex_hull(&dual)?;
+    let scale = planes.iter().map(|p| (p.offset - p.normal.dot(inner)).abs()).fold(0.0, f64::max);
+    let mut corners: Vec<DVec3> = Vec::new();
+    for t in &dual_hull.triangles {
+        let [a, b, c] = t.map(|i| planes[source[i as usize]]);
+        let det = a.normal.dot(b.normal.cross(c.normal));
+        if det.abs() < 1e-12 {
+            continue;
+        }
+        let (da, db, dc) =
+            (a.offset - a.normal.dot(inner), b.offset - b.normal.dot(inner), c.offset - c.normal.dot(inner));
+        let x = (da * b.normal.cross(c.normal) + db * c.normal.cross(a.normal) + dc * a.normal.cross(b.normal)) / det;
+        if !corners.iter().any(|q| (*q - x).length() <= 1e-9 * scale) {
+            corners.push(x);
+        }
+    }
+    let (hull, _) = convex_hull(&corners)?;
+    Ok(hull.relative_to(-inner))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube(a: f64) -> Vec<DVec3> {
+        let mut v = Vec::new();
+        for i in 0..8 {
+            v.push(DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64) * a);
+        }
+        v
+    }
+
+    #[test]
+    fn cube_hull_is_exact() {
+        let mut pts = cube(30.0);
+        pts.push(DVec3::splat(15.0)); // interior point, dropped
+        let (hull, source) = convex_hull(&pts).unwrap();
+        assert_eq!(hull.vertices.len(), 8);
+        assert!(source.iter().all(|&i| i < 8));
+        assert!((hull.volume - 27000.0).abs() < 1e-9);
+        assert_eq!(hull.planes().len(), 6);
+    }
+
+    #[test]
+    fn flat_sets_are_refused() {
+        let line: Vec<DVec3> = (0..5).map(|i| DVec3::new(i as f64, 2.0 * i as f64, 0.0)).collect();
+        assert!(matches!(convex_hull(&line), Err(HullProblem::Collinear(_))));
+        let plane: Vec<DVec3> = cube(1.0).into_iter().map(|p| DVec3::new(p.x, p.y, 0.0)).collect();
+        assert!(matches!(convex_hull(&plane), Err(HullProblem::Coplanar(_))));
+        let same = vec![DVec3::ONE; 6];
+        assert!(matches!(convex_hull(&same), Err(HullProblem::TooFewPoints(1))));
+    }
+
+    #[test]
+    fn halfspace_intersection_of_an_offset_cube() {
+        let (hull, _) = convex_hull(&cube(2.0)).unwrap();
+        let planes: Vec<Plane> = hull.planes().into_iter().map(|p| Plane { offset: p.offset + 0.5, ..p }).collect();
+        let grown = intersect_halfspaces(&planes, DVec3::ONE).unwrap();
+        assert_eq!(grown.vertices.len(), 8);
+        assert!((grown.volume - 27.0).abs() < 1e-9, "{}", grown.volume);
+    }
+}

@@ -1,0 +1,287 @@
+//! Vessel geometry: a convex cavity with one open face (the mouth), an optional wall thickness,
+//! and the exact f64 vessel functions of the paper (see [`functions`] and `README.md` here).
+//!
+//! Shapes are kept apart from queries: a [`Vessel`] is built once (validated, in its own frame
+//! with origin C), and [`Vessel::at`] gives the functions at one tilt.
+
+pub mod file;
+pub mod functions;
+pub mod hull;
+pub mod shapes;
+pub mod sphere;
+
+use glam::{DQuat, DVec3};
+
+pub use functions::{HeightSolve, VesselAt};
+pub use hull::{Hull, HullProblem};
+
+use crate::pose::{self, Tilt};
+
+/// A validated convex vessel, in its own frame: origin at C, axes as in its file, cm.
+#[derive(Clone, Debug)]
+pub struct Vessel {
+    /// Name from the file (or the file stem).
+    pub name: String,
+    /// C, the centre of the minimal enclosing sphere of the outer hull, in file coordinates (cm).
+    pub center: DVec3,
+    /// r, the radius of that sphere, cm.
+    pub radius: f64,
+    /// Wall thickness, cm (0: the outer hull is the cavity).
+    pub thickness: f64,
+    /// The cavity (where liquid can be), vessel frame.
+    pub cavity: Hull,
+    /// The outer hull (walls included), vessel frame; equal to `cavity` when `thickness` is 0.
+    pub outer: Hull,
+    /// Mouth polygon as indices into `cavity.vertices`, counter-clockwise seen from outside.
+    pub mouth: Vec<u32>,
+    /// Outward unit normal of the mouth face, vessel frame.
+    pub mouth_normal: DVec3,
+    /// Number of planar faces of the cavity hull (coplanar triangles merged).
+    pub faces: usize,
+}
+
+/// What is wrong with a vessel description, naming the field at fault and the fix.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeError {
+    /// The field, e.g. `mouth[2]` or `vertices`.
+    pub field: String,
+    /// What is wrong.
+    pub problem: String,
+    /// What would be valid.
+    pub fix: String,
+}
+
+fn shape_error(field: impl Into<String>, problem: impl Into<String>, fix: impl Into<String>) -> ShapeError {
+    ShapeError { field: field.into(), problem: problem.into(), fix: fix.into() }
+}
+
+/// Relative tolerance (of the extent) for a mouth vertex to count as on the mouth plane.
+const PLANAR: f64 = 1e-7;
+
+impl Vessel {
+    /// Build a vessel from points (file coordinates, cm), the mouth as indices into them, and a
+    /// wall thickness (cm). Returns the vessel and warnings (e.g. points inside the hull).
+    pub fn build(
+        name: &str,
+        points: &[DVec3],
+        mouth: &[usize],
+        thickness: f64,
+    ) -> Result<(Vessel, Vec<String>), ShapeError> {
+        let mut warnings = Vec::new();
+        for (i, p) in points.iter().enumerate() {
+            if !p.is_finite() {
+                return Err(shape_error(
+                    format!("vertices[{i}]"),
+                    format!("{p:?} is not a finite number"),
+                    "give finite coordinates in cm",
+                ));
+            }
+            if p.abs().max_element() > 1e12 {
+                return Err(shape_error(
+                    format!("vertices[{i}]"),
+                    format!("{p:?} is too large"),
+                    "keep coordinates within ±1e12 cm",
+                ));
+            }
+        }
+        if !thickness.is_finite() || thickness < 0.0 {
+            return Err(shape_error(
+                "thickness",
+                format!("{thickness} is not a wall thickness"),
+                "give a finite thickness ≥ 0 cm (0 for a thin wall)",
+            ));
+        }
+        if mouth.len() < 3 {
+            return Err(shape_error(
+                "mouth",
+                format!("has {} vertices", mouth.len()),
+                "list at least 3 vertex indices of the open face",
+            ));
+        }
+        for (k, &i) in mouth.iter().enumerate() {
+            if i >= points.len() {
+                return Err(shape_error(
+                    format!("mouth[{k}]"),
+                    format!("index {i} is out of range: there are {} vertices", points.len()),
+                    format!("use indices 0..={}", points.len().saturating_sub(1)),
+                ));
+            }
+            if mouth[..k].contains(&i) {
+                return Err(shape_error(
+                    format!("mouth[{k}]"),
+                    format!("index {i} is listed twice"),
+                    "list each mouth vertex once",
+                ));
+            }
+        }
+        let (hull, source) =
+            hull::convex_hull(points).map_err(|p| shape_error("vertices", p.to_string(), "check the vertex list"))?;
+        let extent = hull.vertices.iter().map(|v| (*v - hull.vertices[0]).length()).fold(0.0, f64::max);
+        let tol = PLANAR * extent;
+
+        // Which hull vertex each mouth point is (by position: duplicates of a hull vertex count).
+        let mut mouth_hull = Vec::with_capacity(mouth.len());
+        for (k, &i) in mouth.iter().enumerate() {
+            match hull.vertices.iter().position(|v| *v == points[i]) {
+                Some(h) if !mouth_hull.contains(&(h as u32)) => mouth_hull.push(h as u32),
+                Some(_) => {
+                    return Err(shape_error(
+                        format!("mouth[{k}]"),
+                        format!("vertex {i} repeats the position of another mouth vertex"),
+                        "list each mouth corner once",
+                    ));
+                }
+                None => {
+                    return Err(shape_error(
+                        format!("mouth[{k}]"),
+                        format!(
+                            "vertex {i} at {:?} is not a corner of the convex hull (it lies inside it, or on an edge or face)",
+                            points[i]
+                        ),
+                        "the mouth must be a face of the hull: list only its corners",
+                    ));
+                }
+            }
+        }
+        let mouth_pts: Vec<DVec3> = mouth_hull.iter().map(|&h| hull.vertices[h as usize]).collect();
+        let (normal, offset) = mouth_plane(&mouth_pts, tol).map_err(|(k, off)| {
+            shape_error(
+                format!("mouth[{k}]"),
+                format!("the mouth is not planar: vertex {} is {off:.3e} cm off the plane of the others", mouth[k]),
+                "list the corners of one flat face",
+            )
+        })?;
+        // The plane must support the hull (all on one side), and the mouth must be that whole face.
+        let side: Vec<f64> = hull.vertices.iter().map(|v| normal.dot(*v) - offset).collect();
+        let (above, below) =
+            (side.iter().cloned().fold(f64::MIN, f64::max), side.iter().cloned().fold(f64::MAX, f64::min));
+        let normal = if above <= tol {
+            normal
+        } else if below >= -tol {
+            -normal
+        } else {
+            return Err(shape_error(
+                "mouth",
+                format!(
+                    "the mouth's plane cuts through the hull (hull points lie {above:.3} cm on one side and {:.3} cm on the other)",
+                    -below
+                ),
+                "the mouth must be a face on the outside of the hull",
+            ));
+        };
+        let offset = normal.dot(mouth_pts[0]);
+        for (h, v) in hull.vertices.iter().enumerate() {
+            if (normal.dot(*v) - offset).abs() <= tol && !mouth_hull.contains(&(h as u32)) {
+                let i = source[h];
+                return Err(shape_error(
+                    "mouth",
+                    format!("the mouth's face also has vertex {i} at {v:?}, which the mouth list leaves out"),
+                    format!("add index {i} to the mouth: it must list every corner of the face"),
+                ));
+            }
+        }
+        let mouth_hull = order_ccw(&hull.vertices, mouth_hull, normal);
+
+        let inside = (0..points.len()).filter(|i| !source.contains(i) && !hull.vertices.contains(&points[*i])).count();
+        if inside > 0 {
+            warnings
+                .push(format!("{inside} vertices lie inside the convex hull and are ignored (the cavity is the hull)"));
+        }
+
+        let outer = if thickness > 0.0 {
+            let planes: Vec<hull::Plane> = hull
+                .planes()
+                .into_iter()
+                .map(|p| {
+                    let is_mouth = p.normal.dot(normal) > 1.0 - 1e-9 && (p.offset - offset).abs() <= tol;
+                    hull::Plane { offset: if is_mouth { offset } else { p.offset + thickness }, ..p }
+                })
+                .collect();
+            hull::intersect_halfspaces(&planes, hull.centroid())
+                .map_err(|p| shape_error("thickness", p.to_string(), "use a smaller thickness"))?
+        } else {
+            hull.clone()
+        };
+        let sphere = sphere::minimal_enclosing_sphere(&outer.vertices);
+        let faces = hull.planes().len();
+        let vessel = Vessel {
+            name: name.to_string(),
+            center: sphere.center,
+            radius: sphere.radius,
+            thickness,
+            cavity: hull.relative_to(sphere.center),
+            outer: outer.relative_to(sphere.center),
+            mouth: mouth_hull,
+            mouth_normal: normal,
+            faces,
+        };
+        Ok((vessel, warnings))
+    }
+
+    /// Mouth polygon vertices in the vessel frame (relative to C), counter-clockwise from outside, cm.
+    pub fn mouth_points(&self) -> Vec<DVec3> {
+        self.mouth.iter().map(|&i| self.cavity.vertices[i as usize]).collect()
+    }
+
+    /// F = f(θ, φ, ψ): the overflow point relative to C on world-aligned axes, cm (Eq. 1).
+    pub fn overflow_point(&self, tilt: Tilt, psi: f64) -> DVec3 {
+        pose::rotation(tilt, psi) * self.at(tilt).overflow_local()
+    }
+
+    /// The vessel at an orientation `q` (vessel frame → world-aligned axes).
+    pub fn oriented(&self, q: DQuat) -> VesselAt<'_> {
+        self.at_up(pose::up_in_vessel(q))
+    }
+
+    /// A copy scaled by `lambda` about C (lengths × λ, volumes × λ³).
+    pub fn scaled(&self, lambda: f64) -> Vessel {
+        let scale = |h: &Hull| Hull {
+            vertices: h.vertices.iter().map(|v| *v * lambda).collect(),
+            triangles: h.triangles.clone(),
+            areas: h.areas.iter().map(|a| *a * (lambda * lambda)).collect(),
+            volume: h.volume * lambda.powi(3),
+        };
+        Vessel {
+            center: self.center * lambda,
+            radius: self.radius * lambda,
+            thickness: self.thickness * lambda,
+            cavity: scale(&self.cavity),
+            outer: scale(&self.outer),
+            ..self.clone()
+        }
+    }
+}
+
+/// Plane through the mouth points: unit normal and offset, or (index, distance) of a point off it.
+fn mouth_plane(pts: &[DVec3], tol: f64) -> Result<(DVec3, f64), (usize, f64)> {
+    let c = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+    let far = |f: &dyn Fn(DVec3) -> f64| pts.iter().copied().max_by(|a, b| f(*a).total_cmp(&f(*b))).unwrap();
+    let a = far(&|p| (p - c).length());
+    let b = far(&|p| (p - c).cross(a - c).length());
+    let n = (a - c).cross(b - c);
+    if n.length() <= tol * tol {
+        return Err((0, 0.0)); // collinear mouth: no plane at all
+    }
+    let n = n.normalize();
+    for (k, p) in pts.iter().enumerate() {
+        let off = (*p - c).dot(n).abs();
+        if off > tol {
+            return Err((k, off));
+        }
+    }
+    Ok((n, n.dot(c)))
+}
+
+/// Order polygon vertices counter-clockwise around `normal` (seen from the side it points to).
+fn order_ccw(vertices: &[DVec3], mut idx: Vec<u32>, normal: DVec3) -> Vec<u32> {
+    let c = idx.iter().map(|&i| vertices[i as usize]).sum::<DVec3>() / idx.len() as f64;
+    let u = (vertices[idx[0] as usize] - c).normalize();
+    let w = normal.cross(u);
+    let angle = |i: u32| {
+        let d = vertices[i as usize] - c;
+        let a = d.dot(w).atan2(d.dot(u));
+        if a < -1e-12 { a + std::f64::consts::TAU } else { a.max(0.0) }
+    };
+    idx.sort_by(|a, b| angle(*a).total_cmp(&angle(*b)));
+    idx
+}

@@ -1,0 +1,70 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use decant::Vessel;
+
+/// The repository's `vessels/` folder.
+pub fn vessels_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("vessels")
+}
+
+/// Load a shipped vessel by file name.
+pub fn shipped(name: &str) -> Vessel {
+    decant::vessel::file::load(&vessels_dir().join(name)).unwrap_or_else(|e| panic!("{e}")).vessel
+}
+
+/// Every shipped vessel file.
+pub fn all_shipped() -> Vec<(String, Vessel)> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(vessels_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("json" | "obj")))
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|p| {
+            let v = decant::vessel::file::load(&p).unwrap_or_else(|e| panic!("{e}")).vessel;
+            (p.file_name().unwrap().to_string_lossy().into_owned(), v)
+        })
+        .collect()
+}
+
+/// Output of one run of the `decant` binary.
+pub struct Run {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+/// Run `decant` with `args`, feeding `stdin`.
+pub fn decant(args: &[&str], stdin: &str) -> Run {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_decant"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("decant runs");
+    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// A scratch file with `contents`, unique to this test process.
+pub fn scratch(name: &str, contents: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("decant-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
+}

@@ -1,0 +1,193 @@
+//! Properties of the exact functions on every shipped vessel, over fixed-seed random tilts.
+
+mod common;
+
+use decant::Vessel;
+use decant::pose::{self, Tilt};
+use decant::rng::SplitMix64;
+
+fn random_tilt(rng: &mut SplitMix64) -> Tilt {
+    Tilt::from_degrees(rng.range(-90.0, 90.0), rng.range(-180.0, 180.0))
+}
+
+/// Rebuild a vessel from its own cavity vertices scaled by λ (the whole loading pipeline again).
+fn rebuilt_scaled(v: &Vessel, lambda: f64) -> Vessel {
+    let pts: Vec<_> = v.cavity.vertices.iter().map(|p| (*p + v.center) * lambda).collect();
+    let mouth: Vec<usize> = v.mouth.iter().map(|&i| i as usize).collect();
+    Vessel::build(&v.name, &pts, &mouth, v.thickness * lambda).unwrap().0
+}
+
+#[test]
+fn volume_is_monotone_and_area_is_its_derivative() {
+    let mut rng = SplitMix64::new(1);
+    for (file, v) in common::all_shipped() {
+        let r = v.radius;
+        for _ in 0..60 {
+            let tilt = random_tilt(&mut rng);
+            let at = v.at(tilt);
+            let (lo, hi) = (at.bottom() - 0.1 * r, at.overflow_height() + 0.1 * r);
+            let mut last = 0.0;
+            for k in 0..=50 {
+                let h = lo + (hi - lo) * k as f64 / 50.0;
+                let vol = at.volume(h);
+                assert!(vol >= last - 1e-13 * r.powi(3), "{file} {tilt:?}: v({h}) = {vol} < {last}");
+                last = vol;
+            }
+            for _ in 0..10 {
+                let h = rng.range(at.bottom(), at.overflow_height());
+                let dh = 1e-6 * r;
+                if h - dh < at.bottom() || h + dh > at.overflow_height() {
+                    continue;
+                }
+                let fd = (at.volume(h + dh) - at.volume(h - dh)) / (2.0 * dh);
+                let a = at.area(h);
+                assert!((a - fd).abs() <= 1e-5 * r * r, "{file} {tilt:?} H {h}: A {a} vs finite difference {fd}");
+            }
+        }
+    }
+}
+
+#[test]
+fn height_and_volume_are_inverse() {
+    let mut rng = SplitMix64::new(2);
+    for (file, v) in common::all_shipped() {
+        let r = v.radius;
+        for _ in 0..100 {
+            let tilt = random_tilt(&mut rng);
+            let at = v.at(tilt);
+            let vm = at.max_volume();
+            if vm <= 1e-6 * r.powi(3) {
+                continue;
+            }
+            // v(h(V)) = V, relative.
+            let target = rng.range(1e-3, 1.0) * vm;
+            let h = at.height(target);
+            let back = at.volume(h);
+            assert!((back - target).abs() <= 1e-12 * target, "{file} {tilt:?}: v(h({target})) = {back}");
+            // h(v(H)) = H, relative to r, where the surface is not vanishingly small.
+            let level = rng.range(at.bottom(), at.overflow_height());
+            if at.area(level) >= 1e-3 * r * r {
+                let again = at.height(at.volume(level));
+                assert!((again - level).abs() <= 1e-12 * r, "{file} {tilt:?}: h(v({level})) = {again}");
+            }
+        }
+    }
+}
+
+#[test]
+fn ends_are_exact() {
+    let mut rng = SplitMix64::new(3);
+    for (file, v) in common::all_shipped() {
+        for _ in 0..50 {
+            let at = v.at(random_tilt(&mut rng));
+            assert_eq!(at.height(0.0), at.bottom(), "{file}");
+            assert_eq!(at.volume(at.bottom()), 0.0, "{file}");
+            let vm = at.max_volume();
+            assert_eq!(at.height(vm), at.overflow_height(), "{file}");
+            assert_eq!(at.volume(at.overflow_height()), vm, "{file}");
+            assert_eq!(at.volume(at.overflow_height() + 1.0), vm, "{file}: clamped above F");
+            assert_eq!(at.height(2.0 * vm + 1.0), at.overflow_height(), "{file}: clamped above Vm");
+        }
+        // Upside down (φ = 180°), the mouth faces down: nothing can be held.
+        for theta in [0.0, 10.0, -25.0] {
+            let at = v.at(Tilt::from_degrees(theta, 180.0));
+            assert_eq!(at.max_volume(), 0.0, "{file} inverted at θ = {theta}");
+        }
+    }
+}
+
+#[test]
+fn heights_do_not_depend_on_psi() {
+    let mut rng = SplitMix64::new(4);
+    for (file, v) in common::all_shipped() {
+        let r = v.radius;
+        for _ in 0..30 {
+            let tilt = random_tilt(&mut rng);
+            let at = v.at(tilt);
+            let h = rng.range(at.bottom(), at.overflow_height());
+            let f0 = v.overflow_point(tilt, 0.0);
+            for psi in [37.0f64, -120.0, 179.0] {
+                let turned = v.oriented(pose::rotation(tilt, psi.to_radians()));
+                assert!((turned.volume(h) - at.volume(h)).abs() <= 1e-12 * r.powi(3), "{file} ψ {psi}");
+                assert!((turned.max_volume() - at.max_volume()).abs() <= 1e-12 * r.powi(3), "{file} ψ {psi}");
+                // F turns about the vertical with ψ: same height, same distance from the axis.
+                let f = v.overflow_point(tilt, psi.to_radians());
+                assert!((f.y - f0.y).abs() <= 1e-12 * r, "{file} ψ {psi}");
+                assert!((f.x.hypot(f.z) - f0.x.hypot(f0.z)).abs() <= 1e-12 * r, "{file} ψ {psi}");
+            }
+        }
+    }
+}
+
+#[test]
+fn volumes_scale_with_the_cube_of_size() {
+    let mut rng = SplitMix64::new(5);
+    for (file, v) in common::all_shipped() {
+        for lambda in [1e-3, 7.3, 1e3] {
+            let big = rebuilt_scaled(&v, lambda);
+            assert!((big.radius - lambda * v.radius).abs() <= 1e-12 * big.radius, "{file} λ {lambda}");
+            for _ in 0..20 {
+                let tilt = random_tilt(&mut rng);
+                let (a, b) = (v.at(tilt), big.at(tilt));
+                let h = rng.range(a.bottom(), a.overflow_height());
+                let scale = lambda.powi(3) * v.radius.powi(3);
+                assert!(
+                    (b.volume(lambda * h) - lambda.powi(3) * a.volume(h)).abs() <= 1e-12 * scale,
+                    "{file} λ {lambda}"
+                );
+                assert!(
+                    (b.outer_volume(lambda * h) - lambda.powi(3) * a.outer_volume(h)).abs() <= 1e-12 * scale,
+                    "{file} λ {lambda}"
+                );
+                assert!((b.max_volume() - lambda.powi(3) * a.max_volume()).abs() <= 1e-12 * scale, "{file} λ {lambda}");
+            }
+        }
+    }
+}
+
+#[test]
+fn poles_and_the_phi_seam_are_continuous() {
+    let mut rng = SplitMix64::new(6);
+    for (file, v) in common::all_shipped() {
+        let r3 = v.radius.powi(3);
+        for pole in [90.0, -90.0] {
+            let base = v.at(Tilt::from_degrees(pole, 0.0));
+            let h = rng.range(base.bottom(), base.overflow_height());
+            for phi in [-170.0, -45.0, 30.0, 120.0, 180.0] {
+                let at = v.at(Tilt::from_degrees(pole, phi));
+                assert!((at.volume(h) - base.volume(h)).abs() <= 1e-12 * r3, "{file} θ {pole} φ {phi}");
+                assert!((at.max_volume() - base.max_volume()).abs() <= 1e-12 * r3, "{file} θ {pole} φ {phi}");
+            }
+        }
+        for _ in 0..20 {
+            let theta = rng.range(-89.0, 89.0);
+            let (a, b) =
+                (v.at(Tilt::from_degrees(theta, 180.0 - 1e-9)), v.at(Tilt::from_degrees(theta, -180.0 + 1e-9)));
+            let h = rng.range(a.bottom(), a.overflow_height());
+            assert!((a.volume(h) - b.volume(h)).abs() <= 1e-9 * r3, "{file} θ {theta}");
+            assert!((a.overflow_height() - b.overflow_height()).abs() <= 1e-9 * v.radius, "{file} θ {theta}");
+        }
+    }
+}
+
+#[test]
+fn warm_started_heights_take_few_evaluations() {
+    let mut rng = SplitMix64::new(7);
+    for (file, v) in common::all_shipped() {
+        let (mut total, mut n) = (0, 0);
+        for _ in 0..200 {
+            let at = v.at(random_tilt(&mut rng));
+            if at.max_volume() <= 0.0 {
+                continue;
+            }
+            let h = rng.range(at.bottom(), at.overflow_height());
+            let target = at.volume(h);
+            let solve = at.height_near(target, Some(h + 0.01 * v.radius));
+            assert!((at.volume(solve.height) - target).abs() <= 1e-12 * target.max(1e-3 * v.radius.powi(3)), "{file}");
+            total += solve.evaluations;
+            n += 1;
+        }
+        let mean = total as f64 / n as f64;
+        assert!(mean <= 4.0, "{file}: {mean} evaluations per warm-started h");
+    }
+}
