@@ -81,8 +81,7 @@ pub fn from_json(text: &str, default_name: &str) -> Result<(Vessel, Vec<String>)
     let raw: RawVessel = serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
-        let location =
-            if path == "." { format!("line {}", inner.line()) } else { format!("{path} (line {})", inner.line()) };
+        let location = if path == "." { String::new() } else { path };
         InputError::new(None, location, inner.to_string(), "see the vessel file format in README.md")
     })?;
     let _ = raw.description;

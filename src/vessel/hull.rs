@@ -35,11 +35,24 @@ pub enum HullProblem {
     Failed(String),
 }
 
+impl HullProblem {
+    /// What would make the points usable.
+    pub fn fix(&self) -> &'static str {
+        match self {
+            HullProblem::TooFewPoints(_) | HullProblem::Collinear(_) | HullProblem::Coplanar(_) => {
+                "give at least 4 vertices that span a solid (not all in one plane)"
+            }
+            HullProblem::ZeroVolume(_) => "give vertices that enclose a real volume",
+            HullProblem::Failed(_) => "remove near-duplicate vertices, or round coordinates less finely",
+        }
+    }
+}
+
 impl std::fmt::Display for HullProblem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             HullProblem::TooFewPoints(n) => {
-                write!(f, "only {n} distinct points; a vessel needs at least 4 that are not coplanar")
+                write!(f, "only {n} distinct point(s); a vessel needs at least 4 that are not coplanar")
             }
             HullProblem::Collinear(d) => write!(
                 f,

@@ -114,8 +114,7 @@ impl Vessel {
                 ));
             }
         }
-        let (hull, source) =
-            hull::convex_hull(points).map_err(|p| shape_error("vertices", p.to_string(), "check the vertex list"))?;
+        let (hull, source) = hull::convex_hull(points).map_err(|p| shape_error("vertices", p.to_string(), p.fix()))?;
         let extent = hull.vertices.iter().map(|v| (*v - hull.vertices[0]).length()).fold(0.0, f64::max);
         let tol = PLANAR * extent;
 
@@ -144,12 +143,30 @@ impl Vessel {
             }
         }
         let mouth_pts: Vec<DVec3> = mouth_hull.iter().map(|&h| hull.vertices[h as usize]).collect();
-        let (normal, offset) = mouth_plane(&mouth_pts, tol).map_err(|(k, off)| {
-            shape_error(
-                format!("mouth[{k}]"),
-                format!("the mouth is not planar: vertex {} is {off:.3e} cm off the plane of the others", mouth[k]),
-                "list the corners of one flat face",
-            )
+        let (normal, offset) = mouth_plane(&mouth_pts, tol).map_err(|off| {
+            // Blame the one vertex without which the rest is planar, if there is one.
+            let planar_without = |k: usize| {
+                let others: Vec<DVec3> =
+                    mouth_pts.iter().enumerate().filter(|(j, _)| *j != k).map(|(_, p)| *p).collect();
+                mouth_plane(&others, tol).is_ok()
+            };
+            let alone: Vec<usize> = (0..mouth_pts.len()).filter(|&k| planar_without(k)).collect();
+            let culprit = if alone.len() == 1 { Some(alone[0]) } else { None };
+            match (culprit, off) {
+                (_, None) => {
+                    shape_error("mouth", "the mouth's vertices are collinear", "list the corners of one flat face")
+                }
+                (Some(k), _) => shape_error(
+                    format!("mouth[{k}]"),
+                    format!("the mouth is not planar: vertex {} is off the plane of the others", mouth[k]),
+                    "list the corners of one flat face",
+                ),
+                (None, Some(off)) => shape_error(
+                    "mouth",
+                    format!("the mouth is not planar: its vertices stray {off:.3e} cm from their best plane"),
+                    "list the corners of one flat face",
+                ),
+            }
         })?;
         // The plane must support the hull (all on one side), and the mouth must be that whole face.
         let side: Vec<f64> = hull.vertices.iter().map(|v| normal.dot(*v) - offset).collect();
@@ -252,24 +269,20 @@ impl Vessel {
     }
 }
 
-/// Plane through the mouth points: unit normal and offset, or (index, distance) of a point off it.
-fn mouth_plane(pts: &[DVec3], tol: f64) -> Result<(DVec3, f64), (usize, f64)> {
+/// Plane through the mouth points (unit normal, offset), or the largest distance off a trial plane
+/// (`None` when the points are collinear).
+fn mouth_plane(pts: &[DVec3], tol: f64) -> Result<(DVec3, f64), Option<f64>> {
     let c = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
     let far = |f: &dyn Fn(DVec3) -> f64| pts.iter().copied().max_by(|a, b| f(*a).total_cmp(&f(*b))).unwrap();
     let a = far(&|p| (p - c).length());
     let b = far(&|p| (p - c).cross(a - c).length());
     let n = (a - c).cross(b - c);
     if n.length() <= tol * tol {
-        return Err((0, 0.0)); // collinear mouth: no plane at all
+        return Err(None);
     }
     let n = n.normalize();
-    for (k, p) in pts.iter().enumerate() {
-        let off = (*p - c).dot(n).abs();
-        if off > tol {
-            return Err((k, off));
-        }
-    }
-    Ok((n, n.dot(c)))
+    let off = pts.iter().map(|p| (*p - c).dot(n).abs()).fold(0.0, f64::max);
+    if off > tol { Err(Some(off)) } else { Ok((n, n.dot(c))) }
 }
 
 /// Order polygon vertices counter-clockwise around `normal` (seen from the side it points to).

@@ -1,0 +1,270 @@
+//! The command line as a machine interface: `decant vessel info|query`, loading errors, `bench`.
+
+mod common;
+
+use common::{decant, scratch};
+use serde_json::Value;
+
+const CUBE: &str = "[[0,0,0],[1,0,0],[0,0,1],[1,0,1],[0,1,0],[1,1,0],[0,1,1],[1,1,1]]";
+
+fn json(s: &str) -> Value {
+    serde_json::from_str(s).unwrap_or_else(|e| panic!("not JSON ({e}): {s}"))
+}
+
+#[test]
+fn info_describes_every_shipped_vessel() {
+    for (file, _) in common::all_shipped() {
+        let run = decant(&["vessel", "info", &format!("vessels/{file}")], "");
+        assert_eq!(run.code, 0, "{file}: {}", run.stderr);
+        let v = json(&run.stdout);
+        for key in ["name", "center", "radius", "volume", "outer_volume", "faces", "vertices", "mouth"] {
+            assert!(v.get(key).is_some(), "{file}: no `{key}` in {v}");
+        }
+        let r = v["radius"].as_f64().unwrap();
+        // Every vertex (relative to C) lies within the enclosing sphere.
+        for p in v["vertices"].as_array().unwrap() {
+            let p: Vec<f64> = p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            assert!(p.iter().map(|x| x * x).sum::<f64>().sqrt() <= r * (1.0 + 1e-12), "{file}");
+        }
+        assert!(v["outer_volume"].as_f64().unwrap() >= v["volume"].as_f64().unwrap(), "{file}");
+    }
+}
+
+#[test]
+fn info_on_the_cube_gives_its_known_numbers() {
+    let v = json(&decant(&["vessel", "info", "vessels/cube_30.json"], "").stdout);
+    assert_eq!(v["name"], "cube_30");
+    assert_eq!(v["center"], json("[15.0, 15.0, 15.0]"));
+    assert!((v["radius"].as_f64().unwrap() - 15.0 * 3f64.sqrt()).abs() < 1e-9);
+    assert!((v["volume"].as_f64().unwrap() - 27000.0).abs() < 1e-9);
+    assert_eq!(v["faces"], 6);
+    assert_eq!(v["vertices"].as_array().unwrap().len(), 8);
+    let mouth = v["mouth"].as_array().unwrap();
+    assert_eq!(mouth.len(), 4);
+    assert!(mouth.iter().all(|p| p[1] == 15.0), "the mouth is the top face: {mouth:?}");
+}
+
+#[test]
+fn query_answers_heights_and_volumes_in_order() {
+    let input = "{\"theta\": 0, \"phi\": 0, \"height\": 0}\n\
+                 {\"theta\": 0, \"phi\": 0, \"volume\": 9000}\n\
+                 \n\
+                 {\"theta\": 0, \"phi\": 0, \"psi\": 90, \"volume\": 99999}\n";
+    let run = decant(&["vessel", "query", "vessels/cube_30.json"], input);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let lines: Vec<Value> = run.stdout.lines().map(json).collect();
+    assert_eq!(lines.len(), 3, "a blank line is not a query");
+    // Upright cube: half full at H = 0, 9000 cc is 10 cm deep, i.e. H = −5.
+    assert!((lines[0]["volume"].as_f64().unwrap() - 13500.0).abs() < 1e-9);
+    assert!((lines[0]["area"].as_f64().unwrap() - 900.0).abs() < 1e-9);
+    assert!((lines[1]["height"].as_f64().unwrap() + 5.0).abs() < 1e-12);
+    assert_eq!(lines[2]["volume"], 27000.0);
+    assert_eq!(lines[2]["height"], 15.0);
+    assert_eq!(lines[2]["clamped"], true);
+    for l in &lines {
+        for key in ["theta", "phi", "psi", "height", "volume", "area", "max_volume", "overflow", "outer_volume"] {
+            assert!(l.get(key).is_some(), "no `{key}` in {l}");
+        }
+    }
+}
+
+#[test]
+fn query_overflow_turns_with_psi_and_matches_the_tilted_hemisphere() {
+    let input =
+        "{\"theta\": 20, \"phi\": 0, \"height\": -1}\n{\"theta\": 20, \"phi\": 0, \"psi\": 90, \"height\": -1}\n";
+    let run = decant(&["vessel", "query", "vessels/hemisphere_r5.json"], input);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let a: Vec<Value> = run.stdout.lines().map(json).collect();
+    let f = |i: usize, k: usize| a[i]["overflow"][k].as_f64().unwrap();
+    // Tilted 20° about z, the rim's lowest point is at height −R·sin 20° and ψ only turns it.
+    assert!((f(0, 1) + 5.0 * 20f64.to_radians().sin()).abs() < 0.01, "{}", f(0, 1));
+    assert!((f(0, 1) - f(1, 1)).abs() < 1e-12);
+    assert!((f(0, 0).hypot(f(0, 2)) - f(1, 0).hypot(f(1, 2))).abs() < 1e-12);
+    let vm = a[0]["max_volume"].as_f64().unwrap();
+    assert!((vm - 132.7).abs() / 132.7 < 5e-3, "{vm}");
+}
+
+#[test]
+fn bad_query_lines_get_an_error_line_and_exit_code_2() {
+    let input = "{\"theta\": 0, \"phi\": 0, \"height\": 0}\n\
+                 not json\n\
+                 {\"theta\": 0, \"phi\": 0}\n\
+                 {\"theta\": 0, \"phi\": 0, \"height\": 1, \"volume\": 2}\n\
+                 {\"theta\": 0, \"phi\": 0, \"volume\": -1}\n\
+                 {\"theta\": 0, \"phi\": 0, \"heigth\": 1}\n\
+                 {\"theta\": 0, \"phi\": 0, \"height\": 1}\n";
+    let run = decant(&["vessel", "query", "vessels/cube_30.json"], input);
+    assert_eq!(run.code, 2);
+    let lines: Vec<Value> = run.stdout.lines().map(json).collect();
+    assert_eq!(lines.len(), 7);
+    assert!(lines[0].get("error").is_none() && lines[6].get("error").is_none());
+    for (i, needle) in [(1, "line 2"), (2, "missing"), (3, "not both"), (4, "≥ 0"), (5, "heigth")] {
+        let e = lines[i]["error"].as_str().unwrap_or_else(|| panic!("line {i}: {}", lines[i]));
+        assert!(e.contains(needle), "line {i}: {e}");
+    }
+}
+
+#[test]
+fn lut_method_is_refused_clearly() {
+    let run = decant(&["vessel", "query", "vessels/cube_30.json", "--method", "lut"], "");
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("--method exact"), "{}", run.stderr);
+}
+
+/// Each bad vessel file: (file name, contents, what the message must name).
+const BAD: &[(&str, &str, &[&str])] = &[
+    ("coplanar.json", r#"{"vertices": [[0,0,0],[1,0,0],[0,1,0],[1,1,0]], "mouth": [0,1,2]}"#, &["vertices", "plane"]),
+    ("collinear.json", r#"{"vertices": [[0,0,0],[1,1,1],[2,2,2],[3,3,3]], "mouth": [0,1,2]}"#, &["vertices", "line"]),
+    (
+        "zero_volume.json",
+        r#"{"vertices": [[1,1,1],[1,1,1],[1,1,1],[1,1,1]], "mouth": [0,1,2]}"#,
+        &["vertices", "distinct"],
+    ),
+    (
+        "range.json",
+        concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [4,5,7,9]}"#),
+        &["mouth[3]", "out of range", "0..=7"],
+    ),
+    ("twice.json", concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [4,5,5,6]}"#), &["mouth[2]", "twice"]),
+    ("not_planar.json", concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [4,5,7,2]}"#), &["mouth", "not planar"]),
+    ("cuts.json", concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [0,3,7,4]}"#), &["mouth", "cuts through"]),
+    (
+        "partial.json",
+        concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [4,5,7]}"#),
+        &["mouth", "vertex 6", "leaves out"],
+    ),
+    (
+        "inside.json",
+        r#"{"vertices": [[0,0,0],[2,0,0],[0,0,2],[2,0,2],[0,2,0],[2,2,0],[0,2,2],[2,2,2],[1,1,1]], "mouth": [4,5,7,8]}"#,
+        &["mouth[3]", "not a corner"],
+    ),
+    (
+        "infinite.json",
+        concat!(
+            r#"{"vertices": [[0,0,0],[1e999,0,0],[0,0,1],[1,0,1],[0,1,0],[1,1,0],[0,1,1],[1,1,1]], "mouth": [4,5,7,6]}"#
+        ),
+        &["vertices[1][0]", "out of range"],
+    ),
+    (
+        "huge.json",
+        r#"{"vertices": [[0,0,0],[1e300,0,0],[0,0,1],[1,0,1],[0,1,0],[1,1,0],[0,1,1],[1,1,1]], "mouth": [4,5,7,6]}"#,
+        &["vertices[1]", "too large"],
+    ),
+    (
+        "negative.json",
+        concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [4,5,7,6], "thickness": -0.5}"#),
+        &["thickness", "≥ 0"],
+    ),
+    (
+        "unknown.json",
+        concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [4,5,7,6], "thickess": 1}"#),
+        &["thickess", "expected one of"],
+    ),
+    ("wrong_type.json", r#"{"vertices": [[0,0,0],[1,0,"a"]], "mouth": [0]}"#, &["vertices[1][2]", "invalid type"]),
+    ("truncated.json", r#"{"vertices": [[0,0,0],[1,0,0],"#, &["EOF", "line 1"]),
+    ("empty.json", "", &["empty"]),
+    ("no_mouth.json", concat!(r#"{"vertices": "#, "CUBE", r#"}"#), &["mouth", "missing"]),
+    (
+        "both.json",
+        concat!(r#"{"vertices": "#, "CUBE", r#", "mouth": [4,5,7,6], "generate": {"box": {"size": [1,1,1]}}}"#),
+        &["generate", "either"],
+    ),
+    (
+        "bad_shape.json",
+        r#"{"generate": {"cylinder": {"radius": 0, "height": 5, "segments": 32}}}"#,
+        &["generate.cylinder.radius", "> 0"],
+    ),
+    (
+        "few_segments.json",
+        r#"{"generate": {"hemisphere": {"radius": 5, "segments": 2, "rings": 4}}}"#,
+        &["generate.hemisphere.segments", "3..="],
+    ),
+    ("nan.obj", "v 0 0 0\nv 1 0 0\nv 0 nan 1\nf 1 2 3\n", &["line 3", "finite"]),
+    ("word.obj", "v 0 0 0\nv 1 zero 0\n", &["line 2", "`zero` is not a number"]),
+    ("closed.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n", &["closed", "mouth"]),
+    ("index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n", &["line 4", "index 7"]),
+    ("mesh.stl", "solid x\n", &["unknown vessel format", ".obj"]),
+];
+
+#[test]
+fn every_loading_error_names_the_file_and_field_and_exits_2() {
+    for (name, contents, needles) in BAD {
+        let contents = contents.replace("CUBE", CUBE);
+        let path = scratch(name, &contents);
+        let run = decant(&["vessel", "info", path.to_str().unwrap()], "");
+        assert_eq!(run.code, 2, "{name}: exit {} stderr {}", run.code, run.stderr);
+        assert!(run.stdout.is_empty(), "{name}: {}", run.stdout);
+        assert!(run.stderr.contains(path.to_str().unwrap()), "{name}: the file is not named: {}", run.stderr);
+        assert!(run.stderr.contains("fix:"), "{name}: no fix given: {}", run.stderr);
+        assert!(!run.stderr.contains("panicked"), "{name}: {}", run.stderr);
+        for n in *needles {
+            assert!(run.stderr.contains(n), "{name}: `{n}` missing from: {}", run.stderr);
+        }
+    }
+}
+
+#[test]
+fn a_missing_file_is_an_input_error() {
+    let run = decant(&["vessel", "info", "vessels/no_such_vessel.json"], "");
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("vessels/no_such_vessel.json") && run.stderr.contains("cannot read"), "{}", run.stderr);
+}
+
+#[test]
+fn a_tube_open_at_both_ends_has_two_mouths() {
+    let mut obj = String::new();
+    for y in [0, 1] {
+        for k in 0..4 {
+            let a = k as f64 * std::f64::consts::FRAC_PI_2;
+            obj += &format!("v {} {y} {}\n", a.cos(), a.sin());
+        }
+    }
+    for k in 1..=4 {
+        let n = k % 4 + 1;
+        obj += &format!("f {k} {n} {} {}\n", n + 4, k + 4);
+    }
+    let path = scratch("tube.obj", &obj);
+    let run = decant(&["vessel", "info", path.to_str().unwrap()], "");
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("2 open boundary loops"), "{}", run.stderr);
+}
+
+#[test]
+fn a_non_convex_mesh_is_used_as_its_hull_with_the_volume_difference() {
+    // A unit open box whose bottom is pushed up in the middle: the hull holds more than the mesh.
+    let obj = "v 0 0 0\nv 2 0 0\nv 2 0 2\nv 0 0 2\nv 0 2 0\nv 2 2 0\nv 2 2 2\nv 0 2 2\nv 1 1 1\n\
+               f 1 2 9\nf 2 3 9\nf 3 4 9\nf 4 1 9\n\
+               f 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";
+    let path = scratch("dented.obj", obj);
+    let run = decant(&["vessel", "info", path.to_str().unwrap()], "");
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(run.stderr.contains("warning") && run.stderr.contains("not convex"), "{}", run.stderr);
+    // The dent is a pyramid of base 2×2 and height 1: 4/3 cc.
+    assert!(run.stderr.contains("difference 1.333333 cc"), "{}", run.stderr);
+    let v = json(&run.stdout);
+    assert!((v["volume"].as_f64().unwrap() - 8.0).abs() < 1e-9);
+    let warnings: Vec<&str> = v["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    assert!(warnings.iter().any(|w| w.starts_with("1 vertices lie inside")), "{warnings:?}");
+}
+
+#[test]
+fn usage_errors_exit_2_and_help_exits_0() {
+    assert_eq!(decant(&["bogus"], "").code, 2);
+    assert_eq!(decant(&["vessel", "query", "vessels/cube_30.json", "--method", "magic"], "").code, 2);
+    let help = decant(&["--help"], "");
+    assert_eq!(help.code, 0);
+    assert!(help.stdout.contains("vessel"));
+}
+
+#[test]
+fn bench_prints_its_figures_as_json() {
+    let run = decant(&["bench", "--quick", "--json", "--vessels", "vessels/cube_30.json"], "");
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v = json(&run.stdout);
+    let row = &v["geometry"][0];
+    assert_eq!(row["vessel"], "cube_30");
+    assert!(row["v_ns"].as_f64().unwrap() > 0.0 && row["baseline_ns"].as_f64().unwrap() > 0.0);
+    assert!(row["h_warm_evaluations"].as_f64().unwrap() >= 1.0);
+    assert!(v["exact_ns_per_query"].as_f64().unwrap() > 0.0);
+}
