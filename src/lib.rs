@@ -9,8 +9,12 @@
 pub mod bench;
 pub mod cli;
 pub mod error;
+pub mod interaction;
+pub mod liquid;
 pub mod pose;
 pub mod rng;
+pub mod session;
+pub mod simulation;
 pub mod vessel;
 
 pub use error::{Error, InputError};

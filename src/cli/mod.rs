@@ -1,6 +1,7 @@
 //! The command line: `decant vessel info|query`, `decant bench`. `run` returns the exit code.
 
 mod bench;
+pub mod run;
 mod vessel;
 
 use std::ffi::OsString;
@@ -25,6 +26,8 @@ enum Command {
         #[command(subcommand)]
         command: VesselCommand,
     },
+    /// Step a pose session through the model and print a summary.
+    Run(run::RunArgs),
     /// Measure speed: medians, with a baseline measured in the same run.
     Bench(bench::BenchArgs),
 }
@@ -73,6 +76,7 @@ where
     match cli.command {
         Command::Vessel { command: VesselCommand::Info { file } } => vessel::info(&file),
         Command::Vessel { command: VesselCommand::Query { file, method } } => vessel::query(&file, method),
+        Command::Run(args) => run::run(&args),
         Command::Bench(args) => bench::run(&args),
     }
 }

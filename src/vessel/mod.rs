@@ -38,6 +38,8 @@ pub struct Vessel {
     pub mouth_normal: DVec3,
     /// Number of planar faces of the cavity hull (coplanar triangles merged).
     pub faces: usize,
+    /// The cavity's face planes (vessel frame, outward): inside is `normal·x ≤ offset` for all.
+    pub cavity_planes: Vec<hull::Plane>,
 }
 
 /// What is wrong with a vessel description, naming the field at fault and the fix.
@@ -220,19 +222,41 @@ impl Vessel {
             hull.clone()
         };
         let sphere = sphere::minimal_enclosing_sphere(&outer.vertices);
-        let faces = hull.planes().len();
+        let cavity = hull.relative_to(sphere.center);
+        let cavity_planes = cavity.planes();
         let vessel = Vessel {
             name: name.to_string(),
             center: sphere.center,
             radius: sphere.radius,
             thickness,
-            cavity: hull.relative_to(sphere.center),
+            faces: cavity_planes.len(),
+            cavity,
             outer: outer.relative_to(sphere.center),
             mouth: mouth_hull,
             mouth_normal: normal,
-            faces,
+            cavity_planes,
         };
         Ok((vessel, warnings))
+    }
+
+    /// Whether a vessel-frame point is inside the cavity (within `slack` cm of its faces).
+    pub fn cavity_contains(&self, local: DVec3, slack: f64) -> bool {
+        self.cavity_planes.iter().all(|p| p.normal.dot(local) <= p.offset + slack)
+    }
+
+    /// Offset of the mouth plane: `mouth_normal·x` for points on it (vessel frame, cm).
+    pub fn mouth_offset(&self) -> f64 {
+        self.mouth_normal.dot(self.cavity.vertices[self.mouth[0] as usize])
+    }
+
+    /// Whether a vessel-frame point on the mouth plane lies within the mouth polygon.
+    pub fn mouth_contains(&self, local: DVec3) -> bool {
+        let m = &self.mouth;
+        (0..m.len()).all(|k| {
+            let a = self.cavity.vertices[m[k] as usize];
+            let b = self.cavity.vertices[m[(k + 1) % m.len()] as usize];
+            (b - a).cross(local - a).dot(self.mouth_normal) >= 0.0
+        })
     }
 
     /// Mouth polygon vertices in the vessel frame (relative to C), counter-clockwise from outside, cm.
@@ -259,6 +283,11 @@ impl Vessel {
             volume: h.volume * lambda.powi(3),
         };
         Vessel {
+            cavity_planes: self
+                .cavity_planes
+                .iter()
+                .map(|p| hull::Plane { normal: p.normal, offset: p.offset * lambda })
+                .collect(),
             center: self.center * lambda,
             radius: self.radius * lambda,
             thickness: self.thickness * lambda,

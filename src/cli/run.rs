@@ -1,0 +1,232 @@
+//! `decant run SESSION`: step a session and print a summary (human, or `--json`).
+
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use serde_json::json;
+
+use crate::error::{Error, InputError};
+use crate::interaction::uphold;
+use crate::session::{self, Session};
+use crate::simulation::{Options, StageTimes, World};
+
+/// Options of `decant run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Session file (see recordings/).
+    session: PathBuf,
+    /// Step this many frames instead of the session's own count.
+    #[arg(long)]
+    frames: Option<u64>,
+    /// Uphold solver: bracketed Newton (default) or the paper's fixed-point iteration (Eq. 18).
+    #[arg(long, value_enum, default_value_t = UpholdArg::Newton)]
+    uphold: UpholdArg,
+    /// Print one JSON object instead of the human summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum UpholdArg {
+    Newton,
+    FixedPoint,
+}
+
+/// What a whole run measured (plain data; the CLI prints it).
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// Frames stepped.
+    pub frames: u64,
+    /// Worst |conservation error| over all frames, cc.
+    pub worst_conservation_error: f64,
+    /// Frames on which an uphold solve ran.
+    pub uphold_frames: u64,
+    /// Most iterations of one uphold solve.
+    pub uphold_iterations_max: usize,
+    /// Total uphold iterations.
+    pub uphold_iterations_total: u64,
+    /// Events, as text lines with their frame.
+    pub events: Vec<(u64, String)>,
+    /// Summed stage times, s.
+    pub stages: StageTimes,
+    /// Wall time of the stepping, s.
+    pub seconds: f64,
+}
+
+/// Step `world` for `frames` frames, with a progress bar on a terminal for long runs.
+pub fn step_all(world: &mut World, frames: u64) -> RunSummary {
+    let progress = (frames >= 2000 && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(frames);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} {pos}/{len} frames {wide_bar} {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut sum = RunSummary {
+        frames,
+        worst_conservation_error: world.conservation_error().abs(),
+        uphold_frames: 0,
+        uphold_iterations_max: 0,
+        uphold_iterations_total: 0,
+        events: Vec::new(),
+        stages: StageTimes::default(),
+        seconds: 0.0,
+    };
+    let start = Instant::now();
+    for _ in 0..frames {
+        let report = world.step();
+        let err = world.conservation_error();
+        debug_assert!(
+            err.abs() <= 1e-9 * world.supplied().max(1.0),
+            "frame {}: conservation error {err} cc",
+            report.frame
+        );
+        sum.worst_conservation_error = sum.worst_conservation_error.max(err.abs());
+        if !report.upholds.is_empty() {
+            sum.uphold_frames += 1;
+        }
+        for u in &report.upholds {
+            sum.uphold_iterations_max = sum.uphold_iterations_max.max(u.solve.iterates.len());
+            sum.uphold_iterations_total += u.solve.iterates.len() as u64;
+        }
+        for e in &report.events {
+            sum.events.push((report.frame, serde_json::to_string(e).unwrap_or_default()));
+        }
+        let t = &report.timings;
+        let s = &mut sum.stages;
+        s.poses += t.poses;
+        s.particles += t.particles;
+        s.catch += t.catch;
+        s.interaction += t.interaction;
+        s.spill += t.spill;
+        s.emit += t.emit;
+        s.finish += t.finish;
+        if let Some(bar) = &progress {
+            bar.inc(1);
+        }
+    }
+    sum.seconds = start.elapsed().as_secs_f64();
+    if let Some(bar) = progress {
+        bar.finish_and_clear();
+    }
+    sum
+}
+
+/// The summary as the JSON object other tools read.
+pub fn summary_json(session: &Session, world: &World, sum: &RunSummary, method: uphold::Method) -> serde_json::Value {
+    let vessels: BTreeMap<&str, serde_json::Value> = session
+        .vessels
+        .iter()
+        .zip(&world.vessels)
+        .map(|(sv, st)| {
+            (
+                sv.id.as_str(),
+                json!({ "volume": st.volume, "height": st.height, "max_volume": st.max_volume,
+                        "displaced": st.displaced, "flooded": st.flooded }),
+            )
+        })
+        .collect();
+    let ms = |s: f64| s * 1e3;
+    let per_frame = if sum.frames > 0 { ms(sum.seconds) / sum.frames as f64 } else { 0.0 };
+    let t = &sum.stages;
+    json!({
+        "session": session.name,
+        "frames": sum.frames,
+        "time": world.time(),
+        "vessels": vessels,
+        "particles": {
+            "emitted": world.totals.emitted, "caught": world.totals.caught, "spilled": world.totals.spilled,
+            "drained": world.totals.drained, "airborne": world.particles.len(),
+        },
+        "supplied": world.supplied(),
+        "airborne_volume": world.airborne(),
+        "drained_volume": world.drained(),
+        "conservation_error": world.conservation_error(),
+        "worst_conservation_error": sum.worst_conservation_error,
+        "uphold": {
+            "method": method, "frames": sum.uphold_frames, "iterations_max": sum.uphold_iterations_max,
+            "iterations_mean": if sum.uphold_frames > 0 { sum.uphold_iterations_total as f64 / sum.uphold_frames as f64 } else { 0.0 },
+        },
+        "events": sum.events.len(),
+        "state_hash": format!("{:016x}", world.state_hash()),
+        "timing": {
+            "ms_per_frame": per_frame,
+            "stages_ms": { "poses": ms(t.poses), "particles": ms(t.particles), "catch": ms(t.catch),
+                           "interaction": ms(t.interaction), "spill": ms(t.spill), "emit": ms(t.emit), "finish": ms(t.finish) },
+        },
+    })
+}
+
+/// Run the command.
+pub fn run(args: &RunArgs) -> Result<i32, Error> {
+    let session = session::file::load(&args.session)?;
+    let frames = args.frames.unwrap_or(session.frames);
+    if frames > session::file::MAX_FRAMES {
+        return Err(InputError::new(
+            None,
+            "--frames",
+            format!("{frames} is too many"),
+            format!("give at most {}", session::file::MAX_FRAMES),
+        )
+        .into());
+    }
+    let method = match args.uphold {
+        UpholdArg::Newton => uphold::Method::Newton,
+        UpholdArg::FixedPoint => uphold::Method::FixedPoint,
+    };
+    let mut world = World::new(&session, Options { uphold: method });
+    let sum = step_all(&mut world, frames);
+    let value = summary_json(&session, &world, &sum, method);
+    if args.json {
+        println!("{value}");
+        return Ok(0);
+    }
+    println!(
+        "session {} — {} frames ({:.2} s simulated) in {:.1} ms ({:.4} ms/frame)",
+        session.name,
+        frames,
+        world.time(),
+        sum.seconds * 1e3,
+        value["timing"]["ms_per_frame"].as_f64().unwrap_or(0.0)
+    );
+    for (sv, st) in session.vessels.iter().zip(&world.vessels) {
+        println!(
+            "  {:<14} {:>10.3} cc  level {:>8.3} cm  (Vm {:.3} cc{}{})",
+            sv.id,
+            st.volume,
+            st.height,
+            st.max_volume,
+            if st.displaced > 0.0 { format!(", {:.3} cc displaced", st.displaced) } else { String::new() },
+            if st.flooded { ", flooded" } else { "" }
+        );
+    }
+    let t = world.totals;
+    println!(
+        "  particles: {} emitted, {} caught, {} spilled, {} drained, {} airborne",
+        t.emitted,
+        t.caught,
+        t.spilled,
+        t.drained,
+        world.particles.len()
+    );
+    println!(
+        "  supplied {:.3} cc; conservation error {:.3e} cc (worst {:.3e})",
+        world.supplied(),
+        world.conservation_error(),
+        sum.worst_conservation_error
+    );
+    if sum.uphold_frames > 0 {
+        println!(
+            "  uphold ({:?}): {} frames, {} iterations at most, {:.2} on average",
+            method,
+            sum.uphold_frames,
+            sum.uphold_iterations_max,
+            sum.uphold_iterations_total as f64 / sum.uphold_frames as f64
+        );
+    }
+    println!("  {} events", sum.events.len());
+    Ok(0)
+}

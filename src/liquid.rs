@@ -1,0 +1,134 @@
+//! Liquid in free fall: particles as structure of arrays, moved ballistically and exactly.
+
+use glam::DVec3;
+
+/// Marks a particle that may be caught by any vessel.
+pub const NO_SKIP: u32 = u32::MAX;
+
+/// Airborne particles (world frame, cm and cm/s), one entry per particle in a stable order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Particles {
+    /// Positions, cm.
+    pub x: Vec<f64>,
+    /// Positions, cm.
+    pub y: Vec<f64>,
+    /// Positions, cm.
+    pub z: Vec<f64>,
+    /// Velocities, cm/s.
+    pub vx: Vec<f64>,
+    /// Velocities, cm/s.
+    pub vy: Vec<f64>,
+    /// Velocities, cm/s.
+    pub vz: Vec<f64>,
+    /// Where each came from: faucet k is `k`, vessel j is `faucets + j`.
+    pub source: Vec<u32>,
+    /// A vessel index this particle cannot join during its first step (the one it spilled from).
+    pub skip: Vec<u32>,
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Add one particle.
+    pub fn push(&mut self, pos: DVec3, vel: DVec3, source: u32, skip: u32) {
+        self.x.push(pos.x);
+        self.y.push(pos.y);
+        self.z.push(pos.z);
+        self.vx.push(vel.x);
+        self.vy.push(vel.y);
+        self.vz.push(vel.z);
+        self.source.push(source);
+        self.skip.push(skip);
+    }
+
+    /// Position of particle `i`, cm.
+    pub fn position(&self, i: usize) -> DVec3 {
+        DVec3::new(self.x[i], self.y[i], self.z[i])
+    }
+
+    /// Velocity of particle `i`, cm/s.
+    pub fn velocity(&self, i: usize) -> DVec3 {
+        DVec3::new(self.vx[i], self.vy[i], self.vz[i])
+    }
+
+    /// Move every particle by `dt` s under gravity `g` (cm/s², along −y): exact for constant
+    /// acceleration (`x += v·dt + ½g·dt²`, `v += g·dt`), so there is no time-step error.
+    pub fn step(&mut self, dt: f64, g: f64) {
+        let drop = 0.5 * g * dt * dt;
+        let dv = g * dt;
+        for (x, v) in self.x.iter_mut().zip(&self.vx) {
+            *x += v * dt;
+        }
+        for (y, v) in self.y.iter_mut().zip(self.vy.iter_mut()) {
+            *y += *v * dt - drop;
+            *v -= dv;
+        }
+        for (z, v) in self.z.iter_mut().zip(&self.vz) {
+            *z += v * dt;
+        }
+    }
+
+    /// Keep the particles for which `keep[i]` is true, in order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        filter(&mut self.x, keep);
+        filter(&mut self.y, keep);
+        filter(&mut self.z, keep);
+        filter(&mut self.vx, keep);
+        filter(&mut self.vy, keep);
+        filter(&mut self.vz, keep);
+        filter(&mut self.source, keep);
+        filter(&mut self.skip, keep);
+    }
+}
+
+/// Whole particles to emit for `volume` cc at N per cc, carrying the fraction in `carry` (particles).
+pub fn whole_particles(volume: f64, n: f64, carry: &mut f64) -> u64 {
+    let exact = volume * n + *carry;
+    let whole = exact.floor().max(0.0);
+    *carry = exact - whole;
+    whole as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ballistic_step_is_exact_whatever_the_step() {
+        let (g, t) = (980.665, 1.0);
+        let mut a = Particles::default();
+        a.push(DVec3::new(1.0, 100.0, -2.0), DVec3::new(3.0, 20.0, 5.0), 0, NO_SKIP);
+        let mut b = a.clone();
+        a.step(t, g);
+        for _ in 0..60 {
+            b.step(t / 60.0, g);
+        }
+        let exact_y = 100.0 + 20.0 * t - 0.5 * g * t * t;
+        assert!((a.y[0] - exact_y).abs() < 1e-9 && (b.y[0] - exact_y).abs() < 1e-9);
+        assert!((a.x[0] - 4.0).abs() < 1e-12 && (b.z[0] - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn carried_fractions_add_up() {
+        let mut carry = 0.0;
+        let total: u64 = (0..240).map(|_| whole_particles(1.0 / 24.0, 10.0, &mut carry)).sum();
+        // 10 s × 1 cc/s × 10 particles/cc: nothing is lost to rounding.
+        assert!((total as f64 + carry - 100.0).abs() < 1e-9, "{total} + {carry}");
+        assert!(total >= 99);
+    }
+}

@@ -1,0 +1,388 @@
+//! Session files (`recordings/*.json`) and recorded pose CSVs, validated into a [`Session`].
+
+use std::path::{Path, PathBuf};
+
+use glam::{DQuat, DVec3};
+use serde::Deserialize;
+use serde_json::Value;
+
+use super::{Faucet, Pose, PoseSource, PoseTrack, Session, SessionVessel};
+use crate::error::InputError;
+use crate::pose::{self, Tilt};
+
+/// Most frames a session may ask for (about 11 hours at 24 fps): keeps memory and time bounded.
+pub const MAX_FRAMES: u64 = 1_000_000;
+/// Most particles per second a session may emit in all (rate × N).
+pub const MAX_PARTICLE_RATE: f64 = 1e7;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSession {
+    name: Option<String>,
+    description: Option<String>,
+    frame_rate: f64,
+    frames: i64,
+    #[serde(default = "default_exchange_rate")]
+    exchange_rate: f64,
+    #[serde(default = "default_gravity")]
+    gravity: f64,
+    #[serde(default = "default_drain")]
+    drain_height: f64,
+    vessels: Vec<RawVessel>,
+    #[serde(default)]
+    faucets: Vec<RawFaucet>,
+}
+
+fn default_exchange_rate() -> f64 {
+    10.0
+}
+fn default_gravity() -> f64 {
+    980.665
+}
+fn default_drain() -> f64 {
+    -50.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVessel {
+    id: String,
+    shape: PathBuf,
+    #[serde(default)]
+    volume: f64,
+    pose: Value,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFaucet {
+    id: String,
+    position: [f64; 3],
+    #[serde(default)]
+    velocity: [f64; 3],
+    rate_cc_per_s: f64,
+    #[serde(default)]
+    start: f64,
+    #[serde(default = "forever")]
+    stop: f64,
+}
+
+fn forever() -> f64 {
+    f64::INFINITY
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPose {
+    #[serde(default)]
+    t: Option<f64>,
+    center: [f64; 3],
+    #[serde(default)]
+    theta: f64,
+    #[serde(default)]
+    phi: f64,
+    #[serde(default)]
+    psi: f64,
+}
+
+fn err(file: &Path, at: impl Into<String>, problem: impl Into<String>, fix: impl Into<String>) -> InputError {
+    InputError::new(Some(file), at, problem, fix)
+}
+
+fn finite(file: &Path, at: &str, x: f64, limit: f64) -> Result<f64, InputError> {
+    if x.is_finite() && x.abs() <= limit {
+        Ok(x)
+    } else {
+        Err(err(file, at, format!("{x} is not a usable number"), format!("give a finite number within ±{limit:e}")))
+    }
+}
+
+fn vec3(file: &Path, at: &str, v: [f64; 3]) -> Result<DVec3, InputError> {
+    for (k, x) in v.iter().enumerate() {
+        finite(file, &format!("{at}[{k}]"), *x, 1e9)?;
+    }
+    Ok(DVec3::from_array(v))
+}
+
+fn pose_of(file: &Path, at: &str, raw: &RawPose) -> Result<Pose, InputError> {
+    let center = vec3(file, &format!("{at}.center"), raw.center)?;
+    let angle = |name: &str, x: f64| finite(file, &format!("{at}.{name}"), x, 1e6).map(f64::to_radians);
+    let tilt = Tilt { theta: angle("theta", raw.theta)?, phi: angle("phi", raw.phi)? };
+    let psi = angle("psi", raw.psi)?;
+    Ok(Pose { center, rotation: pose::rotation(tilt, psi) })
+}
+
+/// Load and validate a session file; vessel shapes and CSVs are read relative to its folder.
+pub fn load(path: &Path) -> Result<Session, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        err(
+            path,
+            "",
+            format!("cannot read the session file: {e}"),
+            "give the path of a session .json (see recordings/)",
+        )
+    })?;
+    if text.trim().is_empty() {
+        return Err(err(path, "", "the file is empty", "write a session JSON object (see README.md)"));
+    }
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    let raw: RawSession = serde_path_to_error::deserialize(de).map_err(|e| {
+        let at = e.path().to_string();
+        let at = if at == "." { String::new() } else { at };
+        err(path, at, e.into_inner().to_string(), "see the session file format in README.md")
+    })?;
+    let _ = raw.description;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = raw.name.unwrap_or_else(|| path.file_stem().and_then(|s| s.to_str()).unwrap_or("session").to_string());
+    let frame_rate = raw.frame_rate;
+    if !(frame_rate > 0.0 && frame_rate <= 1e6) {
+        return Err(err(
+            path,
+            "frame_rate",
+            format!("{frame_rate} is not a frame rate"),
+            "give frames per second in (0, 1e6]",
+        ));
+    }
+    if raw.frames < 0 || raw.frames as u64 > MAX_FRAMES {
+        return Err(err(
+            path,
+            "frames",
+            format!("{} frames is out of range", raw.frames),
+            format!("give 0..={MAX_FRAMES} frames (each frame keeps its state in memory only while stepping)"),
+        ));
+    }
+    let exchange_rate = raw.exchange_rate;
+    if !(exchange_rate > 0.0 && exchange_rate <= 1e6) {
+        return Err(err(
+            path,
+            "exchange_rate",
+            format!("{exchange_rate} is not a particle count per cc"),
+            "give N in (0, 1e6] particles per cc (the paper uses 10)",
+        ));
+    }
+    let gravity = finite(path, "gravity", raw.gravity, 1e7)?;
+    let drain_height = finite(path, "drain_height", raw.drain_height, 1e9)?;
+    if raw.vessels.is_empty() && raw.faucets.is_empty() {
+        return Err(err(path, "vessels", "the session has no vessels and no faucets", "add at least one vessel"));
+    }
+    let mut vessels = Vec::new();
+    for (i, rv) in raw.vessels.iter().enumerate() {
+        let at = format!("vessels[{i}]");
+        if rv.id.is_empty() || vessels.iter().any(|v: &SessionVessel| v.id == rv.id) {
+            return Err(err(
+                path,
+                format!("{at}.id"),
+                format!("id `{}` is empty or used twice", rv.id),
+                "give every vessel its own id",
+            ));
+        }
+        let shape_path = dir.join(&rv.shape);
+        let loaded = crate::vessel::file::load(&shape_path).map_err(|e| InputError {
+            location: format!(
+                "{at}.shape → {}{}",
+                e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
+                if e.location.is_empty() { String::new() } else { format!(": {}", e.location) }
+            ),
+            file: Some(path.to_path_buf()),
+            ..e
+        })?;
+        let volume = finite(path, &format!("{at}.volume"), rv.volume, 1e30)?;
+        if volume < 0.0 {
+            return Err(err(
+                path,
+                format!("{at}.volume"),
+                format!("{volume} cc is negative"),
+                "give the initial liquid volume ≥ 0 cc",
+            ));
+        }
+        let track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
+        vessels.push(SessionVessel { id: rv.id.clone(), shape: shape_path, vessel: loaded.vessel, volume, track });
+    }
+    let mut faucets = Vec::new();
+    for (i, rf) in raw.faucets.iter().enumerate() {
+        let at = format!("faucets[{i}]");
+        let rate = finite(path, &format!("{at}.rate_cc_per_s"), rf.rate_cc_per_s, 1e12)?;
+        if rate < 0.0 {
+            return Err(err(
+                path,
+                format!("{at}.rate_cc_per_s"),
+                format!("{rate} is negative"),
+                "give a flow ≥ 0 cc/s",
+            ));
+        }
+        if rate * exchange_rate > MAX_PARTICLE_RATE {
+            return Err(err(
+                path,
+                format!("{at}.rate_cc_per_s"),
+                format!(
+                    "{rate} cc/s × {exchange_rate} particles/cc = {:.3e} particles/s is more than decant steps ({MAX_PARTICLE_RATE:e}/s; each particle takes 56 bytes)",
+                    rate * exchange_rate
+                ),
+                "lower the rate or the exchange_rate",
+            ));
+        }
+        let start = finite(path, &format!("{at}.start"), rf.start, 1e9)?;
+        let stop =
+            if rf.stop.is_infinite() { f64::INFINITY } else { finite(path, &format!("{at}.stop"), rf.stop, 1e9)? };
+        if stop < start {
+            return Err(err(
+                path,
+                format!("{at}.stop"),
+                format!("stop {stop} s is before start {start} s"),
+                "give stop ≥ start",
+            ));
+        }
+        faucets.push(Faucet {
+            id: rf.id.clone(),
+            position: vec3(path, &format!("{at}.position"), rf.position)?,
+            velocity: vec3(path, &format!("{at}.velocity"), rf.velocity)?,
+            rate,
+            start,
+            stop,
+        });
+    }
+    Ok(Session {
+        name,
+        path: path.to_path_buf(),
+        frame_rate,
+        frames: raw.frames as u64,
+        exchange_rate,
+        gravity,
+        drain_height,
+        vessels,
+        faucets,
+    })
+}
+
+/// A `pose` value: one object (fixed), an array of keyframes (scripted), or a CSV path (recorded).
+fn track(file: &Path, dir: &Path, at: &str, value: &Value) -> Result<PoseTrack, InputError> {
+    let parse = |v: &Value, at: &str| -> Result<RawPose, InputError> {
+        serde_path_to_error::deserialize(v).map_err(|e| {
+            let sub = e.path().to_string();
+            let loc = if sub == "." { at.to_string() } else { format!("{at}.{sub}") };
+            err(file, loc, e.into_inner().to_string(), "a pose is {\"center\": [x, y, z], \"theta\": deg, \"phi\": deg, \"psi\": deg} (keyframes add \"t\": s)")
+        })
+    };
+    match value {
+        Value::Object(_) => {
+            let raw = parse(value, at)?;
+            if raw.t.is_some() {
+                return Err(err(
+                    file,
+                    format!("{at}.t"),
+                    "a fixed pose has no time",
+                    "drop `t`, or make the pose an array of keyframes",
+                ));
+            }
+            Ok(PoseTrack { times: vec![0.0], poses: vec![pose_of(file, at, &raw)?], source: PoseSource::Fixed })
+        }
+        Value::Array(keys) => {
+            if keys.is_empty() {
+                return Err(err(file, at, "no keyframes", "give at least one keyframe"));
+            }
+            let (mut times, mut poses) = (Vec::new(), Vec::new());
+            for (k, key) in keys.iter().enumerate() {
+                let kat = format!("{at}[{k}]");
+                let raw = parse(key, &kat)?;
+                let t = raw.t.ok_or_else(|| {
+                    err(file, format!("{kat}.t"), "is missing", "give every keyframe its time t in s")
+                })?;
+                let t = finite(file, &format!("{kat}.t"), t, 1e9)?;
+                if let Some(&last) = times.last()
+                    && t <= last
+                {
+                    return Err(err(
+                        file,
+                        format!("{kat}.t"),
+                        format!("{t} s is not after the previous key ({last} s)"),
+                        "list keyframes in increasing time",
+                    ));
+                }
+                times.push(t);
+                poses.push(pose_of(file, &kat, &raw)?);
+            }
+            Ok(PoseTrack { times, poses, source: PoseSource::Scripted })
+        }
+        Value::String(csv) => recorded(&dir.join(csv)).map_err(|e| {
+            let csv = e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default();
+            let loc = if e.location.is_empty() { String::new() } else { format!(": {}", e.location) };
+            InputError { file: Some(file.to_path_buf()), location: format!("{at} → {csv}{loc}"), ..e }
+        }),
+        _ => Err(err(
+            file,
+            at,
+            "is neither a pose object, an array of keyframes, nor a CSV path",
+            "see the session file format in README.md",
+        )),
+    }
+}
+
+/// A recorded pose CSV: header `t,x,y,z,theta,phi,psi` (degrees) or `t,x,y,z,qw,qx,qy,qz`.
+pub fn recorded(path: &Path) -> Result<PoseTrack, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        err(path, "", format!("cannot read the pose CSV: {e}"), "give a CSV path relative to the session file")
+    })?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (_, header) =
+        lines.next().ok_or_else(|| err(path, "", "the CSV is empty", "start with the header t,x,y,z,theta,phi,psi"))?;
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let euler = cols == ["t", "x", "y", "z", "theta", "phi", "psi"];
+    let quat = cols == ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
+    if !euler && !quat {
+        return Err(err(
+            path,
+            "line 1",
+            format!("unexpected header `{header}`"),
+            "use `t,x,y,z,theta,phi,psi` (degrees) or `t,x,y,z,qw,qx,qy,qz`",
+        ));
+    }
+    let (mut times, mut poses): (Vec<f64>, Vec<Pose>) = (Vec::new(), Vec::new());
+    for (n, line) in lines {
+        let at = format!("line {}", n + 1);
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != cols.len() {
+            return Err(err(
+                path,
+                &at,
+                format!("{} fields, the header has {}", fields.len(), cols.len()),
+                format!("write {} comma-separated numbers", cols.len()),
+            ));
+        }
+        let mut x = Vec::with_capacity(fields.len());
+        for (f, name) in fields.iter().zip(&cols) {
+            let v: f64 = f
+                .parse()
+                .map_err(|_| err(path, &at, format!("`{name}` is `{f}`, not a number"), "write decimal numbers"))?;
+            if !v.is_finite() || v.abs() > 1e9 {
+                return Err(err(path, &at, format!("`{name}` is {v}"), "give finite numbers (within ±1e9)"));
+            }
+            x.push(v);
+        }
+        if let Some(&last) = times.last()
+            && x[0] <= last
+        {
+            return Err(err(
+                path,
+                &at,
+                format!("t = {} s is not after the previous sample ({last} s)", x[0]),
+                "samples must be in increasing time",
+            ));
+        }
+        let center = DVec3::new(x[1], x[2], x[3]);
+        let rotation = if euler {
+            pose::rotation(Tilt::from_degrees(x[4], x[5]), x[6].to_radians())
+        } else {
+            let q = DQuat::from_xyzw(x[5], x[6], x[7], x[4]);
+            if q.length() < 1e-6 {
+                return Err(err(path, &at, "the quaternion is zero", "give a unit quaternion qw,qx,qy,qz"));
+            }
+            q.normalize()
+        };
+        times.push(x[0]);
+        poses.push(Pose { center, rotation });
+    }
+    if times.is_empty() {
+        return Err(err(path, "", "the CSV has a header but no samples", "add at least one sample row"));
+    }
+    Ok(PoseTrack { times, poses, source: PoseSource::Recorded(PathBuf::from(path)) })
+}

@@ -1,0 +1,135 @@
+//! Pose sessions: a scene (vessels, faucets, constants) and the pose stream that drives it.
+//!
+//! A session file is validated into these types by [`file::load`]; the simulation only reads them.
+
+pub mod file;
+
+use std::path::PathBuf;
+
+use glam::{DQuat, DVec3};
+
+use crate::vessel::Vessel;
+
+/// A vessel's pose: centre C (world, cm) and orientation (vessel frame → world axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// C in the world, cm.
+    pub center: DVec3,
+    /// Rotation from the vessel frame to world-aligned axes.
+    pub rotation: DQuat,
+}
+
+impl Pose {
+    /// World position of a vessel-frame point, cm.
+    pub fn to_world(&self, local: DVec3) -> DVec3 {
+        self.center + self.rotation * local
+    }
+
+    /// Vessel-frame position of a world point, cm.
+    pub fn to_local(&self, world: DVec3) -> DVec3 {
+        self.rotation.inverse() * (world - self.center)
+    }
+}
+
+/// Where a pose stream comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PoseSource {
+    /// One pose for the whole session.
+    Fixed,
+    /// Keyframes in the session file.
+    Scripted,
+    /// Sensor samples from a CSV file.
+    Recorded(PathBuf),
+}
+
+/// A pose stream: samples at increasing times (s), interpolated (centre linearly, orientation by
+/// slerp) and held before the first and after the last.
+#[derive(Clone, Debug)]
+pub struct PoseTrack {
+    /// Sample times, s, strictly increasing.
+    pub times: Vec<f64>,
+    /// Poses at those times.
+    pub poses: Vec<Pose>,
+    /// Where the samples came from.
+    pub source: PoseSource,
+}
+
+impl PoseTrack {
+    /// The pose at time `t` (s).
+    pub fn at(&self, t: f64) -> Pose {
+        let n = self.times.len();
+        if n == 1 || t <= self.times[0] {
+            return self.poses[0];
+        }
+        if t >= self.times[n - 1] {
+            return self.poses[n - 1];
+        }
+        let k = self.times.partition_point(|&s| s <= t); // times[k-1] <= t < times[k]
+        let (t0, t1) = (self.times[k - 1], self.times[k]);
+        let u = (t - t0) / (t1 - t0);
+        let (a, b) = (self.poses[k - 1], self.poses[k]);
+        Pose { center: a.center.lerp(b.center, u), rotation: a.rotation.slerp(b.rotation, u).normalize() }
+    }
+}
+
+/// One vessel of a session.
+#[derive(Clone, Debug)]
+pub struct SessionVessel {
+    /// Its id in the session (unique).
+    pub id: String,
+    /// The shape file it was loaded from.
+    pub shape: PathBuf,
+    /// The validated shape.
+    pub vessel: Vessel,
+    /// Liquid it holds at t = 0, cc.
+    pub volume: f64,
+    /// Its pose over time.
+    pub track: PoseTrack,
+}
+
+/// A faucet: emits liquid as particles at a fixed point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Faucet {
+    /// Its id in the session.
+    pub id: String,
+    /// Where particles start, world cm.
+    pub position: DVec3,
+    /// Their initial velocity, cm/s.
+    pub velocity: DVec3,
+    /// Flow, cc/s.
+    pub rate: f64,
+    /// When it opens, s.
+    pub start: f64,
+    /// When it closes, s.
+    pub stop: f64,
+}
+
+/// A validated session.
+#[derive(Clone, Debug)]
+pub struct Session {
+    /// Its name.
+    pub name: String,
+    /// The file it came from.
+    pub path: PathBuf,
+    /// Frames per second; the step is 1/frame_rate s.
+    pub frame_rate: f64,
+    /// Number of steps to run.
+    pub frames: u64,
+    /// N: particles per cc.
+    pub exchange_rate: f64,
+    /// Gravity along −y, cm/s².
+    pub gravity: f64,
+    /// Particles below this world height are drained, cm.
+    pub drain_height: f64,
+    /// The vessels.
+    pub vessels: Vec<SessionVessel>,
+    /// The faucets.
+    pub faucets: Vec<Faucet>,
+}
+
+impl Session {
+    /// The time step, s.
+    pub fn dt(&self) -> f64 {
+        1.0 / self.frame_rate
+    }
+}

@@ -1,0 +1,604 @@
+//! The model of the paper, one step at a time, with exact volume accounting.
+//!
+//! [`World::step`] follows the paper's order: poses, particles, catch (Eq. 5), interference and
+//! uphold or flow-in (Eq. 7–15), spill (Eq. 16–17), faucets, drain. It returns plain data (a
+//! [`StepReport`]); nothing here knows about Rerun. Where the paper is ambiguous, what decant does
+//! is written down in `src/interaction/README.md`.
+
+// Vessels are indices into parallel arrays (session, state, views): index loops read best here.
+#![allow(clippy::needless_range_loop)]
+
+use std::time::Instant;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::interaction::{self, uphold};
+use crate::liquid::{self, NO_SKIP, Particles};
+use crate::session::{Pose, Session};
+use crate::vessel::VesselAt;
+
+/// Options of a run.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// The uphold solver.
+    pub uphold: uphold::Method,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { uphold: uphold::Method::Newton }
+    }
+}
+
+/// The state of one vessel after a step (world frame unless stated).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct VesselState {
+    /// Pose at the current time.
+    #[serde(skip)]
+    pub pose: Pose,
+    /// Pose one step earlier.
+    #[serde(skip)]
+    pub prev_pose: Pose,
+    /// Velocity of C, cm/s.
+    pub velocity: [f64; 3],
+    /// Angular velocity, rad/s.
+    pub omega: [f64; 3],
+    /// Liquid held, cc.
+    pub volume: f64,
+    /// Level relative to C's height, cm (the container's surface while upheld; F_y while flooded).
+    pub height: f64,
+    /// Vm at the current tilt, cc.
+    pub max_volume: f64,
+    /// U: volume of this vessel's liquid displaced by vessels dipped into it, cc.
+    pub displaced: f64,
+    /// The overflow point F in the world, cm.
+    pub overflow: [f64; 3],
+    /// Submerged past its overflow point in another vessel's liquid (flow-in regime).
+    pub flooded: bool,
+    /// The container this vessel is dipped into, if any (index).
+    pub dipped_into: Option<usize>,
+    /// Spilled during the last step.
+    pub spilling: bool,
+    /// Caught particles during the last step.
+    pub catching: bool,
+}
+
+/// Something that happened during a step, for the event log.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Event {
+    /// A vessel started catching particles.
+    CatchStart { vessel: usize },
+    /// A vessel stopped catching particles.
+    CatchStop { vessel: usize },
+    /// A vessel started spilling.
+    SpillStart { vessel: usize },
+    /// A vessel stopped spilling.
+    SpillStop { vessel: usize },
+    /// Liquid flowed from a container into a dipped vessel (Eq. 11–15), cc.
+    FlowIn { vessel: usize, container: usize, volume: f64 },
+    /// A vessel began upholding a container's level.
+    UpholdBegin { vessel: usize, container: usize },
+    /// A vessel stopped upholding a container's level.
+    UpholdEnd { vessel: usize, container: usize },
+    /// A vessel dipped into a container does not fit (its cross-section exceeds the container's).
+    DoesNotFit { vessel: usize, container: usize },
+}
+
+/// Wall-clock time of each stage of a step, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Poses and velocities.
+    pub poses: f64,
+    /// Moving particles.
+    pub particles: f64,
+    /// Catch tests.
+    pub catch: f64,
+    /// Interference, uphold, flow-in.
+    pub interaction: f64,
+    /// Spilling.
+    pub spill: f64,
+    /// Faucets.
+    pub emit: f64,
+    /// Drain and levels.
+    pub finish: f64,
+}
+
+/// One uphold solve of a step.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct UpholdReport {
+    /// The container (index).
+    pub container: usize,
+    /// The vessels dipped into it (indices).
+    pub dipped: Vec<usize>,
+    /// The solve.
+    pub solve: uphold::Solve,
+}
+
+/// What a step did: counts are for this step only.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct StepReport {
+    /// Frame number after the step (1 for the first step).
+    pub frame: u64,
+    /// Time after the step, s.
+    pub time: f64,
+    /// Events, in order.
+    pub events: Vec<Event>,
+    /// Uphold solves, one per container with vessels dipped into it.
+    pub upholds: Vec<UpholdReport>,
+    /// Particles caught, per vessel.
+    pub caught: Vec<u64>,
+    /// Particles spilled, per vessel.
+    pub spilled: Vec<u64>,
+    /// Particles emitted by faucets.
+    pub emitted: u64,
+    /// Particles drained.
+    pub drained: u64,
+    /// Time per stage.
+    pub timings: StageTimes,
+}
+
+/// Cumulative particle counts over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Totals {
+    /// Emitted by faucets.
+    pub emitted: u64,
+    /// Caught by vessels.
+    pub caught: u64,
+    /// Spilled by vessels.
+    pub spilled: u64,
+    /// Drained below the drain height.
+    pub drained: u64,
+}
+
+/// The whole simulated world of one session.
+#[derive(Clone, Debug)]
+pub struct World<'s> {
+    /// The session being stepped.
+    pub session: &'s Session,
+    /// Options.
+    pub options: Options,
+    /// Frames stepped so far.
+    pub frame: u64,
+    /// Per vessel, in session order.
+    pub vessels: Vec<VesselState>,
+    /// Airborne particles.
+    pub particles: Particles,
+    /// Cumulative counts.
+    pub totals: Totals,
+    /// Σ initial volumes, cc.
+    pub initial_volume: f64,
+    faucet_carry: Vec<f64>,
+    /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
+    catch_order: Vec<usize>,
+}
+
+impl<'s> World<'s> {
+    /// The world at t = 0.
+    pub fn new(session: &'s Session, options: Options) -> World<'s> {
+        let mut catch_order: Vec<usize> = (0..session.vessels.len()).collect();
+        catch_order.sort_by(|&a, &b| {
+            session.vessels[a].vessel.cavity.volume.total_cmp(&session.vessels[b].vessel.cavity.volume).then(a.cmp(&b))
+        });
+        let vessels = session
+            .vessels
+            .iter()
+            .map(|sv| {
+                let pose = sv.track.at(0.0);
+                let at = sv.vessel.oriented(pose.rotation);
+                VesselState {
+                    pose,
+                    prev_pose: pose,
+                    velocity: [0.0; 3],
+                    omega: [0.0; 3],
+                    volume: sv.volume,
+                    height: at.height(sv.volume),
+                    max_volume: at.max_volume(),
+                    displaced: 0.0,
+                    overflow: pose.to_world(at.overflow_local()).to_array(),
+                    flooded: false,
+                    dipped_into: None,
+                    spilling: false,
+                    catching: false,
+                }
+            })
+            .collect();
+        World {
+            session,
+            options,
+            frame: 0,
+            vessels,
+            particles: Particles::default(),
+            totals: Totals::default(),
+            initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
+            faucet_carry: vec![0.0; session.faucets.len()],
+            catch_order,
+        }
+    }
+
+    /// Current time, s.
+    pub fn time(&self) -> f64 {
+        self.frame as f64 * self.session.dt()
+    }
+
+    /// Liquid supplied so far: initial volumes plus everything the faucets emitted, cc.
+    pub fn supplied(&self) -> f64 {
+        self.initial_volume + self.totals.emitted as f64 / self.session.exchange_rate
+    }
+
+    /// Liquid in flight, cc.
+    pub fn airborne(&self) -> f64 {
+        self.particles.len() as f64 / self.session.exchange_rate
+    }
+
+    /// Liquid drained, cc.
+    pub fn drained(&self) -> f64 {
+        self.totals.drained as f64 / self.session.exchange_rate
+    }
+
+    /// Σ vessel volumes + airborne + drained − supplied, cc: zero up to rounding.
+    pub fn conservation_error(&self) -> f64 {
+        let held: f64 = self.vessels.iter().map(|v| v.volume).sum();
+        held + self.airborne() + self.drained() - self.supplied()
+    }
+
+    /// Advance one step of 1/frame_rate s.
+    pub fn step(&mut self) -> StepReport {
+        let s = self.session;
+        let dt = s.dt();
+        let n = s.exchange_rate;
+        let t0 = self.time();
+        let t1 = (self.frame + 1) as f64 * dt;
+        let nv = s.vessels.len();
+        let mut report = StepReport {
+            frame: self.frame + 1,
+            time: t1,
+            caught: vec![0; nv],
+            spilled: vec![0; nv],
+            ..Default::default()
+        };
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = Instant::now();
+            *slot = (now - clock).as_secs_f64();
+            clock = now;
+        };
+
+        // 1. Poses at t1, velocities from consecutive poses.
+        for (state, sv) in self.vessels.iter_mut().zip(&s.vessels) {
+            state.prev_pose = state.pose;
+            state.pose = sv.track.at(t1);
+            state.velocity = ((state.pose.center - state.prev_pose.center) / dt).to_array();
+            state.omega = interaction::angular_velocity(state.prev_pose.rotation, state.pose.rotation, dt).to_array();
+        }
+        let views: Vec<VesselAt> =
+            s.vessels.iter().zip(&self.vessels).map(|(sv, st)| sv.vessel.oriented(st.pose.rotation)).collect();
+        lap(&mut report.timings.poses);
+
+        // 2. Particles move ballistically.
+        let start = (self.particles.x.clone(), self.particles.y.clone(), self.particles.z.clone());
+        self.particles.step(dt, s.gravity);
+        lap(&mut report.timings.particles);
+
+        // 3. Catch (Eq. 5).
+        if !self.particles.is_empty() && nv > 0 {
+            let mut keep = vec![true; self.particles.len()];
+            for (i, kept) in keep.iter_mut().enumerate() {
+                let x0 = DVec3::new(start.0[i], start.1[i], start.2[i]);
+                let x1 = self.particles.position(i);
+                for &j in &self.catch_order {
+                    if self.particles.skip[i] == j as u32 {
+                        continue;
+                    }
+                    let st = &self.vessels[j];
+                    if interaction::catches(&s.vessels[j].vessel, &st.prev_pose, &st.pose, x0, x1) {
+                        report.caught[j] += 1;
+                        *kept = false;
+                        break;
+                    }
+                }
+            }
+            self.particles.retain(&keep);
+            self.particles.skip.iter_mut().for_each(|k| *k = NO_SKIP);
+            for (j, &c) in report.caught.iter().enumerate() {
+                self.vessels[j].volume += c as f64 / n;
+                self.totals.caught += c;
+            }
+        }
+        for j in 0..nv {
+            let now = report.caught[j] > 0;
+            if now != self.vessels[j].catching {
+                report.events.push(if now { Event::CatchStart { vessel: j } } else { Event::CatchStop { vessel: j } });
+                self.vessels[j].catching = now;
+            }
+        }
+        lap(&mut report.timings.catch);
+
+        // 4. Interference (Eq. 7), then uphold (Eq. 9–10) or flow-in / skim (Eq. 11–15).
+        let dipped_into = self.find_dipped(&views);
+        self.interact(&views, &dipped_into, &mut report);
+        lap(&mut report.timings.interaction);
+
+        // 5. Spill (Eq. 16–17).
+        for j in 0..nv {
+            let st = &self.vessels[j];
+            let vm = views[j].max_volume();
+            let excess = st.volume + st.displaced - vm;
+            // Whole particles only (the fraction stays for the next frame); the 1e-9 absorbs the
+            // rounding of volumes that are whole numbers of particles.
+            let count = if excess > 0.0 { (excess * n + 1e-9).floor() as u64 } else { 0 };
+            let spilling = count > 0;
+            if spilling {
+                let f_local = views[j].overflow_local();
+                let f = st.pose.to_world(f_local);
+                let vel = DVec3::from(st.velocity) + DVec3::from(st.omega).cross(f - st.pose.center);
+                let source = (s.faucets.len() + j) as u32;
+                for k in 0..count {
+                    let tau = (k as f64 + 0.5) / count as f64 * dt;
+                    let (p, v) = advance(f, vel, tau, s.gravity);
+                    self.particles.push(p, v, source, j as u32);
+                }
+                self.vessels[j].volume -= count as f64 / n;
+                report.spilled[j] = count;
+                self.totals.spilled += count;
+            }
+            if spilling != self.vessels[j].spilling {
+                report.events.push(if spilling {
+                    Event::SpillStart { vessel: j }
+                } else {
+                    Event::SpillStop { vessel: j }
+                });
+                self.vessels[j].spilling = spilling;
+            }
+        }
+        lap(&mut report.timings.spill);
+
+        // 6. Faucets, spread along the step.
+        for (k, f) in s.faucets.iter().enumerate() {
+            let (a, b) = (t0.max(f.start), t1.min(f.stop));
+            if b <= a || f.rate == 0.0 {
+                continue;
+            }
+            let count = liquid::whole_particles(f.rate * (b - a), n, &mut self.faucet_carry[k]);
+            for m in 0..count {
+                let emitted_at = a + (m as f64 + 0.5) / count as f64 * (b - a);
+                let (p, v) = advance(f.position, f.velocity, t1 - emitted_at, s.gravity);
+                self.particles.push(p, v, k as u32, NO_SKIP);
+            }
+            report.emitted += count;
+        }
+        self.totals.emitted += report.emitted;
+        lap(&mut report.timings.emit);
+
+        // 7. Drain, then levels (Eq. 6) for the vessels that are not containers of dipped ones.
+        if !self.particles.is_empty() {
+            let keep: Vec<bool> = self.particles.y.iter().map(|y| *y >= s.drain_height).collect();
+            report.drained = keep.iter().filter(|k| !**k).count() as u64;
+            if report.drained > 0 {
+                self.particles.retain(&keep);
+            }
+            self.totals.drained += report.drained;
+        }
+        let containers: Vec<usize> = report.upholds.iter().map(|u| u.container).collect();
+        for j in 0..nv {
+            let st = &mut self.vessels[j];
+            let at = &views[j];
+            st.max_volume = at.max_volume();
+            st.overflow = st.pose.to_world(at.overflow_local()).to_array();
+            if st.flooded {
+                st.height = at.overflow_height();
+            } else if !containers.contains(&j) {
+                st.height = at.height_near(st.volume, Some(st.height)).height;
+            }
+        }
+        lap(&mut report.timings.finish);
+        self.frame += 1;
+        report
+    }
+
+    /// For each vessel, the container whose liquid it is dipped into (Eq. 7 plus a containment test).
+    fn find_dipped(&self, views: &[VesselAt]) -> Vec<Option<usize>> {
+        let s = self.session;
+        let nv = s.vessels.len();
+        let mut into = vec![None; nv];
+        for j in 0..nv {
+            let (vj, sj) = (&s.vessels[j].vessel, &self.vessels[j]);
+            // The lowest point of vessel j's outer hull, in the world.
+            let up = views[j].up();
+            let low = vj.outer.vertices.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b)));
+            let Some(low) = low else { continue };
+            let low = sj.pose.to_world(low);
+            let mut best: Option<usize> = None;
+            for c in 0..nv {
+                let (vc, sc) = (&s.vessels[c].vessel, &self.vessels[c]);
+                if c == j || sc.volume <= 0.0 {
+                    continue;
+                }
+                // Eq. 7: C₁y − r₁ < C₂y + h₂(V₂).
+                if sj.pose.center.y - vj.radius >= sc.pose.center.y + sc.height.max(views[c].height(sc.volume)) {
+                    continue;
+                }
+                let local = sc.pose.to_local(low);
+                if !vc.cavity_contains(local, 1e-9 * vc.radius) {
+                    continue;
+                }
+                if low.y >= sc.pose.center.y + views[c].overflow_height().max(sc.height) {
+                    continue;
+                }
+                // Prefer the innermost container (smallest cavity) when nested.
+                if best.is_none_or(|b| vc.cavity.volume < s.vessels[b].vessel.cavity.volume) {
+                    best = Some(c);
+                }
+            }
+            into[j] = best;
+        }
+        // A pair dipped into each other: the larger cavity is the container.
+        for j in 0..nv {
+            if let Some(c) = into[j]
+                && into[c] == Some(j)
+            {
+                let small = if s.vessels[j].vessel.cavity.volume <= s.vessels[c].vessel.cavity.volume { j } else { c };
+                let big = if small == j { c } else { j };
+                into[big] = None;
+                into[small] = Some(big);
+            }
+        }
+        into
+    }
+
+    fn interact(&mut self, views: &[VesselAt], into: &[Option<usize>], report: &mut StepReport) {
+        let s = self.session;
+        let nv = s.vessels.len();
+        for j in 0..nv {
+            let was = self.vessels[j].dipped_into;
+            if was != into[j] {
+                if let Some(c) = was {
+                    report.events.push(Event::UpholdEnd { vessel: j, container: c });
+                }
+                if let Some(c) = into[j] {
+                    report.events.push(Event::UpholdBegin { vessel: j, container: c });
+                }
+            }
+            self.vessels[j].dipped_into = into[j];
+            if into[j].is_none() {
+                self.vessels[j].flooded = false;
+            }
+        }
+        for c in 0..nv {
+            self.vessels[c].displaced = 0.0;
+            let mut dipped: Vec<usize> = (0..nv).filter(|&j| into[j] == Some(c)).collect();
+            if dipped.is_empty() {
+                continue;
+            }
+            let cy = self.vessels[c].pose.center.y;
+            let rc = s.vessels[c].vessel.radius;
+            let mut guess = Some(cy + self.vessels[c].height);
+            let mut solve;
+            let mut rounds = 0;
+            loop {
+                rounds += 1;
+                let dips: Vec<uphold::Dipped> = dipped
+                    .iter()
+                    .map(|&j| uphold::Dipped { at: &views[j], center_y: self.vessels[j].pose.center.y })
+                    .collect();
+                solve = uphold::solve(self.options.uphold, &views[c], cy, self.vessels[c].volume, &dips, rc, guess);
+                if solve.ending == uphold::Ending::DoesNotFit {
+                    // Report it and leave the misfits out rather than iterate to a clamp.
+                    let misfits: Vec<usize> = dipped
+                        .iter()
+                        .copied()
+                        .filter(|&j| {
+                            let (_, a) = views[j].outer_volume_and_area(solve.surface - self.vessels[j].pose.center.y);
+                            a >= views[c].area(solve.surface - cy)
+                        })
+                        .collect();
+                    let misfits = if misfits.is_empty() { dipped.clone() } else { misfits };
+                    for &j in &misfits {
+                        report.events.push(Event::DoesNotFit { vessel: j, container: c });
+                    }
+                    dipped.retain(|j| !misfits.contains(j));
+                    if dipped.is_empty() || rounds > nv + 1 {
+                        break;
+                    }
+                    continue;
+                }
+                // Flow-in: the level reaches a dipped vessel's overflow point (Eq. 9 fails).
+                let flood = dipped
+                    .iter()
+                    .copied()
+                    .filter(|&j| !self.vessels[j].flooded)
+                    .map(|j| (j, self.vessels[j].pose.center.y + views[j].overflow_height()))
+                    .filter(|&(_, fy)| solve.surface >= fy)
+                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                let Some((j, fy)) = flood else { break };
+                if rounds > nv + 1 {
+                    break;
+                }
+                let h2 = fy - cy;
+                let (u, _) = dips.iter().fold((0.0, 0.0), |acc, d| {
+                    let (v, a) = d.at.outer_volume_and_area(fy - d.center_y);
+                    (acc.0 + v, acc.1 + a)
+                });
+                let v2 = self.vessels[c].volume;
+                let avail = v2 + u - views[c].volume(h2); // Eq. 11, left side
+                let room = (views[j].max_volume() - self.vessels[j].volume).max(0.0);
+                let moved = if avail < room {
+                    // Eq. 12–14: the container's level drops to vessel j's overflow point.
+                    (v2 - (views[c].volume(h2) - u)).max(0.0)
+                } else {
+                    // Eq. 14–15: vessel j fills; the container's surface stays above its mouth.
+                    self.vessels[j].flooded = true;
+                    room
+                };
+                let moved = moved.min(v2);
+                self.vessels[c].volume -= moved;
+                self.vessels[j].volume += moved;
+                if moved > 0.0 {
+                    report.events.push(Event::FlowIn { vessel: j, container: c, volume: moved });
+                }
+                if avail < room {
+                    // Level sits at vessel j's mouth: solve again with the new volumes next round,
+                    // which lands exactly there.
+                    guess = Some(fy);
+                    self.vessels[j].flooded = false;
+                    let dips2: Vec<uphold::Dipped> = dipped
+                        .iter()
+                        .map(|&k| uphold::Dipped { at: &views[k], center_y: self.vessels[k].pose.center.y })
+                        .collect();
+                    solve =
+                        uphold::solve(self.options.uphold, &views[c], cy, self.vessels[c].volume, &dips2, rc, guess);
+                    break;
+                }
+            }
+            for &j in &dipped {
+                let fy = self.vessels[j].pose.center.y + views[j].overflow_height();
+                if solve.surface < fy - 1e-9 * rc {
+                    self.vessels[j].flooded = false;
+                }
+            }
+            if !dipped.is_empty() && solve.ending != uphold::Ending::DoesNotFit {
+                self.vessels[c].height = solve.surface - cy;
+                self.vessels[c].displaced = solve.displaced;
+            } else {
+                self.vessels[c].height = views[c].height(self.vessels[c].volume);
+            }
+            report.upholds.push(UpholdReport { container: c, dipped, solve });
+        }
+    }
+
+    /// A hash of the whole state (bit patterns of every number), for determinism checks.
+    pub fn state_hash(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: u64| {
+            for b in x.to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        eat(self.frame);
+        for v in &self.vessels {
+            for x in [v.volume, v.height, v.max_volume, v.displaced] {
+                eat(x.to_bits());
+            }
+        }
+        let p = &self.particles;
+        for col in [&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz] {
+            for x in col.iter() {
+                eat(x.to_bits());
+            }
+        }
+        for x in p.source.iter() {
+            eat(*x as u64);
+        }
+        for x in [self.totals.emitted, self.totals.caught, self.totals.spilled, self.totals.drained] {
+            eat(x);
+        }
+        h
+    }
+}
+
+/// State after `tau` s of free flight from `p` with velocity `v` under gravity `g` (−y).
+fn advance(p: DVec3, v: DVec3, tau: f64, g: f64) -> (DVec3, DVec3) {
+    (p + v * tau - DVec3::Y * (0.5 * g * tau * tau), v - DVec3::Y * (g * tau))
+}

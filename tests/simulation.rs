@@ -1,0 +1,347 @@
+//! The simulation: conservation, determinism, spill onset, uphold, skim, and bad sessions.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use decant::interaction::uphold::{self, Dipped, Ending, Method};
+use decant::session::{self, Session};
+use decant::simulation::{Event, Options, World};
+use decant::vessel::shapes::Generate;
+use decant::{Tilt, Vessel};
+
+fn recordings() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings")
+}
+
+fn shipped_sessions() -> Vec<Session> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(recordings())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 5, "ship at least five sessions: {files:?}");
+    files.iter().map(|p| session::file::load(p).unwrap_or_else(|e| panic!("{e}"))).collect()
+}
+
+/// Write a session JSON (shapes given by absolute path) to a scratch file and load it.
+fn scratch_session(name: &str, json: &str) -> Session {
+    let path = common::scratch(name, &json.replace("VESSELS", common::vessels_dir().to_str().unwrap()));
+    session::file::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn every_shipped_session_conserves_volume_on_every_frame() {
+    for s in shipped_sessions() {
+        let mut w = World::new(&s, Options::default());
+        let mut moved = 0u64;
+        for _ in 0..s.frames {
+            let r = w.step();
+            moved += r.caught.iter().sum::<u64>() + r.emitted + r.spilled.iter().sum::<u64>();
+            let err = w.conservation_error();
+            assert!(err.abs() <= 1e-9 * w.supplied(), "{} frame {}: error {err} cc", s.name, r.frame);
+            assert!(w.vessels.iter().all(|v| v.volume >= -1e-9 && v.volume.is_finite()), "{}", s.name);
+        }
+        assert!(
+            moved > 0 || w.vessels.iter().any(|v| v.displaced > 0.0) || s.name == "uphold",
+            "{}: nothing happened",
+            s.name
+        );
+    }
+}
+
+#[test]
+fn every_shipped_session_is_bit_identical_run_to_run() {
+    for s in shipped_sessions() {
+        let run = || {
+            let mut w = World::new(&s, Options::default());
+            (0..s.frames).for_each(|_| {
+                w.step();
+            });
+            w.state_hash()
+        };
+        assert_eq!(run(), run(), "{}", s.name);
+    }
+}
+
+/// A pinned hash of the final state of catch_hold_spill. It changes only when the simulation's
+/// results change: if that was intended, run `decant run recordings/catch_hold_spill.json --json`,
+/// check the summary, and paste its `state_hash` here.
+const CATCH_HOLD_SPILL_HASH: &str = "8bad00ed28c3e124";
+
+#[test]
+fn catch_hold_spill_final_state_is_pinned() {
+    let s = session::file::load(&recordings().join("catch_hold_spill.json")).unwrap();
+    let mut w = World::new(&s, Options::default());
+    (0..s.frames).for_each(|_| {
+        w.step();
+    });
+    let hash = format!("{:016x}", w.state_hash());
+    assert_eq!(
+        hash, CATCH_HOLD_SPILL_HASH,
+        "the final state changed; if intended, update CATCH_HOLD_SPILL_HASH (see its doc)"
+    );
+}
+
+#[test]
+fn a_full_bowl_tilted_slowly_starts_spilling_where_vm_equals_its_volume() {
+    let volume = 200.0;
+    let s = scratch_session(
+        "slow_tilt.json",
+        r#"{ "frame_rate": 24, "frames": 480, "vessels": [ { "id": "cup", "shape": "VESSELS/hemisphere_r5.json",
+              "volume": 200, "pose": [ { "t": 0, "center": [0, 0, 0] }, { "t": 20, "center": [0, 0, 0], "theta": 40 } ] } ] }"#,
+    );
+    let bowl = &s.vessels[0].vessel;
+    // θ* with Vm(θ*) = 200 cc, by bisection on the exact functions.
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if bowl.at(Tilt::from_degrees(mid, 0.0)).max_volume() > volume { lo = mid } else { hi = mid }
+    }
+    let mut w = World::new(&s, Options::default());
+    let mut onset = None;
+    for _ in 0..s.frames {
+        let r = w.step();
+        let theta = 40.0 * r.time / 20.0;
+        if r.spilled[0] > 0 {
+            onset.get_or_insert(theta);
+            // While spilling it holds Vm(θ), to less than one particle.
+            let vm = bowl.at(Tilt::from_degrees(theta, 0.0)).max_volume();
+            assert!(
+                w.vessels[0].volume >= vm - 1e-9 && w.vessels[0].volume < vm + 0.1,
+                "θ {theta}: {} vs Vm {vm}",
+                w.vessels[0].volume
+            );
+        }
+    }
+    let onset = onset.expect("it spills");
+    let per_frame = 40.0 / 480.0;
+    assert!(onset >= lo && onset <= lo + 2.0 * per_frame, "spilled at θ = {onset}°, Vm(θ) = V at {lo}°");
+}
+
+fn boxed(size: [f64; 3]) -> Vessel {
+    let (p, m) = Generate::Box { size }.points();
+    Vessel::build("box", &p, &m, 0.0).unwrap().0
+}
+
+#[test]
+fn uphold_of_a_box_in_a_box_matches_the_closed_form() {
+    let (tank, cup) = (boxed([30.0, 30.0, 30.0]), boxed([10.0, 20.0, 10.0]));
+    let up = Tilt::from_degrees(0.0, 0.0);
+    let (tank_at, cup_at) = (tank.at(up), cup.at(up));
+    let tank_cy = 15.0; // tank spans y 0..30
+    let volume = 9000.0; // 10 cm deep without the cup
+    for cup_bottom in [2.0, 5.0, 9.0] {
+        let cup_cy = cup_bottom + 10.0;
+        // 900(s − 0) − 100(s − cup_bottom) = 9000
+        let exact = (volume - 100.0 * cup_bottom) / 800.0;
+        for method in [Method::Newton, Method::FixedPoint] {
+            let dips = [Dipped { at: &cup_at, center_y: cup_cy }];
+            let solve = uphold::solve(method, &tank_at, tank_cy, volume, &dips, tank.radius, None);
+            assert_eq!(solve.ending, Ending::Converged, "{method:?}");
+            assert!((solve.surface - exact).abs() < 1e-9, "{method:?}: {} vs {exact}", solve.surface);
+            assert!((solve.displaced - 100.0 * (exact - cup_bottom)).abs() < 1e-6);
+            assert!(!solve.iterates.is_empty());
+        }
+    }
+}
+
+#[test]
+fn stiff_uphold_converges_fast_with_newton_and_the_fixed_point_is_reported_slow() {
+    // The dipped box fills 99.9% of the container's cross-section.
+    let side = (99.9f64).sqrt();
+    let (tank, cup) = (boxed([10.0, 40.0, 10.0]), boxed([side, 30.0, side]));
+    let up = Tilt::from_degrees(0.0, 0.0);
+    let (tank_at, cup_at) = (tank.at(up), cup.at(up));
+    let (tank_cy, cup_bottom) = (20.0, 1.0);
+    // 100·s − 99.9·(s − 1) = V: the liquid rises in a 0.1 cm² gap; V = 101.9 puts it at s = 20.
+    let volume = 101.9;
+    let exact = (volume - 99.9 * cup_bottom) / (100.0 - 99.9);
+    let dips = [Dipped { at: &cup_at, center_y: cup_bottom + 15.0 }];
+    let newton = uphold::solve(Method::Newton, &tank_at, tank_cy, volume, &dips, tank.radius, None);
+    assert_eq!(newton.ending, Ending::Converged);
+    assert!(newton.iterates.len() <= 10, "{} Newton iterations", newton.iterates.len());
+    assert!((newton.surface - exact).abs() < 1e-8 * exact, "{} vs {exact}", newton.surface);
+    let fixed = uphold::solve(Method::FixedPoint, &tank_at, tank_cy, volume, &dips, tank.radius, None);
+    assert!(fixed.iterates.len() > 100 * newton.iterates.len(), "fixed point took {}", fixed.iterates.len());
+    // Its step-size stop understates the true error; the iterates carry the true residual.
+    let last = fixed.iterates.last().unwrap();
+    assert!(last.residual.is_finite());
+}
+
+#[test]
+fn skimming_lifts_out_a_full_cup() {
+    let s = session::file::load(&recordings().join("skim.json")).unwrap();
+    let mut w = World::new(&s, Options::default());
+    let mut flowed = false;
+    for _ in 0..s.frames {
+        let r = w.step();
+        flowed |= r.events.iter().any(|e| matches!(e, Event::FlowIn { .. }));
+    }
+    assert!(flowed, "the cup floods while dipped");
+    let cup = &w.vessels[1];
+    let vm = s.vessels[1].vessel.at(Tilt::from_degrees(10.0, 0.0)).max_volume();
+    assert!(cup.volume >= vm - 1e-9 && cup.volume - vm < 1.0 / s.exchange_rate, "{} vs Vm {vm}", cup.volume);
+    assert!(w.conservation_error().abs() < 1e-9 * w.supplied());
+}
+
+#[test]
+fn upholding_raises_the_level_without_flooding() {
+    let s = session::file::load(&recordings().join("uphold.json")).unwrap();
+    let mut w = World::new(&s, Options::default());
+    let start = w.vessels[0].height;
+    let mut peak = f64::MIN;
+    for _ in 0..s.frames {
+        let r = w.step();
+        assert!(!r.events.iter().any(|e| matches!(e, Event::FlowIn { .. })), "frame {}: it flooded", r.frame);
+        peak = peak.max(w.vessels[0].height);
+        for u in &r.upholds {
+            // The level is what the tank's liquid plus the displaced volume fills.
+            let tank = &s.vessels[0].vessel;
+            let at = tank.at(Tilt::from_degrees(0.0, 0.0));
+            let expect = at.height(w.vessels[0].volume + u.solve.displaced);
+            assert!((expect - w.vessels[0].height).abs() < 1e-9, "frame {}", r.frame);
+        }
+    }
+    assert!(peak > start + 0.1, "the level rose from {start} to {peak}");
+    assert_eq!(w.vessels[1].volume, 0.0);
+    assert!((w.vessels[0].height - start).abs() < 1e-9, "it falls back once the cup is out");
+}
+
+#[test]
+fn a_recorded_session_replays_identically_and_matches_its_csv() {
+    let s = session::file::load(&recordings().join("recorded_pour.json")).unwrap();
+    let track = &s.vessels[1].track;
+    assert!(matches!(track.source, session::PoseSource::Recorded(_)));
+    // At a sample time the pose is the sample itself.
+    let p = track.at(track.times[30]);
+    assert!((p.center - track.poses[30].center).length() < 1e-12);
+    let hashes: Vec<u64> = (0..2)
+        .map(|_| {
+            let mut w = World::new(&s, Options::default());
+            (0..s.frames).for_each(|_| {
+                w.step();
+            });
+            w.state_hash()
+        })
+        .collect();
+    assert_eq!(hashes[0], hashes[1]);
+}
+
+/// Bad sessions: (file, contents, what the message must name). `VESSELS` is the vessels folder.
+const BAD: &[(&str, &str, &[&str])] = &[
+    (
+        "no_shape.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/nope.json", "pose": {"center": [0,0,0]}}]}"#,
+        &["vessels[0].shape", "nope.json", "cannot read"],
+    ),
+    (
+        "rate0.json",
+        r#"{"frame_rate": 0, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"center": [0,0,0]}}]}"#,
+        &["frame_rate"],
+    ),
+    (
+        "rateneg.json",
+        r#"{"frame_rate": -24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"center": [0,0,0]}}]}"#,
+        &["frame_rate"],
+    ),
+    (
+        "n0.json",
+        r#"{"frame_rate": 24, "frames": 10, "exchange_rate": 0, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"center": [0,0,0]}}]}"#,
+        &["exchange_rate"],
+    ),
+    (
+        "frames.json",
+        r#"{"frame_rate": 24, "frames": 1000000000, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"center": [0,0,0]}}]}"#,
+        &["frames", "out of range"],
+    ),
+    (
+        "back.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": [{"t": 1, "center": [0,0,0]}, {"t": 0.5, "center": [0,1,0]}]}]}"#,
+        &["vessels[0].pose[1].t", "not after"],
+    ),
+    ("unknown.json", r#"{"frame_rate": 24, "frames": 10, "gravty": 1, "vessels": []}"#, &["gravty", "unknown field"]),
+    (
+        "dup.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"center": [0,0,0]}}, {"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"center": [0,0,0]}}]}"#,
+        &["vessels[1].id", "twice"],
+    ),
+    (
+        "negvol.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "volume": -1, "pose": {"center": [0,0,0]}}]}"#,
+        &["vessels[0].volume", "negative"],
+    ),
+    (
+        "flood.json",
+        r#"{"frame_rate": 24, "frames": 10, "faucets": [{"id": "f", "position": [0,0,0], "rate_cc_per_s": 1e12}], "vessels": []}"#,
+        &["faucets[0].rate_cc_per_s", "particles/s"],
+    ),
+    (
+        "badpose.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"centre": [0,0,0]}}]}"#,
+        &["vessels[0].pose", "centre"],
+    ),
+    (
+        "nancsv.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": "nan.csv"}]}"#,
+        &["vessels[0].pose", "nan.csv", "line 3", "`y`"],
+    ),
+    (
+        "backcsv.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": "back.csv"}]}"#,
+        &["vessels[0].pose", "back.csv", "line 3", "not after"],
+    ),
+    (
+        "headcsv.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": "head.csv"}]}"#,
+        &["head.csv", "header"],
+    ),
+];
+
+#[test]
+fn bad_sessions_exit_2_naming_the_file_and_field() {
+    common::scratch("nan.csv", "t,x,y,z,theta,phi,psi\n0,0,0,0,0,0,0\n1,0,NaN,0,0,0,0\n");
+    common::scratch("back.csv", "t,x,y,z,theta,phi,psi\n1,0,0,0,0,0,0\n0.5,0,1,0,0,0,0\n");
+    common::scratch("head.csv", "time,x,y,z\n0,0,0,0\n");
+    for (name, contents, needles) in BAD {
+        let path = common::scratch(name, &contents.replace("VESSELS", common::vessels_dir().to_str().unwrap()));
+        let run = common::decant(&["run", path.to_str().unwrap()], "");
+        assert_eq!(run.code, 2, "{name}: {}", run.stderr);
+        assert!(run.stderr.contains(name), "{name}: the session file is not named: {}", run.stderr);
+        assert!(!run.stderr.contains("panicked"), "{name}: {}", run.stderr);
+        for n in *needles {
+            assert!(run.stderr.contains(n), "{name}: `{n}` missing from: {}", run.stderr);
+        }
+    }
+    let missing = common::decant(&["run", "recordings/no_such_session.json"], "");
+    assert_eq!(missing.code, 2);
+    assert!(missing.stderr.contains("no_such_session.json"));
+}
+
+#[test]
+fn run_json_summary_has_the_documented_fields() {
+    let run = common::decant(&["run", "recordings/skim.json", "--json"], "");
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert_eq!(v["session"], "skim");
+    assert_eq!(v["frames"], 192);
+    for key in ["volume", "height", "max_volume"] {
+        assert!(v["vessels"]["cup"][key].is_number(), "{key}");
+    }
+    for key in ["emitted", "caught", "spilled", "drained", "airborne"] {
+        assert!(v["particles"][key].is_u64(), "{key}");
+    }
+    assert!(v["supplied"].as_f64().unwrap() == 13500.0);
+    assert!(v["conservation_error"].as_f64().unwrap().abs() < 1e-6);
+    assert!(v["uphold"]["frames"].as_u64().unwrap() > 0 && v["uphold"]["iterations_max"].as_u64().unwrap() >= 1);
+    assert!(v["timing"]["ms_per_frame"].as_f64().unwrap() > 0.0);
+    assert!(v["timing"]["stages_ms"]["catch"].is_number());
+    // --frames and the fixed-point solver are accepted too.
+    let short =
+        common::decant(&["run", "recordings/skim.json", "--json", "--frames", "60", "--uphold", "fixed-point"], "");
+    assert_eq!(short.code, 0, "{}", short.stderr);
+    let s: serde_json::Value = serde_json::from_str(&short.stdout).unwrap();
+    assert_eq!(s["frames"], 60);
+    assert_eq!(s["uphold"]["method"], "fixed-point");
+}
