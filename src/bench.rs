@@ -3,8 +3,12 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use glam::DVec3;
+
 use crate::pose::Tilt;
 use crate::rng::SplitMix64;
+use crate::session::Session;
+use crate::simulation::{Options, World};
 use crate::vessel::Vessel;
 
 /// How long to measure: batches × calls per batch.
@@ -109,5 +113,116 @@ pub fn geometry(vessel: &Vessel, effort: Effort) -> GeometryBench {
         h_warm_ns,
         h_warm_evaluations: evals(&|i| Some(samples[i].1 + nearby)),
         h_cold_evaluations: evals(&|_| None),
+    }
+}
+
+/// Frames per second of a whole session without logging (median over repetitions).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SessionBench {
+    /// Session name.
+    pub session: String,
+    /// Frames per run.
+    pub frames: u64,
+    /// Most particles in flight at once.
+    pub peak_particles: usize,
+    /// Median frames per second.
+    pub fps: f64,
+    /// Median ms per frame.
+    pub ms_per_frame: f64,
+}
+
+/// Run `session` `reps` times and report the median speed.
+pub fn session_fps(session: &Session, reps: usize) -> SessionBench {
+    let mut secs = Vec::new();
+    let mut peak = 0;
+    for _ in 0..reps.max(1) {
+        let mut world = World::new(session, Options::default());
+        let start = Instant::now();
+        for _ in 0..session.frames {
+            world.step();
+            peak = peak.max(world.particles.len());
+        }
+        secs.push(start.elapsed().as_secs_f64());
+    }
+    let s = median(secs);
+    SessionBench {
+        session: session.name.clone(),
+        frames: session.frames,
+        peak_particles: peak,
+        fps: session.frames as f64 / s,
+        ms_per_frame: s * 1e3 / session.frames as f64,
+    }
+}
+
+/// Particle stepping at scale, next to a plain copy of the same arrays (ns per particle, medians).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ParticleBench {
+    /// Particles in flight.
+    pub particles: usize,
+    /// Baseline: copying the particle arrays (positions, velocities, source, skip) once, ns.
+    pub memcpy_ns: f64,
+    /// The ballistic move alone, ns.
+    pub move_ns: f64,
+    /// A whole world step (move, catch tests against the session's vessels, drain), ns.
+    pub world_step_ns: f64,
+    /// `move_ns / memcpy_ns`.
+    pub move_vs_memcpy: f64,
+    /// `world_step_ns / memcpy_ns`.
+    pub world_step_vs_memcpy: f64,
+}
+
+/// Measure with `count` particles spread over a 60 cm cube above `session`'s first vessel.
+pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench {
+    let mut rng = SplitMix64::new(3);
+    let mut world = World::new(session, Options::default());
+    let base = session.vessels.first().map(|v| v.track.at(0.0).center).unwrap_or_default();
+    for _ in 0..count {
+        let p = base + DVec3::new(rng.range(-30.0, 30.0), rng.range(5.0, 65.0), rng.range(-30.0, 30.0));
+        let v = DVec3::new(rng.range(-10.0, 10.0), rng.range(-50.0, 50.0), rng.range(-10.0, 10.0));
+        world.particles.push(p, v, 0, crate::liquid::NO_SKIP);
+    }
+    let per = |secs: Vec<f64>| median(secs) * 1e9 / count as f64;
+    let src = world.particles.clone();
+    let mut dst = src.clone();
+    let memcpy_ns = per((0..reps)
+        .map(|_| {
+            let start = Instant::now();
+            for (d, s) in [(&mut dst.x, &src.x), (&mut dst.y, &src.y), (&mut dst.z, &src.z)] {
+                d.copy_from_slice(s);
+            }
+            for (d, s) in [(&mut dst.vx, &src.vx), (&mut dst.vy, &src.vy), (&mut dst.vz, &src.vz)] {
+                d.copy_from_slice(s);
+            }
+            dst.source.copy_from_slice(&src.source);
+            dst.skip.copy_from_slice(&src.skip);
+            black_box(&dst);
+            start.elapsed().as_secs_f64()
+        })
+        .collect());
+    let dt = session.dt();
+    let move_ns = per((0..reps)
+        .map(|_| {
+            let start = Instant::now();
+            dst.step(dt, session.gravity);
+            black_box(&dst);
+            start.elapsed().as_secs_f64()
+        })
+        .collect());
+    let world_step_ns = per((0..reps)
+        .map(|_| {
+            let mut w = world.clone();
+            let start = Instant::now();
+            w.step();
+            black_box(&w.particles);
+            start.elapsed().as_secs_f64()
+        })
+        .collect());
+    ParticleBench {
+        particles: count,
+        memcpy_ns,
+        move_ns,
+        world_step_ns,
+        move_vs_memcpy: move_ns / memcpy_ns,
+        world_step_vs_memcpy: world_step_ns / memcpy_ns,
     }
 }

@@ -277,29 +277,46 @@ impl<'s> World<'s> {
         lap(&mut report.timings.poses);
 
         // 2. Particles move ballistically.
-        let start = (self.particles.x.clone(), self.particles.y.clone(), self.particles.z.clone());
         self.particles.step(dt, s.gravity);
         lap(&mut report.timings.particles);
 
-        // 3. Catch (Eq. 5).
+        // 3. Catch (Eq. 5). Each path's start is recovered from its end exactly enough for the
+        // geometric test (x₀ = x₁ − v₁·dt − ½g·dt²·ŷ), so no copy of the positions is kept.
         if !self.particles.is_empty() && nv > 0 {
-            let mut keep = vec![true; self.particles.len()];
-            for (i, kept) in keep.iter_mut().enumerate() {
-                let x0 = DVec3::new(start.0[i], start.1[i], start.2[i]);
-                let x1 = self.particles.position(i);
-                for &j in &self.catch_order {
-                    if self.particles.skip[i] == j as u32 {
-                        continue;
-                    }
+            let back = 0.5 * s.gravity * dt * dt;
+            let p = &self.particles;
+            let speed_sq =
+                p.vx.iter().zip(&p.vy).zip(&p.vz).map(|((x, y), z)| x * x + y * y + z * z).fold(0.0, f64::max);
+            let max_move = speed_sq.sqrt() * dt + back.abs();
+            let sweeps: Vec<interaction::Sweep> = self
+                .catch_order
+                .iter()
+                .map(|&j| {
                     let st = &self.vessels[j];
-                    if interaction::catches(&s.vessels[j].vessel, &st.prev_pose, &st.pose, x0, x1) {
+                    interaction::Sweep::new(&s.vessels[j].vessel, st.prev_pose, st.pose, max_move)
+                })
+                .collect();
+            let mut gone = vec![false; p.len()];
+            let mut any = false;
+            for (i, out) in gone.iter_mut().enumerate() {
+                let x1 = p.position(i);
+                if sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
+                    continue;
+                }
+                let x0 = x1 - p.velocity(i) * dt - DVec3::Y * back;
+                for (k, &j) in self.catch_order.iter().enumerate() {
+                    if p.skip[i] != j as u32 && sweeps[k].catches(&s.vessels[j].vessel, x0, x1) {
                         report.caught[j] += 1;
-                        *kept = false;
+                        *out = true;
+                        any = true;
                         break;
                     }
                 }
             }
-            self.particles.retain(&keep);
+            if any {
+                let keep: Vec<bool> = gone.iter().map(|g| !g).collect();
+                self.particles.retain(&keep);
+            }
             self.particles.skip.iter_mut().for_each(|k| *k = NO_SKIP);
             for (j, &c) in report.caught.iter().enumerate() {
                 self.vessels[j].volume += c as f64 / n;
@@ -372,12 +389,10 @@ impl<'s> World<'s> {
         lap(&mut report.timings.emit);
 
         // 7. Drain, then levels (Eq. 6) for the vessels that are not containers of dipped ones.
-        if !self.particles.is_empty() {
+        if self.particles.y.iter().any(|y| *y < s.drain_height) {
             let keep: Vec<bool> = self.particles.y.iter().map(|y| *y >= s.drain_height).collect();
             report.drained = keep.iter().filter(|k| !**k).count() as u64;
-            if report.drained > 0 {
-                self.particles.retain(&keep);
-            }
+            self.particles.retain(&keep);
             self.totals.drained += report.drained;
         }
         let containers: Vec<usize> = report.upholds.iter().map(|u| u.container).collect();

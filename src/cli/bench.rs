@@ -18,6 +18,12 @@ pub struct BenchArgs {
     /// Vessel files to measure.
     #[arg(long, num_args = 1.., default_values = ["vessels/hemisphere_r5.json", "vessels/cube_30.json", "vessels/cylinder_cup.json"])]
     vessels: Vec<PathBuf>,
+    /// The paper scene whose frame rate is measured.
+    #[arg(long, default_value = "recordings/catch_hold_spill.json")]
+    session: PathBuf,
+    /// Particles in flight for the stepping benchmark.
+    #[arg(long, default_value_t = 1_000_000)]
+    particles: usize,
 }
 
 /// Run the benchmarks and print them.
@@ -35,6 +41,12 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         eprintln!("measuring {} ...", loaded.vessel.name);
         rows.push(bench::geometry(&loaded.vessel, effort));
     }
+    let session = crate::session::file::load(&args.session)?;
+    eprintln!("running {} ...", session.name);
+    let reps = if args.quick { 1 } else { 5 };
+    let scene = bench::session_fps(&session, reps);
+    eprintln!("stepping {} particles ...", args.particles);
+    let parts = bench::particles(&session, args.particles, if args.quick { 3 } else { 11 });
     if args.json {
         let ratio = rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
         let value = serde_json::json!({
@@ -42,6 +54,10 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "geometry": rows,
             "exact_ns_per_query": rows.iter().map(|r| r.v_ns).fold(0.0, f64::max),
             "exact_vs_baseline": ratio,
+            "paper_scene": scene,
+            "paper_fps_bare": scene.fps,
+            "particles": parts,
+            "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
         });
         println!("{value}");
         return Ok(0);
@@ -69,5 +85,20 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             r.h_cold_evaluations
         );
     }
+    println!("\nPaper scene without logging (median of {reps} runs)\n");
+    println!("| session | frames | peak particles | frames/s | ms/frame |\n|---|---:|---:|---:|---:|");
+    println!(
+        "| {} | {} | {} | {:.0} | {:.4} |",
+        scene.session, scene.frames, scene.peak_particles, scene.fps, scene.ms_per_frame
+    );
+    println!(
+        "\nParticle stepping at {} particles (ns per particle per step, medians; baseline: copying the same arrays)\n",
+        parts.particles
+    );
+    println!("| memcpy | move | move / memcpy | world step | world step / memcpy |\n|---:|---:|---:|---:|---:|");
+    println!(
+        "| {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+        parts.memcpy_ns, parts.move_ns, parts.move_vs_memcpy, parts.world_step_ns, parts.world_step_vs_memcpy
+    );
     Ok(0)
 }

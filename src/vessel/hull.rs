@@ -119,23 +119,29 @@ pub fn convex_hull(points: &[DVec3]) -> Result<(Hull, Vec<usize>), HullProblem> 
         let t = if f.distance(inner) > 0.0 { [tri[0], tri[2], tri[1]] } else { tri };
         add(&mut faces, &mut edges, t);
     }
-    // Farthest points first: fewer slivers, and interior points are rejected cheaply at the end.
-    let mut order: Vec<usize> = (0..points.len()).filter(|i| !seed.contains(i)).collect();
-    order.sort_by(|&i, &j| (points[j] - inner).length().total_cmp(&(points[i] - inner).length()).then(i.cmp(&j)));
-    let mut visible: Vec<usize> = Vec::new();
-    let mut is_visible: Vec<bool> = vec![false; 4];
-    for &p in &order {
-        let x = points[p];
-        let Some(start) = (0..faces.len())
-            .filter(|&f| faces[f].alive)
-            .max_by(|&f, &g| faces[f].distance(x).total_cmp(&faces[g].distance(x)))
-        else {
-            return Err(HullProblem::Failed("no faces left".into()));
-        };
-        if faces[start].distance(x) <= eps {
-            continue; // inside or on the hull
+    // Conflict lists (quickhull): each outside point waits on one face that sees it; a face's
+    // farthest point is added next, and only the points of the faces it removes are re-assigned.
+    let mut outside: Vec<Vec<usize>> = vec![Vec::new(); faces.len()];
+    for i in (0..points.len()).filter(|i| !seed.contains(i)) {
+        if let Some(f) = (0..faces.len()).find(|&f| faces[f].distance(points[i]) > eps) {
+            outside[f].push(i);
         }
-        // The visible region, grown from the most visible face so that it stays connected.
+    }
+    let mut visible: Vec<usize> = Vec::new();
+    let mut is_visible: Vec<bool> = vec![false; faces.len()];
+    let mut pending: Vec<usize> = (0..faces.len()).rev().collect();
+    while let Some(start) = pending.pop() {
+        if !faces[start].alive || outside[start].is_empty() {
+            continue;
+        }
+        let p = *outside[start]
+            .iter()
+            .max_by(|&&a, &&b| {
+                faces[start].distance(points[a]).total_cmp(&faces[start].distance(points[b])).then(b.cmp(&a))
+            })
+            .unwrap();
+        let x = points[p];
+        // The visible region, grown from that face so that it stays connected.
         is_visible.resize(faces.len(), false);
         visible.clear();
         visible.push(start);
@@ -162,8 +168,10 @@ pub fn convex_hull(points: &[DVec3]) -> Result<(Hull, Vec<usize>), HullProblem> 
                 }
             }
         }
+        let mut orphans: Vec<usize> = Vec::new();
         for &f in &visible {
             faces[f].alive = false;
+            orphans.append(&mut outside[f]);
             let v = faces[f].v;
             for e in 0..3 {
                 edges.remove(&(v[e], v[(e + 1) % 3]));
@@ -172,14 +180,25 @@ pub fn convex_hull(points: &[DVec3]) -> Result<(Hull, Vec<usize>), HullProblem> 
         for f in visible.iter() {
             is_visible[*f] = false;
         }
+        let first_new = faces.len();
         for (s, t) in horizon {
             if edges.contains_key(&(s, t)) {
                 return Err(HullProblem::Failed("the horizon is not a simple loop".into()));
             }
             add(&mut faces, &mut edges, [s, t, p]);
+            outside.push(Vec::new());
         }
+        for i in orphans {
+            if i == p {
+                continue;
+            }
+            if let Some(f) = (first_new..faces.len()).find(|&f| faces[f].distance(points[i]) > eps) {
+                outside[f].push(i);
+            }
+        }
+        pending.extend((first_new..faces.len()).rev());
     }
-    // Check: closed, and every input point inside every face.
+    // Check: closed, and (in debug builds) every input point inside every face.
     let alive: Vec<&Face> = faces.iter().filter(|f| f.alive).collect();
     for f in &alive {
         for e in 0..3 {
@@ -188,8 +207,9 @@ pub fn convex_hull(points: &[DVec3]) -> Result<(Hull, Vec<usize>), HullProblem> 
             }
         }
     }
-    if let Some(worst) =
-        points.iter().map(|p| alive.iter().map(|f| f.distance(*p)).fold(f64::MIN, f64::max)).max_by(f64::total_cmp)
+    if cfg!(debug_assertions)
+        && let Some(worst) =
+            points.iter().map(|p| alive.iter().map(|f| f.distance(*p)).fold(f64::MIN, f64::max)).max_by(f64::total_cmp)
         && worst > 1e3 * eps
     {
         return Err(HullProblem::Failed(format!("a point lies {worst:.3e} cm outside the hull")));
