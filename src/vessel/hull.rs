@@ -306,22 +306,48 @@ impl Hull {
     }
 
     /// The distinct face planes (coplanar triangles merged), outward.
+    ///
+    /// A face of a convex polytope is connected, so each plane is grown from a seed triangle
+    /// across shared edges to its coplanar neighbours: O(triangles).
     pub fn planes(&self) -> Vec<Plane> {
         let scale = self.vertices.iter().map(|v| v.length()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let mut twin: HashMap<(u32, u32), usize> = HashMap::with_capacity(3 * self.triangles.len());
+        for (k, t) in self.triangles.iter().enumerate() {
+            for e in 0..3 {
+                twin.insert((t[e], t[(e + 1) % 3]), k);
+            }
+        }
+        let on = |p: &Plane, k: usize| {
+            self.triangles[k]
+                .iter()
+                .all(|&i| (p.normal.dot(self.vertices[i as usize]) - p.offset).abs() <= 1e-9 * scale)
+        };
+        let mut seen = vec![false; self.triangles.len()];
         let mut planes: Vec<Plane> = Vec::new();
-        for t in &self.triangles {
+        let mut stack = Vec::new();
+        for (k, t) in self.triangles.iter().enumerate() {
             let [a, b, c] = t.map(|i| self.vertices[i as usize]);
             let n = (b - a).cross(c - a);
-            if n.length() <= 1e-14 * scale * scale {
+            if seen[k] || n.length() <= 1e-14 * scale * scale {
                 continue;
             }
             let normal = n.normalize();
-            let offset = normal.dot(a);
-            let same =
-                planes.iter().any(|p| p.normal.dot(normal) > 1.0 - 1e-10 && (p.offset - offset).abs() <= 1e-9 * scale);
-            if !same {
-                planes.push(Plane { normal, offset });
+            let plane = Plane { normal, offset: normal.dot(a) };
+            seen[k] = true;
+            stack.push(k);
+            while let Some(f) = stack.pop() {
+                let tf = self.triangles[f];
+                for e in 0..3 {
+                    if let Some(&g) = twin.get(&(tf[(e + 1) % 3], tf[e]))
+                        && !seen[g]
+                        && on(&plane, g)
+                    {
+                        seen[g] = true;
+                        stack.push(g);
+                    }
+                }
             }
+            planes.push(plane);
         }
         planes
     }
