@@ -208,9 +208,20 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench 
             start.elapsed().as_secs_f64()
         })
         .collect());
+    let mut w = world.clone();
     let world_step_ns = per((0..reps)
         .map(|_| {
-            let mut w = world.clone();
+            // Same start every time, in the same (already touched) memory.
+            let (d, s) = (&mut w.particles, &world.particles);
+            for (d, s) in [(&mut d.x, &s.x), (&mut d.y, &s.y), (&mut d.z, &s.z)] {
+                d.clone_from(s);
+            }
+            for (d, s) in [(&mut d.vx, &s.vx), (&mut d.vy, &s.vy), (&mut d.vz, &s.vz)] {
+                d.clone_from(s);
+            }
+            d.source.clone_from(&s.source);
+            d.skip.clone_from(&s.skip);
+            w.frame = world.frame;
             let start = Instant::now();
             w.step();
             black_box(&w.particles);

@@ -76,6 +76,33 @@ impl Particles {
         }
     }
 
+    /// Remove the particles at `indices` (increasing), keeping the others in order.
+    pub fn remove(&mut self, indices: &[usize]) {
+        if indices.is_empty() {
+            return;
+        }
+        fn compact<T: Copy>(v: &mut Vec<T>, gone: &[usize]) {
+            let (mut w, mut g) = (gone[0], 0);
+            for r in gone[0]..v.len() {
+                if g < gone.len() && gone[g] == r {
+                    g += 1;
+                } else {
+                    v[w] = v[r];
+                    w += 1;
+                }
+            }
+            v.truncate(w);
+        }
+        compact(&mut self.x, indices);
+        compact(&mut self.y, indices);
+        compact(&mut self.z, indices);
+        compact(&mut self.vx, indices);
+        compact(&mut self.vy, indices);
+        compact(&mut self.vz, indices);
+        compact(&mut self.source, indices);
+        compact(&mut self.skip, indices);
+    }
+
     /// Keep the particles for which `keep[i]` is true, in order.
     pub fn retain(&mut self, keep: &[bool]) {
         fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
@@ -121,6 +148,19 @@ mod tests {
         let exact_y = 100.0 + 20.0 * t - 0.5 * g * t * t;
         assert!((a.y[0] - exact_y).abs() < 1e-9 && (b.y[0] - exact_y).abs() < 1e-9);
         assert!((a.x[0] - 4.0).abs() < 1e-12 && (b.z[0] - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn remove_keeps_the_rest_in_order() {
+        let mut p = Particles::default();
+        for k in 0..6 {
+            p.push(DVec3::splat(k as f64), DVec3::ZERO, k, NO_SKIP);
+        }
+        p.remove(&[0, 2, 3]);
+        assert_eq!(p.source, vec![1, 4, 5]);
+        assert_eq!(p.x, vec![1.0, 4.0, 5.0]);
+        p.remove(&[2]);
+        assert_eq!(p.source, vec![1, 4]);
     }
 
     #[test]

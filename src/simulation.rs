@@ -170,6 +170,8 @@ pub struct World<'s> {
     /// Σ initial volumes, cc.
     pub initial_volume: f64,
     faucet_carry: Vec<f64>,
+    /// Largest squared particle speed, (cm/s)², for the catch cull of the next step.
+    max_speed_sq: f64,
     /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
     catch_order: Vec<usize>,
 }
@@ -213,6 +215,7 @@ impl<'s> World<'s> {
             totals: Totals::default(),
             initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
             faucet_carry: vec![0.0; session.faucets.len()],
+            max_speed_sq: 0.0,
             catch_order,
         }
     }
@@ -276,53 +279,58 @@ impl<'s> World<'s> {
             s.vessels.iter().zip(&self.vessels).map(|(sv, st)| sv.vessel.oriented(st.pose.rotation)).collect();
         lap(&mut report.timings.poses);
 
-        // 2. Particles move ballistically.
-        self.particles.step(dt, s.gravity);
-        lap(&mut report.timings.particles);
-
-        // 3. Catch (Eq. 5). Each path's start is recovered from its end exactly enough for the
-        // geometric test (x₀ = x₁ − v₁·dt − ½g·dt²·ŷ), so no copy of the positions is kept.
-        if !self.particles.is_empty() && nv > 0 {
-            let back = 0.5 * s.gravity * dt * dt;
-            let p = &self.particles;
-            let speed_sq =
-                p.vx.iter().zip(&p.vy).zip(&p.vz).map(|((x, y), z)| x * x + y * y + z * z).fold(0.0, f64::max);
-            let max_move = speed_sq.sqrt() * dt + back.abs();
-            let sweeps: Vec<interaction::Sweep> = self
-                .catch_order
-                .iter()
-                .map(|&j| {
-                    let st = &self.vessels[j];
-                    interaction::Sweep::new(&s.vessels[j].vessel, st.prev_pose, st.pose, max_move)
-                })
-                .collect();
-            let mut gone = vec![false; p.len()];
-            let mut any = false;
-            for (i, out) in gone.iter_mut().enumerate() {
-                let x1 = p.position(i);
-                if sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
+        // 2–3. Particles move ballistically, then catch (Eq. 5), in one pass over the arrays.
+        // The catch test needs each path's start; it is recovered from the end exactly enough
+        // for a geometric test (x₀ = x₁ − v₁·dt − ½g·dt²·ŷ). Particles not caught and below the
+        // drain height are drained here too (step 7 for them; emitted ones are checked at 7).
+        let drop = 0.5 * s.gravity * dt * dt;
+        let max_move = self.max_speed_sq.sqrt() * dt + drop.abs();
+        let sweeps: Vec<interaction::Sweep> = self
+            .catch_order
+            .iter()
+            .map(|&j| {
+                let st = &self.vessels[j];
+                interaction::Sweep::new(&s.vessels[j].vessel, st.prev_pose, st.pose, max_move)
+            })
+            .collect();
+        let mut gone: Vec<usize> = Vec::new();
+        let mut speed_sq: f64 = 0.0;
+        let dv = s.gravity * dt;
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            p.x[i] += p.vx[i] * dt;
+            p.y[i] += p.vy[i] * dt - drop;
+            p.vy[i] -= dv;
+            p.z[i] += p.vz[i] * dt;
+            let (x1, v1) = (DVec3::new(p.x[i], p.y[i], p.z[i]), DVec3::new(p.vx[i], p.vy[i], p.vz[i]));
+            if !sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
+                let x0 = x1 - v1 * dt - DVec3::Y * drop;
+                let hit = self
+                    .catch_order
+                    .iter()
+                    .enumerate()
+                    .find(|&(k, &j)| p.skip[i] != j as u32 && sweeps[k].catches(&s.vessels[j].vessel, x0, x1));
+                if let Some((_, &j)) = hit {
+                    report.caught[j] += 1;
+                    gone.push(i);
                     continue;
                 }
-                let x0 = x1 - p.velocity(i) * dt - DVec3::Y * back;
-                for (k, &j) in self.catch_order.iter().enumerate() {
-                    if p.skip[i] != j as u32 && sweeps[k].catches(&s.vessels[j].vessel, x0, x1) {
-                        report.caught[j] += 1;
-                        *out = true;
-                        any = true;
-                        break;
-                    }
-                }
             }
-            if any {
-                let keep: Vec<bool> = gone.iter().map(|g| !g).collect();
-                self.particles.retain(&keep);
+            if p.y[i] < s.drain_height {
+                report.drained += 1;
+                gone.push(i);
+                continue;
             }
-            self.particles.skip.iter_mut().for_each(|k| *k = NO_SKIP);
-            for (j, &c) in report.caught.iter().enumerate() {
-                self.vessels[j].volume += c as f64 / n;
-                self.totals.caught += c;
-            }
+            speed_sq = speed_sq.max(v1.length_squared());
         }
+        self.max_speed_sq = speed_sq;
+        self.particles.remove(&gone);
+        self.particles.skip.iter_mut().for_each(|k| *k = NO_SKIP);
+        for (j, &c) in report.caught.iter().enumerate() {
+            self.vessels[j].volume += c as f64 / n;
+            self.totals.caught += c;
+        }
+        lap(&mut report.timings.particles);
         for j in 0..nv {
             let now = report.caught[j] > 0;
             if now != self.vessels[j].catching {
@@ -331,6 +339,8 @@ impl<'s> World<'s> {
             }
         }
         lap(&mut report.timings.catch);
+
+        let moved = self.particles.len();
 
         // 4. Interference (Eq. 7), then uphold (Eq. 9–10) or flow-in / skim (Eq. 11–15).
         let dipped_into = self.find_dipped(&views);
@@ -388,13 +398,16 @@ impl<'s> World<'s> {
         self.totals.emitted += report.emitted;
         lap(&mut report.timings.emit);
 
-        // 7. Drain, then levels (Eq. 6) for the vessels that are not containers of dipped ones.
-        if self.particles.y.iter().any(|y| *y < s.drain_height) {
-            let keep: Vec<bool> = self.particles.y.iter().map(|y| *y >= s.drain_height).collect();
-            report.drained = keep.iter().filter(|k| !**k).count() as u64;
-            self.particles.retain(&keep);
-            self.totals.drained += report.drained;
+        // 7. Drain what was emitted this step, then levels (Eq. 6) for the vessels that are not
+        // containers of dipped ones.
+        let fresh: Vec<usize> =
+            (moved..self.particles.len()).filter(|&i| self.particles.y[i] < s.drain_height).collect();
+        report.drained += fresh.len() as u64;
+        self.particles.remove(&fresh);
+        for i in moved..self.particles.len() {
+            self.max_speed_sq = self.max_speed_sq.max(self.particles.velocity(i).length_squared());
         }
+        self.totals.drained += report.drained;
         let containers: Vec<usize> = report.upholds.iter().map(|u| u.container).collect();
         for j in 0..nv {
             let st = &mut self.vessels[j];
