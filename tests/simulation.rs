@@ -345,3 +345,15 @@ fn run_json_summary_has_the_documented_fields() {
     assert_eq!(s["frames"], 60);
     assert_eq!(s["uphold"]["method"], "fixed-point");
 }
+
+#[test]
+fn a_dipped_vessel_wider_than_the_container_is_reported_not_iterated() {
+    let (tank, wide) = (boxed([10.0, 40.0, 10.0]), boxed([12.0, 10.0, 12.0]));
+    let up = Tilt::from_degrees(0.0, 0.0);
+    let (tank_at, wide_at) = (tank.at(up), wide.at(up));
+    // Its bottom (y = 3) is below the level (y = 5) it would meet.
+    let dips = [Dipped { at: &wide_at, center_y: 3.0 + 5.0 }];
+    let solve = uphold::solve(Method::Newton, &tank_at, 20.0, 500.0, &dips, tank.radius, None);
+    assert_eq!(solve.ending, Ending::DoesNotFit);
+    assert!(solve.iterates.len() <= 2, "{} iterates", solve.iterates.len());
+}
