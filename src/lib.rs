@@ -11,6 +11,7 @@ pub mod cli;
 pub mod error;
 pub mod interaction;
 pub mod liquid;
+pub mod logging;
 pub mod pose;
 pub mod rng;
 pub mod session;

@@ -191,3 +191,25 @@ fn warm_started_heights_take_few_evaluations() {
         assert!(mean <= 4.0, "{file}: {mean} evaluations per warm-started h");
     }
 }
+
+#[test]
+fn the_surface_polygon_has_the_area_a() {
+    use decant::vessel::functions::polygon_area;
+    let mut rng = SplitMix64::new(8);
+    for (file, v) in common::all_shipped() {
+        for _ in 0..40 {
+            let at = v.at(random_tilt(&mut rng));
+            let h = rng.range(at.bottom(), at.overflow_height());
+            let poly = at.section(h);
+            let area = at.area(h);
+            if area <= 1e-9 * v.radius * v.radius {
+                continue;
+            }
+            assert!(poly.iter().all(|p| (at.up().dot(*p) - h).abs() <= 1e-12 * v.radius), "{file}: off the plane");
+            let pa = polygon_area(&poly, at.up());
+            assert!((pa - area).abs() <= 1e-9 * v.radius * v.radius, "{file}: polygon {pa} vs A {area}");
+            let outer = polygon_area(&at.outer_section(h), at.up());
+            assert!(outer >= pa - 1e-9 * v.radius * v.radius, "{file}: outer section smaller than the cavity's");
+        }
+    }
+}

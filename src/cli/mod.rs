@@ -1,6 +1,7 @@
 //! The command line: `decant vessel info|query`, `decant bench`. `run` returns the exit code.
 
 mod bench;
+pub mod reproduce;
 pub mod run;
 mod vessel;
 
@@ -28,6 +29,8 @@ enum Command {
     },
     /// Step a pose session through the model and print a summary.
     Run(run::RunArgs),
+    /// Run the session embedded in a recording again and report the first logged difference.
+    Reproduce(reproduce::ReproduceArgs),
     /// Measure speed: medians, with a baseline measured in the same run.
     Bench(bench::BenchArgs),
 }
@@ -77,6 +80,7 @@ where
         Command::Vessel { command: VesselCommand::Info { file } } => vessel::info(&file),
         Command::Vessel { command: VesselCommand::Query { file, method } } => vessel::query(&file, method),
         Command::Run(args) => run::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench(args) => bench::run(&args),
     }
 }

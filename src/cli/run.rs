@@ -2,13 +2,17 @@
 
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use serde_json::json;
 
 use crate::error::{Error, InputError};
 use crate::interaction::uphold;
+use crate::logging::{self, Level, Recorder, Sink};
+use crate::session::bundle::Bundle;
 use crate::session::{self, Session};
 use crate::simulation::{Options, StageTimes, World};
 
@@ -26,6 +30,36 @@ pub struct RunArgs {
     /// Print one JSON object instead of the human summary.
     #[arg(long)]
     json: bool,
+    /// Save the recording to this .rrd file (default: out/<session name>.rrd beside the session).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["spawn", "connect", "no_log"])]
+    save: Option<PathBuf>,
+    /// Stream to a Rerun viewer started from PATH (falls back to saving the file if there is none).
+    #[arg(long, conflicts_with_all = ["connect", "no_log"])]
+    spawn: bool,
+    /// Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long, value_name = "URL", conflicts_with = "no_log")]
+    connect: Option<String>,
+    /// Do not record at all.
+    #[arg(long)]
+    no_log: bool,
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_interrupt(_: libc::c_int) {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
+/// Ctrl-C stops the run at the next frame boundary, so the recording is finalized.
+fn catch_interrupts() {
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, on_interrupt as *const () as libc::sighandler_t);
+    }
+}
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -53,10 +87,13 @@ pub struct RunSummary {
     pub stages: StageTimes,
     /// Wall time of the stepping, s.
     pub seconds: f64,
+    /// Stopped early by Ctrl-C.
+    pub interrupted: bool,
 }
 
-/// Step `world` for `frames` frames, with a progress bar on a terminal for long runs.
-pub fn step_all(world: &mut World, frames: u64) -> RunSummary {
+/// Step `world` for `frames` frames, logging each to `recorder` if given, with a progress bar on
+/// a terminal for long runs. Stops early (and says so) on Ctrl-C.
+pub fn step_all(world: &mut World, frames: u64, mut recorder: Option<&mut Recorder>) -> Result<RunSummary, Error> {
     let progress = (frames >= 2000 && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(frames);
         bar.set_style(
@@ -74,9 +111,15 @@ pub fn step_all(world: &mut World, frames: u64) -> RunSummary {
         events: Vec::new(),
         stages: StageTimes::default(),
         seconds: 0.0,
+        interrupted: false,
     };
     let start = Instant::now();
     for _ in 0..frames {
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            sum.interrupted = true;
+            sum.frames = world.frame;
+            break;
+        }
         let report = world.step();
         let err = world.conservation_error();
         debug_assert!(
@@ -84,6 +127,12 @@ pub fn step_all(world: &mut World, frames: u64) -> RunSummary {
             "frame {}: conservation error {err} cc",
             report.frame
         );
+        if let Some(r) = recorder.as_deref_mut() {
+            r.frame(world, Some(&report))?;
+            if err.abs() > 1e-9 * world.supplied().max(1.0) {
+                r.event(Level::Error, &format!("conservation error {err:.3e} cc exceeds 1e-9 of the supply"))?;
+            }
+        }
         sum.worst_conservation_error = sum.worst_conservation_error.max(err.abs());
         if !report.upholds.is_empty() {
             sum.uphold_frames += 1;
@@ -112,7 +161,7 @@ pub fn step_all(world: &mut World, frames: u64) -> RunSummary {
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    sum
+    Ok(sum)
 }
 
 /// The summary as the JSON object other tools read.
@@ -177,12 +226,74 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         UpholdArg::Newton => uphold::Method::Newton,
         UpholdArg::FixedPoint => uphold::Method::FixedPoint,
     };
+    let method_name = if method == uphold::Method::Newton { "newton" } else { "fixed-point" };
     let mut world = World::new(&session, Options { uphold: method });
-    let sum = step_all(&mut world, frames);
+    let default_file = || logging::default_path(&session.path, &session.name);
+    let sink = if args.no_log {
+        None
+    } else if let Some(path) = &args.save {
+        Some(Sink::File(path.clone()))
+    } else if let Some(url) = &args.connect {
+        Some(Sink::Connect(url.clone()))
+    } else if args.spawn {
+        if on_path("rerun") {
+            Some(Sink::Spawn)
+        } else {
+            eprintln!(
+                "the Rerun viewer is not on PATH: install it with `pip install rerun-sdk==0.36.3`; saving to {} instead",
+                default_file().display()
+            );
+            Some(Sink::File(default_file()))
+        }
+    } else {
+        Some(Sink::File(default_file()))
+    };
+    let mut recorder = match &sink {
+        None => None,
+        Some(sink) => {
+            let bundle = Bundle::of(&session, std::env::args().collect(), frames, method_name)?;
+            Some(Recorder::open(sink, &session, &world, &bundle)?)
+        }
+    };
+    catch_interrupts();
+    let outcome = catch_unwind(AssertUnwindSafe(|| step_all(&mut world, frames, recorder.as_mut())));
+    let sum = match outcome {
+        Ok(Ok(sum)) => sum,
+        Ok(Err(e)) => {
+            if let Some(r) = &recorder {
+                let _ = r.event(Level::Error, &format!("run failed at frame {}: {e}", world.frame));
+                let _ = r.finish();
+            }
+            return Err(e);
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown".into());
+            let msg = format!("internal error at frame {}: {what}", world.frame + 1);
+            if let Some(r) = &recorder {
+                let _ = r.event(Level::Error, &msg);
+                let _ = r.finish();
+            }
+            return Err(Error::Other(msg));
+        }
+    };
+    if let Some(r) = &recorder {
+        if sum.interrupted {
+            r.event(Level::Warn, &format!("interrupted (Ctrl-C) after frame {}", world.frame))?;
+        }
+        r.finish()?;
+        if let Some(path) = &r.path {
+            eprintln!("recording: {}", path.display());
+        }
+    }
     let value = summary_json(&session, &world, &sum, method);
+    let code = if sum.interrupted { 130 } else { 0 };
     if args.json {
         println!("{value}");
-        return Ok(0);
+        return Ok(code);
     }
     println!(
         "session {} — {} frames ({:.2} s simulated) in {:.1} ms ({:.4} ms/frame)",
@@ -228,5 +339,5 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         );
     }
     println!("  {} events", sum.events.len());
-    Ok(0)
+    Ok(code)
 }

@@ -2,6 +2,7 @@
 //!
 //! A session file is validated into these types by [`file::load`]; the simulation only reads them.
 
+pub mod bundle;
 pub mod file;
 
 use std::path::PathBuf;

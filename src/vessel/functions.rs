@@ -341,3 +341,69 @@ fn hermite_root(p: &Sample, q: &Sample, volume: f64, from: f64, to: f64, tol_h: 
     }
     Some(h)
 }
+
+impl VesselAt<'_> {
+    /// The free surface at level H: the cavity's cross-section polygon in the vessel frame (cm),
+    /// counter-clockwise seen from above; empty outside (bottom, top). Its area is A(H).
+    pub fn section(&self, height: f64) -> Vec<DVec3> {
+        section_of(&self.vessel.cavity, &self.cavity, self.up, height)
+    }
+
+    /// The outer hull's cross-section at level H (vessel frame, cm), counter-clockwise from above.
+    pub fn outer_section(&self, height: f64) -> Vec<DVec3> {
+        let v = self.vessel;
+        if v.thickness == 0.0 {
+            return self.section(height);
+        }
+        let hs = self.outer.get_or_init(|| Heights::new(&v.outer, self.up));
+        section_of(&v.outer, hs, self.up, height)
+    }
+}
+
+fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
+    if level <= hs.min || level >= hs.max {
+        return Vec::new();
+    }
+    let mut pts: Vec<DVec3> = Vec::new();
+    for t in &hull.triangles {
+        for e in 0..3 {
+            let (a, b) = (t[e] as usize, t[(e + 1) % 3] as usize);
+            if a > b {
+                continue; // each edge once (the twin has a < b)
+            }
+            let (da, db) = (hs.of[a] - level, hs.of[b] - level);
+            if (da <= 0.0) != (db <= 0.0) {
+                let (xa, xb) = (hull.vertices[a], hull.vertices[b]);
+                let p = xa + (xb - xa) * (da / (da - db));
+                pts.push(p + up * (level - up.dot(p))); // exactly on the plane
+            }
+        }
+    }
+    if pts.len() < 3 {
+        return Vec::new();
+    }
+    let c = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+    let u = up.any_orthonormal_vector();
+    let w = up.cross(u);
+    let angle = |p: &DVec3| (*p - c).dot(w).atan2((*p - c).dot(u));
+    pts.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
+    let scale = pts.iter().map(|p| (*p - c).length()).fold(0.0, f64::max);
+    pts.dedup_by(|a, b| (*a - *b).length() <= 1e-12 * scale);
+    if pts.len() > 1 && (pts[0] - pts[pts.len() - 1]).length() <= 1e-12 * scale {
+        pts.pop();
+    }
+    pts
+}
+
+/// Area of a planar polygon (cm²) given in order, with normal `up`.
+pub fn polygon_area(pts: &[DVec3], up: DVec3) -> f64 {
+    let n = pts.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let mut s = DVec3::ZERO;
+    for k in 0..n {
+        s += (pts[k] - pts[0]).cross(pts[(k + 1) % n] - pts[0]);
+    }
+    0.5 * up.dot(s)
+}

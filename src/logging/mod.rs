@@ -1,0 +1,413 @@
+//! The one place that talks to Rerun: a read-only pass over the world and each step's report,
+//! turned into Rerun calls (entity paths are a contract, see README.md), and reading them back.
+
+pub mod polygon;
+pub mod readback;
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use rerun::RecordingStream;
+use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, Spatial3DView, TextLogView, TimeSeriesView, Vertical};
+
+use crate::error::Error;
+use crate::session::Session;
+use crate::session::bundle::Bundle;
+use crate::simulation::{Event, StepReport, World};
+
+/// Where a recording goes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Sink {
+    /// A `.rrd` file.
+    File(PathBuf),
+    /// A viewer spawned from PATH (`rerun`).
+    Spawn,
+    /// A running viewer at a gRPC proxy URL (`rerun+http://127.0.0.1:9876/proxy`).
+    Connect(String),
+    /// In memory (tests): read back with [`Recorder::take`].
+    Memory,
+}
+
+/// Level of an event line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Level {
+    /// Normal events.
+    Info,
+    /// Something a user should look at.
+    Warn,
+    /// A failure.
+    Error,
+}
+
+/// What the scene has, so only those streams are logged.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Streams {
+    /// Particles can exist (faucets, or liquid that can spill).
+    pub particles: bool,
+    /// Some vessel can be dipped into another's liquid (two vessels or more).
+    pub uphold: bool,
+}
+
+impl Streams {
+    /// The streams `session` needs.
+    pub fn of(session: &Session) -> Streams {
+        let liquid = session.vessels.iter().any(|v| v.volume > 0.0);
+        Streams { particles: !session.faucets.is_empty() || liquid, uphold: session.vessels.len() >= 2 }
+    }
+}
+
+/// What was last logged for a vessel, to log only what changed.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Last {
+    pose: Option<([f64; 3], [f64; 4])>,
+    surface: Option<Vec<[f32; 3]>>,
+    flooded: bool,
+}
+
+/// A Rerun recording of one run.
+pub struct Recorder {
+    rec: RecordingStream,
+    memory: Option<rerun::sink::MemorySinkStorage>,
+    ids: Vec<String>,
+    streams: Streams,
+    last: Vec<Last>,
+    particles_logged: bool,
+    /// Where the recording is saved, if it is a file.
+    pub path: Option<PathBuf>,
+}
+
+const PALETTE: [[u8; 3]; 8] = [
+    [60, 140, 255],
+    [255, 140, 40],
+    [80, 200, 120],
+    [230, 80, 160],
+    [250, 210, 60],
+    [150, 110, 230],
+    [90, 210, 220],
+    [200, 200, 200],
+];
+
+fn v3(p: DVec3) -> [f32; 3] {
+    p.as_vec3().to_array()
+}
+
+fn rr(e: impl std::fmt::Display) -> Error {
+    Error::Other(format!("rerun: {e}"))
+}
+
+impl Recorder {
+    /// Open a recording of `session` into `sink`, log the static scene, the blueprint and the
+    /// bundle that reproduces the run.
+    pub fn open(sink: &Sink, session: &Session, world: &World, bundle: &Bundle) -> Result<Recorder, Error> {
+        let streams = Streams::of(session);
+        let builder = rerun::RecordingStreamBuilder::new("decant")
+            .recording_name(session.name.clone())
+            .with_blueprint(blueprint(&streams));
+        let (rec, memory, path) = match sink {
+            Sink::File(path) => {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir)
+                        .map_err(|e| Error::Other(format!("cannot create {}: {e}", dir.display())))?;
+                }
+                (builder.save(path).map_err(rr)?, None, Some(path.clone()))
+            }
+            Sink::Spawn => (builder.spawn().map_err(rr)?, None, None),
+            Sink::Connect(url) => (builder.connect_grpc_opts(url.clone()).map_err(rr)?, None, None),
+            Sink::Memory => {
+                let (rec, storage) = builder.memory().map_err(rr)?;
+                (rec, Some(storage), None)
+            }
+        };
+        rec.set_log_time_enabled(false);
+        let mut r = Recorder {
+            rec,
+            memory,
+            ids: session.vessels.iter().map(|v| v.id.clone()).collect(),
+            streams,
+            last: vec![Last::default(); session.vessels.len()],
+            particles_logged: false,
+            path,
+        };
+        r.statics(session, bundle)?;
+        r.frame(world, None)?;
+        Ok(r)
+    }
+
+    fn statics(&self, session: &Session, bundle: &Bundle) -> Result<(), Error> {
+        let rec = &self.rec;
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP()).map_err(rr)?;
+        for (k, sv) in session.vessels.iter().enumerate() {
+            let base = format!("world/vessels/{}", sv.id);
+            let outer = &sv.vessel.outer;
+            let colour = PALETTE[k % PALETTE.len()];
+            rec.log_static(
+                format!("{base}/hull"),
+                &rerun::Mesh3D::new(outer.vertices.iter().map(|p| v3(*p)))
+                    .with_triangle_indices(outer.triangles.iter().copied())
+                    .with_albedo_factor([colour[0], colour[1], colour[2], 60]),
+            )
+            .map_err(rr)?;
+            let mut rim: Vec<[f32; 3]> = sv.vessel.mouth_points().into_iter().map(v3).collect();
+            rim.push(rim[0]);
+            rec.log_static(
+                format!("{base}/mouth"),
+                &rerun::LineStrips3D::new([rim]).with_colors([colour]).with_radii([0.05f32]),
+            )
+            .map_err(rr)?;
+            for (name, unit) in [("volume", "cc"), ("height", "cm"), ("max_volume", "cc"), ("displaced", "cc")] {
+                if name == "displaced" && !self.streams.uphold {
+                    continue;
+                }
+                rec.log_static(
+                    format!("plots/vessels/{}/{name}", sv.id),
+                    &rerun::SeriesLines::new().with_names([format!("{} {name} ({unit})", sv.id)]).with_colors([colour]),
+                )
+                .map_err(rr)?;
+            }
+        }
+        for (k, f) in session.faucets.iter().enumerate() {
+            let dir = if f.velocity.length() > 0.0 { f.velocity.normalize() } else { -DVec3::Y };
+            let colour = PALETTE[k % PALETTE.len()];
+            let base = format!("world/faucets/{}", f.id);
+            rec.log_static(
+                base.clone(),
+                &rerun::Points3D::new([v3(f.position)]).with_colors([colour]).with_radii([0.4f32]),
+            )
+            .map_err(rr)?;
+            rec.log_static(
+                format!("{base}/stream"),
+                &rerun::Arrows3D::from_vectors([v3(dir * 3.0)]).with_origins([v3(f.position)]).with_colors([colour]),
+            )
+            .map_err(rr)?;
+        }
+        for (name, colour) in [
+            ("supplied", [200, 200, 200]),
+            ("airborne", [60, 140, 255]),
+            ("drained", [255, 140, 40]),
+            ("conservation_error", [230, 60, 60]),
+        ] {
+            rec.log_static(
+                format!("plots/liquid/{name}"),
+                &rerun::SeriesLines::new().with_names([format!("{name} (cc)")]).with_colors([colour]),
+            )
+            .map_err(rr)?;
+        }
+        let json = serde_json::to_string_pretty(bundle).map_err(|e| Error::Other(e.to_string()))?;
+        rec.log_static("meta/bundle", &rerun::TextDocument::new(json).with_media_type(rerun::MediaType::TEXT))
+            .map_err(rr)?;
+        let about = format!(
+            "# {}\n\nRecorded by decant {} with `{}`.\n\nThe session and every file it reads are embedded at `meta/bundle`; \
+             `decant reproduce FILE.rrd` runs it again and compares.\n",
+            session.name,
+            bundle.version,
+            bundle.command.join(" ")
+        );
+        rec.log_static("meta/about", &rerun::TextDocument::from_markdown(about)).map_err(rr)?;
+        Ok(())
+    }
+
+    /// Log the state after a step (or the initial state with `report = None`).
+    pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), Error> {
+        let rec = &self.rec;
+        let session = world.session;
+        rec.set_time_sequence("frame", world.frame as i64);
+        rec.set_duration_secs("sim_time", world.time());
+        for (j, (sv, st)) in session.vessels.iter().zip(&world.vessels).enumerate() {
+            let id = &sv.id;
+            let base = format!("world/vessels/{id}");
+            let q = st.pose.rotation;
+            let key = (st.pose.center.to_array(), q.to_array());
+            let at = sv.vessel.oriented(q);
+            if self.last[j].pose != Some(key) {
+                rec.log(
+                    base.clone(),
+                    &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
+                )
+                .map_err(rr)?;
+                rec.log(
+                    format!("{base}/overflow"),
+                    &rerun::Points3D::new([v3(at.overflow_local())]).with_radii([0.15f32]).with_colors([[255, 60, 60]]),
+                )
+                .map_err(rr)?;
+                self.last[j].pose = Some(key);
+            }
+            // The free surface, with the vessels dipped into it cut out.
+            let poly = if st.volume > 0.0 && !st.flooded { at.section(st.height) } else { Vec::new() };
+            let outline: Vec<[f32; 3]> = poly.iter().map(|p| v3(*p)).collect();
+            if self.last[j].surface.as_ref() != Some(&outline) || self.last[j].flooded != st.flooded {
+                if poly.len() >= 3 {
+                    let up = at.up();
+                    let mut holes: Vec<Vec<DVec3>> = Vec::new();
+                    for (k, other) in world.vessels.iter().enumerate() {
+                        if other.dipped_into != Some(j) {
+                            continue;
+                        }
+                        let ok = session.vessels[k].vessel.oriented(other.pose.rotation);
+                        let surface_y = st.pose.center.y + st.height;
+                        let hole: Vec<DVec3> = ok
+                            .outer_section(surface_y - other.pose.center.y)
+                            .into_iter()
+                            .map(|p| st.pose.to_local(other.pose.to_world(p)))
+                            .collect();
+                        let hole = polygon::clip_convex(&hole, &poly, up);
+                        if hole.len() >= 3 {
+                            holes.push(hole);
+                        }
+                    }
+                    let (positions, triangles) = if holes.len() == 1 {
+                        polygon::annulus(&poly, &holes[0], up)
+                    } else {
+                        (poly.clone(), polygon::fan(poly.len()))
+                    };
+                    let mut strips: Vec<Vec<[f32; 3]>> = Vec::new();
+                    for ring in std::iter::once(&poly).chain(holes.iter()) {
+                        let mut s: Vec<[f32; 3]> = ring.iter().map(|p| v3(*p)).collect();
+                        s.push(s[0]);
+                        strips.push(s);
+                    }
+                    rec.log(
+                        format!("{base}/surface"),
+                        &rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]),
+                    )
+                    .map_err(rr)?;
+                    rec.log(
+                        format!("{base}/surface"),
+                        &rerun::Mesh3D::new(positions.iter().map(|p| v3(*p)))
+                            .with_triangle_indices(triangles)
+                            .with_albedo_factor([60, 140, 255, 150]),
+                    )
+                    .map_err(rr)?;
+                } else if self.last[j].surface.as_ref().is_some_and(|s| !s.is_empty()) {
+                    rec.log(format!("{base}/surface"), &rerun::Clear::flat()).map_err(rr)?;
+                }
+                self.last[j].surface = Some(outline);
+                self.last[j].flooded = st.flooded;
+            }
+            let plots = format!("plots/vessels/{id}");
+            rec.log(format!("{plots}/volume"), &rerun::Scalars::single(st.volume)).map_err(rr)?;
+            rec.log(format!("{plots}/height"), &rerun::Scalars::single(st.height)).map_err(rr)?;
+            rec.log(format!("{plots}/max_volume"), &rerun::Scalars::single(st.max_volume)).map_err(rr)?;
+            if self.streams.uphold {
+                rec.log(format!("{plots}/displaced"), &rerun::Scalars::single(st.displaced)).map_err(rr)?;
+            }
+        }
+        for (name, value) in [
+            ("supplied", world.supplied()),
+            ("airborne", world.airborne()),
+            ("drained", world.drained()),
+            ("conservation_error", world.conservation_error()),
+        ] {
+            rec.log(format!("plots/liquid/{name}"), &rerun::Scalars::single(value)).map_err(rr)?;
+        }
+        let p = &world.particles;
+        if self.streams.particles {
+            rec.log("plots/particles/airborne", &rerun::Scalars::single(p.len() as f64)).map_err(rr)?;
+        }
+        if !p.is_empty() || self.particles_logged {
+            let faucets = session.faucets.len();
+            let colours = p.source.iter().map(|&s| {
+                let k = if (s as usize) < faucets { s as usize } else { s as usize - faucets + 1 };
+                PALETTE[k % PALETTE.len()]
+            });
+            let points = (0..p.len()).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
+            rec.log("world/particles", &rerun::Points3D::new(points).with_colors(colours).with_radii([0.12f32]))
+                .map_err(rr)?;
+            self.particles_logged = !p.is_empty();
+        }
+        if let Some(report) = report {
+            for u in &report.upholds {
+                let base = format!("solver/uphold/{}", self.ids[u.container]);
+                let its = &u.solve.iterates;
+                rec.log(format!("{base}/iterations"), &rerun::Scalars::single(its.len() as f64)).map_err(rr)?;
+                let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
+                rec.log(format!("{base}/residual"), &rerun::Scalars::single(last)).map_err(rr)?;
+                let curve: Vec<[f32; 2]> = its
+                    .iter()
+                    .enumerate()
+                    .map(|(i, it)| [i as f32, (it.residual.abs().max(1e-300)).log10() as f32])
+                    .collect();
+                rec.log(format!("{base}/convergence"), &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]))
+                    .map_err(rr)?;
+            }
+            for e in &report.events {
+                self.event(Level::Info, &describe(e, &self.ids))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Log one line to `events` at the current time.
+    pub fn event(&self, level: Level, text: &str) -> Result<(), Error> {
+        let level = match level {
+            Level::Info => rerun::TextLogLevel::INFO,
+            Level::Warn => rerun::TextLogLevel::WARN,
+            Level::Error => rerun::TextLogLevel::ERROR,
+        };
+        self.rec.log("events", &rerun::TextLog::new(text).with_level(level)).map_err(rr)
+    }
+
+    /// Flush and close: for a file, this writes the footer.
+    pub fn finish(&self) -> Result<(), Error> {
+        self.rec.flush_blocking().map_err(rr)?;
+        if self.memory.is_none() {
+            self.rec.disconnect();
+        }
+        Ok(())
+    }
+
+    /// For a memory sink: every message logged so far.
+    pub fn take(&self) -> Vec<rerun::log::LogMsg> {
+        self.memory.as_ref().map(|m| m.take()).unwrap_or_default()
+    }
+}
+
+/// An event as a line of text, with vessel ids.
+pub fn describe(e: &Event, ids: &[String]) -> String {
+    match *e {
+        Event::CatchStart { vessel } => format!("{}: catch start", ids[vessel]),
+        Event::CatchStop { vessel } => format!("{}: catch stop", ids[vessel]),
+        Event::SpillStart { vessel } => format!("{}: spill start", ids[vessel]),
+        Event::SpillStop { vessel } => format!("{}: spill stop", ids[vessel]),
+        Event::FlowIn { vessel, container, volume } => {
+            format!("{}: flow-in of {volume:.3} cc from {}", ids[vessel], ids[container])
+        }
+        Event::UpholdBegin { vessel, container } => format!("{}: uphold begin in {}", ids[vessel], ids[container]),
+        Event::UpholdEnd { vessel, container } => format!("{}: uphold end in {}", ids[vessel], ids[container]),
+        Event::DoesNotFit { vessel, container } => {
+            format!(
+                "{}: does not fit in {} (its cross-section is larger than the free surface)",
+                ids[vessel], ids[container]
+            )
+        }
+    }
+}
+
+/// The default layout: the 3-D world large, plots beside it, events below.
+fn blueprint(streams: &Streams) -> Blueprint {
+    let mut side = vec![
+        TimeSeriesView::new("Vessels").with_origin("/plots/vessels").into(),
+        TimeSeriesView::new("Liquid").with_origin("/plots/liquid").into(),
+    ];
+    if streams.uphold {
+        side.push(TimeSeriesView::new("Uphold solver").with_origin("/solver").into());
+        side.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());
+    }
+    let n = side.len();
+    Blueprint::new(
+        Vertical::new([
+            Horizontal::new([
+                Spatial3DView::new("World").with_origin("/world").into(),
+                Vertical::new(side).with_row_shares(vec![1.0f32; n]).into(),
+            ])
+            .with_column_shares([3.0f32, 2.0])
+            .into(),
+            TextLogView::new("Events").with_origin("/events").into(),
+        ])
+        .with_row_shares([4.0f32, 1.0]),
+    )
+}
+
+/// The default recording path of a session: `out/<name>.rrd` beside the session file.
+pub fn default_path(session_path: &Path, name: &str) -> PathBuf {
+    session_path.parent().unwrap_or(Path::new(".")).join("out").join(format!("{name}.rrd"))
+}

@@ -1,0 +1,132 @@
+//! Reading recordings back with the Rerun SDK's own decoder: what tests and `decant reproduce` see.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+
+use crate::error::{Error, InputError};
+
+/// Frame value of static data.
+pub const STATIC: i64 = i64::MIN;
+
+/// The logged quantities of a recording, by entity path (without the leading `/`) and frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Logged {
+    /// `Scalars`: entity → frame → value.
+    pub scalars: BTreeMap<String, BTreeMap<i64, f64>>,
+    /// `Points3D` positions: entity → frame → points.
+    pub points: BTreeMap<String, BTreeMap<i64, Vec<[f32; 3]>>>,
+    /// `LineStrips3D`: entity → frame → strips.
+    pub strips: BTreeMap<String, BTreeMap<i64, Vec<Vec<[f32; 3]>>>>,
+    /// `LineStrips2D`: entity → frame → strips.
+    pub strips2d: BTreeMap<String, BTreeMap<i64, Vec<Vec<[f32; 2]>>>>,
+    /// `TextLog` lines: (frame, entity, text), in order.
+    pub texts: Vec<(i64, String, String)>,
+    /// `TextDocument` texts: entity → text (the last logged).
+    pub documents: BTreeMap<String, String>,
+    /// Entities that carry any data in the recording (not the blueprint).
+    pub entities: Vec<String>,
+}
+
+impl Logged {
+    /// Decode messages (e.g. from a memory sink).
+    pub fn from_messages(msgs: impl IntoIterator<Item = LogMsg>) -> Result<Logged, Error> {
+        let mut out = Logged::default();
+        for msg in msgs {
+            if let LogMsg::ArrowMsg(store, arrow) = msg {
+                if !store.is_recording() {
+                    continue;
+                }
+                let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| Error::Other(format!("rerun chunk: {e}")))?;
+                out.add(&chunk);
+            }
+        }
+        out.entities.sort();
+        out.entities.dedup();
+        Ok(out)
+    }
+
+    /// Decode a `.rrd` file.
+    pub fn from_file(path: &Path) -> Result<Logged, Error> {
+        let file = std::fs::File::open(path).map_err(|e| {
+            InputError::new(Some(path), "", format!("cannot open the recording: {e}"), "give the path of a .rrd file")
+        })?;
+        let mut msgs = Vec::new();
+        for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+            msgs.push(msg.map_err(|e| {
+                InputError::new(
+                    Some(path),
+                    "",
+                    format!("not a readable Rerun recording: {e}"),
+                    "give a .rrd file written by decant",
+                )
+            })?);
+        }
+        Logged::from_messages(msgs)
+    }
+
+    fn add(&mut self, chunk: &Chunk) {
+        let entity = chunk.entity_path().to_string().trim_start_matches('/').to_string();
+        self.entities.push(entity.clone());
+        let frame: rerun::TimelineName = "frame".into();
+        // Static rows come with `TimeInt::STATIC`, i.e. [`STATIC`].
+        let frames = |component: rerun::ComponentIdentifier| -> Vec<i64> {
+            chunk.iter_component_indices(frame, component).map(|(t, _)| t.as_i64()).collect()
+        };
+        let has = |component: rerun::ComponentIdentifier| chunk.components_identifiers().any(|c| c == component);
+        let scalar = rerun::Scalars::descriptor_scalars().component;
+        if has(scalar) {
+            let at = frames(scalar);
+            for (f, vals) in at.into_iter().zip(chunk.iter_slices::<f64>(scalar)) {
+                if let Some(v) = vals.first() {
+                    self.scalars.entry(entity.clone()).or_default().insert(f, *v);
+                }
+            }
+        }
+        let pos = rerun::Points3D::descriptor_positions().component;
+        if has(pos) {
+            let at = frames(pos);
+            for (f, pts) in at.into_iter().zip(chunk.iter_slices::<[f32; 3]>(pos)) {
+                self.points.entry(entity.clone()).or_default().insert(f, pts.to_vec());
+            }
+        }
+        let strips = rerun::LineStrips3D::descriptor_strips().component;
+        if has(strips) {
+            let at = frames(strips);
+            for (f, row) in at.into_iter().zip(chunk.iter_slices::<&[[f32; 3]]>(strips)) {
+                self.strips.entry(entity.clone()).or_default().insert(f, row.iter().map(|s| s.to_vec()).collect());
+            }
+        }
+        let strips2 = rerun::LineStrips2D::descriptor_strips().component;
+        if has(strips2) {
+            let at = frames(strips2);
+            for (f, row) in at.into_iter().zip(chunk.iter_slices::<&[[f32; 2]]>(strips2)) {
+                self.strips2d.entry(entity.clone()).or_default().insert(f, row.iter().map(|s| s.to_vec()).collect());
+            }
+        }
+        let text = rerun::TextLog::descriptor_text().component;
+        if has(text) {
+            let at = frames(text);
+            for (f, t) in at.into_iter().zip(chunk.iter_slices::<String>(text)) {
+                for line in t {
+                    self.texts.push((f, entity.clone(), line.as_str().to_string()));
+                }
+            }
+        }
+        let doc = rerun::TextDocument::descriptor_text().component;
+        if has(doc) {
+            for t in chunk.iter_slices::<String>(doc) {
+                if let Some(s) = t.first() {
+                    self.documents.insert(entity.clone(), s.as_str().to_string());
+                }
+            }
+        }
+    }
+
+    /// The scalar series at `entity`.
+    pub fn series(&self, entity: &str) -> Option<&BTreeMap<i64, f64>> {
+        self.scalars.get(entity)
+    }
+}

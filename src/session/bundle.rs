@@ -1,0 +1,96 @@
+//! A session with every file it reads, as one value: embedded in recordings so that a `.rrd`
+//! attached to a bug report is enough to run the session again (`decant reproduce`).
+
+use std::collections::BTreeMap;
+use std::path::{Component, Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::{PoseSource, Session};
+use crate::error::InputError;
+
+/// The files of a session, relative to their common folder, with the program that ran them.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Bundle {
+    /// decant's version that made the recording.
+    pub version: String,
+    /// The command line of the run.
+    pub command: Vec<String>,
+    /// Frames the run stepped.
+    pub frames: u64,
+    /// The uphold solver it used (`newton` or `fixed-point`).
+    pub uphold: String,
+    /// The session file's path inside `files`.
+    pub session: String,
+    /// Every file (session, vessel shapes, pose CSVs): relative path → contents.
+    pub files: BTreeMap<String, String>,
+}
+
+fn normal(p: &Path) -> PathBuf {
+    let abs = if p.is_absolute() { p.to_path_buf() } else { std::env::current_dir().unwrap_or_default().join(p) };
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::ParentDir => {
+                out.pop();
+            }
+            Component::CurDir => {}
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+impl Bundle {
+    /// Gather `session`'s files (read again from disk, as they are now).
+    pub fn of(session: &Session, command: Vec<String>, frames: u64, uphold: &str) -> Result<Bundle, InputError> {
+        let mut paths = vec![normal(&session.path)];
+        for v in &session.vessels {
+            paths.push(normal(&v.shape));
+            if let PoseSource::Recorded(csv) = &v.track.source {
+                paths.push(normal(csv));
+            }
+        }
+        let mut root = paths[0].parent().map(Path::to_path_buf).unwrap_or_default();
+        while !paths.iter().all(|p| p.starts_with(&root)) {
+            if !root.pop() {
+                break;
+            }
+        }
+        let mut files = BTreeMap::new();
+        for p in &paths {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                InputError::new(
+                    Some(p),
+                    "",
+                    format!("cannot read it to embed it: {e}"),
+                    "check the file is still there",
+                )
+            })?;
+            let rel = p.strip_prefix(&root).unwrap_or(p).to_string_lossy().replace('\\', "/");
+            files.insert(rel, text);
+        }
+        let session_rel = paths[0].strip_prefix(&root).unwrap_or(&paths[0]).to_string_lossy().replace('\\', "/");
+        Ok(Bundle {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            command,
+            frames,
+            uphold: uphold.to_string(),
+            session: session_rel,
+            files,
+        })
+    }
+
+    /// Write the files under `dir` and return the session file's path there.
+    pub fn unpack(&self, dir: &Path) -> std::io::Result<PathBuf> {
+        for (rel, text) in &self.files {
+            let safe: PathBuf = Path::new(rel).components().filter(|c| matches!(c, Component::Normal(_))).collect();
+            let path = dir.join(safe);
+            if let Some(parent) = path.parent() {
+                std::fs::create_dir_all(parent)?;
+            }
+            std::fs::write(&path, text)?;
+        }
+        Ok(dir.join(&self.session))
+    }
+}
