@@ -1,6 +1,6 @@
 //! `decant reproduce FILE.rrd`: run the session embedded in a recording again and compare.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, InputError};
@@ -19,6 +19,9 @@ pub struct ReproduceArgs {
     #[arg(long)]
     json: bool,
 }
+
+/// One series: frame → value.
+type Frames = BTreeMap<i64, f64>;
 
 /// The first logged quantity that differs between two recordings.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -42,10 +45,10 @@ pub fn compare(a: &Logged, b: &Logged) -> (Option<Difference>, usize) {
             .map(|m| m.iter().map(|(f, p)| (*f, p.len() as f64)).collect())
             .unwrap_or_default()
     };
-    let (pa, pb): (std::collections::BTreeMap<i64, f64>, std::collections::BTreeMap<i64, f64>) = (counts(a), counts(b));
-    let mut series: Vec<(String, &std::collections::BTreeMap<i64, f64>, &std::collections::BTreeMap<i64, f64>)> =
-        Vec::new();
-    let empty = std::collections::BTreeMap::new();
+    let (pa, pb): (Frames, Frames) = (counts(a), counts(b));
+    let mut series: Vec<(String, &Frames, &Frames)> = Vec::new();
+
+    let empty = BTreeMap::new();
     let names: BTreeSet<&String> = a.scalars.keys().chain(b.scalars.keys()).collect();
     for name in names {
         series.push((name.clone(), a.scalars.get(name).unwrap_or(&empty), b.scalars.get(name).unwrap_or(&empty)));

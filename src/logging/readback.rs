@@ -11,17 +11,20 @@ use crate::error::{Error, InputError};
 /// Frame value of static data.
 pub const STATIC: i64 = i64::MIN;
 
+/// Per entity path, per frame: one logged value.
+pub type Series<T> = BTreeMap<String, BTreeMap<i64, T>>;
+
 /// The logged quantities of a recording, by entity path (without the leading `/`) and frame.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Logged {
     /// `Scalars`: entity → frame → value.
-    pub scalars: BTreeMap<String, BTreeMap<i64, f64>>,
+    pub scalars: Series<f64>,
     /// `Points3D` positions: entity → frame → points.
-    pub points: BTreeMap<String, BTreeMap<i64, Vec<[f32; 3]>>>,
+    pub points: Series<Vec<[f32; 3]>>,
     /// `LineStrips3D`: entity → frame → strips.
-    pub strips: BTreeMap<String, BTreeMap<i64, Vec<Vec<[f32; 3]>>>>,
+    pub strips: Series<Vec<Vec<[f32; 3]>>>,
     /// `LineStrips2D`: entity → frame → strips.
-    pub strips2d: BTreeMap<String, BTreeMap<i64, Vec<Vec<[f32; 2]>>>>,
+    pub strips2d: Series<Vec<Vec<[f32; 2]>>>,
     /// `TextLog` lines: (frame, entity, text), in order.
     pub texts: Vec<(i64, String, String)>,
     /// `TextDocument` texts: entity → text (the last logged).
