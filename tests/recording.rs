@@ -129,3 +129,150 @@ fn streams_a_scene_lacks_are_not_logged() {
     }
     assert_eq!(frames_with_tank_transform, 1);
 }
+
+fn scratch_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("decant-rec-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn a_saved_recording_reproduces_and_an_altered_vessel_is_found() {
+    let dir = scratch_dir("repro");
+    let rrd = dir.join("skim.rrd");
+    let run = common::decant(&["run", "recordings/skim.json", "--save", rrd.to_str().unwrap(), "--json"], "");
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let same = common::decant(&["reproduce", rrd.to_str().unwrap(), "--json"], "");
+    assert_eq!(same.code, 0, "{}{}", same.stdout, same.stderr);
+    let v: serde_json::Value = serde_json::from_str(&same.stdout).unwrap();
+    assert_eq!(v["identical"], true);
+    assert!(v["compared"].as_u64().unwrap() > 1000);
+
+    // The same run, but the recording embeds a cup whose file was changed (radius 5 → 5.5).
+    let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/skim.json")).unwrap();
+    let mut bundle = Bundle::of(&s, vec!["decant".into(), "run".into()], s.frames, "newton").unwrap();
+    let key = bundle.files.keys().find(|k| k.ends_with("hemisphere_r5.json")).unwrap().clone();
+    let text = bundle.files[&key].replace("\"radius\": 5.0", "\"radius\": 5.5");
+    assert_ne!(text, bundle.files[&key]);
+    bundle.files.insert(key, text);
+    let altered = dir.join("altered.rrd");
+    let mut world = World::new(&s, Options::default());
+    let rec = Recorder::open(&Sink::File(altered.clone()), &s, &world, &bundle).unwrap();
+    let mut rec = rec;
+    for _ in 0..s.frames {
+        let report = world.step();
+        rec.frame(&world, Some(&report)).unwrap();
+    }
+    rec.finish().unwrap();
+    drop(rec);
+    let diff = common::decant(&["reproduce", altered.to_str().unwrap(), "--json"], "");
+    assert_eq!(diff.code, 1, "{}{}", diff.stdout, diff.stderr);
+    let v: serde_json::Value = serde_json::from_str(&diff.stdout).unwrap();
+    assert_eq!(v["identical"], false);
+    let first = &v["first_difference"];
+    // The bigger cup's Vm differs from frame 0 on.
+    assert_eq!(first["frame"], 0, "{first}");
+    assert!(first["entity"].as_str().unwrap().contains("cup"), "{first}");
+}
+
+#[test]
+fn no_log_writes_nothing_and_spawn_without_a_viewer_saves_the_file() {
+    let dir = scratch_dir("sinks");
+    let session = dir.join("s.json");
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/uphold.json"))
+        .unwrap()
+        .replace("../vessels/", &format!("{}/", common::vessels_dir().display()));
+    std::fs::write(&session, text).unwrap();
+    let out = dir.join("out/uphold.rrd");
+    let run = common::decant(&["run", session.to_str().unwrap(), "--no-log"], "");
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(!out.exists());
+    // A PATH without the viewer on it.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_decant"))
+        .args(["run", session.to_str().unwrap(), "--spawn"])
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&child.stderr);
+    assert_eq!(child.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("pip install rerun-sdk==0.36.3"), "{stderr}");
+    assert!(out.exists(), "the file is still saved");
+    let log = Logged::from_file(&out).unwrap();
+    assert!(log.series("plots/vessels/tank/height").is_some());
+}
+
+#[test]
+fn ctrl_c_stops_the_run_and_leaves_a_finished_recording() {
+    let dir = scratch_dir("interrupt");
+    let rrd = dir.join("long.rrd");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_decant"))
+        .args(["run", "recordings/catch_hold_spill.json", "--frames", "1000000", "--save", rrd.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it is stepping (the recording exists), then interrupt.
+    for _ in 0..200 {
+        if rrd.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let log = Logged::from_file(&rrd).unwrap();
+    assert!(log.texts.iter().any(|(_, _, t)| t.contains("interrupted")), "{:?}", log.texts);
+    let frames = log.series("plots/liquid/supplied").unwrap().len();
+    assert!(frames > 1 && frames < 1_000_000);
+}
+
+#[test]
+fn a_run_that_fails_midway_keeps_the_recording_with_the_error() {
+    let dir = scratch_dir("fail");
+    let rrd = dir.join("fail.rrd");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_decant"))
+        .args(["run", "recordings/skim.json", "--save", rrd.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("DECANT_TEST_FAIL_AT_FRAME", "50")
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    let log = Logged::from_file(&rrd).unwrap();
+    let err = log
+        .texts
+        .iter()
+        .find(|(_, _, t)| t.contains("internal error at frame 50"))
+        .expect("the error is in the recording");
+    assert_eq!(err.0, 49, "logged at the last good frame");
+    assert_eq!(log.series("plots/liquid/supplied").unwrap().len(), 50, "frames 0..=49 are there");
+}
+
+#[test]
+fn every_shipped_recording_passes_rerun_rrd_verify() {
+    let Ok(v) = std::process::Command::new("rerun").arg("--version").output() else {
+        eprintln!("the Rerun viewer is not installed (pip install rerun-sdk==0.36.3): rrd verify skipped");
+        return;
+    };
+    assert!(
+        String::from_utf8_lossy(&v.stdout).contains("0.36"),
+        "viewer version: {}",
+        String::from_utf8_lossy(&v.stdout)
+    );
+    let dir = scratch_dir("verify");
+    let mut files = Vec::new();
+    for s in shipped_sessions() {
+        let rrd = dir.join(format!("{}.rrd", s.name));
+        let run = common::decant(&["run", s.path.to_str().unwrap(), "--save", rrd.to_str().unwrap()], "");
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        files.push(rrd);
+    }
+    let out = std::process::Command::new("rerun").args(["rrd", "verify"]).args(&files).output().unwrap();
+    let all = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{all}");
+    assert!(all.contains(&format!("{} files verified without error", files.len())), "{all}");
+}

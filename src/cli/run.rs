@@ -113,12 +113,17 @@ pub fn step_all(world: &mut World, frames: u64, mut recorder: Option<&mut Record
         seconds: 0.0,
         interrupted: false,
     };
+    // Tests inject a failure here to check that a failed run keeps its recording.
+    let fail_at: Option<u64> = std::env::var("DECANT_TEST_FAIL_AT_FRAME").ok().and_then(|v| v.parse().ok());
     let start = Instant::now();
     for _ in 0..frames {
         if INTERRUPTED.load(Ordering::SeqCst) {
             sum.interrupted = true;
             sum.frames = world.frame;
             break;
+        }
+        if fail_at == Some(world.frame + 1) {
+            panic!("DECANT_TEST_FAIL_AT_FRAME={} (a failure injected for tests)", world.frame + 1);
         }
         let report = world.step();
         let err = world.conservation_error();

@@ -102,7 +102,7 @@ impl Recorder {
         let streams = Streams::of(session);
         let builder = rerun::RecordingStreamBuilder::new("decant")
             .recording_name(session.name.clone())
-            .with_blueprint(blueprint(&streams));
+            .with_blueprint(blueprint(&streams, &session.vessels.iter().map(|v| v.id.clone()).collect::<Vec<_>>()));
         let (rec, memory, path) = match sink {
             Sink::File(path) => {
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -144,7 +144,17 @@ impl Recorder {
                 format!("{base}/hull"),
                 &rerun::Mesh3D::new(outer.vertices.iter().map(|p| v3(*p)))
                     .with_triangle_indices(outer.triangles.iter().copied())
-                    .with_albedo_factor([colour[0], colour[1], colour[2], 60]),
+                    .with_albedo_factor([colour[0], colour[1], colour[2], 24]),
+            )
+            .map_err(rr)?;
+            let edges: Vec<[[f32; 3]; 2]> = outer
+                .feature_edges()
+                .into_iter()
+                .map(|[a, b]| [v3(outer.vertices[a]), v3(outer.vertices[b])])
+                .collect();
+            rec.log_static(
+                format!("{base}/edges"),
+                &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.02f32]),
             )
             .map_err(rr)?;
             let mut rim: Vec<[f32; 3]> = sv.vessel.mouth_points().into_iter().map(v3).collect();
@@ -383,13 +393,20 @@ pub fn describe(e: &Event, ids: &[String]) -> String {
 }
 
 /// The default layout: the 3-D world large, plots beside it, events below.
-fn blueprint(streams: &Streams) -> Blueprint {
+fn blueprint(streams: &Streams, ids: &[String]) -> Blueprint {
+    // Entity filters take `**` only at the end: name each vessel's series.
+    let volumes: Vec<String> = ids
+        .iter()
+        .flat_map(|id| ["volume", "max_volume", "displaced"].map(|q| format!("+ /plots/vessels/{id}/{q}")))
+        .collect();
+    let levels: Vec<String> = ids.iter().map(|id| format!("+ /plots/vessels/{id}/height")).collect();
     let mut side = vec![
-        TimeSeriesView::new("Vessels").with_origin("/plots/vessels").into(),
-        TimeSeriesView::new("Liquid").with_origin("/plots/liquid").into(),
+        TimeSeriesView::new("Volumes (cc)").with_origin("/plots/vessels").with_contents(volumes).into(),
+        TimeSeriesView::new("Levels (cm above C)").with_origin("/plots/vessels").with_contents(levels).into(),
+        TimeSeriesView::new("Liquid accounting (cc)").with_origin("/plots/liquid").into(),
     ];
     if streams.uphold {
-        side.push(TimeSeriesView::new("Uphold solver").with_origin("/solver").into());
+        side.push(TimeSeriesView::new("Uphold solver (iterations, residual cc)").with_origin("/solver").into());
         side.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());
     }
     let n = side.len();

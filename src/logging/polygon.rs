@@ -34,55 +34,61 @@ pub fn clip_convex(subject: &[DVec3], clip: &[DVec3], up: DVec3) -> Vec<DVec3> {
 }
 
 /// Triangulate the band between convex `outer` and convex `inner` (inner inside outer, both
-/// counter-clockwise around `up`). Returns the vertices (outer then inner) and triangles.
+/// counter-clockwise around `up`). Returns the vertices and triangles.
 ///
-/// Both are star-shaped from the inner centroid, so walking them by angle around it and always
-/// advancing the one whose next vertex comes first gives a valid triangulation.
+/// Rays from the inner centroid c through each inner vertex cut the band into pieces; the piece
+/// between the rays through nⱼ and nⱼ₊₁ is wedge ∩ outer ∩ (outside the edge nⱼnⱼ₊₁), an
+/// intersection of convex sets, so each is fanned from nⱼ.
 pub fn annulus(outer: &[DVec3], inner: &[DVec3], up: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     let (no, ni) = (outer.len(), inner.len());
     let mut positions: Vec<DVec3> = outer.to_vec();
     positions.extend_from_slice(inner);
-    if ni < 3 {
-        return (positions, fan(no));
+    if ni < 3 || no < 3 {
+        return (outer.to_vec(), fan(no));
     }
     let c = inner.iter().copied().sum::<DVec3>() / ni as f64;
     let u = up.any_orthonormal_vector();
     let w = up.cross(u);
-    let angle = |p: DVec3| {
-        let a = (p - c).dot(w).atan2((p - c).dot(u));
-        if a < 0.0 { a + std::f64::consts::TAU } else { a }
-    };
-    let start = |poly: &[DVec3]| (0..poly.len()).min_by(|&i, &j| angle(poly[i]).total_cmp(&angle(poly[j]))).unwrap();
-    let (so, si) = (start(outer), start(inner));
-    // Unwrapped angles along each polygon from its first vertex (monotone increasing).
-    let unwrap = |poly: &[DVec3], s: usize| {
-        let mut out = Vec::with_capacity(poly.len() + 1);
-        for k in 0..=poly.len() {
-            let mut a = angle(poly[(s + k) % poly.len()]);
-            if k == poly.len() {
-                a += std::f64::consts::TAU;
-            } else if let Some(&last) = out.last() {
-                while a < last {
-                    a += std::f64::consts::TAU;
+    let flat = |p: DVec3| ((p - c).dot(u), (p - c).dot(w));
+    // Where the ray from c through inner vertex j leaves the outer polygon: (edge index, point).
+    let hit: Vec<(usize, DVec3)> = inner
+        .iter()
+        .map(|&n| {
+            let (dx, dy) = flat(n);
+            let mut best = (0, outer[0], f64::INFINITY);
+            for k in 0..no {
+                let (a, b) = (outer[k], outer[(k + 1) % no]);
+                let ((ax, ay), (bx, by)) = (flat(a), flat(b));
+                let (ex, ey) = (bx - ax, by - ay);
+                let den = dx * ey - dy * ex;
+                if den.abs() < 1e-300 {
+                    continue;
+                }
+                let t = (ax * ey - ay * ex) / den; // along the ray
+                let s = (ax * dy - ay * dx) / den; // along the edge
+                if t > 0.0 && (-1e-12..=1.0 + 1e-12).contains(&s) && t < best.2 {
+                    best = (k, a + (b - a) * s.clamp(0.0, 1.0), t);
                 }
             }
-            out.push(a);
+            (best.0, best.1)
+        })
+        .collect();
+    let q0 = positions.len();
+    positions.extend(hit.iter().map(|h| h.1));
+    let mut tris = Vec::new();
+    for j in 0..ni {
+        let j1 = (j + 1) % ni;
+        // The piece, counter-clockwise: nⱼ, qⱼ, outer vertices between, qⱼ₊₁, nⱼ₊₁.
+        let mut piece: Vec<u32> = vec![(no + j) as u32, (q0 + j) as u32];
+        let (mut k, end) = (hit[j].0, hit[j1].0);
+        while k != end {
+            k = (k + 1) % no;
+            piece.push(k as u32);
         }
-        out
-    };
-    let (ao, ai) = (unwrap(outer, so), unwrap(inner, si));
-    let (mut i, mut j) = (0, 0);
-    let mut tris = Vec::with_capacity(no + ni);
-    let o = |k: usize| ((so + k) % no) as u32;
-    let n = |k: usize| (no + (si + k) % ni) as u32;
-    while i < no || j < ni {
-        let advance_outer = j >= ni || (i < no && ao[i + 1] <= ai[j + 1]);
-        if advance_outer {
-            tris.push([o(i), o(i + 1), n(j)]);
-            i += 1;
-        } else {
-            tris.push([n(j), o(i), n(j + 1)]);
-            j += 1;
+        piece.push((q0 + j1) as u32);
+        piece.push((no + j1) as u32);
+        for m in 1..piece.len() - 1 {
+            tris.push([piece[0], piece[m], piece[m + 1]]);
         }
     }
     (positions, tris)
@@ -123,7 +129,7 @@ mod tests {
         assert!((area(&pos, &tris, up) - (900.0 - ring)).abs() < 1e-9);
         for t in &tris {
             let [a, b, c] = t.map(|i| pos[i as usize]);
-            assert!((b - a).cross(c - a).dot(up) >= -1e-12, "a flipped triangle");
+            assert!((b - a).cross(c - a).dot(up) >= -1e-12, "a flipped triangle {t:?}: {a} {b} {c}");
         }
     }
 

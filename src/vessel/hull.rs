@@ -352,6 +352,34 @@ impl Hull {
         planes
     }
 
+    /// Edges between faces that are not coplanar (the outline worth drawing), as vertex pairs.
+    pub fn feature_edges(&self) -> Vec<[usize; 2]> {
+        let mut of: HashMap<(u32, u32), usize> = HashMap::with_capacity(3 * self.triangles.len());
+        for (k, t) in self.triangles.iter().enumerate() {
+            for e in 0..3 {
+                of.insert((t[e], t[(e + 1) % 3]), k);
+            }
+        }
+        let mut out = Vec::new();
+        for (k, t) in self.triangles.iter().enumerate() {
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                if a > b {
+                    continue;
+                }
+                let bent = of.get(&(b, a)).is_none_or(|&g| {
+                    let (n, m) = (self.areas[k], self.areas[g]);
+                    n.dot(m) < (1.0 - 1e-9) * n.length() * m.length()
+                });
+                if bent {
+                    out.push([a as usize, b as usize]);
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
     /// The hull's volume centroid (cm).
     pub fn centroid(&self) -> DVec3 {
         let o = self.vertices[0];
