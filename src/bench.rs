@@ -237,3 +237,47 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench 
         world_step_vs_memcpy: world_step_ns / memcpy_ns,
     }
 }
+
+/// The same session with logging to a `.rrd` file, next to the bare run measured in the same call.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LoggedBench {
+    /// Median frames per second without logging.
+    pub fps_bare: f64,
+    /// Median frames per second logging to a file.
+    pub fps_logged: f64,
+    /// `fps_bare / fps_logged`: what logging costs.
+    pub logging_cost: f64,
+    /// Size of the recording per frame, bytes.
+    pub bytes_per_frame: f64,
+}
+
+/// Run `session` `reps` times bare and `reps` times logged to a temporary file.
+pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::Error> {
+    use crate::logging::{Recorder, Sink};
+    let bare = session_fps(session, reps).fps;
+    let path = std::env::temp_dir().join(format!("decant-bench-{}.rrd", std::process::id()));
+    let bundle =
+        crate::session::bundle::Bundle::of(session, vec!["decant".into(), "bench".into()], session.frames, "newton")?;
+    let mut secs = Vec::new();
+    for _ in 0..reps.max(1) {
+        let mut world = World::new(session, Options::default());
+        let start = Instant::now();
+        let mut rec = Recorder::open(&Sink::File(path.clone()), session, &world, &bundle)?;
+        for _ in 0..session.frames {
+            let report = world.step();
+            rec.frame(&world, Some(&report))?;
+        }
+        rec.finish()?;
+        drop(rec);
+        secs.push(start.elapsed().as_secs_f64());
+    }
+    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
+    let _ = std::fs::remove_file(&path);
+    let logged = session.frames as f64 / median(secs);
+    Ok(LoggedBench {
+        fps_bare: bare,
+        fps_logged: logged,
+        logging_cost: bare / logged,
+        bytes_per_frame: bytes / session.frames as f64,
+    })
+}

@@ -45,6 +45,8 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     eprintln!("running {} ...", session.name);
     let reps = if args.quick { 1 } else { 5 };
     let scene = bench::session_fps(&session, reps);
+    eprintln!("running {} with logging ...", session.name);
+    let logged = bench::logged_fps(&session, reps)?;
     eprintln!("stepping {} particles ...", args.particles);
     let parts = bench::particles(&session, args.particles, if args.quick { 3 } else { 11 });
     if args.json {
@@ -55,7 +57,9 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "exact_ns_per_query": rows.iter().map(|r| r.v_ns).fold(0.0, f64::max),
             "exact_vs_baseline": ratio,
             "paper_scene": scene,
-            "paper_fps_bare": scene.fps,
+            "paper_fps_bare": logged.fps_bare,
+            "paper_fps_logged": logged.fps_logged,
+            "logging": logged,
             "particles": parts,
             "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
         });
@@ -90,6 +94,14 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     println!(
         "| {} | {} | {} | {:.0} | {:.4} |",
         scene.session, scene.frames, scene.peak_particles, scene.fps, scene.ms_per_frame
+    );
+    println!("\nLogging to a .rrd file (medians of {reps} runs each, measured in the same call)\n");
+    println!(
+        "| frames/s bare | frames/s logged | logging cost (bare / logged) | bytes per frame |\n|---:|---:|---:|---:|"
+    );
+    println!(
+        "| {:.0} | {:.0} | {:.2} | {:.0} |",
+        logged.fps_bare, logged.fps_logged, logged.logging_cost, logged.bytes_per_frame
     );
     println!(
         "\nParticle stepping at {} particles (ns per particle per step, medians; baseline: copying the same arrays)\n",

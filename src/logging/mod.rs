@@ -56,12 +56,52 @@ impl Streams {
     }
 }
 
+/// What a vessel's logged surface was computed from.
+#[derive(Clone, Debug, PartialEq)]
+struct SurfaceKey {
+    pose: ([f64; 3], [f64; 4]),
+    height: u64,
+    holds: bool,
+    dips: Vec<(usize, ([f64; 3], [f64; 4]))>,
+}
+
 /// What was last logged for a vessel, to log only what changed.
 #[derive(Clone, Debug, Default, PartialEq)]
 struct Last {
     pose: Option<([f64; 3], [f64; 4])>,
-    surface: Option<Vec<[f32; 3]>>,
-    flooded: bool,
+    surface: Option<SurfaceKey>,
+}
+
+/// A vessel's entity paths, parsed once.
+struct Paths {
+    transform: rerun::EntityPath,
+    overflow: rerun::EntityPath,
+    surface: rerun::EntityPath,
+    volume: rerun::EntityPath,
+    height: rerun::EntityPath,
+    max_volume: rerun::EntityPath,
+    displaced: rerun::EntityPath,
+    iterations: rerun::EntityPath,
+    residual: rerun::EntityPath,
+    convergence: rerun::EntityPath,
+}
+
+impl Paths {
+    fn new(id: &str) -> Paths {
+        let p = |s: String| rerun::EntityPath::from(s);
+        Paths {
+            transform: p(format!("world/vessels/{id}")),
+            overflow: p(format!("world/vessels/{id}/overflow")),
+            surface: p(format!("world/vessels/{id}/surface")),
+            volume: p(format!("plots/vessels/{id}/volume")),
+            height: p(format!("plots/vessels/{id}/height")),
+            max_volume: p(format!("plots/vessels/{id}/max_volume")),
+            displaced: p(format!("plots/vessels/{id}/displaced")),
+            iterations: p(format!("solver/uphold/{id}/iterations")),
+            residual: p(format!("solver/uphold/{id}/residual")),
+            convergence: p(format!("solver/uphold/{id}/convergence")),
+        }
+    }
 }
 
 /// A Rerun recording of one run.
@@ -71,10 +111,15 @@ pub struct Recorder {
     ids: Vec<String>,
     streams: Streams,
     last: Vec<Last>,
+    surface_shown: Vec<bool>,
+    paths: Vec<Paths>,
+    liquid: [rerun::EntityPath; 4],
     particles_logged: bool,
     /// Where the recording is saved, if it is a file.
     pub path: Option<PathBuf>,
 }
+
+const LIQUID: [&str; 4] = ["supplied", "airborne", "drained", "conservation_error"];
 
 const PALETTE: [[u8; 3]; 8] = [
     [60, 140, 255],
@@ -125,6 +170,9 @@ impl Recorder {
             ids: session.vessels.iter().map(|v| v.id.clone()).collect(),
             streams,
             last: vec![Last::default(); session.vessels.len()],
+            surface_shown: vec![false; session.vessels.len()],
+            paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
+            liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
             path,
         };
@@ -223,35 +271,47 @@ impl Recorder {
         rec.set_time_sequence("frame", world.frame as i64);
         rec.set_duration_secs("sim_time", world.time());
         for (j, (sv, st)) in session.vessels.iter().zip(&world.vessels).enumerate() {
-            let id = &sv.id;
-            let base = format!("world/vessels/{id}");
+            let paths = &self.paths[j];
             let q = st.pose.rotation;
             let key = (st.pose.center.to_array(), q.to_array());
+            let pose_changed = self.last[j].pose != Some(key);
+            // What the surface depends on: this pose, the level, and the poses of vessels dipped in.
+            let dips: Vec<(usize, ([f64; 3], [f64; 4]))> = world
+                .vessels
+                .iter()
+                .enumerate()
+                .filter(|(_, o)| o.dipped_into == Some(j))
+                .map(|(k, o)| (k, (o.pose.center.to_array(), o.pose.rotation.to_array())))
+                .collect();
+            let holds = st.volume > 0.0 && !st.flooded;
+            let surface_key = SurfaceKey { pose: key, height: st.height.to_bits(), holds, dips };
+            let surface_changed = self.last[j].surface.as_ref() != Some(&surface_key);
+            if !pose_changed && !surface_changed {
+                self.log_plots(j, st)?;
+                continue;
+            }
             let at = sv.vessel.oriented(q);
-            if self.last[j].pose != Some(key) {
+            if pose_changed {
                 rec.log(
-                    base.clone(),
+                    paths.transform.clone(),
                     &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
                 )
                 .map_err(rr)?;
                 rec.log(
-                    format!("{base}/overflow"),
+                    paths.overflow.clone(),
                     &rerun::Points3D::new([v3(at.overflow_local())]).with_radii([0.15f32]).with_colors([[255, 60, 60]]),
                 )
                 .map_err(rr)?;
                 self.last[j].pose = Some(key);
             }
-            // The free surface, with the vessels dipped into it cut out.
-            let poly = if st.volume > 0.0 && !st.flooded { at.section(st.height) } else { Vec::new() };
-            let outline: Vec<[f32; 3]> = poly.iter().map(|p| v3(*p)).collect();
-            if self.last[j].surface.as_ref() != Some(&outline) || self.last[j].flooded != st.flooded {
+            if surface_changed {
+                // The free surface, with the vessels dipped into it cut out.
+                let poly = if holds { at.section(st.height) } else { Vec::new() };
                 if poly.len() >= 3 {
                     let up = at.up();
                     let mut holes: Vec<Vec<DVec3>> = Vec::new();
-                    for (k, other) in world.vessels.iter().enumerate() {
-                        if other.dipped_into != Some(j) {
-                            continue;
-                        }
+                    for &(k, _) in &surface_key.dips {
+                        let other = &world.vessels[k];
                         let ok = session.vessels[k].vessel.oriented(other.pose.rotation);
                         let surface_y = st.pose.center.y + st.height;
                         let hole: Vec<DVec3> = ok
@@ -276,38 +336,34 @@ impl Recorder {
                         strips.push(s);
                     }
                     rec.log(
-                        format!("{base}/surface"),
+                        paths.surface.clone(),
                         &rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]),
                     )
                     .map_err(rr)?;
                     rec.log(
-                        format!("{base}/surface"),
+                        paths.surface.clone(),
                         &rerun::Mesh3D::new(positions.iter().map(|p| v3(*p)))
                             .with_triangle_indices(triangles)
                             .with_albedo_factor([60, 140, 255, 150]),
                     )
                     .map_err(rr)?;
-                } else if self.last[j].surface.as_ref().is_some_and(|s| !s.is_empty()) {
-                    rec.log(format!("{base}/surface"), &rerun::Clear::flat()).map_err(rr)?;
+                    self.surface_shown[j] = true;
+                } else if self.surface_shown[j] {
+                    rec.log(paths.surface.clone(), &rerun::Clear::flat()).map_err(rr)?;
+                    self.surface_shown[j] = false;
                 }
-                self.last[j].surface = Some(outline);
-                self.last[j].flooded = st.flooded;
+                self.last[j].surface = Some(surface_key);
             }
-            let plots = format!("plots/vessels/{id}");
-            rec.log(format!("{plots}/volume"), &rerun::Scalars::single(st.volume)).map_err(rr)?;
-            rec.log(format!("{plots}/height"), &rerun::Scalars::single(st.height)).map_err(rr)?;
-            rec.log(format!("{plots}/max_volume"), &rerun::Scalars::single(st.max_volume)).map_err(rr)?;
-            if self.streams.uphold {
-                rec.log(format!("{plots}/displaced"), &rerun::Scalars::single(st.displaced)).map_err(rr)?;
-            }
+            self.log_plots(j, st)?;
         }
+        let rec = &self.rec;
         for (name, value) in [
             ("supplied", world.supplied()),
             ("airborne", world.airborne()),
             ("drained", world.drained()),
             ("conservation_error", world.conservation_error()),
         ] {
-            rec.log(format!("plots/liquid/{name}"), &rerun::Scalars::single(value)).map_err(rr)?;
+            rec.log(self.liquid_path(name), &rerun::Scalars::single(value)).map_err(rr)?;
         }
         let p = &world.particles;
         if self.streams.particles {
@@ -326,22 +382,37 @@ impl Recorder {
         }
         if let Some(report) = report {
             for u in &report.upholds {
-                let base = format!("solver/uphold/{}", self.ids[u.container]);
+                let paths = &self.paths[u.container];
                 let its = &u.solve.iterates;
-                rec.log(format!("{base}/iterations"), &rerun::Scalars::single(its.len() as f64)).map_err(rr)?;
+                rec.log(paths.iterations.clone(), &rerun::Scalars::single(its.len() as f64)).map_err(rr)?;
                 let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
-                rec.log(format!("{base}/residual"), &rerun::Scalars::single(last)).map_err(rr)?;
+                rec.log(paths.residual.clone(), &rerun::Scalars::single(last)).map_err(rr)?;
                 let curve: Vec<[f32; 2]> = its
                     .iter()
                     .enumerate()
                     .map(|(i, it)| [i as f32, (it.residual.abs().max(1e-300)).log10() as f32])
                     .collect();
-                rec.log(format!("{base}/convergence"), &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]))
+                rec.log(paths.convergence.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]))
                     .map_err(rr)?;
             }
             for e in &report.events {
                 self.event(Level::Info, &describe(e, &self.ids))?;
             }
+        }
+        Ok(())
+    }
+
+    fn liquid_path(&self, name: &str) -> rerun::EntityPath {
+        self.liquid[LIQUID.iter().position(|n| *n == name).unwrap_or(0)].clone()
+    }
+
+    fn log_plots(&self, j: usize, st: &crate::simulation::VesselState) -> Result<(), Error> {
+        let (rec, paths) = (&self.rec, &self.paths[j]);
+        rec.log(paths.volume.clone(), &rerun::Scalars::single(st.volume)).map_err(rr)?;
+        rec.log(paths.height.clone(), &rerun::Scalars::single(st.height)).map_err(rr)?;
+        rec.log(paths.max_volume.clone(), &rerun::Scalars::single(st.max_volume)).map_err(rr)?;
+        if self.streams.uphold {
+            rec.log(paths.displaced.clone(), &rerun::Scalars::single(st.displaced)).map_err(rr)?;
         }
         Ok(())
     }

@@ -385,8 +385,9 @@ fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
     let c = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
     let u = up.any_orthonormal_vector();
     let w = up.cross(u);
-    let angle = |p: &DVec3| (*p - c).dot(w).atan2((*p - c).dot(u));
-    pts.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
+    let mut keyed: Vec<(f64, DVec3)> = pts.iter().map(|p| ((*p - c).dot(w).atan2((*p - c).dot(u)), *p)).collect();
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut pts: Vec<DVec3> = keyed.into_iter().map(|(_, p)| p).collect();
     let scale = pts.iter().map(|p| (*p - c).length()).fold(0.0, f64::max);
     pts.dedup_by(|a, b| (*a - *b).length() <= 1e-12 * scale);
     if pts.len() > 1 && (pts[0] - pts[pts.len() - 1]).length() <= 1e-12 * scale {
