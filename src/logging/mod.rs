@@ -56,19 +56,22 @@ impl Streams {
     }
 }
 
+/// A pose as logged: centre and quaternion components (for change detection).
+type PoseKey = ([f64; 3], [f64; 4]);
+
 /// What a vessel's logged surface was computed from.
 #[derive(Clone, Debug, PartialEq)]
 struct SurfaceKey {
-    pose: ([f64; 3], [f64; 4]),
+    pose: PoseKey,
     height: u64,
     holds: bool,
-    dips: Vec<(usize, ([f64; 3], [f64; 4]))>,
+    dips: Vec<(usize, PoseKey)>,
 }
 
 /// What was last logged for a vessel, to log only what changed.
 #[derive(Clone, Debug, Default, PartialEq)]
 struct Last {
-    pose: Option<([f64; 3], [f64; 4])>,
+    pose: Option<PoseKey>,
     surface: Option<SurfaceKey>,
 }
 
@@ -276,7 +279,7 @@ impl Recorder {
             let key = (st.pose.center.to_array(), q.to_array());
             let pose_changed = self.last[j].pose != Some(key);
             // What the surface depends on: this pose, the level, and the poses of vessels dipped in.
-            let dips: Vec<(usize, ([f64; 3], [f64; 4]))> = world
+            let dips: Vec<(usize, PoseKey)> = world
                 .vessels
                 .iter()
                 .enumerate()
