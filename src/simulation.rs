@@ -172,6 +172,10 @@ pub struct World<'s> {
     faucet_carry: Vec<f64>,
     /// Largest squared particle speed, (cm/s)², for the catch cull of the next step.
     max_speed_sq: f64,
+    /// Per vessel, the functions at its current orientation (kept while it does not turn).
+    views: Vec<(glam::DQuat, VesselAt<'s>)>,
+    /// Per vessel, (volume, A) at its last solved level: the slope for the next warm start.
+    levels: Vec<(f64, f64)>,
     /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
     catch_order: Vec<usize>,
 }
@@ -216,8 +220,22 @@ impl<'s> World<'s> {
             initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
             faucet_carry: vec![0.0; session.faucets.len()],
             max_speed_sq: 0.0,
+            views: session
+                .vessels
+                .iter()
+                .map(|sv| {
+                    let q = sv.track.at(0.0).rotation;
+                    (q, sv.vessel.oriented(q))
+                })
+                .collect(),
+            levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
         }
+    }
+
+    /// Vessel `j`'s functions at its current orientation (cached between steps while it does not turn).
+    pub fn view(&self, j: usize) -> &VesselAt<'s> {
+        &self.views[j].1
     }
 
     /// Current time, s.
@@ -275,8 +293,13 @@ impl<'s> World<'s> {
             state.velocity = ((state.pose.center - state.prev_pose.center) / dt).to_array();
             state.omega = interaction::angular_velocity(state.prev_pose.rotation, state.pose.rotation, dt).to_array();
         }
-        let views: Vec<VesselAt> =
-            s.vessels.iter().zip(&self.vessels).map(|(sv, st)| sv.vessel.oriented(st.pose.rotation)).collect();
+        // The vessel functions at each tilt, rebuilt only for vessels whose orientation changed.
+        for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
+            if self.views[j].0 != st.pose.rotation {
+                self.views[j] = (st.pose.rotation, sv.vessel.oriented(st.pose.rotation));
+            }
+        }
+        let views: Vec<VesselAt<'s>> = self.views.iter().map(|v| v.1.clone()).collect();
         lap(&mut report.timings.poses);
 
         // 2–3. Particles move ballistically, then catch (Eq. 5), in one pass over the arrays.
@@ -417,7 +440,12 @@ impl<'s> World<'s> {
             if st.flooded {
                 st.height = at.overflow_height();
             } else if !containers.contains(&j) {
-                st.height = at.height_near(st.volume, Some(st.height)).height;
+                // Warm start one Newton step ahead of the last level, along its slope.
+                let (v0, a0) = self.levels[j];
+                let guess = if a0 > 0.0 { st.height + (st.volume - v0) / a0 } else { st.height };
+                let solve = at.height_near(st.volume, Some(guess));
+                st.height = solve.height;
+                self.levels[j] = (st.volume, solve.area);
             }
         }
         lap(&mut report.timings.finish);
@@ -430,13 +458,20 @@ impl<'s> World<'s> {
         let s = self.session;
         let nv = s.vessels.len();
         let mut into = vec![None; nv];
+        if nv < 2 {
+            return into;
+        }
         for j in 0..nv {
             let (vj, sj) = (&s.vessels[j].vessel, &self.vessels[j]);
-            // The lowest point of vessel j's outer hull, in the world.
-            let up = views[j].up();
-            let low = vj.outer.vertices.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b)));
-            let Some(low) = low else { continue };
-            let low = sj.pose.to_world(low);
+            // The lowest point of vessel j's outer hull, in the world (found when first needed).
+            let mut lowest: Option<DVec3> = None;
+            let mut low = || {
+                *lowest.get_or_insert_with(|| {
+                    let up = views[j].up();
+                    let x = vj.outer.vertices.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b)));
+                    sj.pose.to_world(x.unwrap_or_default())
+                })
+            };
             let mut best: Option<usize> = None;
             for c in 0..nv {
                 let (vc, sc) = (&s.vessels[c].vessel, &self.vessels[c]);
@@ -447,6 +482,7 @@ impl<'s> World<'s> {
                 if sj.pose.center.y - vj.radius >= sc.pose.center.y + sc.height.max(views[c].height(sc.volume)) {
                     continue;
                 }
+                let low = low();
                 let local = sc.pose.to_local(low);
                 if !vc.cavity_contains(local, 1e-9 * vc.radius) {
                     continue;

@@ -4,6 +4,7 @@
 pub mod polygon;
 pub mod readback;
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -118,9 +119,17 @@ pub struct Recorder {
     paths: Vec<Paths>,
     liquid: [rerun::EntityPath; 4],
     particles_logged: bool,
+    particle_count: rerun::EntityPath,
+    /// Scalars waiting to be sent: per entity, (frame, sim_time s, value) rows.
+    pending: RefCell<Vec<(rerun::EntityPath, Vec<(i64, f64, f64)>)>>,
+    /// The current (frame, sim_time s).
+    now: (i64, f64),
     /// Where the recording is saved, if it is a file.
     pub path: Option<PathBuf>,
 }
+
+/// Frames of scalars queued before they are sent as columns.
+pub const SCALAR_BATCH: u64 = 64;
 
 const LIQUID: [&str; 4] = ["supplied", "airborne", "drained", "conservation_error"];
 
@@ -177,6 +186,9 @@ impl Recorder {
             paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
+            particle_count: rerun::EntityPath::from("plots/particles/airborne"),
+            pending: RefCell::new(Vec::new()),
+            now: (0, 0.0),
             path,
         };
         r.statics(session, bundle)?;
@@ -273,7 +285,11 @@ impl Recorder {
         let session = world.session;
         rec.set_time_sequence("frame", world.frame as i64);
         rec.set_duration_secs("sim_time", world.time());
-        for (j, (sv, st)) in session.vessels.iter().zip(&world.vessels).enumerate() {
+        self.now = (world.frame as i64, world.time());
+        if world.frame % SCALAR_BATCH == 0 {
+            self.flush_scalars()?;
+        }
+        for (j, st) in world.vessels.iter().enumerate() {
             let paths = &self.paths[j];
             let q = st.pose.rotation;
             let key = (st.pose.center.to_array(), q.to_array());
@@ -293,7 +309,7 @@ impl Recorder {
                 self.log_plots(j, st)?;
                 continue;
             }
-            let at = sv.vessel.oriented(q);
+            let at = world.view(j);
             if pose_changed {
                 rec.log(
                     paths.transform.clone(),
@@ -315,7 +331,7 @@ impl Recorder {
                     let mut holes: Vec<Vec<DVec3>> = Vec::new();
                     for &(k, _) in &surface_key.dips {
                         let other = &world.vessels[k];
-                        let ok = session.vessels[k].vessel.oriented(other.pose.rotation);
+                        let ok = world.view(k);
                         let surface_y = st.pose.center.y + st.height;
                         let hole: Vec<DVec3> = ok
                             .outer_section(surface_y - other.pose.center.y)
@@ -366,11 +382,11 @@ impl Recorder {
             ("drained", world.drained()),
             ("conservation_error", world.conservation_error()),
         ] {
-            rec.log(self.liquid_path(name), &rerun::Scalars::single(value)).map_err(rr)?;
+            self.scalar(self.liquid_path(name), value);
         }
         let p = &world.particles;
         if self.streams.particles {
-            rec.log("plots/particles/airborne", &rerun::Scalars::single(p.len() as f64)).map_err(rr)?;
+            self.scalar(self.particle_count.clone(), p.len() as f64);
         }
         if !p.is_empty() || self.particles_logged {
             let faucets = session.faucets.len();
@@ -387,9 +403,9 @@ impl Recorder {
             for u in &report.upholds {
                 let paths = &self.paths[u.container];
                 let its = &u.solve.iterates;
-                rec.log(paths.iterations.clone(), &rerun::Scalars::single(its.len() as f64)).map_err(rr)?;
+                self.scalar(paths.iterations.clone(), its.len() as f64);
                 let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
-                rec.log(paths.residual.clone(), &rerun::Scalars::single(last)).map_err(rr)?;
+                self.scalar(paths.residual.clone(), last);
                 let curve: Vec<[f32; 2]> = its
                     .iter()
                     .enumerate()
@@ -410,12 +426,39 @@ impl Recorder {
     }
 
     fn log_plots(&self, j: usize, st: &crate::simulation::VesselState) -> Result<(), Error> {
-        let (rec, paths) = (&self.rec, &self.paths[j]);
-        rec.log(paths.volume.clone(), &rerun::Scalars::single(st.volume)).map_err(rr)?;
-        rec.log(paths.height.clone(), &rerun::Scalars::single(st.height)).map_err(rr)?;
-        rec.log(paths.max_volume.clone(), &rerun::Scalars::single(st.max_volume)).map_err(rr)?;
+        let paths = &self.paths[j];
+        self.scalar(paths.volume.clone(), st.volume);
+        self.scalar(paths.height.clone(), st.height);
+        self.scalar(paths.max_volume.clone(), st.max_volume);
         if self.streams.uphold {
-            rec.log(paths.displaced.clone(), &rerun::Scalars::single(st.displaced)).map_err(rr)?;
+            self.scalar(paths.displaced.clone(), st.displaced);
+        }
+        Ok(())
+    }
+
+    /// Queue one scalar at the current frame; queued series go out as columns (`send_columns`),
+    /// one call per series every [`SCALAR_BATCH`] frames instead of one per value.
+    fn scalar(&self, path: rerun::EntityPath, value: f64) {
+        let mut pending = self.pending.borrow_mut();
+        let (frame, secs) = self.now;
+        match pending.iter_mut().find(|s| s.0 == path) {
+            Some(series) => series.1.push((frame, secs, value)),
+            None => pending.push((path, vec![(frame, secs, value)])),
+        }
+    }
+
+    /// Send every queued scalar.
+    fn flush_scalars(&self) -> Result<(), Error> {
+        let mut pending = self.pending.borrow_mut();
+        for (path, rows) in pending.iter_mut() {
+            if rows.is_empty() {
+                continue;
+            }
+            let frames = rerun::log::TimeColumn::new_sequence("frame", rows.iter().map(|r| r.0));
+            let secs = rerun::log::TimeColumn::new_duration_secs("sim_time", rows.iter().map(|r| r.1));
+            let values = rerun::Scalars::new(rows.iter().map(|r| r.2)).columns_of_unit_batches().map_err(rr)?;
+            self.rec.send_columns(path.clone(), [frames, secs], values).map_err(rr)?;
+            rows.clear();
         }
         Ok(())
     }
@@ -432,6 +475,7 @@ impl Recorder {
 
     /// Flush and close: for a file, this writes the footer.
     pub fn finish(&self) -> Result<(), Error> {
+        self.flush_scalars()?;
         self.rec.flush_blocking().map_err(rr)?;
         if self.memory.is_none() {
             self.rec.disconnect();

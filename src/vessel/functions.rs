@@ -87,10 +87,12 @@ pub struct HeightSolve {
     pub height: f64,
     /// Number of evaluations of v (each one clipping pass over the hull).
     pub evaluations: u32,
+    /// A at the last level evaluated (cm²; 0 when nothing was evaluated): the slope for a warm start.
+    pub area: f64,
 }
 
 /// A vessel at one tilt: the paper's functions with the tilt fixed (vessel frame, cm, cc).
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct VesselAt<'a> {
     vessel: &'a Vessel,
     up: DVec3,
@@ -224,12 +226,12 @@ impl VesselAt<'_> {
     pub fn height_near(&self, volume: f64, guess: Option<f64>) -> HeightSolve {
         let (bottom, top) = (self.cavity.min, self.overflow_height);
         if !(volume > 0.0) || top <= bottom {
-            return HeightSolve { height: bottom, evaluations: 0 };
+            return HeightSolve { height: bottom, evaluations: 0, area: 0.0 };
         }
         if let Some(vm) = self.max_volume.get()
             && volume >= *vm
         {
-            return HeightSolve { height: top, evaluations: 0 };
+            return HeightSolve { height: top, evaluations: 0, area: 0.0 };
         }
         let r = self.vessel.radius;
         let tol_h = 4.0 * f64::EPSILON * r;
@@ -245,12 +247,12 @@ impl VesselAt<'_> {
                 top_checked = true;
                 let _ = self.max_volume.set(v);
                 if v <= volume {
-                    return HeightSolve { height: top, evaluations };
+                    return HeightSolve { height: top, evaluations, area: a };
                 }
             }
             let res = v - volume;
             if res.abs() <= 1e-13 * volume.min(r * a) {
-                return HeightSolve { height: h, evaluations };
+                return HeightSolve { height: h, evaluations, area: a };
             }
             if res < 0.0 {
                 lo = h;
@@ -261,7 +263,7 @@ impl VesselAt<'_> {
             if let Some(p) = prev.filter(|p| p.piece == here.piece && p.h != h) {
                 let (from, to) = (lo.max(here.piece.0), hi.min(here.piece.1));
                 if let Some(root) = hermite_root(&p, &here, volume, from, to, tol_h) {
-                    return HeightSolve { height: root, evaluations };
+                    return HeightSolve { height: root, evaluations, area: a };
                 }
             }
             prev = Some(here);
@@ -272,7 +274,7 @@ impl VesselAt<'_> {
                 let room = (h - self.cavity.min).min(self.cavity.max - h).max(f64::MIN_POSITIVE);
                 let predicted = 2.0 * a / room * step * step;
                 if predicted <= 1e-13 * volume.min(r * a) || step.abs() <= tol_h {
-                    return HeightSolve { height: next, evaluations };
+                    return HeightSolve { height: next, evaluations, area: a };
                 }
                 h = next;
             } else if next >= hi && hi == top && !top_checked {
@@ -281,10 +283,10 @@ impl VesselAt<'_> {
                 h = 0.5 * (lo + hi);
             }
             if hi - lo <= tol_h {
-                return HeightSolve { height: 0.5 * (lo + hi), evaluations };
+                return HeightSolve { height: 0.5 * (lo + hi), evaluations, area: a };
             }
         }
-        HeightSolve { height: h, evaluations }
+        HeightSolve { height: h, evaluations, area: 0.0 }
     }
 
     /// The vertex heights just at-or-below and just above `h`: inside, v is one cubic.
@@ -365,12 +367,9 @@ fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
         return Vec::new();
     }
     let mut pts: Vec<DVec3> = Vec::new();
-    for t in &hull.triangles {
-        for e in 0..3 {
-            let (a, b) = (t[e] as usize, t[(e + 1) % 3] as usize);
-            if a > b {
-                continue; // each edge once (the twin has a < b)
-            }
+    for &[a, b] in &hull.edges {
+        let (a, b) = (a as usize, b as usize);
+        {
             let (da, db) = (hs.of[a] - level, hs.of[b] - level);
             if (da <= 0.0) != (db <= 0.0) {
                 let (xa, xb) = (hull.vertices[a], hull.vertices[b]);

@@ -16,6 +16,8 @@ pub struct Hull {
     pub triangles: Vec<[u32; 3]>,
     /// Per triangle, `(b − a) × (c − a)`: outward, twice its area, cm².
     pub areas: Vec<DVec3>,
+    /// Every edge once, as vertex index pairs (smaller first).
+    pub edges: Vec<[u32; 2]>,
     /// Enclosed volume, cc.
     pub volume: f64,
 }
@@ -302,7 +304,14 @@ impl Hull {
                 (b - a).cross(c - a)
             })
             .collect();
-        Hull { vertices, triangles, areas, volume }
+        let mut edges: Vec<[u32; 2]> = triangles
+            .iter()
+            .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+            .map(|[a, b]| [a.min(b), a.max(b)])
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        Hull { vertices, triangles, areas, edges, volume }
     }
 
     /// The distinct face planes (coplanar triangles merged), outward.

@@ -280,6 +280,7 @@ impl Vessel {
             vertices: h.vertices.iter().map(|v| *v * lambda).collect(),
             triangles: h.triangles.clone(),
             areas: h.areas.iter().map(|a| *a * (lambda * lambda)).collect(),
+            edges: h.edges.clone(),
             volume: h.volume * lambda.powi(3),
         };
         Vessel {
