@@ -121,12 +121,15 @@ pub struct Recorder {
     particles_logged: bool,
     particle_count: rerun::EntityPath,
     /// Scalars waiting to be sent: per entity, (frame, sim_time s, value) rows.
-    pending: RefCell<Vec<(rerun::EntityPath, Vec<(i64, f64, f64)>)>>,
+    pending: RefCell<Vec<(rerun::EntityPath, Vec<ScalarRow>)>>,
     /// The current (frame, sim_time s).
     now: (i64, f64),
     /// Where the recording is saved, if it is a file.
     pub path: Option<PathBuf>,
 }
+
+/// A queued scalar: frame, sim_time (s), value.
+type ScalarRow = (i64, f64, f64);
 
 /// Frames of scalars queued before they are sent as columns.
 pub const SCALAR_BATCH: u64 = 64;
@@ -286,7 +289,7 @@ impl Recorder {
         rec.set_time_sequence("frame", world.frame as i64);
         rec.set_duration_secs("sim_time", world.time());
         self.now = (world.frame as i64, world.time());
-        if world.frame % SCALAR_BATCH == 0 {
+        if world.frame.is_multiple_of(SCALAR_BATCH) {
             self.flush_scalars()?;
         }
         for (j, st) in world.vessels.iter().enumerate() {
