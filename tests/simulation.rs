@@ -68,7 +68,7 @@ fn every_shipped_session_is_bit_identical_run_to_run() {
 /// A pinned hash of the final state of catch_hold_spill. It changes only when the simulation's
 /// results change: if that was intended, run `decant run recordings/catch_hold_spill.json --json`,
 /// check the summary, and paste its `state_hash` here.
-const CATCH_HOLD_SPILL_HASH: &str = "b58bcbc91d086781";
+const CATCH_HOLD_SPILL_HASH: &str = "2ae9f1c7063dcdad";
 
 #[test]
 fn catch_hold_spill_final_state_is_pinned() {

@@ -18,6 +18,9 @@ struct Heights {
     min: f64,
     max: f64,
     lowest: usize,
+    /// Per cluster of the hull, the lowest and highest height of its vertices (empty when the
+    /// hull is one cluster: then they are `min` and `max`).
+    clusters: Vec<(f64, f64)>,
 }
 
 impl Heights {
@@ -31,7 +34,20 @@ impl Heights {
             }
             max = max.max(h);
         }
-        Heights { of, min, max, lowest }
+        let clusters = if hull.clusters.len() == 1 {
+            Vec::new()
+        } else {
+            hull.clusters
+                .iter()
+                .map(|c| {
+                    c.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+                        let h = of[i as usize];
+                        (lo.min(h), hi.max(h))
+                    })
+                })
+                .collect()
+        };
+        Heights { of, min, max, lowest, clusters }
     }
 }
 
@@ -52,30 +68,44 @@ fn below(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> (f64, f64) {
     let apex = hull.vertices[hs.lowest] + (level - hs.min) * up;
     let (mut six, mut s_up) = (0.0, 0.0);
     let (x, of) = (&hull.vertices, &hs.of);
-    for (t, n) in hull.triangles.iter().zip(&hull.areas) {
-        let [i, j, k] = t.map(|i| i as usize);
-        let d = [of[i] - level, of[j] - level, of[k] - level];
-        let mask = (d[0] <= 0.0) as usize | ((d[1] <= 0.0) as usize) << 1 | ((d[2] <= 0.0) as usize) << 2;
-        let f = match mask {
-            0 => continue,
-            7 => 1.0,
-            _ => {
-                // The odd corner (alone on its side) and the other two.
-                let (a, below_one) = match mask {
-                    1 => (0, true),
-                    2 => (1, true),
-                    4 => (2, true),
-                    6 => (0, false),
-                    5 => (1, false),
-                    _ => (2, false),
-                };
-                let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-                let tt = d[a] / (d[a] - d[b]) * (d[a] / (d[a] - d[c]));
-                if below_one { tt } else { 1.0 - tt }
-            }
-        };
-        six += f * (x[i] - apex).dot(*n);
-        s_up += f * up.dot(*n);
+    let one = [(hs.min, hs.max)];
+    let ranges: &[(f64, f64)] = if hs.clusters.is_empty() { &one } else { &hs.clusters };
+    for (cl, &(lo, hi)) in hull.clusters.iter().zip(ranges) {
+        if lo > level {
+            continue; // the whole run is above the plane
+        }
+        if hi <= level {
+            // The whole run is below: Σ (xₜ − apex)·Nₜ = moment − apex·area.
+            six += cl.moment - apex.dot(cl.area);
+            s_up += up.dot(cl.area);
+            continue;
+        }
+        let range = cl.range.clone();
+        for (t, n) in hull.triangles[range.clone()].iter().zip(&hull.areas[range]) {
+            let [i, j, k] = t.map(|i| i as usize);
+            let d = [of[i] - level, of[j] - level, of[k] - level];
+            let mask = (d[0] <= 0.0) as usize | ((d[1] <= 0.0) as usize) << 1 | ((d[2] <= 0.0) as usize) << 2;
+            let f = match mask {
+                0 => continue,
+                7 => 1.0,
+                _ => {
+                    // The odd corner (alone on its side) and the other two.
+                    let (a, below_one) = match mask {
+                        1 => (0, true),
+                        2 => (1, true),
+                        4 => (2, true),
+                        6 => (0, false),
+                        5 => (1, false),
+                        _ => (2, false),
+                    };
+                    let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+                    let tt = d[a] / (d[a] - d[b]) * (d[a] / (d[a] - d[c]));
+                    if below_one { tt } else { 1.0 - tt }
+                }
+            };
+            six += f * (x[i] - apex).dot(*n);
+            s_up += f * up.dot(*n);
+        }
     }
     (six / 6.0, (-s_up / 2.0).max(0.0))
 }

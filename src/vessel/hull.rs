@@ -18,8 +18,66 @@ pub struct Hull {
     pub areas: Vec<DVec3>,
     /// Every edge once, as vertex index pairs (smaller first).
     pub edges: Vec<[u32; 2]>,
+    /// Spatially coherent runs of triangles with their bounding spheres and sums, so that a plane
+    /// can skip (or sum at once) whole runs lying on one side of it.
+    pub clusters: Vec<Cluster>,
     /// Enclosed volume, cc.
     pub volume: f64,
+}
+
+/// A run of triangles `range` within a sphere (`center`, `radius`, cm), with `moment = Σ xₜ·Nₜ`
+/// (cm³, xₜ a corner) and `area = Σ Nₜ` (cm²) over its triangles' area vectors Nₜ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cluster {
+    /// Triangles of the run.
+    pub range: std::ops::Range<usize>,
+    /// Centre of its bounding sphere.
+    pub center: DVec3,
+    /// Radius of its bounding sphere.
+    pub radius: f64,
+    /// Σ xₜ·Nₜ.
+    pub moment: f64,
+    /// Σ Nₜ.
+    pub area: DVec3,
+    /// The run's vertices (indices, each once): their heights bound the run's for any tilt.
+    pub vertices: Vec<u32>,
+}
+
+/// Triangles at or below which a hull is one cluster.
+const CLUSTER_SIZE: usize = 32;
+
+/// Reorder triangles into clusters by the direction of their centroid from the hull's vertex mean,
+/// on an octahedral grid; returns the triangles and the clusters' ranges.
+fn cluster(vertices: &[DVec3], triangles: Vec<[u32; 3]>) -> (Vec<[u32; 3]>, Vec<std::ops::Range<usize>>) {
+    let n = triangles.len();
+    if n <= 2 * CLUSTER_SIZE {
+        #[allow(clippy::single_range_in_vec_init)] // one cluster holding every triangle
+        return (triangles, vec![0..n]);
+    }
+    let g = ((n as f64 / CLUSTER_SIZE as f64).sqrt().ceil() as usize).max(2);
+    let mean = vertices.iter().copied().sum::<DVec3>() / vertices.len() as f64;
+    let cell = |t: &[u32; 3]| {
+        let c = t.map(|i| vertices[i as usize]).iter().copied().sum::<DVec3>() / 3.0 - mean;
+        let d = c / (c.x.abs() + c.y.abs() + c.z.abs()).max(f64::MIN_POSITIVE);
+        let (mut u, mut v) = (d.x, d.z);
+        if d.y < 0.0 {
+            (u, v) = ((1.0 - v.abs()) * u.signum(), (1.0 - u.abs()) * v.signum());
+        }
+        let q = |x: f64| (((x + 1.0) / 2.0 * g as f64) as usize).min(g - 1);
+        q(u) * g + q(v)
+    };
+    let mut keyed: Vec<(usize, usize, [u32; 3])> =
+        triangles.into_iter().enumerate().map(|(k, t)| (cell(&t), k, t)).collect();
+    keyed.sort_unstable_by_key(|e| (e.0, e.1));
+    let mut ranges = Vec::new();
+    let mut start = 0;
+    for k in 1..=keyed.len() {
+        if k == keyed.len() || keyed[k].0 != keyed[start].0 {
+            ranges.push(start..k);
+            start = k;
+        }
+    }
+    (keyed.into_iter().map(|e| e.2).collect(), ranges)
 }
 
 /// Why a point set has no usable hull.
@@ -295,9 +353,11 @@ pub struct Plane {
 }
 
 impl Hull {
-    /// A hull from its parts; the triangle area vectors are derived here.
+    /// A hull from its parts; triangles are grouped into clusters (and reordered so each cluster
+    /// is a contiguous run), and area vectors, edges and cluster sums are derived here.
     pub fn new(vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>, volume: f64) -> Hull {
-        let areas = triangles
+        let (triangles, ranges) = cluster(&vertices, triangles);
+        let areas: Vec<DVec3> = triangles
             .iter()
             .map(|t| {
                 let [a, b, c] = t.map(|i| vertices[i as usize]);
@@ -311,7 +371,25 @@ impl Hull {
             .collect();
         edges.sort_unstable();
         edges.dedup();
-        Hull { vertices, triangles, areas, edges, volume }
+        let mut hull = Hull { vertices, triangles, areas, edges, volume, clusters: Vec::new() };
+        hull.clusters = ranges.into_iter().map(|r| hull.cluster_of(r)).collect();
+        hull
+    }
+
+    fn cluster_of(&self, range: std::ops::Range<usize>) -> Cluster {
+        let corners: Vec<DVec3> =
+            self.triangles[range.clone()].iter().flat_map(|t| t.map(|i| self.vertices[i as usize])).collect();
+        let center = corners.iter().copied().sum::<DVec3>() / corners.len() as f64;
+        let radius = corners.iter().map(|p| (*p - center).length()).fold(0.0, f64::max) * (1.0 + 1e-12);
+        let (mut moment, mut area) = (0.0, DVec3::ZERO);
+        for k in range.clone() {
+            moment += self.vertices[self.triangles[k][0] as usize].dot(self.areas[k]);
+            area += self.areas[k];
+        }
+        let mut corners_idx: Vec<u32> = self.triangles[range.clone()].iter().flat_map(|t| *t).collect();
+        corners_idx.sort_unstable();
+        corners_idx.dedup();
+        Cluster { range, center, radius, moment, area, vertices: corners_idx }
     }
 
     /// The distinct face planes (coplanar triangles merged), outward.
@@ -404,7 +482,21 @@ impl Hull {
 
     /// The same hull moved by `-origin` (vertices re-expressed relative to `origin`).
     pub fn relative_to(&self, origin: DVec3) -> Hull {
-        Hull { vertices: self.vertices.iter().map(|v| *v - origin).collect(), ..self.clone() }
+        let mut hull = Hull { vertices: self.vertices.iter().map(|v| *v - origin).collect(), ..self.clone() };
+        hull.clusters = self.clusters.iter().map(|c| hull.cluster_of(c.range.clone())).collect();
+        hull
+    }
+
+    /// The same hull scaled by `lambda` about the origin.
+    pub fn scaled(&self, lambda: f64) -> Hull {
+        let mut hull = Hull {
+            vertices: self.vertices.iter().map(|v| *v * lambda).collect(),
+            areas: self.areas.iter().map(|a| *a * (lambda * lambda)).collect(),
+            volume: self.volume * lambda.powi(3),
+            ..self.clone()
+        };
+        hull.clusters = self.clusters.iter().map(|c| hull.cluster_of(c.range.clone())).collect();
+        hull
     }
 }
 

@@ -276,13 +276,7 @@ impl Vessel {
 
     /// A copy scaled by `lambda` about C (lengths × λ, volumes × λ³).
     pub fn scaled(&self, lambda: f64) -> Vessel {
-        let scale = |h: &Hull| Hull {
-            vertices: h.vertices.iter().map(|v| *v * lambda).collect(),
-            triangles: h.triangles.clone(),
-            areas: h.areas.iter().map(|a| *a * (lambda * lambda)).collect(),
-            edges: h.edges.clone(),
-            volume: h.volume * lambda.powi(3),
-        };
+        let scale = |h: &Hull| h.scaled(lambda);
         Vessel {
             cavity_planes: self
                 .cavity_planes
