@@ -397,9 +397,17 @@ fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
         return Vec::new();
     }
     let mut pts: Vec<DVec3> = Vec::new();
-    for &[a, b] in &hull.edges {
-        let (a, b) = (a as usize, b as usize);
-        {
+    // Only runs of triangles whose height range holds the level can have edges crossing it; each
+    // edge is taken once, from the triangle where it runs from the smaller index to the larger.
+    let one = [(hs.min, hs.max)];
+    let ranges: &[(f64, f64)] = if hs.clusters.is_empty() { &one } else { &hs.clusters };
+    let crossing = hull.clusters.iter().zip(ranges).filter(|(_, (lo, hi))| *lo <= level && *hi > level);
+    for &t in crossing.flat_map(|(cl, _)| &hull.triangles[cl.range.clone()]) {
+        for e in 0..3 {
+            let (a, b) = (t[e] as usize, t[(e + 1) % 3] as usize);
+            if a > b {
+                continue;
+            }
             let (da, db) = (hs.of[a] - level, hs.of[b] - level);
             if (da <= 0.0) != (db <= 0.0) {
                 let (xa, xb) = (hull.vertices[a], hull.vertices[b]);
