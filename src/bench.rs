@@ -249,6 +249,12 @@ pub struct LoggedBench {
     pub logging_cost: f64,
     /// Size of the recording per frame, bytes.
     pub bytes_per_frame: f64,
+    /// Opening the recording and logging the static scene, ms (median).
+    pub open_ms: f64,
+    /// Inside the per-frame logging calls, all frames together, ms (median).
+    pub frames_ms: f64,
+    /// Finishing (flushing, footer), ms (median).
+    pub finish_ms: f64,
 }
 
 /// Run `session` `reps` times bare and `reps` times logged to a temporary file.
@@ -259,25 +265,37 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
     let bundle =
         crate::session::bundle::Bundle::of(session, vec!["decant".into(), "bench".into()], session.frames, "newton")?;
     let mut secs = Vec::new();
+    let mut parts = Vec::new();
     for _ in 0..reps.max(1) {
         let mut world = World::new(session, Options::default());
         let start = Instant::now();
         let mut rec = Recorder::open(&Sink::File(path.clone()), session, &world, &bundle)?;
+        let opened = start.elapsed().as_secs_f64();
+        let mut in_frame = 0.0;
         for _ in 0..session.frames {
             let report = world.step();
+            let t = Instant::now();
             rec.frame(&world, Some(&report))?;
+            in_frame += t.elapsed().as_secs_f64();
         }
+        let t = Instant::now();
         rec.finish()?;
         drop(rec);
+        let finishing = t.elapsed().as_secs_f64();
         secs.push(start.elapsed().as_secs_f64());
+        parts.push((opened, in_frame, finishing));
     }
     let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
     let _ = std::fs::remove_file(&path);
     let logged = session.frames as f64 / median(secs);
+    let ms = |k: usize| median(parts.iter().map(|p: &(f64, f64, f64)| [p.0, p.1, p.2][k] * 1e3).collect());
     Ok(LoggedBench {
         fps_bare: bare,
         fps_logged: logged,
         logging_cost: bare / logged,
         bytes_per_frame: bytes / session.frames as f64,
+        open_ms: ms(0),
+        frames_ms: ms(1),
+        finish_ms: ms(2),
     })
 }

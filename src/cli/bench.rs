@@ -100,8 +100,14 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         "| frames/s bare | frames/s logged | logging cost (bare / logged) | bytes per frame |\n|---:|---:|---:|---:|"
     );
     println!(
-        "| {:.0} | {:.0} | {:.2} | {:.0} |",
-        logged.fps_bare, logged.fps_logged, logged.logging_cost, logged.bytes_per_frame
+        "| {:.0} | {:.0} | {:.2} | {:.0} | {:.1} | {:.1} | {:.1} |",
+        logged.fps_bare,
+        logged.fps_logged,
+        logged.logging_cost,
+        logged.bytes_per_frame,
+        logged.open_ms,
+        logged.frames_ms,
+        logged.finish_ms
     );
     println!(
         "\nParticle stepping at {} particles (ns per particle per step, medians; baseline: copying the same arrays)\n",

@@ -357,18 +357,12 @@ impl Recorder {
                         s.push(s[0]);
                         strips.push(s);
                     }
-                    rec.log(
-                        paths.surface.clone(),
-                        &rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]),
-                    )
-                    .map_err(rr)?;
-                    rec.log(
-                        paths.surface.clone(),
-                        &rerun::Mesh3D::new(positions.iter().map(|p| v3(*p)))
-                            .with_triangle_indices(triangles)
-                            .with_albedo_factor([60, 140, 255, 150]),
-                    )
-                    .map_err(rr)?;
+                    // Outline and fill in one row.
+                    let outline = rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]);
+                    let fill = rerun::Mesh3D::new(positions.iter().map(|p| v3(*p)))
+                        .with_triangle_indices(triangles)
+                        .with_albedo_factor([60, 140, 255, 150]);
+                    rec.log(paths.surface.clone(), &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
                     self.surface_shown[j] = true;
                 } else if self.surface_shown[j] {
                     rec.log(paths.surface.clone(), &rerun::Clear::flat()).map_err(rr)?;

@@ -439,7 +439,8 @@ impl Hull {
         planes
     }
 
-    /// Edges between faces that are not coplanar (the outline worth drawing), as vertex pairs.
+    /// Edges where the surface bends by more than 15° (the outline worth drawing: a box's edges, a
+    /// cup's rim and base, not the facets of a curved wall), as vertex pairs.
     pub fn feature_edges(&self) -> Vec<[usize; 2]> {
         let mut of: HashMap<(u32, u32), usize> = HashMap::with_capacity(3 * self.triangles.len());
         for (k, t) in self.triangles.iter().enumerate() {
@@ -456,7 +457,7 @@ impl Hull {
                 }
                 let bent = of.get(&(b, a)).is_none_or(|&g| {
                     let (n, m) = (self.areas[k], self.areas[g]);
-                    n.dot(m) < (1.0 - 1e-9) * n.length() * m.length()
+                    n.dot(m) < 15f64.to_radians().cos() * n.length() * m.length()
                 });
                 if bent {
                     out.push([a as usize, b as usize]);
