@@ -97,7 +97,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     );
     println!("\nLogging to a .rrd file (medians of {reps} runs each, measured in the same call)\n");
     println!(
-        "| frames/s bare | frames/s logged | logging cost (bare / logged) | bytes per frame |\n|---:|---:|---:|---:|"
+        "| frames/s bare | frames/s logged | logging cost (bare / logged) | bytes per frame | open ms | in per-frame calls ms | finish ms |\n|---:|---:|---:|---:|---:|---:|---:|"
     );
     println!(
         "| {:.0} | {:.0} | {:.2} | {:.0} | {:.1} | {:.1} | {:.1} |",
