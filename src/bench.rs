@@ -187,14 +187,7 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench 
     let memcpy_ns = per((0..reps)
         .map(|_| {
             let start = Instant::now();
-            for (d, s) in [(&mut dst.x, &src.x), (&mut dst.y, &src.y), (&mut dst.z, &src.z)] {
-                d.copy_from_slice(s);
-            }
-            for (d, s) in [(&mut dst.vx, &src.vx), (&mut dst.vy, &src.vy), (&mut dst.vz, &src.vz)] {
-                d.copy_from_slice(s);
-            }
-            dst.source.copy_from_slice(&src.source);
-            dst.skip.copy_from_slice(&src.skip);
+            dst.copy_from(&src);
             black_box(&dst);
             start.elapsed().as_secs_f64()
         })
@@ -212,15 +205,7 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench 
     let world_step_ns = per((0..reps)
         .map(|_| {
             // Same start every time, in the same (already touched) memory.
-            let (d, s) = (&mut w.particles, &world.particles);
-            for (d, s) in [(&mut d.x, &s.x), (&mut d.y, &s.y), (&mut d.z, &s.z)] {
-                d.clone_from(s);
-            }
-            for (d, s) in [(&mut d.vx, &s.vx), (&mut d.vy, &s.vy), (&mut d.vz, &s.vz)] {
-                d.clone_from(s);
-            }
-            d.source.clone_from(&s.source);
-            d.skip.clone_from(&s.skip);
+            w.particles.copy_from(&world.particles);
             w.frame = world.frame;
             let start = Instant::now();
             w.step();

@@ -103,23 +103,16 @@ impl Particles {
         compact(&mut self.skip, indices);
     }
 
-    /// Keep the particles for which `keep[i]` is true, in order.
-    pub fn retain(&mut self, keep: &[bool]) {
-        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = 0;
-            v.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
-        }
-        filter(&mut self.x, keep);
-        filter(&mut self.y, keep);
-        filter(&mut self.z, keep);
-        filter(&mut self.vx, keep);
-        filter(&mut self.vy, keep);
-        filter(&mut self.vz, keep);
-        filter(&mut self.source, keep);
-        filter(&mut self.skip, keep);
+    /// Become a copy of `other`, reusing this one's allocations (a plain copy of every column).
+    pub fn copy_from(&mut self, other: &Particles) {
+        self.x.clone_from(&other.x);
+        self.y.clone_from(&other.y);
+        self.z.clone_from(&other.z);
+        self.vx.clone_from(&other.vx);
+        self.vy.clone_from(&other.vy);
+        self.vz.clone_from(&other.vz);
+        self.source.clone_from(&other.source);
+        self.skip.clone_from(&other.skip);
     }
 }
 
