@@ -120,6 +120,7 @@ pub struct Recorder {
     liquid: [rerun::EntityPath; 4],
     particles_logged: bool,
     particle_count: rerun::EntityPath,
+    particles_path: rerun::EntityPath,
     /// Scalars waiting to be sent: per entity, (frame, sim_time s, value) rows.
     pending: RefCell<Vec<(rerun::EntityPath, Vec<ScalarRow>)>>,
     /// The current (frame, sim_time s).
@@ -190,6 +191,7 @@ impl Recorder {
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
             particle_count: rerun::EntityPath::from("plots/particles/airborne"),
+            particles_path: rerun::EntityPath::from("world/particles"),
             pending: RefCell::new(Vec::new()),
             now: (0, 0.0),
             path,
@@ -387,13 +389,18 @@ impl Recorder {
         }
         if !p.is_empty() || self.particles_logged {
             let faucets = session.faucets.len();
-            let colours = p.source.iter().map(|&s| {
+            let colour = |s: u32| {
                 let k = if (s as usize) < faucets { s as usize } else { s as usize - faucets + 1 };
                 PALETTE[k % PALETTE.len()]
-            });
+            };
             let points = (0..p.len()).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
-            rec.log("world/particles", &rerun::Points3D::new(points).with_colors(colours).with_radii([0.12f32]))
-                .map_err(rr)?;
+            let batch = rerun::Points3D::new(points).with_radii([0.12f32]);
+            // One colour for the batch when every particle has the same source (a quarter less data).
+            let batch = match p.source.first() {
+                Some(&first) if p.source.iter().all(|&s| s == first) => batch.with_colors([colour(first)]),
+                _ => batch.with_colors(p.source.iter().map(|&s| colour(s))),
+            };
+            rec.log(self.particles_path.clone(), &batch).map_err(rr)?;
             self.particles_logged = !p.is_empty();
         }
         if let Some(report) = report {
