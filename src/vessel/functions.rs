@@ -422,7 +422,8 @@ fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
     let c = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
     let u = up.any_orthonormal_vector();
     let w = up.cross(u);
-    let mut keyed: Vec<(f64, DVec3)> = pts.iter().map(|p| ((*p - c).dot(w).atan2((*p - c).dot(u)), *p)).collect();
+    let mut keyed: Vec<(f64, DVec3)> =
+        pts.iter().map(|p| (pseudo_angle((*p - c).dot(u), (*p - c).dot(w)), *p)).collect();
     keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut pts: Vec<DVec3> = keyed.into_iter().map(|(_, p)| p).collect();
     let scale = pts.iter().map(|p| (*p - c).length()).fold(0.0, f64::max);
@@ -431,6 +432,20 @@ fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
         pts.pop();
     }
     pts
+}
+
+/// A number in [0, 4) that grows with the angle of (x, y) like `atan2` does, without trigonometry.
+fn pseudo_angle(x: f64, y: f64) -> f64 {
+    let r = x.abs() + y.abs();
+    if r == 0.0 {
+        return 0.0;
+    }
+    match (x >= 0.0, y >= 0.0) {
+        (true, true) => y / r,
+        (false, true) => 1.0 - x / r,
+        (false, false) => 2.0 - y / r,
+        (true, false) => 3.0 + x / r,
+    }
 }
 
 /// Area of a planar polygon (cm²) given in order, with normal `up`.
