@@ -64,6 +64,9 @@ pub enum Fit {
 /// Largest ring resolution accepted (keeps hulls and tables to a sane size).
 pub const MAX_SEGMENTS: usize = 4096;
 
+/// Most points a generated shape may have.
+pub const MAX_POINTS: usize = 65_536;
+
 fn ring(radius: f64, y: f64, segments: usize) -> impl Iterator<Item = DVec3> {
     (0..segments).map(move |k| {
         let a = TAU * k as f64 / segments as f64;
@@ -96,7 +99,18 @@ impl Generate {
             Generate::Hemisphere { radius, segments, rings, .. } => {
                 positive("generate.hemisphere.radius", radius)?;
                 count("generate.hemisphere.segments", segments, 3)?;
-                count("generate.hemisphere.rings", rings, 1)
+                count("generate.hemisphere.rings", rings, 1)?;
+                if segments * rings > MAX_POINTS {
+                    return Err((
+                        "generate.hemisphere".to_string(),
+                        format!(
+                            "{segments} segments × {rings} rings = {} points is more than decant builds hulls of",
+                            segments * rings
+                        ),
+                        format!("keep segments × rings ≤ {MAX_POINTS} (128 × 32 already holds Vm within 0.5%)"),
+                    ));
+                }
+                Ok(())
             }
             Generate::Cylinder { radius, height, segments } => {
                 positive("generate.cylinder.radius", radius)?;
