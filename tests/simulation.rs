@@ -321,7 +321,7 @@ fn bad_sessions_exit_2_naming_the_file_and_field() {
 
 #[test]
 fn run_json_summary_has_the_documented_fields() {
-    let run = common::decant(&["run", "recordings/skim.json", "--json"], "");
+    let run = common::decant(&["run", "recordings/skim.json", "--json", "--no-log"], "");
     assert_eq!(run.code, 0, "{}", run.stderr);
     let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(v["session"], "skim");
@@ -338,8 +338,10 @@ fn run_json_summary_has_the_documented_fields() {
     assert!(v["timing"]["ms_per_frame"].as_f64().unwrap() > 0.0);
     assert!(v["timing"]["stages_ms"]["catch"].is_number());
     // --frames and the fixed-point solver are accepted too.
-    let short =
-        common::decant(&["run", "recordings/skim.json", "--json", "--frames", "60", "--uphold", "fixed-point"], "");
+    let short = common::decant(
+        &["run", "recordings/skim.json", "--json", "--frames", "60", "--uphold", "fixed-point", "--no-log"],
+        "",
+    );
     assert_eq!(short.code, 0, "{}", short.stderr);
     let s: serde_json::Value = serde_json::from_str(&short.stdout).unwrap();
     assert_eq!(s["frames"], 60);
