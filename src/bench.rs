@@ -284,3 +284,91 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
         finish_ms: ms(2),
     })
 }
+
+/// One row of the accuracy report: a way of evaluating v and h, its cost and its error against exact.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AccuracyRow {
+    /// Vessel name.
+    pub vessel: String,
+    /// `exact`, or the table kind with its steps.
+    pub method: String,
+    /// Build time, ms.
+    pub build_ms: f64,
+    /// Memory, bytes.
+    pub bytes: usize,
+    /// Median ns per v query.
+    pub v_ns: f64,
+    /// Median ns per h query.
+    pub h_ns: f64,
+    /// Worst |ΔV| against exact, cc.
+    pub worst_dv: f64,
+    /// Mean |ΔV| against exact, cc.
+    pub mean_dv: f64,
+    /// Worst |ΔV| relative to the cavity's volume.
+    pub worst_dv_relative: f64,
+    /// Worst |ΔH| of h against exact, cm.
+    pub worst_dh: f64,
+    /// The table's own stated bound on |ΔV|, cc (0 for exact).
+    pub stated_bound: f64,
+}
+
+/// Fixed-seed sample of (tilt, level, exact volume, exact level of a volume) over all tilts.
+fn accuracy_samples(vessel: &Vessel, n: usize) -> Vec<(Tilt, f64, f64, f64, f64)> {
+    let mut rng = SplitMix64::new(5);
+    (0..n)
+        .map(|_| {
+            let tilt = Tilt::from_degrees(rng.range(-90.0, 90.0), rng.range(-180.0, 180.0));
+            let at = vessel.at(tilt);
+            let h = rng.range(at.bottom(), at.overflow_height());
+            let vol = rng.range(0.0, at.max_volume());
+            (tilt, h, at.volume(h), vol, at.height(vol))
+        })
+        .collect()
+}
+
+/// Exact evaluation and each paper table in `specs`, on `vessel`.
+pub fn accuracy(vessel: &Vessel, specs: &[crate::tables::PaperLutSpec], effort: Effort) -> Vec<AccuracyRow> {
+    let samples = accuracy_samples(vessel, effort.calls);
+    let n = samples.len();
+    let total = vessel.cavity.volume;
+    let views: Vec<_> = samples.iter().map(|s| vessel.at(s.0)).collect();
+    let mut rows = vec![AccuracyRow {
+        vessel: vessel.name.clone(),
+        method: "exact".into(),
+        build_ms: 0.0,
+        bytes: 0,
+        v_ns: time_batches(effort, |i| vessel.at(samples[i % n].0).volume(black_box(samples[i % n].1))),
+        h_ns: time_batches(effort, |i| views[i % n].height(black_box(samples[i % n].3))),
+        worst_dv: 0.0,
+        mean_dv: 0.0,
+        worst_dv_relative: 0.0,
+        worst_dh: 0.0,
+        stated_bound: 0.0,
+    }];
+    for spec in specs {
+        let start = Instant::now();
+        let Ok(lut) = crate::tables::PaperLut::build(vessel, *spec) else { continue };
+        let build_ms = start.elapsed().as_secs_f64() * 1e3;
+        let (mut worst, mut sum, mut worst_h) = (0.0f64, 0.0, 0.0f64);
+        for s in &samples {
+            let dv = (lut.volume(s.0, s.1) - s.2).abs();
+            worst = worst.max(dv);
+            sum += dv;
+            worst_h = worst_h.max((lut.height(s.0, s.3) - s.4).abs());
+        }
+        rows.push(AccuracyRow {
+            vessel: vessel.name.clone(),
+            method: format!("paper-lut {}°×{}°×{}r/100", spec.dtheta, spec.dphi, spec.dh),
+            build_ms,
+            bytes: lut.bytes(),
+            v_ns: time_batches(effort, |i| lut.volume(samples[i % n].0, black_box(samples[i % n].1))),
+            h_ns: time_batches(effort, |i| lut.height(samples[i % n].0, black_box(samples[i % n].3))),
+            worst_dv: worst,
+            mean_dv: sum / n as f64,
+            worst_dv_relative: worst / total,
+            worst_dh: worst_h,
+            stated_bound: lut.error_bound(),
+        });
+    }
+    rows
+}

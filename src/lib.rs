@@ -16,6 +16,7 @@ pub mod pose;
 pub mod rng;
 pub mod session;
 pub mod simulation;
+pub mod tables;
 pub mod vessel;
 
 pub use error::{Error, InputError};

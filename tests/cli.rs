@@ -105,10 +105,35 @@ fn bad_query_lines_get_an_error_line_and_exit_code_2() {
 }
 
 #[test]
-fn lut_method_is_refused_clearly() {
-    let run = decant(&["vessel", "query", "vessels/cube_30.json", "--method", "lut"], "");
-    assert_eq!(run.code, 2);
-    assert!(run.stderr.contains("--method exact"), "{}", run.stderr);
+fn lut_method_answers_from_the_paper_table() {
+    let input = "{\"theta\": 20, \"phi\": 0, \"volume\": 100}\n{\"theta\": 20, \"phi\": 0, \"height\": -2}\n";
+    let exact = decant(&["vessel", "query", "vessels/hemisphere_r5.json"], input);
+    let lut = decant(
+        &[
+            "vessel",
+            "query",
+            "vessels/hemisphere_r5.json",
+            "--method",
+            "lut",
+            "--dtheta",
+            "5",
+            "--dphi",
+            "5",
+            "--dh",
+            "2",
+        ],
+        input,
+    );
+    assert_eq!(lut.code, 0, "{}", lut.stderr);
+    let (e, t): (Vec<Value>, Vec<Value>) =
+        (exact.stdout.lines().map(json).collect(), lut.stdout.lines().map(json).collect());
+    // The table's own answers: v(h(100 cc)) is 100 cc, and it is close to (not equal to) exact.
+    assert!((t[0]["volume"].as_f64().unwrap() - 100.0).abs() < 1e-9);
+    let (ve, vt) = (e[1]["volume"].as_f64().unwrap(), t[1]["volume"].as_f64().unwrap());
+    assert!((ve - vt).abs() < 3.0 && ve != vt, "exact {ve} vs table {vt}");
+    let bad = decant(&["vessel", "query", "vessels/cube_30.json", "--method", "lut", "--dtheta", "7"], "");
+    assert_eq!(bad.code, 2);
+    assert!(bad.stderr.contains("--dtheta") && bad.stderr.contains("divide"), "{}", bad.stderr);
 }
 
 /// Each bad vessel file: (file name, contents, what the message must name).

@@ -1,6 +1,7 @@
 //! The command line: `decant vessel info|query`, `decant bench`. `run` returns the exit code.
 
 mod bench;
+pub mod report;
 pub mod reproduce;
 pub mod run;
 mod vessel;
@@ -29,6 +30,11 @@ enum Command {
     },
     /// Step a pose session through the model and print a summary.
     Run(run::RunArgs),
+    /// Reports: error against run time of the vessel-function methods.
+    Report {
+        #[command(subcommand)]
+        command: report::ReportCommand,
+    },
     /// Run the session embedded in a recording again and report the first logged difference.
     Reproduce(reproduce::ReproduceArgs),
     /// Measure speed: medians, with a baseline measured in the same run.
@@ -51,6 +57,15 @@ enum VesselCommand {
         /// How to evaluate the vessel functions.
         #[arg(long, value_enum, default_value_t = Method::Exact)]
         method: Method,
+        /// Table step Δθ, degrees (with --method lut).
+        #[arg(long, default_value_t = 2.5)]
+        dtheta: f64,
+        /// Table step Δφ, degrees (with --method lut).
+        #[arg(long, default_value_t = 2.5)]
+        dphi: f64,
+        /// Table step ΔH, in units of r/100 (with --method lut).
+        #[arg(long, default_value_t = 1.0)]
+        dh: f64,
     },
 }
 
@@ -59,7 +74,7 @@ enum VesselCommand {
 pub enum Method {
     /// Exact f64 clipping of the convex hull.
     Exact,
-    /// A look-up table (not available yet).
+    /// The paper's look-up table (trilinear over θ, φ, H), with `--dtheta`, `--dphi`, `--dh`.
     Lut,
 }
 
@@ -78,9 +93,12 @@ where
     };
     match cli.command {
         Command::Vessel { command: VesselCommand::Info { file } } => vessel::info(&file),
-        Command::Vessel { command: VesselCommand::Query { file, method } } => vessel::query(&file, method),
+        Command::Vessel { command: VesselCommand::Query { file, method, dtheta, dphi, dh } } => {
+            vessel::query(&file, method, crate::tables::PaperLutSpec { dtheta, dphi, dh })
+        }
         Command::Run(args) => run::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Report { command } => report::run(&command),
         Command::Bench(args) => bench::run(&args),
     }
 }

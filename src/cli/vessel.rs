@@ -9,6 +9,8 @@ use serde_json::json;
 use super::Method;
 use crate::error::{Error, InputError};
 use crate::pose::Tilt;
+use crate::tables::PaperLut;
+use crate::tables::PaperLutSpec;
 use crate::vessel::file::{self, LoadedVessel};
 
 fn load(path: &Path) -> Result<LoadedVessel, Error> {
@@ -79,7 +81,7 @@ struct Answer {
     clamped: bool,
 }
 
-fn answer(vessel: &crate::Vessel, line: &str) -> Result<Answer, String> {
+fn answer(vessel: &crate::Vessel, tables: Option<&(PaperLut, Option<PaperLut>)>, line: &str) -> Result<Answer, String> {
     let q: Query = serde_json::from_str(line).map_err(|e| e.to_string())?;
     for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
         if !x.is_finite() || x.abs() > 1e6 {
@@ -88,15 +90,27 @@ fn answer(vessel: &crate::Vessel, line: &str) -> Result<Answer, String> {
     }
     let tilt = Tilt::from_degrees(q.theta, q.phi);
     let at = vessel.at(tilt);
+    // The functions: exact, or the table (F by the sequential search over the mouth, as the paper).
+    let max_volume = tables.map_or_else(|| at.max_volume(), |t| t.0.max_volume(tilt));
+    let height_of = |v: f64| tables.map_or_else(|| at.height(v), |t| t.0.height(tilt, v));
     let (height, clamped) = match (q.height, q.volume) {
         (Some(h), None) if h.is_finite() => (h, h < at.bottom() || h > at.overflow_height()),
-        (None, Some(v)) if v.is_finite() && v >= 0.0 => (at.height(v), v > at.max_volume()),
+        (None, Some(v)) if v.is_finite() && v >= 0.0 => (height_of(v), v > max_volume),
         (Some(h), None) => return Err(format!("`height` is {h}: give a finite height in cm relative to C")),
         (None, Some(v)) => return Err(format!("`volume` is {v}: give a finite volume ≥ 0 cc")),
         (Some(_), Some(_)) => return Err("give either `height` or `volume`, not both".into()),
         (None, None) => return Err("missing `height` or `volume`: give one of them".into()),
     };
-    let (volume, area) = at.volume_and_area(height);
+    let (volume, area, outer_volume) = match tables {
+        None => {
+            let (v, a) = at.volume_and_area(height);
+            (v, a, at.outer_volume(height))
+        }
+        Some((t, outer)) => {
+            let v = t.volume(tilt, height);
+            (v, t.area(tilt, height), outer.as_ref().map_or(v, |o| o.volume(tilt, height)))
+        }
+    };
     let f = vessel.overflow_point(tilt, q.psi.to_radians());
     Ok(Answer {
         theta: q.theta,
@@ -105,26 +119,34 @@ fn answer(vessel: &crate::Vessel, line: &str) -> Result<Answer, String> {
         height,
         volume,
         area,
-        max_volume: at.max_volume(),
+        max_volume,
         overflow: [f.x, f.y, f.z],
-        outer_volume: at.outer_volume(height),
+        outer_volume,
         bottom: at.bottom(),
         clamped,
     })
 }
 
 /// `decant vessel query FILE`: JSON lines in, JSON lines out; exit code 2 if any line was bad.
-pub fn query(path: &Path, method: Method) -> Result<i32, Error> {
-    if method == Method::Lut {
-        return Err(InputError::new(
-            None,
-            "--method",
-            "`lut` is not available yet: look-up tables arrive with the table work (issue 5)",
-            "use --method exact",
-        )
-        .into());
-    }
+pub fn query(path: &Path, method: Method, spec: PaperLutSpec) -> Result<i32, Error> {
     let LoadedVessel { vessel, .. } = load(path)?;
+    let tables = match method {
+        Method::Exact => None,
+        Method::Lut => {
+            let bad = |e: String| {
+                InputError::new(
+                    None,
+                    "--dtheta/--dphi/--dh",
+                    e,
+                    "use steps that divide 180°, 360° and 200, e.g. 2.5 2.5 1",
+                )
+            };
+            let v = PaperLut::build(&vessel, spec).map_err(bad)?;
+            let outer =
+                if vessel.thickness > 0.0 { Some(PaperLut::build_outer(&vessel, spec).map_err(bad)?) } else { None };
+            Some((v, outer))
+        }
+    };
     let stdin = std::io::stdin().lock();
     let mut out = std::io::stdout().lock();
     let mut bad = 0;
@@ -133,7 +155,7 @@ pub fn query(path: &Path, method: Method) -> Result<i32, Error> {
         if line.trim().is_empty() {
             continue;
         }
-        let value = match answer(&vessel, &line) {
+        let value = match answer(&vessel, tables.as_ref(), &line) {
             Ok(a) => serde_json::to_value(a).expect("answers serialise"),
             Err(e) => {
                 bad += 1;

@@ -1,0 +1,258 @@
+//! The paper's table: V over (θ, φ, H·100/r) with trilinear interpolation (section 4).
+//!
+//! θ ∈ [−90°, 90°], φ ∈ [−180°, 180°) wrapping, H·100/r ∈ [−100, 100], steps chosen by the user.
+//! Each (θ, φ) column stores only its band, from the last node below the bottom to the first node
+//! above the overflow point; below it V is 0, above it Vm. h searches the same interpolant, so
+//! v(h(V)) = V and h is monotone.
+
+use rayon::prelude::*;
+
+use crate::pose::Tilt;
+use crate::vessel::Vessel;
+
+/// Grid steps of a paper table.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PaperLutSpec {
+    /// Δθ, degrees (divides 180).
+    pub dtheta: f64,
+    /// Δφ, degrees (divides 360).
+    pub dphi: f64,
+    /// ΔH in units of r/100.
+    pub dh: f64,
+}
+
+impl PaperLutSpec {
+    /// The paper's own grid: 1° × 1° × r/100.
+    pub const PAPER: PaperLutSpec = PaperLutSpec { dtheta: 1.0, dphi: 1.0, dh: 1.0 };
+}
+
+/// One (θ, φ) column: node values from `first` on, 0 below them and `vm` above.
+#[derive(Clone, Debug, PartialEq)]
+struct Column {
+    first: i32,
+    values: Vec<f32>,
+    vm: f32,
+}
+
+impl Column {
+    #[inline]
+    fn at(&self, k: i32) -> f32 {
+        let i = k - self.first;
+        if i < 0 {
+            0.0
+        } else if (i as usize) < self.values.len() {
+            self.values[i as usize]
+        } else {
+            self.vm
+        }
+    }
+}
+
+/// The paper's look-up table of one vessel's cavity volume.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PaperLut {
+    spec: PaperLutSpec,
+    radius: f64,
+    ntheta: usize,
+    nphi: usize,
+    nh: i32,
+    columns: Vec<Column>,
+    bound: f64,
+}
+
+/// Where a query falls in the grid: the four columns and their bilinear weights.
+struct Cell {
+    cols: [usize; 4],
+    w: [f64; 4],
+}
+
+impl PaperLut {
+    /// Build the table for `vessel` (exact values at every node, columns in parallel; the result
+    /// does not depend on the thread count).
+    pub fn build(vessel: &Vessel, spec: PaperLutSpec) -> Result<PaperLut, String> {
+        Self::build_of(vessel, spec, false)
+    }
+
+    /// The second table of the paper: v⁺, the outer hull's volume below H (walls included),
+    /// clamped at the overflow point like v.
+    pub fn build_outer(vessel: &Vessel, spec: PaperLutSpec) -> Result<PaperLut, String> {
+        Self::build_of(vessel, spec, true)
+    }
+
+    fn build_of(vessel: &Vessel, spec: PaperLutSpec, outer: bool) -> Result<PaperLut, String> {
+        let ok = |x: f64, range: f64| x > 0.0 && (range / x - (range / x).round()).abs() < 1e-9;
+        if !ok(spec.dtheta, 180.0) || !ok(spec.dphi, 360.0) || !ok(spec.dh, 200.0) {
+            return Err(format!(
+                "steps {}° × {}° × {} r/100 must divide 180°, 360° and 200",
+                spec.dtheta, spec.dphi, spec.dh
+            ));
+        }
+        let ntheta = (180.0 / spec.dtheta).round() as usize + 1;
+        let nphi = (360.0 / spec.dphi).round() as usize;
+        let nh = (200.0 / spec.dh).round() as i32 + 1;
+        let r = vessel.radius;
+        let height = |k: i32| (-100.0 + k as f64 * spec.dh) * r / 100.0;
+        let columns: Vec<Column> = (0..ntheta * nphi)
+            .into_par_iter()
+            .map(|c| {
+                let (i, j) = (c / nphi, c % nphi);
+                let tilt = Tilt::from_degrees(-90.0 + i as f64 * spec.dtheta, -180.0 + j as f64 * spec.dphi);
+                let at = vessel.at(tilt);
+                let v = |h: f64| if outer { at.outer_volume(h) } else { at.volume(h) };
+                let vm = v(at.overflow_height());
+                let node = |h: f64| (h / r * 100.0 + 100.0) / spec.dh;
+                let last = (node(at.overflow_height()).ceil() as i32).clamp(0, nh - 1);
+                // From the last node at zero (the outer hull starts below the cavity's bottom).
+                let mut first = (node(at.bottom()).floor() as i32).clamp(0, last);
+                while first > 0 && v(height(first)) > 0.0 {
+                    first -= 1;
+                }
+                let values = (first..=last).map(|k| v(height(k)) as f32).collect();
+                Column { first, values, vm: vm as f32 }
+            })
+            .collect();
+        let mut lut = PaperLut { spec, radius: r, ntheta, nphi, nh, columns, bound: 0.0 };
+        lut.bound = lut.estimate_bound();
+        Ok(lut)
+    }
+
+    /// The grid steps.
+    pub fn spec(&self) -> PaperLutSpec {
+        self.spec
+    }
+
+    /// Bytes held by the table.
+    pub fn bytes(&self) -> usize {
+        self.columns.iter().map(|c| c.values.len() * 4 + std::mem::size_of::<Column>()).sum::<usize>()
+            + std::mem::size_of::<Self>()
+    }
+
+    /// Nodes stored.
+    pub fn nodes(&self) -> usize {
+        self.columns.iter().map(|c| c.values.len()).sum()
+    }
+
+    /// The table's own bound on |v_table − v_exact|, cc: a quarter of the largest second
+    /// difference of the node values along any axis (the trilinear error term h²·v″/8, doubled),
+    /// plus the f32 rounding of the largest value.
+    pub fn error_bound(&self) -> f64 {
+        self.bound
+    }
+
+    fn estimate_bound(&self) -> f64 {
+        let (nt, np) = (self.ntheta, self.nphi);
+        let col = |i: usize, j: usize| &self.columns[i * np + j % np];
+        let mut worst: f64 = 0.0;
+        for i in 0..nt {
+            for j in 0..np {
+                let c = col(i, j);
+                let (lo, hi) = (c.first - 1, c.first + c.values.len() as i32 + 1);
+                for k in lo..=hi {
+                    let v = c.at(k) as f64;
+                    let dh = (c.at(k - 1) as f64 - 2.0 * v + c.at(k + 1) as f64).abs();
+                    let dp = (col(i, j + np - 1).at(k) as f64 - 2.0 * v + col(i, j + 1).at(k) as f64).abs();
+                    let dt = if i > 0 && i + 1 < nt {
+                        (col(i - 1, j).at(k) as f64 - 2.0 * v + col(i + 1, j).at(k) as f64).abs()
+                    } else {
+                        0.0
+                    };
+                    worst = worst.max(dh + dp + dt);
+                }
+            }
+        }
+        let vmax = self.columns.iter().map(|c| c.vm as f64).fold(0.0, f64::max);
+        worst / 4.0 + vmax * f32::EPSILON as f64
+    }
+
+    fn cell(&self, tilt: Tilt) -> Cell {
+        let t = ((tilt.theta.to_degrees() + 90.0) / self.spec.dtheta).clamp(0.0, (self.ntheta - 1) as f64);
+        let i = (t.floor() as usize).min(self.ntheta - 2);
+        let wt = t - i as f64;
+        let p = ((tilt.phi.to_degrees() + 180.0) / self.spec.dphi).rem_euclid(self.nphi as f64);
+        let j = (p.floor() as usize) % self.nphi;
+        let wp = p - p.floor();
+        let j1 = (j + 1) % self.nphi;
+        let np = self.nphi;
+        Cell {
+            cols: [i * np + j, i * np + j1, (i + 1) * np + j, (i + 1) * np + j1],
+            w: [(1.0 - wt) * (1.0 - wp), (1.0 - wt) * wp, wt * (1.0 - wp), wt * wp],
+        }
+    }
+
+    /// dv/dH of the interpolant at H (cm²): the free-surface area the table implies.
+    pub fn area(&self, tilt: Tilt, height: f64) -> f64 {
+        let cell = self.cell(tilt);
+        let x = (height / self.radius * 100.0 + 100.0) / self.spec.dh;
+        if x < 0.0 || x > (self.nh - 1) as f64 {
+            return 0.0;
+        }
+        let k = (x.floor() as i32).min(self.nh - 2);
+        (self.node_sum(&cell, k + 1) - self.node_sum(&cell, k)) / (self.spec.dh * self.radius / 100.0)
+    }
+
+    /// The interpolant's value summed over a cell's columns at H node `k`.
+    #[inline]
+    fn node_sum(&self, cell: &Cell, k: i32) -> f64 {
+        (0..4).map(|c| cell.w[c] * self.columns[cell.cols[c]].at(k) as f64).sum()
+    }
+
+    /// v(θ, φ, H) from the table, cc.
+    pub fn volume(&self, tilt: Tilt, height: f64) -> f64 {
+        let cell = self.cell(tilt);
+        let x = ((height / self.radius * 100.0 + 100.0) / self.spec.dh).clamp(0.0, (self.nh - 1) as f64);
+        let k = (x.floor() as i32).min(self.nh - 2);
+        let w = x - k as f64;
+        let (a, b) = (self.node_sum(&cell, k), self.node_sum(&cell, k + 1));
+        a + (b - a) * w
+    }
+
+    /// Vm(θ, φ) from the table, cc.
+    pub fn max_volume(&self, tilt: Tilt) -> f64 {
+        let cell = self.cell(tilt);
+        (0..4).map(|c| cell.w[c] * self.columns[cell.cols[c]].vm as f64).sum()
+    }
+
+    /// h(θ, φ, V) by searching the same interpolant: v(h(V)) = V for 0 < V < Vm, and h is
+    /// monotone in V. Outside, the ends of the interpolant's rising part.
+    pub fn height(&self, tilt: Tilt, volume: f64) -> f64 {
+        let cell = self.cell(tilt);
+        let node_h = |k: i32, frac: f64| (-100.0 + (k as f64 + frac) * self.spec.dh) * self.radius / 100.0;
+        // The rising part of the interpolant lies between the lowest and highest band nodes.
+        let lo_k = cell.cols.iter().map(|&c| self.columns[c].first - 1).min().unwrap_or(0).max(0);
+        let hi_k = cell
+            .cols
+            .iter()
+            .map(|&c| self.columns[c].first + self.columns[c].values.len() as i32)
+            .max()
+            .unwrap_or(self.nh - 1)
+            .min(self.nh - 1);
+        if !(volume > 0.0) {
+            // The highest node still at zero.
+            let mut k = lo_k;
+            while k < hi_k && self.node_sum(&cell, k + 1) <= 0.0 {
+                k += 1;
+            }
+            return node_h(k, 0.0);
+        }
+        let (mut a, mut b) = (lo_k, hi_k);
+        if self.node_sum(&cell, b) <= volume {
+            // At or above Vm: the first node where the interpolant gets there.
+            let top = self.node_sum(&cell, b);
+            while b > a && self.node_sum(&cell, b - 1) >= top {
+                b -= 1;
+            }
+            return node_h(b, 0.0);
+        }
+        // Binary search: S(a) ≤ V < S(b).
+        while b - a > 1 {
+            let m = (a + b) / 2;
+            if self.node_sum(&cell, m) <= volume {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        let (sa, sb) = (self.node_sum(&cell, a), self.node_sum(&cell, b));
+        node_h(a, (volume - sa) / (sb - sa))
+    }
+}
