@@ -326,8 +326,17 @@ fn accuracy_samples(vessel: &Vessel, n: usize) -> Vec<(Tilt, f64, f64, f64, f64)
         .collect()
 }
 
-/// Exact evaluation and each paper table in `specs`, on `vessel`.
-pub fn accuracy(vessel: &Vessel, specs: &[crate::tables::PaperLutSpec], effort: Effort) -> Vec<AccuracyRow> {
+/// A table to measure.
+#[derive(Clone, Copy, Debug)]
+pub enum TableSpec {
+    /// The paper's trilinear table.
+    Paper(crate::tables::PaperLutSpec),
+    /// The depth-indexed Hermite table.
+    Depth(crate::tables::DepthLutSpec),
+}
+
+/// Exact evaluation and each table in `specs`, on `vessel`.
+pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<AccuracyRow> {
     let samples = accuracy_samples(vessel, effort.calls);
     let n = samples.len();
     let total = vessel.cavity.volume;
@@ -347,27 +356,32 @@ pub fn accuracy(vessel: &Vessel, specs: &[crate::tables::PaperLutSpec], effort: 
     }];
     for spec in specs {
         let start = Instant::now();
-        let Ok(lut) = crate::tables::PaperLut::build(vessel, *spec) else { continue };
+        let built: Result<Box<dyn crate::tables::Table>, String> = match *spec {
+            TableSpec::Paper(p) => crate::tables::PaperLut::build(vessel, p).map(|t| Box::new(t) as _),
+            TableSpec::Depth(d) => crate::tables::DepthLut::build(vessel, d).map(|t| Box::new(t) as _),
+        };
+        let Ok(table) = built else { continue };
+        let (v, h) = (|t, x| table.volume(t, x), |t, x| table.height(t, x));
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
         let (mut worst, mut sum, mut worst_h) = (0.0f64, 0.0, 0.0f64);
         for s in &samples {
-            let dv = (lut.volume(s.0, s.1) - s.2).abs();
+            let dv = (v(s.0, s.1) - s.2).abs();
             worst = worst.max(dv);
             sum += dv;
-            worst_h = worst_h.max((lut.height(s.0, s.3) - s.4).abs());
+            worst_h = worst_h.max((h(s.0, s.3) - s.4).abs());
         }
         rows.push(AccuracyRow {
             vessel: vessel.name.clone(),
-            method: format!("paper-lut {}°×{}°×{}r/100", spec.dtheta, spec.dphi, spec.dh),
+            method: table.name(),
             build_ms,
-            bytes: lut.bytes(),
-            v_ns: time_batches(effort, |i| lut.volume(samples[i % n].0, black_box(samples[i % n].1))),
-            h_ns: time_batches(effort, |i| lut.height(samples[i % n].0, black_box(samples[i % n].3))),
+            bytes: table.bytes(),
+            v_ns: time_batches(effort, |i| v(samples[i % n].0, black_box(samples[i % n].1))),
+            h_ns: time_batches(effort, |i| h(samples[i % n].0, black_box(samples[i % n].3))),
             worst_dv: worst,
             mean_dv: sum / n as f64,
             worst_dv_relative: worst / total,
             worst_dh: worst_h,
-            stated_bound: lut.error_bound(),
+            stated_bound: table.error_bound().unwrap_or(f64::NAN),
         });
     }
     rows

@@ -94,3 +94,52 @@ fn steps_that_do_not_divide_the_ranges_are_refused() {
     let e = PaperLut::build(&v, PaperLutSpec { dtheta: 7.0, dphi: 5.0, dh: 1.0 }).unwrap_err();
     assert!(e.contains("divide"), "{e}");
 }
+
+mod depth {
+    use super::*;
+    use decant::tables::{DepthLut, DepthLutSpec};
+
+    const SPEC: DepthLutSpec = DepthLutSpec { dtheta: 5.0, dphi: 5.0, dd: 2.0 };
+
+    #[test]
+    fn inverse_and_monotone_on_every_shipped_vessel() {
+        let mut rng = SplitMix64::new(31);
+        for (file, v) in common::all_shipped() {
+            let lut = DepthLut::build(&v, SPEC).unwrap();
+            for _ in 0..100 {
+                let t = tilt(&mut rng);
+                let vm = lut.max_volume(t);
+                if vm <= 0.0 {
+                    continue;
+                }
+                let mut last = f64::NEG_INFINITY;
+                for k in 1..20 {
+                    let target = vm * k as f64 / 20.0;
+                    let h = lut.height(t, target);
+                    let back = lut.volume(t, h);
+                    assert!((back - target).abs() <= 1e-9 * vm, "{file} {t:?}: v(h({target})) = {back}");
+                    assert!(h >= last - 1e-12 * v.radius, "{file} {t:?}: h not monotone at {target}");
+                    last = h;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn it_beats_the_paper_table_at_the_same_steps_and_builds_identically() {
+        let v = common::shipped("hemisphere_r5.json");
+        let (paper, depth) = (PaperLut::build(&v, COARSE).unwrap(), DepthLut::build(&v, SPEC).unwrap());
+        let mut rng = SplitMix64::new(32);
+        let (mut wp, mut wd) = (0.0f64, 0.0f64);
+        for _ in 0..1000 {
+            let t = tilt(&mut rng);
+            let at = v.at(t);
+            let h = rng.range(at.bottom(), at.overflow_height());
+            let exact = at.volume(h);
+            wp = wp.max((paper.volume(t, h) - exact).abs());
+            wd = wd.max((depth.volume(t, h) - exact).abs());
+        }
+        assert!(wd < wp / 2.0, "depth table worst {wd} cc vs paper {wp} cc");
+        assert_eq!(depth, DepthLut::build(&v, SPEC).unwrap());
+    }
+}

@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
-use crate::bench::{self, Effort};
+use crate::bench::{self, Effort, TableSpec};
 use crate::error::Error;
-use crate::tables::PaperLutSpec;
+use crate::tables::{DepthLutSpec, PaperLutSpec};
 use crate::vessel::file;
 
 /// Options of `decant report`.
@@ -30,10 +30,14 @@ pub enum ReportCommand {
 /// Run the command.
 pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
     let ReportCommand::Accuracy { vessels, json, full, quick } = cmd;
-    let mut specs =
-        vec![PaperLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0 }, PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }];
+    let mut specs = vec![
+        TableSpec::Paper(PaperLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0 }),
+        TableSpec::Paper(PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }),
+        TableSpec::Depth(DepthLutSpec { dtheta: 5.0, dphi: 5.0, dd: 2.0 }),
+        TableSpec::Depth(DepthLutSpec { dtheta: 2.5, dphi: 2.5, dd: 1.0 }),
+    ];
     if *full {
-        specs.push(PaperLutSpec::PAPER);
+        specs.push(TableSpec::Paper(PaperLutSpec::PAPER));
     }
     let effort = if *quick { Effort { batches: 3, calls: 300 } } else { Effort { batches: 15, calls: 2000 } };
     let mut rows = Vec::new();
@@ -56,7 +60,7 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
     println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in &rows {
         println!(
-            "| {} | {} | {:.0} | {} | {:.0} | {:.0} | {:.3e} | {:.3e} | {:.2e} | {:.3e} | {:.3e} |",
+            "| {} | {} | {:.0} | {} | {:.0} | {:.0} | {:.3e} | {:.3e} | {:.2e} | {:.3e} | {} |",
             r.vessel,
             r.method,
             r.build_ms,
@@ -67,7 +71,7 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
             r.mean_dv,
             r.worst_dv_relative,
             r.worst_dh,
-            r.stated_bound
+            if r.stated_bound.is_nan() { "—".to_string() } else { format!("{:.3e}", r.stated_bound) }
         );
     }
     Ok(0)
