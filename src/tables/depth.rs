@@ -10,6 +10,7 @@
 
 use rayon::prelude::*;
 
+use super::grid::{Cell, TiltGrid};
 use crate::pose::Tilt;
 use crate::vessel::Vessel;
 
@@ -45,42 +46,33 @@ impl Column {
 pub struct DepthLut {
     spec: DepthLutSpec,
     step: f64,
-    ntheta: usize,
-    nphi: usize,
+    grid: TiltGrid,
     columns: Vec<Column>,
 }
 
-struct Cell {
-    cols: [usize; 4],
-    w: [f64; 4],
+/// Power-basis coefficients in t ∈ [0, 1] of the cubic Hermite piece from `p` to `q` (value,
+/// slope per cm) over an interval of `h` cm.
+fn hermite(p: [f64; 2], q: [f64; 2], h: f64) -> [f64; 4] {
+    let (m0, m1) = (p[1] * h, q[1] * h);
+    [p[0], m0, -3.0 * p[0] - 2.0 * m0 + 3.0 * q[0] - m1, 2.0 * p[0] + m0 - 2.0 * q[0] + m1]
 }
 
-fn hermite(p: [f64; 2], q: [f64; 2], h: f64, t: f64) -> f64 {
-    let (t2, t3) = (t * t, t * t * t);
-    (2.0 * t3 - 3.0 * t2 + 1.0) * p[0]
-        + (t3 - 2.0 * t2 + t) * h * p[1]
-        + (-2.0 * t3 + 3.0 * t2) * q[0]
-        + (t3 - t2) * h * q[1]
+fn horner(c: &[f64; 4], t: f64) -> f64 {
+    ((c[3] * t + c[2]) * t + c[1]) * t + c[0]
 }
 
 impl DepthLut {
     /// Build the table (columns in parallel; deterministic).
     pub fn build(vessel: &Vessel, spec: DepthLutSpec) -> Result<DepthLut, String> {
-        let ok = |x: f64, range: f64| x > 0.0 && (range / x - (range / x).round()).abs() < 1e-9;
-        if !(ok(spec.dtheta, 180.0) && ok(spec.dphi, 360.0) && spec.dd > 0.0 && spec.dd <= 100.0) {
-            return Err(format!(
-                "steps {}° × {}° × {} r/100 must divide 180° and 360°, and the depth step be in (0, 100]",
-                spec.dtheta, spec.dphi, spec.dd
-            ));
+        let grid = TiltGrid::new(spec.dtheta, spec.dphi)?;
+        if !(spec.dd > 0.0 && spec.dd <= 100.0) {
+            return Err(format!("the depth step {} r/100 must be in (0, 100]", spec.dd));
         }
-        let ntheta = (180.0 / spec.dtheta).round() as usize + 1;
-        let nphi = (360.0 / spec.dphi).round() as usize;
         let step = spec.dd * vessel.radius / 100.0;
-        let columns = (0..ntheta * nphi)
+        let columns = (0..grid.len())
             .into_par_iter()
             .map(|c| {
-                let (i, j) = (c / nphi, c % nphi);
-                let at = vessel.at(Tilt::from_degrees(-90.0 + i as f64 * spec.dtheta, -180.0 + j as f64 * spec.dphi));
+                let at = vessel.at(grid.tilt(c));
                 let (top, bottom) = (at.overflow_height(), at.bottom());
                 let n = ((top - bottom) / step).ceil().max(0.0) as usize + 1;
                 let mut nodes: Vec<[f64; 2]> = (0..n)
@@ -112,7 +104,7 @@ impl DepthLut {
                 }
             })
             .collect();
-        Ok(DepthLut { spec, step, ntheta, nphi, columns })
+        Ok(DepthLut { spec, step, grid, columns })
     }
 
     /// The grid steps.
@@ -127,17 +119,7 @@ impl DepthLut {
     }
 
     fn cell(&self, tilt: Tilt) -> Cell {
-        let t = ((tilt.theta.to_degrees() + 90.0) / self.spec.dtheta).clamp(0.0, (self.ntheta - 1) as f64);
-        let i = (t.floor() as usize).min(self.ntheta - 2);
-        let wt = t - i as f64;
-        let p = ((tilt.phi.to_degrees() + 180.0) / self.spec.dphi).rem_euclid(self.nphi as f64);
-        let j = (p.floor() as usize) % self.nphi;
-        let wp = p - p.floor();
-        let (np, j1) = (self.nphi, (j + 1) % self.nphi);
-        Cell {
-            cols: [i * np + j, i * np + j1, (i + 1) * np + j, (i + 1) * np + j1],
-            w: [(1.0 - wt) * (1.0 - wp), (1.0 - wt) * wp, wt * (1.0 - wp), wt * wp],
-        }
+        self.grid.cell(tilt)
     }
 
     fn overflow_of(&self, cell: &Cell) -> f64 {
@@ -149,17 +131,24 @@ impl DepthLut {
         (0..4).map(|c| cell.w[c] * self.columns[cell.cols[c]].node(k)[0]).sum()
     }
 
+    /// The blended cubic (power basis in t ∈ [0, 1]) between depth nodes k and k + 1.
+    fn piece(&self, cell: &Cell, k: usize) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        for c in 0..4 {
+            let col = &self.columns[cell.cols[c]];
+            let h = hermite(col.node(k), col.node(k + 1), self.step);
+            for (o, x) in out.iter_mut().zip(h) {
+                *o += cell.w[c] * x;
+            }
+        }
+        out
+    }
+
     /// The blend at depth d ≥ 0 (cm).
     fn at_depth(&self, cell: &Cell, d: f64) -> f64 {
         let x = d / self.step;
         let k = x.floor() as usize;
-        let t = x - k as f64;
-        (0..4)
-            .map(|c| {
-                let col = &self.columns[cell.cols[c]];
-                cell.w[c] * hermite(col.node(k), col.node(k + 1), self.step, t).max(0.0)
-            })
-            .sum()
+        horner(&self.piece(cell, k), x - k as f64)
     }
 
     /// v(θ, φ, H) from the table, cc.
@@ -200,41 +189,27 @@ impl DepthLut {
                 b = m;
             }
         }
-        // Solve within [a, b]·step by bisection refined with secant steps.
-        let (mut lo, mut hi) = (a as f64 * self.step, b as f64 * self.step);
-        let (mut flo, mut fhi) = (self.at_depth(&cell, lo) - volume, self.at_depth(&cell, hi) - volume);
-        for _ in 0..100 {
-            if hi - lo <= 1e-13 * self.step.max(1e-300) * 100.0 {
+        // Within the piece the blend is one cubic in t, falling (each corner's piece is monotone):
+        // Newton, kept inside a shrinking bracket.
+        let c = self.piece(&cell, a);
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let mut t = 0.5;
+        for _ in 0..60 {
+            let f = horner(&c, t) - volume;
+            if f > 0.0 {
+                lo = t;
+            } else {
+                hi = t;
+            }
+            let slope = (3.0 * c[3] * t + 2.0 * c[2]) * t + c[1];
+            let next = if slope < 0.0 { t - f / slope } else { f64::NAN };
+            let next = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
+            if (next - t).abs() <= 1e-15 || hi - lo <= 1e-15 {
+                t = next;
                 break;
             }
-            let mut m = if flo != fhi { lo + (hi - lo) * flo / (flo - fhi) } else { 0.5 * (lo + hi) };
-            if !(m > lo && m < hi) {
-                m = 0.5 * (lo + hi);
-            }
-            let fm = self.at_depth(&cell, m) - volume;
-            if fm == 0.0 {
-                return top - m;
-            }
-            if fm > 0.0 {
-                lo = m;
-                flo = fm;
-            } else {
-                hi = m;
-                fhi = fm;
-            }
-            // Keep shrinking from both sides (Illinois-style): halve the stale end's weight.
-            if (hi - lo) > 0.5 * (b - a) as f64 * self.step {
-                let mid = 0.5 * (lo + hi);
-                let fmid = self.at_depth(&cell, mid) - volume;
-                if fmid > 0.0 {
-                    lo = mid;
-                    flo = fmid;
-                } else {
-                    hi = mid;
-                    fhi = fmid;
-                }
-            }
+            t = next;
         }
-        top - if flo.abs() < fhi.abs() { lo } else { hi }
+        top - (a as f64 + t) * self.step
     }
 }

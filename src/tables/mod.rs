@@ -4,6 +4,7 @@
 //! interpolant so that v(h(V)) = V. The exact f64 functions stay the reference every table is
 //! measured against (`decant report accuracy`).
 
+pub mod grid;
 pub mod paper;
 
 pub use paper::{PaperLut, PaperLutSpec};

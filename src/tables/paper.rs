@@ -7,6 +7,7 @@
 
 use rayon::prelude::*;
 
+use super::grid::{Cell, TiltGrid, divides};
 use crate::pose::Tilt;
 use crate::vessel::Vessel;
 
@@ -53,17 +54,10 @@ impl Column {
 pub struct PaperLut {
     spec: PaperLutSpec,
     radius: f64,
-    ntheta: usize,
-    nphi: usize,
+    grid: TiltGrid,
     nh: i32,
     columns: Vec<Column>,
     bound: f64,
-}
-
-/// Where a query falls in the grid: the four columns and their bilinear weights.
-struct Cell {
-    cols: [usize; 4],
-    w: [f64; 4],
 }
 
 impl PaperLut {
@@ -80,24 +74,17 @@ impl PaperLut {
     }
 
     fn build_of(vessel: &Vessel, spec: PaperLutSpec, outer: bool) -> Result<PaperLut, String> {
-        let ok = |x: f64, range: f64| x > 0.0 && (range / x - (range / x).round()).abs() < 1e-9;
-        if !ok(spec.dtheta, 180.0) || !ok(spec.dphi, 360.0) || !ok(spec.dh, 200.0) {
-            return Err(format!(
-                "steps {}° × {}° × {} r/100 must divide 180°, 360° and 200",
-                spec.dtheta, spec.dphi, spec.dh
-            ));
+        let grid = TiltGrid::new(spec.dtheta, spec.dphi)?;
+        if !divides(spec.dh, 200.0) {
+            return Err(format!("the height step {} r/100 must divide 200", spec.dh));
         }
-        let ntheta = (180.0 / spec.dtheta).round() as usize + 1;
-        let nphi = (360.0 / spec.dphi).round() as usize;
         let nh = (200.0 / spec.dh).round() as i32 + 1;
         let r = vessel.radius;
         let height = |k: i32| (-100.0 + k as f64 * spec.dh) * r / 100.0;
-        let columns: Vec<Column> = (0..ntheta * nphi)
+        let columns: Vec<Column> = (0..grid.len())
             .into_par_iter()
             .map(|c| {
-                let (i, j) = (c / nphi, c % nphi);
-                let tilt = Tilt::from_degrees(-90.0 + i as f64 * spec.dtheta, -180.0 + j as f64 * spec.dphi);
-                let at = vessel.at(tilt);
+                let at = vessel.at(grid.tilt(c));
                 let v = |h: f64| if outer { at.outer_volume(h) } else { at.volume(h) };
                 let vm = v(at.overflow_height());
                 let node = |h: f64| (h / r * 100.0 + 100.0) / spec.dh;
@@ -111,7 +98,7 @@ impl PaperLut {
                 Column { first, values, vm: vm as f32 }
             })
             .collect();
-        let mut lut = PaperLut { spec, radius: r, ntheta, nphi, nh, columns, bound: 0.0 };
+        let mut lut = PaperLut { spec, radius: r, grid, nh, columns, bound: 0.0 };
         lut.bound = lut.estimate_bound();
         Ok(lut)
     }
@@ -140,7 +127,7 @@ impl PaperLut {
     }
 
     fn estimate_bound(&self) -> f64 {
-        let (nt, np) = (self.ntheta, self.nphi);
+        let (nt, np) = (self.grid.ntheta, self.grid.nphi);
         let col = |i: usize, j: usize| &self.columns[i * np + j % np];
         let mut worst: f64 = 0.0;
         for i in 0..nt {
@@ -165,18 +152,7 @@ impl PaperLut {
     }
 
     fn cell(&self, tilt: Tilt) -> Cell {
-        let t = ((tilt.theta.to_degrees() + 90.0) / self.spec.dtheta).clamp(0.0, (self.ntheta - 1) as f64);
-        let i = (t.floor() as usize).min(self.ntheta - 2);
-        let wt = t - i as f64;
-        let p = ((tilt.phi.to_degrees() + 180.0) / self.spec.dphi).rem_euclid(self.nphi as f64);
-        let j = (p.floor() as usize) % self.nphi;
-        let wp = p - p.floor();
-        let j1 = (j + 1) % self.nphi;
-        let np = self.nphi;
-        Cell {
-            cols: [i * np + j, i * np + j1, (i + 1) * np + j, (i + 1) * np + j1],
-            w: [(1.0 - wt) * (1.0 - wp), (1.0 - wt) * wp, wt * (1.0 - wp), wt * wp],
-        }
+        self.grid.cell(tilt)
     }
 
     /// dv/dH of the interpolant at H (cm²): the free-surface area the table implies.
