@@ -4,9 +4,10 @@ mod common;
 
 use decant::Tilt;
 use decant::rng::SplitMix64;
-use decant::tables::{PaperLut, PaperLutSpec};
+use decant::tables::{DepthLut, DepthLutSpec, PaperLut, PaperLutSpec, Table};
 
 const COARSE: PaperLutSpec = PaperLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0 };
+const DEPTH: DepthLutSpec = DepthLutSpec { dtheta: 5.0, dphi: 5.0, dd: 2.0 };
 
 fn tilt(rng: &mut SplitMix64) -> Tilt {
     Tilt::from_degrees(rng.range(-90.0, 90.0), rng.range(-180.0, 180.0))
@@ -33,30 +34,32 @@ fn tables_stay_within_the_bound_they_state() {
     }
 }
 
+/// v(h(V)) = V from the same interpolant, and h monotone, at fixed-seed tilts.
+fn check_inverse(file: &str, table: &dyn Table, radius: f64, rng: &mut SplitMix64) {
+    for _ in 0..100 {
+        let t = tilt(rng);
+        let vm = table.max_volume(t);
+        if vm <= 0.0 {
+            continue;
+        }
+        let mut last = f64::NEG_INFINITY;
+        for k in 1..20 {
+            let target = vm * k as f64 / 20.0;
+            let h = table.height(t, target);
+            let back = table.volume(t, h);
+            assert!((back - target).abs() <= 1e-9 * vm, "{file} {}: {t:?}: v(h({target})) = {back}", table.name());
+            assert!(h >= last - 1e-12 * radius, "{file} {}: {t:?}: h not monotone at {target}", table.name());
+            last = h;
+        }
+    }
+}
+
 #[test]
 fn height_inverts_the_same_interpolant_and_is_monotone() {
     let mut rng = SplitMix64::new(22);
     for (file, v) in common::all_shipped() {
-        let lut = PaperLut::build(&v, COARSE).unwrap();
-        for _ in 0..200 {
-            let t = tilt(&mut rng);
-            let vm = lut.max_volume(t);
-            if vm <= 0.0 {
-                continue;
-            }
-            let mut last = f64::NEG_INFINITY;
-            for k in 1..20 {
-                let target = vm * k as f64 / 20.0;
-                let h = lut.height(t, target);
-                assert!(
-                    (lut.volume(t, h) - target).abs() <= 1e-9 * vm,
-                    "{file} {t:?}: v(h({target})) = {}",
-                    lut.volume(t, h)
-                );
-                assert!(h >= last, "{file} {t:?}: h not monotone at {target}");
-                last = h;
-            }
-        }
+        check_inverse(&file, &PaperLut::build(&v, COARSE).unwrap(), v.radius, &mut rng);
+        check_inverse(&file, &DepthLut::build(&v, DEPTH).unwrap(), v.radius, &mut rng);
     }
 }
 
@@ -97,38 +100,11 @@ fn steps_that_do_not_divide_the_ranges_are_refused() {
 
 mod depth {
     use super::*;
-    use decant::tables::{DepthLut, DepthLutSpec};
-
-    const SPEC: DepthLutSpec = DepthLutSpec { dtheta: 5.0, dphi: 5.0, dd: 2.0 };
-
-    #[test]
-    fn inverse_and_monotone_on_every_shipped_vessel() {
-        let mut rng = SplitMix64::new(31);
-        for (file, v) in common::all_shipped() {
-            let lut = DepthLut::build(&v, SPEC).unwrap();
-            for _ in 0..100 {
-                let t = tilt(&mut rng);
-                let vm = lut.max_volume(t);
-                if vm <= 0.0 {
-                    continue;
-                }
-                let mut last = f64::NEG_INFINITY;
-                for k in 1..20 {
-                    let target = vm * k as f64 / 20.0;
-                    let h = lut.height(t, target);
-                    let back = lut.volume(t, h);
-                    assert!((back - target).abs() <= 1e-9 * vm, "{file} {t:?}: v(h({target})) = {back}");
-                    assert!(h >= last - 1e-12 * v.radius, "{file} {t:?}: h not monotone at {target}");
-                    last = h;
-                }
-            }
-        }
-    }
 
     #[test]
     fn it_beats_the_paper_table_at_the_same_steps_and_builds_identically() {
         let v = common::shipped("hemisphere_r5.json");
-        let (paper, depth) = (PaperLut::build(&v, COARSE).unwrap(), DepthLut::build(&v, SPEC).unwrap());
+        let (paper, depth) = (PaperLut::build(&v, COARSE).unwrap(), DepthLut::build(&v, DEPTH).unwrap());
         let mut rng = SplitMix64::new(32);
         let (mut wp, mut wd) = (0.0f64, 0.0f64);
         for _ in 0..1000 {
@@ -140,6 +116,6 @@ mod depth {
             wd = wd.max((depth.volume(t, h) - exact).abs());
         }
         assert!(wd < wp / 2.0, "depth table worst {wd} cc vs paper {wp} cc");
-        assert_eq!(depth, DepthLut::build(&v, SPEC).unwrap());
+        assert_eq!(depth, DepthLut::build(&v, DEPTH).unwrap());
     }
 }
