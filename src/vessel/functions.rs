@@ -431,6 +431,24 @@ fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
     if pts.len() > 1 && (pts[0] - pts[pts.len() - 1]).length() <= 1e-12 * scale {
         pts.pop();
     }
+    // Drop corners where the outline runs straight on (a face's edge crossed next to a diagonal
+    // of the same face): same polygon, same area, fewer points.
+    let n = pts.len();
+    if n > 3 {
+        let keep: Vec<bool> = (0..n)
+            .map(|k| {
+                let (a, b, c) = (pts[(k + n - 1) % n], pts[k], pts[(k + 1) % n]);
+                (b - a).cross(c - b).length() > 1e-12 * scale * scale
+            })
+            .collect();
+        if keep.iter().filter(|k| **k).count() >= 3 {
+            let mut k = 0;
+            pts.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+    }
     pts
 }
 
