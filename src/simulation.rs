@@ -172,8 +172,10 @@ pub struct World<'s> {
     faucet_carry: Vec<f64>,
     /// Largest squared particle speed, (cm/s)², for the catch cull of the next step.
     max_speed_sq: f64,
-    /// Per vessel, the functions at its current orientation (kept while it does not turn).
-    views: Vec<(glam::DQuat, VesselAt<'s>)>,
+    /// Per vessel, the functions at its current orientation (kept while it does not turn) ...
+    views: Vec<VesselAt<'s>>,
+    /// ... and that orientation.
+    view_keys: Vec<glam::DQuat>,
     /// Per vessel, (volume, A) at its last solved level: the slope for the next warm start.
     levels: Vec<(f64, f64)>,
     /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
@@ -220,14 +222,8 @@ impl<'s> World<'s> {
             initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
             faucet_carry: vec![0.0; session.faucets.len()],
             max_speed_sq: 0.0,
-            views: session
-                .vessels
-                .iter()
-                .map(|sv| {
-                    let q = sv.track.at(0.0).rotation;
-                    (q, sv.vessel.oriented(q))
-                })
-                .collect(),
+            views: session.vessels.iter().map(|sv| sv.vessel.oriented(sv.track.at(0.0).rotation)).collect(),
+            view_keys: session.vessels.iter().map(|sv| sv.track.at(0.0).rotation).collect(),
             levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
         }
@@ -235,7 +231,7 @@ impl<'s> World<'s> {
 
     /// Vessel `j`'s functions at its current orientation (cached between steps while it does not turn).
     pub fn view(&self, j: usize) -> &VesselAt<'s> {
-        &self.views[j].1
+        &self.views[j]
     }
 
     /// Current time, s.
@@ -294,12 +290,15 @@ impl<'s> World<'s> {
             state.omega = interaction::angular_velocity(state.prev_pose.rotation, state.pose.rotation, dt).to_array();
         }
         // The vessel functions at each tilt, rebuilt only for vessels whose orientation changed.
+        // They are moved out of the world for the step (not copied), so what they cache during it
+        // (Vm, outer heights) is kept for the next one.
+        let mut views = std::mem::take(&mut self.views);
         for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
-            if self.views[j].0 != st.pose.rotation {
-                self.views[j] = (st.pose.rotation, sv.vessel.oriented(st.pose.rotation));
+            if self.view_keys[j] != st.pose.rotation {
+                self.view_keys[j] = st.pose.rotation;
+                views[j] = sv.vessel.oriented(st.pose.rotation);
             }
         }
-        let views: Vec<VesselAt<'s>> = self.views.iter().map(|v| v.1.clone()).collect();
         lap(&mut report.timings.poses);
 
         // 2–3. Particles move ballistically, then catch (Eq. 5), in one pass over the arrays.
@@ -449,6 +448,7 @@ impl<'s> World<'s> {
             }
         }
         lap(&mut report.timings.finish);
+        self.views = views;
         self.frame += 1;
         report
     }
