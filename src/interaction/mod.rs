@@ -25,11 +25,7 @@ pub struct Sweep {
 impl Sweep {
     /// The sweep of `vessel` from pose `p0` to `p1`, for particles that move at most `max_move` cm.
     pub fn new(vessel: &Vessel, p0: Pose, p1: Pose, max_move: f64) -> Sweep {
-        let mut dq = p1.rotation * p0.rotation.inverse();
-        if dq.w < 0.0 {
-            dq = -dq;
-        }
-        let turn = 2.0 * dq.w.clamp(-1.0, 1.0).acos();
+        let turn = 2.0 * rotation_between(p0.rotation, p1.rotation).w.clamp(-1.0, 1.0).acos();
         let shift = p1.center - p0.center;
         let r = vessel.radius * (1.0 + 1e-9);
         // |l₁ − l₀| ≤ (1 + turn)(max_move + |ΔC|) + turn·|x₁ − C₁|, so beyond this no path comes within r.
@@ -74,12 +70,14 @@ impl Sweep {
     }
 }
 
+/// The shortest rotation (world frame, w ≥ 0) that turns orientation `from` into `to`.
+fn rotation_between(from: glam::DQuat, to: glam::DQuat) -> glam::DQuat {
+    let dq = (to * from.inverse()).normalize();
+    if dq.w < 0.0 { -dq } else { dq }
+}
+
 /// Angular velocity (world, rad/s) that turns `from` into `to` in `dt` s.
 pub fn angular_velocity(from: glam::DQuat, to: glam::DQuat, dt: f64) -> DVec3 {
-    let mut dq = to * from.inverse();
-    if dq.w < 0.0 {
-        dq = -dq;
-    }
-    let (axis, angle) = dq.normalize().to_axis_angle();
+    let (axis, angle) = rotation_between(from, to).to_axis_angle();
     if angle.abs() < 1e-15 { DVec3::ZERO } else { axis * (angle / dt) }
 }
