@@ -392,18 +392,24 @@ impl Hull {
         Cluster { range, center, radius, moment, area, vertices: corners_idx }
     }
 
+    /// For each directed edge (a → b) of a triangle, that triangle; its twin (b → a) is the neighbour.
+    fn edge_owners(&self) -> HashMap<(u32, u32), usize> {
+        let mut owners = HashMap::with_capacity(3 * self.triangles.len());
+        for (k, t) in self.triangles.iter().enumerate() {
+            for e in 0..3 {
+                owners.insert((t[e], t[(e + 1) % 3]), k);
+            }
+        }
+        owners
+    }
+
     /// The distinct face planes (coplanar triangles merged), outward.
     ///
     /// A face of a convex polytope is connected, so each plane is grown from a seed triangle
     /// across shared edges to its coplanar neighbours: O(triangles).
     pub fn planes(&self) -> Vec<Plane> {
         let scale = self.vertices.iter().map(|v| v.length()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        let mut twin: HashMap<(u32, u32), usize> = HashMap::with_capacity(3 * self.triangles.len());
-        for (k, t) in self.triangles.iter().enumerate() {
-            for e in 0..3 {
-                twin.insert((t[e], t[(e + 1) % 3]), k);
-            }
-        }
+        let twin = self.edge_owners();
         let on = |p: &Plane, k: usize| {
             self.triangles[k]
                 .iter()
@@ -442,12 +448,7 @@ impl Hull {
     /// Edges where the surface bends by more than 15° (the outline worth drawing: a box's edges, a
     /// cup's rim and base, not the facets of a curved wall), as vertex pairs.
     pub fn feature_edges(&self) -> Vec<[usize; 2]> {
-        let mut of: HashMap<(u32, u32), usize> = HashMap::with_capacity(3 * self.triangles.len());
-        for (k, t) in self.triangles.iter().enumerate() {
-            for e in 0..3 {
-                of.insert((t[e], t[(e + 1) % 3]), k);
-            }
-        }
+        let of = self.edge_owners();
         let mut out = Vec::new();
         for (k, t) in self.triangles.iter().enumerate() {
             for e in 0..3 {
