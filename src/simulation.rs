@@ -461,6 +461,13 @@ impl<'s> World<'s> {
         if nv < 2 {
             return into;
         }
+        // Each container's surface height for Eq. 7 (world, cm), solved once for all vessels.
+        let surface: Vec<f64> = (0..nv)
+            .map(|c| {
+                let sc = &self.vessels[c];
+                if sc.volume > 0.0 { sc.pose.center.y + sc.height.max(views[c].height(sc.volume)) } else { f64::NAN }
+            })
+            .collect();
         for j in 0..nv {
             let (vj, sj) = (&s.vessels[j].vessel, &self.vessels[j]);
             // The lowest point of vessel j's outer hull, in the world (found when first needed).
@@ -479,7 +486,7 @@ impl<'s> World<'s> {
                     continue;
                 }
                 // Eq. 7: C₁y − r₁ < C₂y + h₂(V₂).
-                if sj.pose.center.y - vj.radius >= sc.pose.center.y + sc.height.max(views[c].height(sc.volume)) {
+                if sj.pose.center.y - vj.radius >= surface[c] {
                     continue;
                 }
                 let low = low();
