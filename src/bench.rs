@@ -310,6 +310,8 @@ pub struct AccuracyRow {
     pub worst_dh: f64,
     /// The table's own stated bound on |ΔV|, cc (0 for exact).
     pub stated_bound: f64,
+    /// Fraction of tilt cells the table answers by exact evaluation (1 for exact).
+    pub exact_cells: f64,
 }
 
 /// Fixed-seed sample of (tilt, level, exact volume, exact level of a volume) over all tilts.
@@ -333,6 +335,8 @@ pub enum TableSpec {
     Paper(crate::tables::PaperLutSpec),
     /// The depth-indexed Hermite table.
     Depth(crate::tables::DepthLutSpec),
+    /// The closed hull's Hermite table, clamped at the exact overflow point.
+    Hull(crate::tables::HullLutSpec),
 }
 
 /// Exact evaluation and each table in `specs`, on `vessel`.
@@ -353,12 +357,16 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
         worst_dv_relative: 0.0,
         worst_dh: 0.0,
         stated_bound: 0.0,
+        exact_cells: 1.0,
     }];
     for spec in specs {
         let start = Instant::now();
         let built: Result<Box<dyn crate::tables::Table>, String> = match *spec {
             TableSpec::Paper(p) => crate::tables::PaperLut::build(vessel, p).map(|t| Box::new(t) as _),
             TableSpec::Depth(d) => crate::tables::DepthLut::build(vessel, d).map(|t| Box::new(t) as _),
+            TableSpec::Hull(d) => {
+                crate::tables::HullLut::build(vessel, d, crate::tables::TiltRange::ALL).map(|t| Box::new(t) as _)
+            }
         };
         let Ok(table) = built else { continue };
         let (v, h) = (|t, x| table.volume(t, x), |t, x| table.height(t, x));
@@ -382,6 +390,7 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
             worst_dv_relative: worst / total,
             worst_dh: worst_h,
             stated_bound: table.error_bound().unwrap_or(f64::NAN),
+            exact_cells: table.exact_fraction(),
         });
     }
     rows

@@ -16,7 +16,8 @@ use serde::Serialize;
 use crate::interaction::{self, uphold};
 use crate::liquid::{self, NO_SKIP, Particles};
 use crate::session::{Pose, Session};
-use crate::vessel::VesselAt;
+use crate::tables::{VesselTables, View};
+use std::sync::Arc;
 
 /// Options of a run.
 #[derive(Clone, Copy, Debug)]
@@ -173,7 +174,11 @@ pub struct World<'s> {
     /// Largest squared particle speed, (cm/s)², for the catch cull of the next step.
     max_speed_sq: f64,
     /// Per vessel, the functions at its current orientation (kept while it does not turn) ...
-    views: Vec<VesselAt<'s>>,
+    views: Vec<View<'s>>,
+    /// Per vessel, the tables that answer its functions (`None`: exact).
+    tables: Vec<Option<Arc<VesselTables>>>,
+    /// Per vessel, frames where its tilt was outside its table's range (exact answered).
+    pub fallbacks: Vec<u64>,
     /// ... and that orientation.
     view_keys: Vec<glam::DQuat>,
     /// Per vessel, (volume, A) at its last solved level: the slope for the next warm start.
@@ -185,6 +190,12 @@ pub struct World<'s> {
 impl<'s> World<'s> {
     /// The world at t = 0.
     pub fn new(session: &'s Session, options: Options) -> World<'s> {
+        Self::with_tables(session, options, vec![None; session.vessels.len()])
+    }
+
+    /// The world at t = 0 with vessel j's functions answered by `tables[j]` (`None`: exact).
+    pub fn with_tables(session: &'s Session, options: Options, tables: Vec<Option<Arc<VesselTables>>>) -> World<'s> {
+        assert_eq!(tables.len(), session.vessels.len(), "one table slot per vessel");
         let mut catch_order: Vec<usize> = (0..session.vessels.len()).collect();
         catch_order.sort_by(|&a, &b| {
             session.vessels[a].vessel.cavity.volume.total_cmp(&session.vessels[b].vessel.cavity.volume).then(a.cmp(&b))
@@ -192,9 +203,10 @@ impl<'s> World<'s> {
         let vessels = session
             .vessels
             .iter()
-            .map(|sv| {
+            .enumerate()
+            .map(|(j, sv)| {
                 let pose = sv.track.at(0.0);
-                let at = sv.vessel.oriented(pose.rotation);
+                let at = View::new(&sv.vessel, pose.rotation, tables[j].as_ref());
                 VesselState {
                     pose,
                     prev_pose: pose,
@@ -222,7 +234,11 @@ impl<'s> World<'s> {
             initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
             faucet_carry: vec![0.0; session.faucets.len()],
             max_speed_sq: 0.0,
-            views: session.vessels.iter().map(|sv| sv.vessel.oriented(sv.track.at(0.0).rotation)).collect(),
+            views: (session.vessels.iter().zip(&tables))
+                .map(|(sv, t)| View::new(&sv.vessel, sv.track.at(0.0).rotation, t.as_ref()))
+                .collect(),
+            fallbacks: vec![0; session.vessels.len()],
+            tables,
             view_keys: session.vessels.iter().map(|sv| sv.track.at(0.0).rotation).collect(),
             levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
@@ -230,7 +246,7 @@ impl<'s> World<'s> {
     }
 
     /// Vessel `j`'s functions at its current orientation (cached between steps while it does not turn).
-    pub fn view(&self, j: usize) -> &VesselAt<'s> {
+    pub fn view(&self, j: usize) -> &View<'s> {
         &self.views[j]
     }
 
@@ -296,7 +312,10 @@ impl<'s> World<'s> {
         for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
             if self.view_keys[j] != st.pose.rotation {
                 self.view_keys[j] = st.pose.rotation;
-                views[j] = sv.vessel.oriented(st.pose.rotation);
+                views[j] = View::new(&sv.vessel, st.pose.rotation, self.tables[j].as_ref());
+            }
+            if views[j].fell_back() {
+                self.fallbacks[j] += 1;
             }
         }
         lap(&mut report.timings.poses);
@@ -454,7 +473,7 @@ impl<'s> World<'s> {
     }
 
     /// For each vessel, the container whose liquid it is dipped into (Eq. 7 plus a containment test).
-    fn find_dipped(&self, views: &[VesselAt]) -> Vec<Option<usize>> {
+    fn find_dipped(&self, views: &[View]) -> Vec<Option<usize>> {
         let s = self.session;
         let nv = s.vessels.len();
         let mut into = vec![None; nv];
@@ -518,7 +537,7 @@ impl<'s> World<'s> {
         into
     }
 
-    fn interact(&mut self, views: &[VesselAt], into: &[Option<usize>], report: &mut StepReport) {
+    fn interact(&mut self, views: &[View], into: &[Option<usize>], report: &mut StepReport) {
         let s = self.session;
         let nv = s.vessels.len();
         for j in 0..nv {

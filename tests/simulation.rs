@@ -7,8 +7,10 @@ use std::path::{Path, PathBuf};
 use decant::interaction::uphold::{self, Dipped, Ending, Method};
 use decant::session::{self, Session};
 use decant::simulation::{Event, Options, World};
+use decant::tables::View;
 use decant::vessel::shapes::Generate;
 use decant::{Tilt, Vessel};
+use glam::DQuat;
 
 fn recordings() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings")
@@ -128,8 +130,7 @@ fn boxed(size: [f64; 3]) -> Vessel {
 #[test]
 fn uphold_of_a_box_in_a_box_matches_the_closed_form() {
     let (tank, cup) = (boxed([30.0, 30.0, 30.0]), boxed([10.0, 20.0, 10.0]));
-    let up = Tilt::from_degrees(0.0, 0.0);
-    let (tank_at, cup_at) = (tank.at(up), cup.at(up));
+    let (tank_at, cup_at) = (View::new(&tank, DQuat::IDENTITY, None), View::new(&cup, DQuat::IDENTITY, None));
     let tank_cy = 15.0; // tank spans y 0..30
     let volume = 9000.0; // 10 cm deep without the cup
     for cup_bottom in [2.0, 5.0, 9.0] {
@@ -152,8 +153,7 @@ fn stiff_uphold_converges_fast_with_newton_and_the_fixed_point_is_reported_slow(
     // The dipped box fills 99.9% of the container's cross-section.
     let side = (99.9f64).sqrt();
     let (tank, cup) = (boxed([10.0, 40.0, 10.0]), boxed([side, 30.0, side]));
-    let up = Tilt::from_degrees(0.0, 0.0);
-    let (tank_at, cup_at) = (tank.at(up), cup.at(up));
+    let (tank_at, cup_at) = (View::new(&tank, DQuat::IDENTITY, None), View::new(&cup, DQuat::IDENTITY, None));
     let (tank_cy, cup_bottom) = (20.0, 1.0);
     // 100·s − 99.9·(s − 1) = V: the liquid rises in a 0.1 cm² gap; V = 101.9 puts it at s = 20.
     let volume = 101.9;
@@ -351,8 +351,7 @@ fn run_json_summary_has_the_documented_fields() {
 #[test]
 fn a_dipped_vessel_wider_than_the_container_is_reported_not_iterated() {
     let (tank, wide) = (boxed([10.0, 40.0, 10.0]), boxed([12.0, 10.0, 12.0]));
-    let up = Tilt::from_degrees(0.0, 0.0);
-    let (tank_at, wide_at) = (tank.at(up), wide.at(up));
+    let (tank_at, wide_at) = (View::new(&tank, DQuat::IDENTITY, None), View::new(&wide, DQuat::IDENTITY, None));
     // Its bottom (y = 3) is below the level (y = 5) it would meet.
     let dips = [Dipped { at: &wide_at, center_y: 3.0 + 5.0 }];
     let solve = uphold::solve(Method::Newton, &tank_at, 20.0, 500.0, &dips, tank.radius, None);

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use crate::bench::{self, Effort, TableSpec};
 use crate::error::Error;
-use crate::tables::{DepthLutSpec, PaperLutSpec};
+use crate::tables::{DepthLutSpec, HullLutSpec, PaperLutSpec};
 use crate::vessel::file;
 
 /// Options of `decant report`.
@@ -35,6 +35,10 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         TableSpec::Paper(PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }),
         TableSpec::Depth(DepthLutSpec { dtheta: 5.0, dphi: 5.0, dd: 2.0 }),
         TableSpec::Depth(DepthLutSpec { dtheta: 2.5, dphi: 2.5, dd: 1.0 }),
+        TableSpec::Hull(HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: None }),
+        TableSpec::Hull(HullLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0, tolerance: None }),
+        TableSpec::Hull(HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: Some(0.1) }),
+        TableSpec::Hull(HullLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0, tolerance: Some(0.1) }),
     ];
     if *full {
         specs.push(TableSpec::Paper(PaperLutSpec::PAPER));
@@ -55,12 +59,12 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         effort.calls
     );
     println!(
-        "| vessel | method | build ms | memory | v ns | h ns | worst ΔV cc | mean ΔV cc | worst ΔV / volume | worst ΔH cm | stated bound cc |"
+        "| vessel | method | build ms | memory | v ns | h ns | worst ΔV cc | mean ΔV cc | worst ΔV / volume | worst ΔH cm | stated bound cc | exact cells |"
     );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in &rows {
         println!(
-            "| {} | {} | {:.0} | {} | {:.0} | {:.0} | {:.3e} | {:.3e} | {:.2e} | {:.3e} | {} |",
+            "| {} | {} | {:.0} | {} | {:.0} | {:.0} | {:.3e} | {:.3e} | {:.2e} | {:.3e} | {} | {:.1}% |",
             r.vessel,
             r.method,
             r.build_ms,
@@ -71,7 +75,8 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
             r.mean_dv,
             r.worst_dv_relative,
             r.worst_dh,
-            if r.stated_bound.is_nan() { "—".to_string() } else { format!("{:.3e}", r.stated_bound) }
+            if r.stated_bound.is_nan() { "—".to_string() } else { format!("{:.3e}", r.stated_bound) },
+            100.0 * r.exact_cells
         );
     }
     Ok(0)

@@ -4,7 +4,7 @@
 //! `F(s) = v₂(s − C₂y) − Σᵢ v⁺ᵢ(s − Cᵢy) − V₂ = 0`, with `F′ = A₂ − Σ A⁺ᵢ` (the free surface).
 //! The paper's fixed-point iteration (Eq. 18) is kept for comparison.
 
-use crate::vessel::VesselAt;
+use crate::tables::View;
 
 /// Which uphold solver runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -57,9 +57,9 @@ pub struct Solve {
 }
 
 /// A vessel dipped into the container: its functions at its tilt and its centre height (world, cm).
-pub struct Dipped<'a> {
+pub struct Dipped<'a, 'v> {
     /// The dipped vessel at its current tilt.
-    pub at: &'a VesselAt<'a>,
+    pub at: &'a View<'v>,
     /// Its C's world height, cm.
     pub center_y: f64,
 }
@@ -77,7 +77,7 @@ fn displaced(dips: &[Dipped], s: f64) -> (f64, f64) {
 /// Solve for the surface of `volume` cc in `container` (C at height `center_y`) with `dips` in it.
 pub fn solve(
     method: Method,
-    container: &VesselAt,
+    container: &View,
     center_y: f64,
     volume: f64,
     dips: &[Dipped],
@@ -90,7 +90,7 @@ pub fn solve(
     }
 }
 
-fn newton(container: &VesselAt, cy: f64, volume: f64, dips: &[Dipped], r: f64, guess: Option<f64>) -> Solve {
+fn newton(container: &View, cy: f64, volume: f64, dips: &[Dipped], r: f64, guess: Option<f64>) -> Solve {
     let f = |s: f64| {
         let (v2, a2) = container.volume_and_area(s - cy);
         let (u, au) = displaced(dips, s);
@@ -140,7 +140,7 @@ fn newton(container: &VesselAt, cy: f64, volume: f64, dips: &[Dipped], r: f64, g
     Solve { method: Method::Newton, surface: s, displaced: u, ending: Ending::NotConverged, iterates }
 }
 
-fn fixed_point(container: &VesselAt, cy: f64, volume: f64, dips: &[Dipped], r: f64) -> Solve {
+fn fixed_point(container: &View, cy: f64, volume: f64, dips: &[Dipped], r: f64) -> Solve {
     let top = container.overflow_height();
     let mut h = container.height(volume);
     let mut iterates = Vec::new();

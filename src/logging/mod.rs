@@ -314,7 +314,7 @@ impl Recorder {
                 self.log_plots(j, st)?;
                 continue;
             }
-            let at = world.view(j);
+            let at = world.view(j).exact();
             if pose_changed {
                 rec.log(
                     paths.transform.clone(),
@@ -336,7 +336,7 @@ impl Recorder {
                     let mut holes: Vec<Vec<DVec3>> = Vec::new();
                     for &(k, _) in &surface_key.dips {
                         let other = &world.vessels[k];
-                        let ok = world.view(k);
+                        let ok = world.view(k).exact();
                         let surface_y = st.pose.center.y + st.height;
                         let hole: Vec<DVec3> = ok
                             .outer_section(surface_y - other.pose.center.y)

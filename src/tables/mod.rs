@@ -11,6 +11,13 @@ pub use paper::{PaperLut, PaperLutSpec};
 pub mod depth;
 
 pub use depth::{DepthLut, DepthLutSpec};
+pub mod hull;
+
+pub use grid::TiltRange;
+pub use hull::{HullLut, HullLutSpec};
+pub mod view;
+
+pub use view::{Method, Steps, VesselTables, View};
 
 use crate::pose::Tilt;
 
@@ -22,12 +29,22 @@ pub trait Table: Send + Sync {
     fn volume(&self, tilt: Tilt, height: f64) -> f64;
     /// h(θ, φ, V) from the same interpolant, cm.
     fn height(&self, tilt: Tilt, volume: f64) -> f64;
+    /// dv/dH of the interpolant, cm² (0 above the overflow point).
+    fn area(&self, tilt: Tilt, height: f64) -> f64;
     /// Vm(θ, φ), cc.
     fn max_volume(&self, tilt: Tilt) -> f64;
     /// Bytes held.
     fn bytes(&self) -> usize;
     /// The table's own bound on |v − v_exact|, cc, if it states one.
     fn error_bound(&self) -> Option<f64>;
+    /// Whether the table covers `tilt` (a table built over a session's tilt range may not).
+    fn covers(&self, _tilt: Tilt) -> bool {
+        true
+    }
+    /// The fraction of tilt cells answered by exact evaluation instead (0 for a pure table).
+    fn exact_fraction(&self) -> f64 {
+        0.0
+    }
 }
 
 impl Table for PaperLut {
@@ -40,6 +57,9 @@ impl Table for PaperLut {
     }
     fn height(&self, tilt: Tilt, volume: f64) -> f64 {
         PaperLut::height(self, tilt, volume)
+    }
+    fn area(&self, tilt: Tilt, height: f64) -> f64 {
+        PaperLut::area(self, tilt, height)
     }
     fn max_volume(&self, tilt: Tilt) -> f64 {
         PaperLut::max_volume(self, tilt)
@@ -63,6 +83,10 @@ impl Table for DepthLut {
     fn height(&self, tilt: Tilt, volume: f64) -> f64 {
         DepthLut::height(self, tilt, volume)
     }
+    fn area(&self, tilt: Tilt, height: f64) -> f64 {
+        let e = 1e-4 * self.spec().dd;
+        (DepthLut::volume(self, tilt, height + e) - DepthLut::volume(self, tilt, height - e)) / (2.0 * e)
+    }
     fn max_volume(&self, tilt: Tilt) -> f64 {
         DepthLut::max_volume(self, tilt)
     }
@@ -71,5 +95,40 @@ impl Table for DepthLut {
     }
     fn error_bound(&self) -> Option<f64> {
         None
+    }
+}
+
+impl Table for HullLut {
+    fn name(&self) -> String {
+        let s = self.spec();
+        match s.tolerance {
+            Some(t) => format!("hull-lut {}°×{}°×{}r/100 ≤{t}cc", s.dtheta, s.dphi, s.dh),
+            None => format!("hull-lut {}°×{}°×{}r/100", s.dtheta, s.dphi, s.dh),
+        }
+    }
+    fn volume(&self, tilt: Tilt, height: f64) -> f64 {
+        HullLut::volume(self, tilt, height)
+    }
+    fn height(&self, tilt: Tilt, volume: f64) -> f64 {
+        HullLut::height(self, tilt, volume)
+    }
+    fn area(&self, tilt: Tilt, height: f64) -> f64 {
+        HullLut::area(self, tilt, height)
+    }
+    fn max_volume(&self, tilt: Tilt) -> f64 {
+        HullLut::max_volume(self, tilt)
+    }
+    fn bytes(&self) -> usize {
+        HullLut::bytes(self)
+    }
+    fn error_bound(&self) -> Option<f64> {
+        Some(HullLut::error_bound(self))
+    }
+    fn covers(&self, tilt: Tilt) -> bool {
+        self.cell(tilt).is_ok()
+    }
+    fn exact_fraction(&self) -> f64 {
+        let (cells, stiff) = self.stiff_cells();
+        stiff as f64 / cells.max(1) as f64
     }
 }

@@ -139,19 +139,27 @@ impl Vessel {
         self.at_up(tilt.up_in_vessel())
     }
 
+    /// The overflow point for world up `up` (vessel frame): which mouth vertex (index into
+    /// `mouth`) and F_y (cm relative to C), by the paper's sequential search. Ties within 1e-9·r
+    /// go to the first in mouth order, so the choice is deterministic.
+    pub fn overflow_of(&self, up: DVec3) -> (usize, f64) {
+        let tie = 1e-9 * self.radius;
+        let (mut overflow, mut lowest, mut overflow_height) = (0, f64::INFINITY, f64::INFINITY);
+        for (k, &m) in self.mouth.iter().enumerate() {
+            let h = up.dot(self.cavity.vertices[m as usize]);
+            overflow_height = overflow_height.min(h);
+            if k == 0 || h < lowest - tie {
+                overflow = k;
+                lowest = h;
+            }
+        }
+        (overflow, overflow_height)
+    }
+
     /// The vessel with world up `up` (unit vector, vessel frame), e.g. from `pose::up_in_vessel(q)`.
     pub fn at_up(&self, up: DVec3) -> VesselAt<'_> {
         let cavity = Heights::new(&self.cavity, up);
-        let tie = 1e-9 * self.radius;
-        let mut overflow = 0;
-        let mut overflow_height = f64::INFINITY;
-        for (k, &m) in self.mouth.iter().enumerate() {
-            let h = cavity.of[m as usize];
-            overflow_height = overflow_height.min(h);
-            if h < cavity.of[self.mouth[overflow] as usize] - tie {
-                overflow = k;
-            }
-        }
+        let (overflow, overflow_height) = self.overflow_of(up);
         VesselAt {
             vessel: self,
             up,
@@ -239,6 +247,16 @@ impl VesselAt<'_> {
         if height > self.overflow_height {
             return (below(&v.outer, hs, self.up, self.overflow_height).0, 0.0);
         }
+        below(&v.outer, hs, self.up, height)
+    }
+
+    /// (v⁺(H), dv⁺/dH) of the closed outer hull without the overflow clamp, cc and cm².
+    pub fn outer_volume_and_area_unclamped(&self, height: f64) -> (f64, f64) {
+        let v = self.vessel;
+        if v.thickness == 0.0 {
+            return self.volume_and_area_unclamped(height);
+        }
+        let hs = self.outer.get_or_init(|| Heights::new(&v.outer, self.up));
         below(&v.outer, hs, self.up, height)
     }
 

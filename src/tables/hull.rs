@@ -1,0 +1,481 @@
+//! The better table: the closed hull's volume over (θ, φ, H), clamped at the exact overflow point.
+//!
+//! The paper's table stores v already clamped at each column's own Vm, so near F neighbouring
+//! columns disagree about where the clamp is and the blend errs by A × (how far F moves per tilt
+//! step). Here every column stores the volume of the *closed* cavity hull below H (no clamp: a
+//! smooth function of tilt and H) with its exact slope A, Hermite in H (so within a tilt the
+//! table is exact between vertex heights, up to the slope limiter), blended over (θ, φ); F_y comes
+//! from the sequential search over the mouth vertices, as in the paper, and the clamp is applied
+//! at it: v(H) = v_hull(min(H, F_y)), Vm = v_hull(F_y). See `src/tables/README.md`.
+
+use rayon::prelude::*;
+
+use super::grid::{Cell, TiltGrid, TiltRange, divides};
+use crate::pose::Tilt;
+use crate::vessel::Vessel;
+use glam::DVec3;
+
+/// Grid steps of a hull table.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct HullLutSpec {
+    /// Δθ, degrees (divides 180).
+    pub dtheta: f64,
+    /// Δφ, degrees (divides 360).
+    pub dphi: f64,
+    /// ΔH in units of r/100 (divides 200).
+    pub dh: f64,
+    /// Cells whose error, checked against exact at build time, could exceed this (cc) answer
+    /// by exact evaluation instead; `None`: never.
+    pub tolerance: Option<f64>,
+}
+
+/// One (θ, φ) column: (v, A) at H nodes from `first` on; below them (0, 0), above (total, 0).
+#[derive(Clone, Debug, PartialEq)]
+struct Column {
+    first: i32,
+    /// Which mouth vertex is the overflow point at this column's tilt.
+    overflow: u32,
+    nodes: Vec<[f32; 2]>,
+}
+
+/// The hull table of one vessel's cavity (or outer hull).
+#[derive(Clone, Debug)]
+pub struct HullLut {
+    spec: HullLutSpec,
+    radius: f64,
+    step: f64,
+    nh: i32,
+    total: f64,
+    grid: TiltGrid,
+    columns: Vec<Column>,
+    /// Mouth vertices in loop order, vessel frame relative to C (cm): F_y = min over them of up·m.
+    mouth: Vec<DVec3>,
+    /// Per cell (indexed by its first column): answered by exact evaluation.
+    stiff: Vec<bool>,
+    /// The vessel, kept for the stiff cells (`None` when there are none).
+    exact: Option<Box<Vessel>>,
+    outer: bool,
+    bound: f64,
+}
+
+/// Two tables are equal when every stored number is (bit for bit, for f32 and f64 alike).
+impl PartialEq for HullLut {
+    fn eq(&self, o: &Self) -> bool {
+        self.spec == o.spec
+            && self.radius.to_bits() == o.radius.to_bits()
+            && self.grid == o.grid
+            && self.columns == o.columns
+            && self.stiff == o.stiff
+            && self.mouth == o.mouth
+            && self.outer == o.outer
+            && self.bound.to_bits() == o.bound.to_bits()
+    }
+}
+
+/// Power-basis coefficients in t ∈ [0, 1] of the cubic Hermite piece from `p` to `q` (value,
+/// slope per cm) over an interval of `h` cm.
+#[inline]
+fn hermite(p: [f64; 2], q: [f64; 2], h: f64) -> [f64; 4] {
+    let (m0, m1) = (p[1] * h, q[1] * h);
+    [p[0], m0, -3.0 * p[0] - 2.0 * m0 + 3.0 * q[0] - m1, 2.0 * p[0] + m0 - 2.0 * q[0] + m1]
+}
+
+#[inline]
+fn horner(c: &[f64; 4], t: f64) -> f64 {
+    ((c[3] * t + c[2]) * t + c[1]) * t + c[0]
+}
+
+/// Fritsch–Carlson: limit node slopes so every Hermite piece of a rising sequence stays monotone.
+fn limit_slopes(nodes: &mut [[f64; 2]], step: f64) {
+    for k in 0..nodes.len().saturating_sub(1) {
+        let secant = (nodes[k + 1][0] - nodes[k][0]) / step;
+        if secant <= 0.0 {
+            nodes[k][1] = 0.0;
+            nodes[k + 1][1] = 0.0;
+            continue;
+        }
+        let (a, b) = (nodes[k][1] / secant, nodes[k + 1][1] / secant);
+        let s = a * a + b * b;
+        if s > 9.0 {
+            let tau = 3.0 / s.sqrt();
+            nodes[k][1] = tau * a * secant;
+            nodes[k + 1][1] = tau * b * secant;
+        }
+    }
+}
+
+impl HullLut {
+    /// Build the cavity table over `range` (columns in parallel; bit-identical for any thread count).
+    pub fn build(vessel: &Vessel, spec: HullLutSpec, range: TiltRange) -> Result<HullLut, String> {
+        Self::build_of(vessel, spec, range, false)
+    }
+
+    /// The same for the outer hull (v⁺, walls included), clamped at the cavity's F_y like v.
+    pub fn build_outer(vessel: &Vessel, spec: HullLutSpec, range: TiltRange) -> Result<HullLut, String> {
+        Self::build_of(vessel, spec, range, true)
+    }
+
+    fn build_of(vessel: &Vessel, spec: HullLutSpec, range: TiltRange, outer: bool) -> Result<HullLut, String> {
+        let grid = TiltGrid::over(spec.dtheta, spec.dphi, range)?;
+        if !divides(spec.dh, 200.0) {
+            return Err(format!("the height step {} r/100 must divide 200", spec.dh));
+        }
+        let r = vessel.radius;
+        let step = spec.dh * r / 100.0;
+        let nh = (200.0 / spec.dh).round() as i32 + 1;
+        let hull = if outer { &vessel.outer } else { &vessel.cavity };
+        let total = hull.volume;
+        let mouth: Vec<DVec3> = vessel.mouth.iter().map(|&m| vessel.cavity.vertices[m as usize]).collect();
+        // A query in a cell adjacent to a column reads it up to that query's F_y: store each band up
+        // to the highest F_y of the neighbouring nodes, plus what F_y can rise inside a cell.
+        let (dt, dp) = (spec.dtheta.to_radians(), spec.dphi.to_radians());
+        let rise = r * (dt * dt + dp * dp) + 2.0 * step;
+        let fy = |t: Tilt| {
+            let up = t.up_in_vessel();
+            mouth.iter().map(|m| up.dot(*m)).fold(f64::INFINITY, f64::min)
+        };
+        let columns: Vec<Column> = (0..grid.len())
+            .into_par_iter()
+            .map(|c| {
+                let tilt = grid.tilt(c);
+                let at = vessel.at(tilt);
+                let node = |h: f64| (h + r) / step;
+                let (i, j) = ((c / grid.nphi) as f64, (c % grid.nphi) as f64);
+                let mut reach = f64::NEG_INFINITY;
+                for di in [-1.0, 0.0, 1.0] {
+                    for dj in [-1.0, 0.0, 1.0] {
+                        reach = reach.max(fy(grid.tilt_at(i + di, j + dj)));
+                    }
+                }
+                let lo = if outer {
+                    let up = at.up();
+                    hull.vertices.iter().map(|p| up.dot(*p)).fold(f64::INFINITY, f64::min)
+                } else {
+                    at.bottom()
+                };
+                let first = (node(lo).floor() as i32).clamp(0, nh - 1);
+                let last = (node(reach + rise).ceil() as i32).clamp(first, nh - 1);
+                let mut nodes: Vec<[f64; 2]> = (first..=last)
+                    .map(|k| {
+                        let h = -r + k as f64 * step;
+                        if outer { at.outer_volume_and_area_unclamped(h) } else { at.volume_and_area_unclamped(h) }
+                    })
+                    .map(|(v, a)| [v, a])
+                    .collect();
+                limit_slopes(&mut nodes, step);
+                Column {
+                    first,
+                    overflow: at.overflow_index() as u32,
+                    nodes: nodes.into_iter().map(|[v, a]| [v as f32, a as f32]).collect(),
+                }
+            })
+            .collect();
+        let mut lut = HullLut {
+            spec,
+            radius: r,
+            step,
+            nh,
+            total,
+            grid,
+            columns,
+            mouth,
+            stiff: Vec::new(),
+            exact: None,
+            outer,
+            bound: 0.0,
+        };
+        lut.check(vessel);
+        Ok(lut)
+    }
+
+    /// Compare every cell's blend at its centre tilt with exact, at every H node and half-node up
+    /// to F_y and at F_y; mark the cells that could exceed the tolerance and set the stated bound.
+    fn check(&mut self, vessel: &Vessel) {
+        let g = self.grid;
+        let cells = g.ntheta - 1;
+        let per_row = if g.wrap { g.nphi } else { g.nphi - 1 };
+        let errors: Vec<(usize, f64)> = (0..cells * per_row)
+            .into_par_iter()
+            .map(|n| {
+                let (i, j) = (n / per_row, n % per_row);
+                let tilt = g.tilt_at(i as f64 + 0.5, j as f64 + 0.5);
+                let cell = g.cell(tilt);
+                let at = vessel.at(tilt);
+                let top = self.overflow_height_exact(tilt);
+                let lo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0);
+                let exact = |h: f64| {
+                    if self.outer { at.outer_volume_and_area_unclamped(h).0 } else { at.volume_and_area_unclamped(h).0 }
+                };
+                let mut worst = (self.blend(&cell, top) - exact(top)).abs();
+                let mut k = lo as f64;
+                while -self.radius + k * self.step < top {
+                    let h = -self.radius + k * self.step;
+                    worst = worst.max((self.blend(&cell, h) - exact(h)).abs());
+                    k += 0.5;
+                }
+                (cell.cols[0], worst)
+            })
+            .collect();
+        let tol = self.spec.tolerance.unwrap_or(f64::INFINITY);
+        let rounding = self.total * f32::EPSILON as f64;
+        let mut stiff = vec![false; self.columns.len()];
+        let mut bound: f64 = 0.0;
+        for (c, e) in errors {
+            let stated = 2.0 * e + rounding;
+            if stated > tol {
+                stiff[c] = true;
+            } else {
+                bound = bound.max(stated);
+            }
+        }
+        if stiff.iter().any(|&s| s) {
+            self.exact = Some(Box::new(vessel.clone()));
+        }
+        self.stiff = stiff;
+        self.bound = bound;
+    }
+
+    /// The grid steps.
+    pub fn spec(&self) -> HullLutSpec {
+        self.spec
+    }
+
+    /// The tilt range the table covers.
+    pub fn range(&self) -> TiltRange {
+        self.grid.range()
+    }
+
+    /// Bytes held by the table (not counting the vessel kept for stiff cells, which exact
+    /// evaluation holds anyway).
+    pub fn bytes(&self) -> usize {
+        self.columns.iter().map(|c| c.nodes.len() * 8 + std::mem::size_of::<Column>()).sum::<usize>()
+            + self.mouth.len() * 24
+            + self.stiff.len()
+            + std::mem::size_of::<Self>()
+    }
+
+    /// (v, A) of column `c` at H node `k`.
+    #[inline]
+    fn node(&self, c: usize, k: i32) -> [f64; 2] {
+        let col = &self.columns[c];
+        let i = k - col.first;
+        if i < 0 {
+            [0.0, 0.0]
+        } else if let Some(n) = col.nodes.get(i as usize) {
+            [n[0] as f64, n[1] as f64]
+        } else {
+            [self.total, 0.0]
+        }
+    }
+
+    /// The blended cubic (power basis in t ∈ [0, 1]) between H nodes k and k + 1.
+    #[inline]
+    fn piece(&self, cell: &Cell, k: i32) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        for c in 0..4 {
+            let h = hermite(self.node(cell.cols[c], k), self.node(cell.cols[c], k + 1), self.step);
+            for (o, x) in out.iter_mut().zip(h) {
+                *o += cell.w[c] * x;
+            }
+        }
+        out
+    }
+
+    #[inline]
+    fn node_sum(&self, cell: &Cell, k: i32) -> f64 {
+        (0..4).map(|c| cell.w[c] * self.node(cell.cols[c], k)[0]).sum()
+    }
+
+    /// The blend at height H (cm relative to C), unclamped.
+    #[inline]
+    fn blend(&self, cell: &Cell, height: f64) -> f64 {
+        let x = ((height + self.radius) / self.step).clamp(0.0, (self.nh - 1) as f64);
+        let k = (x.floor() as i32).min(self.nh - 2);
+        horner(&self.piece(cell, k), x - k as f64)
+    }
+
+    /// F_y at `tilt` by the sequential search over all the mouth vertices (cm relative to C).
+    pub fn overflow_height_exact(&self, tilt: Tilt) -> f64 {
+        let up = tilt.up_in_vessel();
+        self.mouth.iter().map(|m| up.dot(*m)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// F_y at `tilt` in `cell` (cm relative to C): the sequential search of the paper, over the arc
+    /// of the mouth loop between the corners' overflow vertices when that arc is short (the lowest
+    /// vertex of a convex loop moves along it monotonically with the tilt), else over all of it.
+    fn overflow_in(&self, cell: &Cell, tilt: Tilt) -> f64 {
+        let up = tilt.up_in_vessel();
+        let n = self.mouth.len();
+        let o = cell.cols.map(|c| self.columns[c].overflow as usize);
+        // The shortest circular arc holding the four indices: from o[s], going up by `span`.
+        let mut best = (0, n);
+        for &s in &o {
+            let span = o.iter().map(|&x| (x + n - s) % n).max().unwrap_or(0);
+            if span < best.1 {
+                best = (s, span);
+            }
+        }
+        if best.1 > 16 || n <= 24 {
+            return self.mouth.iter().map(|m| up.dot(*m)).fold(f64::INFINITY, f64::min);
+        }
+        (0..best.1 + 3).map(|d| up.dot(self.mouth[(best.0 + n + d - 1) % n])).fold(f64::INFINITY, f64::min)
+    }
+
+    /// F_y at `tilt` (cm relative to C), as the table's clamp uses it.
+    pub fn overflow_height(&self, tilt: Tilt) -> f64 {
+        self.overflow_in(&self.grid.cell(tilt), tilt)
+    }
+
+    /// Whether `cell` answers by exact evaluation.
+    #[inline]
+    fn is_stiff(&self, cell: &Cell) -> Option<&Vessel> {
+        if self.stiff[cell.cols[0]] { self.exact.as_deref() } else { None }
+    }
+
+    /// Cells of the grid and how many of them answer exactly.
+    pub fn stiff_cells(&self) -> (usize, usize) {
+        let g = self.grid;
+        let cells = (g.ntheta - 1) * if g.wrap { g.nphi } else { g.nphi - 1 };
+        (cells, self.stiff.iter().filter(|&&s| s).count())
+    }
+
+    /// The cell of `tilt`, or why the table cannot answer there.
+    pub fn cell(&self, tilt: Tilt) -> Result<Cell, String> {
+        self.grid.cell_within(tilt)
+    }
+
+    /// v(θ, φ, H) from the table, cc; `Err` outside the tilt range.
+    pub fn try_volume(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
+        Ok(self.volume_in(&self.cell(tilt)?, tilt, height))
+    }
+
+    /// Vm(θ, φ) from the table, cc; `Err` outside the tilt range.
+    pub fn try_max_volume(&self, tilt: Tilt) -> Result<f64, String> {
+        Ok(self.max_volume_in(&self.cell(tilt)?, tilt))
+    }
+
+    /// dv/dH of the interpolant (cm²; 0 above F_y); `Err` outside the tilt range.
+    pub fn try_area(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
+        Ok(self.area_in(&self.cell(tilt)?, tilt, height))
+    }
+
+    /// h(θ, φ, V) from the same interpolant, cm; `Err` outside the tilt range.
+    pub fn try_height(&self, tilt: Tilt, volume: f64) -> Result<f64, String> {
+        Ok(self.height_in(&self.cell(tilt)?, tilt, volume))
+    }
+
+    /// v(θ, φ, H), cc; outside the tilt range the nearest covered columns answer.
+    pub fn volume(&self, tilt: Tilt, height: f64) -> f64 {
+        self.volume_in(&self.grid.cell(tilt), tilt, height)
+    }
+
+    /// Vm(θ, φ), cc; outside the tilt range the nearest covered columns answer.
+    pub fn max_volume(&self, tilt: Tilt) -> f64 {
+        self.max_volume_in(&self.grid.cell(tilt), tilt)
+    }
+
+    /// dv/dH of the interpolant, cm²; outside the tilt range the nearest covered columns answer.
+    pub fn area(&self, tilt: Tilt, height: f64) -> f64 {
+        self.area_in(&self.grid.cell(tilt), tilt, height)
+    }
+
+    /// h(θ, φ, V), cm; outside the tilt range the nearest covered columns answer.
+    pub fn height(&self, tilt: Tilt, volume: f64) -> f64 {
+        self.height_in(&self.grid.cell(tilt), tilt, volume)
+    }
+
+    fn exact_volume_and_area(&self, vessel: &Vessel, tilt: Tilt, height: f64) -> (f64, f64) {
+        let at = vessel.at(tilt);
+        if self.outer { at.outer_volume_and_area(height) } else { at.volume_and_area(height) }
+    }
+
+    fn max_volume_in(&self, cell: &Cell, tilt: Tilt) -> f64 {
+        if let Some(v) = self.is_stiff(cell) {
+            let at = v.at(tilt);
+            return if self.outer { at.outer_volume(at.overflow_height()) } else { at.max_volume() };
+        }
+        self.blend(cell, self.overflow_in(cell, tilt))
+    }
+
+    fn volume_in(&self, cell: &Cell, tilt: Tilt, height: f64) -> f64 {
+        if let Some(v) = self.is_stiff(cell) {
+            return self.exact_volume_and_area(v, tilt, height).0;
+        }
+        self.blend(cell, height.min(self.overflow_in(cell, tilt)))
+    }
+
+    fn area_in(&self, cell: &Cell, tilt: Tilt, height: f64) -> f64 {
+        if let Some(v) = self.is_stiff(cell) {
+            return self.exact_volume_and_area(v, tilt, height).1;
+        }
+        if height > self.overflow_in(cell, tilt) {
+            return 0.0;
+        }
+        let x = (height + self.radius) / self.step;
+        if x < 0.0 || x > (self.nh - 1) as f64 {
+            return 0.0;
+        }
+        let k = (x.floor() as i32).min(self.nh - 2);
+        let c = self.piece(cell, k);
+        let t = x - k as f64;
+        ((3.0 * c[3] * t + 2.0 * c[2]) * t + c[1]) / self.step
+    }
+
+    /// h(θ, φ, V) by inverting the same interpolant: v(h(V)) = V for 0 < V < Vm, and h is
+    /// monotone in V (every corner's column is monotone and the tilt weights are positive).
+    /// V ≤ 0 gives the lowest level of the blend's rising part, V ≥ Vm gives F_y.
+    fn height_in(&self, cell: &Cell, tilt: Tilt, volume: f64) -> f64 {
+        if let Some(v) = self.is_stiff(cell) {
+            return v.at(tilt).height(volume);
+        }
+        let top = self.overflow_in(cell, tilt);
+        let node_h = |k: i32, t: f64| -self.radius + (k as f64 + t) * self.step;
+        let ktop = (((top + self.radius) / self.step).floor() as i32).clamp(0, self.nh - 2);
+        let klo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0).clamp(0, ktop);
+        if !(volume > 0.0) {
+            return node_h(klo, 0.0).min(top);
+        }
+        if volume >= self.blend(cell, top) {
+            return top;
+        }
+        // Nodes klo..=ktop: S(klo) = 0 ≤ V; S(ktop + 1) ≥ v(top) > V. Find S(a) ≤ V < S(a + 1).
+        let (mut a, mut b) = (klo, ktop + 1);
+        while b - a > 1 {
+            let m = (a + b) / 2;
+            if self.node_sum(cell, m) <= volume {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        // The blend is one rising cubic in t on [0, 1]: Newton in a shrinking bracket.
+        let c = self.piece(cell, a);
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let mut t = if c[1] > 0.0 { ((volume - c[0]) / c[1]).clamp(0.0, 1.0) } else { 0.5 };
+        for _ in 0..60 {
+            let f = horner(&c, t) - volume;
+            if f < 0.0 {
+                lo = t;
+            } else {
+                hi = t;
+            }
+            let slope = (3.0 * c[3] * t + 2.0 * c[2]) * t + c[1];
+            let next = if slope > 0.0 { t - f / slope } else { f64::NAN };
+            let next = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
+            let done = (next - t).abs() <= 1e-15 || hi - lo <= 1e-15;
+            t = next;
+            if done {
+                break;
+            }
+        }
+        node_h(a, t).min(top)
+    }
+
+    /// The table's own bound on |v_table − v_exact|, cc (its API: tests hold it to this): twice
+    /// the largest error found at build time at the centre of a cell the table answers (bilinear
+    /// errs most there), at every H node and half-node up to F_y, plus f32 rounding of the total.
+    /// Stiff cells answer exactly and add nothing; nor does the clamp, which is at the exact F_y.
+    pub fn error_bound(&self) -> f64 {
+        self.bound
+    }
+}

@@ -1,0 +1,252 @@
+//! A vessel's functions at one orientation, answered by exact evaluation or by a table.
+//!
+//! The simulation and the uphold solver ask a [`View`]; which one answers is chosen per vessel
+//! and run ([`Method`]). The overflow point F is always the sequential search over the mouth
+//! vertices (as in the paper), and the surface polygons drawn in the log always come from the
+//! exact geometry ([`View::exact`]). A table built over a session's tilt range answers only
+//! inside it: outside, the view falls back to exact evaluation and says so
+//! ([`View::fell_back`]).
+
+use std::cell::OnceCell;
+use std::sync::Arc;
+
+use glam::{DQuat, DVec3};
+
+use super::{HullLut, HullLutSpec, PaperLut, PaperLutSpec, Table, TiltRange};
+use crate::pose::{self, Tilt};
+use crate::vessel::{HeightSolve, Vessel, VesselAt};
+
+/// How a run evaluates the vessel functions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// The exact f64 geometry (the reference).
+    Exact,
+    /// The paper's trilinear table.
+    PaperLut,
+    /// The closed hull's Hermite table, clamped at the exact overflow point, with stiff cells
+    /// answered exactly (error at most one particle, 1/N cc).
+    HullLut,
+}
+
+impl Method {
+    /// The name used on the command line and in recordings.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Exact => "exact",
+            Method::PaperLut => "paper-lut",
+            Method::HullLut => "hull-lut",
+        }
+    }
+}
+
+/// Grid steps for the tables of a run: Δθ, Δφ (degrees) and ΔH (r/100).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Steps {
+    /// Δθ, degrees.
+    pub dtheta: f64,
+    /// Δφ, degrees.
+    pub dphi: f64,
+    /// ΔH, r/100.
+    pub dh: f64,
+}
+
+impl Default for Steps {
+    fn default() -> Self {
+        Steps { dtheta: 2.5, dphi: 2.5, dh: 1.0 }
+    }
+}
+
+/// The tables one vessel uses in a run: the cavity's and, when it can be dipped into another
+/// vessel and has walls, the outer hull's (v⁺).
+pub struct VesselTables {
+    /// Which kind.
+    pub method: Method,
+    /// v, A, h and Vm.
+    pub cavity: Box<dyn Table>,
+    /// v⁺ and its slope (`None`: v⁺ = v, or never needed).
+    pub outer: Option<Box<dyn Table>>,
+    /// The tilt range covered.
+    pub range: TiltRange,
+    /// Build time, ms.
+    pub build_ms: f64,
+}
+
+impl std::fmt::Debug for VesselTables {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VesselTables").field("method", &self.method).field("name", &self.cavity.name()).finish()
+    }
+}
+
+impl VesselTables {
+    /// Build the tables of `method` (not `Exact`) for `vessel` over `range`; `outer` asks for the
+    /// v⁺ table too (only built when the vessel has walls). `tolerance` (cc) is the hull table's
+    /// limit for stiff cells.
+    pub fn build(
+        vessel: &Vessel,
+        method: Method,
+        steps: Steps,
+        range: TiltRange,
+        outer: bool,
+        tolerance: f64,
+    ) -> Result<VesselTables, String> {
+        let start = std::time::Instant::now();
+        let outer = outer && vessel.thickness > 0.0;
+        let (cavity, outer): (Box<dyn Table>, Option<Box<dyn Table>>) = match method {
+            Method::Exact => return Err("exact evaluation needs no table".into()),
+            Method::PaperLut => {
+                let spec = PaperLutSpec { dtheta: steps.dtheta, dphi: steps.dphi, dh: steps.dh };
+                let o =
+                    if outer { Some(Box::new(PaperLut::build_outer(vessel, spec)?) as Box<dyn Table>) } else { None };
+                (Box::new(PaperLut::build(vessel, spec)?), o)
+            }
+            Method::HullLut => {
+                let spec =
+                    HullLutSpec { dtheta: steps.dtheta, dphi: steps.dphi, dh: steps.dh, tolerance: Some(tolerance) };
+                let o = if outer {
+                    Some(Box::new(HullLut::build_outer(vessel, spec, range)?) as Box<dyn Table>)
+                } else {
+                    None
+                };
+                (Box::new(HullLut::build(vessel, spec, range)?), o)
+            }
+        };
+        let range = if method == Method::PaperLut { TiltRange::ALL } else { range };
+        Ok(VesselTables { method, cavity, outer, range, build_ms: start.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    /// Bytes held by the tables.
+    pub fn bytes(&self) -> usize {
+        self.cavity.bytes() + self.outer.as_ref().map_or(0, |t| t.bytes())
+    }
+}
+
+/// One vessel's functions at one orientation (vessel frame, heights relative to C, cm, cc).
+#[derive(Clone, Debug)]
+pub struct View<'a> {
+    vessel: &'a Vessel,
+    up: DVec3,
+    tilt: Tilt,
+    tables: Option<Arc<VesselTables>>,
+    fell_back: bool,
+    overflow: usize,
+    overflow_height: f64,
+    exact: OnceCell<VesselAt<'a>>,
+}
+
+impl<'a> View<'a> {
+    /// `vessel` turned by `q` (vessel → world), answered by `tables` where they cover the tilt.
+    pub fn new(vessel: &'a Vessel, q: DQuat, tables: Option<&Arc<VesselTables>>) -> View<'a> {
+        let up = pose::up_in_vessel(q);
+        let tilt = Tilt::from_up_in_vessel(up);
+        let (overflow, overflow_height) = vessel.overflow_of(up);
+        let covered = tables.filter(|t| t.cavity.covers(tilt));
+        View {
+            vessel,
+            up,
+            tilt,
+            tables: covered.cloned(),
+            fell_back: tables.is_some() && covered.is_none(),
+            overflow,
+            overflow_height,
+            exact: OnceCell::new(),
+        }
+    }
+
+    /// The exact functions at this orientation (built on first use).
+    pub fn exact(&self) -> &VesselAt<'a> {
+        self.exact.get_or_init(|| self.vessel.at_up(self.up))
+    }
+
+    /// The table answering, if any.
+    pub fn table(&self) -> Option<&dyn Table> {
+        self.tables.as_ref().map(|t| t.cavity.as_ref())
+    }
+
+    /// Whether a table was meant to answer but the tilt is outside its range (exact answers).
+    pub fn fell_back(&self) -> bool {
+        self.fell_back
+    }
+
+    /// The tilt, radians.
+    pub fn tilt(&self) -> Tilt {
+        self.tilt
+    }
+
+    /// World up in the vessel frame (unit).
+    pub fn up(&self) -> DVec3 {
+        self.up
+    }
+
+    /// F_y, cm relative to C.
+    pub fn overflow_height(&self) -> f64 {
+        self.overflow_height
+    }
+
+    /// The overflow point F, vessel frame, cm.
+    pub fn overflow_local(&self) -> DVec3 {
+        self.vessel.cavity.vertices[self.vessel.mouth[self.overflow] as usize]
+    }
+
+    /// Vm, cc.
+    pub fn max_volume(&self) -> f64 {
+        match self.table() {
+            Some(t) => t.max_volume(self.tilt),
+            None => self.exact().max_volume(),
+        }
+    }
+
+    /// v(H), cc.
+    pub fn volume(&self, height: f64) -> f64 {
+        match self.table() {
+            Some(t) => t.volume(self.tilt, height),
+            None => self.exact().volume(height),
+        }
+    }
+
+    /// A(H) = dv/dH, cm².
+    pub fn area(&self, height: f64) -> f64 {
+        self.volume_and_area(height).1
+    }
+
+    /// (v(H), A(H)).
+    pub fn volume_and_area(&self, height: f64) -> (f64, f64) {
+        match self.table() {
+            Some(t) => (t.volume(self.tilt, height), t.area(self.tilt, height)),
+            None => self.exact().volume_and_area(height),
+        }
+    }
+
+    /// (v⁺(H), dv⁺/dH), clamped at F_y.
+    pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
+        match &self.tables {
+            Some(t) if self.vessel.thickness == 0.0 => {
+                (t.cavity.volume(self.tilt, height), t.cavity.area(self.tilt, height))
+            }
+            Some(t) if t.outer.is_some() => {
+                let o = t.outer.as_ref().expect("checked");
+                (o.volume(self.tilt, height), o.area(self.tilt, height))
+            }
+            _ => self.exact().outer_volume_and_area(height),
+        }
+    }
+
+    /// h(V), cm.
+    pub fn height(&self, volume: f64) -> f64 {
+        match self.table() {
+            Some(t) => t.height(self.tilt, volume),
+            None => self.exact().height(volume),
+        }
+    }
+
+    /// h(V) started at `guess` (exact: safeguarded Newton; a table: its own inverse, no v passes).
+    pub fn height_near(&self, volume: f64, guess: Option<f64>) -> HeightSolve {
+        match self.table() {
+            Some(t) => {
+                let height = t.height(self.tilt, volume);
+                HeightSolve { height, evaluations: 0, area: t.area(self.tilt, height) }
+            }
+            None => self.exact().height_near(volume, guess),
+        }
+    }
+}
