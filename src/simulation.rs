@@ -245,6 +245,11 @@ impl<'s> World<'s> {
         }
     }
 
+    /// The tables answering vessel `j`'s functions, if any.
+    pub fn tables(&self, j: usize) -> Option<&Arc<VesselTables>> {
+        self.tables[j].as_ref()
+    }
+
     /// Vessel `j`'s functions at its current orientation (cached between steps while it does not turn).
     pub fn view(&self, j: usize) -> &View<'s> {
         &self.views[j]

@@ -131,7 +131,10 @@ pub fn run(args: &ReproduceArgs) -> Result<i32, Error> {
 fn reproduce(bundle: &Bundle, session_path: &Path) -> Result<Logged, Error> {
     let session = crate::session::file::load(session_path)?;
     let method = if bundle.uphold == "fixed-point" { uphold::Method::FixedPoint } else { uphold::Method::Newton };
-    let mut world = World::new(&session, Options { uphold: method });
+    let tables = crate::tables::plan::build(&session, &bundle.functions)
+        .map_err(|e| Error::Other(format!("building the recording's tables: {e}")))?;
+    let tables = if tables.is_empty() { vec![None; session.vessels.len()] } else { tables };
+    let mut world = World::with_tables(&session, Options { uphold: method }, tables);
     let mut rec = Recorder::open(&Sink::Memory, &session, &world, bundle)?;
     for _ in 0..bundle.frames {
         let report = world.step();

@@ -15,6 +15,8 @@ use crate::logging::{self, Level, Recorder, Sink};
 use crate::session::bundle::Bundle;
 use crate::session::{self, Session};
 use crate::simulation::{Options, StageTimes, World};
+use crate::tables::plan::{self, VesselFunctions};
+use crate::tables::{Method, Steps};
 
 /// Options of `decant run`.
 #[derive(Debug, clap::Args)]
@@ -27,6 +29,20 @@ pub struct RunArgs {
     /// Uphold solver: bracketed Newton (default) or the paper's fixed-point iteration (Eq. 18).
     #[arg(long, value_enum, default_value_t = UpholdArg::Newton)]
     uphold: UpholdArg,
+    /// How the vessel functions are evaluated (default: per vessel, whichever the cost model says
+    /// is cheaper over the whole run without erring by more than a particle; the summary says why).
+    #[arg(long, value_enum, value_name = "METHOD")]
+    vessel_functions: Option<Method>,
+    /// Table step Δθ, degrees (divides 180; with --dphi and --dh; default: the finest of 0.5°,
+    /// 1°, 2.5°, 5° keeping the table within 20 000 tilt cells over the session's tilts).
+    #[arg(long, requires_all = ["dphi", "dh"])]
+    dtheta: Option<f64>,
+    /// Table step Δφ, degrees (divides 360).
+    #[arg(long, requires_all = ["dtheta", "dh"])]
+    dphi: Option<f64>,
+    /// Table step ΔH, r/100 (divides 200).
+    #[arg(long, requires_all = ["dtheta", "dphi"])]
+    dh: Option<f64>,
     /// Print one JSON object instead of the human summary.
     #[arg(long)]
     json: bool,
@@ -232,7 +248,18 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         UpholdArg::FixedPoint => uphold::Method::FixedPoint,
     };
     let method_name = if method == uphold::Method::Newton { "newton" } else { "fixed-point" };
-    let mut world = World::new(&session, Options { uphold: method });
+    let steps = match (args.dtheta, args.dphi, args.dh) {
+        (Some(dtheta), Some(dphi), Some(dh)) => Some(Steps { dtheta, dphi, dh }),
+        _ => None,
+    };
+    if let Some(s) = steps {
+        check_steps(s)?;
+    }
+    let functions = plan::choose(&session, args.vessel_functions, steps, frames);
+    let build_start = Instant::now();
+    let tables = plan::build(&session, &functions).map_err(|e| Error::Other(format!("building tables: {e}")))?;
+    let build_ms = build_start.elapsed().as_secs_f64() * 1e3;
+    let mut world = World::with_tables(&session, Options { uphold: method }, tables);
     let default_file = || logging::default_path(&session.path, &session.name);
     let sink = if args.no_log {
         None
@@ -256,7 +283,8 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     let mut recorder = match &sink {
         None => None,
         Some(sink) => {
-            let bundle = Bundle::of(&session, std::env::args().collect(), frames, method_name)?;
+            let mut bundle = Bundle::of(&session, std::env::args().collect(), frames, method_name)?;
+            bundle.functions = functions.clone();
             Some(Recorder::open(sink, &session, &world, &bundle)?)
         }
     };
@@ -294,7 +322,8 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
             eprintln!("recording: {}", path.display());
         }
     }
-    let value = summary_json(&session, &world, &sum, method);
+    let mut value = summary_json(&session, &world, &sum, method);
+    value["functions"] = functions_json(&world, &functions, build_ms);
     let code = if sum.interrupted { 130 } else { 0 };
     if args.json {
         println!("{value}");
@@ -343,6 +372,52 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
             sum.uphold_iterations_total as f64 / sum.uphold_frames as f64
         );
     }
+    for (j, f) in functions.iter().enumerate() {
+        let table = world.tables(j).map_or(String::new(), |t| {
+            format!(" {} ({:.0} KiB, built in {:.0} ms)", t.cavity.name(), t.bytes() as f64 / 1024.0, t.build_ms)
+        });
+        let fell = if world.fallbacks[j] > 0 {
+            format!("; {} frames outside the table's tilt range answered exactly", world.fallbacks[j])
+        } else {
+            String::new()
+        };
+        println!("  functions of {}: {}{table} — {}{fell}", f.id, f.method, f.reason);
+    }
     println!("  {} events", sum.events.len());
     Ok(code)
+}
+
+/// Refuse table steps that do not divide their ranges, naming the option.
+fn check_steps(steps: Steps) -> Result<(), Error> {
+    for (name, v, range) in [("--dtheta", steps.dtheta, 180.0), ("--dphi", steps.dphi, 360.0), ("--dh", steps.dh, 200.0)] {
+        if !crate::tables::grid::divides(v, range) || !(v >= 0.01) {
+            return Err(InputError::new(
+                None,
+                name,
+                format!("{v} does not divide {range} into whole steps (of at least 0.01)"),
+                format!("give a step that divides {range}, e.g. 1, 2.5 or 5"),
+            )
+            .into());
+        }
+    }
+    Ok(())
+}
+
+/// The run's vessel functions as JSON: per vessel the plan, the table's size and build time, and
+/// how many frames fell back to exact outside the table's tilt range.
+pub fn functions_json(world: &World, functions: &[VesselFunctions], build_ms: f64) -> serde_json::Value {
+    let per: Vec<serde_json::Value> = functions
+        .iter()
+        .enumerate()
+        .map(|(j, f)| {
+            let mut v = serde_json::to_value(f).unwrap_or_default();
+            if let Some(t) = world.tables(j) {
+                v["table"] = json!({ "name": t.cavity.name(), "bytes": t.bytes(), "build_ms": t.build_ms,
+                                     "stated_bound": t.cavity.error_bound(), "exact_cells": t.cavity.exact_fraction() });
+            }
+            v["fallback_frames"] = json!(world.fallbacks[j]);
+            v
+        })
+        .collect();
+    json!({ "vessels": per, "build_ms": build_ms })
 }

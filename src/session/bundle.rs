@@ -10,7 +10,7 @@ use super::{PoseSource, Session};
 use crate::error::InputError;
 
 /// The files of a session, relative to their common folder, with the program that ran them.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Bundle {
     /// decant's version that made the recording.
     pub version: String,
@@ -24,6 +24,9 @@ pub struct Bundle {
     pub session: String,
     /// Every file (session, vessel shapes, pose CSVs): relative path → contents.
     pub files: BTreeMap<String, String>,
+    /// Each vessel's functions in the run (absent in older recordings: exact).
+    #[serde(default)]
+    pub functions: Vec<crate::tables::plan::VesselFunctions>,
 }
 
 fn normal(p: &Path) -> PathBuf {
@@ -78,6 +81,7 @@ impl Bundle {
             uphold: uphold.to_string(),
             session: session_rel,
             files,
+            functions: Vec::new(),
         })
     }
 

@@ -332,6 +332,11 @@ impl HullLut {
         if self.stiff[cell.cols[0]] { self.exact.as_deref() } else { None }
     }
 
+    /// Whether `tilt` falls in a cell answered by exact evaluation.
+    pub fn is_stiff_at(&self, tilt: Tilt) -> bool {
+        self.is_stiff(&self.grid.cell(tilt)).is_some()
+    }
+
     /// Cells of the grid and how many of them answer exactly.
     pub fn stiff_cells(&self) -> (usize, usize) {
         let g = self.grid;

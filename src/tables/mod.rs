@@ -15,6 +15,7 @@ pub mod hull;
 
 pub use grid::TiltRange;
 pub use hull::{HullLut, HullLutSpec};
+pub mod plan;
 pub mod view;
 
 pub use view::{Method, Steps, VesselTables, View};
@@ -40,6 +41,10 @@ pub trait Table: Send + Sync {
     /// Whether the table covers `tilt` (a table built over a session's tilt range may not).
     fn covers(&self, _tilt: Tilt) -> bool {
         true
+    }
+    /// Whether the table hands `tilt` to exact evaluation (a stiff cell of the hull table).
+    fn exact_at(&self, _tilt: Tilt) -> bool {
+        false
     }
     /// The fraction of tilt cells answered by exact evaluation instead (0 for a pure table).
     fn exact_fraction(&self) -> f64 {
@@ -126,6 +131,9 @@ impl Table for HullLut {
     }
     fn covers(&self, tilt: Tilt) -> bool {
         self.cell(tilt).is_ok()
+    }
+    fn exact_at(&self, tilt: Tilt) -> bool {
+        self.is_stiff_at(tilt)
     }
     fn exact_fraction(&self) -> f64 {
         let (cells, stiff) = self.stiff_cells();

@@ -141,11 +141,14 @@ impl<'a> View<'a> {
         let tilt = Tilt::from_up_in_vessel(up);
         let (overflow, overflow_height) = vessel.overflow_of(up);
         let covered = tables.filter(|t| t.cavity.covers(tilt));
+        // A stiff cell is answered exactly by design: through this view's own exact functions,
+        // whose set-up is then paid once per orientation rather than once per query.
+        let answering = covered.filter(|t| !t.cavity.exact_at(tilt));
         View {
             vessel,
             up,
             tilt,
-            tables: covered.cloned(),
+            tables: answering.cloned(),
             fell_back: tables.is_some() && covered.is_none(),
             overflow,
             overflow_height,

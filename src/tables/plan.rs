@@ -1,0 +1,155 @@
+//! Which vessel functions a run uses, per vessel, and the tables that needs.
+//!
+//! Tables are built only for the vessels that use one, only over the tilts the session's poses
+//! reach (sampled at every frame time, widened by one step), and, for v⁺, only when the vessel has
+//! walls and another vessel is in the scene. The automatic choice compares a cost model of the
+//! whole run (calibrated on `decant bench` and `decant report session`; see
+//! `src/tables/README.md`) and never picks a table whose error could exceed one particle.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{Method, Steps, TiltRange, VesselTables};
+use crate::pose;
+use crate::session::Session;
+
+/// One vessel's functions in a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VesselFunctions {
+    /// The vessel's id in the session.
+    pub id: String,
+    /// `exact`, `paper-lut` or `hull-lut`.
+    pub method: String,
+    /// Table steps: Δθ, Δφ (degrees), ΔH (r/100).
+    pub steps: [f64; 3],
+    /// The hull table's limit for stiff cells, cc (one particle, 1/N).
+    pub tolerance: f64,
+    /// Tilts covered: θ range, φ start and span (degrees).
+    pub range: [f64; 4],
+    /// Whether the v⁺ table is built too.
+    pub outer: bool,
+    /// Why this method.
+    pub reason: String,
+}
+
+impl VesselFunctions {
+    /// The method.
+    pub fn method(&self) -> Method {
+        match self.method.as_str() {
+            "paper-lut" => Method::PaperLut,
+            "hull-lut" => Method::HullLut,
+            _ => Method::Exact,
+        }
+    }
+}
+
+/// Modelled cost of one exact v evaluation at a tilt already set up, ns (from `decant bench`:
+/// 1.3–3 ns per triangle, plus a fixed 40 ns).
+fn exact_ns(triangles: usize) -> f64 {
+    40.0 + 1.5 * triangles as f64
+}
+
+/// Modelled cost of one table query, ns (`decant report accuracy`: 110–130 ns for the hull table).
+const TABLE_NS: f64 = 150.0;
+/// Exact evaluations per vessel per frame (measured by `decant report session`: a warm h takes
+/// about two, Vm is kept while the vessel does not turn).
+const QUERIES_PER_FRAME: f64 = 2.0;
+/// Build cost per table node in units of one exact evaluation, on this machine's two cores
+/// (calibrated on the hull table of `hemisphere_r5` over `catch_hold_spill`'s tilts: 620 cells at
+/// 0.5° in about 270 ms).
+const BUILD_PER_NODE: f64 = 0.35;
+/// Most cells an automatically stepped table may have.
+const MAX_AUTO_CELLS: f64 = 20_000.0;
+
+/// Steps for a table over `range` when none are given: the finest of 0.5°, 1°, 2.5° and 5° whose
+/// grid stays within 20 000 cells, with ΔH = r/100.
+pub fn auto_steps(range: TiltRange) -> Steps {
+    for d in [0.5, 1.0, 2.5, 5.0] {
+        if cells(range, d, d) <= MAX_AUTO_CELLS {
+            return Steps { dtheta: d, dphi: d, dh: 1.0 };
+        }
+    }
+    Steps { dtheta: 5.0, dphi: 5.0, dh: 1.0 }
+}
+
+fn cells(range: TiltRange, dtheta: f64, dphi: f64) -> f64 {
+    ((range.theta[1] - range.theta[0]) / dtheta).ceil().max(1.0) * (range.phi_span.min(360.0) / dphi).ceil().max(1.0)
+}
+
+/// The tilts vessel `j` reaches at the frame times of `frames` frames.
+pub fn tilt_range(session: &Session, j: usize, frames: u64, margin: f64) -> TiltRange {
+    let dt = session.dt();
+    let track = &session.vessels[j].track;
+    let n = frames.min(crate::session::file::MAX_FRAMES);
+    TiltRange::covering(
+        (0..=n).map(|f| pose::Tilt::from_up_in_vessel(pose::up_in_vessel(track.at(f as f64 * dt).rotation))),
+        margin,
+    )
+}
+
+/// Decide each vessel's functions: `forced` for all when given, else by the cost model; `steps`
+/// when given, else [`auto_steps`] over each vessel's tilt range.
+pub fn choose(session: &Session, forced: Option<Method>, steps: Option<Steps>, frames: u64) -> Vec<VesselFunctions> {
+    let tolerance = 1.0 / session.exchange_rate;
+    let several = session.vessels.len() > 1;
+    (0..session.vessels.len())
+        .map(|j| {
+            let sv = &session.vessels[j];
+            let steps = steps.unwrap_or_else(|| auto_steps(tilt_range(session, j, frames, 0.0)));
+            let range = tilt_range(session, j, frames, steps.dtheta.max(steps.dphi));
+            let tris = sv.vessel.cavity.triangles.len();
+            let build_ms =
+                cells(range, steps.dtheta, steps.dphi) * (100.0 / steps.dh) * exact_ns(tris) * BUILD_PER_NODE * 1e-6;
+            let exact_ms = frames as f64 * QUERIES_PER_FRAME * exact_ns(tris) * 1e-6;
+            let table_ms = build_ms + frames as f64 * QUERIES_PER_FRAME * TABLE_NS * 1e-6;
+            let (method, reason) = match forced {
+                Some(m) => (m, "chosen with --vessel-functions".to_string()),
+                None if table_ms < 0.5 * exact_ms => (
+                    Method::HullLut,
+                    format!(
+                        "{tris} triangles: exact ≈ {exact_ms:.0} ms over the run, the hull table ≈ {table_ms:.0} ms \
+                         with its build; its error stays below one particle ({tolerance} cc)"
+                    ),
+                ),
+                None => (
+                    Method::Exact,
+                    format!(
+                        "{tris} triangles: exact ≈ {exact_ms:.1} ms over the run, a table would cost ≈ {table_ms:.1} ms \
+                         with its build, and exact has no error"
+                    ),
+                ),
+            };
+            let range = if method == Method::PaperLut { TiltRange::ALL } else { range };
+            VesselFunctions {
+                id: sv.id.clone(),
+                method: method.name().to_string(),
+                steps: [steps.dtheta, steps.dphi, steps.dh],
+                tolerance,
+                range: [range.theta[0], range.theta[1], range.phi_start, range.phi_span],
+                outer: several && sv.vessel.thickness > 0.0,
+                reason,
+            }
+        })
+        .collect()
+}
+
+/// Build the tables `plan` asks for (vessels in parallel; each table is bit-identical however it
+/// is scheduled). `None` for vessels answered exactly.
+pub fn build(session: &Session, plan: &[VesselFunctions]) -> Result<Vec<Option<Arc<VesselTables>>>, String> {
+    plan.par_iter()
+        .zip(&session.vessels)
+        .map(|(p, sv)| {
+            let method = p.method();
+            if method == Method::Exact {
+                return Ok(None);
+            }
+            let steps = Steps { dtheta: p.steps[0], dphi: p.steps[1], dh: p.steps[2] };
+            let range = TiltRange { theta: [p.range[0], p.range[1]], phi_start: p.range[2], phi_span: p.range[3] };
+            VesselTables::build(&sv.vessel, method, steps, range, p.outer, p.tolerance)
+                .map(|t| Some(Arc::new(t)))
+                .map_err(|e| format!("vessel {}: {e}", p.id))
+        })
+        .collect()
+}
