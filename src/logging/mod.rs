@@ -47,13 +47,15 @@ pub struct Streams {
     pub particles: bool,
     /// Some vessel can be dipped into another's liquid (two vessels or more).
     pub uphold: bool,
+    /// Some vessel's functions come from a table (`lut/…` streams).
+    pub tables: bool,
 }
 
 impl Streams {
     /// The streams `session` needs.
     pub fn of(session: &Session) -> Streams {
         let liquid = session.vessels.iter().any(|v| v.volume > 0.0);
-        Streams { particles: !session.faucets.is_empty() || liquid, uphold: session.vessels.len() >= 2 }
+        Streams { particles: !session.faucets.is_empty() || liquid, uphold: session.vessels.len() >= 2, tables: false }
     }
 }
 
@@ -88,6 +90,9 @@ struct Paths {
     iterations: rerun::EntityPath,
     residual: rerun::EntityPath,
     convergence: rerun::EntityPath,
+    lut_slice: rerun::EntityPath,
+    lut_level: rerun::EntityPath,
+    lut_error: rerun::EntityPath,
 }
 
 impl Paths {
@@ -104,6 +109,9 @@ impl Paths {
             iterations: p(format!("solver/uphold/{id}/iterations")),
             residual: p(format!("solver/uphold/{id}/residual")),
             convergence: p(format!("solver/uphold/{id}/convergence")),
+            lut_slice: p(format!("lut/{id}/slice")),
+            lut_level: p(format!("lut/{id}/level")),
+            lut_error: p(format!("lut/{id}/error")),
         }
     }
 }
@@ -160,7 +168,8 @@ impl Recorder {
     /// Open a recording of `session` into `sink`, log the static scene, the blueprint and the
     /// bundle that reproduces the run.
     pub fn open(sink: &Sink, session: &Session, world: &World, bundle: &Bundle) -> Result<Recorder, Error> {
-        let streams = Streams::of(session);
+        let mut streams = Streams::of(session);
+        streams.tables = (0..session.vessels.len()).any(|j| world.tables(j).is_some());
         let builder = rerun::RecordingStreamBuilder::new("decant")
             .recording_name(session.name.clone())
             .with_blueprint(blueprint(&streams, &session.vessels.iter().map(|v| v.id.clone()).collect::<Vec<_>>()));
@@ -197,6 +206,7 @@ impl Recorder {
             path,
         };
         r.statics(session, bundle)?;
+        r.table_statics(world)?;
         r.frame(world, None)?;
         Ok(r)
     }
@@ -284,6 +294,77 @@ impl Recorder {
         Ok(())
     }
 
+    /// Each table in use as a static `Tensor` at `lut/{vessel}` with named dimensions, and a
+    /// note of what its axes mean. Tables over 2²² values are described but not logged.
+    fn table_statics(&self, world: &World) -> Result<(), Error> {
+        for (j, id) in self.ids.iter().enumerate() {
+            let Some(t) = world.tables(j) else { continue };
+            let Some(d) = t.cavity.dense() else { continue };
+            let note = format!(
+                "{id}: {} over θ from {}° by {}°, φ from {}° by {}°, H from {:.4} cm by {:.4} cm (relative to C);                  {} values, stated bound {:.3e} cc, built in {:.0} ms",
+                t.cavity.name(),
+                d.tilt0[0],
+                d.tilt_step[0],
+                d.tilt0[1],
+                d.tilt_step[1],
+                d.height[0],
+                d.height[1],
+                d.values.len(),
+                t.cavity.error_bound().unwrap_or(f64::NAN),
+                t.build_ms
+            );
+            if d.values.len() <= 1 << 22 {
+                let shape: Vec<u64> = d.shape.iter().map(|&n| n as u64).collect();
+                let data =
+                    rerun::datatypes::TensorData::new(shape, rerun::datatypes::TensorBuffer::F32(d.values.into()));
+                self.rec
+                    .log_static(
+                        format!("lut/{id}"),
+                        &rerun::Tensor::new(data).with_dim_names(["theta", "phi", "height"]),
+                    )
+                    .map_err(rr)?;
+            }
+            self.rec
+                .log_static(format!("lut/{id}/about"), &rerun::TextDocument::new(note).with_media_type(rerun::MediaType::TEXT))
+                .map_err(rr)?;
+            self.rec
+                .log_static(
+                    format!("lut/{id}/error"),
+                    &rerun::SeriesLines::new().with_names([format!("{id} table − exact at the level (cc)")]),
+                )
+                .map_err(rr)?;
+        }
+        Ok(())
+    }
+
+    /// The table's v(H) at vessel `j`'s current tilt (when it turned), the current level on it,
+    /// and the table's error against exact there.
+    fn log_table(&self, world: &World, j: usize, turned: bool) -> Result<(), Error> {
+        let Some(t) = world.tables(j) else { return Ok(()) };
+        let (view, st, paths) = (world.view(j), &world.vessels[j], &self.paths[j]);
+        let (table, tilt) = (t.cavity.as_ref(), view.tilt());
+        let exact = view.exact();
+        if turned {
+            let (lo, hi) = (exact.bottom(), view.overflow_height());
+            let curve: Vec<[f32; 2]> = (0..=96)
+                .map(|i| {
+                    let h = lo + (hi - lo) * i as f64 / 96.0;
+                    [h as f32, table.volume(tilt, h) as f32]
+                })
+                .collect();
+            self.rec.log(paths.lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32])).map_err(rr)?;
+        }
+        let v_table = table.volume(tilt, st.height);
+        self.rec
+            .log(
+                paths.lut_level.clone(),
+                &rerun::Points2D::new([[st.height as f32, v_table as f32]]).with_radii([0.08f32]).with_colors([[255, 60, 60]]),
+            )
+            .map_err(rr)?;
+        self.scalar(paths.lut_error.clone(), v_table - exact.volume(st.height));
+        Ok(())
+    }
+
     /// Log the state after a step (or the initial state with `report = None`).
     pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), Error> {
         let rec = &self.rec;
@@ -310,6 +391,9 @@ impl Recorder {
             let holds = st.volume > 0.0 && !st.flooded;
             let surface_key = SurfaceKey { pose: key, height: st.height.to_bits(), holds, dips };
             let surface_changed = self.last[j].surface.as_ref() != Some(&surface_key);
+            if self.streams.tables {
+                self.log_table(world, j, pose_changed)?;
+            }
             if !pose_changed && !surface_changed {
                 self.log_plots(j, st)?;
                 continue;
@@ -527,6 +611,10 @@ fn blueprint(streams: &Streams, ids: &[String]) -> Blueprint {
         TimeSeriesView::new("Levels (cm above C)").with_origin("/plots/vessels").with_contents(levels).into(),
         TimeSeriesView::new("Liquid accounting (cc)").with_origin("/plots/liquid").into(),
     ];
+    if streams.tables {
+        side.push(TimeSeriesView::new("Table error against exact (cc)").with_origin("/lut").into());
+        side.push(Spatial2DView::new("Table v(H) at the current tilt (H cm, V cc)").with_origin("/lut").into());
+    }
     if streams.uphold {
         side.push(TimeSeriesView::new("Uphold solver (iterations, residual cc)").with_origin("/solver").into());
         side.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());

@@ -332,6 +332,25 @@ impl HullLut {
         if self.stiff[cell.cols[0]] { self.exact.as_deref() } else { None }
     }
 
+    /// The stored closed-hull volumes as a dense (θ, φ, H) array over the nodes any column holds
+    /// (below a band 0, above it the hull's volume).
+    pub fn dense(&self) -> super::Dense {
+        let lo = self.columns.iter().map(|c| c.first).min().unwrap_or(0);
+        let hi = self.columns.iter().map(|c| c.first + c.nodes.len() as i32).max().unwrap_or(1);
+        let nk = (hi - lo).max(1) as usize;
+        let mut values = Vec::with_capacity(self.columns.len() * nk);
+        for c in 0..self.columns.len() {
+            values.extend((lo..lo + nk as i32).map(|k| self.node(c, k)[0] as f32));
+        }
+        super::Dense {
+            shape: [self.grid.ntheta, self.grid.nphi, nk],
+            values,
+            tilt0: [self.grid.theta0, self.grid.phi0],
+            tilt_step: [self.grid.dtheta, self.grid.dphi],
+            height: [-self.radius + lo as f64 * self.step, self.step],
+        }
+    }
+
     /// Whether `tilt` falls in a cell answered by exact evaluation.
     pub fn is_stiff_at(&self, tilt: Tilt) -> bool {
         self.is_stiff(&self.grid.cell(tilt)).is_some()

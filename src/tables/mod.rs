@@ -22,6 +22,21 @@ pub use view::{Method, Steps, VesselTables, View};
 
 use crate::pose::Tilt;
 
+/// A table's node values as a dense (θ, φ, H) array, with what each index means.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dense {
+    /// Sizes along θ, φ and H.
+    pub shape: [usize; 3],
+    /// Values (cc), row-major: θ, then φ, then H.
+    pub values: Vec<f32>,
+    /// θ and φ of index 0 (degrees) and their steps (degrees).
+    pub tilt0: [f64; 2],
+    /// Δθ, Δφ, degrees.
+    pub tilt_step: [f64; 2],
+    /// H of index 0 and the H step, cm relative to C.
+    pub height: [f64; 2],
+}
+
 /// What every table answers: the paper's functions at a tilt, from stored data (cc, cm).
 pub trait Table: Send + Sync {
     /// A short name with the steps, e.g. `paper-lut 5°×5°×2r/100`.
@@ -45,6 +60,10 @@ pub trait Table: Send + Sync {
     /// Whether the table hands `tilt` to exact evaluation (a stiff cell of the hull table).
     fn exact_at(&self, _tilt: Tilt) -> bool {
         false
+    }
+    /// The stored node values as one dense array for display (`None` if the kind has none).
+    fn dense(&self) -> Option<Dense> {
+        None
     }
     /// The fraction of tilt cells answered by exact evaluation instead (0 for a pure table).
     fn exact_fraction(&self) -> f64 {
@@ -74,6 +93,9 @@ impl Table for PaperLut {
     }
     fn error_bound(&self) -> Option<f64> {
         Some(PaperLut::error_bound(self))
+    }
+    fn dense(&self) -> Option<Dense> {
+        Some(PaperLut::dense(self))
     }
 }
 
@@ -134,6 +156,9 @@ impl Table for HullLut {
     }
     fn exact_at(&self, tilt: Tilt) -> bool {
         self.is_stiff_at(tilt)
+    }
+    fn dense(&self) -> Option<Dense> {
+        Some(HullLut::dense(self))
     }
     fn exact_fraction(&self) -> f64 {
         let (cells, stiff) = self.stiff_cells();
