@@ -24,12 +24,33 @@ pub enum ReportCommand {
         /// Fewer samples and batches (a smoke test, not a measurement).
         #[arg(long)]
         quick: bool,
+        /// Also save the rows as a Rerun recording: log10 error against log10 ns per v query.
+        #[arg(long, value_name = "FILE.rrd")]
+        save: Option<PathBuf>,
+    },
+    /// A session run with each vessel-function method: ms per frame against the worst deviation of
+    /// every vessel's volume and level, and of particle counts, from the exact run.
+    Session {
+        /// Session file.
+        session: PathBuf,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Runs per method (the median ms per frame is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Also save the rows as a Rerun recording: log10 deviation against ms per frame.
+        #[arg(long, value_name = "FILE.rrd")]
+        save: Option<PathBuf>,
     },
 }
 
 /// Run the command.
 pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
-    let ReportCommand::Accuracy { vessels, json, full, quick } = cmd;
+    let (vessels, json, full, quick, save) = match cmd {
+        ReportCommand::Accuracy { vessels, json, full, quick, save } => (vessels, json, full, quick, save),
+        ReportCommand::Session { session, json, repeats, save } => return session_report(session, *json, *repeats, save),
+    };
     let mut specs = vec![
         TableSpec::Paper(PaperLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0 }),
         TableSpec::Paper(PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }),
@@ -49,6 +70,12 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         let v = file::load(path)?.vessel;
         eprintln!("measuring {} ...", v.name);
         rows.extend(bench::accuracy(&v, &specs, effort));
+    }
+    if let Some(path) = save {
+        let points: Vec<(String, f64, f64)> =
+            rows.iter().map(|r| (format!("{} {}", r.vessel, r.method), r.v_ns, r.worst_dv)).collect();
+        crate::logging::save_plot(path, "accuracy", "ns per v query", "worst |ΔV| cc", &points)?;
+        eprintln!("recording: {}", path.display());
     }
     if *json {
         println!("{}", serde_json::json!({ "samples": effort.calls, "rows": rows }));
@@ -88,4 +115,103 @@ fn human_bytes(b: usize) -> String {
         b if b < 1 << 20 => format!("{:.0} KiB", b as f64 / 1024.0),
         b => format!("{:.1} MiB", b as f64 / (1 << 20) as f64),
     }
+}
+
+/// One method's run of a session against the exact run.
+#[derive(Clone, Debug, serde::Serialize)]
+struct SessionRow {
+    method: String,
+    ms_per_frame: f64,
+    build_ms: f64,
+    worst_dv: f64,
+    worst_dh: f64,
+    worst_airborne: u64,
+    spilled: u64,
+    caught: u64,
+    worst_conservation_error: f64,
+}
+
+fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Option<PathBuf>) -> Result<i32, Error> {
+    use crate::simulation::{Options, World};
+    use crate::tables::{Method, plan};
+    let session = crate::session::file::load(path)?;
+    let frames = session.frames;
+    let n = session.vessels.len();
+    // The exact run's per-frame state, the reference.
+    let trace = |world: &mut World| -> (Vec<Vec<(f64, f64)>>, Vec<usize>, f64, f64) {
+        let (mut states, mut airborne, mut worst) = (Vec::new(), Vec::new(), 0.0f64);
+        let start = std::time::Instant::now();
+        for _ in 0..frames {
+            world.step();
+            worst = worst.max(world.conservation_error().abs());
+            states.push(world.vessels.iter().map(|v| (v.volume, v.height)).collect());
+            airborne.push(world.particles.len());
+        }
+        (states, airborne, start.elapsed().as_secs_f64() * 1e3 / frames.max(1) as f64, worst)
+    };
+    let mut rows = Vec::new();
+    let mut reference: Option<(Vec<Vec<(f64, f64)>>, Vec<usize>)> = None;
+    for method in [Method::Exact, Method::PaperLut, Method::HullLut] {
+        let functions = plan::choose(&session, Some(method), None, frames);
+        let start = std::time::Instant::now();
+        let tables = plan::build(&session, &functions).map_err(Error::Other)?;
+        let build_ms = start.elapsed().as_secs_f64() * 1e3;
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..repeats.max(1) {
+            let mut world = World::with_tables(&session, Options::default(), tables.clone());
+            let (states, airborne, ms, worst) = trace(&mut world);
+            times.push(ms);
+            last = Some((states, airborne, worst, world.totals));
+        }
+        times.sort_by(f64::total_cmp);
+        let (states, airborne, worst_cons, totals) = last.expect("at least one run");
+        let (r_states, r_air) = reference.get_or_insert_with(|| (states.clone(), airborne.clone()));
+        let (mut dv, mut dh, mut da) = (0.0f64, 0.0f64, 0u64);
+        for f in 0..states.len() {
+            for j in 0..n {
+                dv = dv.max((states[f][j].0 - r_states[f][j].0).abs());
+                dh = dh.max((states[f][j].1 - r_states[f][j].1).abs());
+            }
+            da = da.max(airborne[f].abs_diff(r_air[f]) as u64);
+        }
+        rows.push(SessionRow {
+            method: method.name().into(),
+            ms_per_frame: times[times.len() / 2],
+            build_ms,
+            worst_dv: dv,
+            worst_dh: dh,
+            worst_airborne: da,
+            spilled: totals.spilled,
+            caught: totals.caught,
+            worst_conservation_error: worst_cons,
+        });
+    }
+    if let Some(p) = save {
+        let points: Vec<(String, f64, f64)> =
+            rows.iter().map(|r| (r.method.clone(), r.ms_per_frame, r.worst_dv.max(1e-16))).collect();
+        crate::logging::save_plot(p, &format!("session {}", session.name), "ms per frame", "worst |ΔV| cc", &points)?;
+        eprintln!("recording: {}", p.display());
+    }
+    if json {
+        println!("{}", serde_json::json!({ "session": session.name, "frames": frames, "rows": rows }));
+        return Ok(0);
+    }
+    println!(
+        "Session {} ({frames} frames), each method against the exact run; ms per frame is the median of {} runs\n",
+        session.name,
+        repeats.max(1)
+    );
+    println!(
+        "| method | build ms | ms/frame | worst ΔV cc (any vessel) | worst ΔH cm | worst Δ airborne particles | caught | spilled | worst conservation error cc |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in &rows {
+        println!(
+            "| {} | {:.1} | {:.4} | {:.3e} | {:.3e} | {} | {} | {} | {:.1e} |",
+            r.method, r.build_ms, r.ms_per_frame, r.worst_dv, r.worst_dh, r.worst_airborne, r.caught, r.spilled,
+            r.worst_conservation_error
+        );
+    }
+    Ok(0)
 }

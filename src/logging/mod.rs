@@ -638,3 +638,20 @@ fn blueprint(streams: &Streams, ids: &[String]) -> Blueprint {
 pub fn default_path(session_path: &Path, name: &str) -> PathBuf {
     session_path.parent().unwrap_or(Path::new(".")).join("out").join(format!("{name}.rrd"))
 }
+
+/// Save a report's rows as a recording: one labelled point per row at (log10 x, log10 y) under
+/// `report/points`, with the axes named in `report/about`.
+pub fn save_plot(path: &Path, title: &str, x: &str, y: &str, points: &[(String, f64, f64)]) -> Result<(), Error> {
+    let rec = rerun::RecordingStreamBuilder::new("decant").recording_name(title.to_string()).save(path).map_err(rr)?;
+    let xy: Vec<[f32; 2]> =
+        points.iter().map(|p| [p.1.max(1e-300).log10() as f32, p.2.max(1e-300).log10() as f32]).collect();
+    rec.log_static(
+        "report/points",
+        &rerun::Points2D::new(xy).with_labels(points.iter().map(|p| p.0.clone())).with_radii([0.05f32]),
+    )
+    .map_err(rr)?;
+    let about = format!("# {title}\n\nx: log10 {x}; y: log10 {y}.\n");
+    rec.log_static("report/about", &rerun::TextDocument::from_markdown(about)).map_err(rr)?;
+    rec.flush_blocking().map_err(rr)?;
+    Ok(())
+}
