@@ -291,3 +291,27 @@ fn bench_prints_its_figures_as_json() {
     assert!(row["h_warm_evaluations"].as_f64().unwrap() >= 1.0);
     assert!(v["exact_ns_per_query"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn bad_table_options_of_run_exit_2_naming_the_option() {
+    let r =
+        common::decant(&["run", "recordings/skim.json", "--no-log", "--dtheta", "7", "--dphi", "5", "--dh", "1"], "");
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--dtheta") && r.stderr.contains("divide"), "{}", r.stderr);
+    let r = common::decant(&["run", "recordings/skim.json", "--no-log", "--vessel-functions", "magic"], "");
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("hull-lut"), "{}", r.stderr);
+}
+
+#[test]
+fn report_session_compares_each_method_with_the_exact_run() {
+    let r = common::decant(&["report", "session", "recordings/uphold.json", "--json", "--repeats", "1"], "");
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
+    assert_eq!(names, ["exact", "paper-lut", "hull-lut"]);
+    assert_eq!(rows[0]["worst_dv"], 0.0);
+    // The hull table keeps every vessel within a particle (0.1 cc) of the exact run here.
+    assert!(rows[2]["worst_dv"].as_f64().unwrap() <= 0.1, "{}", rows[2]);
+}

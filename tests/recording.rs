@@ -276,3 +276,44 @@ fn every_shipped_recording_passes_rerun_rrd_verify() {
     assert!(out.status.success(), "{all}");
     assert!(all.contains(&format!("{} files verified without error", files.len())), "{all}");
 }
+
+#[test]
+fn a_run_with_a_table_logs_the_table_its_slices_and_its_error_and_reproduces() {
+    let dir = scratch_dir("lut");
+    let rrd = dir.join("uphold_hull.rrd");
+    let run = common::decant(
+        &["run", "recordings/skim.json", "--vessel-functions", "hull-lut", "--save", rrd.to_str().unwrap(), "--json"],
+        "",
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let cup = v["functions"]["vessels"].as_array().unwrap().iter().find(|f| f["id"] == "cup").unwrap().clone();
+    assert_eq!(cup["method"], "hull-lut", "{cup}");
+    let bound = cup["table"]["stated_bound"].as_f64().unwrap();
+    assert!(bound > 0.0 && bound <= 0.1, "{cup}");
+    let log = Logged::from_file(&rrd).unwrap();
+    assert!(log.entities.iter().any(|e| e == "lut/cup"), "no table tensor: {:?}", log.entities);
+    assert!(log.documents.keys().any(|k| k.contains("lut/cup/about")), "{:?}", log.documents.keys());
+    // The logged error against exact stays within the table's stated bound on every frame.
+    let errors = log.scalars.get("lut/cup/error").expect("the table's error is logged");
+    assert!(errors.len() as u64 >= v["frames"].as_u64().unwrap());
+    let worst = errors.values().fold(0.0f64, |w, e| w.max(e.abs()));
+    assert!(worst <= bound, "logged table error {worst} cc above the stated bound {bound} cc");
+    // The slice is a rising curve, and the level marker is logged.
+    let slices = log.strips2d.get("lut/cup/slice").expect("slices are logged");
+    for strip in slices.values().flatten() {
+        assert!(strip.windows(2).all(|w| w[1][1] >= w[0][1] - 1e-3), "the slice falls somewhere");
+    }
+    // reproduce builds the same table from the bundle: identical.
+    let same = common::decant(&["reproduce", rrd.to_str().unwrap(), "--json"], "");
+    assert_eq!(same.code, 0, "{}{}", same.stdout, same.stderr);
+    // An exact run logs no table streams.
+    let plain = dir.join("skim_exact.rrd");
+    let run = common::decant(
+        &["run", "recordings/skim.json", "--vessel-functions", "exact", "--save", plain.to_str().unwrap()],
+        "",
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let log = Logged::from_file(&plain).unwrap();
+    assert!(!log.entities.iter().any(|e| e.starts_with("lut")), "{:?}", log.entities);
+}

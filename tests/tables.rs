@@ -119,3 +119,130 @@ mod depth {
         assert_eq!(depth, DepthLut::build(&v, DEPTH).unwrap());
     }
 }
+
+mod hull {
+    use super::*;
+    use decant::tables::{HullLut, HullLutSpec, TiltRange};
+
+    const HULL: HullLutSpec = HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: None };
+    const CERTIFIED: HullLutSpec = HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: Some(0.1) };
+
+    /// The worst |v_table − v_exact| over fixed-seed tilts and levels (levels a little past both
+    /// ends, where the clamps act).
+    fn worst_error(v: &decant::Vessel, t: &dyn Table, seed: u64, n: usize) -> f64 {
+        let mut rng = SplitMix64::new(seed);
+        let mut worst: f64 = 0.0;
+        for _ in 0..n {
+            let tl = tilt(&mut rng);
+            let at = v.at(tl);
+            let h = rng.range(at.bottom() - 0.05 * v.radius, at.overflow_height() + 0.05 * v.radius);
+            worst = worst.max((t.volume(tl, h) - at.volume(h)).abs());
+        }
+        worst
+    }
+
+    #[test]
+    fn it_stays_within_the_bound_it_states() {
+        for (file, v) in common::all_shipped() {
+            for spec in [HULL, CERTIFIED] {
+                let t = HullLut::build(&v, spec, TiltRange::ALL).unwrap();
+                let bound = t.error_bound();
+                assert!(bound > 0.0, "{file}");
+                let worst = worst_error(&v, &t, 41, 600);
+                assert!(worst <= bound, "{file} {}: error {worst} cc above the stated bound {bound} cc", t.name());
+                if spec.tolerance.is_some() {
+                    assert!(bound <= 0.1, "{file}: a certified table states {bound} cc, above its tolerance");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn it_is_far_more_accurate_than_the_paper_table_on_the_papers_vessels() {
+        // The measure: at least 100× the paper's accuracy at about the same memory (here the
+        // paper's table at 2.5°, which holds more than the hull table at 5°), or as accurate at a
+        // tenth of the memory.
+        for file in ["cube_30.json", "hemisphere_r5.json"] {
+            let v = common::shipped(file);
+            let paper = PaperLut::build(&v, PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }).unwrap();
+            let hull = HullLut::build(&v, CERTIFIED, TiltRange::ALL).unwrap();
+            let (wp, wh) = (worst_error(&v, &paper, 42, 1500), worst_error(&v, &hull, 42, 1500));
+            assert!(hull.bytes() < paper.bytes(), "{file}: {} vs {} bytes", hull.bytes(), paper.bytes());
+            assert!(wh * 10.0 < wp, "{file}: hull {wh} cc against paper {wp} cc");
+            assert!(wh < 0.1, "{file}: hull table errs by {wh} cc, more than one particle");
+        }
+    }
+
+    #[test]
+    fn height_inverts_the_same_interpolant_and_is_monotone() {
+        let mut rng = SplitMix64::new(43);
+        for (file, v) in common::all_shipped() {
+            check_inverse(&file, &HullLut::build(&v, HULL, TiltRange::ALL).unwrap(), v.radius, &mut rng);
+        }
+    }
+
+    #[test]
+    fn it_is_continuous_at_the_seam_and_the_poles() {
+        let v = common::shipped("hemisphere_r5.json");
+        let t = HullLut::build(&v, HULL, TiltRange::ALL).unwrap();
+        let mut rng = SplitMix64::new(44);
+        for _ in 0..100 {
+            let theta = rng.range(-89.0, 89.0);
+            let h = rng.range(-5.0, 3.0);
+            let (a, b) = (
+                t.volume(Tilt::from_degrees(theta, 180.0 - 1e-9), h),
+                t.volume(Tilt::from_degrees(theta, -180.0 + 1e-9), h),
+            );
+            assert!((a - b).abs() <= 1e-6, "θ {theta}: {a} vs {b}");
+        }
+        // At a pole every φ is the same orientation up to ψ: the same answer.
+        for pole in [90.0, -90.0] {
+            let base = t.volume(Tilt::from_degrees(pole, 0.0), 0.5);
+            for phi in [-170.0, -60.0, 45.0, 135.0] {
+                let x = t.volume(Tilt::from_degrees(pole, phi), 0.5);
+                assert!((x - base).abs() <= t.error_bound(), "θ {pole} φ {phi}: {x} vs {base}");
+            }
+        }
+    }
+
+    #[test]
+    fn it_is_built_bit_identically_twice() {
+        let v = common::shipped("hemisphere_r5.json");
+        let a = HullLut::build(&v, CERTIFIED, TiltRange::ALL).unwrap();
+        let b = HullLut::build(&v, CERTIFIED, TiltRange::ALL).unwrap();
+        assert!(a == b);
+    }
+
+    #[test]
+    fn a_table_over_a_tilt_range_refuses_tilts_outside_it_and_agrees_inside() {
+        let v = common::shipped("hemisphere_r5.json");
+        let range = TiltRange { theta: [0.0, 40.0], phi_start: -10.0, phi_span: 20.0 };
+        let part = HullLut::build(&v, HULL, range).unwrap();
+        let whole = HullLut::build(&v, HULL, TiltRange::ALL).unwrap();
+        assert!(part.bytes() * 10 < whole.bytes(), "{} vs {}", part.bytes(), whole.bytes());
+        // Inside: the sub-grid holds the same nodes, so the same answers (to the rounding of the
+        // weights, whose grid origin differs).
+        let inside = Tilt::from_degrees(22.0, 3.0);
+        let (a, b) = (part.try_volume(inside, -2.0).unwrap(), whole.volume(inside, -2.0));
+        assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+        assert!(Table::covers(&part, inside));
+        // Outside: a clear error naming the range (the run then falls back to exact and says so).
+        for outside in [Tilt::from_degrees(60.0, 0.0), Tilt::from_degrees(20.0, 45.0), Tilt::from_degrees(-5.0, 0.0)] {
+            let e = part.try_volume(outside, -2.0).unwrap_err();
+            assert!(e.contains("outside the table's range"), "{e}");
+            assert!(!Table::covers(&part, outside));
+        }
+    }
+
+    #[test]
+    fn a_range_crossing_the_seam_covers_both_sides() {
+        let r = TiltRange::covering([Tilt::from_degrees(10.0, 175.0), Tilt::from_degrees(12.0, -170.0)], 1.0);
+        assert!(r.phi_span < 30.0, "{r:?}");
+        let v = common::shipped("cube_30.json");
+        let t = HullLut::build(&v, HULL, r).unwrap();
+        for phi in [176.0, 179.9, -179.9, -171.0] {
+            assert!(t.try_volume(Tilt::from_degrees(11.0, phi), 0.0).is_ok(), "φ {phi}");
+        }
+        assert!(t.try_volume(Tilt::from_degrees(11.0, 0.0), 0.0).is_err());
+    }
+}

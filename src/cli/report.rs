@@ -49,7 +49,9 @@ pub enum ReportCommand {
 pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
     let (vessels, json, full, quick, save) = match cmd {
         ReportCommand::Accuracy { vessels, json, full, quick, save } => (vessels, json, full, quick, save),
-        ReportCommand::Session { session, json, repeats, save } => return session_report(session, *json, *repeats, save),
+        ReportCommand::Session { session, json, repeats, save } => {
+            return session_report(session, *json, *repeats, save);
+        }
     };
     let mut specs = vec![
         TableSpec::Paper(PaperLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0 }),
@@ -209,7 +211,14 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
     for r in &rows {
         println!(
             "| {} | {:.1} | {:.4} | {:.3e} | {:.3e} | {} | {} | {} | {:.1e} |",
-            r.method, r.build_ms, r.ms_per_frame, r.worst_dv, r.worst_dh, r.worst_airborne, r.caught, r.spilled,
+            r.method,
+            r.build_ms,
+            r.ms_per_frame,
+            r.worst_dv,
+            r.worst_dh,
+            r.worst_airborne,
+            r.caught,
+            r.spilled,
             r.worst_conservation_error
         );
     }

@@ -389,7 +389,9 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
 
 /// Refuse table steps that do not divide their ranges, naming the option.
 fn check_steps(steps: Steps) -> Result<(), Error> {
-    for (name, v, range) in [("--dtheta", steps.dtheta, 180.0), ("--dphi", steps.dphi, 360.0), ("--dh", steps.dh, 200.0)] {
+    for (name, v, range) in
+        [("--dtheta", steps.dtheta, 180.0), ("--dphi", steps.dphi, 360.0), ("--dh", steps.dh, 200.0)]
+    {
         if !crate::tables::grid::divides(v, range) || !(v >= 0.01) {
             return Err(InputError::new(
                 None,

@@ -325,7 +325,10 @@ impl Recorder {
                     .map_err(rr)?;
             }
             self.rec
-                .log_static(format!("lut/{id}/about"), &rerun::TextDocument::new(note).with_media_type(rerun::MediaType::TEXT))
+                .log_static(
+                    format!("lut/{id}/about"),
+                    &rerun::TextDocument::new(note).with_media_type(rerun::MediaType::TEXT),
+                )
                 .map_err(rr)?;
             self.rec
                 .log_static(
@@ -352,13 +355,17 @@ impl Recorder {
                     [h as f32, table.volume(tilt, h) as f32]
                 })
                 .collect();
-            self.rec.log(paths.lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32])).map_err(rr)?;
+            self.rec
+                .log(paths.lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32]))
+                .map_err(rr)?;
         }
         let v_table = table.volume(tilt, st.height);
         self.rec
             .log(
                 paths.lut_level.clone(),
-                &rerun::Points2D::new([[st.height as f32, v_table as f32]]).with_radii([0.08f32]).with_colors([[255, 60, 60]]),
+                &rerun::Points2D::new([[st.height as f32, v_table as f32]])
+                    .with_radii([0.08f32])
+                    .with_colors([[255, 60, 60]]),
             )
             .map_err(rr)?;
         self.scalar(paths.lut_error.clone(), v_table - exact.volume(st.height));

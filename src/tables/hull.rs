@@ -206,7 +206,17 @@ impl HullLut {
                 let exact = |h: f64| {
                     if self.outer { at.outer_volume_and_area_unclamped(h).0 } else { at.volume_and_area_unclamped(h).0 }
                 };
+                // Where the mouth face is level (within the cell's diagonal) the closed hull's
+                // volume has a kink just below F that no check at nodes resolves: answer exactly.
+                let diag = (g.dtheta.powi(2) + g.dphi.powi(2)).sqrt().to_radians();
+                if vessel.mouth_normal.dot(tilt.up_in_vessel()).abs() >= diag.cos() {
+                    return (cell.cols[0], f64::INFINITY);
+                }
                 let mut worst = (self.blend(&cell, top) - exact(top)).abs();
+                for f in [1e-3, 3e-3, 1e-2, 3e-2] {
+                    let h = top - f * self.radius;
+                    worst = worst.max((self.blend(&cell, h) - exact(h)).abs());
+                }
                 let mut k = lo as f64;
                 while -self.radius + k * self.step < top {
                     let h = -self.radius + k * self.step;
