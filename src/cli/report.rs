@@ -133,6 +133,9 @@ struct SessionRow {
     worst_conservation_error: f64,
 }
 
+/// Per frame, each vessel's (volume cc, level cm).
+type Trace = Vec<Vec<(f64, f64)>>;
+
 fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Option<PathBuf>) -> Result<i32, Error> {
     use crate::simulation::{Options, World};
     use crate::tables::{Method, plan};
@@ -140,7 +143,7 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
     let frames = session.frames;
     let n = session.vessels.len();
     // The exact run's per-frame state, the reference.
-    let trace = |world: &mut World| -> (Vec<Vec<(f64, f64)>>, Vec<usize>, f64, f64) {
+    let trace = |world: &mut World| -> (Trace, Vec<usize>, f64, f64) {
         let (mut states, mut airborne, mut worst) = (Vec::new(), Vec::new(), 0.0f64);
         let start = std::time::Instant::now();
         for _ in 0..frames {
@@ -152,7 +155,7 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
         (states, airborne, start.elapsed().as_secs_f64() * 1e3 / frames.max(1) as f64, worst)
     };
     let mut rows = Vec::new();
-    let mut reference: Option<(Vec<Vec<(f64, f64)>>, Vec<usize>)> = None;
+    let mut reference: Option<(Trace, Vec<usize>)> = None;
     for method in [Method::Exact, Method::PaperLut, Method::HullLut] {
         let functions = plan::choose(&session, Some(method), None, frames);
         let start = std::time::Instant::now();

@@ -196,7 +196,7 @@ impl TiltGrid {
     pub fn cell_within(&self, tilt: Tilt) -> Result<Cell, String> {
         let (t, p) = self.coords(tilt);
         let outside_t = !(t >= -1e-9 && t <= (self.ntheta - 1) as f64 + 1e-9);
-        let outside_p = !self.wrap && !(p <= (self.nphi - 1) as f64 + 1e-9 || p >= 360.0 / self.dphi - 1e-9);
+        let outside_p = !(self.wrap || p <= (self.nphi - 1) as f64 + 1e-9 || p >= 360.0 / self.dphi - 1e-9);
         if outside_t || outside_p {
             let r = self.range();
             return Err(format!(

@@ -25,7 +25,7 @@ pub struct HullLutSpec {
     /// ΔH in units of r/100 (divides 200).
     pub dh: f64,
     /// Cells whose error, checked against exact at build time, could exceed this (cc) answer
-    /// by exact evaluation instead; `None`: never.
+    /// by exact evaluation instead; `None`: only the cells where the mouth is level do.
     pub tolerance: Option<f64>,
 }
 
@@ -232,7 +232,7 @@ impl HullLut {
         let mut bound: f64 = 0.0;
         for (c, e) in errors {
             let stated = 2.0 * e + rounding;
-            if stated > tol {
+            if !e.is_finite() || stated > tol {
                 stiff[c] = true;
             } else {
                 bound = bound.max(stated);
