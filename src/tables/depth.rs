@@ -11,6 +11,7 @@
 use rayon::prelude::*;
 
 use super::grid::{Cell, TiltGrid};
+use super::hull::{hermite, horner, limit_slopes};
 use crate::pose::Tilt;
 use crate::vessel::Vessel;
 
@@ -50,17 +51,6 @@ pub struct DepthLut {
     columns: Vec<Column>,
 }
 
-/// Power-basis coefficients in t ∈ [0, 1] of the cubic Hermite piece from `p` to `q` (value,
-/// slope per cm) over an interval of `h` cm.
-fn hermite(p: [f64; 2], q: [f64; 2], h: f64) -> [f64; 4] {
-    let (m0, m1) = (p[1] * h, q[1] * h);
-    [p[0], m0, -3.0 * p[0] - 2.0 * m0 + 3.0 * q[0] - m1, 2.0 * p[0] + m0 - 2.0 * q[0] + m1]
-}
-
-fn horner(c: &[f64; 4], t: f64) -> f64 {
-    ((c[3] * t + c[2]) * t + c[1]) * t + c[0]
-}
-
 impl DepthLut {
     /// Build the table (columns in parallel; deterministic).
     pub fn build(vessel: &Vessel, spec: DepthLutSpec) -> Result<DepthLut, String> {
@@ -81,22 +71,8 @@ impl DepthLut {
                         [v, -a] // dv/dd = −A
                     })
                     .collect();
-                // Fritsch–Carlson: keep every piece monotone (v falls with depth).
-                for k in 0..n.saturating_sub(1) {
-                    let secant = (nodes[k + 1][0] - nodes[k][0]) / step;
-                    if secant == 0.0 {
-                        nodes[k][1] = 0.0;
-                        nodes[k + 1][1] = 0.0;
-                        continue;
-                    }
-                    let (a, b) = (nodes[k][1] / secant, nodes[k + 1][1] / secant);
-                    let s = a * a + b * b;
-                    if s > 9.0 {
-                        let tau = 3.0 / s.sqrt();
-                        nodes[k][1] = tau * a * secant;
-                        nodes[k + 1][1] = tau * b * secant;
-                    }
-                }
+                // Keep every piece monotone (v falls with depth).
+                limit_slopes(&mut nodes, step);
                 Column {
                     overflow: top as f32,
                     vm: at.max_volume() as f32,

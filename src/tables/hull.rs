@@ -75,32 +75,33 @@ impl PartialEq for HullLut {
 /// Power-basis coefficients in t ∈ [0, 1] of the cubic Hermite piece from `p` to `q` (value,
 /// slope per cm) over an interval of `h` cm.
 #[inline]
-fn hermite(p: [f64; 2], q: [f64; 2], h: f64) -> [f64; 4] {
+pub(super) fn hermite(p: [f64; 2], q: [f64; 2], h: f64) -> [f64; 4] {
     let (m0, m1) = (p[1] * h, q[1] * h);
     [p[0], m0, -3.0 * p[0] - 2.0 * m0 + 3.0 * q[0] - m1, 2.0 * p[0] + m0 - 2.0 * q[0] + m1]
 }
 
+/// The cubic `c` (power basis) at t.
 #[inline]
-fn horner(c: &[f64; 4], t: f64) -> f64 {
+pub(super) fn horner(c: &[f64; 4], t: f64) -> f64 {
     ((c[3] * t + c[2]) * t + c[1]) * t + c[0]
 }
 
-/// Fritsch–Carlson: limit node slopes so every Hermite piece of a rising sequence stays monotone.
-fn limit_slopes(nodes: &mut [[f64; 2]], step: f64) {
+/// Fritsch–Carlson: limit the (value, slope) nodes of a monotone sequence, `step` apart, so every
+/// Hermite piece stays monotone (rising or falling); a slope against its piece's direction is
+/// made flat.
+pub(super) fn limit_slopes(nodes: &mut [[f64; 2]], step: f64) {
     for k in 0..nodes.len().saturating_sub(1) {
         let secant = (nodes[k + 1][0] - nodes[k][0]) / step;
-        if secant <= 0.0 {
+        if secant == 0.0 {
             nodes[k][1] = 0.0;
             nodes[k + 1][1] = 0.0;
             continue;
         }
-        let (a, b) = (nodes[k][1] / secant, nodes[k + 1][1] / secant);
+        let (a, b) = ((nodes[k][1] / secant).max(0.0), (nodes[k + 1][1] / secant).max(0.0));
         let s = a * a + b * b;
-        if s > 9.0 {
-            let tau = 3.0 / s.sqrt();
-            nodes[k][1] = tau * a * secant;
-            nodes[k + 1][1] = tau * b * secant;
-        }
+        let tau = if s > 9.0 { 3.0 / s.sqrt() } else { 1.0 };
+        nodes[k][1] = tau * a * secant;
+        nodes[k + 1][1] = tau * b * secant;
     }
 }
 
