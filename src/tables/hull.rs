@@ -105,6 +105,11 @@ pub(super) fn limit_slopes(nodes: &mut [[f64; 2]], step: f64) {
     }
 }
 
+/// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
+fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f64) {
+    if outer { at.outer_volume_and_area_unclamped(height) } else { at.volume_and_area_unclamped(height) }
+}
+
 impl HullLut {
     /// Build the cavity table over `range` (columns in parallel; bit-identical for any thread count).
     pub fn build(vessel: &Vessel, spec: HullLutSpec, range: TiltRange) -> Result<HullLut, String> {
@@ -124,17 +129,12 @@ impl HullLut {
         let r = vessel.radius;
         let step = spec.dh * r / 100.0;
         let nh = (200.0 / spec.dh).round() as i32 + 1;
-        let hull = if outer { &vessel.outer } else { &vessel.cavity };
-        let total = hull.volume;
+        let total = if outer { vessel.outer.volume } else { vessel.cavity.volume };
         let mouth: Vec<DVec3> = vessel.mouth.iter().map(|&m| vessel.cavity.vertices[m as usize]).collect();
         // A query in a cell adjacent to a column reads it up to that query's F_y: store each band up
         // to the highest F_y of the neighbouring nodes, plus what F_y can rise inside a cell.
         let (dt, dp) = (spec.dtheta.to_radians(), spec.dphi.to_radians());
         let rise = r * (dt * dt + dp * dp) + 2.0 * step;
-        let fy = |t: Tilt| {
-            let up = t.up_in_vessel();
-            mouth.iter().map(|m| up.dot(*m)).fold(f64::INFINITY, f64::min)
-        };
         let columns: Vec<Column> = (0..grid.len())
             .into_par_iter()
             .map(|c| {
@@ -145,23 +145,17 @@ impl HullLut {
                 let mut reach = f64::NEG_INFINITY;
                 for di in [-1.0, 0.0, 1.0] {
                     for dj in [-1.0, 0.0, 1.0] {
-                        reach = reach.max(fy(grid.tilt_at(i + di, j + dj)));
+                        reach = reach.max(vessel.overflow_of(grid.tilt_at(i + di, j + dj).up_in_vessel()).1);
                     }
                 }
-                let lo = if outer {
-                    let up = at.up();
-                    hull.vertices.iter().map(|p| up.dot(*p)).fold(f64::INFINITY, f64::min)
-                } else {
-                    at.bottom()
-                };
+                let lo = if outer { at.outer_bottom() } else { at.bottom() };
                 let first = (node(lo).floor() as i32).clamp(0, nh - 1);
                 let last = (node(reach + rise).ceil() as i32).clamp(first, nh - 1);
                 let mut nodes: Vec<[f64; 2]> = (first..=last)
                     .map(|k| {
-                        let h = -r + k as f64 * step;
-                        if outer { at.outer_volume_and_area_unclamped(h) } else { at.volume_and_area_unclamped(h) }
+                        let (v, a) = unclamped(&at, outer, -r + k as f64 * step);
+                        [v, a]
                     })
-                    .map(|(v, a)| [v, a])
                     .collect();
                 limit_slopes(&mut nodes, step);
                 Column {
@@ -195,33 +189,29 @@ impl HullLut {
         let g = self.grid;
         let cells = g.ntheta - 1;
         let per_row = if g.wrap { g.nphi } else { g.nphi - 1 };
+        // Where the mouth face is level (within the cell's diagonal) the closed hull's volume has a
+        // kink just below F that no check at nodes resolves: those cells answer exactly.
+        let level = (g.dtheta.powi(2) + g.dphi.powi(2)).sqrt().to_radians().cos();
         let errors: Vec<(usize, f64)> = (0..cells * per_row)
             .into_par_iter()
             .map(|n| {
                 let (i, j) = (n / per_row, n % per_row);
                 let tilt = g.tilt_at(i as f64 + 0.5, j as f64 + 0.5);
                 let cell = g.cell(tilt);
-                let at = vessel.at(tilt);
-                let top = self.overflow_height_exact(tilt);
-                let lo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0);
-                let exact = |h: f64| {
-                    if self.outer { at.outer_volume_and_area_unclamped(h).0 } else { at.volume_and_area_unclamped(h).0 }
-                };
-                // Where the mouth face is level (within the cell's diagonal) the closed hull's
-                // volume has a kink just below F that no check at nodes resolves: answer exactly.
-                let diag = (g.dtheta.powi(2) + g.dphi.powi(2)).sqrt().to_radians();
-                if vessel.mouth_normal.dot(tilt.up_in_vessel()).abs() >= diag.cos() {
+                if vessel.mouth_normal.dot(tilt.up_in_vessel()).abs() >= level {
                     return (cell.cols[0], f64::INFINITY);
                 }
-                let mut worst = (self.blend(&cell, top) - exact(top)).abs();
+                let at = vessel.at(tilt);
+                let top = at.overflow_height();
+                let error = |h: f64| (self.blend(&cell, h) - unclamped(&at, self.outer, h).0).abs();
+                let mut worst = error(top);
                 for f in [1e-3, 3e-3, 1e-2, 3e-2] {
-                    let h = top - f * self.radius;
-                    worst = worst.max((self.blend(&cell, h) - exact(h)).abs());
+                    worst = worst.max(error(top - f * self.radius));
                 }
+                let lo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0);
                 let mut k = lo as f64;
                 while -self.radius + k * self.step < top {
-                    let h = -self.radius + k * self.step;
-                    worst = worst.max((self.blend(&cell, h) - exact(h)).abs());
+                    worst = worst.max(error(-self.radius + k * self.step));
                     k += 0.5;
                 }
                 (cell.cols[0], worst)
@@ -303,12 +293,6 @@ impl HullLut {
         let x = ((height + self.radius) / self.step).clamp(0.0, (self.nh - 1) as f64);
         let k = (x.floor() as i32).min(self.nh - 2);
         horner(&self.piece(cell, k), x - k as f64)
-    }
-
-    /// F_y at `tilt` by the sequential search over all the mouth vertices (cm relative to C).
-    pub fn overflow_height_exact(&self, tilt: Tilt) -> f64 {
-        let up = tilt.up_in_vessel();
-        self.mouth.iter().map(|m| up.dot(*m)).fold(f64::INFINITY, f64::min)
     }
 
     /// F_y at `tilt` in `cell` (cm relative to C): the sequential search of the paper, over the arc

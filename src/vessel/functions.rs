@@ -250,6 +250,15 @@ impl VesselAt<'_> {
         below(&v.outer, hs, self.up, height)
     }
 
+    /// Height of the outer hull's lowest point relative to C, cm (where v⁺ starts to grow).
+    pub fn outer_bottom(&self) -> f64 {
+        let v = self.vessel;
+        if v.thickness == 0.0 {
+            return self.cavity.min;
+        }
+        self.outer.get_or_init(|| Heights::new(&v.outer, self.up)).min
+    }
+
     /// (v⁺(H), dv⁺/dH) of the closed outer hull without the overflow clamp, cc and cm².
     pub fn outer_volume_and_area_unclamped(&self, height: f64) -> (f64, f64) {
         let v = self.vessel;
