@@ -51,10 +51,15 @@ impl TiltRange {
                 start = w[1];
             }
         }
+        TiltRange { theta: [tlo, thi], phi_start: start, phi_span: 360.0 - gap }.widened(margin)
+    }
+
+    /// The range widened by `margin` degrees on each side (θ kept within the poles).
+    pub fn widened(self, margin: f64) -> TiltRange {
         TiltRange {
-            theta: [(tlo - margin).max(-90.0), (thi + margin).min(90.0)],
-            phi_start: start - margin,
-            phi_span: (360.0 - gap + 2.0 * margin).min(360.0),
+            theta: [(self.theta[0] - margin).max(-90.0), (self.theta[1] + margin).min(90.0)],
+            phi_start: self.phi_start - margin,
+            phi_span: (self.phi_span + 2.0 * margin).min(360.0),
         }
     }
 }

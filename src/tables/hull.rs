@@ -330,20 +330,8 @@ impl HullLut {
     /// The stored closed-hull volumes as a dense (θ, φ, H) array over the nodes any column holds
     /// (below a band 0, above it the hull's volume).
     pub fn dense(&self) -> super::Dense {
-        let lo = self.columns.iter().map(|c| c.first).min().unwrap_or(0);
-        let hi = self.columns.iter().map(|c| c.first + c.nodes.len() as i32).max().unwrap_or(1);
-        let nk = (hi - lo).max(1) as usize;
-        let mut values = Vec::with_capacity(self.columns.len() * nk);
-        for c in 0..self.columns.len() {
-            values.extend((lo..lo + nk as i32).map(|k| self.node(c, k)[0] as f32));
-        }
-        super::Dense {
-            shape: [self.grid.ntheta, self.grid.nphi, nk],
-            values,
-            tilt0: [self.grid.theta0, self.grid.phi0],
-            tilt_step: [self.grid.dtheta, self.grid.dphi],
-            height: [-self.radius + lo as f64 * self.step, self.step],
-        }
+        let bands: Vec<(i32, usize)> = self.columns.iter().map(|c| (c.first, c.nodes.len())).collect();
+        super::Dense::gather(&self.grid, &bands, |c, k| self.node(c, k)[0] as f32, -self.radius, self.step)
     }
 
     /// Whether `tilt` falls in a cell answered by exact evaluation.
@@ -365,7 +353,7 @@ impl HullLut {
 
     /// v(θ, φ, H) from the table, cc; `Err` outside the tilt range.
     pub fn try_volume(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
-        Ok(self.volume_in(&self.cell(tilt)?, tilt, height))
+        Ok(self.volume_and_area_in(&self.cell(tilt)?, tilt, height).0)
     }
 
     /// Vm(θ, φ) from the table, cc; `Err` outside the tilt range.
@@ -375,7 +363,7 @@ impl HullLut {
 
     /// dv/dH of the interpolant (cm²; 0 above F_y); `Err` outside the tilt range.
     pub fn try_area(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
-        Ok(self.area_in(&self.cell(tilt)?, tilt, height))
+        Ok(self.volume_and_area_in(&self.cell(tilt)?, tilt, height).1)
     }
 
     /// h(θ, φ, V) from the same interpolant, cm; `Err` outside the tilt range.
@@ -385,7 +373,12 @@ impl HullLut {
 
     /// v(θ, φ, H), cc; outside the tilt range the nearest covered columns answer.
     pub fn volume(&self, tilt: Tilt, height: f64) -> f64 {
-        self.volume_in(&self.grid.cell(tilt), tilt, height)
+        self.volume_and_area(tilt, height).0
+    }
+
+    /// (v, dv/dH) at (θ, φ, H), cc and cm²; outside the tilt range the nearest covered columns answer.
+    pub fn volume_and_area(&self, tilt: Tilt, height: f64) -> (f64, f64) {
+        self.volume_and_area_in(&self.grid.cell(tilt), tilt, height)
     }
 
     /// Vm(θ, φ), cc; outside the tilt range the nearest covered columns answer.
@@ -395,7 +388,7 @@ impl HullLut {
 
     /// dv/dH of the interpolant, cm²; outside the tilt range the nearest covered columns answer.
     pub fn area(&self, tilt: Tilt, height: f64) -> f64 {
-        self.area_in(&self.grid.cell(tilt), tilt, height)
+        self.volume_and_area(tilt, height).1
     }
 
     /// h(θ, φ, V), cm; outside the tilt range the nearest covered columns answer.
@@ -416,28 +409,22 @@ impl HullLut {
         self.blend(cell, self.overflow_in(cell, tilt))
     }
 
-    fn volume_in(&self, cell: &Cell, tilt: Tilt, height: f64) -> f64 {
+    /// (v, dv/dH) at H from one cell lookup, one F search and one blended piece.
+    fn volume_and_area_in(&self, cell: &Cell, tilt: Tilt, height: f64) -> (f64, f64) {
         if let Some(v) = self.is_stiff(cell) {
-            return self.exact_volume_and_area(v, tilt, height).0;
+            return self.exact_volume_and_area(v, tilt, height);
         }
-        self.blend(cell, height.min(self.overflow_in(cell, tilt)))
-    }
-
-    fn area_in(&self, cell: &Cell, tilt: Tilt, height: f64) -> f64 {
-        if let Some(v) = self.is_stiff(cell) {
-            return self.exact_volume_and_area(v, tilt, height).1;
-        }
-        if height > self.overflow_in(cell, tilt) {
-            return 0.0;
+        let top = self.overflow_in(cell, tilt);
+        if height > top {
+            return (self.blend(cell, top), 0.0);
         }
         let x = (height + self.radius) / self.step;
-        if x < 0.0 || x > (self.nh - 1) as f64 {
-            return 0.0;
-        }
-        let k = (x.floor() as i32).min(self.nh - 2);
-        let c = self.piece(cell, k);
-        let t = x - k as f64;
-        ((3.0 * c[3] * t + 2.0 * c[2]) * t + c[1]) / self.step
+        let xc = x.clamp(0.0, (self.nh - 1) as f64);
+        let k = (xc.floor() as i32).min(self.nh - 2);
+        let (c, t) = (self.piece(cell, k), xc - k as f64);
+        let inside = x >= 0.0 && x <= (self.nh - 1) as f64;
+        let area = if inside { ((3.0 * c[3] * t + 2.0 * c[2]) * t + c[1]) / self.step } else { 0.0 };
+        (horner(&c, t), area)
     }
 
     /// h(θ, φ, V) by inverting the same interpolant: v(h(V)) = V for 0 < V < Vm, and h is

@@ -37,6 +37,34 @@ pub struct Dense {
     pub height: [f64; 2],
 }
 
+impl Dense {
+    /// The columns of `grid` as one dense array over the H nodes any of them holds: column `c`
+    /// holds `bands[c] = (first node, count)`, and `at(c, k)` reads its value at node `k` (also
+    /// outside its band). Node k sits at H = `origin + k·step` (cm).
+    fn gather(
+        grid: &grid::TiltGrid,
+        bands: &[(i32, usize)],
+        at: impl Fn(usize, i32) -> f32,
+        origin: f64,
+        step: f64,
+    ) -> Dense {
+        let lo = bands.iter().map(|b| b.0).min().unwrap_or(0);
+        let hi = bands.iter().map(|b| b.0 + b.1 as i32).max().unwrap_or(1);
+        let nk = (hi - lo).max(1) as usize;
+        let mut values = Vec::with_capacity(bands.len() * nk);
+        for c in 0..bands.len() {
+            values.extend((lo..lo + nk as i32).map(|k| at(c, k)));
+        }
+        Dense {
+            shape: [grid.ntheta, grid.nphi, nk],
+            values,
+            tilt0: [grid.theta0, grid.phi0],
+            tilt_step: [grid.dtheta, grid.dphi],
+            height: [origin + lo as f64 * step, step],
+        }
+    }
+}
+
 /// What every table answers: the paper's functions at a tilt, from stored data (cc, cm).
 pub trait Table: Send + Sync {
     /// A short name with the steps, e.g. `paper-lut 5°×5°×2r/100`.
@@ -47,6 +75,10 @@ pub trait Table: Send + Sync {
     fn height(&self, tilt: Tilt, volume: f64) -> f64;
     /// dv/dH of the interpolant, cm² (0 above the overflow point).
     fn area(&self, tilt: Tilt, height: f64) -> f64;
+    /// (v, dv/dH) together, for callers that need both (the uphold solver's Newton steps).
+    fn volume_and_area(&self, tilt: Tilt, height: f64) -> (f64, f64) {
+        (self.volume(tilt, height), self.area(tilt, height))
+    }
     /// Vm(θ, φ), cc.
     fn max_volume(&self, tilt: Tilt) -> f64;
     /// Bytes held.
@@ -141,6 +173,9 @@ impl Table for HullLut {
     }
     fn area(&self, tilt: Tilt, height: f64) -> f64 {
         HullLut::area(self, tilt, height)
+    }
+    fn volume_and_area(&self, tilt: Tilt, height: f64) -> (f64, f64) {
+        HullLut::volume_and_area(self, tilt, height)
     }
     fn max_volume(&self, tilt: Tilt) -> f64 {
         HullLut::max_volume(self, tilt)

@@ -116,21 +116,9 @@ impl PaperLut {
 
     /// The stored volumes as a dense (θ, φ, H) array over the nodes any column's band holds.
     pub fn dense(&self) -> super::Dense {
-        let lo = self.columns.iter().map(|c| c.first).min().unwrap_or(0);
-        let hi = self.columns.iter().map(|c| c.first + c.values.len() as i32).max().unwrap_or(1);
-        let nk = (hi - lo).max(1) as usize;
-        let mut values = Vec::with_capacity(self.columns.len() * nk);
-        for c in &self.columns {
-            values.extend((lo..lo + nk as i32).map(|k| c.at(k)));
-        }
+        let bands: Vec<(i32, usize)> = self.columns.iter().map(|c| (c.first, c.values.len())).collect();
         let step = self.spec.dh * self.radius / 100.0;
-        super::Dense {
-            shape: [self.grid.ntheta, self.grid.nphi, nk],
-            values,
-            tilt0: [self.grid.theta0, self.grid.phi0],
-            tilt_step: [self.grid.dtheta, self.grid.dphi],
-            height: [-self.radius + lo as f64 * step, step],
-        }
+        super::Dense::gather(&self.grid, &bands, |c, k| self.columns[c].at(k), -self.radius, step)
     }
 
     /// Nodes stored.

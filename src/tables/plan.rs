@@ -97,11 +97,10 @@ pub fn choose(session: &Session, forced: Option<Method>, steps: Option<Steps>, f
     (0..session.vessels.len())
         .map(|j| {
             let sv = &session.vessels[j];
+            let reached = tilt_range(session, j, frames, 0.0);
             let whole = forced == Some(Method::PaperLut);
-            let steps = steps.unwrap_or_else(|| {
-                auto_steps(if whole { TiltRange::ALL } else { tilt_range(session, j, frames, 0.0) })
-            });
-            let range = tilt_range(session, j, frames, steps.dtheta.max(steps.dphi));
+            let steps = steps.unwrap_or_else(|| auto_steps(if whole { TiltRange::ALL } else { reached }));
+            let range = reached.widened(steps.dtheta.max(steps.dphi));
             let tris = sv.vessel.cavity.triangles.len();
             let build_ms =
                 cells(range, steps.dtheta, steps.dphi) * (100.0 / steps.dh) * exact_ns(tris) * BUILD_PER_NODE * 1e-6;

@@ -51,12 +51,6 @@ pub struct Steps {
     pub dh: f64,
 }
 
-impl Default for Steps {
-    fn default() -> Self {
-        Steps { dtheta: 2.5, dphi: 2.5, dh: 1.0 }
-    }
-}
-
 /// The tables one vessel uses in a run: the cavity's and, when it can be dipped into another
 /// vessel and has walls, the outer hull's (v⁺).
 pub struct VesselTables {
@@ -215,7 +209,7 @@ impl<'a> View<'a> {
     /// (v(H), A(H)).
     pub fn volume_and_area(&self, height: f64) -> (f64, f64) {
         match self.table() {
-            Some(t) => (t.volume(self.tilt, height), t.area(self.tilt, height)),
+            Some(t) => t.volume_and_area(self.tilt, height),
             None => self.exact().volume_and_area(height),
         }
     }
@@ -223,13 +217,8 @@ impl<'a> View<'a> {
     /// (v⁺(H), dv⁺/dH), clamped at F_y.
     pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
         match &self.tables {
-            Some(t) if self.vessel.thickness == 0.0 => {
-                (t.cavity.volume(self.tilt, height), t.cavity.area(self.tilt, height))
-            }
-            Some(t) if t.outer.is_some() => {
-                let o = t.outer.as_ref().expect("checked");
-                (o.volume(self.tilt, height), o.area(self.tilt, height))
-            }
+            Some(t) if self.vessel.thickness == 0.0 => t.cavity.volume_and_area(self.tilt, height),
+            Some(t) if let Some(o) = &t.outer => o.volume_and_area(self.tilt, height),
             _ => self.exact().outer_volume_and_area(height),
         }
     }
