@@ -296,10 +296,15 @@ pub struct AccuracyRow {
     pub build_ms: f64,
     /// Memory, bytes.
     pub bytes: usize,
-    /// Median ns per v query.
+    /// Median ns per v query at a new tilt (the tilt's set-up included).
     pub v_ns: f64,
-    /// Median ns per h query.
+    /// Median ns per h query at a new tilt.
     pub h_ns: f64,
+    /// Median ns per v query through a simulation view set up once at the tilt (the table's cell
+    /// and F located, stiff cells answered by the view's own exact functions), as a frame does.
+    pub v_ns_view: f64,
+    /// Median ns per h query through such a view.
+    pub h_ns_view: f64,
     /// Worst |ΔV| against exact, cc.
     pub worst_dv: f64,
     /// Mean |ΔV| against exact, cc.
@@ -344,14 +349,24 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
     let samples = accuracy_samples(vessel, effort.calls);
     let n = samples.len();
     let total = vessel.cavity.volume;
-    let views: Vec<_> = samples.iter().map(|s| vessel.at(s.0)).collect();
+    let rotations: Vec<_> = samples.iter().map(|s| crate::pose::rotation(s.0, 0.0)).collect();
+    let view_ns = |tables: Option<&std::sync::Arc<crate::tables::VesselTables>>| {
+        let views: Vec<_> = rotations.iter().map(|&q| crate::tables::View::new(vessel, q, tables)).collect();
+        (
+            time_batches(effort, |i| views[i % n].volume(black_box(samples[i % n].1))),
+            time_batches(effort, |i| views[i % n].height(black_box(samples[i % n].3))),
+        )
+    };
+    let (v_ns_view, h_ns_view) = view_ns(None);
     let mut rows = vec![AccuracyRow {
         vessel: vessel.name.clone(),
         method: "exact".into(),
         build_ms: 0.0,
         bytes: 0,
         v_ns: time_batches(effort, |i| vessel.at(samples[i % n].0).volume(black_box(samples[i % n].1))),
-        h_ns: time_batches(effort, |i| views[i % n].height(black_box(samples[i % n].3))),
+        h_ns: time_batches(effort, |i| vessel.at(samples[i % n].0).height(black_box(samples[i % n].3))),
+        v_ns_view,
+        h_ns_view,
         worst_dv: 0.0,
         mean_dv: 0.0,
         worst_dv_relative: 0.0,
@@ -369,8 +384,14 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
             }
         };
         let Ok(table) = built else { continue };
-        let (v, h) = (|t, x| table.volume(t, x), |t, x| table.height(t, x));
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
+        let (v, h) = (|t, x| table.volume(t, x), |t, x| table.height(t, x));
+        let (v_ns, h_ns) = (
+            time_batches(effort, |i| v(samples[i % n].0, black_box(samples[i % n].1))),
+            time_batches(effort, |i| h(samples[i % n].0, black_box(samples[i % n].3))),
+        );
+        let (method, stated_bound) = (table.name(), table.error_bound().unwrap_or(f64::NAN));
+        let (bytes, exact_cells) = (table.bytes(), table.exact_fraction());
         let (mut worst, mut sum, mut worst_h) = (0.0f64, 0.0, 0.0f64);
         for s in &samples {
             let dv = (v(s.0, s.1) - s.2).abs();
@@ -378,19 +399,35 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
             sum += dv;
             worst_h = worst_h.max((h(s.0, s.3) - s.4).abs());
         }
+        // Through a view, as the simulation asks (the depth table is not offered to runs).
+        let kind = match spec {
+            TableSpec::Paper(_) => Some(crate::tables::Method::PaperLut),
+            TableSpec::Hull(_) => Some(crate::tables::Method::HullLut),
+            TableSpec::Depth(_) => None,
+        };
+        let (v_ns_view, h_ns_view) = match kind {
+            Some(method) => {
+                let range = crate::tables::TiltRange::ALL;
+                let tables = crate::tables::VesselTables { method, cavity: table, outer: None, range, build_ms };
+                view_ns(Some(&std::sync::Arc::new(tables)))
+            }
+            None => (f64::NAN, f64::NAN),
+        };
         rows.push(AccuracyRow {
             vessel: vessel.name.clone(),
-            method: table.name(),
+            method,
             build_ms,
-            bytes: table.bytes(),
-            v_ns: time_batches(effort, |i| v(samples[i % n].0, black_box(samples[i % n].1))),
-            h_ns: time_batches(effort, |i| h(samples[i % n].0, black_box(samples[i % n].3))),
+            bytes,
+            v_ns,
+            h_ns,
+            v_ns_view,
+            h_ns_view,
             worst_dv: worst,
             mean_dv: sum / n as f64,
             worst_dv_relative: worst / total,
             worst_dh: worst_h,
-            stated_bound: table.error_bound().unwrap_or(f64::NAN),
-            exact_cells: table.exact_fraction(),
+            stated_bound,
+            exact_cells,
         });
     }
     rows

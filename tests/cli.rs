@@ -290,6 +290,18 @@ fn bench_prints_its_figures_as_json() {
     assert!(row["v_ns"].as_f64().unwrap() > 0.0 && row["baseline_ns"].as_f64().unwrap() > 0.0);
     assert!(row["h_warm_evaluations"].as_f64().unwrap() >= 1.0);
     assert!(v["exact_ns_per_query"].as_f64().unwrap() > 0.0);
+    for key in ["table_ns_per_query", "paper_fps_bare", "paper_fps_logged", "particle_step_vs_memcpy"] {
+        assert!(v[key].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{key}: {}", v[key]);
+    }
+    // Each table next to exact on the same samples, within the bound it states for itself.
+    let tables = v["tables"].as_array().unwrap();
+    let methods: Vec<&str> = tables.iter().map(|r| r["method"].as_str().unwrap()).collect();
+    assert_eq!(methods[0], "exact");
+    assert!(methods.iter().any(|m| m.starts_with("paper-lut")) && methods.iter().any(|m| m.starts_with("hull-lut")));
+    for r in &tables[1..] {
+        assert!(r["worst_dv"].as_f64().unwrap() <= r["stated_bound"].as_f64().unwrap(), "{r}");
+        assert!(r["v_ns_view"].as_f64().unwrap() > 0.0, "{r}");
+    }
 }
 
 #[test]

@@ -41,6 +41,21 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         eprintln!("measuring {} ...", loaded.vessel.name);
         rows.push(bench::geometry(&loaded.vessel, effort));
     }
+    let specs = [
+        bench::TableSpec::Paper(crate::tables::PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }),
+        bench::TableSpec::Hull(crate::tables::HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: None }),
+        bench::TableSpec::Hull(crate::tables::HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: Some(0.1) }),
+    ];
+    let mut tables = Vec::new();
+    for path in &args.vessels {
+        let vessel = file::load(path)?.vessel;
+        eprintln!("building and timing tables of {} ...", vessel.name);
+        tables.extend(bench::accuracy(&vessel, &specs, effort));
+    }
+    // The simulation's query: v through a view set up once per tilt; worst over the vessels.
+    let worst_view = |pick: &dyn Fn(&str) -> bool| {
+        tables.iter().filter(|r| pick(&r.method)).map(|r| r.v_ns_view).fold(0.0, f64::max)
+    };
     let session = crate::session::file::load(&args.session)?;
     eprintln!("running {} ...", session.name);
     let reps = if args.quick { 1 } else { 5 };
@@ -54,7 +69,12 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         let value = serde_json::json!({
             "effort": { "batches": effort.batches, "calls": effort.calls },
             "geometry": rows,
-            "exact_ns_per_query": rows.iter().map(|r| r.v_ns).fold(0.0, f64::max),
+            "tables": tables,
+            // The pure hull table (no tolerance: only level-mouth cells answer exactly).
+            "table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && !m.contains('≤')),
+            "particle_table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && m.contains('≤')),
+            "paper_table_ns_per_query": worst_view(&|m| m.starts_with("paper-lut")),
+            "exact_ns_per_query": worst_view(&|m| m == "exact"),
             "exact_vs_baseline": ratio,
             "paper_scene": scene,
             "paper_fps_bare": logged.fps_bare,
@@ -87,6 +107,32 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             r.h_warm_ns,
             r.h_warm_evaluations,
             r.h_cold_evaluations
+        );
+    }
+    println!(
+        "\nTables next to exact (median ns per query; new tilt: the tilt's set-up included; view: set up once per tilt, \
+         as a simulation frame asks; ΔV: worst over {} fixed-seed samples)\n",
+        effort.calls
+    );
+    println!(
+        "| vessel | method | memory | build ms | v ns (new tilt) | h ns (new tilt) | v ns (view) | h ns (view) | v view / exact view | worst ΔV cc |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in &tables {
+        let exact =
+            tables.iter().find(|e| e.vessel == r.vessel && e.method == "exact").map_or(f64::NAN, |e| e.v_ns_view);
+        println!(
+            "| {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.2} | {:.3e} |",
+            r.vessel,
+            r.method,
+            super::report::human_bytes(r.bytes),
+            r.build_ms,
+            r.v_ns,
+            r.h_ns,
+            r.v_ns_view,
+            r.h_ns_view,
+            r.v_ns_view / exact,
+            r.worst_dv
         );
     }
     println!("\nPaper scene without logging (median of {reps} runs)\n");

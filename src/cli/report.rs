@@ -84,22 +84,25 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         return Ok(0);
     }
     println!(
-        "Error against exact over {} fixed-seed (tilt, level) and (tilt, volume) samples, all tilts; ns are medians\n",
+        "Error against exact over {} fixed-seed (tilt, level) and (tilt, volume) samples, all tilts; ns are medians \
+         (new tilt: the tilt's set-up included; view: a simulation view set up once at the tilt)\n",
         effort.calls
     );
     println!(
-        "| vessel | method | build ms | memory | v ns | h ns | worst ΔV cc | mean ΔV cc | worst ΔV / volume | worst ΔH cm | stated bound cc | exact cells |"
+        "| vessel | method | build ms | memory | v ns (new tilt) | h ns (new tilt) | v ns (view) | h ns (view) | worst ΔV cc | mean ΔV cc | worst ΔV / volume | worst ΔH cm | stated bound cc | exact cells |"
     );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in &rows {
         println!(
-            "| {} | {} | {:.0} | {} | {:.0} | {:.0} | {:.3e} | {:.3e} | {:.2e} | {:.3e} | {} | {:.1}% |",
+            "| {} | {} | {:.0} | {} | {:.0} | {:.0} | {} | {} | {:.3e} | {:.3e} | {:.2e} | {:.3e} | {} | {:.1}% |",
             r.vessel,
             r.method,
             r.build_ms,
             human_bytes(r.bytes),
             r.v_ns,
             r.h_ns,
+            dash_nan(r.v_ns_view),
+            dash_nan(r.h_ns_view),
             r.worst_dv,
             r.mean_dv,
             r.worst_dv_relative,
@@ -111,7 +114,13 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
     Ok(0)
 }
 
-fn human_bytes(b: usize) -> String {
+/// A median in ns, or a dash where it was not measured.
+fn dash_nan(ns: f64) -> String {
+    if ns.is_nan() { "—".into() } else { format!("{ns:.0}") }
+}
+
+/// Bytes as KiB or MiB (a dash for none).
+pub(crate) fn human_bytes(b: usize) -> String {
     match b {
         0 => "—".into(),
         b if b < 1 << 20 => format!("{:.0} KiB", b as f64 / 1024.0),

@@ -84,6 +84,7 @@ pub struct TiltGrid {
 }
 
 /// Where a tilt falls: the four surrounding nodes (column indices) and their bilinear weights.
+#[derive(Clone, Copy, Debug)]
 pub struct Cell {
     /// Column indices, row-major in θ then φ.
     pub cols: [usize; 4],

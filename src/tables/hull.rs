@@ -10,6 +10,7 @@
 
 use rayon::prelude::*;
 
+use super::Located;
 use super::grid::{Cell, TiltGrid, TiltRange, divides};
 use crate::pose::Tilt;
 use crate::vessel::Vessel;
@@ -321,12 +322,6 @@ impl HullLut {
         self.overflow_in(&self.grid.cell(tilt), tilt)
     }
 
-    /// Whether `cell` answers by exact evaluation.
-    #[inline]
-    fn is_stiff(&self, cell: &Cell) -> Option<&Vessel> {
-        if self.stiff[cell.cols[0]] { self.exact.as_deref() } else { None }
-    }
-
     /// The stored closed-hull volumes as a dense (θ, φ, H) array over the nodes any column holds
     /// (below a band 0, above it the hull's volume).
     pub fn dense(&self) -> super::Dense {
@@ -336,7 +331,7 @@ impl HullLut {
 
     /// Whether `tilt` falls in a cell answered by exact evaluation.
     pub fn is_stiff_at(&self, tilt: Tilt) -> bool {
-        self.is_stiff(&self.grid.cell(tilt)).is_some()
+        self.stiff[self.grid.cell(tilt).cols[0]]
     }
 
     /// Cells of the grid and how many of them answer exactly.
@@ -351,24 +346,41 @@ impl HullLut {
         self.grid.cell_within(tilt)
     }
 
+    /// Locate `tilt` in the grid, or say why the table cannot answer there.
+    pub fn try_locate(&self, tilt: Tilt) -> Result<Located, String> {
+        Ok(self.located(self.cell(tilt)?, tilt))
+    }
+
+    /// Locate `tilt` (cell, weights and F_y) once for several queries at it; outside the tilt
+    /// range the nearest covered columns answer.
+    pub fn locate(&self, tilt: Tilt) -> Located {
+        self.located(self.grid.cell(tilt), tilt)
+    }
+
+    fn located(&self, cell: Cell, tilt: Tilt) -> Located {
+        let exact = self.stiff[cell.cols[0]];
+        let top = if exact { f64::NAN } else { self.overflow_in(&cell, tilt) };
+        Located { tilt, cell, top, exact }
+    }
+
     /// v(θ, φ, H) from the table, cc; `Err` outside the tilt range.
     pub fn try_volume(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
-        Ok(self.volume_and_area_in(&self.cell(tilt)?, tilt, height).0)
+        Ok(self.volume_and_area_at(&self.try_locate(tilt)?, height).0)
     }
 
     /// Vm(θ, φ) from the table, cc; `Err` outside the tilt range.
     pub fn try_max_volume(&self, tilt: Tilt) -> Result<f64, String> {
-        Ok(self.max_volume_in(&self.cell(tilt)?, tilt))
+        Ok(self.max_volume_at(&self.try_locate(tilt)?))
     }
 
     /// dv/dH of the interpolant (cm²; 0 above F_y); `Err` outside the tilt range.
     pub fn try_area(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
-        Ok(self.volume_and_area_in(&self.cell(tilt)?, tilt, height).1)
+        Ok(self.volume_and_area_at(&self.try_locate(tilt)?, height).1)
     }
 
     /// h(θ, φ, V) from the same interpolant, cm; `Err` outside the tilt range.
     pub fn try_height(&self, tilt: Tilt, volume: f64) -> Result<f64, String> {
-        Ok(self.height_in(&self.cell(tilt)?, tilt, volume))
+        Ok(self.height_at(&self.try_locate(tilt)?, volume))
     }
 
     /// v(θ, φ, H), cc; outside the tilt range the nearest covered columns answer.
@@ -378,12 +390,12 @@ impl HullLut {
 
     /// (v, dv/dH) at (θ, φ, H), cc and cm²; outside the tilt range the nearest covered columns answer.
     pub fn volume_and_area(&self, tilt: Tilt, height: f64) -> (f64, f64) {
-        self.volume_and_area_in(&self.grid.cell(tilt), tilt, height)
+        self.volume_and_area_at(&self.locate(tilt), height)
     }
 
     /// Vm(θ, φ), cc; outside the tilt range the nearest covered columns answer.
     pub fn max_volume(&self, tilt: Tilt) -> f64 {
-        self.max_volume_in(&self.grid.cell(tilt), tilt)
+        self.max_volume_at(&self.locate(tilt))
     }
 
     /// dv/dH of the interpolant, cm²; outside the tilt range the nearest covered columns answer.
@@ -393,35 +405,37 @@ impl HullLut {
 
     /// h(θ, φ, V), cm; outside the tilt range the nearest covered columns answer.
     pub fn height(&self, tilt: Tilt, volume: f64) -> f64 {
-        self.height_in(&self.grid.cell(tilt), tilt, volume)
+        self.height_at(&self.locate(tilt), volume)
     }
 
-    fn exact_volume_and_area(&self, vessel: &Vessel, tilt: Tilt, height: f64) -> (f64, f64) {
-        let at = vessel.at(tilt);
-        if self.outer { at.outer_volume_and_area(height) } else { at.volume_and_area(height) }
+    /// The vessel kept for stiff cells (present whenever a cell is stiff).
+    fn exact_vessel(&self) -> &Vessel {
+        self.exact.as_deref().expect("a stiff cell keeps its vessel")
     }
 
-    fn max_volume_in(&self, cell: &Cell, tilt: Tilt) -> f64 {
-        if let Some(v) = self.is_stiff(cell) {
-            let at = v.at(tilt);
-            return if self.outer { at.outer_volume(at.overflow_height()) } else { at.max_volume() };
+    /// Vm at a located tilt, cc.
+    pub fn max_volume_at(&self, at: &Located) -> f64 {
+        if at.exact {
+            let v = self.exact_vessel().at(at.tilt);
+            return if self.outer { v.outer_volume(v.overflow_height()) } else { v.max_volume() };
         }
-        self.blend(cell, self.overflow_in(cell, tilt))
+        self.blend(&at.cell, at.top)
     }
 
-    /// (v, dv/dH) at H from one cell lookup, one F search and one blended piece.
-    fn volume_and_area_in(&self, cell: &Cell, tilt: Tilt, height: f64) -> (f64, f64) {
-        if let Some(v) = self.is_stiff(cell) {
-            return self.exact_volume_and_area(v, tilt, height);
+    /// (v, dv/dH) at a located tilt and H (cm relative to C): one blended Hermite piece.
+    #[inline]
+    pub fn volume_and_area_at(&self, at: &Located, height: f64) -> (f64, f64) {
+        if at.exact {
+            let v = self.exact_vessel().at(at.tilt);
+            return if self.outer { v.outer_volume_and_area(height) } else { v.volume_and_area(height) };
         }
-        let top = self.overflow_in(cell, tilt);
-        if height > top {
-            return (self.blend(cell, top), 0.0);
+        if height > at.top {
+            return (self.blend(&at.cell, at.top), 0.0);
         }
         let x = (height + self.radius) / self.step;
         let xc = x.clamp(0.0, (self.nh - 1) as f64);
         let k = (xc.floor() as i32).min(self.nh - 2);
-        let (c, t) = (self.piece(cell, k), xc - k as f64);
+        let (c, t) = (self.piece(&at.cell, k), xc - k as f64);
         let inside = x >= 0.0 && x <= (self.nh - 1) as f64;
         let area = if inside { ((3.0 * c[3] * t + 2.0 * c[2]) * t + c[1]) / self.step } else { 0.0 };
         (horner(&c, t), area)
@@ -430,11 +444,11 @@ impl HullLut {
     /// h(θ, φ, V) by inverting the same interpolant: v(h(V)) = V for 0 < V < Vm, and h is
     /// monotone in V (every corner's column is monotone and the tilt weights are positive).
     /// V ≤ 0 gives the lowest level of the blend's rising part, V ≥ Vm gives F_y.
-    fn height_in(&self, cell: &Cell, tilt: Tilt, volume: f64) -> f64 {
-        if let Some(v) = self.is_stiff(cell) {
-            return v.at(tilt).height(volume);
+    pub fn height_at(&self, at: &Located, volume: f64) -> f64 {
+        if at.exact {
+            return self.exact_vessel().at(at.tilt).height(volume);
         }
-        let top = self.overflow_in(cell, tilt);
+        let (cell, top) = (&at.cell, at.top);
         let node_h = |k: i32, t: f64| -self.radius + (k as f64 + t) * self.step;
         let ktop = (((top + self.radius) / self.step).floor() as i32).clamp(0, self.nh - 2);
         let klo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0).clamp(0, ktop);

@@ -65,6 +65,27 @@ impl Dense {
     }
 }
 
+/// A tilt looked up in a table once, for several queries at it (a simulation view holds one per
+/// vessel per frame, so its queries skip the cell search, the trigonometry and the F search).
+#[derive(Clone, Copy, Debug)]
+pub struct Located {
+    /// The tilt.
+    pub tilt: Tilt,
+    /// Its cell and bilinear weights (meaningless for a table that does not locate).
+    pub cell: grid::Cell,
+    /// The overflow height F_y the table clamps at, cm relative to C (NaN where unused).
+    pub top: f64,
+    /// The table hands this tilt to exact evaluation (a stiff cell).
+    pub exact: bool,
+}
+
+impl Located {
+    /// A tilt with nothing precomputed: the table answers from the tilt itself.
+    pub fn unlocated(tilt: Tilt) -> Located {
+        Located { tilt, cell: grid::Cell { cols: [0; 4], w: [0.0; 4] }, top: f64::NAN, exact: false }
+    }
+}
+
 /// What every table answers: the paper's functions at a tilt, from stored data (cc, cm).
 pub trait Table: Send + Sync {
     /// A short name with the steps, e.g. `paper-lut 5°×5°×2r/100`.
@@ -101,6 +122,26 @@ pub trait Table: Send + Sync {
     fn exact_fraction(&self) -> f64 {
         0.0
     }
+    /// Look `tilt` up once for the `*_at` queries (by default nothing is precomputed).
+    fn locate(&self, tilt: Tilt) -> Located {
+        Located::unlocated(tilt)
+    }
+    /// v at a located tilt, cc.
+    fn volume_at(&self, at: &Located, height: f64) -> f64 {
+        self.volume(at.tilt, height)
+    }
+    /// (v, dv/dH) at a located tilt, cc and cm².
+    fn volume_and_area_at(&self, at: &Located, height: f64) -> (f64, f64) {
+        self.volume_and_area(at.tilt, height)
+    }
+    /// h at a located tilt, cm.
+    fn height_at(&self, at: &Located, volume: f64) -> f64 {
+        self.height(at.tilt, volume)
+    }
+    /// Vm at a located tilt, cc.
+    fn max_volume_at(&self, at: &Located) -> f64 {
+        self.max_volume(at.tilt)
+    }
 }
 
 impl Table for PaperLut {
@@ -128,6 +169,21 @@ impl Table for PaperLut {
     }
     fn dense(&self) -> Option<Dense> {
         Some(PaperLut::dense(self))
+    }
+    fn locate(&self, tilt: Tilt) -> Located {
+        PaperLut::locate(self, tilt)
+    }
+    fn volume_at(&self, at: &Located, height: f64) -> f64 {
+        PaperLut::volume_at(self, at, height)
+    }
+    fn volume_and_area_at(&self, at: &Located, height: f64) -> (f64, f64) {
+        (PaperLut::volume_at(self, at, height), PaperLut::area_at(self, at, height))
+    }
+    fn height_at(&self, at: &Located, volume: f64) -> f64 {
+        PaperLut::height_at(self, at, volume)
+    }
+    fn max_volume_at(&self, at: &Located) -> f64 {
+        PaperLut::max_volume_at(self, at)
     }
 }
 
@@ -194,6 +250,21 @@ impl Table for HullLut {
     }
     fn dense(&self) -> Option<Dense> {
         Some(HullLut::dense(self))
+    }
+    fn locate(&self, tilt: Tilt) -> Located {
+        HullLut::locate(self, tilt)
+    }
+    fn volume_at(&self, at: &Located, height: f64) -> f64 {
+        HullLut::volume_and_area_at(self, at, height).0
+    }
+    fn volume_and_area_at(&self, at: &Located, height: f64) -> (f64, f64) {
+        HullLut::volume_and_area_at(self, at, height)
+    }
+    fn height_at(&self, at: &Located, volume: f64) -> f64 {
+        HullLut::height_at(self, at, volume)
+    }
+    fn max_volume_at(&self, at: &Located) -> f64 {
+        HullLut::max_volume_at(self, at)
     }
     fn exact_fraction(&self) -> f64 {
         let (cells, stiff) = self.stiff_cells();

@@ -7,6 +7,7 @@
 
 use rayon::prelude::*;
 
+use super::Located;
 use super::grid::{Cell, TiltGrid, divides};
 use crate::pose::Tilt;
 use crate::vessel::Vessel;
@@ -162,15 +163,25 @@ impl PaperLut {
         self.grid.cell(tilt)
     }
 
+    /// Locate `tilt` (cell and weights) once for several queries at it.
+    pub fn locate(&self, tilt: Tilt) -> Located {
+        Located { cell: self.cell(tilt), ..Located::unlocated(tilt) }
+    }
+
     /// dv/dH of the interpolant at H (cm²): the free-surface area the table implies.
     pub fn area(&self, tilt: Tilt, height: f64) -> f64 {
-        let cell = self.cell(tilt);
+        self.area_at(&self.locate(tilt), height)
+    }
+
+    /// dv/dH at a located tilt, cm².
+    pub fn area_at(&self, at: &Located, height: f64) -> f64 {
+        let cell = &at.cell;
         let x = (height / self.radius * 100.0 + 100.0) / self.spec.dh;
         if x < 0.0 || x > (self.nh - 1) as f64 {
             return 0.0;
         }
         let k = (x.floor() as i32).min(self.nh - 2);
-        (self.node_sum(&cell, k + 1) - self.node_sum(&cell, k)) / (self.spec.dh * self.radius / 100.0)
+        (self.node_sum(cell, k + 1) - self.node_sum(cell, k)) / (self.spec.dh * self.radius / 100.0)
     }
 
     /// The interpolant's value summed over a cell's columns at H node `k`.
@@ -181,24 +192,39 @@ impl PaperLut {
 
     /// v(θ, φ, H) from the table, cc.
     pub fn volume(&self, tilt: Tilt, height: f64) -> f64 {
-        let cell = self.cell(tilt);
+        self.volume_at(&self.locate(tilt), height)
+    }
+
+    /// v at a located tilt, cc.
+    pub fn volume_at(&self, at: &Located, height: f64) -> f64 {
+        let cell = &at.cell;
         let x = ((height / self.radius * 100.0 + 100.0) / self.spec.dh).clamp(0.0, (self.nh - 1) as f64);
         let k = (x.floor() as i32).min(self.nh - 2);
         let w = x - k as f64;
-        let (a, b) = (self.node_sum(&cell, k), self.node_sum(&cell, k + 1));
+        let (a, b) = (self.node_sum(cell, k), self.node_sum(cell, k + 1));
         a + (b - a) * w
     }
 
     /// Vm(θ, φ) from the table, cc.
     pub fn max_volume(&self, tilt: Tilt) -> f64 {
-        let cell = self.cell(tilt);
+        self.max_volume_at(&self.locate(tilt))
+    }
+
+    /// Vm at a located tilt, cc.
+    pub fn max_volume_at(&self, at: &Located) -> f64 {
+        let cell = &at.cell;
         (0..4).map(|c| cell.w[c] * self.columns[cell.cols[c]].vm as f64).sum()
     }
 
     /// h(θ, φ, V) by searching the same interpolant: v(h(V)) = V for 0 < V < Vm, and h is
     /// monotone in V. Outside, the ends of the interpolant's rising part.
     pub fn height(&self, tilt: Tilt, volume: f64) -> f64 {
-        let cell = self.cell(tilt);
+        self.height_at(&self.locate(tilt), volume)
+    }
+
+    /// h at a located tilt, cm.
+    pub fn height_at(&self, at: &Located, volume: f64) -> f64 {
+        let cell = &at.cell;
         let node_h = |k: i32, frac: f64| (-100.0 + (k as f64 + frac) * self.spec.dh) * self.radius / 100.0;
         // The rising part of the interpolant lies between the lowest and highest band nodes.
         let lo_k = cell.cols.iter().map(|&c| self.columns[c].first - 1).min().unwrap_or(0).max(0);
@@ -212,16 +238,16 @@ impl PaperLut {
         if !(volume > 0.0) {
             // The highest node still at zero.
             let mut k = lo_k;
-            while k < hi_k && self.node_sum(&cell, k + 1) <= 0.0 {
+            while k < hi_k && self.node_sum(cell, k + 1) <= 0.0 {
                 k += 1;
             }
             return node_h(k, 0.0);
         }
         let (mut a, mut b) = (lo_k, hi_k);
-        if self.node_sum(&cell, b) <= volume {
+        if self.node_sum(cell, b) <= volume {
             // At or above Vm: the first node where the interpolant gets there.
-            let top = self.node_sum(&cell, b);
-            while b > a && self.node_sum(&cell, b - 1) >= top {
+            let top = self.node_sum(cell, b);
+            while b > a && self.node_sum(cell, b - 1) >= top {
                 b -= 1;
             }
             return node_h(b, 0.0);
@@ -229,13 +255,13 @@ impl PaperLut {
         // Binary search: S(a) ≤ V < S(b).
         while b - a > 1 {
             let m = (a + b) / 2;
-            if self.node_sum(&cell, m) <= volume {
+            if self.node_sum(cell, m) <= volume {
                 a = m;
             } else {
                 b = m;
             }
         }
-        let (sa, sb) = (self.node_sum(&cell, a), self.node_sum(&cell, b));
+        let (sa, sb) = (self.node_sum(cell, a), self.node_sum(cell, b));
         node_h(a, (volume - sa) / (sb - sa))
     }
 }

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
-use super::{HullLut, HullLutSpec, PaperLut, PaperLutSpec, Table, TiltRange};
+use super::{HullLut, HullLutSpec, Located, PaperLut, PaperLutSpec, Table, TiltRange};
 use crate::pose::{self, Tilt};
 use crate::vessel::{HeightSolve, Vessel, VesselAt};
 
@@ -122,6 +122,8 @@ pub struct View<'a> {
     up: DVec3,
     tilt: Tilt,
     tables: Option<Arc<VesselTables>>,
+    /// The tilt located in the cavity table (and the outer table), when a table answers.
+    located: Option<(Located, Option<Located>)>,
     fell_back: bool,
     overflow: usize,
     overflow_height: f64,
@@ -138,11 +140,13 @@ impl<'a> View<'a> {
         // A stiff cell is answered exactly by design: through this view's own exact functions,
         // whose set-up is then paid once per orientation rather than once per query.
         let answering = covered.filter(|t| !t.cavity.exact_at(tilt));
+        let located = answering.map(|t| (t.cavity.locate(tilt), t.outer.as_ref().map(|o| o.locate(tilt))));
         View {
             vessel,
             up,
             tilt,
             tables: answering.cloned(),
+            located,
             fell_back: tables.is_some() && covered.is_none(),
             overflow,
             overflow_height,
@@ -158,6 +162,11 @@ impl<'a> View<'a> {
     /// The table answering, if any.
     pub fn table(&self) -> Option<&dyn Table> {
         self.tables.as_ref().map(|t| t.cavity.as_ref())
+    }
+
+    /// The cavity table answering here with the tilt located in it.
+    fn located(&self) -> Option<(&dyn Table, &Located)> {
+        Some((self.tables.as_ref()?.cavity.as_ref(), &self.located.as_ref()?.0))
     }
 
     /// Whether a table was meant to answer but the tilt is outside its range (exact answers).
@@ -187,16 +196,16 @@ impl<'a> View<'a> {
 
     /// Vm, cc.
     pub fn max_volume(&self) -> f64 {
-        match self.table() {
-            Some(t) => t.max_volume(self.tilt),
+        match self.located() {
+            Some((t, at)) => t.max_volume_at(at),
             None => self.exact().max_volume(),
         }
     }
 
     /// v(H), cc.
     pub fn volume(&self, height: f64) -> f64 {
-        match self.table() {
-            Some(t) => t.volume(self.tilt, height),
+        match self.located() {
+            Some((t, at)) => t.volume_at(at, height),
             None => self.exact().volume(height),
         }
     }
@@ -208,35 +217,35 @@ impl<'a> View<'a> {
 
     /// (v(H), A(H)).
     pub fn volume_and_area(&self, height: f64) -> (f64, f64) {
-        match self.table() {
-            Some(t) => t.volume_and_area(self.tilt, height),
+        match self.located() {
+            Some((t, at)) => t.volume_and_area_at(at, height),
             None => self.exact().volume_and_area(height),
         }
     }
 
     /// (v⁺(H), dv⁺/dH), clamped at F_y.
     pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
-        match &self.tables {
-            Some(t) if self.vessel.thickness == 0.0 => t.cavity.volume_and_area(self.tilt, height),
-            Some(t) if let Some(o) = &t.outer => o.volume_and_area(self.tilt, height),
+        match (&self.tables, &self.located) {
+            (Some(t), Some((at, _))) if self.vessel.thickness == 0.0 => t.cavity.volume_and_area_at(at, height),
+            (Some(t), Some((_, Some(at)))) if let Some(o) = &t.outer => o.volume_and_area_at(at, height),
             _ => self.exact().outer_volume_and_area(height),
         }
     }
 
     /// h(V), cm.
     pub fn height(&self, volume: f64) -> f64 {
-        match self.table() {
-            Some(t) => t.height(self.tilt, volume),
+        match self.located() {
+            Some((t, at)) => t.height_at(at, volume),
             None => self.exact().height(volume),
         }
     }
 
     /// h(V) started at `guess` (exact: safeguarded Newton; a table: its own inverse, no v passes).
     pub fn height_near(&self, volume: f64, guess: Option<f64>) -> HeightSolve {
-        match self.table() {
-            Some(t) => {
-                let height = t.height(self.tilt, volume);
-                HeightSolve { height, evaluations: 0, area: t.area(self.tilt, height) }
+        match self.located() {
+            Some((t, at)) => {
+                let height = t.height_at(at, volume);
+                HeightSolve { height, evaluations: 0, area: t.volume_and_area_at(at, height).1 }
             }
             None => self.exact().height_near(volume, guess),
         }
