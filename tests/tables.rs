@@ -174,6 +174,21 @@ mod hull {
     }
 
     #[test]
+    fn a_pure_hull_table_is_as_accurate_as_the_papers_at_a_tenth_of_the_memory() {
+        // The second measure, with no cell answered exactly but where the mouth is level:
+        // the hull table at 10°×10°×4r/100 against the paper's at 2.5°×2.5°×1r/100.
+        let coarse = HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 4.0, tolerance: None };
+        for file in ["cube_30.json", "hemisphere_r5.json"] {
+            let v = common::shipped(file);
+            let paper = PaperLut::build(&v, PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }).unwrap();
+            let hull = HullLut::build(&v, coarse, TiltRange::ALL).unwrap();
+            assert!(hull.bytes() * 10 <= paper.bytes(), "{file}: {} vs {} bytes", hull.bytes(), paper.bytes());
+            let (wp, wh) = (worst_error(&v, &paper, 44, 1500), worst_error(&v, &hull, 44, 1500));
+            assert!(wh <= wp, "{file}: hull {wh} cc against paper {wp} cc");
+        }
+    }
+
+    #[test]
     fn height_inverts_the_same_interpolant_and_is_monotone() {
         let mut rng = SplitMix64::new(43);
         for (file, v) in common::all_shipped() {

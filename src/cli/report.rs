@@ -58,8 +58,12 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         TableSpec::Paper(PaperLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0 }),
         TableSpec::Depth(DepthLutSpec { dtheta: 5.0, dphi: 5.0, dd: 2.0 }),
         TableSpec::Depth(DepthLutSpec { dtheta: 2.5, dphi: 2.5, dd: 1.0 }),
+        TableSpec::Hull(HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 4.0, tolerance: None }),
+        TableSpec::Hull(HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 2.0, tolerance: None }),
+        TableSpec::Hull(HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 4.0, tolerance: None }),
         TableSpec::Hull(HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: None }),
         TableSpec::Hull(HullLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0, tolerance: None }),
+        TableSpec::Hull(HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 4.0, tolerance: Some(0.1) }),
         TableSpec::Hull(HullLutSpec { dtheta: 5.0, dphi: 5.0, dh: 2.0, tolerance: Some(0.1) }),
         TableSpec::Hull(HullLutSpec { dtheta: 2.5, dphi: 2.5, dh: 1.0, tolerance: Some(0.1) }),
     ];

@@ -30,13 +30,15 @@ pub struct HullLutSpec {
     pub tolerance: Option<f64>,
 }
 
-/// One (θ, φ) column: (v, A) at H nodes from `first` on; below them (0, 0), above (total, 0).
-#[derive(Clone, Debug, PartialEq)]
+/// One (θ, φ) column: (v, A) at H nodes `first..first + len`, stored in the table's node array
+/// from `start`; below them (0, 0), above (total, 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Column {
     first: i32,
     /// Which mouth vertex is the overflow point at this column's tilt.
     overflow: u32,
-    nodes: Vec<[f32; 2]>,
+    start: u32,
+    len: u32,
 }
 
 /// The hull table of one vessel's cavity (or outer hull).
@@ -49,6 +51,8 @@ pub struct HullLut {
     total: f64,
     grid: TiltGrid,
     columns: Vec<Column>,
+    /// Every column's (v, A) nodes, one after another.
+    nodes: Vec<[f32; 2]>,
     /// Mouth vertices in loop order, vessel frame relative to C (cm): F_y = min over them of up·m.
     mouth: Vec<DVec3>,
     /// Per cell (indexed by its first column): answered by exact evaluation.
@@ -66,6 +70,7 @@ impl PartialEq for HullLut {
             && self.radius.to_bits() == o.radius.to_bits()
             && self.grid == o.grid
             && self.columns == o.columns
+            && self.nodes.iter().flatten().map(|x| x.to_bits()).eq(o.nodes.iter().flatten().map(|x| x.to_bits()))
             && self.stiff == o.stiff
             && self.mouth == o.mouth
             && self.outer == o.outer
@@ -136,7 +141,7 @@ impl HullLut {
         // to the highest F_y of the neighbouring nodes, plus what F_y can rise inside a cell.
         let (dt, dp) = (spec.dtheta.to_radians(), spec.dphi.to_radians());
         let rise = r * (dt * dt + dp * dp) + 2.0 * step;
-        let columns: Vec<Column> = (0..grid.len())
+        let bands: Vec<(i32, u32, Vec<[f32; 2]>)> = (0..grid.len())
             .into_par_iter()
             .map(|c| {
                 let tilt = grid.tilt(c);
@@ -159,13 +164,15 @@ impl HullLut {
                     })
                     .collect();
                 limit_slopes(&mut nodes, step);
-                Column {
-                    first,
-                    overflow: at.overflow_index() as u32,
-                    nodes: nodes.into_iter().map(|[v, a]| [v as f32, a as f32]).collect(),
-                }
+                (first, at.overflow_index() as u32, nodes.into_iter().map(|[v, a]| [v as f32, a as f32]).collect())
             })
             .collect();
+        let mut columns = Vec::with_capacity(bands.len());
+        let mut nodes = Vec::with_capacity(bands.iter().map(|b| b.2.len()).sum());
+        for (first, overflow, band) in bands {
+            columns.push(Column { first, overflow, start: nodes.len() as u32, len: band.len() as u32 });
+            nodes.extend(band);
+        }
         let mut lut = HullLut {
             spec,
             radius: r,
@@ -174,6 +181,7 @@ impl HullLut {
             total,
             grid,
             columns,
+            nodes,
             mouth,
             stiff: Vec::new(),
             exact: None,
@@ -250,7 +258,8 @@ impl HullLut {
     /// Bytes held by the table (not counting the vessel kept for stiff cells, which exact
     /// evaluation holds anyway).
     pub fn bytes(&self) -> usize {
-        self.columns.iter().map(|c| c.nodes.len() * 8 + std::mem::size_of::<Column>()).sum::<usize>()
+        self.columns.len() * std::mem::size_of::<Column>()
+            + self.nodes.len() * 8
             + self.mouth.len() * 24
             + self.stiff.len()
             + std::mem::size_of::<Self>()
@@ -263,7 +272,8 @@ impl HullLut {
         let i = k - col.first;
         if i < 0 {
             [0.0, 0.0]
-        } else if let Some(n) = col.nodes.get(i as usize) {
+        } else if (i as u32) < col.len {
+            let n = self.nodes[(col.start + i as u32) as usize];
             [n[0] as f64, n[1] as f64]
         } else {
             [self.total, 0.0]
@@ -325,7 +335,7 @@ impl HullLut {
     /// The stored closed-hull volumes as a dense (θ, φ, H) array over the nodes any column holds
     /// (below a band 0, above it the hull's volume).
     pub fn dense(&self) -> super::Dense {
-        let bands: Vec<(i32, usize)> = self.columns.iter().map(|c| (c.first, c.nodes.len())).collect();
+        let bands: Vec<(i32, usize)> = self.columns.iter().map(|c| (c.first, c.len as usize)).collect();
         super::Dense::gather(&self.grid, &bands, |c, k| self.node(c, k)[0] as f32, -self.radius, self.step)
     }
 
