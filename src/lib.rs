@@ -16,6 +16,7 @@ pub mod pose;
 pub mod rng;
 pub mod session;
 pub mod simulation;
+pub mod stability;
 pub mod tables;
 pub mod vessel;
 

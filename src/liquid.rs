@@ -22,7 +22,8 @@ pub struct Particles {
     pub vz: Vec<f64>,
     /// Where each came from: faucet k is `k`, vessel j is `faucets + j`.
     pub source: Vec<u32>,
-    /// A vessel index this particle cannot join during its first step (the one it spilled from).
+    /// The vessel this particle spilled from, which cannot catch it until it has left that
+    /// vessel's enclosing sphere (`NO_SKIP` for none).
     pub skip: Vec<u32>,
 }
 
@@ -119,7 +120,9 @@ impl Particles {
 /// Whole particles to emit for `volume` cc at N per cc, carrying the fraction in `carry` (particles).
 pub fn whole_particles(volume: f64, n: f64, carry: &mut f64) -> u64 {
     let exact = volume * n + *carry;
-    let whole = exact.floor().max(0.0);
+    // The 1e-9 absorbs the rounding of counts that are whole numbers (10 particles must not come
+    // out as 9 and a carry of 0.999…, which would make the count depend on the units).
+    let whole = (exact + 1e-9).floor().max(0.0);
     *carry = exact - whole;
     whole as u64
 }

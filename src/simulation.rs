@@ -63,6 +63,10 @@ pub struct VesselState {
     pub spilling: bool,
     /// Caught particles during the last step.
     pub catching: bool,
+    /// The container whose walls this vessel cuts through (its centre inside the container's
+    /// cavity, its lowest point outside it, below the container's surface); such a vessel is not
+    /// dipped.
+    pub cuts_into: Option<usize>,
 }
 
 /// Something that happened during a step, for the event log.
@@ -85,6 +89,9 @@ pub enum Event {
     UpholdEnd { vessel: usize, container: usize },
     /// A vessel dipped into a container does not fit (its cross-section exceeds the container's).
     DoesNotFit { vessel: usize, container: usize },
+    /// A vessel started to cut through a container's walls or bottom (it is larger than the
+    /// container, or was pushed through it): it is not dipped while it does.
+    CutsThrough { vessel: usize, container: usize },
 }
 
 /// Wall-clock time of each stage of a step, s.
@@ -130,6 +137,9 @@ pub struct StepReport {
     pub upholds: Vec<UpholdReport>,
     /// Particles caught, per vessel.
     pub caught: Vec<u64>,
+    /// Of those, the particles not caught through the mouth but found inside the cavity at the
+    /// step's end (swept in by a moving wall, or emitted inside), per vessel.
+    pub swept: Vec<u64>,
     /// Particles spilled, per vessel.
     pub spilled: Vec<u64>,
     /// Particles emitted by faucets.
@@ -221,6 +231,7 @@ impl<'s> World<'s> {
                     dipped_into: None,
                     spilling: false,
                     catching: false,
+                    cuts_into: None,
                 }
             })
             .collect();
@@ -293,6 +304,7 @@ impl<'s> World<'s> {
             frame: self.frame + 1,
             time: t1,
             caught: vec![0; nv],
+            swept: vec![0; nv],
             spilled: vec![0; nv],
             ..Default::default()
         };
@@ -351,13 +363,16 @@ impl<'s> World<'s> {
             let (x1, v1) = (DVec3::new(p.x[i], p.y[i], p.z[i]), DVec3::new(p.vx[i], p.vy[i], p.vz[i]));
             if !sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
                 let x0 = x1 - v1 * dt - DVec3::Y * drop;
-                let hit = self
-                    .catch_order
-                    .iter()
-                    .enumerate()
-                    .find(|&(k, &j)| p.skip[i] != j as u32 && sweeps[k].catches(&s.vessels[j].vessel, x0, x1));
-                if let Some((_, &j)) = hit {
+                let v0 = v1 + DVec3::Y * dv;
+                let hit = self.catch_order.iter().enumerate().find_map(|(k, &j)| {
+                    if p.skip[i] == j as u32 {
+                        return None;
+                    }
+                    sweeps[k].catches(&s.vessels[j].vessel, x0, v0, x1, 0.0, dt, s.gravity).map(|c| (j, c))
+                });
+                if let Some((j, how)) = hit {
                     report.caught[j] += 1;
+                    report.swept[j] += (how == interaction::Catch::Inside) as u64;
                     gone.push(i);
                     continue;
                 }
@@ -371,29 +386,44 @@ impl<'s> World<'s> {
         }
         self.max_speed_sq = speed_sq;
         self.particles.remove(&gone);
-        self.particles.skip.iter_mut().for_each(|k| *k = NO_SKIP);
+        // A spilled particle cannot rejoin the vessel it left until it is out of that vessel's
+        // enclosing sphere: falling from F down a vertical outer wall it grazes the cavity's
+        // boundary, and must not be caught back frame after frame.
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            let j = p.skip[i];
+            if j != NO_SKIP {
+                let (c, r) = (self.vessels[j as usize].pose.center, s.vessels[j as usize].vessel.radius);
+                if (DVec3::new(p.x[i], p.y[i], p.z[i]) - c).length_squared() > (r * (1.0 + 1e-9)).powi(2) {
+                    p.skip[i] = NO_SKIP;
+                }
+            }
+        }
         for (j, &c) in report.caught.iter().enumerate() {
             self.vessels[j].volume += c as f64 / n;
             self.totals.caught += c;
         }
         lap(&mut report.timings.particles);
-        for j in 0..nv {
-            let now = report.caught[j] > 0;
-            if now != self.vessels[j].catching {
-                report.events.push(if now { Event::CatchStart { vessel: j } } else { Event::CatchStop { vessel: j } });
-                self.vessels[j].catching = now;
-            }
-        }
         lap(&mut report.timings.catch);
 
         let moved = self.particles.len();
 
         // 4. Interference (Eq. 7), then uphold (Eq. 9–10) or flow-in / skim (Eq. 11–15).
-        let dipped_into = self.find_dipped(&views);
+        let (dipped_into, cuts) = self.find_dipped(&views);
+        for (j, &c) in cuts.iter().enumerate() {
+            if let Some(container) = c
+                && self.vessels[j].cuts_into != c
+            {
+                report.events.push(Event::CutsThrough { vessel: j, container });
+            }
+            self.vessels[j].cuts_into = c;
+        }
         self.interact(&views, &dipped_into, &mut report);
         lap(&mut report.timings.interaction);
 
-        // 5. Spill (Eq. 16–17).
+        // 5. Spill (Eq. 16–17). Spilled and emitted particles are tested for a catch along their
+        // part of the step too (at a long step they would otherwise pass a mouth unseen).
+        let mut fresh_catches: Vec<(usize, interaction::Catch)> = Vec::new();
         for j in 0..nv {
             let st = &self.vessels[j];
             let vm = views[j].max_volume();
@@ -410,7 +440,10 @@ impl<'s> World<'s> {
                 for k in 0..count {
                     let tau = (k as f64 + 0.5) / count as f64 * dt;
                     let (p, v) = advance(f, vel, tau, s.gravity);
-                    self.particles.push(p, v, source, j as u32);
+                    match catcher(&sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32) {
+                        Some(c) => fresh_catches.push(c),
+                        None => self.particles.push(p, v, source, j as u32),
+                    }
                 }
                 self.vessels[j].volume -= count as f64 / n;
                 report.spilled[j] = count;
@@ -437,11 +470,28 @@ impl<'s> World<'s> {
             for m in 0..count {
                 let emitted_at = a + (m as f64 + 0.5) / count as f64 * (b - a);
                 let (p, v) = advance(f.position, f.velocity, t1 - emitted_at, s.gravity);
-                self.particles.push(p, v, k as u32, NO_SKIP);
+                let from = (emitted_at - t0) / dt;
+                match catcher(&sweeps, &self.catch_order, s, (f.position, f.velocity, p), from, NO_SKIP) {
+                    Some(c) => fresh_catches.push(c),
+                    None => self.particles.push(p, v, k as u32, NO_SKIP),
+                }
             }
             report.emitted += count;
         }
         self.totals.emitted += report.emitted;
+        for &(j, how) in &fresh_catches {
+            report.caught[j] += 1;
+            report.swept[j] += (how == interaction::Catch::Inside) as u64;
+            self.vessels[j].volume += 1.0 / n;
+            self.totals.caught += 1;
+        }
+        for j in 0..nv {
+            let now = report.caught[j] > 0;
+            if now != self.vessels[j].catching {
+                report.events.push(if now { Event::CatchStart { vessel: j } } else { Event::CatchStop { vessel: j } });
+                self.vessels[j].catching = now;
+            }
+        }
         lap(&mut report.timings.emit);
 
         // 7. Drain what was emitted this step, then levels (Eq. 6) for the vessels that are not
@@ -477,13 +527,16 @@ impl<'s> World<'s> {
         report
     }
 
-    /// For each vessel, the container whose liquid it is dipped into (Eq. 7 plus a containment test).
-    fn find_dipped(&self, views: &[View]) -> Vec<Option<usize>> {
+    /// For each vessel, the container whose liquid it is dipped into (Eq. 7 plus a containment
+    /// test), and the container whose walls it cuts through instead (its centre inside the
+    /// cavity, its lowest point outside).
+    fn find_dipped(&self, views: &[View]) -> (Vec<Option<usize>>, Vec<Option<usize>>) {
         let s = self.session;
         let nv = s.vessels.len();
         let mut into = vec![None; nv];
+        let mut cuts = vec![None; nv];
         if nv < 2 {
-            return into;
+            return (into, cuts);
         }
         // Each container's surface height for Eq. 7 (world, cm), solved once for all vessels.
         let surface: Vec<f64> = (0..nv)
@@ -516,6 +569,9 @@ impl<'s> World<'s> {
                 let low = low();
                 let local = sc.pose.to_local(low);
                 if !vc.cavity_contains(local, 1e-9 * vc.radius) {
+                    if cuts[j].is_none() && vc.cavity_contains(sc.pose.to_local(sj.pose.center), 0.0) {
+                        cuts[j] = Some(c);
+                    }
                     continue;
                 }
                 if low.y >= sc.pose.center.y + views[c].overflow_height().max(sc.height) {
@@ -539,7 +595,7 @@ impl<'s> World<'s> {
                 into[small] = Some(big);
             }
         }
-        into
+        (into, cuts)
     }
 
     fn interact(&mut self, views: &[View], into: &[Option<usize>], report: &mut StepReport) {
@@ -694,6 +750,26 @@ impl<'s> World<'s> {
 }
 
 /// State after `tau` s of free flight from `p` with velocity `v` under gravity `g` (−y).
+/// The vessel (index, other than `skip`) that catches a particle emitted during the step:
+/// `path` is (where and how fast it started, where it ends), `from` the fraction of the step at
+/// which it started.
+fn catcher(
+    sweeps: &[interaction::Sweep],
+    order: &[usize],
+    s: &Session,
+    path: (DVec3, DVec3, DVec3),
+    from: f64,
+    skip: u32,
+) -> Option<(usize, interaction::Catch)> {
+    let (x0, v0, x1) = path;
+    order.iter().enumerate().find_map(|(k, &j)| {
+        if j as u32 == skip {
+            return None;
+        }
+        sweeps[k].catches(&s.vessels[j].vessel, x0, v0, x1, from, s.dt(), s.gravity).map(|c| (j, c))
+    })
+}
+
 fn advance(p: DVec3, v: DVec3, tau: f64, g: f64) -> (DVec3, DVec3) {
     (p + v * tau - DVec3::Y * (0.5 * g * tau * tau), v - DVec3::Y * (g * tau))
 }

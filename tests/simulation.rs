@@ -69,8 +69,10 @@ fn every_shipped_session_is_bit_identical_run_to_run() {
 
 /// A pinned hash of the final state of catch_hold_spill. It changes only when the simulation's
 /// results change: if that was intended, run `decant run recordings/catch_hold_spill.json --json`,
-/// check the summary, and paste its `state_hash` here.
-const CATCH_HOLD_SPILL_HASH: &str = "2ae9f1c7063dcdad";
+/// check the summary, and paste its `state_hash` here. Last changed when the faucet's whole-
+/// particle count stopped losing a particle to rounding (1440 emitted = 144 cc × 10, was 1439) and
+/// catches were solved on the parabola (the same 1440 caught, 1372 spilled).
+const CATCH_HOLD_SPILL_HASH: &str = "778198d2345b27cd";
 
 #[test]
 fn catch_hold_spill_final_state_is_pinned() {

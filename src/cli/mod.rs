@@ -1,6 +1,7 @@
-//! The command line: `decant vessel info|query`, `decant bench`. `run` returns the exit code.
+//! The command line: `decant vessel`, `run`, `reproduce`, `report`, `bench`, `check`. `run` returns the exit code.
 
 mod bench;
+mod check;
 pub mod report;
 pub mod reproduce;
 pub mod run;
@@ -39,6 +40,11 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Measure speed: medians, with a baseline measured in the same run.
     Bench(bench::BenchArgs),
+    /// Checks: the numerical stability suite.
+    Check {
+        #[command(subcommand)]
+        command: check::CheckCommand,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -100,5 +106,6 @@ where
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Report { command } => report::run(&command),
         Command::Bench(args) => bench::run(&args),
+        Command::Check { command } => check::run(&command),
     }
 }

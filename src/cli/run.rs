@@ -55,6 +55,10 @@ pub struct RunArgs {
     /// Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
     #[arg(long, value_name = "URL", conflicts_with = "no_log")]
     connect: Option<String>,
+    /// Most particles drawn in world/particles per frame; beyond it every k-th is drawn and the
+    /// event log says so (the true count is always plots/particles/airborne)
+    #[arg(long, value_name = "N", default_value_t = logging::PARTICLE_BUDGET as u64, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
+    particle_budget: u64,
     /// Do not record at all.
     #[arg(long)]
     no_log: bool,
@@ -285,7 +289,9 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         Some(sink) => {
             let mut bundle = Bundle::of(&session, std::env::args().collect(), frames, method_name)?;
             bundle.functions = functions.clone();
-            Some(Recorder::open(sink, &session, &world, &bundle)?)
+            let mut r = Recorder::open(sink, &session, &world, &bundle)?;
+            r.set_particle_budget(args.particle_budget as usize);
+            Some(r)
         }
     };
     catch_interrupts();
@@ -422,4 +428,28 @@ pub fn functions_json(world: &World, functions: &[VesselFunctions], build_ms: f6
         })
         .collect();
     json!({ "vessels": per, "build_ms": build_ms })
+}
+
+/// Refuse an output path up front (exit code 2) when it cannot be written: a directory, or a
+/// folder that cannot be created.
+pub(crate) fn check_writable(path: &std::path::Path, option: &str) -> Result<(), Error> {
+    let bad = |problem: String| -> Error {
+        InputError::new(None, option, problem, "give a writable file path, e.g. recordings/out/run.rrd").into()
+    };
+    if path.is_dir() {
+        return Err(bad(format!("{} is a directory", path.display())));
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| bad(format!("cannot create the folder {}: {e}", dir.display())))?;
+    }
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
+    if !existed {
+        let _ = std::fs::remove_file(path);
+    }
+    Ok(())
 }

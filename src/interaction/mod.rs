@@ -13,8 +13,6 @@ use crate::vessel::Vessel;
 pub struct Sweep {
     p0: Pose,
     p1: Pose,
-    /// Movement of C over the step, cm.
-    shift: DVec3,
     /// Rotation angle over the step, rad.
     turn: f64,
     radius: f64,
@@ -34,7 +32,7 @@ impl Sweep {
         } else {
             f64::INFINITY
         };
-        Sweep { p0, p1, shift, turn, radius: vessel.radius, cull_sq }
+        Sweep { p0, p1, turn, radius: vessel.radius, cull_sq }
     }
 
     /// Whether no path ending at `x1` this step can reach the vessel (one squared distance).
@@ -42,32 +40,104 @@ impl Sweep {
         (x1 - self.p1.center).length_squared() > self.cull_sq
     }
 
-    /// Whether a particle moving from `x0` to `x1` (world) over the step ends in the vessel:
-    /// inside its cavity at the end (liquid never leaks through a wall), or through its mouth
-    /// polygon on the way, both ends taken in the vessel's frame at their own times.
-    pub fn catches(&self, vessel: &Vessel, x0: DVec3, x1: DVec3) -> bool {
+    /// The vessel's pose at fraction `u` of the step (centre linear, orientation by slerp).
+    fn pose_at(&self, u: f64) -> Pose {
+        Pose { center: self.p0.center.lerp(self.p1.center, u), rotation: self.p0.rotation.slerp(self.p1.rotation, u) }
+    }
+
+    /// Whether a particle that is at `x0` with velocity `v0` (world) at fraction `from` of the step
+    /// (0: its start; later for one emitted during it) and moves ballistically (gravity `g` cm/s²
+    /// along −y, step `dt` s) to `x1` at the step's end ends in the vessel: inside its cavity at
+    /// the end (liquid never leaks through a wall), or through its mouth polygon on the way. The
+    /// crossing is solved on the parabola against the mouth plane moving with the vessel, in
+    /// pieces of at most 0.02 rad of the vessel's turn, so a long step does not tunnel.
+    #[allow(clippy::too_many_arguments)]
+    pub fn catches(
+        &self,
+        vessel: &Vessel,
+        x0: DVec3,
+        v0: DVec3,
+        x1: DVec3,
+        from: f64,
+        dt: f64,
+        g: f64,
+    ) -> Option<Catch> {
         let r = self.radius;
-        // Cull in world space: in the vessel frame the path is the segment l₀→l₁ with
-        // |l₁| = |x₁ − C₁| and |l₁ − l₀| ≤ |Δx − ΔC| + turn·|x₀ − C₀|; it must come within r of C.
+        let start = if from > 0.0 { self.pose_at(from) } else { self.p0 };
+        let turn = self.turn * (1.0 - from);
+        // Cull in world space: in the vessel frame the path stays within |Δx − ΔC| + turn·|x₀ − C₀|
+        // plus its sag (g·τ²/8) of the chord; it must come within r of C.
         let d1 = (x1 - self.p1.center).length();
-        let reach = ((x1 - x0) - self.shift).length() + self.turn * (x0 - self.p0.center).length();
+        let tau = (1.0 - from) * dt;
+        let reach = ((x1 - x0) - (self.p1.center - start.center)).length()
+            + turn * (x0 - start.center).length()
+            + 0.125 * g.abs() * tau * tau;
         if d1 - reach > r * (1.0 + 1e-9) {
-            return false;
+            return None;
+        }
+        let (n, off) = (vessel.mouth_normal, vessel.mouth_offset());
+        let pieces = ((turn / 0.02).ceil() as usize).clamp(1, 64);
+        for m in 0..pieces {
+            let (ua, ub) =
+                (from + (1.0 - from) * m as f64 / pieces as f64, from + (1.0 - from) * (m + 1) as f64 / pieces as f64);
+            let (pa, pb) = (self.pose_at(ua), self.pose_at(ub));
+            let rot = self.pose_at(0.5 * (ua + ub)).rotation;
+            let nw = rot * n;
+            let (ta, span) = ((ua - from) * dt, (ub - ua) * dt);
+            let xa = x0 + v0 * ta - DVec3::Y * (0.5 * g * ta * ta);
+            let va = v0 - DVec3::Y * (g * ta);
+            let w = if span > 0.0 { (pb.center - pa.center) / span } else { DVec3::ZERO };
+            // f(t) = n·(x(t) − C(t)) − offset = a t² + b t + c over the piece; find where it first
+            // falls through 0 (from outside the mouth plane to inside).
+            let (a, b, c) = (-0.5 * g * nw.y, nw.dot(va - w), nw.dot(xa - pa.center) - off);
+            let Some(t) = first_entry(a, b, c, span) else { continue };
+            let x = xa + va * t - DVec3::Y * (0.5 * g * t * t);
+            let hit = rot.inverse() * (x - (pa.center + w * t));
+            if vessel.mouth_contains(hit) {
+                return Some(Catch::Mouth);
+            }
         }
         let slack = 1e-9 * r;
-        let l1 = self.p1.to_local(x1);
-        if d1 <= r * (1.0 + 1e-9) && vessel.cavity_contains(l1, slack) {
-            return true;
+        if d1 <= r * (1.0 + 1e-9) && vessel.cavity_contains(self.p1.to_local(x1), slack) {
+            return Some(Catch::Inside);
         }
-        let l0 = self.p0.to_local(x0);
-        let (n, off) = (vessel.mouth_normal, vessel.mouth_offset());
-        let (s0, s1) = (n.dot(l0) - off, n.dot(l1) - off);
-        if !(s0 > 0.0 && s1 <= 0.0) {
-            return false;
-        }
-        let hit = l0 + (l1 - l0) * (s0 / (s0 - s1));
-        vessel.mouth_contains(hit)
+        None
     }
+}
+
+/// How a particle was caught.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Catch {
+    /// It fell through the mouth polygon (Eq. 5).
+    Mouth,
+    /// It ended the step inside the cavity without crossing the mouth: a moving wall swept it in
+    /// (or it was emitted inside).
+    Inside,
+}
+
+/// The first t in (0, `span`] where a t² + b t + c falls through zero (its slope there < 0).
+fn first_entry(a: f64, b: f64, c: f64, span: f64) -> Option<f64> {
+    let mut roots = [f64::NAN; 2];
+    if a.abs() <= 1e-300 || (a * span * span).abs() <= 1e-14 * (b * span).abs().max(c.abs()) {
+        if b != 0.0 {
+            roots[0] = -c / b;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        if q != 0.0 {
+            roots = [q / a, c / q];
+        } else {
+            roots = [0.0, -b / a];
+        }
+        if roots[0] > roots[1] {
+            roots.swap(0, 1);
+        }
+    }
+    roots.into_iter().find(|&t| t > 0.0 && t <= span && 2.0 * a * t + b < 0.0)
 }
 
 /// The shortest rotation (world frame, w ≥ 0) that turns orientation `from` into `to`.

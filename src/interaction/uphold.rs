@@ -108,6 +108,9 @@ fn newton(container: &View, cy: f64, volume: f64, dips: &[Dipped], r: f64, guess
         return Solve { method: Method::Newton, surface: hi, displaced: u_hi, ending: Ending::Overflows, iterates };
     }
     let mut s = guess.filter(|g| *g > lo && *g < hi).unwrap_or(lo);
+    // A warm start far from the answer (a dipped vessel just lifted out) can send Newton out of
+    // the bracket: then restart once from the undisturbed level, a lower bound, before bisecting.
+    let mut restarted = s == lo;
     for _ in 0..100 {
         let (res, slope, u, misfit) = f(s);
         let done = |ending, iterates| Solve { method: Method::Newton, surface: s, displaced: u, ending, iterates };
@@ -126,7 +129,8 @@ fn newton(container: &View, cy: f64, volume: f64, dips: &[Dipped], r: f64, guess
         }
         let mut next = s - res / slope;
         if !(slope > 0.0 && next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
+            next = if restarted || lo >= s { 0.5 * (lo + hi) } else { lo };
+            restarted = true;
         }
         iterates.push(Iterate { surface: s, residual: res, step: next - s });
         if (next - s).abs() <= tol_s || hi - lo <= tol_s {

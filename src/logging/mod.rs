@@ -55,7 +55,8 @@ impl Streams {
     /// The streams `session` needs.
     pub fn of(session: &Session) -> Streams {
         let liquid = session.vessels.iter().any(|v| v.volume > 0.0);
-        Streams { particles: !session.faucets.is_empty() || liquid, uphold: session.vessels.len() >= 2, tables: false }
+        let flowing = session.faucets.iter().any(|f| f.rate > 0.0 && f.stop > f.start);
+        Streams { particles: flowing || liquid, uphold: session.vessels.len() >= 2, tables: false }
     }
 }
 
@@ -127,6 +128,9 @@ pub struct Recorder {
     paths: Vec<Paths>,
     liquid: [rerun::EntityPath; 4],
     particles_logged: bool,
+    /// Most particles drawn per frame; beyond it every k-th is (the true count is still logged).
+    particle_budget: usize,
+    sampling_said: bool,
     particle_count: rerun::EntityPath,
     particles_path: rerun::EntityPath,
     /// Scalars waiting to be sent: per entity, (frame, sim_time s, value) rows.
@@ -139,6 +143,9 @@ pub struct Recorder {
 
 /// A queued scalar: frame, sim_time (s), value.
 type ScalarRow = (i64, f64, f64);
+
+/// Most particles drawn in `world/particles` per frame by default (about 1.2 MB a frame).
+pub const PARTICLE_BUDGET: usize = 100_000;
 
 /// Frames of scalars queued before they are sent as columns.
 pub const SCALAR_BATCH: u64 = 64;
@@ -199,6 +206,8 @@ impl Recorder {
             paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
+            particle_budget: PARTICLE_BUDGET,
+            sampling_said: false,
             particle_count: rerun::EntityPath::from("plots/particles/airborne"),
             particles_path: rerun::EntityPath::from("world/particles"),
             pending: RefCell::new(Vec::new()),
@@ -484,12 +493,31 @@ impl Recorder {
                 let k = if (s as usize) < faucets { s as usize } else { s as usize - faucets + 1 };
                 PALETTE[k % PALETTE.len()]
             };
-            let points = (0..p.len()).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
+            // Over the budget, every k-th particle by index is drawn (deterministic, and a stream
+            // keeps its look); the true count stays in plots/particles/airborne.
+            let stride = p.len().div_ceil(self.particle_budget.max(1)).max(1);
+            if stride > 1 {
+                let shown = p.len().div_ceil(stride);
+                self.scalar(rerun::EntityPath::from("plots/particles/logged"), shown as f64);
+                if !self.sampling_said {
+                    self.sampling_said = true;
+                    self.event(
+                        Level::Warn,
+                        &format!(
+                            "world/particles shows every {stride}th of {} particles in flight (budget {} per frame); the true count is plots/particles/airborne",
+                            p.len(),
+                            self.particle_budget
+                        ),
+                    )?;
+                }
+            }
+            let rec = &self.rec;
+            let points = (0..p.len()).step_by(stride).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
             let batch = rerun::Points3D::new(points).with_radii([0.12f32]);
             // One colour for the batch when every particle has the same source (a quarter less data).
             let batch = match p.source.first() {
                 Some(&first) if p.source.iter().all(|&s| s == first) => batch.with_colors([colour(first)]),
-                _ => batch.with_colors(p.source.iter().map(|&s| colour(s))),
+                _ => batch.with_colors(p.source.iter().step_by(stride).map(|&s| colour(s))),
             };
             rec.log(self.particles_path.clone(), &batch).map_err(rr)?;
             self.particles_logged = !p.is_empty();
@@ -560,12 +588,7 @@ impl Recorder {
 
     /// Log one line to `events` at the current time.
     pub fn event(&self, level: Level, text: &str) -> Result<(), Error> {
-        let level = match level {
-            Level::Info => rerun::TextLogLevel::INFO,
-            Level::Warn => rerun::TextLogLevel::WARN,
-            Level::Error => rerun::TextLogLevel::ERROR,
-        };
-        self.rec.log("events", &rerun::TextLog::new(text).with_level(level)).map_err(rr)
+        self.rec.log("events", &rerun::TextLog::new(text).with_level(text_level(level))).map_err(rr)
     }
 
     /// Flush and close: for a file, this writes the footer.
@@ -578,9 +601,27 @@ impl Recorder {
         Ok(())
     }
 
+    /// Draw at most `n` particles per frame (every k-th beyond it; the event log says so).
+    pub fn set_particle_budget(&mut self, n: usize) {
+        self.particle_budget = n.max(1);
+    }
+
+    /// For a memory sink: the recording, to be saved with others by [`save_recordings`].
+    pub fn into_memory(self) -> Option<MemoryRecording> {
+        self.memory.map(MemoryRecording)
+    }
+
     /// For a memory sink: every message logged so far.
     pub fn take(&self) -> Vec<rerun::log::LogMsg> {
         self.memory.as_ref().map(|m| m.take()).unwrap_or_default()
+    }
+}
+
+fn text_level(level: Level) -> &'static str {
+    match level {
+        Level::Info => rerun::TextLogLevel::INFO,
+        Level::Warn => rerun::TextLogLevel::WARN,
+        Level::Error => rerun::TextLogLevel::ERROR,
     }
 }
 
@@ -596,6 +637,10 @@ pub fn describe(e: &Event, ids: &[String]) -> String {
         }
         Event::UpholdBegin { vessel, container } => format!("{}: uphold begin in {}", ids[vessel], ids[container]),
         Event::UpholdEnd { vessel, container } => format!("{}: uphold end in {}", ids[vessel], ids[container]),
+        Event::CutsThrough { vessel, container } => format!(
+            "{}: cuts through the walls of {} (larger than it, or pushed through it): not dipped",
+            ids[vessel], ids[container]
+        ),
         Event::DoesNotFit { vessel, container } => {
             format!(
                 "{}: does not fit in {} (its cross-section is larger than the free surface)",
@@ -661,4 +706,61 @@ pub fn save_plot(path: &Path, title: &str, x: &str, y: &str, points: &[(String, 
     rec.log_static("report/about", &rerun::TextDocument::from_markdown(about)).map_err(rr)?;
     rec.flush_blocking().map_err(rr)?;
     Ok(())
+}
+
+/// A finished recording held in memory, saved with others into one `.rrd` file.
+pub struct MemoryRecording(rerun::sink::MemorySinkStorage);
+
+impl std::fmt::Debug for MemoryRecording {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("MemoryRecording")
+    }
+}
+
+/// Write `recordings` one after another into one `.rrd` file (the viewer lists each by name).
+pub fn save_recordings(path: &Path, recordings: &[MemoryRecording]) -> Result<(), Error> {
+    let sinks: Vec<&rerun::sink::MemorySinkStorage> = recordings.iter().map(|r| &r.0).collect();
+    let bytes = rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&sinks).map_err(rr)?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Other(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    std::fs::write(path, bytes).map_err(|e| Error::Other(format!("cannot write {}: {e}", path.display())))
+}
+
+/// A recording of a check that is not a session run: named series along a `sample` timeline
+/// and a text log, in memory.
+pub struct CaseLog {
+    rec: RecordingStream,
+    storage: rerun::sink::MemorySinkStorage,
+}
+
+impl CaseLog {
+    /// A new in-memory recording named `name`, with `about` (markdown) as its description.
+    pub fn new(name: &str, about: &str) -> Result<CaseLog, Error> {
+        let (rec, storage) =
+            rerun::RecordingStreamBuilder::new("decant").recording_name(name.to_string()).memory().map_err(rr)?;
+        rec.set_log_time_enabled(false);
+        rec.log_static("meta/about", &rerun::TextDocument::from_markdown(about.to_string())).map_err(rr)?;
+        Ok(CaseLog { rec, storage })
+    }
+
+    /// Log the series `path` (e.g. `check/v`) as `values[i]` at sample i.
+    pub fn series(&self, path: &str, values: &[f64]) -> Result<(), Error> {
+        let samples = rerun::log::TimeColumn::new_sequence("sample", 0..values.len() as i64);
+        let column = rerun::Scalars::new(values.iter().copied()).columns_of_unit_batches().map_err(rr)?;
+        self.rec.send_columns(path, [samples], column).map_err(rr)
+    }
+
+    /// One line in the `events` log (at sample and frame 0: it belongs to the whole check).
+    pub fn text(&self, level: Level, line: &str) -> Result<(), Error> {
+        self.rec.set_time_sequence("sample", 0);
+        self.rec.set_time_sequence("frame", 0);
+        self.rec.log("events", &rerun::TextLog::new(line.to_string()).with_level(text_level(level))).map_err(rr)
+    }
+
+    /// Flush and hand the recording over for [`save_recordings`].
+    pub fn finish(self) -> Result<MemoryRecording, Error> {
+        self.rec.flush_blocking().map_err(rr)?;
+        Ok(MemoryRecording(self.storage))
+    }
 }

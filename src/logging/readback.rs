@@ -70,6 +70,24 @@ impl Logged {
         Logged::from_messages(msgs)
     }
 
+    /// How many recordings (not blueprints) a `.rrd` file holds data for.
+    pub fn recordings_in(path: &Path) -> Result<usize, Error> {
+        let file = std::fs::File::open(path).map_err(|e| {
+            InputError::new(Some(path), "", format!("cannot open the recording: {e}"), "give the path of a .rrd file")
+        })?;
+        let mut stores = std::collections::BTreeSet::new();
+        for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+            let msg =
+                msg.map_err(|e| Error::Other(format!("{}: not a readable Rerun recording: {e}", path.display())))?;
+            if let LogMsg::ArrowMsg(store, _) = msg
+                && store.is_recording()
+            {
+                stores.insert(format!("{store:?}"));
+            }
+        }
+        Ok(stores.len())
+    }
+
     fn add(&mut self, chunk: &Chunk) {
         let entity = chunk.entity_path().to_string().trim_start_matches('/').to_string();
         self.entities.push(entity.clone());

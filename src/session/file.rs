@@ -48,8 +48,9 @@ fn default_drain() -> f64 {
 struct RawVessel {
     id: String,
     shape: PathBuf,
+    /// cc, or `"full"` (Vm at the first pose).
     #[serde(default)]
-    volume: f64,
+    volume: Option<Value>,
     pose: Value,
 }
 
@@ -186,7 +187,21 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             file: Some(path.to_path_buf()),
             ..e
         })?;
-        let volume = finite(path, &format!("{at}.volume"), rv.volume, 1e30)?;
+        let track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
+        let vat = format!("{at}.volume");
+        let volume = match &rv.volume {
+            None => 0.0,
+            Some(Value::String(w)) if w == "full" => loaded.vessel.oriented(track.at(0.0).rotation).max_volume(),
+            Some(Value::Number(x)) => finite(path, &vat, x.as_f64().unwrap_or(f64::NAN), 1e30)?,
+            Some(other) => {
+                return Err(err(
+                    path,
+                    vat,
+                    format!("{other} is not a volume"),
+                    "give the initial liquid volume in cc (≥ 0), or \"full\" for Vm at the first pose",
+                ));
+            }
+        };
         if volume < 0.0 {
             return Err(err(
                 path,
@@ -195,7 +210,6 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                 "give the initial liquid volume ≥ 0 cc",
             ));
         }
-        let track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
         vessels.push(SessionVessel { id: rv.id.clone(), shape: shape_path, vessel: loaded.vessel, volume, track });
     }
     let mut faucets = Vec::new();

@@ -133,4 +133,28 @@ impl Session {
     pub fn dt(&self) -> f64 {
         1.0 / self.frame_rate
     }
+
+    /// The same scene scaled by `lambda` in length with the same timing: lengths and gravity × λ,
+    /// volumes and flows × λ³, particles per cc ÷ λ³ (so every particle count is unchanged).
+    pub fn scaled(&self, lambda: f64) -> Session {
+        let l3 = lambda.powi(3);
+        let mut s = self.clone();
+        s.name = format!("{} ×{lambda:e}", self.name);
+        s.gravity *= lambda;
+        s.drain_height *= lambda;
+        s.exchange_rate /= l3;
+        for v in &mut s.vessels {
+            v.vessel = v.vessel.scaled(lambda);
+            v.volume *= l3;
+            for p in &mut v.track.poses {
+                p.center *= lambda;
+            }
+        }
+        for f in &mut s.faucets {
+            f.position *= lambda;
+            f.velocity *= lambda;
+            f.rate *= l3;
+        }
+        s
+    }
 }
