@@ -3,6 +3,12 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+/// A number as a message shows it: plain when it is of everyday size, in e-notation otherwise
+/// (1e300 is not printed as 301 digits).
+pub fn num(x: f64) -> String {
+    if x == 0.0 || (x.abs() >= 1e-4 && x.abs() < 1e9) || !x.is_finite() { format!("{x}") } else { format!("{x:e}") }
+}
+
 /// Bad input: which file (or command-line value), where in it, what is wrong, and what would be valid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InputError {

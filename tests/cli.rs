@@ -92,13 +92,16 @@ fn bad_query_lines_get_an_error_line_and_exit_code_2() {
                  {\"theta\": 0, \"phi\": 0, \"height\": 1, \"volume\": 2}\n\
                  {\"theta\": 0, \"phi\": 0, \"volume\": -1}\n\
                  {\"theta\": 0, \"phi\": 0, \"heigth\": 1}\n\
-                 {\"theta\": 0, \"phi\": 0, \"height\": 1}\n";
+                 {\"theta\": 0, \"phi\": 0, \"height\": 1}\n\
+                 {\"theta\": 1e300, \"phi\": 0, \"height\": 1}\n\
+                 {\"theta\": 0, \"phi\": 0, \"height\": 1e300}\n";
     let run = decant(&["vessel", "query", "vessels/cube_30.json"], input);
     assert_eq!(run.code, 2);
     let lines: Vec<Value> = run.stdout.lines().map(json).collect();
-    assert_eq!(lines.len(), 7);
+    assert_eq!(lines.len(), 9);
     assert!(lines[0].get("error").is_none() && lines[6].get("error").is_none());
-    for (i, needle) in [(1, "line 2"), (2, "missing"), (3, "not both"), (4, "≥ 0"), (5, "heigth")] {
+    let cases = [(1, "line 2"), (2, "missing"), (3, "not both"), (4, "0..="), (5, "heigth"), (7, "1e300"), (8, "±1e9")];
+    for (i, needle) in cases {
         let e = lines[i]["error"].as_str().unwrap_or_else(|| panic!("line {i}: {}", lines[i]));
         assert!(e.contains(needle), "line {i}: {e}");
     }
@@ -326,4 +329,38 @@ fn report_session_compares_each_method_with_the_exact_run() {
     assert_eq!(rows[0]["worst_dv"], 0.0);
     // The hull table keeps every vessel within a particle (0.1 cc) of the exact run here.
     assert!(rows[2]["worst_dv"].as_f64().unwrap() <= 0.1, "{}", rows[2]);
+}
+
+#[test]
+fn every_bad_command_line_value_exits_2_naming_the_option() {
+    let skim = "recordings/skim.json";
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["run", skim, "--no-log", "--frames", "1000000000"], &["--frames", "TB"]),
+        (&["run", skim, "--no-log", "--frames", "-1"], &["-1"]),
+        (&["run", skim, "--no-log", "--dtheta", "1e300", "--dphi", "5", "--dh", "1"], &["--dtheta", "1e300"]),
+        (&["run", skim, "--no-log", "--dtheta", "NaN", "--dphi", "5", "--dh", "1"], &["--dtheta", "NaN"]),
+        (&["run", skim, "--no-log", "--uphold", "magic"], &["--uphold", "newton"]),
+        (&["run", skim, "--save", "/dev/null/x.rrd"], &["--save", "/dev/null"]),
+        (&["run", skim, "--save", "recordings"], &["--save", "directory"]),
+        (&["run", skim, "--connect", "localhost:9876"], &["--connect", "rerun+http://"]),
+        (&["run", skim, "--particle-budget", "0"], &["--particle-budget"]),
+        (&["run", "recordings/no_such_session.json"], &["no_such_session.json"]),
+        (&["bench", "--quick", "--particles", "0"], &["--particles"]),
+        (&["bench", "--quick", "--particles", "1000000000000"], &["--particles", "bytes"]),
+        (&["report", "session", skim, "--repeats", "0"], &["--repeats"]),
+        (&["report", "accuracy", "--quick", "no_such_vessel.json"], &["no_such_vessel.json"]),
+        (&["vessel", "query", "vessels/cube_30.json", "--method", "lut", "--dtheta", "0"], &["--dtheta"]),
+        (&["check", "stability", "--case", "no_such_case"], &["--case", "inverted"]),
+        (&["check", "stability", "--root", "/nonexistent"], &["recordings/stability", "--root"]),
+        (&["check", "stability", "--save", "/dev/null/x.rrd"], &["--save"]),
+        (&["reproduce", "README.md"], &["README.md", "not a readable Rerun recording"]),
+    ];
+    for (args, needles) in cases {
+        let r = decant(args, "");
+        assert_eq!(r.code, 2, "{args:?}: exit {}\n{}", r.code, r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+        for n in *needles {
+            assert!(r.stderr.contains(n), "{args:?}: `{n}` missing from: {}", r.stderr);
+        }
+    }
 }

@@ -295,6 +295,29 @@ const BAD: &[(&str, &str, &[&str])] = &[
         &["vessels[0].pose", "back.csv", "line 3", "not after"],
     ),
     (
+        "hugevol.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "volume": 1e29, "pose": {"center": [0,0,0]}}]}"#,
+        &["vessels[0].volume", "above Vm", "particles"],
+    ),
+    (
+        "hugepos.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": {"center": [1e300,0,0]}}]}"#,
+        &["vessels[0].pose.center[0]", "1e300", "within"],
+    ),
+    (
+        "tall.json",
+        r#"{"frame_rate": 24, "frames": 100000, "faucets": [{"id": "f", "position": [0,1e9,0], "rate_cc_per_s": 1e5}], "vessels": []}"#,
+        &["faucets[0].rate_cc_per_s", "in flight", "GB"],
+    ),
+    ("empty.json", "", &["empty"]),
+    ("truncated.json", r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cub"#, &["EOF"]),
+    ("wrongtype.json", r#"{"frame_rate": "fast", "frames": 10, "vessels": []}"#, &["frame_rate", "string"]),
+    (
+        "badvolume.json",
+        r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "volume": "lots", "pose": {"center": [0,0,0]}}]}"#,
+        &["vessels[0].volume", "\"full\""],
+    ),
+    (
         "headcsv.json",
         r#"{"frame_rate": 24, "frames": 10, "vessels": [{"id": "a", "shape": "VESSELS/cube_30.json", "pose": "head.csv"}]}"#,
         &["head.csv", "header"],

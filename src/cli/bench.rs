@@ -23,11 +23,25 @@ pub struct BenchArgs {
     session: PathBuf,
     /// Particles in flight for the stepping benchmark.
     #[arg(long, default_value_t = 1_000_000)]
-    particles: usize,
+    particles: u64,
 }
 
 /// Run the benchmarks and print them.
 pub fn run(args: &BenchArgs) -> Result<i32, Error> {
+    // Two copies of the arrays (the stepped ones and the copy baseline) at 56 bytes a particle.
+    if args.particles == 0 || args.particles as f64 > crate::session::file::MAX_PARTICLES {
+        return Err(InputError::new(
+            None,
+            "--particles",
+            format!(
+                "{} particles is out of range (they would take {:.3e} bytes, twice over for the copy baseline)",
+                args.particles,
+                args.particles as f64 * crate::session::file::PARTICLE_BYTES
+            ),
+            format!("give 1..={:e} particles", crate::session::file::MAX_PARTICLES),
+        )
+        .into());
+    }
     let effort = if args.quick { Effort::QUICK } else { Effort::FULL };
     let mut rows = Vec::new();
     for path in &args.vessels {
@@ -63,7 +77,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     eprintln!("running {} with logging ...", session.name);
     let logged = bench::logged_fps(&session, reps)?;
     eprintln!("stepping {} particles ...", args.particles);
-    let parts = bench::particles(&session, args.particles, if args.quick { 3 } else { 11 });
+    let parts = bench::particles(&session, args.particles as usize, if args.quick { 3 } else { 11 });
     if args.json {
         let ratio = rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
         let value = serde_json::json!({

@@ -37,8 +37,8 @@ pub enum ReportCommand {
         #[arg(long)]
         json: bool,
         /// Runs per method (the median ms per frame is reported).
-        #[arg(long, default_value_t = 3)]
-        repeats: usize,
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=1000))]
+        repeats: u64,
         /// Also save the rows as a Rerun recording: log10 deviation against ms per frame.
         #[arg(long, value_name = "FILE.rrd")]
         save: Option<PathBuf>,
@@ -50,7 +50,7 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
     let (vessels, json, full, quick, save) = match cmd {
         ReportCommand::Accuracy { vessels, json, full, quick, save } => (vessels, json, full, quick, save),
         ReportCommand::Session { session, json, repeats, save } => {
-            return session_report(session, *json, *repeats, save);
+            return session_report(session, *json, *repeats as usize, save);
         }
     };
     let mut specs = vec![

@@ -242,8 +242,22 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         return Err(InputError::new(
             None,
             "--frames",
-            format!("{frames} is too many"),
-            format!("give at most {}", session::file::MAX_FRAMES),
+            format!("{frames} frames is too many"),
+            session::file::frames_fix(frames),
+        )
+        .into());
+    }
+    if let Some(path) = &args.save {
+        check_writable(path, "--save")?;
+    }
+    if let Some(url) = &args.connect
+        && !["rerun://", "rerun+http://", "rerun+https://"].iter().any(|p| url.starts_with(p))
+    {
+        return Err(InputError::new(
+            None,
+            "--connect",
+            format!("`{url}` is not a Rerun viewer address"),
+            "give rerun+http://HOST:PORT/proxy, e.g. rerun+http://127.0.0.1:9876/proxy",
         )
         .into());
     }
@@ -402,7 +416,7 @@ fn check_steps(steps: Steps) -> Result<(), Error> {
             return Err(InputError::new(
                 None,
                 name,
-                format!("{v} does not divide {range} into whole steps (of at least 0.01)"),
+                format!("{} does not divide {range} into whole steps (of at least 0.01)", crate::error::num(v)),
                 format!("give a step that divides {range}, e.g. 1, 2.5 or 5"),
             )
             .into());

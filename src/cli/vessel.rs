@@ -85,7 +85,7 @@ fn answer(vessel: &crate::Vessel, tables: Option<&(PaperLut, Option<PaperLut>)>,
     let q: Query = serde_json::from_str(line).map_err(|e| e.to_string())?;
     for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
         if !x.is_finite() || x.abs() > 1e6 {
-            return Err(format!("`{name}` is {x}: give an angle in degrees"));
+            return Err(format!("`{name}` is {}: give an angle in degrees within ±1e6", crate::error::num(x)));
         }
     }
     let tilt = Tilt::from_degrees(q.theta, q.phi);
@@ -94,10 +94,12 @@ fn answer(vessel: &crate::Vessel, tables: Option<&(PaperLut, Option<PaperLut>)>,
     let max_volume = tables.map_or_else(|| at.max_volume(), |t| t.0.max_volume(tilt));
     let height_of = |v: f64| tables.map_or_else(|| at.height(v), |t| t.0.height(tilt, v));
     let (height, clamped) = match (q.height, q.volume) {
-        (Some(h), None) if h.is_finite() => (h, h < at.bottom() || h > at.overflow_height()),
-        (None, Some(v)) if v.is_finite() && v >= 0.0 => (height_of(v), v > max_volume),
-        (Some(h), None) => return Err(format!("`height` is {h}: give a finite height in cm relative to C")),
-        (None, Some(v)) => return Err(format!("`volume` is {v}: give a finite volume ≥ 0 cc")),
+        (Some(h), None) if h.abs() <= 1e9 => (h, h < at.bottom() || h > at.overflow_height()),
+        (None, Some(v)) if (0.0..=1e30).contains(&v) => (height_of(v), v > max_volume),
+        (Some(h), None) => {
+            return Err(format!("`height` is {}: give a height within ±1e9 cm of C", crate::error::num(h)));
+        }
+        (None, Some(v)) => return Err(format!("`volume` is {}: give a volume in 0..=1e30 cc", crate::error::num(v))),
         (Some(_), Some(_)) => return Err("give either `height` or `volume`, not both".into()),
         (None, None) => return Err("missing `height` or `volume`: give one of them".into()),
     };

@@ -7,13 +7,19 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::{Faucet, Pose, PoseSource, PoseTrack, Session, SessionVessel};
-use crate::error::InputError;
+use crate::error::{InputError, num};
 use crate::pose::{self, Tilt};
 
 /// Most frames a session may ask for (about 11 hours at 24 fps): keeps memory and time bounded.
 pub const MAX_FRAMES: u64 = 1_000_000;
 /// Most particles per second a session may emit in all (rate × N).
 pub const MAX_PARTICLE_RATE: f64 = 1e7;
+/// Most particles a session may ever have in flight at once (56 bytes each: 2.8 GB).
+pub const MAX_PARTICLES: f64 = 5e7;
+/// Bytes a particle takes while it flies (position, velocity, source, skip).
+pub const PARTICLE_BYTES: f64 = 56.0;
+/// About what a recording takes per frame, bytes (measured on the shipped sessions).
+pub const RECORDING_BYTES_PER_FRAME: f64 = 3e3;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -94,7 +100,12 @@ fn finite(file: &Path, at: &str, x: f64, limit: f64) -> Result<f64, InputError> 
     if x.is_finite() && x.abs() <= limit {
         Ok(x)
     } else {
-        Err(err(file, at, format!("{x} is not a usable number"), format!("give a finite number within ±{limit:e}")))
+        Err(err(
+            file,
+            at,
+            format!("{} is not a usable number", num(x)),
+            format!("give a finite number within ±{limit:e}"),
+        ))
     }
 }
 
@@ -111,6 +122,37 @@ fn pose_of(file: &Path, at: &str, raw: &RawPose) -> Result<Pose, InputError> {
     let tilt = Tilt { theta: angle("theta", raw.theta)?, phi: angle("phi", raw.phi)? };
     let psi = angle("psi", raw.psi)?;
     Ok(Pose { center, rotation: pose::rotation(tilt, psi) })
+}
+
+/// The fix for a frame count out of range, with what it would cost.
+pub fn frames_fix(frames: u64) -> String {
+    format!(
+        "give 0..={MAX_FRAMES} frames ({frames} frames would record about {} at ~{} per frame)",
+        human(frames as f64 * RECORDING_BYTES_PER_FRAME),
+        human(RECORDING_BYTES_PER_FRAME)
+    )
+}
+
+/// Bytes as B, KB, MB, GB, TB.
+fn human(bytes: f64) -> String {
+    let units = ["B", "KB", "MB", "GB", "TB", "PB"];
+    let mut x = bytes;
+    let mut k = 0;
+    while x >= 1000.0 && k + 1 < units.len() {
+        x /= 1000.0;
+        k += 1;
+    }
+    if k + 1 == units.len() && x >= 1000.0 { format!("{bytes:.1e} B") } else { format!("{x:.1} {}", units[k]) }
+}
+
+/// How long a particle leaving height `y` (cm) upward at `vy` (cm/s) flies before it falls
+/// below `drain` under gravity `g` (cm/s² down); `limit` when it never does.
+fn flight_time(y: f64, vy: f64, g: f64, drain: f64, limit: f64) -> f64 {
+    if !(g > 0.0) {
+        return limit;
+    }
+    let disc = vy * vy + 2.0 * g * (y - drain).max(0.0);
+    ((vy + disc.sqrt()) / g).min(limit)
 }
 
 /// Load and validate a session file; vessel shapes and CSVs are read relative to its folder.
@@ -140,7 +182,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
         return Err(err(
             path,
             "frame_rate",
-            format!("{frame_rate} is not a frame rate"),
+            format!("{} is not a frame rate", num(frame_rate)),
             "give frames per second in (0, 1e6]",
         ));
     }
@@ -149,7 +191,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             path,
             "frames",
             format!("{} frames is out of range", raw.frames),
-            format!("give 0..={MAX_FRAMES} frames (each frame keeps its state in memory only while stepping)"),
+            frames_fix(raw.frames.max(0) as u64),
         ));
     }
     let exchange_rate = raw.exchange_rate;
@@ -157,7 +199,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
         return Err(err(
             path,
             "exchange_rate",
-            format!("{exchange_rate} is not a particle count per cc"),
+            format!("{} is not a particle count per cc", num(exchange_rate)),
             "give N in (0, 1e6] particles per cc (the paper uses 10)",
         ));
     }
@@ -206,7 +248,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             return Err(err(
                 path,
                 format!("{at}.volume"),
-                format!("{volume} cc is negative"),
+                format!("{} cc is negative", num(volume)),
                 "give the initial liquid volume ≥ 0 cc",
             ));
         }
@@ -220,7 +262,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             return Err(err(
                 path,
                 format!("{at}.rate_cc_per_s"),
-                format!("{rate} is negative"),
+                format!("{} is negative", num(rate)),
                 "give a flow ≥ 0 cc/s",
             ));
         }
@@ -254,6 +296,43 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             start,
             stop,
         });
+    }
+    // Refuse up front what could not be held: the particles in flight at once.
+    let duration = raw.frames as f64 / frame_rate;
+    let mut peak = 0.0;
+    for (i, f) in faucets.iter().enumerate() {
+        let emitting = (f.stop.min(duration) - f.start).max(0.0);
+        peak += f.rate
+            * exchange_rate
+            * emitting.min(flight_time(f.position.y, f.velocity.y, gravity, drain_height, duration));
+        if peak > MAX_PARTICLES {
+            return Err(err(
+                path,
+                format!("faucets[{i}].rate_cc_per_s"),
+                format!(
+                    "the faucets would keep about {peak:.2e} particles in flight at once, {} at {PARTICLE_BYTES} bytes each (decant holds at most {MAX_PARTICLES:e})",
+                    human(peak * PARTICLE_BYTES)
+                ),
+                "lower the rate or the exchange_rate, raise the drain_height, or shorten the faucet's start..stop",
+            ));
+        }
+    }
+    for (i, v) in vessels.iter().enumerate() {
+        let vm = v.vessel.oriented(v.track.at(0.0).rotation).max_volume();
+        let burst = (v.volume - vm).max(0.0) * exchange_rate;
+        if burst > MAX_PARTICLES {
+            return Err(err(
+                path,
+                format!("vessels[{i}].volume"),
+                format!(
+                    "{} cc is {:.3e} cc above Vm ({vm:.3} cc at the first pose): spilling it at once makes {burst:.2e} particles, {}",
+                    num(v.volume),
+                    v.volume - vm,
+                    human(burst * PARTICLE_BYTES)
+                ),
+                format!("give at most Vm + {:.3e} cc, or \"full\"", MAX_PARTICLES / exchange_rate),
+            ));
+        }
     }
     Ok(Session {
         name,

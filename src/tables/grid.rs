@@ -94,7 +94,7 @@ pub struct Cell {
 
 /// Whether `step` divides `range` (to 1e-9 relative).
 pub fn divides(step: f64, range: f64) -> bool {
-    step > 0.0 && (range / step - (range / step).round()).abs() < 1e-9
+    step > 0.0 && step <= range && (range / step - (range / step).round()).abs() < 1e-9
 }
 
 impl TiltGrid {

@@ -89,7 +89,7 @@ impl Vessel {
         if !thickness.is_finite() || thickness < 0.0 {
             return Err(shape_error(
                 "thickness",
-                format!("{thickness} is not a wall thickness"),
+                format!("{} is not a wall thickness", crate::error::num(thickness)),
                 "give a finite thickness ≥ 0 cm (0 for a thin wall)",
             ));
         }
