@@ -280,7 +280,10 @@ fn run_session(
                 if options.uphold == crate::interaction::uphold::Method::Newton { "newton" } else { "fixed-point" };
             let command = vec!["decant".into(), "check".into(), "stability".into(), "--case".into(), o.name.clone()];
             let bundle = Bundle::of(session, command, frames, uphold)?;
-            let r = Recorder::open(&Sink::Memory, session, &world, &bundle)?;
+            // The recording is named after the case and the run, so the viewer lists them apart.
+            let mut named = session.clone();
+            named.name = format!("{}: {label}", o.name);
+            let r = Recorder::open(&Sink::Memory, &named, &world, &bundle)?;
             r.event(Level::Info, &format!("stability case {}: {label}", o.name))?;
             Some(r)
         }
