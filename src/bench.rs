@@ -432,3 +432,68 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
     }
     rows
 }
+
+/// What the run's plan saves on one session: logged to a file with the plan, and with it off.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PlanSaving {
+    /// Session name.
+    pub session: String,
+    /// Making the plan, ms (included in `ms_planned`).
+    pub plan_ms: f64,
+    /// Median ms for the whole logged run with the plan (plan, tables, steps, file).
+    pub ms_planned: f64,
+    /// The same with the plan off (every pair tested, every stream logged).
+    pub ms_everything: f64,
+    /// Recording size with the plan, bytes.
+    pub bytes_planned: u64,
+    /// Recording size with the plan off, bytes.
+    pub bytes_everything: u64,
+}
+
+/// Run `session` logged to a temporary file `reps` times with its plan and with the plan off.
+pub fn plan_saving(session: &Session, reps: usize) -> Result<PlanSaving, crate::Error> {
+    use crate::logging::{Recorder, Sink};
+    let path = std::env::temp_dir().join(format!("decant-plan-{}.rrd", std::process::id()));
+    let mut out = [(0.0, 0.0, 0u64); 2];
+    for (k, everything) in [false, true].into_iter().enumerate() {
+        let mut secs = Vec::new();
+        let mut plan_secs = Vec::new();
+        for _ in 0..reps.max(1) {
+            let start = Instant::now();
+            let plan = crate::plan::Plan::make(session, session.frames, None, None, everything);
+            plan_secs.push(start.elapsed().as_secs_f64());
+            let tables = crate::tables::plan::build(session, &plan.functions).map_err(crate::Error::Other)?;
+            let mut world = World::with_tables(session, Options::default(), tables);
+            world.limit_pairs(plan.pair_matrix(session.vessels.len()));
+            let mut bundle = crate::session::bundle::Bundle::of(
+                session,
+                vec!["decant".into(), "bench".into()],
+                session.frames,
+                "newton",
+            )?;
+            bundle.functions = plan.functions.clone();
+            bundle.everything = everything;
+            let lines = plan.lines(session);
+            let mut rec =
+                Recorder::open_with(&Sink::File(path.clone()), session, &world, &bundle, plan.streams.clone(), &lines)?;
+            for _ in 0..session.frames {
+                let report = world.step();
+                rec.frame(&world, Some(&report))?;
+            }
+            rec.finish()?;
+            drop(rec);
+            secs.push(start.elapsed().as_secs_f64());
+        }
+        let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        out[k] = (median(secs) * 1e3, median(plan_secs) * 1e3, bytes);
+    }
+    let _ = std::fs::remove_file(&path);
+    Ok(PlanSaving {
+        session: session.name.clone(),
+        plan_ms: out[0].1,
+        ms_planned: out[0].0,
+        ms_everything: out[1].0,
+        bytes_planned: out[0].2,
+        bytes_everything: out[1].2,
+    })
+}

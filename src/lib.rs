@@ -12,6 +12,7 @@ pub mod error;
 pub mod interaction;
 pub mod liquid;
 pub mod logging;
+pub mod plan;
 pub mod pose;
 pub mod rng;
 pub mod session;

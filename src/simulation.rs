@@ -195,6 +195,8 @@ pub struct World<'s> {
     levels: Vec<(f64, f64)>,
     /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
     catch_order: Vec<usize>,
+    /// Which vessel pairs are tested for interference (`None`: all), from the run's plan.
+    pairs: Option<Vec<Vec<bool>>>,
 }
 
 impl<'s> World<'s> {
@@ -249,11 +251,21 @@ impl<'s> World<'s> {
                 .map(|(sv, t)| View::new(&sv.vessel, sv.track.at(0.0).rotation, t.as_ref()))
                 .collect(),
             fallbacks: vec![0; session.vessels.len()],
+            pairs: None,
             tables,
             view_keys: session.vessels.iter().map(|sv| sv.track.at(0.0).rotation).collect(),
             levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
         }
+    }
+
+    /// Test for interference only the pairs `m[i][j]` allows (a run's plan); by default every pair.
+    pub fn limit_pairs(&mut self, m: Vec<Vec<bool>>) {
+        self.pairs = Some(m);
+    }
+
+    fn may_interfere(&self, i: usize, j: usize) -> bool {
+        self.pairs.as_ref().is_none_or(|m| m[i][j])
     }
 
     /// The tables answering vessel `j`'s functions, if any.
@@ -559,7 +571,7 @@ impl<'s> World<'s> {
             let mut best: Option<usize> = None;
             for c in 0..nv {
                 let (vc, sc) = (&s.vessels[c].vessel, &self.vessels[c]);
-                if c == j || sc.volume <= 0.0 {
+                if c == j || sc.volume <= 0.0 || !self.may_interfere(j, c) {
                     continue;
                 }
                 // Eq. 7: C₁y − r₁ < C₂y + h₂(V₂).

@@ -317,3 +317,49 @@ fn a_run_with_a_table_logs_the_table_its_slices_and_its_error_and_reproduces() {
     let log = Logged::from_file(&plain).unwrap();
     assert!(!log.entities.iter().any(|e| e.starts_with("lut")), "{:?}", log.entities);
 }
+
+#[test]
+fn the_plan_leaves_out_what_the_scene_cannot_need_and_changes_no_result() {
+    let dir = common::temp_dir("plan");
+    let (planned, everything) = (dir.join("planned.rrd"), dir.join("everything.rrd"));
+    let session = "recordings/stability/empty_and_full.json";
+    let a = common::decant(&["run", session, "--json", "--save", planned.to_str().unwrap()], "");
+    let b = common::decant(&["run", session, "--json", "--no-plan", "--save", everything.to_str().unwrap()], "");
+    assert_eq!((a.code, b.code), (0, 0), "{}{}", a.stderr, b.stderr);
+    let (ja, jb): (serde_json::Value, serde_json::Value) =
+        (serde_json::from_str(&a.stdout).unwrap(), serde_json::from_str(&b.stdout).unwrap());
+    // The plan skips work and streams, never physics.
+    assert_eq!(ja["state_hash"], jb["state_hash"]);
+    // The full cup stands 50 cm from the others: only the tank and the bowl can interfere.
+    assert_eq!(ja["plan"]["pairs"], serde_json::json!([[1, 2]]), "{}", ja["plan"]);
+    assert_eq!(jb["plan"]["pairs"].as_array().unwrap().len(), 3);
+    let left: Vec<String> =
+        ja["plan"]["left_out"].as_array().unwrap().iter().map(|l| l.as_str().unwrap().to_string()).collect();
+    assert!(left.iter().any(|l| l.contains("full and empty")), "{left:?}");
+    let (la, lb) = (Logged::from_file(&planned).unwrap(), Logged::from_file(&everything).unwrap());
+    assert!(!la.scalars.contains_key("plots/vessels/full/displaced"));
+    assert!(la.scalars.contains_key("plots/vessels/bowl/displaced"));
+    assert!(lb.scalars.contains_key("plots/vessels/full/displaced"));
+    // The plan is in the recording's events.
+    assert!(la.texts.iter().any(|t| t.2.contains("interfering pairs: empty × bowl")), "{:?}", la.texts);
+    assert!(std::fs::metadata(&planned).unwrap().len() < std::fs::metadata(&everything).unwrap().len());
+}
+
+#[test]
+fn run_plan_prints_the_plan_without_running() {
+    let out = common::temp_dir("plan-only").join("never.rrd");
+    let r = common::decant(
+        &["run", "recordings/stability/closed_faucet.json", "--plan", "--save", out.to_str().unwrap()],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(!out.exists(), "--plan must not run or record");
+    assert!(r.stdout.contains("particles: none can exist"), "{}", r.stdout);
+    assert!(r.stdout.contains("left out: particles"), "{}", r.stdout);
+    let j = common::decant(&["run", "recordings/uphold.json", "--plan", "--json"], "");
+    let v: serde_json::Value = serde_json::from_str(&j.stdout).unwrap();
+    assert_eq!(v["plan"]["pairs"], serde_json::json!([[0, 1]]));
+    assert!(
+        v["lines"].as_array().unwrap().iter().any(|l| l.as_str().unwrap().starts_with("functions of cup: hull-lut"))
+    );
+}

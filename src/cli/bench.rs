@@ -21,6 +21,9 @@ pub struct BenchArgs {
     /// The paper scene whose frame rate is measured.
     #[arg(long, default_value = "recordings/catch_hold_spill.json")]
     session: PathBuf,
+    /// Sessions whose logged runs are measured with the plan and with it off.
+    #[arg(long, num_args = 1.., default_values = ["recordings/catch_hold_spill.json", "recordings/skim.json", "recordings/uphold.json", "recordings/pour_between.json", "recordings/recorded_pour.json", "recordings/stability/empty_and_full.json"])]
+    plan_sessions: Vec<PathBuf>,
     /// Particles in flight for the stepping benchmark.
     #[arg(long, default_value_t = 1_000_000)]
     particles: u64,
@@ -76,6 +79,12 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     let scene = bench::session_fps(&session, reps);
     eprintln!("running {} with logging ...", session.name);
     let logged = bench::logged_fps(&session, reps)?;
+    let mut savings = Vec::new();
+    for p in &args.plan_sessions {
+        let s = crate::session::file::load(p)?;
+        eprintln!("running {} with its plan and without ...", s.name);
+        savings.push(bench::plan_saving(&s, reps)?);
+    }
     eprintln!("stepping {} particles ...", args.particles);
     let parts = bench::particles(&session, args.particles as usize, if args.quick { 3 } else { 11 });
     if args.json {
@@ -96,6 +105,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "logging": logged,
             "particles": parts,
             "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
+            "plan": savings,
         });
         println!("{value}");
         return Ok(0);
@@ -169,6 +179,25 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         logged.frames_ms,
         logged.finish_ms
     );
+    println!(
+        "\nWhat the plan saves: each session logged to a file with its plan and with it off (--no-plan), medians of {reps} runs\n"
+    );
+    println!(
+        "| session | plan ms | ms with plan | ms, everything on | time saved | .rrd with plan | .rrd, everything on | size saved |\n|---|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for p in &savings {
+        println!(
+            "| {} | {:.2} | {:.1} | {:.1} | {:.0}% | {} | {} | {:.1}% |",
+            p.session,
+            p.plan_ms,
+            p.ms_planned,
+            p.ms_everything,
+            100.0 * (1.0 - p.ms_planned / p.ms_everything),
+            p.bytes_planned,
+            p.bytes_everything,
+            100.0 * (1.0 - p.bytes_planned as f64 / p.bytes_everything.max(1) as f64)
+        );
+    }
     println!(
         "\nParticle stepping at {} particles (ns per particle per step, medians; baseline: copying the same arrays)\n",
         parts.particles

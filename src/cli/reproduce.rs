@@ -135,7 +135,14 @@ fn reproduce(bundle: &Bundle, session_path: &Path) -> Result<Logged, Error> {
         .map_err(|e| Error::Other(format!("building the recording's tables: {e}")))?;
     let tables = if tables.is_empty() { vec![None; session.vessels.len()] } else { tables };
     let mut world = World::with_tables(&session, Options { uphold: method }, tables);
-    let mut rec = Recorder::open(&Sink::Memory, &session, &world, bundle)?;
+    // The same plan as the run's (it depends on the session alone; the tables are the bundle's).
+    let mut plan = crate::plan::Plan::make(&session, bundle.frames, None, None, bundle.everything);
+    if !bundle.functions.is_empty() {
+        plan.functions = bundle.functions.clone();
+    }
+    world.limit_pairs(plan.pair_matrix(session.vessels.len()));
+    let lines = plan.lines(&session);
+    let mut rec = Recorder::open_with(&Sink::Memory, &session, &world, bundle, plan.streams.clone(), &lines)?;
     for _ in 0..bundle.frames {
         let report = world.step();
         rec.frame(&world, Some(&report))?;

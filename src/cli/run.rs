@@ -62,6 +62,13 @@ pub struct RunArgs {
     /// Do not record at all.
     #[arg(long)]
     no_log: bool,
+    /// Print the run's plan (tables and tilt ranges, dippable vessels, interfering pairs,
+    /// particles, streams, and what it leaves out) and stop without running.
+    #[arg(long)]
+    plan: bool,
+    /// Turn the plan off: test every pair and log every stream (to measure what the plan saves).
+    #[arg(long)]
+    no_plan: bool,
 }
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -273,11 +280,28 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     if let Some(s) = steps {
         check_steps(s)?;
     }
-    let functions = plan::choose(&session, args.vessel_functions, steps, frames);
+    let the_plan = crate::plan::Plan::make(&session, frames, args.vessel_functions, steps, args.no_plan);
+    let plan_lines = the_plan.lines(&session);
+    if args.plan {
+        if args.json {
+            println!(
+                "{}",
+                serde_json::json!({ "session": session.name, "frames": frames, "plan": the_plan, "lines": plan_lines })
+            );
+        } else {
+            println!("plan for session {} ({frames} frames)", session.name);
+            for l in &plan_lines {
+                println!("  {l}");
+            }
+        }
+        return Ok(0);
+    }
+    let functions = the_plan.functions.clone();
     let build_start = Instant::now();
     let tables = plan::build(&session, &functions).map_err(|e| Error::Other(format!("building tables: {e}")))?;
     let build_ms = build_start.elapsed().as_secs_f64() * 1e3;
     let mut world = World::with_tables(&session, Options { uphold: method }, tables);
+    world.limit_pairs(the_plan.pair_matrix(session.vessels.len()));
     let default_file = || logging::default_path(&session.path, &session.name);
     let sink = if args.no_log {
         None
@@ -303,7 +327,8 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         Some(sink) => {
             let mut bundle = Bundle::of(&session, std::env::args().collect(), frames, method_name)?;
             bundle.functions = functions.clone();
-            let mut r = Recorder::open(sink, &session, &world, &bundle)?;
+            bundle.everything = args.no_plan;
+            let mut r = Recorder::open_with(sink, &session, &world, &bundle, the_plan.streams.clone(), &plan_lines)?;
             r.set_particle_budget(args.particle_budget as usize);
             Some(r)
         }
@@ -344,6 +369,7 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     }
     let mut value = summary_json(&session, &world, &sum, method);
     value["functions"] = functions_json(&world, &functions, build_ms);
+    value["plan"] = serde_json::json!({ "lines": plan_lines, "pairs": the_plan.pairs, "particles": the_plan.particles, "streams": the_plan.streams, "left_out": the_plan.left_out, "everything": the_plan.everything });
     let code = if sum.interrupted { 130 } else { 0 };
     if args.json {
         println!("{value}");

@@ -41,7 +41,7 @@ pub enum Level {
 }
 
 /// What the scene has, so only those streams are logged.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Streams {
     /// Particles can exist (faucets, or liquid that can spill).
     pub particles: bool,
@@ -49,6 +49,8 @@ pub struct Streams {
     pub uphold: bool,
     /// Some vessel's functions come from a table (`lut/…` streams).
     pub tables: bool,
+    /// Per vessel: its displaced volume is logged (it can be dipped).
+    pub displaced: Vec<bool>,
 }
 
 impl Streams {
@@ -56,7 +58,13 @@ impl Streams {
     pub fn of(session: &Session) -> Streams {
         let liquid = session.vessels.iter().any(|v| v.volume > 0.0);
         let flowing = session.faucets.iter().any(|f| f.rate > 0.0 && f.stop > f.start);
-        Streams { particles: flowing || liquid, uphold: session.vessels.len() >= 2, tables: false }
+        let several = session.vessels.len() >= 2;
+        Streams {
+            particles: flowing || liquid,
+            uphold: several,
+            tables: false,
+            displaced: vec![several; session.vessels.len()],
+        }
     }
 }
 
@@ -128,6 +136,8 @@ pub struct Recorder {
     paths: Vec<Paths>,
     liquid: [rerun::EntityPath; 4],
     particles_logged: bool,
+    /// Per vessel, the orientation its table slice was last logged at.
+    lut_turn: RefCell<Vec<Option<[f64; 4]>>>,
     /// Most particles drawn per frame; beyond it every k-th is (the true count is still logged).
     particle_budget: usize,
     sampling_said: bool,
@@ -175,7 +185,19 @@ impl Recorder {
     /// Open a recording of `session` into `sink`, log the static scene, the blueprint and the
     /// bundle that reproduces the run.
     pub fn open(sink: &Sink, session: &Session, world: &World, bundle: &Bundle) -> Result<Recorder, Error> {
-        let mut streams = Streams::of(session);
+        Self::open_with(sink, session, world, bundle, Streams::of(session), &[])
+    }
+
+    /// [`Recorder::open`] logging only `streams` (a run's plan; the table streams follow the
+    /// world's tables), with `notes` (the plan's lines) in the event log at frame 0.
+    pub fn open_with(
+        sink: &Sink,
+        session: &Session,
+        world: &World,
+        bundle: &Bundle,
+        mut streams: Streams,
+        notes: &[String],
+    ) -> Result<Recorder, Error> {
         streams.tables = (0..session.vessels.len()).any(|j| world.tables(j).is_some());
         let builder = rerun::RecordingStreamBuilder::new("decant")
             .recording_name(session.name.clone())
@@ -206,6 +228,7 @@ impl Recorder {
             paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
+            lut_turn: RefCell::new(vec![None; session.vessels.len()]),
             particle_budget: PARTICLE_BUDGET,
             sampling_said: false,
             particle_count: rerun::EntityPath::from("plots/particles/airborne"),
@@ -216,6 +239,11 @@ impl Recorder {
         };
         r.statics(session, bundle)?;
         r.table_statics(world)?;
+        r.rec.set_time_sequence("frame", world.frame as i64);
+        r.rec.set_duration_secs("sim_time", world.time());
+        for note in notes {
+            r.event(Level::Info, note)?;
+        }
         r.frame(world, None)?;
         Ok(r)
     }
@@ -252,7 +280,7 @@ impl Recorder {
             )
             .map_err(rr)?;
             for (name, unit) in [("volume", "cc"), ("height", "cm"), ("max_volume", "cc"), ("displaced", "cc")] {
-                if name == "displaced" && !self.streams.uphold {
+                if name == "displaced" && !self.streams.displaced[k] {
                     continue;
                 }
                 rec.log_static(
@@ -351,24 +379,32 @@ impl Recorder {
 
     /// The table's v(H) at vessel `j`'s current tilt (when it turned), the current level on it,
     /// and the table's error against exact there.
-    fn log_table(&self, world: &World, j: usize, turned: bool) -> Result<(), Error> {
-        let Some(t) = world.tables(j) else { return Ok(()) };
-        let (view, st, paths) = (world.view(j), &world.vessels[j], &self.paths[j]);
-        let (table, tilt) = (t.cavity.as_ref(), view.tilt());
+    /// The table's slice v(H) at the vessel's tilt (re-logged only when it turns), the current
+    /// level on it, and its error against exact there. Asked through the run's own view, so a
+    /// stiff cell the view answers exactly shows as exact (error 0), as the run used it.
+    fn log_table(&self, world: &World, j: usize) -> Result<(), Error> {
+        if world.tables(j).is_none() {
+            return Ok(());
+        }
+        let (view, st) = (world.view(j), &world.vessels[j]);
         let exact = view.exact();
-        if turned {
+        let turn = st.pose.rotation.to_array();
+        if self.lut_turn.borrow()[j] != Some(turn) {
+            self.lut_turn.borrow_mut()[j] = Some(turn);
+            let paths = &self.paths[j];
             let (lo, hi) = (exact.bottom(), view.overflow_height());
             let curve: Vec<[f32; 2]> = (0..=96)
                 .map(|i| {
                     let h = lo + (hi - lo) * i as f64 / 96.0;
-                    [h as f32, table.volume(tilt, h) as f32]
+                    [h as f32, view.volume(h) as f32]
                 })
                 .collect();
             self.rec
                 .log(paths.lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32]))
                 .map_err(rr)?;
         }
-        let v_table = table.volume(tilt, st.height);
+        let paths = &self.paths[j];
+        let v_table = view.volume(st.height);
         self.rec
             .log(
                 paths.lut_level.clone(),
@@ -408,7 +444,7 @@ impl Recorder {
             let surface_key = SurfaceKey { pose: key, height: st.height.to_bits(), holds, dips };
             let surface_changed = self.last[j].surface.as_ref() != Some(&surface_key);
             if self.streams.tables {
-                self.log_table(world, j, pose_changed)?;
+                self.log_table(world, j)?;
             }
             if !pose_changed && !surface_changed {
                 self.log_plots(j, st)?;
@@ -553,7 +589,7 @@ impl Recorder {
         self.scalar(paths.volume.clone(), st.volume);
         self.scalar(paths.height.clone(), st.height);
         self.scalar(paths.max_volume.clone(), st.max_volume);
-        if self.streams.uphold {
+        if self.streams.displaced[j] {
             self.scalar(paths.displaced.clone(), st.displaced);
         }
         Ok(())

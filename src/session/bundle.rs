@@ -27,6 +27,9 @@ pub struct Bundle {
     /// Each vessel's functions in the run (absent in older recordings: exact).
     #[serde(default)]
     pub functions: Vec<crate::tables::plan::VesselFunctions>,
+    /// The run's plan was off (`--no-plan`: every pair tested, every stream logged).
+    #[serde(default)]
+    pub everything: bool,
 }
 
 fn normal(p: &Path) -> PathBuf {
@@ -82,6 +85,7 @@ impl Bundle {
             session: session_rel,
             files,
             functions: Vec::new(),
+            everything: false,
         })
     }
 
