@@ -363,38 +363,49 @@ impl<'s> World<'s> {
                 interaction::Sweep::new(&s.vessels[j].vessel, st.prev_pose, st.pose, max_move)
             })
             .collect();
+        // Fixed chunks of the arrays, stepped in parallel (rayon) when there are many; each
+        // particle's arithmetic is the same however they are scheduled, and the chunks' results
+        // are merged in chunk order, so a run is bit-identical on any number of threads.
+        let pass = ParticlePass {
+            dt,
+            drop,
+            dv: s.gravity * dt,
+            gravity: s.gravity,
+            drain: s.drain_height,
+            sweeps: &sweeps,
+            order: &self.catch_order,
+            session: s,
+        };
+        let p = &mut self.particles;
+        let chunks: Vec<ChunkOut> = if p.len() >= 2 * PARALLEL_CHUNK {
+            use rayon::prelude::*;
+            let c = PARALLEL_CHUNK;
+            (
+                p.x.par_chunks_mut(c),
+                p.y.par_chunks_mut(c),
+                p.z.par_chunks_mut(c),
+                p.vy.par_chunks_mut(c),
+                p.vx.par_chunks(c),
+                p.vz.par_chunks(c),
+                p.skip.par_chunks(c),
+            )
+                .into_par_iter()
+                .enumerate()
+                .map(|(k, (x, y, z, vy, vx, vz, skip))| pass.run(k * c, x, y, z, vy, vx, vz, skip, nv))
+                .collect()
+        } else {
+            vec![pass.run(0, &mut p.x, &mut p.y, &mut p.z, &mut p.vy, &p.vx, &p.vz, &p.skip, nv)]
+        };
         let mut gone: Vec<usize> = Vec::new();
         let mut speed_sq: f64 = 0.0;
-        let dv = s.gravity * dt;
-        let p = &mut self.particles;
-        for i in 0..p.len() {
-            p.x[i] += p.vx[i] * dt;
-            p.y[i] += p.vy[i] * dt - drop;
-            p.vy[i] -= dv;
-            p.z[i] += p.vz[i] * dt;
-            let (x1, v1) = (DVec3::new(p.x[i], p.y[i], p.z[i]), DVec3::new(p.vx[i], p.vy[i], p.vz[i]));
-            if !sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
-                let x0 = x1 - v1 * dt - DVec3::Y * drop;
-                let v0 = v1 + DVec3::Y * dv;
-                let hit = self.catch_order.iter().enumerate().find_map(|(k, &j)| {
-                    if p.skip[i] == j as u32 {
-                        return None;
-                    }
-                    sweeps[k].catches(&s.vessels[j].vessel, x0, v0, x1, 0.0, dt, s.gravity).map(|c| (j, c))
-                });
-                if let Some((j, how)) = hit {
-                    report.caught[j] += 1;
-                    report.swept[j] += (how == interaction::Catch::Inside) as u64;
-                    gone.push(i);
-                    continue;
-                }
+        for c in chunks {
+            gone.extend(c.gone);
+            speed_sq = speed_sq.max(c.speed_sq);
+            report.drained += c.drained;
+            for j in 0..nv {
+                report.caught[j] += c.caught[j];
+                report.swept[j] += c.swept[j];
             }
-            if p.y[i] < s.drain_height {
-                report.drained += 1;
-                gone.push(i);
-                continue;
-            }
-            speed_sq = speed_sq.max(v1.length_squared());
         }
         self.max_speed_sq = speed_sq;
         self.particles.remove(&gone);
@@ -762,6 +773,83 @@ impl<'s> World<'s> {
 }
 
 /// State after `tau` s of free flight from `p` with velocity `v` under gravity `g` (−y).
+/// Particles per chunk of the parallel particle pass (fixed, so results never depend on threads).
+pub const PARALLEL_CHUNK: usize = 32_768;
+
+/// What one chunk of the particle pass found: indices (global) of particles that left, per
+/// vessel catches (and of those, wall sweeps), drained count, and the fastest speed² kept.
+struct ChunkOut {
+    gone: Vec<usize>,
+    caught: Vec<u64>,
+    swept: Vec<u64>,
+    drained: u64,
+    speed_sq: f64,
+}
+
+/// The step's particle pass: move ballistically, then catch (Eq. 5) or drain.
+struct ParticlePass<'a> {
+    dt: f64,
+    drop: f64,
+    dv: f64,
+    gravity: f64,
+    drain: f64,
+    sweeps: &'a [interaction::Sweep],
+    order: &'a [usize],
+    session: &'a Session,
+}
+
+impl ParticlePass<'_> {
+    /// One chunk of the arrays, starting at particle `base`.
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &self,
+        base: usize,
+        x: &mut [f64],
+        y: &mut [f64],
+        z: &mut [f64],
+        vy: &mut [f64],
+        vx: &[f64],
+        vz: &[f64],
+        skip: &[u32],
+        nv: usize,
+    ) -> ChunkOut {
+        let (dt, drop, dv) = (self.dt, self.drop, self.dv);
+        let mut out = ChunkOut { gone: Vec::new(), caught: vec![0; nv], swept: vec![0; nv], drained: 0, speed_sq: 0.0 };
+        for i in 0..x.len() {
+            x[i] += vx[i] * dt;
+            y[i] += vy[i] * dt - drop;
+            vy[i] -= dv;
+            z[i] += vz[i] * dt;
+            let (x1, v1) = (DVec3::new(x[i], y[i], z[i]), DVec3::new(vx[i], vy[i], vz[i]));
+            if !self.sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
+                let x0 = x1 - v1 * dt - DVec3::Y * drop;
+                let v0 = v1 + DVec3::Y * dv;
+                let hit = self.order.iter().enumerate().find_map(|(k, &j)| {
+                    if skip[i] == j as u32 {
+                        return None;
+                    }
+                    self.sweeps[k]
+                        .catches(&self.session.vessels[j].vessel, x0, v0, x1, 0.0, dt, self.gravity)
+                        .map(|c| (j, c))
+                });
+                if let Some((j, how)) = hit {
+                    out.caught[j] += 1;
+                    out.swept[j] += (how == interaction::Catch::Inside) as u64;
+                    out.gone.push(base + i);
+                    continue;
+                }
+            }
+            if y[i] < self.drain {
+                out.drained += 1;
+                out.gone.push(base + i);
+                continue;
+            }
+            out.speed_sq = out.speed_sq.max(v1.length_squared());
+        }
+        out
+    }
+}
+
 /// The vessel (index, other than `skip`) that catches a particle emitted during the step:
 /// `path` is (where and how fast it started, where it ends), `from` the fraction of the step at
 /// which it started.

@@ -383,3 +383,23 @@ fn a_dipped_vessel_wider_than_the_container_is_reported_not_iterated() {
     assert_eq!(solve.ending, Ending::DoesNotFit);
     assert!(solve.iterates.len() <= 2, "{} iterates", solve.iterates.len());
 }
+
+#[test]
+fn the_parallel_particle_pass_is_bit_identical_on_any_number_of_threads() {
+    // 10⁶ particles a second: after 12 frames half a million in flight, 15 chunks of the pass.
+    let s = session::file::load(&recordings().join("stability/million_particles.json")).unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut w = World::new(&s, Options::default());
+            (0..12).for_each(|_| {
+                w.step();
+            });
+            assert!(w.particles.len() > 2 * decant::simulation::PARALLEL_CHUNK);
+            (w.state_hash(), w.totals)
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+}
