@@ -79,7 +79,7 @@ impl Plan {
         let duration = frames as f64 * session.dt();
         let flowing = session.faucets.iter().any(|f| f.rate > 0.0 && f.start < duration && f.stop > f.start);
         let dt = session.dt();
-        let spill = (0..n).find(|&j| {
+        let spill = (0..n).filter(|_| !flowing).find(|&j| {
             let partners = || {
                 pairs.iter().filter_map(move |&(a, b)| {
                     if a == j {

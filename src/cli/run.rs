@@ -418,6 +418,9 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
             sum.uphold_iterations_total as f64 / sum.uphold_frames as f64
         );
     }
+    for line in plan_lines.iter().filter(|l| !l.starts_with("functions of")) {
+        println!("  plan: {line}");
+    }
     for (j, f) in functions.iter().enumerate() {
         let table = world.tables(j).map_or(String::new(), |t| {
             format!(" {} ({:.0} KiB, built in {:.0} ms)", t.cavity.name(), t.bytes() as f64 / 1024.0, t.build_ms)
