@@ -18,6 +18,9 @@ pub struct Sweep {
     radius: f64,
     /// Squared distance from C₁ beyond which no particle path of the step can reach the vessel, cm².
     cull_sq: f64,
+    /// World box (min, max) holding the vessel's outer hull all along the step, grown by how far
+    /// a path can move: a path ending outside it cannot reach the vessel.
+    cull_box: [DVec3; 2],
 }
 
 impl Sweep {
@@ -32,12 +35,31 @@ impl Sweep {
         } else {
             f64::INFINITY
         };
-        Sweep { p0, p1, turn, radius: vessel.radius, cull_sq }
+        // The box of the hull's bounding-box corners at both ends, grown by how far a corner can
+        // bulge out of it while turning (≤ its distance from C times the turn) and by the path.
+        let [lo, hi] = vessel.bounds;
+        let (mut min, mut max) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for p in [p0, p1] {
+            for k in 0..8 {
+                let c = DVec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                );
+                let w = p.to_world(c);
+                min = min.min(w);
+                max = max.max(w);
+            }
+        }
+        let corner = lo.abs().max(hi.abs()).length();
+        let grow = DVec3::splat(max_move + turn * corner + 1e-9 * r);
+        Sweep { p0, p1, turn, radius: vessel.radius, cull_sq, cull_box: [min - grow, max + grow] }
     }
 
-    /// Whether no path ending at `x1` this step can reach the vessel (one squared distance).
+    /// Whether no path ending at `x1` this step can reach the vessel (a box and a squared distance).
     pub fn out_of_reach(&self, x1: DVec3) -> bool {
-        (x1 - self.p1.center).length_squared() > self.cull_sq
+        let [lo, hi] = self.cull_box;
+        x1.cmplt(lo).any() || x1.cmpgt(hi).any() || (x1 - self.p1.center).length_squared() > self.cull_sq
     }
 
     /// The vessel's pose at fraction `u` of the step (centre linear, orientation by slerp).

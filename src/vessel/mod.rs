@@ -40,6 +40,8 @@ pub struct Vessel {
     pub faces: usize,
     /// The cavity's face planes (vessel frame, outward): inside is `normal·x ≤ offset` for all.
     pub cavity_planes: Vec<hull::Plane>,
+    /// The outer hull's bounding box in the vessel frame (min, max corners), cm.
+    pub bounds: [DVec3; 2],
 }
 
 /// What is wrong with a vessel description, naming the field at fault and the fix.
@@ -224,6 +226,9 @@ impl Vessel {
         let sphere = sphere::minimal_enclosing_sphere(&outer.vertices);
         let cavity = hull.relative_to(sphere.center);
         let cavity_planes = cavity.planes();
+        let outer = outer.relative_to(sphere.center);
+        let bounds =
+            outer.vertices.iter().fold([DVec3::INFINITY, DVec3::NEG_INFINITY], |b, &v| [b[0].min(v), b[1].max(v)]);
         let vessel = Vessel {
             name: name.to_string(),
             center: sphere.center,
@@ -231,7 +236,8 @@ impl Vessel {
             thickness,
             faces: cavity_planes.len(),
             cavity,
-            outer: outer.relative_to(sphere.center),
+            bounds,
+            outer,
             mouth: mouth_hull,
             mouth_normal: normal,
             cavity_planes,
@@ -285,6 +291,7 @@ impl Vessel {
                 .collect(),
             center: self.center * lambda,
             radius: self.radius * lambda,
+            bounds: self.bounds.map(|b| b * lambda),
             thickness: self.thickness * lambda,
             cavity: scale(&self.cavity),
             outer: scale(&self.outer),
