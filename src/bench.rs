@@ -171,8 +171,8 @@ pub struct ParticleBench {
     pub world_step_vs_memcpy: f64,
 }
 
-/// Measure with `count` particles spread over a 60 cm cube above `session`'s first vessel.
-pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench {
+/// `session`'s world with `count` particles spread over a 60 cm cube above its first vessel.
+fn crowded<'s>(session: &'s Session, count: usize) -> World<'s> {
     let mut rng = SplitMix64::new(3);
     let mut world = World::new(session, Options::default());
     let base = session.vessels.first().map(|v| v.track.at(0.0).center).unwrap_or_default();
@@ -181,6 +181,67 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench 
         let v = DVec3::new(rng.range(-10.0, 10.0), rng.range(-50.0, 50.0), rng.range(-10.0, 10.0));
         world.particles.push(p, v, 0, crate::liquid::NO_SKIP);
     }
+    world
+}
+
+/// Logging a crowded world to a file: per frame, with the particle budget and with every
+/// particle drawn (medians over the frames).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ParticleLogBench {
+    /// Particles in flight.
+    pub particles: usize,
+    /// Frames logged.
+    pub frames: u64,
+    /// The budget (particles drawn per frame).
+    pub budget: usize,
+    /// Logging one frame within the budget, ms (median).
+    pub ms_per_frame_budget: f64,
+    /// Bytes per frame within the budget.
+    pub bytes_per_frame_budget: f64,
+    /// Logging one frame with every particle drawn, ms (median).
+    pub ms_per_frame_all: f64,
+    /// Bytes per frame with every particle drawn.
+    pub bytes_per_frame_all: f64,
+}
+
+/// Step and log `frames` frames of `session` crowded with `count` particles, with the default
+/// particle budget and with every particle drawn.
+pub fn particle_logging(session: &Session, count: usize, frames: u64) -> Result<ParticleLogBench, crate::Error> {
+    use crate::logging::{PARTICLE_BUDGET, Recorder, Sink};
+    let path = std::env::temp_dir().join(format!("decant-particles-{}.rrd", std::process::id()));
+    let bundle = crate::session::bundle::Bundle::of(session, vec!["decant".into(), "bench".into()], frames, "newton")?;
+    let mut out = [(0.0, 0.0); 2];
+    for (k, budget) in [PARTICLE_BUDGET, count.max(1)].into_iter().enumerate() {
+        let mut world = crowded(session, count);
+        let mut rec = Recorder::open(&Sink::File(path.clone()), session, &world, &bundle)?;
+        rec.set_particle_budget(budget);
+        let mut secs = Vec::new();
+        for _ in 0..frames {
+            let report = world.step();
+            let t = Instant::now();
+            rec.frame(&world, Some(&report))?;
+            secs.push(t.elapsed().as_secs_f64());
+        }
+        rec.finish()?;
+        drop(rec);
+        let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
+        out[k] = (median(secs) * 1e3, bytes / frames.max(1) as f64);
+    }
+    let _ = std::fs::remove_file(&path);
+    Ok(ParticleLogBench {
+        particles: count,
+        frames,
+        budget: PARTICLE_BUDGET,
+        ms_per_frame_budget: out[0].0,
+        bytes_per_frame_budget: out[0].1,
+        ms_per_frame_all: out[1].0,
+        bytes_per_frame_all: out[1].1,
+    })
+}
+
+/// Measure with `count` particles spread over a 60 cm cube above `session`'s first vessel.
+pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench {
+    let world = crowded(session, count);
     let per = |secs: Vec<f64>| median(secs) * 1e9 / count as f64;
     let src = world.particles.clone();
     let mut dst = src.clone();

@@ -63,18 +63,7 @@ impl Particles {
     /// Move every particle by `dt` s under gravity `g` (cm/s², along −y): exact for constant
     /// acceleration (`x += v·dt + ½g·dt²`, `v += g·dt`), so there is no time-step error.
     pub fn step(&mut self, dt: f64, g: f64) {
-        let drop = 0.5 * g * dt * dt;
-        let dv = g * dt;
-        for (x, v) in self.x.iter_mut().zip(&self.vx) {
-            *x += v * dt;
-        }
-        for (y, v) in self.y.iter_mut().zip(self.vy.iter_mut()) {
-            *y += *v * dt - drop;
-            *v -= dv;
-        }
-        for (z, v) in self.z.iter_mut().zip(&self.vz) {
-            *z += v * dt;
-        }
+        ballistic(&mut self.x, &mut self.y, &mut self.z, &self.vx, &mut self.vy, &self.vz, dt, g);
     }
 
     /// Remove the particles at `indices` (increasing), keeping the others in order.
@@ -104,6 +93,25 @@ impl Particles {
         compact(&mut self.skip, indices);
     }
 
+    /// Remove the particles at `indices` (increasing) by moving the last particles into their
+    /// places: O(removed) instead of O(all), so a step that catches a few of 10⁶ particles does
+    /// not move the rest. The order changes, deterministically.
+    pub fn swap_remove(&mut self, indices: &[usize]) {
+        fn column<T: Copy>(v: &mut Vec<T>, gone: &[usize]) {
+            for &i in gone.iter().rev() {
+                v.swap_remove(i);
+            }
+        }
+        column(&mut self.x, indices);
+        column(&mut self.y, indices);
+        column(&mut self.z, indices);
+        column(&mut self.vx, indices);
+        column(&mut self.vy, indices);
+        column(&mut self.vz, indices);
+        column(&mut self.source, indices);
+        column(&mut self.skip, indices);
+    }
+
     /// Become a copy of `other`, reusing this one's allocations (a plain copy of every column).
     pub fn copy_from(&mut self, other: &Particles) {
         self.x.clone_from(&other.x);
@@ -114,6 +122,24 @@ impl Particles {
         self.vz.clone_from(&other.vz);
         self.source.clone_from(&other.source);
         self.skip.clone_from(&other.skip);
+    }
+}
+
+/// Move the particles of these columns by `dt` s under gravity `g` (cm/s², along −y), exactly
+/// for constant acceleration; one column at a time, so the compiler vectorises each.
+#[allow(clippy::too_many_arguments)]
+pub fn ballistic(x: &mut [f64], y: &mut [f64], z: &mut [f64], vx: &[f64], vy: &mut [f64], vz: &[f64], dt: f64, g: f64) {
+    let drop = 0.5 * g * dt * dt;
+    let dv = g * dt;
+    for (x, v) in x.iter_mut().zip(vx) {
+        *x += v * dt;
+    }
+    for (y, v) in y.iter_mut().zip(vy.iter_mut()) {
+        *y += *v * dt - drop;
+        *v -= dv;
+    }
+    for (z, v) in z.iter_mut().zip(vz) {
+        *z += v * dt;
     }
 }
 
@@ -156,6 +182,14 @@ mod tests {
         assert_eq!(p.source, vec![1, 4, 5]);
         assert_eq!(p.x, vec![1.0, 4.0, 5.0]);
         p.remove(&[2]);
+        let mut q = Particles::default();
+        for k in 0..5 {
+            q.push(DVec3::splat(k as f64), DVec3::ZERO, k, NO_SKIP);
+        }
+        q.swap_remove(&[0, 2, 4]);
+        // 4 is removed from the end, then 3 moves into 2, then 1 into 0.
+        assert_eq!(q.source, vec![3, 1]);
+        assert_eq!(q.x, vec![3.0, 1.0]);
         assert_eq!(p.source, vec![1, 4]);
     }
 

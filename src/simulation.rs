@@ -408,7 +408,7 @@ impl<'s> World<'s> {
             }
         }
         self.max_speed_sq = speed_sq;
-        self.particles.remove(&gone);
+        self.particles.swap_remove(&gone);
         // A spilled particle cannot rejoin the vessel it left until it is out of that vessel's
         // enclosing sphere: falling from F down a vertical outer wall it grazes the cavity's
         // boundary, and must not be caught back frame after frame.
@@ -522,7 +522,7 @@ impl<'s> World<'s> {
         let fresh: Vec<usize> =
             (moved..self.particles.len()).filter(|&i| self.particles.y[i] < s.drain_height).collect();
         report.drained += fresh.len() as u64;
-        self.particles.remove(&fresh);
+        self.particles.swap_remove(&fresh);
         for i in moved..self.particles.len() {
             self.max_speed_sq = self.max_speed_sq.max(self.particles.velocity(i).length_squared());
         }

@@ -87,6 +87,8 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     }
     eprintln!("stepping {} particles ...", args.particles);
     let parts = bench::particles(&session, args.particles as usize, if args.quick { 3 } else { 11 });
+    eprintln!("logging {} particles ...", args.particles);
+    let part_log = bench::particle_logging(&session, args.particles as usize, if args.quick { 2 } else { 5 })?;
     if args.json {
         let ratio = rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
         let value = serde_json::json!({
@@ -105,6 +107,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "logging": logged,
             "particles": parts,
             "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
+            "particle_logging": part_log,
             "plan": savings,
         });
         println!("{value}");
@@ -206,6 +209,20 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     println!(
         "| {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
         parts.memcpy_ns, parts.move_ns, parts.move_vs_memcpy, parts.world_step_ns, parts.world_step_vs_memcpy
+    );
+    println!(
+        "\nLogging {} particles to a file, {} frames (medians; the budget draws every k-th particle, the true count is still logged)\n",
+        part_log.particles, part_log.frames
+    );
+    println!("| drawn per frame | ms per frame | bytes per frame |\n|---|---:|---:|");
+    println!(
+        "| budget {} | {:.1} | {:.0} |\n| all {} | {:.1} | {:.0} |",
+        part_log.budget,
+        part_log.ms_per_frame_budget,
+        part_log.bytes_per_frame_budget,
+        part_log.particles,
+        part_log.ms_per_frame_all,
+        part_log.bytes_per_frame_all
     );
     Ok(0)
 }
