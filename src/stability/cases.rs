@@ -379,6 +379,20 @@ fn ends_consistent(o: &mut Outcome, label: &str, view: &View, vessel: &Vessel) {
     );
 }
 
+/// Run the faucet session `name` into a single vessel: it must spill, no spilled particle may be
+/// caught back (only faucet particles are), volume is conserved; then the tables against it.
+fn spills_once(ctx: &Ctx, o: &mut Outcome, name: &str, what: &str) -> Result<(), Error> {
+    let s = ctx.session(name)?;
+    let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
+    o.check(
+        &format!("{what}: it spills, and no spilled particle is caught again"),
+        run.totals.spilled > 0 && run.totals.caught <= run.totals.emitted,
+        format!("{} emitted, {} caught, {} spilled", run.totals.emitted, run.totals.caught, run.totals.spilled),
+    );
+    conserved(o, &run, supplied(&s));
+    ctx.compare_tables(o, &s, &run)
+}
+
 fn flat_bottom_and_rim(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
     for file in ["cylinder_cup.json", "stability/box_10.json"] {
         let v = ctx.vessel(file)?;
@@ -395,15 +409,7 @@ fn flat_bottom_and_rim(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
             ends_consistent(o, &format!("{} {}", v.name, m.name()), &view, &v);
         }
     }
-    let s = ctx.session("flat_fill")?;
-    let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
-    o.check(
-        "filled to overflow: it spills, and no spilled particle is caught again",
-        run.totals.spilled > 0 && run.totals.caught <= run.totals.emitted,
-        format!("{} emitted, {} caught, {} spilled", run.totals.emitted, run.totals.caught, run.totals.spilled),
-    );
-    conserved(o, &run, supplied(&s));
-    ctx.compare_tables(o, &s, &run)
+    spills_once(ctx, o, "flat_fill", "filled to overflow")
 }
 
 fn stiff_uphold(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
@@ -668,15 +674,7 @@ fn plate_and_needle(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         o.check(&format!("{}: everything finite, h monotone", v.name), ok, format!("tilts θ {thetas:?}"));
         o.check(&format!("{}: v(h(V)) = V to 1e-9 of Vm", v.name), worst <= 1e-9, format!("worst {worst:.2e} of Vm"));
     }
-    let s = ctx.session("plate_pour")?;
-    let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
-    o.check(
-        "pouring onto the tilted tray: it spills, and no spilled particle is caught again",
-        run.totals.spilled > 0 && run.totals.caught <= run.totals.emitted,
-        format!("{} emitted, {} caught, {} spilled", run.totals.emitted, run.totals.caught, run.totals.spilled),
-    );
-    conserved(o, &run, supplied(&s));
-    ctx.compare_tables(o, &s, &run)
+    spills_once(ctx, o, "plate_pour", "pouring onto the tilted tray")
 }
 
 fn nothing_to_do(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
