@@ -99,9 +99,9 @@ pub enum Event {
 pub struct StageTimes {
     /// Poses and velocities.
     pub poses: f64,
-    /// Moving particles.
+    /// Moving particles and their catch tests (one pass over the arrays).
     pub particles: f64,
-    /// Catch tests.
+    /// Applying the catches: removing the caught and drained particles, volumes, spill sources.
     pub catch: f64,
     /// Interference, uphold, flow-in.
     pub interaction: f64,
@@ -408,6 +408,7 @@ impl<'s> World<'s> {
             }
         }
         self.max_speed_sq = speed_sq;
+        lap(&mut report.timings.particles);
         self.particles.swap_remove(&gone);
         // A spilled particle cannot rejoin the vessel it left until it is out of that vessel's
         // enclosing sphere: falling from F down a vertical outer wall it grazes the cavity's
@@ -426,7 +427,6 @@ impl<'s> World<'s> {
             self.vessels[j].volume += c as f64 / n;
             self.totals.caught += c;
         }
-        lap(&mut report.timings.particles);
         lap(&mut report.timings.catch);
 
         let moved = self.particles.len();

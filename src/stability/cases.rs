@@ -8,7 +8,7 @@ use glam::{DQuat, DVec3};
 use super::{Case, Ctx, Outcome, SessionRun};
 use crate::error::Error;
 use crate::interaction::uphold::{self, Ending};
-use crate::logging::{CaseLog, Streams};
+use crate::logging::CaseLog;
 use crate::pose::{self, Tilt};
 use crate::session::Session;
 use crate::simulation::{Event, Options};
@@ -448,8 +448,7 @@ fn stiff_uphold(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         ctx.settings.record.then_some("fixed-point"),
         o,
     )?;
-    o.worst_conservation_error = o.worst_conservation_error.max(fixed.worst_conservation);
-    o.non_finite += fixed.non_finite;
+    o.absorb(&fixed);
     let (mut its, mut err, mut stuck): (usize, f64, usize) = (0, 0.0, 0);
     for (a, b) in fixed.upholds.iter().zip(&run.upholds) {
         for (x, y) in a.iter().zip(b) {
@@ -685,7 +684,8 @@ fn nothing_to_do(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         run.totals.emitted == 0 && run.states.iter().all(|f| f[0].0 == 0.0),
         format!("{} emitted", run.totals.emitted),
     );
-    o.check("rate 0: no particle stream is logged", !Streams::of(&s).particles, format!("{:?}", Streams::of(&s)));
+    let plan = crate::plan::Plan::make(&s, s.frames, None, None, false);
+    o.check("rate 0: no particle stream is logged", !plan.streams.particles, plan.lines(&s).join("; "));
     let none = ctx.run(o, &s, 0, Options::default(), "0 frames")?;
     o.check(
         "0 frames: no state, no particles, a valid recording",

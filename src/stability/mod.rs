@@ -80,7 +80,7 @@ impl Outcome {
     }
 
     /// Fold a run's accounting into the case's figures.
-    fn absorb(&mut self, run: &SessionRun) {
+    pub(crate) fn absorb(&mut self, run: &SessionRun) {
         self.worst_conservation_error = self.worst_conservation_error.max(run.worst_conservation);
         self.solver_iterations = self.solver_iterations.max(run.newton_iterations);
         self.non_finite += run.non_finite;
@@ -272,8 +272,11 @@ fn run_session(
     record: Option<&str>,
     o: &mut Outcome,
 ) -> Result<SessionRun, Error> {
+    // The same plan as `decant run` makes: its pairs and its streams.
+    let plan = crate::plan::Plan::make(session, frames, None, None, false);
     let tables = tables.unwrap_or_else(|| vec![None; session.vessels.len()]);
     let mut world = World::with_tables(session, options, tables);
+    world.limit_pairs(plan.pair_matrix(session.vessels.len()));
     let mut recorder = match record {
         Some(label) => {
             let uphold =
@@ -283,7 +286,14 @@ fn run_session(
             // The recording is named after the case and the run, so the viewer lists them apart.
             let mut named = session.clone();
             named.name = format!("{}: {label}", o.name);
-            let r = Recorder::open(&Sink::Memory, &named, &world, &bundle)?;
+            let r = Recorder::open_with(
+                &Sink::Memory,
+                &named,
+                &world,
+                &bundle,
+                plan.streams.clone(),
+                &plan.lines(session),
+            )?;
             r.event(Level::Info, &format!("stability case {}: {label}", o.name))?;
             Some(r)
         }
