@@ -4,6 +4,35 @@
 //! 4 cm, 1.9e-5 cm of sagitta, lost vertex 22), so the cavity hull is built here in f64.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A fast, fixed (unseeded) hasher for the hull's integer keys (vertex indices and edges): the
+/// standard SipHash was a fifth of loading the 4097-point hemisphere.
+#[derive(Default)]
+struct IndexHasher(u64);
+
+impl Hasher for IndexHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+    fn write_u32(&mut self, x: u32) {
+        self.write_u64(x as u64);
+    }
+}
+
+/// A map keyed by vertex indices or edges, hashed with [`IndexHasher`].
+type IndexMap<K, V> = HashMap<K, V, BuildHasherDefault<IndexHasher>>;
 
 use glam::DVec3;
 
@@ -164,8 +193,8 @@ pub fn convex_hull(points: &[DVec3]) -> Result<(Hull, Vec<usize>), HullProblem> 
     let extent = points.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
     let eps = OUTSIDE * extent;
     let mut faces: Vec<Face> = Vec::new();
-    let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
-    let add = |faces: &mut Vec<Face>, edges: &mut HashMap<(usize, usize), usize>, v: [usize; 3]| {
+    let mut edges: IndexMap<(usize, usize), usize> = IndexMap::default();
+    let add = |faces: &mut Vec<Face>, edges: &mut IndexMap<(usize, usize), usize>, v: [usize; 3]| {
         let id = faces.len();
         faces.push(Face::new(v, points));
         for k in 0..3 {
@@ -275,7 +304,7 @@ pub fn convex_hull(points: &[DVec3]) -> Result<(Hull, Vec<usize>), HullProblem> 
         return Err(HullProblem::Failed(format!("a point lies {worst:.3e} cm outside the hull")));
     }
     let mut source: Vec<usize> = Vec::new();
-    let mut index_of: HashMap<usize, u32> = HashMap::new();
+    let mut index_of: IndexMap<usize, u32> = IndexMap::default();
     let mut triangles = Vec::with_capacity(alive.len());
     for f in &alive {
         triangles.push(f.v.map(|i| {
@@ -393,8 +422,8 @@ impl Hull {
     }
 
     /// For each directed edge (a → b) of a triangle, that triangle; its twin (b → a) is the neighbour.
-    fn edge_owners(&self) -> HashMap<(u32, u32), usize> {
-        let mut owners = HashMap::with_capacity(3 * self.triangles.len());
+    fn edge_owners(&self) -> IndexMap<(u32, u32), usize> {
+        let mut owners = IndexMap::with_capacity_and_hasher(3 * self.triangles.len(), Default::default());
         for (k, t) in self.triangles.iter().enumerate() {
             for e in 0..3 {
                 owners.insert((t[e], t[(e + 1) % 3]), k);
