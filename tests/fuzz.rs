@@ -69,7 +69,7 @@ fn mutate(text: &str, rng: &mut SplitMix64) -> String {
 fn inputs() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
-    for dir in ["vessels", "recordings"] {
+    for dir in ["vessels", "recordings", "vessels/stability", "recordings/stability"] {
         for e in std::fs::read_dir(root.join(dir)).unwrap() {
             let p = e.unwrap().path();
             if matches!(p.extension().and_then(|e| e.to_str()), Some("json" | "obj" | "csv")) {
@@ -85,14 +85,13 @@ fn inputs() -> Vec<PathBuf> {
 fn thousands_of_mutated_files_load_or_fail_cleanly() {
     let dir = std::env::temp_dir().join(format!("decant-fuzz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    // Sessions refer to ../vessels/ and to their CSV beside them: mirror that layout.
-    let vessels = dir.join("vessels");
-    let recordings = dir.join("recordings");
-    std::fs::create_dir_all(&vessels).unwrap();
-    std::fs::create_dir_all(&recordings).unwrap();
+    // Sessions refer to ../vessels/ (the stability ones to ../../vessels/) and to their CSV
+    // beside them: mirror that layout.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mirror = |f: &Path| dir.join(f.strip_prefix(root).unwrap());
     for f in inputs() {
-        let sub = if f.parent().unwrap().ends_with("vessels") { &vessels } else { &recordings };
-        std::fs::copy(&f, sub.join(f.file_name().unwrap())).unwrap();
+        std::fs::create_dir_all(mirror(&f).parent().unwrap()).unwrap();
+        std::fs::copy(&f, mirror(&f)).unwrap();
     }
     let mut rng = SplitMix64::new(0xf022);
     let files = inputs();
@@ -101,11 +100,10 @@ fn thousands_of_mutated_files_load_or_fail_cleanly() {
     while tried < 3000 && start.elapsed() < Duration::from_secs(60) {
         let original = &files[rng.below(files.len() as u64) as usize];
         let name = original.file_name().unwrap().to_string_lossy().into_owned();
-        let is_vessel = original.parent().unwrap().ends_with("vessels");
+        let is_vessel = original.strip_prefix(root).unwrap().starts_with("vessels");
         let text = std::fs::read_to_string(original).unwrap();
         let mutated = mutate(&text, &mut rng);
-        let sub = if is_vessel { &vessels } else { &recordings };
-        let target = sub.join(format!("mut_{name}"));
+        let target = mirror(original).with_file_name(format!("mut_{name}"));
         std::fs::write(&target, &mutated).unwrap();
         let ext = original.extension().unwrap().to_string_lossy().into_owned();
         let outcome = std::panic::catch_unwind(|| -> Result<(), decant::InputError> {
