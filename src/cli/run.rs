@@ -284,10 +284,8 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     let plan_lines = the_plan.lines(&session);
     if args.plan {
         if args.json {
-            println!(
-                "{}",
-                serde_json::json!({ "session": session.name, "frames": frames, "plan": the_plan, "lines": plan_lines })
-            );
+            let plan = plan_json(&the_plan, &plan_lines);
+            println!("{}", serde_json::json!({ "session": session.name, "frames": frames, "plan": plan }));
         } else {
             println!("plan for session {} ({frames} frames)", session.name);
             for l in &plan_lines {
@@ -369,7 +367,7 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     }
     let mut value = summary_json(&session, &world, &sum, method);
     value["functions"] = functions_json(&world, &functions, build_ms);
-    value["plan"] = serde_json::json!({ "lines": plan_lines, "pairs": the_plan.pairs, "particles": the_plan.particles, "streams": the_plan.streams, "left_out": the_plan.left_out, "everything": the_plan.everything });
+    value["plan"] = plan_json(&the_plan, &plan_lines);
     let code = if sum.interrupted { 130 } else { 0 };
     if args.json {
         println!("{value}");
@@ -471,6 +469,13 @@ pub fn functions_json(world: &World, functions: &[VesselFunctions], build_ms: f6
         })
         .collect();
     json!({ "vessels": per, "build_ms": build_ms })
+}
+
+/// The plan as JSON: its fields and, under `lines`, the plan as a person reads it.
+fn plan_json(plan: &crate::plan::Plan, lines: &[String]) -> serde_json::Value {
+    let mut v = serde_json::to_value(plan).unwrap_or_default();
+    v["lines"] = json!(lines);
+    v
 }
 
 /// Refuse an output path up front (exit code 2) when it cannot be written: a directory, or a
