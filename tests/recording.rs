@@ -359,7 +359,6 @@ fn run_plan_prints_the_plan_without_running() {
     let j = common::decant(&["run", "recordings/uphold.json", "--plan", "--json"], "");
     let v: serde_json::Value = serde_json::from_str(&j.stdout).unwrap();
     assert_eq!(v["plan"]["pairs"], serde_json::json!([[0, 1]]));
-    assert!(
-        v["lines"].as_array().unwrap().iter().any(|l| l.as_str().unwrap().starts_with("functions of cup: hull-lut"))
-    );
+    let lines = v["plan"]["lines"].as_array().unwrap();
+    assert!(lines.iter().any(|l| l.as_str().unwrap().starts_with("functions of cup: hull-lut")), "{lines:?}");
 }
