@@ -741,6 +741,63 @@ impl<'s> World<'s> {
         }
     }
 
+    /// Step `frames` frames, calling `each` after every step (e.g. to log it), and keep what
+    /// reports and checks read: per-frame state, events, solver figures, non-finite values.
+    pub fn trace<E>(
+        &mut self,
+        frames: u64,
+        mut each: impl FnMut(&World, &StepReport) -> Result<(), E>,
+    ) -> Result<Trace, E> {
+        let mut run = Trace { worst_conservation: self.conservation_error().abs(), ..Default::default() };
+        let start = Instant::now();
+        for _ in 0..frames {
+            let report = self.step();
+            each(self, &report)?;
+            run.worst_conservation = run.worst_conservation.max(self.conservation_error().abs());
+            run.non_finite += self.non_finite();
+            run.states.push(self.vessels.iter().map(|v| (v.volume, v.height)).collect());
+            run.regimes.push(self.vessels.iter().map(|v| (v.dipped_into, v.flooded)).collect());
+            run.airborne.push(self.particles.len());
+            run.peak_airborne = run.peak_airborne.max(self.particles.len());
+            let mut solves = Vec::new();
+            for u in &report.upholds {
+                let its = u.solve.iterates.len();
+                if u.solve.method == uphold::Method::Newton {
+                    run.newton_iterations = run.newton_iterations.max(its);
+                }
+                let residual = u.solve.iterates.last().map_or(0.0, |i| i.residual);
+                solves.push((u.container, its, u.solve.ending, u.solve.surface, residual));
+            }
+            run.upholds.push(solves);
+            run.spilled.push(report.spilled);
+            run.caught.push(report.caught);
+            run.swept.push(report.swept);
+            run.events.push(report.events);
+        }
+        run.ms = start.elapsed().as_secs_f64() * 1e3;
+        run.totals = self.totals;
+        run.hash = self.state_hash();
+        run.max_volumes = self.vessels.iter().map(|v| v.max_volume).collect();
+        Ok(run)
+    }
+
+    /// Non-finite numbers in the state (volumes, levels, overflow points, particle positions).
+    pub fn non_finite(&self) -> u64 {
+        let mut bad = 0u64;
+        for v in &self.vessels {
+            for x in [v.volume, v.height, v.max_volume, v.displaced].into_iter().chain(v.overflow) {
+                bad += !x.is_finite() as u64;
+            }
+        }
+        let p = &self.particles;
+        for axis in [&p.x, &p.y, &p.z] {
+            if !axis.iter().all(|x| x.is_finite()) {
+                bad += axis.iter().filter(|x| !x.is_finite()).count() as u64;
+            }
+        }
+        bad
+    }
+
     /// A hash of the whole state (bit patterns of every number), for determinism checks.
     pub fn state_hash(&self) -> u64 {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -770,6 +827,46 @@ impl<'s> World<'s> {
         }
         h
     }
+}
+
+/// One uphold solve: (container, iterations, ending, surface world cm, last residual cc).
+pub type SolveFacts = (usize, usize, uphold::Ending, f64, f64);
+
+/// A whole run, frame by frame, as reports and checks read it (plain data, no logging).
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// Per frame (after each step), each vessel's (volume cc, level cm).
+    pub states: Vec<Vec<(f64, f64)>>,
+    /// Per frame, particles in flight.
+    pub airborne: Vec<usize>,
+    /// Per frame, particles spilled per vessel.
+    pub spilled: Vec<Vec<u64>>,
+    /// Per frame, particles caught per vessel.
+    pub caught: Vec<Vec<u64>>,
+    /// Per frame, of those, particles swept in by a moving wall (not through the mouth).
+    pub swept: Vec<Vec<u64>>,
+    /// Per frame, the events.
+    pub events: Vec<Vec<Event>>,
+    /// Per frame, the uphold solves.
+    pub upholds: Vec<Vec<SolveFacts>>,
+    /// Per frame, each vessel's (dipped into, flooded).
+    pub regimes: Vec<Vec<(Option<usize>, bool)>>,
+    /// Worst conservation error, cc.
+    pub worst_conservation: f64,
+    /// Most solver iterations in a frame.
+    pub newton_iterations: usize,
+    /// Non-finite values seen.
+    pub non_finite: u64,
+    /// Totals at the end.
+    pub totals: Totals,
+    /// Most particles in flight.
+    pub peak_airborne: usize,
+    /// The state hash at the end.
+    pub hash: u64,
+    /// Max volume per vessel at the end, cc.
+    pub max_volumes: Vec<f64>,
+    /// Wall time of the stepping, ms.
+    pub ms: f64,
 }
 
 /// State after `tau` s of free flight from `p` with velocity `v` under gravity `g` (−y).

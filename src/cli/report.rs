@@ -147,7 +147,7 @@ struct SessionRow {
 }
 
 /// Per frame, each vessel's (volume cc, level cm).
-type Trace = Vec<Vec<(f64, f64)>>;
+type States = Vec<Vec<(f64, f64)>>;
 
 fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Option<PathBuf>) -> Result<i32, Error> {
     use crate::simulation::{Options, World};
@@ -155,20 +155,8 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
     let session = crate::session::file::load(path)?;
     let frames = session.frames;
     let n = session.vessels.len();
-    // The exact run's per-frame state, the reference.
-    let trace = |world: &mut World| -> (Trace, Vec<usize>, f64, f64) {
-        let (mut states, mut airborne, mut worst) = (Vec::new(), Vec::new(), 0.0f64);
-        let start = std::time::Instant::now();
-        for _ in 0..frames {
-            world.step();
-            worst = worst.max(world.conservation_error().abs());
-            states.push(world.vessels.iter().map(|v| (v.volume, v.height)).collect());
-            airborne.push(world.particles.len());
-        }
-        (states, airborne, start.elapsed().as_secs_f64() * 1e3 / frames.max(1) as f64, worst)
-    };
     let mut rows = Vec::new();
-    let mut reference: Option<(Trace, Vec<usize>)> = None;
+    let mut reference: Option<(States, Vec<usize>)> = None;
     for method in [Method::Exact, Method::PaperLut, Method::HullLut] {
         let functions = plan::choose(&session, Some(method), None, frames);
         let start = std::time::Instant::now();
@@ -178,12 +166,13 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
         let mut last = None;
         for _ in 0..repeats.max(1) {
             let mut world = World::with_tables(&session, Options::default(), tables.clone());
-            let (states, airborne, ms, worst) = trace(&mut world);
-            times.push(ms);
-            last = Some((states, airborne, worst, world.totals));
+            let t = world.trace(frames, |_, _| Ok::<(), Error>(()))?;
+            times.push(t.ms / frames.max(1) as f64);
+            last = Some(t);
         }
         times.sort_by(f64::total_cmp);
-        let (states, airborne, worst_cons, totals) = last.expect("at least one run");
+        let t = last.expect("at least one run");
+        let (states, airborne, worst_cons, totals) = (t.states, t.airborne, t.worst_conservation, t.totals);
         let (r_states, r_air) = reference.get_or_insert_with(|| (states.clone(), airborne.clone()));
         let (mut dv, mut dh, mut da) = (0.0f64, 0.0f64, 0u64);
         for f in 0..states.len() {

@@ -13,7 +13,7 @@ use crate::error::Error;
 use crate::logging::{self, Level, MemoryRecording, Recorder, Sink};
 use crate::session::Session;
 use crate::session::bundle::Bundle;
-use crate::simulation::{Event, Options, Totals, World};
+use crate::simulation::{Options, World};
 use crate::tables::{Method, Steps, VesselTables, plan};
 
 /// How the suite runs.
@@ -164,44 +164,8 @@ pub(crate) struct Ctx {
     dir: PathBuf,
 }
 
-/// One uphold solve: (container, iterations, ending, surface world cm, last residual cc).
-pub(crate) type SolveFacts = (usize, usize, crate::interaction::uphold::Ending, f64, f64);
-
-/// A session run as the cases see it: per-frame state, events and solver figures.
-pub(crate) struct SessionRun {
-    /// Per frame (after each step), each vessel's (volume cc, level cm).
-    pub states: Vec<Vec<(f64, f64)>>,
-    /// Per frame, particles in flight.
-    pub airborne: Vec<usize>,
-    /// Per frame, particles spilled per vessel.
-    pub spilled: Vec<Vec<u64>>,
-    /// Per frame, particles caught per vessel.
-    pub caught: Vec<Vec<u64>>,
-    /// Per frame, of those, particles swept in by a moving wall (not through the mouth).
-    pub swept: Vec<Vec<u64>>,
-    /// Per frame, the events.
-    pub events: Vec<Vec<Event>>,
-    /// Per frame, the uphold solves.
-    pub upholds: Vec<Vec<SolveFacts>>,
-    /// Per frame, each vessel's (dipped into, flooded).
-    pub regimes: Vec<Vec<(Option<usize>, bool)>>,
-    /// Worst conservation error, cc.
-    pub worst_conservation: f64,
-    /// Most solver iterations in a frame.
-    pub newton_iterations: usize,
-    /// Non-finite values seen.
-    pub non_finite: u64,
-    /// Totals at the end.
-    pub totals: Totals,
-    /// Most particles in flight.
-    pub peak_airborne: usize,
-    /// The state hash at the end.
-    pub hash: u64,
-    /// Max volume per vessel at the end, cc.
-    pub max_volumes: Vec<f64>,
-    /// Wall time of the stepping, ms.
-    pub ms: f64,
-}
+/// A session run as the cases see it.
+pub(crate) type SessionRun = crate::simulation::Trace;
 
 impl Ctx {
     /// Whether the suite runs with its fast settings.
@@ -299,56 +263,10 @@ fn run_session(
         }
         None => None,
     };
-    let n = session.vessels.len();
-    let mut run = SessionRun {
-        states: Vec::new(),
-        airborne: Vec::new(),
-        spilled: Vec::new(),
-        caught: Vec::new(),
-        swept: Vec::new(),
-        events: Vec::new(),
-        upholds: Vec::new(),
-        regimes: Vec::new(),
-        worst_conservation: world.conservation_error().abs(),
-        newton_iterations: 0,
-        non_finite: 0,
-        totals: Totals::default(),
-        peak_airborne: 0,
-        hash: 0,
-        max_volumes: vec![0.0; n],
-        ms: 0.0,
-    };
-    let start = Instant::now();
-    for _ in 0..frames {
-        let report = world.step();
-        if let Some(r) = recorder.as_mut() {
-            r.frame(&world, Some(&report))?;
-        }
-        run.worst_conservation = run.worst_conservation.max(world.conservation_error().abs());
-        run.non_finite += non_finite(&world);
-        run.states.push(world.vessels.iter().map(|v| (v.volume, v.height)).collect());
-        run.regimes.push(world.vessels.iter().map(|v| (v.dipped_into, v.flooded)).collect());
-        run.airborne.push(world.particles.len());
-        run.peak_airborne = run.peak_airborne.max(world.particles.len());
-        run.spilled.push(report.spilled.clone());
-        run.caught.push(report.caught.clone());
-        run.swept.push(report.swept.clone());
-        let mut solves = Vec::new();
-        for u in &report.upholds {
-            let its = u.solve.iterates.len();
-            if u.solve.method == crate::interaction::uphold::Method::Newton {
-                run.newton_iterations = run.newton_iterations.max(its);
-            }
-            let residual = u.solve.iterates.last().map_or(0.0, |i| i.residual);
-            solves.push((u.container, its, u.solve.ending, u.solve.surface, residual));
-        }
-        run.upholds.push(solves);
-        run.events.push(report.events);
-    }
-    run.ms = start.elapsed().as_secs_f64() * 1e3;
-    run.totals = world.totals;
-    run.hash = world.state_hash();
-    run.max_volumes = world.vessels.iter().map(|v| v.max_volume).collect();
+    let run = world.trace(frames, |w, report| match recorder.as_mut() {
+        Some(r) => r.frame(w, Some(report)),
+        None => Ok(()),
+    })?;
     if let Some(r) = recorder {
         r.finish()?;
         if let Some(m) = r.into_memory() {
@@ -356,23 +274,6 @@ fn run_session(
         }
     }
     Ok(run)
-}
-
-/// Non-finite numbers in the world's state.
-fn non_finite(world: &World) -> u64 {
-    let mut bad = 0u64;
-    for v in &world.vessels {
-        for x in [v.volume, v.height, v.max_volume, v.displaced].into_iter().chain(v.overflow) {
-            bad += !x.is_finite() as u64;
-        }
-    }
-    let p = &world.particles;
-    for axis in [&p.x, &p.y, &p.z] {
-        if !axis.iter().all(|x| x.is_finite()) {
-            bad += axis.iter().filter(|x| !x.is_finite()).count() as u64;
-        }
-    }
-    bad
 }
 
 /// Log the outcome's checks into its first recording's event log, or into a recording of their
