@@ -280,17 +280,20 @@ impl HullLut {
         }
     }
 
-    /// The blended cubic (power basis in t ∈ [0, 1]) between H nodes k and k + 1.
+    /// The blended cubic (power basis in t ∈ [0, 1]) between H nodes k and k + 1. A Hermite
+    /// piece is linear in its end values and slopes, so the four columns' (v, A) are blended
+    /// first and one piece is built from the blend.
     #[inline]
     fn piece(&self, cell: &Cell, k: i32) -> [f64; 4] {
-        let mut out = [0.0; 4];
+        let (mut p, mut q) = ([0.0; 2], [0.0; 2]);
         for c in 0..4 {
-            let h = hermite(self.node(cell.cols[c], k), self.node(cell.cols[c], k + 1), self.step);
-            for (o, x) in out.iter_mut().zip(h) {
-                *o += cell.w[c] * x;
-            }
+            let (a, b, w) = (self.node(cell.cols[c], k), self.node(cell.cols[c], k + 1), cell.w[c]);
+            p[0] += w * a[0];
+            p[1] += w * a[1];
+            q[0] += w * b[0];
+            q[1] += w * b[1];
         }
-        out
+        hermite(p, q, self.step)
     }
 
     #[inline]
