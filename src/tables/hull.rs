@@ -472,15 +472,7 @@ impl HullLut {
             return top;
         }
         // Nodes klo..=ktop: S(klo) = 0 ≤ V; S(ktop + 1) ≥ v(top) > V. Find S(a) ≤ V < S(a + 1).
-        let (mut a, mut b) = (klo, ktop + 1);
-        while b - a > 1 {
-            let m = (a + b) / 2;
-            if self.node_sum(cell, m) <= volume {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
+        let a = super::last_node_at_most(klo, ktop + 1, volume, |m| self.node_sum(cell, m));
         // The blend is one rising cubic in t on [0, 1]: Newton in a shrinking bracket.
         let c = self.piece(cell, a);
         let (mut lo, mut hi) = (0.0f64, 1.0f64);

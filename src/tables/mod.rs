@@ -22,6 +22,21 @@ pub use view::{Method, Steps, VesselTables, View};
 
 use crate::pose::Tilt;
 
+/// The last node `a` in `lo..hi` with `sum(a) ≤ v`, for a non-decreasing `sum` with
+/// `sum(lo) ≤ v < sum(hi)`: the binary search both tables' h runs over their blended nodes.
+fn last_node_at_most(lo: i32, hi: i32, v: f64, sum: impl Fn(i32) -> f64) -> i32 {
+    let (mut a, mut b) = (lo, hi);
+    while b - a > 1 {
+        let m = (a + b) / 2;
+        if sum(m) <= v {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    a
+}
+
 /// A table's node values as a dense (θ, φ, H) array, with what each index means.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dense {

@@ -243,7 +243,7 @@ impl PaperLut {
             }
             return node_h(k, 0.0);
         }
-        let (mut a, mut b) = (lo_k, hi_k);
+        let (a, mut b) = (lo_k, hi_k);
         if self.node_sum(cell, b) <= volume {
             // At or above Vm: the first node where the interpolant gets there.
             let top = self.node_sum(cell, b);
@@ -252,15 +252,9 @@ impl PaperLut {
             }
             return node_h(b, 0.0);
         }
-        // Binary search: S(a) ≤ V < S(b).
-        while b - a > 1 {
-            let m = (a + b) / 2;
-            if self.node_sum(cell, m) <= volume {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
+        // Binary search: S(a) ≤ V < S(a + 1).
+        let a = super::last_node_at_most(a, b, volume, |m| self.node_sum(cell, m));
+        let b = a + 1;
         let (sa, sb) = (self.node_sum(cell, a), self.node_sum(cell, b));
         node_h(a, (volume - sa) / (sb - sa))
     }
