@@ -773,8 +773,10 @@ pub struct CaseLog {
 impl CaseLog {
     /// A new in-memory recording named `name`, with `about` (markdown) as its description.
     pub fn new(name: &str, about: &str) -> Result<CaseLog, Error> {
+        // Its own application id, so the viewer lays it out by itself rather than with the
+        // session blueprint of decant's runs.
         let (rec, storage) =
-            rerun::RecordingStreamBuilder::new("decant").recording_name(name.to_string()).memory().map_err(rr)?;
+            rerun::RecordingStreamBuilder::new("decant-check").recording_name(name.to_string()).memory().map_err(rr)?;
         rec.set_log_time_enabled(false);
         rec.log_static("meta/about", &rerun::TextDocument::from_markdown(about.to_string())).map_err(rr)?;
         Ok(CaseLog { rec, storage })
