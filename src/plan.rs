@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use crate::logging::Streams;
-use crate::session::Session;
+use crate::session::{Pose, Session};
 use crate::tables::plan::{self as functions, VesselFunctions};
 use crate::tables::{Method, Steps};
 
@@ -30,10 +30,10 @@ pub struct Plan {
     pub everything: bool,
 }
 
-/// The enclosing-sphere centres of every vessel at every frame time (0..=frames).
-fn centres(session: &Session, frames: u64) -> Vec<Vec<DVec3>> {
+/// Every vessel's pose at every frame time (0..=frames).
+fn poses(session: &Session, frames: u64) -> Vec<Vec<Pose>> {
     let dt = session.dt();
-    session.vessels.iter().map(|v| (0..=frames).map(|k| v.track.at(k as f64 * dt).center).collect()).collect()
+    session.vessels.iter().map(|v| (0..=frames).map(|k| v.track.at(k as f64 * dt)).collect()).collect()
 }
 
 impl Plan {
@@ -51,7 +51,8 @@ impl Plan {
         let mut left_out = Vec::new();
         // Pairs: closest approach of the spheres over the frames, against their radii plus each
         // one's largest move in a step (a sphere cannot pass another between two frames unseen).
-        let c = centres(session, frames);
+        let poses = poses(session, frames);
+        let c: Vec<Vec<DVec3>> = poses.iter().map(|p| p.iter().map(|q| q.center).collect()).collect();
         let moves: Vec<f64> = c.iter().map(|p| p.windows(2).map(|w| w[0].distance(w[1])).fold(0.0, f64::max)).collect();
         let mut pairs = Vec::new();
         for i in 0..n {
@@ -78,7 +79,6 @@ impl Plan {
         // least it can hold at any of its tilts.
         let duration = frames as f64 * session.dt();
         let flowing = session.faucets.iter().any(|f| f.rate > 0.0 && f.start < duration && f.stop > f.start);
-        let dt = session.dt();
         let spill = (0..n).filter(|_| !flowing).find(|&j| {
             let partners = || {
                 pairs.iter().filter_map(move |&(a, b)| {
@@ -92,19 +92,19 @@ impl Plan {
                 })
             };
             let could_hold = session.vessels[j].volume + partners().map(|k| session.vessels[k].volume).sum::<f64>();
-            if could_hold <= 0.0 && !flowing {
+            if could_hold <= 0.0 {
                 return false;
             }
             let displaced: f64 = partners().map(|k| session.vessels[k].vessel.outer.volume).sum();
             // The least Vm over the distinct orientations (more than 4096 of them: assume it can).
             let v = &session.vessels[j];
-            let mut turns: Vec<glam::DQuat> = (0..=frames).map(|k| v.track.at(k as f64 * dt).rotation).collect();
+            let mut turns: Vec<glam::DQuat> = poses[j].iter().map(|p| p.rotation).collect();
             turns.dedup();
             if turns.len() > 4096 {
                 return true;
             }
             let least = turns.iter().map(|&q| v.vessel.oriented(q).max_volume()).fold(f64::INFINITY, f64::min);
-            flowing || could_hold + displaced > least
+            could_hold + displaced > least
         });
         let particles = everything || flowing || spill.is_some();
         if !particles {

@@ -370,7 +370,6 @@ impl<'s> World<'s> {
             dt,
             drop,
             dv: s.gravity * dt,
-            gravity: s.gravity,
             drain: s.drain_height,
             sweeps: &sweeps,
             order: &self.catch_order,
@@ -888,7 +887,6 @@ struct ParticlePass<'a> {
     dt: f64,
     drop: f64,
     dv: f64,
-    gravity: f64,
     drain: f64,
     sweeps: &'a [interaction::Sweep],
     order: &'a [usize],
@@ -921,14 +919,7 @@ impl ParticlePass<'_> {
             if !self.sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
                 let x0 = x1 - v1 * dt - DVec3::Y * drop;
                 let v0 = v1 + DVec3::Y * dv;
-                let hit = self.order.iter().enumerate().find_map(|(k, &j)| {
-                    if skip[i] == j as u32 {
-                        return None;
-                    }
-                    self.sweeps[k]
-                        .catches(&self.session.vessels[j].vessel, x0, v0, x1, 0.0, dt, self.gravity)
-                        .map(|c| (j, c))
-                });
+                let hit = catcher(self.sweeps, self.order, self.session, (x0, v0, x1), 0.0, skip[i]);
                 if let Some((j, how)) = hit {
                     out.caught[j] += 1;
                     out.swept[j] += (how == interaction::Catch::Inside) as u64;
@@ -947,9 +938,9 @@ impl ParticlePass<'_> {
     }
 }
 
-/// The vessel (index, other than `skip`) that catches a particle emitted during the step:
+/// The vessel (index, other than `skip`) that catches a particle on its path this step, and how:
 /// `path` is (where and how fast it started, where it ends), `from` the fraction of the step at
-/// which it started.
+/// which it started (0 for one in flight since the step began, later for one emitted during it).
 fn catcher(
     sweeps: &[interaction::Sweep],
     order: &[usize],
