@@ -182,6 +182,11 @@ mod tests {
         assert_eq!(p.source, vec![1, 4, 5]);
         assert_eq!(p.x, vec![1.0, 4.0, 5.0]);
         p.remove(&[2]);
+        assert_eq!(p.source, vec![1, 4]);
+    }
+
+    #[test]
+    fn swap_remove_moves_the_last_into_the_gaps() {
         let mut q = Particles::default();
         for k in 0..5 {
             q.push(DVec3::splat(k as f64), DVec3::ZERO, k, NO_SKIP);
@@ -190,7 +195,6 @@ mod tests {
         // 4 is removed from the end, then 3 moves into 2, then 1 into 0.
         assert_eq!(q.source, vec![3, 1]);
         assert_eq!(q.x, vec![3.0, 1.0]);
-        assert_eq!(p.source, vec![1, 4]);
     }
 
     #[test]
