@@ -40,7 +40,7 @@ pub enum Level {
     Error,
 }
 
-/// What the scene has, so only those streams are logged.
+/// Which streams a recording logs (from the run's plan, [`crate::plan::Plan`]).
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Streams {
     /// Particles can exist (faucets, or liquid that can spill).
@@ -51,21 +51,6 @@ pub struct Streams {
     pub tables: bool,
     /// Per vessel: its displaced volume is logged (it can be dipped).
     pub displaced: Vec<bool>,
-}
-
-impl Streams {
-    /// The streams `session` needs.
-    pub fn of(session: &Session) -> Streams {
-        let liquid = session.vessels.iter().any(|v| v.volume > 0.0);
-        let flowing = session.faucets.iter().any(|f| f.rate > 0.0 && f.stop > f.start);
-        let several = session.vessels.len() >= 2;
-        Streams {
-            particles: flowing || liquid,
-            uphold: several,
-            tables: false,
-            displaced: vec![several; session.vessels.len()],
-        }
-    }
 }
 
 /// A pose as logged: centre and quaternion components (for change detection).
@@ -183,9 +168,11 @@ fn rr(e: impl std::fmt::Display) -> Error {
 
 impl Recorder {
     /// Open a recording of `session` into `sink`, log the static scene, the blueprint and the
-    /// bundle that reproduces the run.
+    /// bundle that reproduces the run; the streams are those of the session's plan for the
+    /// bundle's frames (as `decant run` logs them).
     pub fn open(sink: &Sink, session: &Session, world: &World, bundle: &Bundle) -> Result<Recorder, Error> {
-        Self::open_with(sink, session, world, bundle, Streams::of(session), &[])
+        let plan = crate::plan::Plan::make(session, bundle.frames, None, None, bundle.everything);
+        Self::open_with(sink, session, world, bundle, plan.streams, &[])
     }
 
     /// [`Recorder::open`] logging only `streams` (a run's plan; the table streams follow the
