@@ -1,4 +1,5 @@
 //! Benchmarks as plain data: each returns medians measured in the same run as its baseline.
+//! Implementation of `decant bench`, not part of the library API.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -7,8 +8,10 @@ use glam::DVec3;
 
 use crate::pose::Tilt;
 use crate::rng::SplitMix64;
+use crate::run::{Prepared, Record, Setup, prepare};
 use crate::session::Session;
-use crate::simulation::{Options, World};
+use crate::simulation::{Observer, StepReport, World};
+use crate::tables::choice::Choice;
 use crate::vessel::Vessel;
 
 /// How long to measure: batches × calls per batch.
@@ -131,27 +134,45 @@ pub struct SessionBench {
     pub ms_per_frame: f64,
 }
 
-/// Run `session` `reps` times and report the median speed.
-pub fn session_fps(session: &Session, reps: usize) -> SessionBench {
+/// The most particles in flight after any step.
+struct Peak(usize);
+
+impl Observer for Peak {
+    fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), crate::Error> {
+        self.0 = self.0.max(world.particles.len());
+        Ok(())
+    }
+}
+
+/// An observer timed: the wall time of each of its `after_step` calls, s.
+struct Timed<'a>(&'a mut dyn Observer, Vec<f64>);
+
+impl Observer for Timed<'_> {
+    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), crate::Error> {
+        let t = Instant::now();
+        self.0.after_step(world, report)?;
+        self.1.push(t.elapsed().as_secs_f64());
+        Ok(())
+    }
+}
+
+/// Run `session` `reps` times as `decant run --no-log` does and report the median speed.
+pub fn session_fps(session: &Session, reps: usize) -> Result<SessionBench, crate::Error> {
     let mut secs = Vec::new();
-    let mut peak = 0;
+    let mut peak = Peak(0);
+    let mut run = prepare(session, &Setup::frames(session.frames))?;
     for _ in 0..reps.max(1) {
-        let mut world = World::new(session, Options::default());
-        let start = Instant::now();
-        for _ in 0..session.frames {
-            world.step();
-            peak = peak.max(world.particles.len());
-        }
-        secs.push(start.elapsed().as_secs_f64());
+        run.restart();
+        secs.push(run.run(&mut [&mut peak])?.seconds);
     }
     let s = median(secs);
-    SessionBench {
+    Ok(SessionBench {
         session: session.name.clone(),
         frames: session.frames,
-        peak_particles: peak,
+        peak_particles: peak.0,
         fps: session.frames as f64 / s,
         ms_per_frame: s * 1e3 / session.frames as f64,
-    }
+    })
 }
 
 /// Particle stepping at scale, next to a plain copy of the same arrays (ns per particle, medians).
@@ -171,17 +192,18 @@ pub struct ParticleBench {
     pub world_step_vs_memcpy: f64,
 }
 
-/// `session`'s world with `count` particles spread over a 60 cm cube above its first vessel.
-fn crowded<'s>(session: &'s Session, count: usize) -> World<'s> {
+/// `session` prepared as `decant run` does, with `count` particles spread over a 60 cm cube
+/// above its first vessel.
+fn crowded<'s>(session: &'s Session, count: usize, frames: u64) -> Result<Prepared<'s>, crate::Error> {
     let mut rng = SplitMix64::new(3);
-    let mut world = World::new(session, Options::default());
+    let mut run = prepare(session, &Setup::frames(frames))?;
     let base = session.vessels.first().map(|v| v.track.at(0.0).center).unwrap_or_default();
     for _ in 0..count {
         let p = base + DVec3::new(rng.range(-30.0, 30.0), rng.range(5.0, 65.0), rng.range(-30.0, 30.0));
         let v = DVec3::new(rng.range(-10.0, 10.0), rng.range(-50.0, 50.0), rng.range(-10.0, 10.0));
-        world.particles.push(p, v, 0, crate::liquid::NO_SKIP);
+        run.world.particles.push(p, v, 0, crate::liquid::NO_SKIP);
     }
-    world
+    Ok(run)
 }
 
 /// Logging a crowded world to a file: per frame, with the particle budget and with every
@@ -207,23 +229,14 @@ pub struct ParticleLogBench {
 /// Step and log `frames` frames of `session` crowded with `count` particles, with the default
 /// particle budget and with every particle drawn.
 pub fn particle_logging(session: &Session, count: usize, frames: u64) -> Result<ParticleLogBench, crate::Error> {
-    use crate::logging::{PARTICLE_BUDGET, Recorder, Sink};
+    use crate::logging::{PARTICLE_BUDGET, Sink};
     let path = std::env::temp_dir().join(format!("decant-particles-{}.rrd", std::process::id()));
-    let bundle = crate::session::bundle::Bundle::of(session, vec!["decant".into(), "bench".into()], frames, "newton")?;
     let mut out = [(0.0, 0.0); 2];
     for (k, budget) in [PARTICLE_BUDGET, count.max(1)].into_iter().enumerate() {
-        let mut world = crowded(session, count);
-        let mut rec = Recorder::open(&Sink::File(path.clone()), session, &world, &bundle)?;
-        rec.set_particle_budget(budget);
-        let mut secs = Vec::new();
-        for _ in 0..frames {
-            let report = world.step();
-            let t = Instant::now();
-            rec.frame(&world, Some(&report))?;
-            secs.push(t.elapsed().as_secs_f64());
-        }
-        rec.finish()?;
-        drop(rec);
+        let mut run = crowded(session, count, frames)?;
+        let record = Record { particle_budget: budget, ..Record::to(Sink::File(path.clone()), bench_command()) };
+        run.record(&record)?;
+        let secs = timed_recorder(&mut run)?;
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
         out[k] = (median(secs) * 1e3, bytes / frames.max(1) as f64);
     }
@@ -240,8 +253,8 @@ pub fn particle_logging(session: &Session, count: usize, frames: u64) -> Result<
 }
 
 /// Measure with `count` particles spread over a 60 cm cube above `session`'s first vessel.
-pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench {
-    let world = crowded(session, count);
+pub fn particles(session: &Session, count: usize, reps: usize) -> Result<ParticleBench, crate::Error> {
+    let world = crowded(session, count, 1)?.world;
     let per = |secs: Vec<f64>| median(secs) * 1e9 / count as f64;
     let src = world.particles.clone();
     let mut dst = src.clone();
@@ -269,19 +282,19 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> ParticleBench 
             w.particles.copy_from(&world.particles);
             w.frame = world.frame;
             let start = Instant::now();
-            w.step();
-            black_box(&w.particles);
+            let ran = w.run(1, &mut []);
+            black_box((&w.particles, ran.is_ok()));
             start.elapsed().as_secs_f64()
         })
         .collect());
-    ParticleBench {
+    Ok(ParticleBench {
         particles: count,
         memcpy_ns,
         move_ns,
         world_step_ns,
         move_vs_memcpy: move_ns / memcpy_ns,
         world_step_vs_memcpy: world_step_ns / memcpy_ns,
-    }
+    })
 }
 
 /// The same session with logging to a `.rrd` file, next to the bare run measured in the same call.
@@ -305,31 +318,23 @@ pub struct LoggedBench {
 
 /// Run `session` `reps` times bare and `reps` times logged to a temporary file.
 pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::Error> {
-    use crate::logging::{Recorder, Sink};
-    let bare = session_fps(session, reps).fps;
+    use crate::logging::Sink;
+    let bare = session_fps(session, reps)?.fps;
     let path = std::env::temp_dir().join(format!("decant-bench-{}.rrd", std::process::id()));
-    let bundle =
-        crate::session::bundle::Bundle::of(session, vec!["decant".into(), "bench".into()], session.frames, "newton")?;
+    let record = Record::to(Sink::File(path.clone()), bench_command());
     let mut secs = Vec::new();
     let mut parts = Vec::new();
+    let mut run = prepare(session, &Setup::frames(session.frames))?;
     for _ in 0..reps.max(1) {
-        let mut world = World::new(session, Options::default());
+        run.restart();
         let start = Instant::now();
-        let mut rec = Recorder::open(&Sink::File(path.clone()), session, &world, &bundle)?;
+        run.record(&record)?;
         let opened = start.elapsed().as_secs_f64();
-        let mut in_frame = 0.0;
-        for _ in 0..session.frames {
-            let report = world.step();
-            let t = Instant::now();
-            rec.frame(&world, Some(&report))?;
-            in_frame += t.elapsed().as_secs_f64();
-        }
-        let t = Instant::now();
-        rec.finish()?;
-        drop(rec);
-        let finishing = t.elapsed().as_secs_f64();
+        let frames = timed_recorder(&mut run)?;
+        let in_frame: f64 = frames.iter().sum();
+        let finishing = frames.last().copied().unwrap_or(0.0);
         secs.push(start.elapsed().as_secs_f64());
-        parts.push((opened, in_frame, finishing));
+        parts.push((opened, in_frame - finishing, finishing));
     }
     let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
     let _ = std::fs::remove_file(&path);
@@ -344,6 +349,25 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
         frames_ms: ms(1),
         finish_ms: ms(2),
     })
+}
+
+/// The command line a bench's recordings are made by.
+fn bench_command() -> Vec<String> {
+    vec!["decant".into(), "bench".into()]
+}
+
+/// Step `run` with its recorder timed: the seconds of each frame's logging, and last the
+/// finishing (flush and footer).
+fn timed_recorder(run: &mut Prepared) -> Result<Vec<f64>, crate::Error> {
+    let mut rec = run.recorder.take().expect("the run is recorded");
+    let mut timed = Timed(&mut rec, Vec::new());
+    run.run(&mut [&mut timed])?;
+    let mut secs = timed.1;
+    let t = Instant::now();
+    rec.finish()?;
+    drop(rec);
+    secs.push(t.elapsed().as_secs_f64());
+    Ok(secs)
 }
 
 /// One row of the accuracy report: a way of evaluating v and h, its cost and its error against exact.
@@ -437,7 +461,7 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
     }];
     for spec in specs {
         let start = Instant::now();
-        let built: Result<Box<dyn crate::tables::Table>, String> = match *spec {
+        let built: Result<Box<dyn crate::tables::Table>, crate::tables::TableError> = match *spec {
             TableSpec::Paper(p) => crate::tables::PaperLut::build(vessel, p).map(|t| Box::new(t) as _),
             TableSpec::Depth(d) => crate::tables::DepthLut::build(vessel, d).map(|t| Box::new(t) as _),
             TableSpec::Hull(d) => {
@@ -513,36 +537,22 @@ pub struct PlanSaving {
 
 /// Run `session` logged to a temporary file `reps` times with its plan and with the plan off.
 pub fn plan_saving(session: &Session, reps: usize) -> Result<PlanSaving, crate::Error> {
-    use crate::logging::{Recorder, Sink};
+    use crate::logging::Sink;
     let path = std::env::temp_dir().join(format!("decant-plan-{}.rrd", std::process::id()));
+    let record = Record::to(Sink::File(path.clone()), bench_command());
     let mut out = [(0.0, 0.0, 0u64); 2];
     for (k, everything) in [false, true].into_iter().enumerate() {
         let mut secs = Vec::new();
         let mut plan_secs = Vec::new();
         for _ in 0..reps.max(1) {
+            let t = Instant::now();
+            black_box(crate::plan::Plan::make(session, session.frames, &Choice::Auto(None), everything));
+            plan_secs.push(t.elapsed().as_secs_f64());
             let start = Instant::now();
-            let plan = crate::plan::Plan::make(session, session.frames, None, None, everything);
-            plan_secs.push(start.elapsed().as_secs_f64());
-            let tables = crate::tables::plan::build(session, &plan.functions).map_err(crate::Error::Other)?;
-            let mut world = World::with_tables(session, Options::default(), tables);
-            world.limit_pairs(plan.pair_matrix(session.vessels.len()));
-            let mut bundle = crate::session::bundle::Bundle::of(
-                session,
-                vec!["decant".into(), "bench".into()],
-                session.frames,
-                "newton",
-            )?;
-            bundle.functions = plan.functions.clone();
-            bundle.everything = everything;
-            let lines = plan.lines(session);
-            let mut rec =
-                Recorder::open_with(&Sink::File(path.clone()), session, &world, &bundle, plan.streams.clone(), &lines)?;
-            for _ in 0..session.frames {
-                let report = world.step();
-                rec.frame(&world, Some(&report))?;
-            }
-            rec.finish()?;
-            drop(rec);
+            let setup = Setup { everything, ..Setup::frames(session.frames) };
+            let mut run = Prepared::new(session, &setup, Some(&record))?;
+            run.run(&mut [])?;
+            drop(run);
             secs.push(start.elapsed().as_secs_f64());
         }
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);

@@ -63,6 +63,10 @@ pub enum Error {
     /// Bad input (exit code 2).
     #[error("{0}")]
     Input(#[from] InputError),
+    /// A table that could not be built (exit code 1; bad steps on the command line are
+    /// refused as [`Error::Input`] before).
+    #[error("{0}")]
+    Table(#[from] crate::tables::TableError),
     /// Anything else, e.g. an output that could not be written (exit code 1).
     #[error("{0}")]
     Other(String),
@@ -73,7 +77,7 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Input(_) => 2,
-            Error::Other(_) => 1,
+            Error::Table(_) | Error::Other(_) => 1,
         }
     }
 }

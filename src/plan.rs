@@ -5,10 +5,22 @@
 
 use glam::DVec3;
 
-use crate::logging::Streams;
 use crate::session::{Pose, Session};
-use crate::tables::plan::{self as functions, VesselFunctions};
-use crate::tables::{Method, Steps};
+use crate::tables::Method;
+use crate::tables::choice::{self, Choice, VesselFunctions};
+
+/// Which streams a recording logs (the plan's: [`Plan::streams`]).
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Streams {
+    /// Particles can exist (faucets, or liquid that can spill).
+    pub particles: bool,
+    /// Some vessel can be dipped into another's liquid (two vessels or more).
+    pub uphold: bool,
+    /// Some vessel's functions come from a table (`lut/…` streams).
+    pub tables: bool,
+    /// Per vessel: its displaced volume is logged (it can be dipped).
+    pub displaced: Vec<bool>,
+}
 
 /// What a run will do and log.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -37,15 +49,9 @@ fn poses(session: &Session, frames: u64) -> Vec<Vec<Pose>> {
 }
 
 impl Plan {
-    /// Plan `frames` frames of `session`; `forced` and `steps` as `decant run` takes them;
+    /// Plan `frames` frames of `session` with its vessel functions chosen by `choice`;
     /// `everything` turns the plan off (every pair, every stream) to measure what it saves.
-    pub fn make(
-        session: &Session,
-        frames: u64,
-        forced: Option<Method>,
-        steps: Option<Steps>,
-        everything: bool,
-    ) -> Plan {
+    pub fn make(session: &Session, frames: u64, choice: &Choice, everything: bool) -> Plan {
         let n = session.vessels.len();
         let ids: Vec<&str> = session.vessels.iter().map(|v| v.id.as_str()).collect();
         let mut left_out = Vec::new();
@@ -112,19 +118,19 @@ impl Plan {
                 "particles and their stream: no faucet flows and no vessel can hold more than its least Vm".into(),
             );
         }
-        let functions = functions::choose(session, forced, steps, frames)
+        let functions = choice::choose(session, choice, frames)
             .into_iter()
             .enumerate()
             .map(|(j, mut f)| {
                 let walls = session.vessels[j].vessel.thickness > 0.0;
                 f.outer = walls && (everything || dippable[j]);
-                if walls && !f.outer && f.method() != Method::Exact {
+                if walls && !f.outer && f.method != Method::Exact {
                     left_out.push(format!("the v⁺ table of {}: it is never near another vessel", ids[j]));
                 }
                 f
             })
             .collect::<Vec<_>>();
-        let tables = functions.iter().any(|f| f.method() != Method::Exact);
+        let tables = functions.iter().any(|f| f.method != Method::Exact);
         let streams = Streams {
             particles,
             uphold: !pairs.is_empty(),
@@ -161,7 +167,7 @@ impl Plan {
             out.push("plan: off (--no-plan): every pair tested, every stream logged".to_string());
         }
         for f in &self.functions {
-            let what = if f.method() == Method::Exact {
+            let what = if f.method == Method::Exact {
                 "exact".to_string()
             } else {
                 format!(

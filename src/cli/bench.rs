@@ -76,7 +76,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     let session = crate::session::file::load(&args.session)?;
     eprintln!("running {} ...", session.name);
     let reps = if args.quick { 1 } else { 5 };
-    let scene = bench::session_fps(&session, reps);
+    let scene = bench::session_fps(&session, reps)?;
     eprintln!("running {} with logging ...", session.name);
     let logged = bench::logged_fps(&session, reps)?;
     let mut savings = Vec::new();
@@ -86,7 +86,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         savings.push(bench::plan_saving(&s, reps)?);
     }
     eprintln!("stepping {} particles ...", args.particles);
-    let parts = bench::particles(&session, args.particles as usize, if args.quick { 3 } else { 11 });
+    let parts = bench::particles(&session, args.particles as usize, if args.quick { 3 } else { 11 })?;
     eprintln!("logging {} particles ...", args.particles);
     let part_log = bench::particle_logging(&session, args.particles as usize, if args.quick { 2 } else { 5 })?;
     if args.json {

@@ -1,4 +1,4 @@
-//! The command line: `decant vessel`, `run`, `reproduce`, `report`, `bench`, `check`. `run` returns the exit code.
+//! Implementation of the command line, not part of the library API: `decant vessel`, `run`, `reproduce`, `report`, `bench`, `check`. `run` returns the exit code.
 
 mod bench;
 mod check;
@@ -10,7 +10,9 @@ mod vessel;
 use std::ffi::OsString;
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+
+use crate::tables::Method;
 
 use crate::error::Error;
 
@@ -60,28 +62,19 @@ enum VesselCommand {
     Query {
         /// Vessel file (.json or .obj).
         file: PathBuf,
-        /// How to evaluate the vessel functions.
+        /// How to evaluate the vessel functions (`lut` is `paper-lut`).
         #[arg(long, value_enum, default_value_t = Method::Exact)]
         method: Method,
-        /// Table step Δθ, degrees (with --method lut).
-        #[arg(long, default_value_t = 2.5)]
-        dtheta: f64,
-        /// Table step Δφ, degrees (with --method lut).
-        #[arg(long, default_value_t = 2.5)]
-        dphi: f64,
-        /// Table step ΔH, in units of r/100 (with --method lut).
-        #[arg(long, default_value_t = 1.0)]
-        dh: f64,
+        /// Table step Δθ, degrees (with a table; default 2.5 for paper-lut, 5 for hull-lut).
+        #[arg(long)]
+        dtheta: Option<f64>,
+        /// Table step Δφ, degrees (with a table; default 2.5 for paper-lut, 5 for hull-lut).
+        #[arg(long)]
+        dphi: Option<f64>,
+        /// Table step ΔH, in units of r/100 (with a table; default 1 for paper-lut, 2 for hull-lut).
+        #[arg(long)]
+        dh: Option<f64>,
     },
-}
-
-/// How vessel functions are evaluated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Method {
-    /// Exact f64 clipping of the convex hull.
-    Exact,
-    /// The paper's look-up table (trilinear over θ, φ, H), with `--dtheta`, `--dphi`, `--dh`.
-    Lut,
 }
 
 /// Parse `args` and run the command; returns the process exit code.
@@ -100,7 +93,13 @@ where
     match cli.command {
         Command::Vessel { command: VesselCommand::Info { file } } => vessel::info(&file),
         Command::Vessel { command: VesselCommand::Query { file, method, dtheta, dphi, dh } } => {
-            vessel::query(&file, method, crate::tables::PaperLutSpec { dtheta, dphi, dh })
+            let hull = method == Method::HullLut;
+            let steps = crate::tables::Steps {
+                dtheta: dtheta.unwrap_or(if hull { 5.0 } else { 2.5 }),
+                dphi: dphi.unwrap_or(if hull { 5.0 } else { 2.5 }),
+                dh: dh.unwrap_or(if hull { 2.0 } else { 1.0 }),
+            };
+            vessel::query(&file, method, steps)
         }
         Command::Run(args) => run::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),

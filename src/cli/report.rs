@@ -150,25 +150,28 @@ struct SessionRow {
 type States = Vec<Vec<(f64, f64)>>;
 
 fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Option<PathBuf>) -> Result<i32, Error> {
-    use crate::simulation::{Options, World};
-    use crate::tables::{Method, plan};
+    use crate::run::{Setup, prepare};
+    use crate::simulation::Trace;
+    use crate::tables::Method;
+    use crate::tables::choice::Choice;
     let session = crate::session::file::load(path)?;
     let frames = session.frames;
     let n = session.vessels.len();
     let mut rows = Vec::new();
     let mut reference: Option<(States, Vec<usize>)> = None;
     for method in [Method::Exact, Method::PaperLut, Method::HullLut] {
-        let functions = plan::choose(&session, Some(method), None, frames);
-        let start = std::time::Instant::now();
-        let tables = plan::build(&session, &functions).map_err(Error::Other)?;
-        let build_ms = start.elapsed().as_secs_f64() * 1e3;
+        let setup = Setup { choice: Choice::Forced(method, None), ..Setup::frames(frames) };
         let mut times = Vec::new();
         let mut last = None;
+        let mut run = prepare(&session, &setup)?;
+        let build_ms = run.build_ms;
         for _ in 0..repeats.max(1) {
-            let mut world = World::with_tables(&session, Options::default(), tables.clone());
-            let t = world.trace(frames, |_, _| Ok::<(), Error>(()))?;
-            times.push(t.ms / frames.max(1) as f64);
-            last = Some(t);
+            run.restart();
+            let mut trace = Trace::new(&run.world);
+            let ran = run.run(&mut [&mut trace])?;
+            trace.finish(&run.world, &ran);
+            times.push(trace.ms / frames.max(1) as f64);
+            last = Some(trace);
         }
         times.sort_by(f64::total_cmp);
         let t = last.expect("at least one run");

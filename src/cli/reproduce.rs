@@ -4,11 +4,11 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, InputError};
-use crate::interaction::uphold;
+use crate::logging::Sink;
 use crate::logging::readback::Logged;
-use crate::logging::{Recorder, Sink};
+use crate::run::{Prepared, Record, Setup};
 use crate::session::bundle::Bundle;
-use crate::simulation::{Options, World};
+use crate::tables::choice::Choice;
 
 /// Options of `decant reproduce`.
 #[derive(Debug, clap::Args)]
@@ -130,23 +130,15 @@ pub fn run(args: &ReproduceArgs) -> Result<i32, Error> {
 
 fn reproduce(bundle: &Bundle, session_path: &Path) -> Result<Logged, Error> {
     let session = crate::session::file::load(session_path)?;
-    let method = if bundle.uphold == "fixed-point" { uphold::Method::FixedPoint } else { uphold::Method::Newton };
-    let tables = crate::tables::plan::build(&session, &bundle.functions)
-        .map_err(|e| Error::Other(format!("building the recording's tables: {e}")))?;
-    let tables = if tables.is_empty() { vec![None; session.vessels.len()] } else { tables };
-    let mut world = World::with_tables(&session, Options { uphold: method }, tables);
-    // The same plan as the run's (it depends on the session alone; the tables are the bundle's).
-    let mut plan = crate::plan::Plan::make(&session, bundle.frames, None, None, bundle.everything);
-    if !bundle.functions.is_empty() {
-        plan.functions = bundle.functions.clone();
-    }
-    world.limit_pairs(plan.pair_matrix(session.vessels.len()));
-    let lines = plan.lines(&session);
-    let mut rec = Recorder::open_with(&Sink::Memory, &session, &world, bundle, plan.streams.clone(), &lines)?;
-    for _ in 0..bundle.frames {
-        let report = world.step();
-        rec.frame(&world, Some(&report))?;
-    }
-    rec.finish()?;
-    Logged::from_messages(rec.take())
+    // The same plan as the run's (it depends on the session alone), with the bundle's functions.
+    let setup = Setup {
+        frames: bundle.frames,
+        uphold: bundle.uphold,
+        choice: Choice::Given(bundle.functions.clone()),
+        everything: bundle.everything,
+    };
+    let mut run = Prepared::new(&session, &setup, Some(&Record::to(Sink::Memory, bundle.command.clone())))?;
+    run.run(&mut [])?;
+    let messages = run.recorder.as_ref().map(|r| r.take()).unwrap_or_default();
+    Logged::from_messages(messages)
 }

@@ -1,21 +1,17 @@
 //! `decant run SESSION`: step a session and print a summary (human, or `--json`).
 
 use std::collections::BTreeMap;
-use std::io::IsTerminal;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 
 use serde_json::json;
 
 use crate::error::{Error, InputError};
 use crate::interaction::uphold;
-use crate::logging::{self, Level, Recorder, Sink};
-use crate::session::bundle::Bundle;
+use crate::logging::{self, Sink};
+use crate::run::{Interrupt, Prepared, Progress, Record, Setup, Summary, grouped};
 use crate::session::{self, Session};
-use crate::simulation::{Options, StageTimes, World};
-use crate::tables::plan::{self, VesselFunctions};
+use crate::simulation::{Ran, World};
+use crate::tables::choice::{Choice, VesselFunctions};
 use crate::tables::{Method, Steps};
 
 /// Options of `decant run`.
@@ -27,8 +23,8 @@ pub struct RunArgs {
     #[arg(long)]
     frames: Option<u64>,
     /// Uphold solver: bracketed Newton (default) or the paper's fixed-point iteration (Eq. 18).
-    #[arg(long, value_enum, default_value_t = UpholdArg::Newton)]
-    uphold: UpholdArg,
+    #[arg(long, value_enum, default_value_t = uphold::Method::Newton)]
+    uphold: uphold::Method,
     /// How the vessel functions are evaluated (default: per vessel, whichever the cost model says
     /// is cheaper over the whole run without erring by more than a particle; the summary says why).
     #[arg(long, value_enum, value_name = "METHOD")]
@@ -71,133 +67,18 @@ pub struct RunArgs {
     no_plan: bool,
 }
 
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-extern "C" fn on_interrupt(_: libc::c_int) {
-    INTERRUPTED.store(true, Ordering::SeqCst);
-}
-
-/// Ctrl-C stops the run at the next frame boundary, so the recording is finalized.
-fn catch_interrupts() {
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        libc::signal(libc::SIGINT, on_interrupt as *const () as libc::sighandler_t);
-    }
-}
-
 fn on_path(program: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum UpholdArg {
-    Newton,
-    FixedPoint,
-}
-
-/// What a whole run measured (plain data; the CLI prints it).
-#[derive(Clone, Debug)]
-pub struct RunSummary {
-    /// Frames stepped.
-    pub frames: u64,
-    /// Worst |conservation error| over all frames, cc.
-    pub worst_conservation_error: f64,
-    /// Frames on which an uphold solve ran.
-    pub uphold_frames: u64,
-    /// Most iterations of one uphold solve.
-    pub uphold_iterations_max: usize,
-    /// Total uphold iterations.
-    pub uphold_iterations_total: u64,
-    /// Events, as text lines with their frame.
-    pub events: Vec<(u64, String)>,
-    /// Summed stage times, s.
-    pub stages: StageTimes,
-    /// Wall time of the stepping, s.
-    pub seconds: f64,
-    /// Stopped early by Ctrl-C.
-    pub interrupted: bool,
-}
-
-/// Step `world` for `frames` frames, logging each to `recorder` if given, with a progress bar on
-/// a terminal for long runs. Stops early (and says so) on Ctrl-C.
-pub fn step_all(world: &mut World, frames: u64, mut recorder: Option<&mut Recorder>) -> Result<RunSummary, Error> {
-    let progress = (frames >= 2000 && std::io::stderr().is_terminal()).then(|| {
-        let bar = indicatif::ProgressBar::new(frames);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{spinner} {pos}/{len} frames {wide_bar} {eta}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar
-    });
-    let mut sum = RunSummary {
-        frames,
-        worst_conservation_error: world.conservation_error().abs(),
-        uphold_frames: 0,
-        uphold_iterations_max: 0,
-        uphold_iterations_total: 0,
-        events: Vec::new(),
-        stages: StageTimes::default(),
-        seconds: 0.0,
-        interrupted: false,
-    };
-    // Tests inject a failure here to check that a failed run keeps its recording.
-    let fail_at: Option<u64> = std::env::var("DECANT_TEST_FAIL_AT_FRAME").ok().and_then(|v| v.parse().ok());
-    let start = Instant::now();
-    for _ in 0..frames {
-        if INTERRUPTED.load(Ordering::SeqCst) {
-            sum.interrupted = true;
-            sum.frames = world.frame;
-            break;
-        }
-        if fail_at == Some(world.frame + 1) {
-            panic!("DECANT_TEST_FAIL_AT_FRAME={} (a failure injected for tests)", world.frame + 1);
-        }
-        let report = world.step();
-        let err = world.conservation_error();
-        debug_assert!(
-            err.abs() <= 1e-9 * world.supplied().max(1.0),
-            "frame {}: conservation error {err} cc",
-            report.frame
-        );
-        if let Some(r) = recorder.as_deref_mut() {
-            r.frame(world, Some(&report))?;
-            if err.abs() > 1e-9 * world.supplied().max(1.0) {
-                r.event(Level::Error, &format!("conservation error {err:.3e} cc exceeds 1e-9 of the supply"))?;
-            }
-        }
-        sum.worst_conservation_error = sum.worst_conservation_error.max(err.abs());
-        if !report.upholds.is_empty() {
-            sum.uphold_frames += 1;
-        }
-        for u in &report.upholds {
-            sum.uphold_iterations_max = sum.uphold_iterations_max.max(u.solve.iterates.len());
-            sum.uphold_iterations_total += u.solve.iterates.len() as u64;
-        }
-        for e in &report.events {
-            sum.events.push((report.frame, serde_json::to_string(e).unwrap_or_default()));
-        }
-        let t = &report.timings;
-        let s = &mut sum.stages;
-        s.poses += t.poses;
-        s.particles += t.particles;
-        s.catch += t.catch;
-        s.interaction += t.interaction;
-        s.spill += t.spill;
-        s.emit += t.emit;
-        s.finish += t.finish;
-        if let Some(bar) = &progress {
-            bar.inc(1);
-        }
-    }
-    sum.seconds = start.elapsed().as_secs_f64();
-    if let Some(bar) = progress {
-        bar.finish_and_clear();
-    }
-    Ok(sum)
-}
-
 /// The summary as the JSON object other tools read.
-pub fn summary_json(session: &Session, world: &World, sum: &RunSummary, method: uphold::Method) -> serde_json::Value {
+pub fn summary_json(
+    session: &Session,
+    world: &World,
+    sum: &Summary,
+    ran: &Ran,
+    method: uphold::Method,
+) -> serde_json::Value {
     let vessels: BTreeMap<&str, serde_json::Value> = session
         .vessels
         .iter()
@@ -211,11 +92,13 @@ pub fn summary_json(session: &Session, world: &World, sum: &RunSummary, method: 
         })
         .collect();
     let ms = |s: f64| s * 1e3;
-    let per_frame = if sum.frames > 0 { ms(sum.seconds) / sum.frames as f64 } else { 0.0 };
+    let per_frame = if ran.stepped > 0 { ms(ran.seconds) / ran.stepped as f64 } else { 0.0 };
     let t = &sum.stages;
     json!({
         "session": session.name,
-        "frames": sum.frames,
+        "frames": ran.stepped,
+        "requested_frames": ran.requested,
+        "interrupted": ran.interrupted,
         "time": world.time(),
         "vessels": vessels,
         "particles": {
@@ -268,11 +151,7 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         )
         .into());
     }
-    let method = match args.uphold {
-        UpholdArg::Newton => uphold::Method::Newton,
-        UpholdArg::FixedPoint => uphold::Method::FixedPoint,
-    };
-    let method_name = if method == uphold::Method::Newton { "newton" } else { "fixed-point" };
+    let method = args.uphold;
     let steps = match (args.dtheta, args.dphi, args.dh) {
         (Some(dtheta), Some(dphi), Some(dh)) => Some(Steps { dtheta, dphi, dh }),
         _ => None,
@@ -280,26 +159,24 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     if let Some(s) = steps {
         check_steps(s)?;
     }
-    let the_plan = crate::plan::Plan::make(&session, frames, args.vessel_functions, steps, args.no_plan);
-    let plan_lines = the_plan.lines(&session);
+    let choice = match args.vessel_functions {
+        Some(m) => Choice::Forced(m, steps),
+        None => Choice::Auto(steps),
+    };
+    let setup = Setup { frames, uphold: method, choice, everything: args.no_plan };
     if args.plan {
+        let plan = crate::plan::Plan::make(&session, frames, &setup.choice, setup.everything);
+        let lines = plan.lines(&session);
         if args.json {
-            let plan = plan_json(&the_plan, &plan_lines);
-            println!("{}", serde_json::json!({ "session": session.name, "frames": frames, "plan": plan }));
+            println!("{}", json!({ "session": session.name, "frames": frames, "plan": plan_json(&plan, &lines) }));
         } else {
             println!("plan for session {} ({frames} frames)", session.name);
-            for l in &plan_lines {
+            for l in &lines {
                 println!("  {l}");
             }
         }
         return Ok(0);
     }
-    let functions = the_plan.functions.clone();
-    let build_start = Instant::now();
-    let tables = plan::build(&session, &functions).map_err(|e| Error::Other(format!("building tables: {e}")))?;
-    let build_ms = build_start.elapsed().as_secs_f64() * 1e3;
-    let mut world = World::with_tables(&session, Options { uphold: method }, tables);
-    world.limit_pairs(the_plan.pair_matrix(session.vessels.len()));
     let default_file = || logging::default_path(&session.path, &session.name);
     let sink = if args.no_log {
         None
@@ -320,65 +197,38 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     } else {
         Some(Sink::File(default_file()))
     };
-    let mut recorder = match &sink {
-        None => None,
-        Some(sink) => {
-            let mut bundle = Bundle::of(&session, std::env::args().collect(), frames, method_name)?;
-            bundle.functions = functions.clone();
-            bundle.everything = args.no_plan;
-            let mut r = Recorder::open_with(sink, &session, &world, &bundle, the_plan.streams.clone(), &plan_lines)?;
-            r.set_particle_budget(args.particle_budget as usize);
-            Some(r)
-        }
-    };
-    catch_interrupts();
-    let outcome = catch_unwind(AssertUnwindSafe(|| step_all(&mut world, frames, recorder.as_mut())));
-    let sum = match outcome {
-        Ok(Ok(sum)) => sum,
-        Ok(Err(e)) => {
-            if let Some(r) = &recorder {
-                let _ = r.event(Level::Error, &format!("run failed at frame {}: {e}", world.frame));
-                let _ = r.finish();
-            }
-            return Err(e);
-        }
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown".into());
-            let msg = format!("internal error at frame {}: {what}", world.frame + 1);
-            if let Some(r) = &recorder {
-                let _ = r.event(Level::Error, &msg);
-                let _ = r.finish();
-            }
-            return Err(Error::Other(msg));
-        }
-    };
-    if let Some(r) = &recorder {
-        if sum.interrupted {
-            r.event(Level::Warn, &format!("interrupted (Ctrl-C) after frame {}", world.frame))?;
-        }
-        r.finish()?;
-        if let Some(path) = &r.path {
-            eprintln!("recording: {}", path.display());
-        }
+    let record = sink.map(|sink| Record {
+        sink,
+        command: std::env::args().collect(),
+        name: None,
+        particle_budget: args.particle_budget as usize,
+    });
+    let mut run = Prepared::new(&session, &setup, record.as_ref())?;
+    let mut sum = Summary::new(&run.world);
+    let mut progress = Progress::new(frames);
+    let mut interrupt = Interrupt::catch();
+    let ran = run.run(&mut [&mut interrupt, &mut sum, &mut progress])?;
+    drop(progress);
+    if let Some(path) = run.recorder.as_ref().and_then(|r| r.path.as_ref()) {
+        eprintln!("recording: {}", path.display());
     }
-    let mut value = summary_json(&session, &world, &sum, method);
-    value["functions"] = functions_json(&world, &functions, build_ms);
-    value["plan"] = plan_json(&the_plan, &plan_lines);
-    let code = if sum.interrupted { 130 } else { 0 };
+    let (world, functions) = (&run.world, &run.plan.functions);
+    let plan_lines = run.plan.lines(&session);
+    let mut value = summary_json(&session, world, &sum, &ran, method);
+    value["functions"] = functions_json(world, functions, run.build_ms);
+    value["plan"] = plan_json(&run.plan, &plan_lines);
+    let code = if ran.interrupted { 130 } else { 0 };
     if args.json {
         println!("{value}");
         return Ok(code);
     }
+    let stepped =
+        if ran.interrupted { crate::run::interrupted(&ran) } else { format!("{} frames", grouped(ran.stepped)) };
     println!(
-        "session {} — {} frames ({:.2} s simulated) in {:.1} ms ({:.4} ms/frame)",
+        "session {} — {stepped} ({:.2} s simulated) in {:.1} ms ({:.4} ms/frame)",
         session.name,
-        frames,
         world.time(),
-        sum.seconds * 1e3,
+        ran.seconds * 1e3,
         value["timing"]["ms_per_frame"].as_f64().unwrap_or(0.0)
     );
     for (sv, st) in session.vessels.iter().zip(&world.vessels) {

@@ -6,11 +6,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use super::Method;
 use crate::error::{Error, InputError};
 use crate::pose::Tilt;
-use crate::tables::PaperLut;
-use crate::tables::PaperLutSpec;
+use crate::tables::{Method, Steps, TiltRange, VesselTables};
 use crate::vessel::file::{self, LoadedVessel};
 
 fn load(path: &Path) -> Result<LoadedVessel, Error> {
@@ -81,36 +79,48 @@ struct Answer {
     clamped: bool,
 }
 
-fn answer(vessel: &crate::Vessel, tables: Option<&(PaperLut, Option<PaperLut>)>, line: &str) -> Result<Answer, String> {
-    let q: Query = serde_json::from_str(line).map_err(|e| e.to_string())?;
+/// What a query line asks, or why it cannot be answered.
+#[derive(Debug, thiserror::Error)]
+enum QueryError {
+    /// Not a query object.
+    #[error("{0}")]
+    Json(#[from] serde_json::Error),
+    /// A field out of range, or a wrong combination.
+    #[error("{0}")]
+    Field(String),
+}
+
+fn answer(vessel: &crate::Vessel, tables: Option<&VesselTables>, line: &str) -> Result<Answer, QueryError> {
+    let field = |s: String| Err(QueryError::Field(s));
+    let q: Query = serde_json::from_str(line)?;
     for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
         if !x.is_finite() || x.abs() > 1e6 {
-            return Err(format!("`{name}` is {}: give an angle in degrees within ±1e6", crate::error::num(x)));
+            return field(format!("`{name}` is {}: give an angle in degrees within ±1e6", crate::error::num(x)));
         }
     }
     let tilt = Tilt::from_degrees(q.theta, q.phi);
     let at = vessel.at(tilt);
     // The functions: exact, or the table (F by the sequential search over the mouth, as the paper).
-    let max_volume = tables.map_or_else(|| at.max_volume(), |t| t.0.max_volume(tilt));
-    let height_of = |v: f64| tables.map_or_else(|| at.height(v), |t| t.0.height(tilt, v));
+    let max_volume = tables.map_or_else(|| at.max_volume(), |t| t.cavity.max_volume(tilt));
+    let height_of = |v: f64| tables.map_or_else(|| at.height(v), |t| t.cavity.height(tilt, v));
     let (height, clamped) = match (q.height, q.volume) {
         (Some(h), None) if h.abs() <= 1e9 => (h, h < at.bottom() || h > at.overflow_height()),
         (None, Some(v)) if (0.0..=1e30).contains(&v) => (height_of(v), v > max_volume),
         (Some(h), None) => {
-            return Err(format!("`height` is {}: give a height within ±1e9 cm of C", crate::error::num(h)));
+            return field(format!("`height` is {}: give a height within ±1e9 cm of C", crate::error::num(h)));
         }
-        (None, Some(v)) => return Err(format!("`volume` is {}: give a volume in 0..=1e30 cc", crate::error::num(v))),
-        (Some(_), Some(_)) => return Err("give either `height` or `volume`, not both".into()),
-        (None, None) => return Err("missing `height` or `volume`: give one of them".into()),
+        (None, Some(v)) => return field(format!("`volume` is {}: give a volume in 0..=1e30 cc", crate::error::num(v))),
+        (Some(_), Some(_)) => return field("give either `height` or `volume`, not both".into()),
+        (None, None) => return field("missing `height` or `volume`: give one of them".into()),
     };
     let (volume, area, outer_volume) = match tables {
         None => {
             let (v, a) = at.volume_and_area(height);
             (v, a, at.outer_volume(height))
         }
-        Some((t, outer)) => {
-            let v = t.volume(tilt, height);
-            (v, t.area(tilt, height), outer.as_ref().map_or(v, |o| o.volume(tilt, height)))
+        Some(t) => {
+            let v = t.cavity.volume(tilt, height);
+            (v, t.cavity.area(tilt, height), t.outer.as_ref().map_or(v, |o| o.volume(tilt, height)))
         }
     };
     let f = vessel.overflow_point(tilt, q.psi.to_radians());
@@ -129,24 +139,26 @@ fn answer(vessel: &crate::Vessel, tables: Option<&(PaperLut, Option<PaperLut>)>,
     })
 }
 
+/// The hull table's limit for stiff cells in `vessel query --method hull-lut`, cc: one particle
+/// at the default exchange rate (10 per cc).
+pub const QUERY_TOLERANCE: f64 = 0.1;
+
 /// `decant vessel query FILE`: JSON lines in, JSON lines out; exit code 2 if any line was bad.
-pub fn query(path: &Path, method: Method, spec: PaperLutSpec) -> Result<i32, Error> {
+/// A table (`paper-lut` or `hull-lut`) covers every tilt; F is the sequential search over the
+/// mouth, as in the paper.
+pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
     let LoadedVessel { vessel, .. } = load(path)?;
     let tables = match method {
         Method::Exact => None,
-        Method::Lut => {
-            let bad = |e: String| {
+        table => {
+            Some(VesselTables::build(&vessel, table, steps, TiltRange::ALL, true, QUERY_TOLERANCE).map_err(|e| {
                 InputError::new(
                     None,
                     "--dtheta/--dphi/--dh",
-                    e,
+                    e.to_string(),
                     "use steps that divide 180°, 360° and 200, e.g. 2.5 2.5 1",
                 )
-            };
-            let v = PaperLut::build(&vessel, spec).map_err(bad)?;
-            let outer =
-                if vessel.thickness > 0.0 { Some(PaperLut::build_outer(&vessel, spec).map_err(bad)?) } else { None };
-            Some((v, outer))
+            })?)
         }
     };
     let stdin = std::io::stdin().lock();

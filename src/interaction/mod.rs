@@ -1,6 +1,9 @@
-//! How liquid and vessels interact: catching particles (Eq. 5) and the uphold level (Eq. 7–10).
-//! Flow-in, skim and spill (Eq. 11–17) are applied in [`crate::simulation`], which owns the state.
+//! How liquid and vessels interact: catching particles (Eq. 5), interference (Eq. 7, [`dip`]),
+//! the uphold level (Eq. 9–10, [`uphold`]), flow-in and skim (Eq. 11–15, [`flow_in`]). Spill
+//! (Eq. 16–17) is a stage of the step ([`crate::simulation`]), which owns the particles.
 
+pub mod dip;
+pub mod flow_in;
 pub mod uphold;
 
 use glam::DVec3;

@@ -1,7 +1,6 @@
 //! The one place that talks to Rerun: a read-only pass over the world and each step's report,
 //! turned into Rerun calls (entity paths are a contract, see README.md), and reading them back.
 
-pub mod polygon;
 pub mod readback;
 
 use std::cell::RefCell;
@@ -12,9 +11,10 @@ use rerun::RecordingStream;
 use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, Spatial3DView, TextLogView, TimeSeriesView, Vertical};
 
 use crate::error::Error;
+use crate::plan::{Plan, Streams};
 use crate::session::Session;
 use crate::session::bundle::Bundle;
-use crate::simulation::{Event, StepReport, World};
+use crate::simulation::{Event, Observer, StepReport, World};
 
 /// Where a recording goes.
 #[derive(Clone, Debug, PartialEq)]
@@ -40,21 +40,12 @@ pub enum Level {
     Error,
 }
 
-/// Which streams a recording logs (from the run's plan, [`crate::plan::Plan`]).
-#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
-pub struct Streams {
-    /// Particles can exist (faucets, or liquid that can spill).
-    pub particles: bool,
-    /// Some vessel can be dipped into another's liquid (two vessels or more).
-    pub uphold: bool,
-    /// Some vessel's functions come from a table (`lut/…` streams).
-    pub tables: bool,
-    /// Per vessel: its displaced volume is logged (it can be dipped).
-    pub displaced: Vec<bool>,
-}
-
 /// A pose as logged: centre and quaternion components (for change detection).
 type PoseKey = ([f64; 3], [f64; 4]);
+
+fn pose_key(p: crate::session::Pose) -> PoseKey {
+    (p.center.to_array(), p.rotation.to_array())
+}
 
 /// What a vessel's logged surface was computed from.
 #[derive(Clone, Debug, PartialEq)]
@@ -167,27 +158,20 @@ fn rr(e: impl std::fmt::Display) -> Error {
 }
 
 impl Recorder {
-    /// Open a recording of `session` into `sink`, log the static scene, the blueprint and the
-    /// bundle that reproduces the run; the streams are those of the session's plan for the
-    /// bundle's frames (as `decant run` logs them).
-    pub fn open(sink: &Sink, session: &Session, world: &World, bundle: &Bundle) -> Result<Recorder, Error> {
-        let plan = crate::plan::Plan::make(session, bundle.frames, None, None, bundle.everything);
-        Self::open_with(sink, session, world, bundle, plan.streams, &[])
-    }
-
-    /// [`Recorder::open`] logging only `streams` (a run's plan; the table streams follow the
-    /// world's tables), with `notes` (the plan's lines) in the event log at frame 0.
-    pub fn open_with(
+    /// Open a recording of `session` (named `name` in the viewer) into `sink`: the static
+    /// scene, the blueprint, the bundle that reproduces the run, the plan's lines in the event
+    /// log at frame 0, and the initial state; it logs the streams of `plan`.
+    pub fn open(
         sink: &Sink,
         session: &Session,
+        name: &str,
         world: &World,
         bundle: &Bundle,
-        mut streams: Streams,
-        notes: &[String],
+        plan: &Plan,
     ) -> Result<Recorder, Error> {
-        streams.tables = (0..session.vessels.len()).any(|j| world.tables(j).is_some());
+        let streams = plan.streams.clone();
         let builder = rerun::RecordingStreamBuilder::new("decant")
-            .recording_name(session.name.clone())
+            .recording_name(name.to_string())
             .with_blueprint(blueprint(&streams, &session.vessels.iter().map(|v| v.id.clone()).collect::<Vec<_>>()));
         let (rec, memory, path) = match sink {
             Sink::File(path) => {
@@ -224,18 +208,18 @@ impl Recorder {
             now: (0, 0.0),
             path,
         };
-        r.statics(session, bundle)?;
+        r.statics(session, name, bundle)?;
         r.table_statics(world)?;
         r.rec.set_time_sequence("frame", world.frame as i64);
         r.rec.set_duration_secs("sim_time", world.time());
-        for note in notes {
-            r.event(Level::Info, note)?;
+        for note in plan.lines(session) {
+            r.event(Level::Info, &note)?;
         }
         r.frame(world, None)?;
         Ok(r)
     }
 
-    fn statics(&self, session: &Session, bundle: &Bundle) -> Result<(), Error> {
+    fn statics(&self, session: &Session, name: &str, bundle: &Bundle) -> Result<(), Error> {
         let rec = &self.rec;
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP()).map_err(rr)?;
         for (k, sv) in session.vessels.iter().enumerate() {
@@ -310,7 +294,7 @@ impl Recorder {
         let about = format!(
             "# {}\n\nRecorded by decant {} with `{}`.\n\nThe session and every file it reads are embedded at `meta/bundle`; \
              `decant reproduce FILE.rrd` runs it again and compares.\n",
-            session.name,
+            name,
             bundle.version,
             bundle.command.join(" ")
         );
@@ -404,100 +388,105 @@ impl Recorder {
         Ok(())
     }
 
-    /// Log the state after a step (or the initial state with `report = None`).
+    /// Log the state after a step (or the initial state with `report = None`): each vessel, the
+    /// liquid accounting, the particles, and the step's solver figures and events.
     pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), Error> {
-        let rec = &self.rec;
-        let session = world.session;
-        rec.set_time_sequence("frame", world.frame as i64);
-        rec.set_duration_secs("sim_time", world.time());
+        self.rec.set_time_sequence("frame", world.frame as i64);
+        self.rec.set_duration_secs("sim_time", world.time());
         self.now = (world.frame as i64, world.time());
         if world.frame.is_multiple_of(SCALAR_BATCH) {
             self.flush_scalars()?;
         }
-        for (j, st) in world.vessels.iter().enumerate() {
-            let paths = &self.paths[j];
-            let q = st.pose.rotation;
-            let key = (st.pose.center.to_array(), q.to_array());
-            let pose_changed = self.last[j].pose != Some(key);
-            // What the surface depends on: this pose, the level, and the poses of vessels dipped in.
-            let dips: Vec<(usize, PoseKey)> = world
-                .vessels
-                .iter()
-                .enumerate()
-                .filter(|(_, o)| o.dipped_into == Some(j))
-                .map(|(k, o)| (k, (o.pose.center.to_array(), o.pose.rotation.to_array())))
-                .collect();
-            let holds = st.volume > 0.0 && !st.flooded;
-            let surface_key = SurfaceKey { pose: key, height: st.height.to_bits(), holds, dips };
-            let surface_changed = self.last[j].surface.as_ref() != Some(&surface_key);
+        for j in 0..world.vessels.len() {
             if self.streams.tables {
                 self.log_table(world, j)?;
             }
-            if !pose_changed && !surface_changed {
-                self.log_plots(j, st)?;
-                continue;
-            }
-            let at = world.view(j).exact();
-            if pose_changed {
-                rec.log(
-                    paths.transform.clone(),
-                    &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
-                )
-                .map_err(rr)?;
-                rec.log(
-                    paths.overflow.clone(),
-                    &rerun::Points3D::new([v3(at.overflow_local())]).with_radii([0.15f32]).with_colors([[255, 60, 60]]),
-                )
-                .map_err(rr)?;
-                self.last[j].pose = Some(key);
-            }
-            if surface_changed {
-                // The free surface, with the vessels dipped into it cut out.
-                let poly = if holds { at.section(st.height) } else { Vec::new() };
-                if poly.len() >= 3 {
-                    let up = at.up();
-                    let mut holes: Vec<Vec<DVec3>> = Vec::new();
-                    for &(k, _) in &surface_key.dips {
-                        let other = &world.vessels[k];
-                        let ok = world.view(k).exact();
-                        let surface_y = st.pose.center.y + st.height;
-                        let hole: Vec<DVec3> = ok
-                            .outer_section(surface_y - other.pose.center.y)
-                            .into_iter()
-                            .map(|p| st.pose.to_local(other.pose.to_world(p)))
-                            .collect();
-                        let hole = polygon::clip_convex(&hole, &poly, up);
-                        if hole.len() >= 3 {
-                            holes.push(hole);
-                        }
-                    }
-                    let (positions, triangles) = if holes.len() == 1 {
-                        polygon::annulus(&poly, &holes[0], up)
-                    } else {
-                        (poly.clone(), polygon::fan(poly.len()))
-                    };
-                    let mut strips: Vec<Vec<[f32; 3]>> = Vec::new();
-                    for ring in std::iter::once(&poly).chain(holes.iter()) {
-                        let mut s: Vec<[f32; 3]> = ring.iter().map(|p| v3(*p)).collect();
-                        s.push(s[0]);
-                        strips.push(s);
-                    }
-                    // Outline and fill in one row.
-                    let outline = rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]);
-                    let fill = rerun::Mesh3D::new(positions.iter().map(|p| v3(*p)))
-                        .with_triangle_indices(triangles)
-                        .with_albedo_factor([60, 140, 255, 150]);
-                    rec.log(paths.surface.clone(), &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
-                    self.surface_shown[j] = true;
-                } else if self.surface_shown[j] {
-                    rec.log(paths.surface.clone(), &rerun::Clear::flat()).map_err(rr)?;
-                    self.surface_shown[j] = false;
-                }
-                self.last[j].surface = Some(surface_key);
-            }
-            self.log_plots(j, st)?;
+            self.log_pose(world, j)?;
+            self.log_surface(world, j)?;
+            self.log_plots(j, &world.vessels[j]);
         }
-        let rec = &self.rec;
+        self.log_liquid(world);
+        self.log_particles(world)?;
+        if let Some(report) = report {
+            self.log_solver(report)?;
+            for e in &report.events {
+                self.event(Level::Info, &describe(e, &self.ids))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Vessel `j`'s transform and overflow point, when its pose changed.
+    fn log_pose(&mut self, world: &World, j: usize) -> Result<(), Error> {
+        let st = &world.vessels[j];
+        let key = pose_key(st.pose);
+        if self.last[j].pose == Some(key) {
+            return Ok(());
+        }
+        let paths = &self.paths[j];
+        let q = st.pose.rotation;
+        self.rec
+            .log(
+                paths.transform.clone(),
+                &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
+            )
+            .map_err(rr)?;
+        self.rec
+            .log(
+                paths.overflow.clone(),
+                &rerun::Points3D::new([v3(world.view(j).exact().overflow_local())])
+                    .with_radii([0.15f32])
+                    .with_colors([[255, 60, 60]]),
+            )
+            .map_err(rr)?;
+        self.last[j].pose = Some(key);
+        Ok(())
+    }
+
+    /// Vessel `j`'s free surface ([`crate::surface::free`]: outline and fill, the vessels dipped
+    /// into it cut out), when what it depends on changed: the pose, the level, whether it holds
+    /// liquid, and the poses of the vessels dipped in.
+    fn log_surface(&mut self, world: &World, j: usize) -> Result<(), Error> {
+        let st = &world.vessels[j];
+        let dips: Vec<(usize, PoseKey)> = world
+            .vessels
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.dipped_into == Some(j))
+            .map(|(k, o)| (k, pose_key(o.pose)))
+            .collect();
+        let holds = st.volume > 0.0 && !st.flooded;
+        let key = SurfaceKey { pose: pose_key(st.pose), height: st.height.to_bits(), holds, dips };
+        if self.last[j].surface.as_ref() == Some(&key) {
+            return Ok(());
+        }
+        let path = self.paths[j].surface.clone();
+        match crate::surface::free(world, j) {
+            Some(surface) => {
+                let strips: Vec<Vec<[f32; 3]>> = std::iter::once(&surface.outline)
+                    .chain(surface.holes.iter())
+                    .map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect())
+                    .collect();
+                // Outline and fill in one row.
+                let outline = rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]);
+                let fill = rerun::Mesh3D::new(surface.positions.iter().map(|p| v3(*p)))
+                    .with_triangle_indices(surface.triangles)
+                    .with_albedo_factor([60, 140, 255, 150]);
+                self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
+                self.surface_shown[j] = true;
+            }
+            None if self.surface_shown[j] => {
+                self.rec.log(path, &rerun::Clear::flat()).map_err(rr)?;
+                self.surface_shown[j] = false;
+            }
+            None => {}
+        }
+        self.last[j].surface = Some(key);
+        Ok(())
+    }
+
+    /// The liquid accounting: supplied, airborne, drained and the conservation error.
+    fn log_liquid(&self, world: &World) {
         for (name, value) in [
             ("supplied", world.supplied()),
             ("airborne", world.airborne()),
@@ -506,63 +495,68 @@ impl Recorder {
         ] {
             self.scalar(self.liquid_path(name), value);
         }
+    }
+
+    /// The particles in flight (within the budget) and their count.
+    fn log_particles(&mut self, world: &World) -> Result<(), Error> {
         let p = &world.particles;
         if self.streams.particles {
             self.scalar(self.particle_count.clone(), p.len() as f64);
         }
-        if !p.is_empty() || self.particles_logged {
-            let faucets = session.faucets.len();
-            let colour = |s: u32| {
-                let k = if (s as usize) < faucets { s as usize } else { s as usize - faucets + 1 };
-                PALETTE[k % PALETTE.len()]
-            };
-            // Over the budget, every k-th particle by index is drawn (deterministic, and a stream
-            // keeps its look); the true count stays in plots/particles/airborne.
-            let stride = p.len().div_ceil(self.particle_budget.max(1)).max(1);
-            if stride > 1 {
-                let shown = p.len().div_ceil(stride);
-                self.scalar(rerun::EntityPath::from("plots/particles/logged"), shown as f64);
-                if !self.sampling_said {
-                    self.sampling_said = true;
-                    self.event(
-                        Level::Warn,
-                        &format!(
-                            "world/particles shows every {stride}th of {} particles in flight (budget {} per frame); the true count is plots/particles/airborne",
-                            p.len(),
-                            self.particle_budget
-                        ),
-                    )?;
-                }
-            }
-            let rec = &self.rec;
-            let points = (0..p.len()).step_by(stride).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
-            let batch = rerun::Points3D::new(points).with_radii([0.12f32]);
-            // One colour for the batch when every particle has the same source (a quarter less data).
-            let batch = match p.source.first() {
-                Some(&first) if p.source.iter().all(|&s| s == first) => batch.with_colors([colour(first)]),
-                _ => batch.with_colors(p.source.iter().step_by(stride).map(|&s| colour(s))),
-            };
-            rec.log(self.particles_path.clone(), &batch).map_err(rr)?;
-            self.particles_logged = !p.is_empty();
+        if p.is_empty() && !self.particles_logged {
+            return Ok(());
         }
-        if let Some(report) = report {
-            for u in &report.upholds {
-                let paths = &self.paths[u.container];
-                let its = &u.solve.iterates;
-                self.scalar(paths.iterations.clone(), its.len() as f64);
-                let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
-                self.scalar(paths.residual.clone(), last);
-                let curve: Vec<[f32; 2]> = its
-                    .iter()
-                    .enumerate()
-                    .map(|(i, it)| [i as f32, (it.residual.abs().max(1e-300)).log10() as f32])
-                    .collect();
-                rec.log(paths.convergence.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]))
-                    .map_err(rr)?;
+        let faucets = world.session.faucets.len();
+        let colour = |s: u32| {
+            let k = if (s as usize) < faucets { s as usize } else { s as usize - faucets + 1 };
+            PALETTE[k % PALETTE.len()]
+        };
+        // Over the budget, every k-th particle by index is drawn (deterministic, and a stream
+        // keeps its look); the true count stays in plots/particles/airborne.
+        let stride = p.len().div_ceil(self.particle_budget.max(1)).max(1);
+        if stride > 1 {
+            let shown = p.len().div_ceil(stride);
+            self.scalar(rerun::EntityPath::from("plots/particles/logged"), shown as f64);
+            if !self.sampling_said {
+                self.sampling_said = true;
+                self.event(
+                    Level::Warn,
+                    &format!(
+                        "world/particles shows every {stride}th of {} particles in flight (budget {} per frame); the true count is plots/particles/airborne",
+                        p.len(),
+                        self.particle_budget
+                    ),
+                )?;
             }
-            for e in &report.events {
-                self.event(Level::Info, &describe(e, &self.ids))?;
-            }
+        }
+        let points = (0..p.len()).step_by(stride).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
+        let batch = rerun::Points3D::new(points).with_radii([0.12f32]);
+        // One colour for the batch when every particle has the same source (a quarter less data).
+        let batch = match p.source.first() {
+            Some(&first) if p.source.iter().all(|&s| s == first) => batch.with_colors([colour(first)]),
+            _ => batch.with_colors(p.source.iter().step_by(stride).map(|&s| colour(s))),
+        };
+        self.rec.log(self.particles_path.clone(), &batch).map_err(rr)?;
+        self.particles_logged = !p.is_empty();
+        Ok(())
+    }
+
+    /// Each uphold solve of the step: iterations, last residual and the convergence curve.
+    fn log_solver(&self, report: &StepReport) -> Result<(), Error> {
+        for u in &report.upholds {
+            let paths = &self.paths[u.container];
+            let its = &u.solve.iterates;
+            self.scalar(paths.iterations.clone(), its.len() as f64);
+            let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
+            self.scalar(paths.residual.clone(), last);
+            let curve: Vec<[f32; 2]> = its
+                .iter()
+                .enumerate()
+                .map(|(i, it)| [i as f32, (it.residual.abs().max(1e-300)).log10() as f32])
+                .collect();
+            self.rec
+                .log(paths.convergence.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]))
+                .map_err(rr)?;
         }
         Ok(())
     }
@@ -571,7 +565,8 @@ impl Recorder {
         self.liquid[LIQUID.iter().position(|n| *n == name).unwrap_or(0)].clone()
     }
 
-    fn log_plots(&self, j: usize, st: &crate::simulation::VesselState) -> Result<(), Error> {
+    /// Vessel `j`'s volume, level, Vm and (when it can be dipped) displaced volume.
+    fn log_plots(&self, j: usize, st: &crate::simulation::VesselState) {
         let paths = &self.paths[j];
         self.scalar(paths.volume.clone(), st.volume);
         self.scalar(paths.height.clone(), st.height);
@@ -579,7 +574,6 @@ impl Recorder {
         if self.streams.displaced[j] {
             self.scalar(paths.displaced.clone(), st.displaced);
         }
-        Ok(())
     }
 
     /// Queue one scalar at the current frame; queued series go out as columns (`send_columns`),
@@ -637,6 +631,19 @@ impl Recorder {
     /// For a memory sink: every message logged so far.
     pub fn take(&self) -> Vec<rerun::log::LogMsg> {
         self.memory.as_ref().map(|m| m.take()).unwrap_or_default()
+    }
+}
+
+impl Observer for Recorder {
+    /// Log the step, and an error line when the accounting identity fails by more than 1e-9 of
+    /// the supply.
+    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), Error> {
+        self.frame(world, Some(report))?;
+        let err = world.conservation_error();
+        if err.abs() > 1e-9 * world.supplied().max(1.0) {
+            self.event(Level::Error, &format!("conservation error {err:.3e} cc exceeds 1e-9 of the supply"))?;
+        }
+        Ok(())
     }
 }
 

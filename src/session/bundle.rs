@@ -18,15 +18,15 @@ pub struct Bundle {
     pub command: Vec<String>,
     /// Frames the run stepped.
     pub frames: u64,
-    /// The uphold solver it used (`newton` or `fixed-point`).
-    pub uphold: String,
+    /// The uphold solver it used.
+    pub uphold: crate::interaction::uphold::Method,
     /// The session file's path inside `files`.
     pub session: String,
     /// Every file (session, vessel shapes, pose CSVs): relative path → contents.
     pub files: BTreeMap<String, String>,
     /// Each vessel's functions in the run (absent in older recordings: exact).
     #[serde(default)]
-    pub functions: Vec<crate::tables::plan::VesselFunctions>,
+    pub functions: Vec<crate::tables::choice::VesselFunctions>,
     /// The run's plan was off (`--no-plan`: every pair tested, every stream logged).
     #[serde(default)]
     pub everything: bool,
@@ -49,7 +49,12 @@ fn normal(p: &Path) -> PathBuf {
 
 impl Bundle {
     /// Gather `session`'s files (read again from disk, as they are now).
-    pub fn of(session: &Session, command: Vec<String>, frames: u64, uphold: &str) -> Result<Bundle, InputError> {
+    pub fn of(
+        session: &Session,
+        command: Vec<String>,
+        frames: u64,
+        uphold: crate::interaction::uphold::Method,
+    ) -> Result<Bundle, InputError> {
         let mut paths = vec![normal(&session.path)];
         for v in &session.vessels {
             paths.push(normal(&v.shape));
@@ -81,7 +86,7 @@ impl Bundle {
             version: env!("CARGO_PKG_VERSION").to_string(),
             command,
             frames,
-            uphold: uphold.to_string(),
+            uphold,
             session: session_rel,
             files,
             functions: Vec::new(),

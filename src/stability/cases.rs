@@ -217,7 +217,7 @@ fn inverted(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         at.overflow_index() == 0,
         format!("vertex {}", at.overflow_index()),
     );
-    let again = super::run_session(&s, s.frames, Options::default(), None, None, o)?;
+    let again = super::run_session(&s, &super::exact(s.frames, Options::default()), None, o)?;
     o.check("a second run is identical", again.hash == run.hash, format!("{:016x} vs {:016x}", run.hash, again.hash));
     conserved(o, &run, supplied(&s));
     Ok(())
@@ -250,8 +250,7 @@ fn poles_and_seam(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         let r = v.radius;
         let mut tables: Vec<(String, Option<Arc<VesselTables>>)> = vec![("exact".into(), None)];
         for m in [Method::PaperLut, Method::HullLut] {
-            let t =
-                VesselTables::build(&v, m, steps, crate::tables::TiltRange::ALL, false, 0.1).map_err(Error::Other)?;
+            let t = VesselTables::build(&v, m, steps, crate::tables::TiltRange::ALL, false, 0.1)?;
             tables.push((m.name().into(), Some(Arc::new(t))));
         }
         // Through the pole θ = +90°, through θ = −90°, and across φ = ±180° at θ = 85°.
@@ -400,9 +399,7 @@ fn flat_bottom_and_rim(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         ends_consistent(o, &format!("{} exact", v.name), &View::new(&v, up, None), &v);
         let steps = ctx.steps().unwrap_or(crate::tables::Steps { dtheta: 2.5, dphi: 2.5, dh: 1.0 });
         for m in [Method::PaperLut, Method::HullLut] {
-            let t = Arc::new(
-                VesselTables::build(&v, m, steps, crate::tables::TiltRange::ALL, false, 0.1).map_err(Error::Other)?,
-            );
+            let t = Arc::new(VesselTables::build(&v, m, steps, crate::tables::TiltRange::ALL, false, 0.1)?);
             // Slightly off upright, so the hull table answers (upright, its mouth is level: exact).
             let q = pose::rotation(Tilt::from_degrees(0.3, 0.2), 0.0);
             let view = View::new(&v, q, Some(&t));
@@ -442,9 +439,7 @@ fn stiff_uphold(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
     o.check("Newton's level equals the closed form", worst <= 1e-9, format!("worst |Δs| {worst:.2e} cm"));
     let fixed = super::run_session(
         &s,
-        if ctx.quick() { 72 } else { s.frames },
-        Options { uphold: uphold::Method::FixedPoint },
-        None,
+        &super::exact(if ctx.quick() { 72 } else { s.frames }, Options { uphold: uphold::Method::FixedPoint }),
         ctx.settings.record.then_some("fixed-point"),
         o,
     )?;
@@ -684,7 +679,7 @@ fn nothing_to_do(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         run.totals.emitted == 0 && run.states.iter().all(|f| f[0].0 == 0.0),
         format!("{} emitted", run.totals.emitted),
     );
-    let plan = crate::plan::Plan::make(&s, s.frames, None, None, false);
+    let plan = crate::plan::Plan::make(&s, s.frames, &crate::tables::choice::Choice::Auto(None), false);
     o.check("rate 0: no particle stream is logged", !plan.streams.particles, plan.lines(&s).join("; "));
     let none = ctx.run(o, &s, 0, Options::default(), "0 frames")?;
     o.check(

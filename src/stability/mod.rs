@@ -6,15 +6,15 @@ mod cases;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 use crate::error::Error;
-use crate::logging::{self, Level, MemoryRecording, Recorder, Sink};
+use crate::logging::{self, Level, MemoryRecording, Sink};
+use crate::run::{Prepared, Record, Setup};
 use crate::session::Session;
-use crate::session::bundle::Bundle;
-use crate::simulation::{Options, World};
-use crate::tables::{Method, Steps, VesselTables, plan};
+use crate::simulation::{Options, Trace};
+use crate::tables::choice::Choice;
+use crate::tables::{Method, Steps};
 
 /// How the suite runs.
 #[derive(Clone, Debug)]
@@ -202,7 +202,7 @@ impl Ctx {
         options: Options,
         label: &str,
     ) -> Result<SessionRun, Error> {
-        let run = run_session(session, frames, options, None, self.settings.record.then_some(label), o)?;
+        let run = run_session(session, &exact(frames, options), self.settings.record.then_some(label), o)?;
         o.absorb(&run);
         Ok(run)
     }
@@ -211,9 +211,8 @@ impl Ctx {
     pub fn compare_tables(&self, o: &mut Outcome, session: &Session, exact: &SessionRun) -> Result<(), Error> {
         let frames = exact.states.len() as u64;
         for method in [Method::PaperLut, Method::HullLut] {
-            let functions = plan::choose(session, Some(method), self.steps(), frames);
-            let tables = plan::build(session, &functions).map_err(Error::Other)?;
-            let run = run_session(session, frames, Options::default(), Some(tables), None, o)?;
+            let setup = Setup { choice: Choice::Forced(method, self.steps()), ..Setup::frames(frames) };
+            let run = run_session(session, &setup, None, o)?;
             o.absorb(&run);
             let mut worst: f64 = 0.0;
             for (a, b) in run.states.iter().zip(&exact.states) {
@@ -227,53 +226,30 @@ impl Ctx {
     }
 }
 
-/// Step `session` for `frames` frames and gather what the cases check.
-fn run_session(
-    session: &Session,
-    frames: u64,
-    options: Options,
-    tables: Option<Vec<Option<Arc<VesselTables>>>>,
-    record: Option<&str>,
-    o: &mut Outcome,
-) -> Result<SessionRun, Error> {
-    // The same plan as `decant run` makes: its pairs and its streams.
-    let plan = crate::plan::Plan::make(session, frames, None, None, false);
-    let tables = tables.unwrap_or_else(|| vec![None; session.vessels.len()]);
-    let mut world = World::with_tables(session, options, tables);
-    world.limit_pairs(plan.pair_matrix(session.vessels.len()));
-    let mut recorder = match record {
-        Some(label) => {
-            let uphold =
-                if options.uphold == crate::interaction::uphold::Method::Newton { "newton" } else { "fixed-point" };
-            let command = vec!["decant".into(), "check".into(), "stability".into(), "--case".into(), o.name.clone()];
-            let bundle = Bundle::of(session, command, frames, uphold)?;
-            // The recording is named after the case and the run, so the viewer lists them apart.
-            let mut named = session.clone();
-            named.name = format!("{}: {label}", o.name);
-            let r = Recorder::open_with(
-                &Sink::Memory,
-                &named,
-                &world,
-                &bundle,
-                plan.streams.clone(),
-                &plan.lines(session),
-            )?;
-            r.event(Level::Info, &format!("stability case {}: {label}", o.name))?;
-            Some(r)
-        }
-        None => None,
-    };
-    let run = world.trace(frames, |w, report| match recorder.as_mut() {
-        Some(r) => r.frame(w, Some(report)),
-        None => Ok(()),
-    })?;
-    if let Some(r) = recorder {
-        r.finish()?;
-        if let Some(m) = r.into_memory() {
-            o.recordings.push(m);
-        }
+/// `frames` exact frames with `options`.
+fn exact(frames: u64, options: Options) -> Setup {
+    Setup { uphold: options.uphold, choice: Choice::Forced(Method::Exact, None), ..Setup::frames(frames) }
+}
+
+/// Step `session` as `setup` says (the same plan as `decant run` makes: its pairs and its
+/// streams), recorded as `record` when given, and gather what the cases check.
+fn run_session(session: &Session, setup: &Setup, record: Option<&str>, o: &mut Outcome) -> Result<SessionRun, Error> {
+    let record = record.map(|label| {
+        let command = vec!["decant".into(), "check".into(), "stability".into(), "--case".into(), o.name.clone()];
+        // The recording is named after the case and the run, so the viewer lists them apart.
+        Record { name: Some(format!("{}: {label}", o.name)), ..Record::to(Sink::Memory, command) }
+    });
+    let mut run = Prepared::new(session, setup, record.as_ref())?;
+    if let (Some(r), Some(label)) = (&run.recorder, record.as_ref().and_then(|r| r.name.as_ref())) {
+        r.event(Level::Info, &format!("stability case {label}"))?;
     }
-    Ok(run)
+    let mut trace = Trace::new(&run.world);
+    let ran = run.run(&mut [&mut trace])?;
+    trace.finish(&run.world, &ran);
+    if let Some(m) = run.recorder.take().and_then(|r| r.into_memory()) {
+        o.recordings.push(m);
+    }
+    Ok(trace)
 }
 
 /// Log the outcome's checks into its first recording's event log, or into a recording of their

@@ -10,6 +10,7 @@
 
 use rayon::prelude::*;
 
+use super::TableError;
 use super::grid::{Cell, TiltGrid};
 use super::hull::{hermite, horner, limit_slopes};
 use crate::pose::Tilt;
@@ -53,10 +54,10 @@ pub struct DepthLut {
 
 impl DepthLut {
     /// Build the table (columns in parallel; deterministic).
-    pub fn build(vessel: &Vessel, spec: DepthLutSpec) -> Result<DepthLut, String> {
+    pub fn build(vessel: &Vessel, spec: DepthLutSpec) -> Result<DepthLut, TableError> {
         let grid = TiltGrid::new(spec.dtheta, spec.dphi)?;
         if !(spec.dd > 0.0 && spec.dd <= 100.0) {
-            return Err(format!("the depth step {} r/100 must be in (0, 100]", spec.dd));
+            return Err(TableError::HeightStep { what: "depth", step: spec.dd, rule: "be in (0, 100]" });
         }
         let step = spec.dd * vessel.radius / 100.0;
         let columns = (0..grid.len())

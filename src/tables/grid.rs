@@ -1,6 +1,7 @@
 //! The (θ, φ) grid the tables share: θ ∈ [−90°, 90°] with both ends, φ ∈ [−180°, 180°) wrapping,
 //! or only the part of it a session's poses reach ([`TiltRange`]).
 
+use super::TableError;
 use crate::pose::Tilt;
 
 /// A range of tilts, degrees: θ from `theta[0]` to `theta[1]`, and φ from `phi_start` going up by
@@ -99,16 +100,16 @@ pub fn divides(step: f64, range: f64) -> bool {
 
 impl TiltGrid {
     /// The grid over every tilt with steps Δθ, Δφ (degrees), or why not.
-    pub fn new(dtheta: f64, dphi: f64) -> Result<TiltGrid, String> {
+    pub fn new(dtheta: f64, dphi: f64) -> Result<TiltGrid, TableError> {
         Self::over(dtheta, dphi, TiltRange::ALL)
     }
 
     /// The grid with steps Δθ, Δφ (degrees) whose cells cover `range`, or why not. Nodes sit on
     /// multiples of the steps from θ = −90° and φ = −180°, so a smaller range gives a sub-grid of
     /// the full one.
-    pub fn over(dtheta: f64, dphi: f64, range: TiltRange) -> Result<TiltGrid, String> {
+    pub fn over(dtheta: f64, dphi: f64, range: TiltRange) -> Result<TiltGrid, TableError> {
         if !(divides(dtheta, 180.0) && divides(dphi, 360.0)) {
-            return Err(format!("steps {dtheta}° × {dphi}° must divide 180° and 360°"));
+            return Err(TableError::TiltSteps { dtheta, dphi });
         }
         let full_t = (180.0 / dtheta).round() as i64;
         let i0 = (((range.theta[0] + 90.0) / dtheta + 1e-9).floor() as i64).clamp(0, full_t - 1);
@@ -199,21 +200,16 @@ impl TiltGrid {
     }
 
     /// The cell holding `tilt`, or why the grid does not reach it (to 1e-9 of a step).
-    pub fn cell_within(&self, tilt: Tilt) -> Result<Cell, String> {
+    pub fn cell_within(&self, tilt: Tilt) -> Result<Cell, TableError> {
         let (t, p) = self.coords(tilt);
         let outside_t = !(t >= -1e-9 && t <= (self.ntheta - 1) as f64 + 1e-9);
         let outside_p = !(self.wrap || p <= (self.nphi - 1) as f64 + 1e-9 || p >= 360.0 / self.dphi - 1e-9);
         if outside_t || outside_p {
-            let r = self.range();
-            return Err(format!(
-                "tilt (θ {:.3}°, φ {:.3}°) is outside the table's range θ ∈ [{}°, {}°], φ ∈ [{}°, {}°]",
-                tilt.theta.to_degrees(),
-                tilt.phi.to_degrees(),
-                r.theta[0],
-                r.theta[1],
-                r.phi_start,
-                r.phi_start + r.phi_span
-            ));
+            return Err(TableError::OutsideRange {
+                theta: tilt.theta.to_degrees(),
+                phi: tilt.phi.to_degrees(),
+                range: self.range(),
+            });
         }
         // Just below φ0 (within rounding) counts as φ0.
         let p = if p > (self.nphi - 1) as f64 + 1e-9 { 0.0 } else { p };

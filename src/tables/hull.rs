@@ -11,6 +11,7 @@
 use rayon::prelude::*;
 
 use super::Located;
+use super::TableError;
 use super::grid::{Cell, TiltGrid, TiltRange, divides};
 use crate::pose::Tilt;
 use crate::vessel::Vessel;
@@ -118,19 +119,19 @@ fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f6
 
 impl HullLut {
     /// Build the cavity table over `range` (columns in parallel; bit-identical for any thread count).
-    pub fn build(vessel: &Vessel, spec: HullLutSpec, range: TiltRange) -> Result<HullLut, String> {
+    pub fn build(vessel: &Vessel, spec: HullLutSpec, range: TiltRange) -> Result<HullLut, TableError> {
         Self::build_of(vessel, spec, range, false)
     }
 
     /// The same for the outer hull (v⁺, walls included), clamped at the cavity's F_y like v.
-    pub fn build_outer(vessel: &Vessel, spec: HullLutSpec, range: TiltRange) -> Result<HullLut, String> {
+    pub fn build_outer(vessel: &Vessel, spec: HullLutSpec, range: TiltRange) -> Result<HullLut, TableError> {
         Self::build_of(vessel, spec, range, true)
     }
 
-    fn build_of(vessel: &Vessel, spec: HullLutSpec, range: TiltRange, outer: bool) -> Result<HullLut, String> {
+    fn build_of(vessel: &Vessel, spec: HullLutSpec, range: TiltRange, outer: bool) -> Result<HullLut, TableError> {
         let grid = TiltGrid::over(spec.dtheta, spec.dphi, range)?;
         if !divides(spec.dh, 200.0) {
-            return Err(format!("the height step {} r/100 must divide 200", spec.dh));
+            return Err(TableError::HeightStep { what: "height", step: spec.dh, rule: "divide 200" });
         }
         let r = vessel.radius;
         let step = spec.dh * r / 100.0;
@@ -355,12 +356,12 @@ impl HullLut {
     }
 
     /// The cell of `tilt`, or why the table cannot answer there.
-    pub fn cell(&self, tilt: Tilt) -> Result<Cell, String> {
+    pub fn cell(&self, tilt: Tilt) -> Result<Cell, TableError> {
         self.grid.cell_within(tilt)
     }
 
     /// Locate `tilt` in the grid, or say why the table cannot answer there.
-    pub fn try_locate(&self, tilt: Tilt) -> Result<Located, String> {
+    pub fn try_locate(&self, tilt: Tilt) -> Result<Located, TableError> {
         Ok(self.located(self.cell(tilt)?, tilt))
     }
 
@@ -377,22 +378,22 @@ impl HullLut {
     }
 
     /// v(θ, φ, H) from the table, cc; `Err` outside the tilt range.
-    pub fn try_volume(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
+    pub fn try_volume(&self, tilt: Tilt, height: f64) -> Result<f64, TableError> {
         Ok(self.volume_and_area_at(&self.try_locate(tilt)?, height).0)
     }
 
     /// Vm(θ, φ) from the table, cc; `Err` outside the tilt range.
-    pub fn try_max_volume(&self, tilt: Tilt) -> Result<f64, String> {
+    pub fn try_max_volume(&self, tilt: Tilt) -> Result<f64, TableError> {
         Ok(self.max_volume_at(&self.try_locate(tilt)?))
     }
 
     /// dv/dH of the interpolant (cm²; 0 above F_y); `Err` outside the tilt range.
-    pub fn try_area(&self, tilt: Tilt, height: f64) -> Result<f64, String> {
+    pub fn try_area(&self, tilt: Tilt, height: f64) -> Result<f64, TableError> {
         Ok(self.volume_and_area_at(&self.try_locate(tilt)?, height).1)
     }
 
     /// h(θ, φ, V) from the same interpolant, cm; `Err` outside the tilt range.
-    pub fn try_height(&self, tilt: Tilt, volume: f64) -> Result<f64, String> {
+    pub fn try_height(&self, tilt: Tilt, volume: f64) -> Result<f64, TableError> {
         Ok(self.height_at(&self.try_locate(tilt)?, volume))
     }
 

@@ -15,12 +15,59 @@ pub mod hull;
 
 pub use grid::TiltRange;
 pub use hull::{HullLut, HullLutSpec};
-pub mod plan;
+pub mod choice;
 pub mod view;
 
 pub use view::{Method, Steps, VesselTables, View};
 
 use crate::pose::Tilt;
+
+/// Why a table cannot be built, or cannot answer.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TableError {
+    /// Tilt steps that do not divide the tilt ranges.
+    #[error("steps {dtheta}° × {dphi}° must divide 180° and 360°")]
+    TiltSteps {
+        /// Δθ, degrees.
+        dtheta: f64,
+        /// Δφ, degrees.
+        dphi: f64,
+    },
+    /// A height (or depth) step that does not fit its range.
+    #[error("the {what} step {step} r/100 must {rule}")]
+    HeightStep {
+        /// `height` or `depth`.
+        what: &'static str,
+        /// The step, r/100.
+        step: f64,
+        /// What it must do (`divide 200`).
+        rule: &'static str,
+    },
+    /// A tilt outside the range the table covers.
+    #[error(
+        "tilt (θ {theta:.3}°, φ {phi:.3}°) is outside the table's range θ ∈ [{}°, {}°], φ ∈ [{}°, {}°]",
+        range.theta[0], range.theta[1], range.phi_start, range.phi_start + range.phi_span
+    )]
+    OutsideRange {
+        /// θ asked, degrees.
+        theta: f64,
+        /// φ asked, degrees.
+        phi: f64,
+        /// The range covered.
+        range: TiltRange,
+    },
+    /// Exact evaluation was asked to build a table.
+    #[error("exact evaluation needs no table")]
+    ExactNeedsNoTable,
+    /// A table of one of a session's vessels.
+    #[error("vessel {id}: {source}")]
+    Vessel {
+        /// The vessel's id.
+        id: String,
+        /// What went wrong.
+        source: Box<TableError>,
+    },
+}
 
 /// The last node `a` in `lo..hi` with `sum(a) ≤ v`, for a non-decreasing `sum` with
 /// `sum(lo) ≤ v < sum(hi)`: the binary search both tables' h runs over their blended nodes.

@@ -8,6 +8,7 @@
 use rayon::prelude::*;
 
 use super::Located;
+use super::TableError;
 use super::grid::{Cell, TiltGrid, divides};
 use crate::pose::Tilt;
 use crate::vessel::Vessel;
@@ -64,20 +65,20 @@ pub struct PaperLut {
 impl PaperLut {
     /// Build the table for `vessel` (exact values at every node, columns in parallel; the result
     /// does not depend on the thread count).
-    pub fn build(vessel: &Vessel, spec: PaperLutSpec) -> Result<PaperLut, String> {
+    pub fn build(vessel: &Vessel, spec: PaperLutSpec) -> Result<PaperLut, TableError> {
         Self::build_of(vessel, spec, false)
     }
 
     /// The second table of the paper: v⁺, the outer hull's volume below H (walls included),
     /// clamped at the overflow point like v.
-    pub fn build_outer(vessel: &Vessel, spec: PaperLutSpec) -> Result<PaperLut, String> {
+    pub fn build_outer(vessel: &Vessel, spec: PaperLutSpec) -> Result<PaperLut, TableError> {
         Self::build_of(vessel, spec, true)
     }
 
-    fn build_of(vessel: &Vessel, spec: PaperLutSpec, outer: bool) -> Result<PaperLut, String> {
+    fn build_of(vessel: &Vessel, spec: PaperLutSpec, outer: bool) -> Result<PaperLut, TableError> {
         let grid = TiltGrid::new(spec.dtheta, spec.dphi)?;
         if !divides(spec.dh, 200.0) {
-            return Err(format!("the height step {} r/100 must divide 200", spec.dh));
+            return Err(TableError::HeightStep { what: "height", step: spec.dh, rule: "divide 200" });
         }
         let nh = (200.0 / spec.dh).round() as i32 + 1;
         let r = vessel.radius;

@@ -12,17 +12,20 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
-use super::{HullLut, HullLutSpec, Located, PaperLut, PaperLutSpec, Table, TiltRange};
+use super::{HullLut, HullLutSpec, Located, PaperLut, PaperLutSpec, Table, TableError, TiltRange};
 use crate::pose::{self, Tilt};
 use crate::vessel::{HeightSolve, Vessel, VesselAt};
 
-/// How a run evaluates the vessel functions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+/// How the vessel functions are evaluated: one name on every command (`--method`,
+/// `--vessel-functions`), in the plan, the bundle and the recording.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// The exact f64 geometry (the reference).
     Exact,
-    /// The paper's trilinear table.
+    /// The paper's trilinear table (`lut` is accepted for it).
+    #[value(alias = "lut")]
+    #[serde(alias = "lut")]
     PaperLut,
     /// The closed hull's Hermite table, clamped at the exact overflow point, with stiff cells
     /// answered exactly (error at most one particle, 1/N cc).
@@ -37,6 +40,12 @@ impl Method {
             Method::PaperLut => "paper-lut",
             Method::HullLut => "hull-lut",
         }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -83,11 +92,11 @@ impl VesselTables {
         range: TiltRange,
         outer: bool,
         tolerance: f64,
-    ) -> Result<VesselTables, String> {
+    ) -> Result<VesselTables, TableError> {
         let start = std::time::Instant::now();
         let outer = outer && vessel.thickness > 0.0;
         let (cavity, outer): (Box<dyn Table>, Option<Box<dyn Table>>) = match method {
-            Method::Exact => return Err("exact evaluation needs no table".into()),
+            Method::Exact => return Err(TableError::ExactNeedsNoTable),
             Method::PaperLut => {
                 let spec = PaperLutSpec { dtheta: steps.dtheta, dphi: steps.dphi, dh: steps.dh };
                 let o =

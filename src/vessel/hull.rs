@@ -1,7 +1,16 @@
 //! Convex hulls in f64: an incremental hull with a tolerance relative to the point set's extent.
 //!
-//! parry3d 0.31's hull is f32 and drops convex corners of fine meshes (a 1024-gon rim of radius
-//! 4 cm, 1.9e-5 cm of sagitta, lost vertex 22), so the cavity hull is built here in f64.
+//! Why decant keeps its own hull rather than parry's:
+//! - parry3d 0.31's hull is f32 and drops convex corners of fine meshes (a 1024-gon rim of
+//!   radius 4 cm, 1.9e-5 cm of sagitta, lost vertex 22).
+//! - parry3d-f64 0.31.1 passes: on the 1024-gon and on every shipped vessel it keeps the same
+//!   vertices bit for bit and the same volume to 1e-12 (worst 2.3e-13 on a 4096-gon); the test
+//!   `hull` in `tests/suite` holds that. But it is slower where vessels are fine: 186–209 ms
+//!   against 7.5–14 ms here for the 1024-gon cylinder, 4.1–5.9 s against 0.19–0.27 s for a
+//!   4096-gon (the 4097-point hemisphere: 6.4 against 8.3 ms), measured in one release run. It
+//!   also splits coplanar faces into other triangles, which reorders every volume sum and so
+//!   would change every pinned state hash for no gain in accuracy. parry stays a dev-dependency,
+//!   for that test, until its decomposition is needed.
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};

@@ -1,8 +1,6 @@
 //! The simulation: conservation, determinism, spill onset, uphold, skim, and bad sessions.
 
-mod common;
-
-use std::path::{Path, PathBuf};
+use crate::common;
 
 use decant::interaction::uphold::{self, Dipped, Ending, Method};
 use decant::session::{self, Session};
@@ -12,20 +10,7 @@ use decant::vessel::shapes::Generate;
 use decant::{Tilt, Vessel};
 use glam::DQuat;
 
-fn recordings() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings")
-}
-
-fn shipped_sessions() -> Vec<Session> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(recordings())
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    files.sort();
-    assert!(files.len() >= 5, "ship at least five sessions: {files:?}");
-    files.iter().map(|p| session::file::load(p).unwrap_or_else(|e| panic!("{e}"))).collect()
-}
+use crate::common::{recordings_dir as recordings, shipped_sessions};
 
 /// Write a session JSON (shapes given by absolute path) to a scratch file and load it.
 fn scratch_session(name: &str, json: &str) -> Session {

@@ -1,8 +1,8 @@
 //! The command line as a machine interface: `decant vessel info|query`, loading errors, `bench`.
 
-mod common;
+use crate::common;
 
-use common::{decant, scratch};
+use crate::common::{decant, scratch};
 use serde_json::Value;
 
 const CUBE: &str = "[[0,0,0],[1,0,0],[0,0,1],[1,0,1],[0,1,0],[1,1,0],[0,1,1],[1,1,1]]";

@@ -1,6 +1,6 @@
 //! The exact vessel functions against closed forms: box, tilted cylinder, hemisphere.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 

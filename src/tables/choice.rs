@@ -11,7 +11,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Method, Steps, TiltRange, VesselTables};
+use super::{Method, Steps, TableError, TiltRange, VesselTables};
 use crate::pose;
 use crate::session::Session;
 
@@ -20,8 +20,8 @@ use crate::session::Session;
 pub struct VesselFunctions {
     /// The vessel's id in the session.
     pub id: String,
-    /// `exact`, `paper-lut` or `hull-lut`.
-    pub method: String,
+    /// How they are evaluated.
+    pub method: Method,
     /// Table steps: Δθ, Δφ (degrees), ΔH (r/100).
     pub steps: [f64; 3],
     /// The hull table's limit for stiff cells, cc (one particle, 1/N).
@@ -34,15 +34,15 @@ pub struct VesselFunctions {
     pub reason: String,
 }
 
-impl VesselFunctions {
-    /// The method.
-    pub fn method(&self) -> Method {
-        match self.method.as_str() {
-            "paper-lut" => Method::PaperLut,
-            "hull-lut" => Method::HullLut,
-            _ => Method::Exact,
-        }
-    }
+/// How a run's vessel functions are chosen.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Choice {
+    /// Per vessel by the cost model, with these table steps when given.
+    Auto(Option<Steps>),
+    /// One method for every vessel (`--vessel-functions`), with these steps when given.
+    Forced(Method, Option<Steps>),
+    /// As a recording states them (`decant reproduce`); none given (an older recording): exact.
+    Given(Vec<VesselFunctions>),
 }
 
 /// Modelled cost of one exact v evaluation at a tilt already set up, ns (from `decant bench`:
@@ -89,9 +89,15 @@ pub fn tilt_range(session: &Session, j: usize, frames: u64, margin: f64) -> Tilt
     )
 }
 
-/// Decide each vessel's functions: `forced` for all when given, else by the cost model; `steps`
-/// when given, else [`auto_steps`] over each vessel's tilt range.
-pub fn choose(session: &Session, forced: Option<Method>, steps: Option<Steps>, frames: u64) -> Vec<VesselFunctions> {
+/// Decide each vessel's functions for a run of `frames` frames: forced for all, or by the cost
+/// model, with the given steps or else [`auto_steps`] over each vessel's tilt range; or as given.
+pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunctions> {
+    let (forced, steps) = match choice {
+        Choice::Given(given) if !given.is_empty() => return given.clone(),
+        Choice::Given(_) => (Some(Method::Exact), None),
+        Choice::Auto(steps) => (None, *steps),
+        Choice::Forced(method, steps) => (Some(*method), *steps),
+    };
     let tolerance = 1.0 / session.exchange_rate;
     let several = session.vessels.len() > 1;
     (0..session.vessels.len())
@@ -126,7 +132,7 @@ pub fn choose(session: &Session, forced: Option<Method>, steps: Option<Steps>, f
             let range = if method == Method::PaperLut { TiltRange::ALL } else { range };
             VesselFunctions {
                 id: sv.id.clone(),
-                method: method.name().to_string(),
+                method,
                 steps: [steps.dtheta, steps.dphi, steps.dh],
                 tolerance,
                 range: [range.theta[0], range.theta[1], range.phi_start, range.phi_span],
@@ -137,13 +143,14 @@ pub fn choose(session: &Session, forced: Option<Method>, steps: Option<Steps>, f
         .collect()
 }
 
-/// Build the tables `plan` asks for (vessels in parallel; each table is bit-identical however it
-/// is scheduled). `None` for vessels answered exactly.
-pub fn build(session: &Session, plan: &[VesselFunctions]) -> Result<Vec<Option<Arc<VesselTables>>>, String> {
-    plan.par_iter()
+/// Build the tables `functions` asks for (vessels in parallel; each table is bit-identical
+/// however it is scheduled). `None` for vessels answered exactly.
+pub fn build(session: &Session, functions: &[VesselFunctions]) -> Result<Vec<Option<Arc<VesselTables>>>, TableError> {
+    functions
+        .par_iter()
         .zip(&session.vessels)
         .map(|(p, sv)| {
-            let method = p.method();
+            let method = p.method;
             if method == Method::Exact {
                 return Ok(None);
             }
@@ -151,7 +158,7 @@ pub fn build(session: &Session, plan: &[VesselFunctions]) -> Result<Vec<Option<A
             let range = TiltRange { theta: [p.range[0], p.range[1]], phi_start: p.range[2], phi_span: p.range[3] };
             VesselTables::build(&sv.vessel, method, steps, range, p.outer, p.tolerance)
                 .map(|t| Some(Arc::new(t)))
-                .map_err(|e| format!("vessel {}: {e}", p.id))
+                .map_err(|e| TableError::Vessel { id: p.id.clone(), source: Box::new(e) })
         })
         .collect()
 }

@@ -1,37 +1,23 @@
 //! Recordings read back with the Rerun SDK's own decoder: the logged quantities themselves.
 
-mod common;
+use crate::common::{self, shipped_sessions};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use decant::interaction::uphold;
 use decant::logging::readback::Logged;
 use decant::logging::{Recorder, Sink};
 use decant::session::bundle::Bundle;
 use decant::session::{self, Session};
-use decant::simulation::{Options, World};
+use decant::simulation::{Flow, Observer};
+use decant::{Prepared, Record, Setup, World, prepare};
 
-fn shipped_sessions() -> Vec<Session> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    files.sort();
-    files.iter().map(|p| session::file::load(p).unwrap_or_else(|e| panic!("{e}"))).collect()
-}
-
-/// Run `session` into a memory sink and decode what was logged.
+/// Run `session` as `decant run` does into a memory sink and decode what was logged.
 fn record(session: &Session) -> Logged {
-    let mut world = World::new(session, Options::default());
-    let bundle = Bundle::of(session, vec!["test".into()], session.frames, "newton").unwrap();
-    let mut rec = Recorder::open(&Sink::Memory, session, &world, &bundle).unwrap();
-    for _ in 0..session.frames {
-        let report = world.step();
-        rec.frame(&world, Some(&report)).unwrap();
-    }
-    rec.finish().unwrap();
-    Logged::from_messages(rec.take()).unwrap()
+    let record = Record::to(Sink::Memory, vec!["test".into()]);
+    let mut run = Prepared::new(session, &Setup::frames(session.frames), Some(&record)).unwrap();
+    run.run(&mut []).unwrap();
+    Logged::from_messages(run.recorder.unwrap().take()).unwrap()
 }
 
 #[test]
@@ -130,15 +116,9 @@ fn streams_a_scene_lacks_are_not_logged() {
     assert_eq!(frames_with_tank_transform, 1);
 }
 
-fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("decant-rec-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 #[test]
 fn a_saved_recording_reproduces_and_an_altered_vessel_is_found() {
-    let dir = scratch_dir("repro");
+    let dir = common::temp_dir("repro");
     let rrd = dir.join("skim.rrd");
     let run = common::decant(&["run", "recordings/skim.json", "--save", rrd.to_str().unwrap(), "--json"], "");
     assert_eq!(run.code, 0, "{}", run.stderr);
@@ -150,21 +130,18 @@ fn a_saved_recording_reproduces_and_an_altered_vessel_is_found() {
 
     // The same run, but the recording embeds a cup whose file was changed (radius 5 → 5.5).
     let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/skim.json")).unwrap();
-    let mut bundle = Bundle::of(&s, vec!["decant".into(), "run".into()], s.frames, "newton").unwrap();
+    let mut bundle = Bundle::of(&s, vec!["decant".into(), "run".into()], s.frames, uphold::Method::Newton).unwrap();
     let key = bundle.files.keys().find(|k| k.ends_with("hemisphere_r5.json")).unwrap().clone();
     let text = bundle.files[&key].replace("\"radius\": 5.0", "\"radius\": 5.5");
     assert_ne!(text, bundle.files[&key]);
     bundle.files.insert(key, text);
     let altered = dir.join("altered.rrd");
-    let mut world = World::new(&s, Options::default());
-    let rec = Recorder::open(&Sink::File(altered.clone()), &s, &world, &bundle).unwrap();
-    let mut rec = rec;
-    for _ in 0..s.frames {
-        let report = world.step();
-        rec.frame(&world, Some(&report)).unwrap();
-    }
-    rec.finish().unwrap();
-    drop(rec);
+    let mut run = prepare(&s, &Setup::frames(s.frames)).unwrap();
+    bundle.functions = run.plan.functions.clone();
+    let rec = Recorder::open(&Sink::File(altered.clone()), &s, &s.name, &run.world, &bundle, &run.plan).unwrap();
+    run.recorder = Some(rec);
+    run.run(&mut []).unwrap();
+    drop(run);
     let diff = common::decant(&["reproduce", altered.to_str().unwrap(), "--json"], "");
     assert_eq!(diff.code, 1, "{}{}", diff.stdout, diff.stderr);
     let v: serde_json::Value = serde_json::from_str(&diff.stdout).unwrap();
@@ -177,7 +154,7 @@ fn a_saved_recording_reproduces_and_an_altered_vessel_is_found() {
 
 #[test]
 fn no_log_writes_nothing_and_spawn_without_a_viewer_saves_the_file() {
-    let dir = scratch_dir("sinks");
+    let dir = common::temp_dir("sinks");
     let session = dir.join("s.json");
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/uphold.json"))
         .unwrap()
@@ -203,12 +180,12 @@ fn no_log_writes_nothing_and_spawn_without_a_viewer_saves_the_file() {
 
 #[test]
 fn ctrl_c_stops_the_run_and_leaves_a_finished_recording() {
-    let dir = scratch_dir("interrupt");
+    let dir = common::temp_dir("interrupt");
     let rrd = dir.join("long.rrd");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_decant"))
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_decant"))
         .args(["run", "recordings/catch_hold_spill.json", "--frames", "1000000", "--save", rrd.to_str().unwrap()])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -220,28 +197,43 @@ fn ctrl_c_stops_the_run_and_leaves_a_finished_recording() {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     std::thread::sleep(std::time::Duration::from_millis(300));
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGINT);
-    }
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
+    let kill = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
     let log = Logged::from_file(&rrd).unwrap();
-    assert!(log.texts.iter().any(|(_, _, t)| t.contains("interrupted")), "{:?}", log.texts);
     let frames = log.series("plots/liquid/supplied").unwrap().len();
     assert!(frames > 1 && frames < 1_000_000);
+    // The recording and the summary say where it stopped: frames 0..=n are logged.
+    let said = format!("interrupted at frame {} of 1 000 000", decant::run::grouped(frames as u64 - 1));
+    assert!(log.texts.iter().any(|(_, _, t)| t == &said), "{said} not in {:?}", log.texts);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains(&said), "{stdout}");
+}
+
+/// A test's hook: a failure injected before stepping frame `.0`.
+struct FailAt(u64);
+
+impl Observer for FailAt {
+    fn before_step(&mut self, world: &World) -> Flow {
+        if world.frame + 1 == self.0 {
+            panic!("a failure injected for tests before frame {}", self.0);
+        }
+        Flow::Go
+    }
 }
 
 #[test]
 fn a_run_that_fails_midway_keeps_the_recording_with_the_error() {
-    let dir = scratch_dir("fail");
+    let dir = common::temp_dir("fail");
     let rrd = dir.join("fail.rrd");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_decant"))
-        .args(["run", "recordings/skim.json", "--save", rrd.to_str().unwrap()])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("DECANT_TEST_FAIL_AT_FRAME", "50")
-        .output()
-        .unwrap();
-    assert_eq!(run.status.code(), Some(1));
+    let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/skim.json")).unwrap();
+    let record = Record::to(Sink::File(rrd.clone()), vec!["test".into()]);
+    let mut run = Prepared::new(&s, &Setup::frames(s.frames), Some(&record)).unwrap();
+    let err = run.run(&mut [&mut FailAt(50)]).unwrap_err();
+    assert_eq!(err.exit_code(), 1);
+    assert!(err.to_string().contains("internal error at frame 50"), "{err}");
+    drop(run);
     let log = Logged::from_file(&rrd).unwrap();
     let err = log
         .texts
@@ -263,7 +255,7 @@ fn every_shipped_recording_passes_rerun_rrd_verify() {
         "viewer version: {}",
         String::from_utf8_lossy(&v.stdout)
     );
-    let dir = scratch_dir("verify");
+    let dir = common::temp_dir("verify");
     let mut files = Vec::new();
     for s in shipped_sessions() {
         let rrd = dir.join(format!("{}.rrd", s.name));
@@ -279,7 +271,7 @@ fn every_shipped_recording_passes_rerun_rrd_verify() {
 
 #[test]
 fn a_run_with_a_table_logs_the_table_its_slices_and_its_error_and_reproduces() {
-    let dir = scratch_dir("lut");
+    let dir = common::temp_dir("lut");
     let rrd = dir.join("uphold_hull.rrd");
     let run = common::decant(
         &["run", "recordings/skim.json", "--vessel-functions", "hull-lut", "--save", rrd.to_str().unwrap(), "--json"],

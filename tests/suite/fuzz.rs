@@ -1,8 +1,6 @@
 //! Random mutations of the shipped files fed to the loaders: no panic, and every failure is a
 //! clean input error that names the file. Fixed seed, bounded in count and time.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 

@@ -1,7 +1,7 @@
 //! The stability suite (`decant check stability`) runs here with its fast settings: every case
 //! must keep every invariant it states.
 
-mod common;
+use crate::common;
 
 use decant::stability::{self, Settings};
 

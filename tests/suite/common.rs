@@ -1,10 +1,26 @@
 //! Shared helpers for the integration tests.
-#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use decant::Vessel;
+
+/// The repository's `recordings/` folder.
+pub fn recordings_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings")
+}
+
+/// Every shipped session (`recordings/*.json`), in file-name order.
+pub fn shipped_sessions() -> Vec<decant::session::Session> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(recordings_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 5, "ship at least five sessions: {files:?}");
+    files.iter().map(|p| decant::session::file::load(p).unwrap_or_else(|e| panic!("{e}"))).collect()
+}
 
 /// The repository's `vessels/` folder.
 pub fn vessels_dir() -> PathBuf {

@@ -1,6 +1,6 @@
 //! The paper's look-up table against the exact functions.
 
-mod common;
+use crate::common;
 
 use decant::Tilt;
 use decant::rng::SplitMix64;
@@ -95,7 +95,8 @@ fn the_same_table_is_built_bit_identically_twice() {
 fn steps_that_do_not_divide_the_ranges_are_refused() {
     let v = common::shipped("cube_30.json");
     let e = PaperLut::build(&v, PaperLutSpec { dtheta: 7.0, dphi: 5.0, dh: 1.0 }).unwrap_err();
-    assert!(e.contains("divide"), "{e}");
+    assert!(e.to_string().contains("divide"), "{e}");
+    assert_eq!(e, decant::tables::TableError::TiltSteps { dtheta: 7.0, dphi: 5.0 });
 }
 
 mod depth {
@@ -244,7 +245,8 @@ mod hull {
         // Outside: a clear error naming the range (the run then falls back to exact and says so).
         for outside in [Tilt::from_degrees(60.0, 0.0), Tilt::from_degrees(20.0, 45.0), Tilt::from_degrees(-5.0, 0.0)] {
             let e = part.try_volume(outside, -2.0).unwrap_err();
-            assert!(e.contains("outside the table's range"), "{e}");
+            assert!(e.to_string().contains("outside the table's range"), "{e}");
+            assert!(matches!(e, decant::tables::TableError::OutsideRange { .. }), "{e:?}");
             assert!(!Table::covers(&part, outside));
         }
     }

@@ -1,6 +1,6 @@
 //! Properties of the exact functions on every shipped vessel, over fixed-seed random tilts.
 
-mod common;
+use crate::common;
 
 use decant::Vessel;
 use decant::pose::{self, Tilt};

@@ -1,0 +1,405 @@
+//! The model of the paper, one step at a time, with exact volume accounting.
+//!
+//! [`World::step`] follows the paper's order: poses, particles, catch (Eq. 5), interference and
+//! uphold or flow-in (Eq. 7–15), spill (Eq. 16–17), faucets, drain. It returns plain data (a
+//! [`StepReport`]); nothing here knows about Rerun. [`World::run`] is the one loop every command
+//! steps through, handing each step to its [`Observer`]s (the recorder, the trace, the summary,
+//! the progress bar, Ctrl-C). Where the paper is ambiguous, what decant does is written down in
+//! `src/interaction/README.md`.
+
+mod observer;
+mod particles;
+mod step;
+mod trace;
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+pub use observer::{Each, Flow, Observer, Ran};
+pub use particles::PARALLEL_CHUNK;
+pub use trace::{SolveFacts, Trace};
+
+use crate::interaction::uphold;
+use crate::liquid::Particles;
+use crate::session::{Pose, Session};
+use crate::tables::{VesselTables, View};
+
+/// Options of a run.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// The uphold solver.
+    pub uphold: uphold::Method,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { uphold: uphold::Method::Newton }
+    }
+}
+
+/// The state of one vessel after a step (world frame unless stated).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct VesselState {
+    /// Pose at the current time.
+    #[serde(skip)]
+    pub pose: Pose,
+    /// Pose one step earlier.
+    #[serde(skip)]
+    pub prev_pose: Pose,
+    /// Velocity of C, cm/s.
+    pub velocity: [f64; 3],
+    /// Angular velocity, rad/s.
+    pub omega: [f64; 3],
+    /// Liquid held, cc.
+    pub volume: f64,
+    /// Level relative to C's height, cm (the container's surface while upheld; F_y while flooded).
+    pub height: f64,
+    /// Vm at the current tilt, cc.
+    pub max_volume: f64,
+    /// U: volume of this vessel's liquid displaced by vessels dipped into it, cc.
+    pub displaced: f64,
+    /// The overflow point F in the world, cm.
+    pub overflow: [f64; 3],
+    /// Submerged past its overflow point in another vessel's liquid (flow-in regime).
+    pub flooded: bool,
+    /// The container this vessel is dipped into, if any (index).
+    pub dipped_into: Option<usize>,
+    /// Spilled during the last step.
+    pub spilling: bool,
+    /// Caught particles during the last step.
+    pub catching: bool,
+    /// The container whose walls this vessel cuts through (its centre inside the container's
+    /// cavity, its lowest point outside it, below the container's surface); such a vessel is not
+    /// dipped.
+    pub cuts_into: Option<usize>,
+}
+
+/// Something that happened during a step, for the event log.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Event {
+    /// A vessel started catching particles.
+    CatchStart {
+        /// The vessel (index).
+        vessel: usize,
+    },
+    /// A vessel stopped catching particles.
+    CatchStop {
+        /// The vessel (index).
+        vessel: usize,
+    },
+    /// A vessel started spilling.
+    SpillStart {
+        /// The vessel (index).
+        vessel: usize,
+    },
+    /// A vessel stopped spilling.
+    SpillStop {
+        /// The vessel (index).
+        vessel: usize,
+    },
+    /// Liquid flowed from a container into a dipped vessel (Eq. 11–15), cc.
+    FlowIn {
+        /// The vessel (index).
+        vessel: usize,
+        /// The container (index).
+        container: usize,
+        /// Volume moved, cc.
+        volume: f64,
+    },
+    /// A vessel began upholding a container's level.
+    UpholdBegin {
+        /// The vessel (index).
+        vessel: usize,
+        /// The container (index).
+        container: usize,
+    },
+    /// A vessel stopped upholding a container's level.
+    UpholdEnd {
+        /// The vessel (index).
+        vessel: usize,
+        /// The container (index).
+        container: usize,
+    },
+    /// A vessel dipped into a container does not fit (its cross-section exceeds the container's).
+    DoesNotFit {
+        /// The vessel (index).
+        vessel: usize,
+        /// The container (index).
+        container: usize,
+    },
+    /// A vessel started to cut through a container's walls or bottom (it is larger than the
+    /// container, or was pushed through it): it is not dipped while it does.
+    CutsThrough {
+        /// The vessel (index).
+        vessel: usize,
+        /// The container (index).
+        container: usize,
+    },
+}
+
+/// Wall-clock time of each stage of a step, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Poses and velocities.
+    pub poses: f64,
+    /// Moving particles and their catch tests (one pass over the arrays).
+    pub particles: f64,
+    /// Applying the catches: removing the caught and drained particles, volumes, spill sources.
+    pub catch: f64,
+    /// Interference, uphold, flow-in.
+    pub interaction: f64,
+    /// Spilling.
+    pub spill: f64,
+    /// Faucets.
+    pub emit: f64,
+    /// Drain and levels.
+    pub finish: f64,
+}
+
+/// One uphold solve of a step.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct UpholdReport {
+    /// The container (index).
+    pub container: usize,
+    /// The vessels dipped into it (indices).
+    pub dipped: Vec<usize>,
+    /// The solve.
+    pub solve: uphold::Solve,
+}
+
+/// What a step did: counts are for this step only.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct StepReport {
+    /// Frame number after the step (1 for the first step).
+    pub frame: u64,
+    /// Time after the step, s.
+    pub time: f64,
+    /// Events, in order.
+    pub events: Vec<Event>,
+    /// Uphold solves, one per container with vessels dipped into it.
+    pub upholds: Vec<UpholdReport>,
+    /// Particles caught, per vessel.
+    pub caught: Vec<u64>,
+    /// Of those, the particles not caught through the mouth but found inside the cavity at the
+    /// step's end (swept in by a moving wall, or emitted inside), per vessel.
+    pub swept: Vec<u64>,
+    /// Particles spilled, per vessel.
+    pub spilled: Vec<u64>,
+    /// Particles emitted by faucets.
+    pub emitted: u64,
+    /// Particles drained.
+    pub drained: u64,
+    /// Time per stage.
+    pub timings: StageTimes,
+}
+
+/// Cumulative particle counts over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Totals {
+    /// Emitted by faucets.
+    pub emitted: u64,
+    /// Caught by vessels.
+    pub caught: u64,
+    /// Spilled by vessels.
+    pub spilled: u64,
+    /// Drained below the drain height.
+    pub drained: u64,
+}
+
+/// The whole simulated world of one session.
+#[derive(Clone, Debug)]
+pub struct World<'s> {
+    /// The session being stepped.
+    pub session: &'s Session,
+    /// Options.
+    pub options: Options,
+    /// Frames stepped so far.
+    pub frame: u64,
+    /// Per vessel, in session order.
+    pub vessels: Vec<VesselState>,
+    /// Airborne particles.
+    pub particles: Particles,
+    /// Cumulative counts.
+    pub totals: Totals,
+    /// Σ initial volumes, cc.
+    pub initial_volume: f64,
+    faucet_carry: Vec<f64>,
+    /// Largest squared particle speed, (cm/s)², for the catch cull of the next step.
+    max_speed_sq: f64,
+    /// Per vessel, the functions at its current orientation (kept while it does not turn) ...
+    views: Vec<View<'s>>,
+    /// Per vessel, the tables that answer its functions (`None`: exact).
+    tables: Vec<Option<Arc<VesselTables>>>,
+    /// Per vessel, frames where its tilt was outside its table's range (exact answered).
+    pub fallbacks: Vec<u64>,
+    /// ... and that orientation.
+    view_keys: Vec<glam::DQuat>,
+    /// Per vessel, (volume, A) at its last solved level: the slope for the next warm start.
+    levels: Vec<(f64, f64)>,
+    /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
+    catch_order: Vec<usize>,
+    /// Which vessel pairs are tested for interference (`None`: all), from the run's plan.
+    pairs: Option<Vec<Vec<bool>>>,
+}
+
+impl<'s> World<'s> {
+    /// The world at t = 0.
+    pub fn new(session: &'s Session, options: Options) -> World<'s> {
+        Self::with_tables(session, options, vec![None; session.vessels.len()])
+    }
+
+    /// The world at t = 0 with vessel j's functions answered by `tables[j]` (`None`: exact).
+    pub fn with_tables(session: &'s Session, options: Options, tables: Vec<Option<Arc<VesselTables>>>) -> World<'s> {
+        assert_eq!(tables.len(), session.vessels.len(), "one table slot per vessel");
+        let mut catch_order: Vec<usize> = (0..session.vessels.len()).collect();
+        catch_order.sort_by(|&a, &b| {
+            session.vessels[a].vessel.cavity.volume.total_cmp(&session.vessels[b].vessel.cavity.volume).then(a.cmp(&b))
+        });
+        let vessels = session
+            .vessels
+            .iter()
+            .enumerate()
+            .map(|(j, sv)| {
+                let pose = sv.track.at(0.0);
+                let at = View::new(&sv.vessel, pose.rotation, tables[j].as_ref());
+                VesselState {
+                    pose,
+                    prev_pose: pose,
+                    velocity: [0.0; 3],
+                    omega: [0.0; 3],
+                    volume: sv.volume,
+                    height: at.height(sv.volume),
+                    max_volume: at.max_volume(),
+                    displaced: 0.0,
+                    overflow: pose.to_world(at.overflow_local()).to_array(),
+                    flooded: false,
+                    dipped_into: None,
+                    spilling: false,
+                    catching: false,
+                    cuts_into: None,
+                }
+            })
+            .collect();
+        World {
+            session,
+            options,
+            frame: 0,
+            vessels,
+            particles: Particles::default(),
+            totals: Totals::default(),
+            initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
+            faucet_carry: vec![0.0; session.faucets.len()],
+            max_speed_sq: 0.0,
+            views: (session.vessels.iter().zip(&tables))
+                .map(|(sv, t)| View::new(&sv.vessel, sv.track.at(0.0).rotation, t.as_ref()))
+                .collect(),
+            fallbacks: vec![0; session.vessels.len()],
+            pairs: None,
+            tables,
+            view_keys: session.vessels.iter().map(|sv| sv.track.at(0.0).rotation).collect(),
+            levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
+            catch_order,
+        }
+    }
+
+    /// The same world back at t = 0: the same session, options, tables and pairs.
+    pub fn restart(&self) -> World<'s> {
+        let mut w = World::with_tables(self.session, self.options, self.tables.clone());
+        w.pairs = self.pairs.clone();
+        w
+    }
+
+    /// Test for interference only the pairs `m[i][j]` allows (a run's plan); by default every pair.
+    pub fn limit_pairs(&mut self, m: Vec<Vec<bool>>) {
+        self.pairs = Some(m);
+    }
+
+    fn may_interfere(&self, i: usize, j: usize) -> bool {
+        self.pairs.as_ref().is_none_or(|m| m[i][j])
+    }
+
+    /// The tables answering vessel `j`'s functions, if any.
+    pub fn tables(&self, j: usize) -> Option<&Arc<VesselTables>> {
+        self.tables[j].as_ref()
+    }
+
+    /// Vessel `j`'s functions at its current orientation (cached between steps while it does not turn).
+    pub fn view(&self, j: usize) -> &View<'s> {
+        &self.views[j]
+    }
+
+    /// Current time, s.
+    pub fn time(&self) -> f64 {
+        self.frame as f64 * self.session.dt()
+    }
+
+    /// Liquid supplied so far: initial volumes plus everything the faucets emitted, cc.
+    pub fn supplied(&self) -> f64 {
+        self.initial_volume + self.totals.emitted as f64 / self.session.exchange_rate
+    }
+
+    /// Liquid in flight, cc.
+    pub fn airborne(&self) -> f64 {
+        self.particles.len() as f64 / self.session.exchange_rate
+    }
+
+    /// Liquid drained, cc.
+    pub fn drained(&self) -> f64 {
+        self.totals.drained as f64 / self.session.exchange_rate
+    }
+
+    /// Σ vessel volumes + airborne + drained − supplied, cc: zero up to rounding.
+    pub fn conservation_error(&self) -> f64 {
+        let held: f64 = self.vessels.iter().map(|v| v.volume).sum();
+        held + self.airborne() + self.drained() - self.supplied()
+    }
+
+    /// Non-finite numbers in the state (volumes, levels, overflow points, particle positions).
+    pub fn non_finite(&self) -> u64 {
+        let mut bad = 0u64;
+        for v in &self.vessels {
+            for x in [v.volume, v.height, v.max_volume, v.displaced].into_iter().chain(v.overflow) {
+                bad += !x.is_finite() as u64;
+            }
+        }
+        let p = &self.particles;
+        for axis in [&p.x, &p.y, &p.z] {
+            if !axis.iter().all(|x| x.is_finite()) {
+                bad += axis.iter().filter(|x| !x.is_finite()).count() as u64;
+            }
+        }
+        bad
+    }
+
+    /// A hash of the whole state (bit patterns of every number), for determinism checks.
+    pub fn state_hash(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: u64| {
+            for b in x.to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        eat(self.frame);
+        for v in &self.vessels {
+            for x in [v.volume, v.height, v.max_volume, v.displaced] {
+                eat(x.to_bits());
+            }
+        }
+        let p = &self.particles;
+        for col in [&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz] {
+            for x in col.iter() {
+                eat(x.to_bits());
+            }
+        }
+        for x in p.source.iter() {
+            eat(*x as u64);
+        }
+        for x in [self.totals.emitted, self.totals.caught, self.totals.spilled, self.totals.drained] {
+            eat(x);
+        }
+        h
+    }
+}

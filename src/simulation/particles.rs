@@ -1,0 +1,130 @@
+//! The step's particle pass: every particle in flight moves ballistically, then is caught (Eq. 5)
+//! or drained, in one pass over the arrays, in fixed chunks stepped in parallel.
+
+// The pass works on parallel arrays: index loops read best here.
+#![allow(clippy::needless_range_loop)]
+
+use glam::DVec3;
+
+use crate::interaction;
+use crate::liquid::Particles;
+use crate::session::Session;
+
+/// Particles per chunk of the parallel particle pass (fixed, so results never depend on threads).
+pub const PARALLEL_CHUNK: usize = 32_768;
+
+/// What one chunk of the particle pass found: indices (global) of particles that left, per
+/// vessel catches (and of those, wall sweeps), drained count, and the fastest speed² kept.
+pub(super) struct ChunkOut {
+    pub gone: Vec<usize>,
+    pub caught: Vec<u64>,
+    pub swept: Vec<u64>,
+    pub drained: u64,
+    pub speed_sq: f64,
+}
+
+/// The step's particle pass: move ballistically, then catch (Eq. 5) or drain.
+pub(super) struct ParticlePass<'a> {
+    pub dt: f64,
+    pub drop: f64,
+    pub dv: f64,
+    pub drain: f64,
+    pub sweeps: &'a [interaction::Sweep],
+    pub order: &'a [usize],
+    pub session: &'a Session,
+}
+
+impl ParticlePass<'_> {
+    /// The whole arrays: fixed chunks of them, stepped in parallel (rayon) when there are many;
+    /// each particle's arithmetic is the same however they are scheduled, and the chunks'
+    /// results come back in chunk order, so a run is bit-identical on any number of threads.
+    pub fn all(&self, p: &mut Particles, nv: usize) -> Vec<ChunkOut> {
+        if p.len() >= 2 * PARALLEL_CHUNK {
+            use rayon::prelude::*;
+            let c = PARALLEL_CHUNK;
+            (
+                p.x.par_chunks_mut(c),
+                p.y.par_chunks_mut(c),
+                p.z.par_chunks_mut(c),
+                p.vy.par_chunks_mut(c),
+                p.vx.par_chunks(c),
+                p.vz.par_chunks(c),
+                p.skip.par_chunks(c),
+            )
+                .into_par_iter()
+                .enumerate()
+                .map(|(k, (x, y, z, vy, vx, vz, skip))| self.run(k * c, x, y, z, vy, vx, vz, skip, nv))
+                .collect()
+        } else {
+            vec![self.run(0, &mut p.x, &mut p.y, &mut p.z, &mut p.vy, &p.vx, &p.vz, &p.skip, nv)]
+        }
+    }
+
+    /// One chunk of the arrays, starting at particle `base`.
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &self,
+        base: usize,
+        x: &mut [f64],
+        y: &mut [f64],
+        z: &mut [f64],
+        vy: &mut [f64],
+        vx: &[f64],
+        vz: &[f64],
+        skip: &[u32],
+        nv: usize,
+    ) -> ChunkOut {
+        let (dt, drop, dv) = (self.dt, self.drop, self.dv);
+        let mut out = ChunkOut { gone: Vec::new(), caught: vec![0; nv], swept: vec![0; nv], drained: 0, speed_sq: 0.0 };
+        for i in 0..x.len() {
+            x[i] += vx[i] * dt;
+            y[i] += vy[i] * dt - drop;
+            vy[i] -= dv;
+            z[i] += vz[i] * dt;
+            let (x1, v1) = (DVec3::new(x[i], y[i], z[i]), DVec3::new(vx[i], vy[i], vz[i]));
+            if !self.sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
+                let x0 = x1 - v1 * dt - DVec3::Y * drop;
+                let v0 = v1 + DVec3::Y * dv;
+                let hit = catcher(self.sweeps, self.order, self.session, (x0, v0, x1), 0.0, skip[i]);
+                if let Some((j, how)) = hit {
+                    out.caught[j] += 1;
+                    out.swept[j] += (how == interaction::Catch::Inside) as u64;
+                    out.gone.push(base + i);
+                    continue;
+                }
+            }
+            if y[i] < self.drain {
+                out.drained += 1;
+                out.gone.push(base + i);
+                continue;
+            }
+            out.speed_sq = out.speed_sq.max(v1.length_squared());
+        }
+        out
+    }
+}
+
+/// The vessel (index, other than `skip`) that catches a particle on its path this step, and how:
+/// `path` is (where and how fast it started, where it ends), `from` the fraction of the step at
+/// which it started (0 for one in flight since the step began, later for one emitted during it).
+pub(super) fn catcher(
+    sweeps: &[interaction::Sweep],
+    order: &[usize],
+    s: &Session,
+    path: (DVec3, DVec3, DVec3),
+    from: f64,
+    skip: u32,
+) -> Option<(usize, interaction::Catch)> {
+    let (x0, v0, x1) = path;
+    order.iter().enumerate().find_map(|(k, &j)| {
+        if j as u32 == skip {
+            return None;
+        }
+        sweeps[k].catches(&s.vessels[j].vessel, x0, v0, x1, from, s.dt(), s.gravity).map(|c| (j, c))
+    })
+}
+
+/// State after `tau` s of free flight from `p` with velocity `v` under gravity `g` (−y).
+pub(super) fn advance(p: DVec3, v: DVec3, tau: f64, g: f64) -> (DVec3, DVec3) {
+    (p + v * tau - DVec3::Y * (0.5 * g * tau * tau), v - DVec3::Y * (g * tau))
+}

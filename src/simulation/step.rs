@@ -1,0 +1,352 @@
+//! [`World::step`]: one step in the paper's order, each stage a named method.
+
+// Vessels are indices into parallel arrays (session, state, views): index loops read best here.
+#![allow(clippy::needless_range_loop)]
+
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::particles::{ParticlePass, advance, catcher};
+use super::{Event, StepReport, UpholdReport, World};
+use crate::interaction::{self, Catch, Sweep, dip, flow_in};
+use crate::liquid::{self, NO_SKIP};
+use crate::tables::View;
+
+/// Wall-clock laps of a step's stages.
+struct Lap(Instant);
+
+impl Lap {
+    /// Store the time since the last lap in `slot`.
+    fn to(&mut self, slot: &mut f64) {
+        let now = Instant::now();
+        *slot = (now - self.0).as_secs_f64();
+        self.0 = now;
+    }
+}
+
+/// Particles caught during the step outside the particle pass (spilled or emitted ones that
+/// reach a vessel within their part of the step): (vessel, how).
+type Fresh = Vec<(usize, Catch)>;
+
+impl<'s> World<'s> {
+    /// Advance one step of 1/frame_rate s.
+    pub fn step(&mut self) -> StepReport {
+        let nv = self.session.vessels.len();
+        let mut report = StepReport {
+            frame: self.frame + 1,
+            time: (self.frame + 1) as f64 * self.session.dt(),
+            caught: vec![0; nv],
+            swept: vec![0; nv],
+            spilled: vec![0; nv],
+            ..Default::default()
+        };
+        let mut lap = Lap(Instant::now());
+        // The vessel functions are moved out of the world for the step (not copied), so what
+        // they cache during it (Vm, outer heights) is kept for the next one.
+        let mut views = std::mem::take(&mut self.views);
+        self.move_vessels(&mut views, report.time);
+        lap.to(&mut report.timings.poses);
+        let sweeps = self.sweeps();
+        let gone = self.move_particles(&sweeps, &mut report);
+        lap.to(&mut report.timings.particles);
+        self.apply_catches(&gone, &report);
+        lap.to(&mut report.timings.catch);
+        let moved = self.particles.len();
+        self.interact(&views, &mut report);
+        lap.to(&mut report.timings.interaction);
+        let mut fresh = Fresh::new();
+        self.spill(&views, &sweeps, &mut fresh, &mut report);
+        lap.to(&mut report.timings.spill);
+        self.emit(&sweeps, &mut fresh, &mut report);
+        self.catch_fresh(&fresh, &mut report);
+        lap.to(&mut report.timings.emit);
+        self.drain_fresh(moved, &mut report);
+        self.levels(&views, &report);
+        lap.to(&mut report.timings.finish);
+        self.views = views;
+        self.frame += 1;
+        report
+    }
+
+    /// Stage 1: Poses at `t1`, velocities from consecutive poses; the vessel functions at each tilt,
+    /// rebuilt only for vessels whose orientation changed.
+    fn move_vessels(&mut self, views: &mut [View<'s>], t1: f64) {
+        let s = self.session;
+        let dt = s.dt();
+        for (state, sv) in self.vessels.iter_mut().zip(&s.vessels) {
+            state.prev_pose = state.pose;
+            state.pose = sv.track.at(t1);
+            state.velocity = ((state.pose.center - state.prev_pose.center) / dt).to_array();
+            state.omega = interaction::angular_velocity(state.prev_pose.rotation, state.pose.rotation, dt).to_array();
+        }
+        for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
+            if self.view_keys[j] != st.pose.rotation {
+                self.view_keys[j] = st.pose.rotation;
+                views[j] = View::new(&sv.vessel, st.pose.rotation, self.tables[j].as_ref());
+            }
+            if views[j].fell_back() {
+                self.fallbacks[j] += 1;
+            }
+        }
+    }
+
+    /// Each vessel's motion over the step, in catch order, for the catch tests.
+    fn sweeps(&self) -> Vec<Sweep> {
+        let s = self.session;
+        let drop = 0.5 * s.gravity * s.dt() * s.dt();
+        let max_move = self.max_speed_sq.sqrt() * s.dt() + drop.abs();
+        self.catch_order
+            .iter()
+            .map(|&j| {
+                let st = &self.vessels[j];
+                Sweep::new(&s.vessels[j].vessel, st.prev_pose, st.pose, max_move)
+            })
+            .collect()
+    }
+
+    /// Stages 2–3: Particles move ballistically, then catch (Eq. 5), in one pass over the arrays. The
+    /// catch test needs each path's start; it is recovered from the end exactly enough for a
+    /// geometric test (x₀ = x₁ − v₁·dt − ½g·dt²·ŷ). Particles not caught and below the drain
+    /// height are drained here too (emitted ones are drained in [`World::drain_fresh`]).
+    /// Returns the indices of the particles that left (caught or drained).
+    fn move_particles(&mut self, sweeps: &[Sweep], report: &mut StepReport) -> Vec<usize> {
+        let s = self.session;
+        let nv = s.vessels.len();
+        let dt = s.dt();
+        let pass = ParticlePass {
+            dt,
+            drop: 0.5 * s.gravity * dt * dt,
+            dv: s.gravity * dt,
+            drain: s.drain_height,
+            sweeps,
+            order: &self.catch_order,
+            session: s,
+        };
+        let chunks = pass.all(&mut self.particles, nv);
+        let mut gone: Vec<usize> = Vec::new();
+        let mut speed_sq: f64 = 0.0;
+        for c in chunks {
+            gone.extend(c.gone);
+            speed_sq = speed_sq.max(c.speed_sq);
+            report.drained += c.drained;
+            for j in 0..nv {
+                report.caught[j] += c.caught[j];
+                report.swept[j] += c.swept[j];
+            }
+        }
+        self.max_speed_sq = speed_sq;
+        gone
+    }
+
+    /// The particle pass's catches join their vessels and the particles that left (`gone`) are
+    /// removed. A spilled particle cannot rejoin the
+    /// vessel it left until it is out of that vessel's enclosing sphere: falling from F down a
+    /// vertical outer wall it grazes the cavity's boundary, and must not be caught back frame
+    /// after frame.
+    fn apply_catches(&mut self, gone: &[usize], report: &StepReport) {
+        let s = self.session;
+        self.particles.swap_remove(gone);
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            let j = p.skip[i];
+            if j != NO_SKIP {
+                let (c, r) = (self.vessels[j as usize].pose.center, s.vessels[j as usize].vessel.radius);
+                if (DVec3::new(p.x[i], p.y[i], p.z[i]) - c).length_squared() > (r * (1.0 + 1e-9)).powi(2) {
+                    p.skip[i] = NO_SKIP;
+                }
+            }
+        }
+        for (j, &c) in report.caught.iter().enumerate() {
+            self.vessels[j].volume += c as f64 / s.exchange_rate;
+            self.totals.caught += c;
+        }
+    }
+
+    /// Stage 4: Interference (Eq. 7), then uphold (Eq. 9–10) or flow-in / skim (Eq. 11–15), per
+    /// container ([`interaction::flow_in::settle`]).
+    fn interact(&mut self, views: &[View], report: &mut StepReport) {
+        let s = self.session;
+        let nv = s.vessels.len();
+        let placed: Vec<dip::Placed> = (0..nv)
+            .map(|j| {
+                let st = &self.vessels[j];
+                dip::Placed {
+                    vessel: &s.vessels[j].vessel,
+                    pose: st.pose,
+                    view: &views[j],
+                    volume: st.volume,
+                    height: st.height,
+                }
+            })
+            .collect();
+        let (into, cuts) = dip::find(&placed, |i, j| self.may_interfere(i, j));
+        for (j, &c) in cuts.iter().enumerate() {
+            if let Some(container) = c
+                && self.vessels[j].cuts_into != c
+            {
+                report.events.push(Event::CutsThrough { vessel: j, container });
+            }
+            self.vessels[j].cuts_into = c;
+        }
+        for j in 0..nv {
+            let was = self.vessels[j].dipped_into;
+            if was != into[j] {
+                if let Some(c) = was {
+                    report.events.push(Event::UpholdEnd { vessel: j, container: c });
+                }
+                if let Some(c) = into[j] {
+                    report.events.push(Event::UpholdBegin { vessel: j, container: c });
+                }
+            }
+            self.vessels[j].dipped_into = into[j];
+            if into[j].is_none() {
+                self.vessels[j].flooded = false;
+            }
+        }
+        let mut volume: Vec<f64> = self.vessels.iter().map(|v| v.volume).collect();
+        let mut flooded: Vec<bool> = self.vessels.iter().map(|v| v.flooded).collect();
+        for c in 0..nv {
+            self.vessels[c].displaced = 0.0;
+            let dipped: Vec<usize> = (0..nv).filter(|&j| into[j] == Some(c)).collect();
+            if dipped.is_empty() {
+                continue;
+            }
+            let settled = flow_in::settle(self.options.uphold, c, dipped, &placed, &mut volume, &mut flooded);
+            for h in &settled.happened {
+                report.events.push(match *h {
+                    flow_in::Happening::DoesNotFit(j) => Event::DoesNotFit { vessel: j, container: c },
+                    flow_in::Happening::FlowIn(j, volume) => Event::FlowIn { vessel: j, container: c, volume },
+                });
+            }
+            self.vessels[c].height = settled.height;
+            self.vessels[c].displaced = settled.displaced;
+            report.upholds.push(UpholdReport { container: c, dipped: settled.dipped, solve: settled.solve });
+        }
+        for (st, (v, f)) in self.vessels.iter_mut().zip(volume.into_iter().zip(flooded)) {
+            st.volume = v;
+            st.flooded = f;
+        }
+    }
+
+    /// Stage 5: Spill (Eq. 16–17): whole particles of what exceeds Vm leave at F. Spilled particles
+    /// are tested for a catch along their part of the step (at a long step they would otherwise
+    /// pass a mouth unseen).
+    fn spill(&mut self, views: &[View], sweeps: &[Sweep], fresh: &mut Fresh, report: &mut StepReport) {
+        let s = self.session;
+        let (dt, n) = (s.dt(), s.exchange_rate);
+        for j in 0..s.vessels.len() {
+            let st = &self.vessels[j];
+            let vm = views[j].max_volume();
+            let excess = st.volume + st.displaced - vm;
+            // Whole particles only (the fraction stays for the next frame); the 1e-9 absorbs the
+            // rounding of volumes that are whole numbers of particles.
+            let count = if excess > 0.0 { (excess * n + 1e-9).floor() as u64 } else { 0 };
+            let spilling = count > 0;
+            if spilling {
+                let f_local = views[j].overflow_local();
+                let f = st.pose.to_world(f_local);
+                let vel = DVec3::from(st.velocity) + DVec3::from(st.omega).cross(f - st.pose.center);
+                let source = (s.faucets.len() + j) as u32;
+                for k in 0..count {
+                    let tau = (k as f64 + 0.5) / count as f64 * dt;
+                    let (p, v) = advance(f, vel, tau, s.gravity);
+                    match catcher(sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32) {
+                        Some(c) => fresh.push(c),
+                        None => self.particles.push(p, v, source, j as u32),
+                    }
+                }
+                self.vessels[j].volume -= count as f64 / n;
+                report.spilled[j] = count;
+                self.totals.spilled += count;
+            }
+            if spilling != self.vessels[j].spilling {
+                report.events.push(if spilling {
+                    Event::SpillStart { vessel: j }
+                } else {
+                    Event::SpillStop { vessel: j }
+                });
+                self.vessels[j].spilling = spilling;
+            }
+        }
+    }
+
+    /// Stage 6: Faucets, spread along the step; emitted particles are tested for a catch on their
+    /// part of the step.
+    fn emit(&mut self, sweeps: &[Sweep], fresh: &mut Fresh, report: &mut StepReport) {
+        let s = self.session;
+        let (dt, n) = (s.dt(), s.exchange_rate);
+        let (t0, t1) = (self.time(), report.time);
+        for (k, f) in s.faucets.iter().enumerate() {
+            let (a, b) = (t0.max(f.start), t1.min(f.stop));
+            if b <= a || f.rate == 0.0 {
+                continue;
+            }
+            let count = liquid::whole_particles(f.rate * (b - a), n, &mut self.faucet_carry[k]);
+            for m in 0..count {
+                let emitted_at = a + (m as f64 + 0.5) / count as f64 * (b - a);
+                let (p, v) = advance(f.position, f.velocity, t1 - emitted_at, s.gravity);
+                let from = (emitted_at - t0) / dt;
+                match catcher(sweeps, &self.catch_order, s, (f.position, f.velocity, p), from, NO_SKIP) {
+                    Some(c) => fresh.push(c),
+                    None => self.particles.push(p, v, k as u32, NO_SKIP),
+                }
+            }
+            report.emitted += count;
+        }
+        self.totals.emitted += report.emitted;
+    }
+
+    /// The spilled and emitted particles caught within the step join their vessels; catch
+    /// events for the whole step.
+    fn catch_fresh(&mut self, fresh: &Fresh, report: &mut StepReport) {
+        let n = self.session.exchange_rate;
+        for &(j, how) in fresh {
+            report.caught[j] += 1;
+            report.swept[j] += (how == Catch::Inside) as u64;
+            self.vessels[j].volume += 1.0 / n;
+            self.totals.caught += 1;
+        }
+        for j in 0..self.vessels.len() {
+            let now = report.caught[j] > 0;
+            if now != self.vessels[j].catching {
+                report.events.push(if now { Event::CatchStart { vessel: j } } else { Event::CatchStop { vessel: j } });
+                self.vessels[j].catching = now;
+            }
+        }
+    }
+
+    /// Stage 7: Drain what was emitted or spilled this step (particles from index `moved` on) below
+    /// the drain height.
+    fn drain_fresh(&mut self, moved: usize, report: &mut StepReport) {
+        let drain = self.session.drain_height;
+        let fresh: Vec<usize> = (moved..self.particles.len()).filter(|&i| self.particles.y[i] < drain).collect();
+        report.drained += fresh.len() as u64;
+        self.particles.swap_remove(&fresh);
+        for i in moved..self.particles.len() {
+            self.max_speed_sq = self.max_speed_sq.max(self.particles.velocity(i).length_squared());
+        }
+        self.totals.drained += report.drained;
+    }
+
+    /// Stage 8: Levels (Eq. 6) of the vessels that are not containers of dipped ones, Vm and F.
+    fn levels(&mut self, views: &[View], report: &StepReport) {
+        let containers: Vec<usize> = report.upholds.iter().map(|u| u.container).collect();
+        for j in 0..self.vessels.len() {
+            let st = &mut self.vessels[j];
+            let at = &views[j];
+            st.max_volume = at.max_volume();
+            st.overflow = st.pose.to_world(at.overflow_local()).to_array();
+            if st.flooded {
+                st.height = at.overflow_height();
+            } else if !containers.contains(&j) {
+                // Warm start one Newton step ahead of the last level, along its slope.
+                let (v0, a0) = self.levels[j];
+                let guess = if a0 > 0.0 { st.height + (st.volume - v0) / a0 } else { st.height };
+                let solve = at.height_near(st.volume, Some(guess));
+                st.height = solve.height;
+                self.levels[j] = (st.volume, solve.area);
+            }
+        }
+    }
+}

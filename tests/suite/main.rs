@@ -1,0 +1,13 @@
+//! decant's integration tests in one binary (as parry keeps them): every test binary links the
+//! Rerun SDK, and on two cores one link instead of eight is most of a warm CI run.
+
+mod cli;
+mod closed_forms;
+mod common;
+mod fuzz;
+mod hull;
+mod properties;
+mod recording;
+mod simulation;
+mod stability;
+mod tables;
