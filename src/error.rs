@@ -67,7 +67,10 @@ pub enum Error {
     /// refused as [`Error::Input`] before).
     #[error("{0}")]
     Table(#[from] crate::tables::TableError),
-    /// Anything else, e.g. an output that could not be written (exit code 1).
+    /// A recording that could not be written or read (exit code 1).
+    #[error("{0}")]
+    Log(#[from] crate::logging::LogError),
+    /// Anything else (exit code 1).
     #[error("{0}")]
     Other(String),
 }
@@ -77,7 +80,7 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Input(_) => 2,
-            Error::Table(_) | Error::Other(_) => 1,
+            Error::Table(_) | Error::Log(_) | Error::Other(_) => 1,
         }
     }
 }

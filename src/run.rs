@@ -80,7 +80,7 @@ pub struct Prepared<'s> {
 pub fn prepare<'s>(session: &'s Session, setup: &Setup) -> Result<Prepared<'s>, Error> {
     let plan = Plan::make(session, setup.frames, &setup.choice, setup.everything);
     let start = Instant::now();
-    let tables = choice::build(session, &plan.functions).map_err(|e| Error::Other(format!("building tables: {e}")))?;
+    let tables = choice::build(session, &plan.functions)?;
     let build_ms = start.elapsed().as_secs_f64() * 1e3;
     let mut world = World::with_tables(session, Options { uphold: setup.uphold }, tables);
     world.limit_pairs(plan.pair_matrix(session.vessels.len()));

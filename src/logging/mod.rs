@@ -153,8 +153,38 @@ fn v3(p: DVec3) -> [f32; 3] {
     p.as_vec3().to_array()
 }
 
+/// Why a recording could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    /// The Rerun SDK refused a call (its errors come in several types; this keeps the message).
+    #[error("rerun: {0}")]
+    Rerun(String),
+    /// A file or folder could not be written.
+    #[error("cannot {what} {}: {source}", path.display())]
+    Io {
+        /// What was being done (`create`, `write`).
+        what: &'static str,
+        /// The path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The bundle could not be serialised.
+    #[error("the bundle: {0}")]
+    Bundle(#[from] serde_json::Error),
+}
+
 fn rr(e: impl std::fmt::Display) -> Error {
-    Error::Other(format!("rerun: {e}"))
+    LogError::Rerun(e.to_string()).into()
+}
+
+/// Create the folder `path` is in, if it has one.
+fn create_parent(path: &Path) -> Result<(), Error> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => std::fs::create_dir_all(dir)
+            .map_err(|source| LogError::Io { what: "create", path: dir.to_path_buf(), source }.into()),
+        None => Ok(()),
+    }
 }
 
 impl Recorder {
@@ -175,10 +205,7 @@ impl Recorder {
             .with_blueprint(blueprint(&streams, &session.vessels.iter().map(|v| v.id.clone()).collect::<Vec<_>>()));
         let (rec, memory, path) = match sink {
             Sink::File(path) => {
-                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                    std::fs::create_dir_all(dir)
-                        .map_err(|e| Error::Other(format!("cannot create {}: {e}", dir.display())))?;
-                }
+                create_parent(path)?;
                 (builder.save(path).map_err(rr)?, None, Some(path.clone()))
             }
             Sink::Spawn => (builder.spawn().map_err(rr)?, None, None),
@@ -288,7 +315,7 @@ impl Recorder {
             )
             .map_err(rr)?;
         }
-        let json = serde_json::to_string_pretty(bundle).map_err(|e| Error::Other(e.to_string()))?;
+        let json = serde_json::to_string_pretty(bundle).map_err(LogError::from)?;
         rec.log_static("meta/bundle", &rerun::TextDocument::new(json).with_media_type(rerun::MediaType::TEXT))
             .map_err(rr)?;
         let about = format!(
@@ -751,10 +778,8 @@ impl std::fmt::Debug for MemoryRecording {
 pub fn save_recordings(path: &Path, recordings: &[MemoryRecording]) -> Result<(), Error> {
     let sinks: Vec<&rerun::sink::MemorySinkStorage> = recordings.iter().map(|r| &r.0).collect();
     let bytes = rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&sinks).map_err(rr)?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::Other(format!("cannot create {}: {e}", dir.display())))?;
-    }
-    std::fs::write(path, bytes).map_err(|e| Error::Other(format!("cannot write {}: {e}", path.display())))
+    create_parent(path)?;
+    std::fs::write(path, bytes).map_err(|source| LogError::Io { what: "write", path: path.to_path_buf(), source }.into())
 }
 
 /// A recording of a check that is not a session run: named series along a `sample` timeline

@@ -6,6 +6,7 @@ use std::path::Path;
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 
+use super::LogError;
 use crate::error::{Error, InputError};
 
 /// Frame value of static data.
@@ -42,7 +43,7 @@ impl Logged {
                 if !store.is_recording() {
                     continue;
                 }
-                let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| Error::Other(format!("rerun chunk: {e}")))?;
+                let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| LogError::Rerun(format!("chunk: {e}")))?;
                 out.add(&chunk);
             }
         }
@@ -78,7 +79,7 @@ impl Logged {
         let mut stores = std::collections::BTreeSet::new();
         for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
             let msg =
-                msg.map_err(|e| Error::Other(format!("{}: not a readable Rerun recording: {e}", path.display())))?;
+                msg.map_err(|e| LogError::Rerun(format!("{}: not a readable Rerun recording: {e}", path.display())))?;
             if let LogMsg::ArrowMsg(store, _) = msg
                 && store.is_recording()
             {

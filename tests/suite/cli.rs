@@ -364,3 +364,57 @@ fn every_bad_command_line_value_exits_2_naming_the_option() {
         }
     }
 }
+
+#[test]
+fn query_with_hull_lut_answers_from_the_runs_table_within_its_stated_bound() {
+    use decant::rng::SplitMix64;
+    use decant::tables::{Method, Steps, TiltRange, VesselTables};
+    for file in ["hemisphere_r5.json", "mug.json"] {
+        let v = common::shipped(file);
+        // The table a run builds, with the query's defaults (5°, 5°, 2r/100, 0.1 cc).
+        let steps = Steps { dtheta: 5.0, dphi: 5.0, dh: 2.0 };
+        let t = VesselTables::build(&v, Method::HullLut, steps, TiltRange::ALL, true, 0.1).unwrap();
+        let bound = t.cavity.error_bound().unwrap();
+        let outer_bound = t.outer.as_ref().map_or(bound, |o| o.error_bound().unwrap());
+        assert!(bound <= 0.1 + 1e-12, "{file}: stated bound {bound}");
+        let mut rng = SplitMix64::new(17);
+        let mut queries = Vec::new();
+        let mut input = String::new();
+        for _ in 0..300 {
+            let tilt = decant::Tilt::from_degrees(rng.range(-89.0, 89.0), rng.range(-180.0, 180.0));
+            let at = v.at(tilt);
+            let h = rng.range(at.bottom(), at.overflow_height());
+            input += &format!(
+                "{{\"theta\": {}, \"phi\": {}, \"height\": {h}}}\n",
+                tilt.theta.to_degrees(),
+                tilt.phi.to_degrees()
+            );
+            queries.push((tilt, h));
+        }
+        let path = format!("vessels/{file}");
+        let out = decant(&["vessel", "query", &path, "--method", "hull-lut"], &input);
+        assert_eq!(out.code, 0, "{}", out.stderr);
+        let answers: Vec<Value> = out.stdout.lines().map(json).collect();
+        assert_eq!(answers.len(), queries.len());
+        let mut worst: f64 = 0.0;
+        for ((tilt, h), a) in queries.iter().zip(&answers) {
+            // The exact functions at the tilt the answer reports (the query's angles as printed).
+            let tilt = decant::Tilt::from_degrees(a["theta"].as_f64().unwrap(), a["phi"].as_f64().unwrap());
+            let at = v.at(tilt);
+            let dv = (a["volume"].as_f64().unwrap() - at.volume(*h)).abs();
+            let dout = (a["outer_volume"].as_f64().unwrap() - at.outer_volume(*h)).abs();
+            assert!(dv <= bound, "{file} at {tilt:?}, H {h}: |ΔV| {dv} over the stated bound {bound}");
+            assert!(dout <= outer_bound, "{file} at {tilt:?}, H {h}: |ΔV⁺| {dout} over {outer_bound}");
+            worst = worst.max(dv);
+        }
+        // It is the table answering, not exact evaluation everywhere.
+        let exact = decant(&["vessel", "query", &path], &input);
+        assert_ne!(exact.stdout, out.stdout, "{file}: the table answers");
+        eprintln!("{file}: worst |ΔV| {worst:.2e} cc, stated bound {bound:.2e} cc");
+    }
+    // `lut` stays an alias of `paper-lut`.
+    let q = "{\"theta\": 20, \"phi\": 0, \"height\": -2}\n";
+    let a = decant(&["vessel", "query", "vessels/hemisphere_r5.json", "--method", "lut"], q);
+    let b = decant(&["vessel", "query", "vessels/hemisphere_r5.json", "--method", "paper-lut"], q);
+    assert_eq!((a.code, &a.stdout), (0, &b.stdout));
+}
