@@ -779,7 +779,8 @@ pub fn save_recordings(path: &Path, recordings: &[MemoryRecording]) -> Result<()
     let sinks: Vec<&rerun::sink::MemorySinkStorage> = recordings.iter().map(|r| &r.0).collect();
     let bytes = rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&sinks).map_err(rr)?;
     create_parent(path)?;
-    std::fs::write(path, bytes).map_err(|source| LogError::Io { what: "write", path: path.to_path_buf(), source }.into())
+    std::fs::write(path, bytes)
+        .map_err(|source| LogError::Io { what: "write", path: path.to_path_buf(), source }.into())
 }
 
 /// A recording of a check that is not a session run: named series along a `sample` timeline
