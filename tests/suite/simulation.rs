@@ -388,3 +388,46 @@ fn the_parallel_particle_pass_is_bit_identical_on_any_number_of_threads() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
 }
+
+#[test]
+fn the_drawn_free_surface_has_every_dipped_vessel_cut_out() {
+    use decant::simulation::{Observer, StepReport};
+    // After each step: the drawn fill's area against A₂ − Σ A⁺ⱼ, from the exact functions.
+    #[derive(Default)]
+    struct Check {
+        frames: usize,
+        with_three_holes: usize,
+        worst: f64,
+    }
+    impl Observer for Check {
+        fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), decant::Error> {
+            let Some(surface) = decant::surface::free(world, 0) else { return Ok(()) };
+            let (at, st) = (world.view(0).exact(), &world.vessels[0]);
+            let up = at.up();
+            let mut fill = 0.0;
+            for t in &surface.triangles {
+                let [a, b, c] = t.map(|i| surface.positions[i as usize]);
+                let twice = (b - a).cross(c - a).dot(up);
+                assert!(twice >= -1e-9, "frame {}: a triangle faces down", world.frame);
+                fill += 0.5 * twice;
+            }
+            let level = st.pose.center.y + st.height;
+            let cut: f64 = (1..world.vessels.len())
+                .filter(|&k| world.vessels[k].dipped_into == Some(0))
+                .map(|k| world.view(k).exact().outer_volume_and_area_unclamped(level - world.vessels[k].pose.center.y).1)
+                .sum();
+            let free = at.area(st.height) - cut;
+            self.worst = self.worst.max((fill - free).abs() / free);
+            self.frames += 1;
+            self.with_three_holes += (surface.holes.len() == 3) as usize;
+            Ok(())
+        }
+    }
+    let s = session::file::load(&recordings().join("stability/several_dipped.json")).unwrap();
+    let mut run = decant::prepare(&s, &decant::Setup::frames(s.frames)).unwrap();
+    let mut check = Check::default();
+    run.run(&mut [&mut check]).unwrap();
+    assert_eq!(check.frames as u64, s.frames, "the tank holds liquid all along");
+    assert!(check.with_three_holes >= 48, "three vessels cut out on {} frames", check.with_three_holes);
+    assert!(check.worst <= 1e-9, "fill area against A₂ − ΣA⁺: worst relative error {:.2e}", check.worst);
+}
