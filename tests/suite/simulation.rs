@@ -414,7 +414,9 @@ fn the_drawn_free_surface_has_every_dipped_vessel_cut_out() {
             let level = st.pose.center.y + st.height;
             let cut: f64 = (1..world.vessels.len())
                 .filter(|&k| world.vessels[k].dipped_into == Some(0))
-                .map(|k| world.view(k).exact().outer_volume_and_area_unclamped(level - world.vessels[k].pose.center.y).1)
+                .map(|k| {
+                    world.view(k).exact().outer_volume_and_area_unclamped(level - world.vessels[k].pose.center.y).1
+                })
                 .sum();
             let free = at.area(st.height) - cut;
             self.worst = self.worst.max((fill - free).abs() / free);
