@@ -51,6 +51,12 @@ impl Heights {
     }
 }
 
+/// Volume (cc) and cross-section area (cm²) of any closed convex `hull` below the plane
+/// `up·x = level` (the clipping behind every exact function; a compound vessel's parts use it).
+pub fn hull_below(hull: &Hull, up: DVec3, level: f64) -> (f64, f64) {
+    below(hull, &Heights::new(hull, up), up, level)
+}
+
 /// Volume (cc) and cross-section area (cm²) of `hull` below the plane `n·x = level`.
 ///
 /// Each triangle is clipped to `n·x ≤ level` and its signed tetrahedron summed from an apex on

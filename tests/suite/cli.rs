@@ -397,9 +397,10 @@ fn query_with_hull_lut_answers_from_the_runs_table_within_its_stated_bound() {
         let answers: Vec<Value> = out.stdout.lines().map(json).collect();
         assert_eq!(answers.len(), queries.len());
         let mut worst: f64 = 0.0;
-        for ((tilt, h), a) in queries.iter().zip(&answers) {
+        for ((asked, h), a) in queries.iter().zip(&answers) {
             // The exact functions at the tilt the answer reports (the query's angles as printed).
             let tilt = decant::Tilt::from_degrees(a["theta"].as_f64().unwrap(), a["phi"].as_f64().unwrap());
+            assert!((tilt.theta - asked.theta).abs() < 1e-12, "answers in order");
             let at = v.at(tilt);
             let dv = (a["volume"].as_f64().unwrap() - at.volume(*h)).abs();
             let dout = (a["outer_volume"].as_f64().unwrap() - at.outer_volume(*h)).abs();

@@ -1,0 +1,443 @@
+//! Compound vessels, the geometry (issue 13, first part): a cavity that is the union of convex
+//! **parts** with disjoint interiors, two parts sharing a planar piece of boundary joined by a
+//! **portal** (the common polygon). Liquid passes a portal only where it lies below the level, so
+//! at one orientation the cavity below a height H falls into connected pieces through the parts
+//! and the submerged portals; [`Compound::fill_volume`] is the exact volume of the piece that
+//! fills from the lowest point (for an upright bottle: v(H) of the whole cavity).
+//!
+//! Not yet here (the rest of issue 13): vessel files with `parts` or `lathe`, bodies held per
+//! basin in the simulation, catch, uphold and flow-in with compound vessels, their streams.
+
+use glam::DVec3;
+
+use super::functions::{hull_below, polygon_area};
+use super::hull::{self, Hull, Plane};
+use super::{ShapeError, Vessel, shape_error};
+
+/// A polygon two parts share: liquid passes it where it lies below the level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Portal {
+    /// The two parts (indices, smaller first).
+    pub parts: [usize; 2],
+    /// The common polygon, counter-clockwise around `normal` (file coordinates, cm).
+    pub polygon: Vec<DVec3>,
+    /// Unit normal pointing out of `parts[0]` into `parts[1]`.
+    pub normal: DVec3,
+    /// Its area, cm².
+    pub area: f64,
+}
+
+/// A validated compound cavity, in file coordinates (cm).
+#[derive(Clone, Debug)]
+pub struct Compound {
+    /// Each part's convex hull.
+    pub parts: Vec<Hull>,
+    /// The portals between parts.
+    pub portals: Vec<Portal>,
+    /// The part the mouth is a face of.
+    pub mouth_part: usize,
+    /// The mouth polygon, counter-clockwise seen from outside.
+    pub mouth: Vec<DVec3>,
+    /// The mouth's outward unit normal.
+    pub mouth_normal: DVec3,
+    /// The whole cavity's volume (the parts' sum), cc.
+    pub volume: f64,
+}
+
+/// Relative tolerance (of the extent) for coincident faces and separated parts.
+const COINCIDENT: f64 = 1e-9;
+
+impl Compound {
+    /// Build a compound cavity from each part's points (file coordinates, cm; each part is their
+    /// convex hull) and the mouth, as indices into the points of part `mouth_part`.
+    ///
+    /// Errors name the part and the fix: a part that is no solid, two parts that overlap, a part
+    /// that touches no other, a cavity in pieces, a mouth that is not a whole face of its part,
+    /// or one that lies on a portal.
+    pub fn build(parts: &[Vec<DVec3>], mouth_part: usize, mouth: &[usize]) -> Result<Compound, ShapeError> {
+        if parts.is_empty() {
+            return Err(shape_error("parts", "there are no parts", "give at least one part with its vertices"));
+        }
+        let all: Vec<DVec3> = parts.iter().flatten().copied().collect();
+        let centre = all.iter().copied().sum::<DVec3>() / all.len().max(1) as f64;
+        let extent = all.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
+        let tol = COINCIDENT * extent;
+        let mut hulls = Vec::with_capacity(parts.len());
+        for (k, points) in parts.iter().enumerate() {
+            let (h, _) = hull::convex_hull(points).map_err(|p| {
+                shape_error(format!("parts[{k}].vertices"), format!("part {k}: {p}"), p.fix().to_string())
+            })?;
+            hulls.push(h);
+        }
+        if mouth_part >= parts.len() {
+            return Err(shape_error(
+                "mouth.part",
+                format!("there is no part {mouth_part}: there are {} parts", parts.len()),
+                format!("give a part index in 0..={}", parts.len() - 1),
+            ));
+        }
+        // The mouth is validated against its part as a convex vessel of its own would be.
+        let (alone, _) = Vessel::build("part", &parts[mouth_part], mouth, 0.0).map_err(|e| ShapeError {
+            field: e.field.replacen("mouth", "mouth.vertices", 1),
+            problem: format!("part {mouth_part}: {}", e.problem),
+            ..e
+        })?;
+        let mouth_pts: Vec<DVec3> = alone.mouth_points().into_iter().map(|p| p + alone.center).collect();
+        let mouth_normal = alone.mouth_normal;
+
+        let planes: Vec<Vec<Plane>> = hulls.iter().map(Hull::planes).collect();
+        let mut portals = Vec::new();
+        for a in 0..hulls.len() {
+            for b in a + 1..hulls.len() {
+                let found = shared_faces(&hulls[a], &planes[a], &hulls[b], &planes[b], tol, extent);
+                if found.is_empty() && !separated(&hulls[a], &planes[a], &hulls[b], &planes[b], tol) {
+                    return Err(shape_error(
+                        format!("parts[{b}]"),
+                        format!("parts {a} and {b} overlap (their interiors intersect)"),
+                        "give parts that only touch, sharing whole or partial faces",
+                    ));
+                }
+                portals.extend(found.into_iter().map(|(polygon, normal, area)| Portal {
+                    parts: [a, b],
+                    polygon,
+                    normal,
+                    area,
+                }));
+            }
+        }
+        for p in portals.iter().filter(|p| p.parts.contains(&mouth_part)) {
+            let out = if p.parts[0] == mouth_part { p.normal } else { -p.normal };
+            if out.dot(mouth_normal) > 1.0 - 1e-9 && (out.dot(p.polygon[0]) - out.dot(mouth_pts[0])).abs() <= tol {
+                return Err(shape_error(
+                    "mouth",
+                    format!("the mouth lies on the portal between parts {} and {}", p.parts[0], p.parts[1]),
+                    "choose a face of the mouth's part that no other part touches",
+                ));
+            }
+        }
+        // Every part reached from part 0 through the portals.
+        let mut reached = vec![false; hulls.len()];
+        reached[0] = true;
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for p in &portals {
+                let [a, b] = p.parts;
+                if reached[a] != reached[b] {
+                    reached[a] = true;
+                    reached[b] = true;
+                    grew = true;
+                }
+            }
+        }
+        if let Some(k) = (0..hulls.len()).find(|&k| !reached[k]) {
+            let touches = portals.iter().any(|p| p.parts.contains(&k));
+            let apart: Vec<String> = (0..hulls.len()).filter(|&j| !reached[j]).map(|j| j.to_string()).collect();
+            return Err(if touches {
+                shape_error(
+                    format!("parts[{k}]"),
+                    format!("the cavity is in pieces: parts {} are not connected to part 0", apart.join(", ")),
+                    "join the pieces with a part (a pipe) that shares a face with each",
+                )
+            } else {
+                shape_error(
+                    format!("parts[{k}]"),
+                    format!("part {k} touches no other part"),
+                    "move it so that one of its faces lies on a face of another part",
+                )
+            });
+        }
+        let volume = hulls.iter().map(|h| h.volume).sum();
+        Ok(Compound { parts: hulls, portals, mouth_part, mouth: mouth_pts, mouth_normal, volume })
+    }
+
+    /// Which parts the liquid filling from the lowest point (along `up`) reaches below `level`:
+    /// the part holding the lowest vertex, and every part joined to a reached one by a portal
+    /// whose lowest point is below the level.
+    pub fn reached(&self, up: DVec3, level: f64) -> Vec<bool> {
+        let low = |pts: &[DVec3]| pts.iter().map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min);
+        let lows: Vec<f64> = self.parts.iter().map(|h| low(&h.vertices)).collect();
+        let start = (0..lows.len()).min_by(|&a, &b| lows[a].total_cmp(&lows[b])).unwrap_or(0);
+        let mut reached = vec![false; self.parts.len()];
+        if !(level > lows[start]) {
+            return reached;
+        }
+        reached[start] = true;
+        let open: Vec<bool> = self.portals.iter().map(|p| low(&p.polygon) < level).collect();
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for (p, &open) in self.portals.iter().zip(&open) {
+                let [a, b] = p.parts;
+                if open && reached[a] != reached[b] {
+                    reached[a] = true;
+                    reached[b] = true;
+                    grew = true;
+                }
+            }
+        }
+        reached
+    }
+
+    /// Volume (cc) below `level` (along `up`, file coordinates) of the liquid that fills the
+    /// cavity from its lowest point: the sum of the reached parts' exact clipped volumes.
+    pub fn fill_volume(&self, up: DVec3, level: f64) -> f64 {
+        let reached = self.reached(up, level);
+        self.parts.iter().zip(&reached).filter(|(_, r)| **r).map(|(h, _)| hull_below(h, up, level).0).sum()
+    }
+}
+
+/// The face of `hull` on `plane`: its vertices on the plane, counter-clockwise around the normal.
+fn face(hull: &Hull, plane: &Plane, tol: f64) -> Vec<DVec3> {
+    let mut pts: Vec<DVec3> =
+        hull.vertices.iter().copied().filter(|v| (plane.normal.dot(*v) - plane.offset).abs() <= tol).collect();
+    let c = pts.iter().copied().sum::<DVec3>() / pts.len().max(1) as f64;
+    let u = plane.normal.any_orthonormal_vector();
+    let w = plane.normal.cross(u);
+    pts.sort_by(|a, b| {
+        let (da, db) = (*a - c, *b - c);
+        da.dot(w).atan2(da.dot(u)).total_cmp(&db.dot(w).atan2(db.dot(u)))
+    });
+    pts
+}
+
+/// The polygons where a face of `a` lies on a face of `b` facing it, with `a`'s outward normal
+/// and their area (at least `tol · extent`).
+fn shared_faces(
+    a: &Hull,
+    pa: &[Plane],
+    b: &Hull,
+    pb: &[Plane],
+    tol: f64,
+    extent: f64,
+) -> Vec<(Vec<DVec3>, DVec3, f64)> {
+    let mut out = Vec::new();
+    for p in pa {
+        for q in pb {
+            if p.normal.dot(q.normal) > -1.0 + 1e-9 || (p.offset + q.offset).abs() > tol {
+                continue;
+            }
+            let fa = face(a, p, tol);
+            let mut fb = face(b, q, tol);
+            fb.reverse(); // counter-clockwise around p's normal
+            let common = crate::surface::clip_convex(&fa, &fb, p.normal);
+            let area = polygon_area(&common, p.normal);
+            if common.len() >= 3 && area > tol * extent {
+                out.push((common, p.normal, area));
+            }
+        }
+    }
+    out
+}
+
+/// Whether convex hulls `a` and `b` have disjoint interiors: a face plane of either, or the
+/// cross product of an edge of each, separates them (within `tol`).
+fn separated(a: &Hull, pa: &[Plane], b: &Hull, pb: &[Plane], tol: f64) -> bool {
+    let apart = |planes: &[Plane], other: &Hull| {
+        planes.iter().any(|p| other.vertices.iter().all(|v| p.normal.dot(*v) >= p.offset - tol))
+    };
+    if apart(pa, b) || apart(pb, a) {
+        return true;
+    }
+    let span = |h: &Hull, n: DVec3| {
+        h.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(n.dot(*v)), hi.max(n.dot(*v))))
+    };
+    for ea in &a.edges {
+        let da = a.vertices[ea[1] as usize] - a.vertices[ea[0] as usize];
+        for eb in &b.edges {
+            let n = da.cross(b.vertices[eb[1] as usize] - b.vertices[eb[0] as usize]);
+            if n.length_squared() <= 1e-24 * da.length_squared() {
+                continue;
+            }
+            let n = n.normalize();
+            let ((alo, ahi), (blo, bhi)) = (span(a, n), span(b, n));
+            if ahi <= blo + tol || bhi <= alo + tol {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// A lathe: the profile (radius, height) pairs from the bottom up, turned about the y axis with
+/// `segments` points per ring; each slab between two profile points is a convex frustum part,
+/// so the decomposition is exact. Returns the parts' points and the mouth (the top ring) as
+/// indices into the last part's points.
+pub fn lathe(profile: &[[f64; 2]], segments: usize) -> Result<(Vec<Vec<DVec3>>, Vec<usize>), ShapeError> {
+    if profile.len() < 2 {
+        return Err(shape_error(
+            "lathe.profile",
+            "needs at least 2 points",
+            "give [radius, height] pairs from the bottom up",
+        ));
+    }
+    if segments < 3 {
+        return Err(shape_error("lathe.segments", format!("{segments} is too few"), "give at least 3 segments"));
+    }
+    for (k, w) in profile.windows(2).enumerate() {
+        if !(w[1][1] > w[0][1]) {
+            return Err(shape_error(
+                format!("lathe.profile[{}]", k + 1),
+                format!("height {} does not rise above {}", w[1][1], w[0][1]),
+                "list the profile from the bottom up with rising heights",
+            ));
+        }
+    }
+    for (k, p) in profile.iter().enumerate() {
+        if !(p[0] >= 0.0) || !p[0].is_finite() || !p[1].is_finite() {
+            return Err(shape_error(
+                format!("lathe.profile[{k}]"),
+                format!("{p:?} is not a radius and a height"),
+                "give a radius ≥ 0 and a finite height, cm",
+            ));
+        }
+    }
+    if profile.last().is_some_and(|p| !(p[0] > 0.0)) {
+        return Err(shape_error(
+            "lathe.profile",
+            "the top radius is 0: there is no mouth",
+            "end the profile with a radius > 0",
+        ));
+    }
+    let ring = |[r, y]: [f64; 2]| -> Vec<DVec3> {
+        if r == 0.0 {
+            return vec![DVec3::new(0.0, y, 0.0)];
+        }
+        (0..segments)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / segments as f64;
+                DVec3::new(r * a.cos(), y, -r * a.sin())
+            })
+            .collect()
+    };
+    let mut parts = Vec::with_capacity(profile.len() - 1);
+    for w in profile.windows(2) {
+        let mut pts = ring(w[0]);
+        pts.extend(ring(w[1]));
+        parts.push(pts);
+    }
+    let top = parts.last().map_or(0, Vec::len);
+    Ok((parts, (top - segments..top).collect()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Vec<DVec3> {
+        (0..8)
+            .map(|k| {
+                DVec3::new(
+                    if k & 1 == 0 { lo[0] } else { hi[0] },
+                    if k & 2 == 0 { lo[1] } else { hi[1] },
+                    if k & 4 == 0 { lo[2] } else { hi[2] },
+                )
+            })
+            .collect()
+    }
+
+    /// The top face of a cuboid from `cuboid` (indices 2, 3, 6, 7: y = hi).
+    const TOP: [usize; 4] = [2, 3, 7, 6];
+
+    #[test]
+    fn an_upright_lathe_bottle_holds_the_sum_of_its_frustums() {
+        // A bottle: a base, a wide body, a shoulder, a narrow neck.
+        let profile = [[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]];
+        let n = 48;
+        let (parts, mouth) = lathe(&profile, n).unwrap();
+        let c = Compound::build(&parts, parts.len() - 1, &mouth).unwrap();
+        assert_eq!(c.portals.len(), profile.len() - 2, "one portal between each two slabs");
+        // A regular n-gon of circumradius r has area n r² sin(2π/n) / 2; a slab cut by a level
+        // plane is a frustum of a pyramid: V = h (A₀ + A₁ + √(A₀A₁)) / 3.
+        let area = |r: f64| 0.5 * n as f64 * r * r * (std::f64::consts::TAU / n as f64).sin();
+        let frustums = |h: f64| -> f64 {
+            profile
+                .windows(2)
+                .map(|w| {
+                    let ([r0, y0], [r1, y1]) = (w[0], w[1]);
+                    if h <= y0 {
+                        return 0.0;
+                    }
+                    let y = h.min(y1);
+                    let r = r0 + (r1 - r0) * (y - y0) / (y1 - y0);
+                    let (a0, a1) = (area(r0), area(r));
+                    (y - y0) * (a0 + a1 + (a0 * a1).sqrt()) / 3.0
+                })
+                .sum()
+        };
+        for h in [0.5, 2.0, 7.3, 12.0, 13.9, 15.0, 17.25, 19.0, 25.0] {
+            let (got, want) = (c.fill_volume(DVec3::Y, h), frustums(h));
+            assert!((got - want).abs() <= 1e-12 * want, "H {h}: {got} against the frustums' {want}");
+        }
+        assert!((c.volume - frustums(19.0)).abs() <= 1e-12 * c.volume);
+    }
+
+    #[test]
+    fn an_l_channel_has_one_portal_and_fills_past_it_only_below_the_level() {
+        // A horizontal leg and a vertical leg standing on its right end.
+        let parts = vec![cuboid([0.0, 0.0, 0.0], [30.0, 10.0, 10.0]), cuboid([20.0, 10.0, 0.0], [30.0, 40.0, 10.0])];
+        let c = Compound::build(&parts, 1, &TOP).unwrap();
+        assert_eq!(c.portals.len(), 1);
+        let p = &c.portals[0];
+        assert_eq!(p.parts, [0, 1]);
+        assert!((p.area - 100.0).abs() < 1e-9 && (p.normal - DVec3::Y).length() < 1e-12, "{p:?}");
+        assert!((c.volume - (3000.0 + 3000.0)).abs() < 1e-9);
+        // Upright: the leg fills first; above y = 10 the vertical leg fills too.
+        assert!((c.fill_volume(DVec3::Y, 4.0) - 1200.0).abs() < 1e-9);
+        assert!((c.fill_volume(DVec3::Y, 25.0) - (3000.0 + 1500.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn communicating_boxes_fill_together_and_a_tilt_keeps_the_far_box_dry_above_the_pipe() {
+        // Two boxes joined at the bottom by a 2 × 2 pipe.
+        let parts = vec![
+            cuboid([0.0, 0.0, 0.0], [10.0, 10.0, 10.0]),
+            cuboid([10.0, 0.0, 4.0], [20.0, 2.0, 6.0]),
+            cuboid([20.0, 0.0, 0.0], [30.0, 10.0, 10.0]),
+        ];
+        let c = Compound::build(&parts, 0, &TOP).unwrap();
+        assert_eq!(c.portals.len(), 2);
+        assert!(c.portals.iter().all(|p| (p.area - 4.0).abs() < 1e-9));
+        // Level upright: one level in both boxes and the pipe.
+        assert!((c.fill_volume(DVec3::Y, 5.0) - (500.0 + 40.0 + 500.0)).abs() < 1e-9);
+        // Seen along a tilt that lowers the first box: the pipe's mouth at x = 10 is its lowest
+        // point; below it nothing passes.
+        let up = DVec3::new(0.1, 1.0, 0.0).normalize();
+        let pipe_low = up.dot(DVec3::new(10.0, 0.0, 4.0));
+        let below = c.reached(up, pipe_low - 1e-6);
+        assert_eq!(below, vec![true, false, false]);
+        let above = c.reached(up, pipe_low + 1e-6);
+        assert_eq!(above, vec![true, true, false], "the pipe fills before the far box");
+    }
+
+    #[test]
+    fn bad_parts_are_refused_naming_the_part_and_the_fix() {
+        let a = cuboid([0.0, 0.0, 0.0], [10.0, 10.0, 10.0]);
+        let overlapping =
+            Compound::build(&[a.clone(), cuboid([5.0, 0.0, 0.0], [15.0, 10.0, 10.0])], 0, &TOP).unwrap_err();
+        assert!(overlapping.problem.contains("parts 0 and 1 overlap"), "{overlapping:?}");
+        let alone = Compound::build(&[a.clone(), cuboid([20.0, 0.0, 0.0], [30.0, 10.0, 10.0])], 0, &TOP).unwrap_err();
+        assert_eq!(alone.field, "parts[1]");
+        assert!(alone.problem.contains("touches no other part"), "{alone:?}");
+        let pieces = Compound::build(
+            &[
+                a.clone(),
+                cuboid([10.0, 0.0, 0.0], [20.0, 10.0, 10.0]),
+                cuboid([40.0, 0.0, 0.0], [50.0, 10.0, 10.0]),
+                cuboid([50.0, 0.0, 0.0], [60.0, 10.0, 10.0]),
+            ],
+            0,
+            &TOP,
+        )
+        .unwrap_err();
+        assert!(pieces.problem.contains("in pieces") && pieces.field == "parts[2]", "{pieces:?}");
+        // The mouth on the face the second part stands on.
+        let on_portal =
+            Compound::build(&[a.clone(), cuboid([0.0, 10.0, 0.0], [10.0, 20.0, 10.0])], 0, &TOP).unwrap_err();
+        assert!(on_portal.problem.contains("portal between parts 0 and 1"), "{on_portal:?}");
+        let flat = Compound::build(&[a.clone(), cuboid([10.0, 0.0, 0.0], [10.0, 10.0, 10.0])], 0, &TOP).unwrap_err();
+        assert_eq!(flat.field, "parts[1].vertices", "{flat:?}");
+        let bad_mouth = Compound::build(&[a], 0, &[0, 1, 2]).unwrap_err();
+        assert!(bad_mouth.field.starts_with("mouth"), "{bad_mouth:?}");
+    }
+}
