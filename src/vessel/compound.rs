@@ -3,10 +3,14 @@
 //! **portal** (the common polygon). Liquid passes a portal only where it lies below the level, so
 //! at one orientation the cavity below a height H falls into connected pieces through the parts
 //! and the submerged portals; [`Compound::fill_volume`] is the exact volume of the piece that
-//! fills from the lowest point (for an upright bottle: v(H) of the whole cavity).
+//! fills from the lowest point (for an upright bottle: v(H) of the whole cavity), and
+//! [`Compound::settle`] where a volume poured in at the lowest point comes to rest as **bodies**,
+//! one level each: a body reaching a saddle beyond which the cavity falls overflows into that
+//! basin inside the vessel, and merges with it once it is full to the saddle.
 //!
 //! Not yet here (the rest of issue 13): vessel files with `parts` or `lathe`, bodies held per
-//! basin in the simulation, catch, uphold and flow-in with compound vessels, their streams.
+//! basin in the simulation (and the rule for a turning vessel), catch, uphold and flow-in with
+//! compound vessels, their streams.
 
 use glam::DVec3;
 
@@ -184,6 +188,183 @@ impl Compound {
     pub fn fill_volume(&self, up: DVec3, level: f64) -> f64 {
         let reached = self.reached(up, level);
         self.parts.iter().zip(&reached).filter(|(_, r)| **r).map(|(h, _)| hull_below(h, up, level).0).sum()
+    }
+}
+
+/// One body of liquid at rest: a connected piece of the cavity below its own level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// The parts it occupies (indices, ascending).
+    pub parts: Vec<usize>,
+    /// Its level along the up vector, cm (file coordinates).
+    pub level: f64,
+    /// Its volume, cc.
+    pub volume: f64,
+}
+
+/// Where liquid poured into an empty compound cavity settles ([`Compound::settle`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settled {
+    /// The bodies, by their lowest point (then by their parts).
+    pub bodies: Vec<Body>,
+    /// What left through the mouth, cc.
+    pub spilled: f64,
+}
+
+impl Settled {
+    /// The liquid held, cc.
+    pub fn held(&self) -> f64 {
+        self.bodies.iter().map(|b| b.volume).sum()
+    }
+}
+
+impl Compound {
+    /// Pour `volume` cc into the empty cavity at its lowest point (along `up`) and let it settle:
+    /// the body rises from the lowest point; at a saddle (the lowest point of a portal into a
+    /// part it has not reached) beyond which the cavity falls again, the overflow runs into that
+    /// basin at once and fills it from its own lowest point (and so on, recursively) while the
+    /// first body stays at the saddle; a basin filled to the saddle merges with the body; a body
+    /// reaching the mouth's lowest point keeps that level and the rest spills. A saddle beyond
+    /// which the cavity rises is simply passed.
+    pub fn settle(&self, up: DVec3, volume: f64) -> Settled {
+        let low = |pts: &[DVec3]| pts.iter().map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min);
+        let lows: Vec<f64> = self.parts.iter().map(|h| low(&h.vertices)).collect();
+        let saddles: Vec<f64> = self.portals.iter().map(|p| low(&p.polygon)).collect();
+        let mouth = low(&self.mouth);
+        let start = (0..lows.len()).min_by(|&a, &b| lows[a].total_cmp(&lows[b])).unwrap_or(0);
+        let mut bodies = Vec::new();
+        let ctx = Pour { c: self, up, lows: &lows, saddles: &saddles, mouth };
+        let left = ctx.pour(start, volume.max(0.0), f64::INFINITY, &mut bodies);
+        let lowest = |b: &Body| b.parts.iter().map(|&k| lows[k]).fold(f64::INFINITY, f64::min);
+        bodies.sort_by(|a, b| lowest(a).total_cmp(&lowest(b)).then(a.parts.cmp(&b.parts)));
+        Settled { bodies, spilled: left }
+    }
+
+    /// The most the cavity holds at this tilt filled from its lowest point, cc.
+    pub fn max_volume(&self, up: DVec3) -> f64 {
+        self.settle(up, f64::MAX).held()
+    }
+}
+
+/// The pouring of [`Compound::settle`]: heights of the parts' lowest points, the saddles and the
+/// mouth along `up`.
+struct Pour<'a> {
+    c: &'a Compound,
+    up: DVec3,
+    lows: &'a [f64],
+    saddles: &'a [f64],
+    mouth: f64,
+}
+
+impl Pour<'_> {
+    /// The parts reached from `start` below `level` (portals strictly below it).
+    fn component(&self, start: usize, level: f64) -> Vec<bool> {
+        let mut reached = vec![false; self.c.parts.len()];
+        reached[start] = true;
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for (p, &s) in self.c.portals.iter().zip(self.saddles) {
+                let [a, b] = p.parts;
+                if s < level && reached[a] != reached[b] {
+                    reached[a] = true;
+                    reached[b] = true;
+                    grew = true;
+                }
+            }
+        }
+        reached
+    }
+
+    fn volume(&self, parts: &[bool], level: f64) -> f64 {
+        self.c.parts.iter().zip(parts).filter(|(_, r)| **r).map(|(h, _)| hull_below(h, self.up, level).0).sum()
+    }
+
+    /// Pour `volume` into the basin whose lowest point is in part `start`, rising at most to
+    /// `ceiling`; push the bodies it makes and return what is left (spilled, or more than the
+    /// basin holds below the ceiling).
+    fn pour(&self, start: usize, volume: f64, ceiling: f64, bodies: &mut Vec<Body>) -> f64 {
+        let mut h = self.lows[start];
+        // The parts the body occupies, grown saddle by saddle.
+        let mut comp = vec![false; self.c.parts.len()];
+        comp[start] = true;
+        loop {
+            // The next event: the lowest saddle out of the body (at or above h), the ceiling, or
+            // the mouth.
+            let exit = self
+                .c
+                .portals
+                .iter()
+                .zip(self.saddles)
+                .filter(|(p, s)| **s >= h && comp[p.parts[0]] != comp[p.parts[1]])
+                .min_by(|a, b| a.1.total_cmp(b.1));
+            let mouth = if comp[self.c.mouth_part] { self.mouth } else { f64::INFINITY };
+            let top = exit.map_or(f64::INFINITY, |e| *e.1).min(ceiling).min(mouth);
+            let cap = if top.is_finite() { self.volume(&comp, top) } else { f64::INFINITY };
+            let parts = |comp: &[bool]| (0..comp.len()).filter(|&k| comp[k]).collect::<Vec<_>>();
+            if volume <= cap {
+                let level = self.level_of(&comp, volume, h, top);
+                bodies.push(Body { parts: parts(&comp), level, volume });
+                return 0.0;
+            }
+            if top == mouth || top == ceiling {
+                bodies.push(Body { parts: parts(&comp), level: top, volume: cap });
+                return volume - cap;
+            }
+            let (portal, &s) = exit.expect("a finite top that is neither mouth nor ceiling is a saddle");
+            let q = if comp[portal.parts[0]] { portal.parts[1] } else { portal.parts[0] };
+            h = s;
+            if self.lows[q] >= s {
+                comp[q] = true; // beyond the saddle the cavity rises: the body passes it
+                continue;
+            }
+            // Beyond it the cavity falls: the overflow fills that basin from its lowest point.
+            let basin = self.component(q, s);
+            let lowest = (0..basin.len())
+                .filter(|&k| basin[k])
+                .min_by(|&a, &b| self.lows[a].total_cmp(&self.lows[b]))
+                .unwrap_or(q);
+            let mut inner = Vec::new();
+            let left = self.pour(lowest, volume - cap, s, &mut inner);
+            let spilled = inner.iter().any(|b| b.level < s && b.parts.contains(&self.c.mouth_part));
+            if left <= 0.0 || spilled {
+                // The basin took the rest below the saddle (or spilled it): the body stays there.
+                bodies.push(Body { parts: parts(&comp), level: s, volume: cap });
+                bodies.extend(inner);
+                return left;
+            }
+            // Filled to the saddle with more to come: it merges with the body, which rises on
+            // with everything poured.
+            for b in &inner {
+                for &k in &b.parts {
+                    comp[k] = true;
+                }
+            }
+            comp[q] = true;
+        }
+    }
+
+    /// The level in `[lo, hi]` at which the component holds `volume` (bisection on the exact,
+    /// monotone volume).
+    fn level_of(&self, comp: &[bool], volume: f64, lo: f64, hi: f64) -> f64 {
+        let hi = if hi.is_finite() {
+            hi
+        } else {
+            self.c
+                .parts
+                .iter()
+                .map(|h| h.vertices.iter().map(|v| self.up.dot(*v)).fold(f64::NEG_INFINITY, f64::max))
+                .fold(lo, f64::max)
+        };
+        let (mut a, mut b) = (lo, hi);
+        for _ in 0..200 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            if self.volume(comp, m) < volume { a = m } else { b = m }
+        }
+        0.5 * (a + b)
     }
 }
 
@@ -408,6 +589,97 @@ mod tests {
         assert_eq!(below, vec![true, false, false]);
         let above = c.reached(up, pipe_low + 1e-6);
         assert_eq!(above, vec![true, true, false], "the pipe fills before the far box");
+    }
+
+    #[test]
+    fn liquid_poured_past_a_high_pipe_fills_the_far_box_from_its_bottom_before_the_levels_meet() {
+        // Two boxes joined at the top (y 8..10) by a pipe; the mouth is the first box's top.
+        let parts = vec![
+            cuboid([0.0, 0.0, 0.0], [10.0, 10.0, 10.0]),
+            cuboid([10.0, 8.0, 4.0], [20.0, 10.0, 6.0]),
+            cuboid([20.0, 0.0, 0.0], [30.0, 10.0, 10.0]),
+        ];
+        let c = Compound::build(&parts, 0, &TOP).unwrap();
+        let body = |parts: &[usize], level: f64, volume: f64| Body { parts: parts.to_vec(), level, volume };
+        let close = |got: &Settled, want: &[Body], spilled: f64| {
+            assert_eq!(got.bodies.len(), want.len(), "{got:?}");
+            for (g, w) in got.bodies.iter().zip(want) {
+                assert_eq!(g.parts, w.parts, "{got:?}");
+                assert!((g.level - w.level).abs() < 1e-9 && (g.volume - w.volume).abs() < 1e-9, "{g:?} against {w:?}");
+            }
+            assert!((got.spilled - spilled).abs() < 1e-9, "{got:?}");
+        };
+        close(&c.settle(DVec3::Y, 300.0), &[body(&[0], 3.0, 300.0)], 0.0);
+        // Past the saddle at y = 8 the overflow falls into the far box; the first stays at 8.
+        close(&c.settle(DVec3::Y, 1000.0), &[body(&[0, 1], 8.0, 800.0), body(&[2], 2.0, 200.0)], 0.0);
+        // The far box full to 8: one body, 100 L + 100 L + 20 (L − 8) = 2000.
+        close(&c.settle(DVec3::Y, 2000.0), &[body(&[0, 1, 2], 2160.0 / 220.0, 2000.0)], 0.0);
+        // At the mouth (y = 10) it holds 2040 and spills the rest.
+        close(&c.settle(DVec3::Y, 5000.0), &[body(&[0, 1, 2], 10.0, 2040.0)], 2960.0);
+        assert!((c.max_volume(DVec3::Y) - 2040.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_tray_fills_cell_after_cell_and_holds_the_boxes_below_its_mouth_when_tilted() {
+        // 3 × 2 cells 9 × 5 × 9, 1 cm walls apart (cells sharing a face would be joined by a
+        // portal), under one head space 30 × 10 × 20; the mouth is its top.
+        let mut parts = vec![cuboid([0.0, 5.0, 0.0], [30.0, 15.0, 20.0])];
+        for i in 0..3 {
+            for j in 0..2 {
+                let (x, z) = (10.0 * i as f64 + 0.5, 10.0 * j as f64 + 0.5);
+                parts.push(cuboid([x, 0.0, z], [x + 9.0, 5.0, z + 9.0]));
+            }
+        }
+        let c = Compound::build(&parts, 0, &TOP).unwrap();
+        assert_eq!(c.portals.len(), 6);
+        // Upright: the first cell fills, then the next, one after another.
+        let s = c.settle(DVec3::Y, 1200.0);
+        assert_eq!(s.bodies.len(), 2, "{s:?}");
+        assert!((s.bodies[0].level - 5.0).abs() < 1e-9 && (s.bodies[0].volume - 810.0).abs() < 1e-9, "{s:?}");
+        assert_eq!(s.bodies[0].parts.len(), 3, "two cells and the head space: {s:?}");
+        assert!((s.bodies[1].level - 390.0 / 81.0).abs() < 1e-9 && s.bodies[1].parts.len() == 1, "{s:?}");
+        // Tilted about z by θ: the cells whose rim's lowest point is below the mouth's lowest
+        // point F are under the main body and hold their box below the plane through F; the
+        // others hold nothing (filled from the lowest point). Closed form: a rectangle
+        // [x₀, x₁] × [y₀, y₁] below n₁x + n₂y ≤ F has area
+        // Σ_S (−1)^|S| max(0, F − n·lo − Σ_{i∈S} nᵢaᵢ)² / (2 n₁ n₂).
+        for deg in [5.0f64, 20.0, 40.0, 60.0] {
+            let t = deg.to_radians();
+            let up = DVec3::new(t.sin(), t.cos(), 0.0);
+            let f = up.dot(DVec3::new(0.0, 15.0, 0.0));
+            let below = |lo: [f64; 3], hi: [f64; 3]| {
+                let (n1, n2) = (up.x, up.y);
+                let (a1, a2) = (hi[0] - lo[0], hi[1] - lo[1]);
+                let d = f - n1 * lo[0] - n2 * lo[1];
+                let sq = |x: f64| x.max(0.0).powi(2);
+                (sq(d) - sq(d - n1 * a1) - sq(d - n2 * a2) + sq(d - n1 * a1 - n2 * a2)) / (2.0 * n1 * n2)
+                    * (hi[2] - lo[2])
+            };
+            let mut want = below([0.0, 5.0, 0.0], [30.0, 15.0, 20.0]);
+            for i in 0..3 {
+                let x = 10.0 * i as f64 + 0.5;
+                if up.dot(DVec3::new(x, 5.0, 0.0)) < f {
+                    want += 2.0 * below([x, 0.0, 0.0], [x + 9.0, 5.0, 9.0]);
+                }
+            }
+            let got = c.max_volume(up);
+            assert!((got - want).abs() <= 1e-9 * want, "θ {deg}°: {got} against {want}");
+        }
+    }
+
+    #[test]
+    fn an_upright_bottle_settles_at_the_level_of_its_volume() {
+        let profile = [[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]];
+        let (parts, mouth) = lathe(&profile, 32).unwrap();
+        let c = Compound::build(&parts, parts.len() - 1, &mouth).unwrap();
+        for v in [10.0, 300.0, 520.0, 560.0] {
+            let s = c.settle(DVec3::Y, v);
+            assert_eq!(s.bodies.len(), 1, "{s:?}");
+            let b = &s.bodies[0];
+            assert!((c.fill_volume(DVec3::Y, b.level) - v).abs() <= 1e-9 * v, "{v} cc settles at {}", b.level);
+        }
+        let full = c.settle(DVec3::Y, 1e6);
+        assert!((full.held() - c.volume).abs() <= 1e-9 * c.volume && full.spilled > 0.0, "{full:?}");
     }
 
     #[test]
