@@ -27,8 +27,95 @@ fn write_line(out: &mut impl Write, value: &serde_json::Value) -> Result<bool, E
     }
 }
 
+/// `decant vessel info FILE` of a compound vessel: its parts and portals besides the common
+/// fields (heights and points relative to C).
+fn compound_info(path: &Path, c: &file::LoadedCompound) -> Result<i32, Error> {
+    let arr = |v: glam::DVec3| [v.x, v.y, v.z];
+    let rel = |v: glam::DVec3| arr(v - c.center);
+    let k = &c.compound;
+    let portals: Vec<serde_json::Value> = k
+        .portals
+        .iter()
+        .map(|p| {
+            json!({ "parts": p.parts, "area": p.area, "normal": arr(p.normal),
+                         "polygon": p.polygon.iter().map(|v| rel(*v)).collect::<Vec<_>>() })
+        })
+        .collect();
+    let value = json!({
+        "name": c.name,
+        "file": path.display().to_string(),
+        "center": arr(c.center),
+        "radius": c.radius,
+        "volume": k.volume,
+        "thickness": 0.0,
+        "parts": { "count": k.parts.len(), "volumes": k.parts.iter().map(|h| h.volume).collect::<Vec<_>>() },
+        "portals": portals,
+        "mouth_part": k.mouth_part,
+        "mouth": k.mouth.iter().map(|v| rel(*v)).collect::<Vec<_>>(),
+        "mouth_normal": arr(k.mouth_normal),
+        "upright_max_volume": k.max_volume(glam::DVec3::Y),
+        "warnings": Vec::<String>::new(),
+    });
+    write_line(&mut std::io::stdout().lock(), &value)?;
+    Ok(0)
+}
+
+/// One answer of `vessel query` on a compound vessel (levels relative to C).
+fn compound_answer(c: &file::LoadedCompound, line: &str) -> Result<serde_json::Value, QueryError> {
+    let q: Query = serde_json::from_str(line)?;
+    for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
+        if !x.is_finite() || x.abs() > 1e6 {
+            return Err(QueryError::Field(format!(
+                "`{name}` is {}: give an angle in degrees within ±1e6",
+                crate::error::num(x)
+            )));
+        }
+    }
+    let up = Tilt::from_degrees(q.theta, q.phi).up_in_vessel();
+    let k = &c.compound;
+    let base = up.dot(c.center);
+    let max_volume = k.max_volume(up);
+    let head = json!({ "theta": q.theta, "phi": q.phi, "psi": q.psi, "max_volume": max_volume });
+    let mut out = match (q.height, q.volume) {
+        (Some(h), None) if h.abs() <= 1e9 => {
+            json!({ "height": h, "volume": k.fill_volume(up, base + h), "clamped": false })
+        }
+        (None, Some(v)) if (0.0..=1e30).contains(&v) => {
+            let s = k.settle(up, v);
+            let bodies: Vec<serde_json::Value> = s
+                .bodies
+                .iter()
+                .map(|b| json!({ "volume": b.volume, "height": b.level - base, "parts": b.parts }))
+                .collect();
+            let height = s.bodies.first().map_or(f64::NAN, |b| b.level - base);
+            json!({ "height": height, "volume": s.held(), "bodies": bodies, "spilled": s.spilled, "clamped": s.spilled > 0.0 })
+        }
+        (Some(h), None) => {
+            return Err(QueryError::Field(format!(
+                "`height` is {}: give a height within ±1e9 cm of C",
+                crate::error::num(h)
+            )));
+        }
+        (None, Some(v)) => {
+            return Err(QueryError::Field(format!(
+                "`volume` is {}: give a volume in 0..=1e30 cc",
+                crate::error::num(v)
+            )));
+        }
+        (Some(_), Some(_)) => return Err(QueryError::Field("give either `height` or `volume`, not both".into())),
+        (None, None) => return Err(QueryError::Field("missing `height` or `volume`: give one of them".into())),
+    };
+    for (key, v) in head.as_object().into_iter().flatten() {
+        out[key] = v.clone();
+    }
+    Ok(out)
+}
+
 /// `decant vessel info FILE`: one JSON object on stdout.
 pub fn info(path: &Path) -> Result<i32, Error> {
+    if let Some(c) = file::load_compound(path)? {
+        return compound_info(path, &c);
+    }
     let LoadedVessel { vessel, warnings, .. } = load(path)?;
     let arr = |v: glam::DVec3| [v.x, v.y, v.z];
     let value = json!({
@@ -147,6 +234,18 @@ pub const QUERY_TOLERANCE: f64 = 0.1;
 /// A table (`paper-lut` or `hull-lut`) covers every tilt; F is the sequential search over the
 /// mouth, as in the paper.
 pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
+    if let Some(c) = file::load_compound(path)? {
+        if method != Method::Exact {
+            return Err(InputError::new(
+                None,
+                "--method",
+                "tables do not cover compound vessels yet",
+                "query a compound vessel with --method exact",
+            )
+            .into());
+        }
+        return answer_lines(|line| compound_answer(&c, line));
+    }
     let LoadedVessel { vessel, .. } = load(path)?;
     let tables = match method {
         Method::Exact => None,
@@ -161,6 +260,14 @@ pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
             })?)
         }
     };
+    answer_lines(|line| {
+        answer(&vessel, tables.as_ref(), line).map(|a| serde_json::to_value(a).expect("answers serialise"))
+    })
+}
+
+/// Answer each JSON line on stdin with `answer`, one line out per line in, in order; a bad line
+/// gets `{"error": "line N: ..."}` and the exit code 2.
+fn answer_lines(answer: impl Fn(&str) -> Result<serde_json::Value, QueryError>) -> Result<i32, Error> {
     let stdin = std::io::stdin().lock();
     let mut out = std::io::stdout().lock();
     let mut bad = 0;
@@ -169,8 +276,8 @@ pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
         if line.trim().is_empty() {
             continue;
         }
-        let value = match answer(&vessel, tables.as_ref(), &line) {
-            Ok(a) => serde_json::to_value(a).expect("answers serialise"),
+        let value = match answer(&line) {
+            Ok(a) => a,
             Err(e) => {
                 bad += 1;
                 json!({ "error": format!("line {}: {e}", n + 1) })

@@ -46,6 +46,14 @@ pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
     })?;
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
+    if ext == "json" && is_compound(&text) {
+        return Err(InputError::new(
+            Some(path),
+            "parts",
+            "a compound vessel (parts, or a lathe) is not simulated yet",
+            "`decant vessel info` and `decant vessel query` read it; a session takes convex vessels for now",
+        ));
+    }
     let (vessel, warnings) = match ext.as_str() {
         "json" => from_json(&text, &stem),
         "obj" => from_obj(&text, &stem),
@@ -315,4 +323,152 @@ fn closed_volume(points: &[DVec3], faces: &[Vec<usize>], mouth: &[usize]) -> f64
     }
     fan(&mut mouth.iter().rev().copied());
     (six / 6.0).abs()
+}
+
+/// A compound vessel as loaded from a file (`parts` or `generate.lathe`), in the frame of its
+/// minimal enclosing sphere's centre C (heights relative to C, as for convex vessels).
+#[derive(Clone, Debug)]
+pub struct LoadedCompound {
+    /// Name from the file (or the file stem).
+    pub name: String,
+    /// The cavity, in file coordinates.
+    pub compound: super::compound::Compound,
+    /// C, the centre of the minimal enclosing sphere of every part's vertices (file coordinates).
+    pub center: DVec3,
+    /// r, its radius, cm.
+    pub radius: f64,
+}
+
+/// The `mouth` of a compound vessel: a whole face of one part.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMouth {
+    part: usize,
+    vertices: Vec<usize>,
+}
+
+/// One part: the convex hull of its vertices.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPart {
+    vertices: Vec<[f64; 3]>,
+}
+
+/// A lathe: radii from the bottom up, turned about y.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLathe {
+    profile: Vec<[f64; 2]>,
+    segments: usize,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+enum RawCompoundShape {
+    Lathe(RawLathe),
+}
+
+/// The JSON of a compound vessel.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCompound {
+    name: Option<String>,
+    description: Option<String>,
+    parts: Option<Vec<RawPart>>,
+    mouth: Option<RawMouth>,
+    generate: Option<RawCompoundShape>,
+    #[serde(default)]
+    thickness: f64,
+}
+
+/// Whether a vessel file's JSON describes a compound vessel (`parts`, or a `lathe`).
+fn is_compound(text: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(text)
+        .is_ok_and(|v| v.get("parts").is_some() || v.get("generate").is_some_and(|g| g.get("lathe").is_some()))
+}
+
+/// Load a compound vessel file; `Ok(None)` for a file that is not one (a convex vessel).
+pub fn load_compound(path: &Path) -> Result<Option<LoadedCompound>, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(Some(path), "", format!("cannot read the vessel file: {e}"), "give the path of a vessel file")
+    })?;
+    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) || !is_compound(&text) {
+        return Ok(None);
+    }
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
+    compound_from_json(&text, &stem).map(Some).map_err(|mut e| {
+        e.file = Some(path.to_path_buf());
+        e
+    })
+}
+
+fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, InputError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let raw: RawCompound = serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        InputError::new(
+            None,
+            if path == "." { String::new() } else { path },
+            inner.to_string(),
+            "see the vessel file format in README.md",
+        )
+    })?;
+    let _ = raw.description;
+    if raw.thickness != 0.0 {
+        return Err(InputError::new(
+            None,
+            "thickness",
+            "walls are not supported for compound vessels yet",
+            "give thickness 0 (the parts are the cavity)",
+        ));
+    }
+    let shape = |e: super::ShapeError| InputError::new(None, e.field, e.problem, e.fix);
+    let (parts, mouth_part, mouth) = match (raw.parts, raw.mouth, raw.generate) {
+        (Some(parts), Some(m), None) => {
+            let parts: Vec<Vec<DVec3>> =
+                parts.into_iter().map(|p| p.vertices.into_iter().map(DVec3::from_array).collect()).collect();
+            (parts, m.part, m.vertices)
+        }
+        (None, None, Some(RawCompoundShape::Lathe(l))) => {
+            let (parts, mouth) = super::compound::lathe(&l.profile, l.segments).map_err(shape)?;
+            let last = parts.len() - 1;
+            (parts, last, mouth)
+        }
+        (Some(_), None, None) => {
+            return Err(InputError::new(
+                None,
+                "mouth",
+                "is missing",
+                "give {\"part\": k, \"vertices\": [...]}: a face of part k that no other part touches",
+            ));
+        }
+        _ => {
+            return Err(InputError::new(
+                None,
+                "parts",
+                "a compound vessel needs `parts` with a `mouth`, or `generate` with a `lathe`",
+                "give either, not both",
+            ));
+        }
+    };
+    for (k, p) in parts.iter().flatten().enumerate() {
+        if !p.is_finite() || p.abs().max_element() > 1e12 {
+            return Err(InputError::new(
+                None,
+                "parts",
+                format!("vertex {k} ({p:?}) is not a coordinate"),
+                "give finite coordinates within ±1e12 cm",
+            ));
+        }
+    }
+    let compound = super::compound::Compound::build(&parts, mouth_part, &mouth).map_err(shape)?;
+    let all: Vec<DVec3> = parts.into_iter().flatten().collect();
+    let sphere = super::sphere::minimal_enclosing_sphere(&all);
+    Ok(LoadedCompound {
+        name: raw.name.unwrap_or_else(|| default_name.to_string()),
+        compound,
+        center: sphere.center,
+        radius: sphere.radius,
+    })
 }

@@ -419,3 +419,91 @@ fn query_with_hull_lut_answers_from_the_runs_table_within_its_stated_bound() {
     let b = decant(&["vessel", "query", "vessels/hemisphere_r5.json", "--method", "paper-lut"], q);
     assert_eq!((a.code, &a.stdout), (0, &b.stdout));
 }
+
+#[test]
+fn info_and_query_describe_compound_vessels_with_their_parts_portals_and_bodies() {
+    let l = decant(&["vessel", "info", "vessels/compound/l_channel.json"], "");
+    assert_eq!(l.code, 0, "{}", l.stderr);
+    let v = json(&l.stdout);
+    assert_eq!(v["parts"]["count"], 2);
+    assert!((v["volume"].as_f64().unwrap() - 6000.0).abs() < 1e-9, "{v}");
+    let portals = v["portals"].as_array().unwrap();
+    assert_eq!(portals.len(), 1);
+    assert!((portals[0]["area"].as_f64().unwrap() - 100.0).abs() < 1e-9);
+    // Upright, 4000 cc fills the leg (3000) and 10 cm of the vertical one: the level is at y = 20.
+    let cy = v["center"][1].as_f64().unwrap();
+    let q = decant(
+        &["vessel", "query", "vessels/compound/l_channel.json"],
+        "{\"theta\": 0, \"phi\": 0, \"volume\": 4000}\n",
+    );
+    assert_eq!(q.code, 0, "{}", q.stderr);
+    let a = json(q.stdout.lines().next().unwrap());
+    assert_eq!(a["bodies"].as_array().unwrap().len(), 1, "{a}");
+    assert!((a["height"].as_f64().unwrap() - (20.0 - cy)).abs() < 1e-9, "{a}");
+    assert!((a["max_volume"].as_f64().unwrap() - 6000.0).abs() < 1e-9, "{a}");
+
+    // The lathe bottle: the frustums' sum, 3 portals; upright it holds all of it.
+    let b = json(&decant(&["vessel", "info", "vessels/compound/bottle.json"], "").stdout);
+    let (n, profile) = (48.0f64, [[3.0f64, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]]);
+    let area = |r: f64| 0.5 * n * r * r * (std::f64::consts::TAU / n).sin();
+    let want: f64 = profile
+        .windows(2)
+        .map(|w| (w[1][1] - w[0][1]) * (area(w[0][0]) + area(w[1][0]) + (area(w[0][0]) * area(w[1][0])).sqrt()) / 3.0)
+        .sum();
+    assert!((b["volume"].as_f64().unwrap() - want).abs() <= 1e-12 * want, "{b}");
+    assert_eq!(b["portals"].as_array().unwrap().len(), 3);
+    assert!((b["upright_max_volume"].as_f64().unwrap() - want).abs() <= 1e-9 * want, "{b}");
+}
+
+#[test]
+fn bad_compound_vessels_exit_2_naming_the_parts_and_sessions_refuse_them_for_now() {
+    let cube = |x: f64, y: f64| {
+        let c: Vec<String> = (0..8)
+            .map(|k| {
+                format!(
+                    "[{}, {}, {}]",
+                    x + 10.0 * (k & 1) as f64,
+                    y + 10.0 * ((k >> 1) & 1) as f64,
+                    10 * ((k >> 2) & 1)
+                )
+            })
+            .collect();
+        format!("{{\"vertices\": [{}]}}", c.join(", "))
+    };
+    let file = |name: &str, parts: &[String], mouth: &str| {
+        scratch(name, &format!("{{\"parts\": [{}], \"mouth\": {mouth}}}", parts.join(", ")))
+    };
+    let top = "{\"part\": 0, \"vertices\": [2, 3, 7, 6]}";
+    for (name, parts, mouth, says) in [
+        ("overlap.json", vec![cube(0.0, 0.0), cube(5.0, 0.0)], top, "parts 0 and 1 overlap"),
+        ("apart.json", vec![cube(0.0, 0.0), cube(30.0, 0.0)], top, "part 1 touches no other part"),
+        (
+            "on_portal.json",
+            vec![cube(0.0, 0.0), cube(0.0, 10.0)],
+            top,
+            "the mouth lies on the portal between parts 0 and 1",
+        ),
+        ("no_part.json", vec![cube(0.0, 0.0)], "{\"part\": 3, \"vertices\": [2, 3, 7, 6]}", "there is no part 3"),
+    ] {
+        let path = file(name, &parts, mouth);
+        let r = decant(&["vessel", "info", path.to_str().unwrap()], "");
+        assert_eq!(r.code, 2, "{name}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(says) && r.stderr.contains(name) && r.stderr.contains("fix:"),
+            "{name}: {}",
+            r.stderr
+        );
+    }
+    // A session with a compound vessel is refused with exit 2, naming the vessel file.
+    let vessels = common::vessels_dir();
+    let session = scratch(
+        "with_bottle.json",
+        &format!(
+            "{{\"name\": \"b\", \"frame_rate\": 24, \"frames\": 2, \"vessels\": [{{\"id\": \"b\", \"shape\": \"{}/compound/bottle.json\", \"pose\": {{\"center\": [0, 0, 0]}}}}]}}",
+            vessels.display()
+        ),
+    );
+    let r = decant(&["run", session.to_str().unwrap(), "--no-log"], "");
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("bottle.json") && r.stderr.contains("not simulated yet"), "{}", r.stderr);
+}

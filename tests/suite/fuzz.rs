@@ -67,7 +67,7 @@ fn mutate(text: &str, rng: &mut SplitMix64) -> String {
 fn inputs() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
-    for dir in ["vessels", "recordings", "vessels/stability", "recordings/stability"] {
+    for dir in ["vessels", "recordings", "vessels/stability", "recordings/stability", "vessels/compound"] {
         for e in std::fs::read_dir(root.join(dir)).unwrap() {
             let p = e.unwrap().path();
             if matches!(p.extension().and_then(|e| e.to_str()), Some("json" | "obj" | "csv")) {
@@ -108,7 +108,9 @@ fn thousands_of_mutated_files_load_or_fail_cleanly() {
             match ext.as_str() {
                 "csv" => decant::session::file::recorded(&target).map(|_| ()),
                 "json" if !is_vessel => decant::session::file::load(&target).map(|_| ()),
-                _ => decant::vessel::file::load(&target).map(|_| ()),
+                // A compound vessel: its own loader, and the convex loader refuses it cleanly.
+                _ => decant::vessel::file::load_compound(&target)
+                    .and_then(|c| if c.is_some() { Ok(()) } else { decant::vessel::file::load(&target).map(|_| ()) }),
             }
         });
         match outcome {
