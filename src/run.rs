@@ -14,7 +14,7 @@ use crate::logging::{Level, Recorder, Sink};
 use crate::plan::Plan;
 use crate::session::Session;
 use crate::session::bundle::Bundle;
-use crate::simulation::{Each, Flow, Observer, Options, Ran, StageTimes, StepReport, World};
+use crate::simulation::{Each, Flow, Observer, Options, Ran, StageTimes, StepReport, Trace, World};
 use crate::tables::choice::{self, Choice};
 
 /// How a run is set up.
@@ -114,6 +114,15 @@ impl<'s> Prepared<'s> {
     pub fn restart(&mut self) {
         self.world = self.world.restart();
         self.recorder = None;
+    }
+
+    /// [`Prepared::run`] keeping the [`Trace`] (what reports and checks read), with `others`
+    /// watching too.
+    pub fn trace(&mut self, others: &mut [&mut dyn Observer]) -> Result<Trace, Error> {
+        let mut trace = Trace::new(&self.world);
+        let ran = self.run(&mut [&mut trace, &mut Each(others)])?;
+        trace.finish(&self.world, &ran);
+        Ok(trace)
     }
 
     /// Step the setup's frames with `observers` watching (after the recorder, if any). The

@@ -151,7 +151,6 @@ type States = Vec<Vec<(f64, f64)>>;
 
 fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Option<PathBuf>) -> Result<i32, Error> {
     use crate::run::{Setup, prepare};
-    use crate::simulation::Trace;
     use crate::tables::Method;
     use crate::tables::choice::Choice;
     let session = crate::session::file::load(path)?;
@@ -167,9 +166,7 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
         let build_ms = run.build_ms;
         for _ in 0..repeats.max(1) {
             run.restart();
-            let mut trace = Trace::new(&run.world);
-            let ran = run.run(&mut [&mut trace])?;
-            trace.finish(&run.world, &ran);
+            let trace = run.trace(&mut [])?;
             times.push(trace.ms / frames.max(1) as f64);
             last = Some(trace);
         }

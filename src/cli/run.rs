@@ -72,7 +72,7 @@ fn on_path(program: &str) -> bool {
 }
 
 /// The summary as the JSON object other tools read.
-pub fn summary_json(
+fn summary_json(
     session: &Session,
     world: &World,
     sum: &Summary,
@@ -304,7 +304,7 @@ fn check_steps(steps: Steps) -> Result<(), Error> {
 
 /// The run's vessel functions as JSON: per vessel the plan, the table's size and build time, and
 /// how many frames fell back to exact outside the table's tilt range.
-pub fn functions_json(world: &World, functions: &[VesselFunctions], build_ms: f64) -> serde_json::Value {
+fn functions_json(world: &World, functions: &[VesselFunctions], build_ms: f64) -> serde_json::Value {
     let per: Vec<serde_json::Value> = functions
         .iter()
         .enumerate()

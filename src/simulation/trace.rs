@@ -1,6 +1,6 @@
 //! [`Trace`]: a whole run kept frame by frame, the observer reports and checks read.
 
-use super::{Each, Event, Observer, Ran, StepReport, Totals, World};
+use super::{Event, Observer, Ran, StepReport, Totals, World};
 use crate::error::Error;
 use crate::interaction::uphold;
 
@@ -82,15 +82,5 @@ impl Observer for Trace {
         self.swept.push(report.swept.clone());
         self.events.push(report.events.clone());
         Ok(())
-    }
-}
-
-impl World<'_> {
-    /// Step `frames` frames with `others` watching too, and keep the [`Trace`].
-    pub fn trace(&mut self, frames: u64, others: &mut [&mut dyn Observer]) -> Result<Trace, Error> {
-        let mut trace = Trace::new(self);
-        let ran = self.run(frames, &mut [&mut trace, &mut Each(others)])?;
-        trace.finish(self, &ran);
-        Ok(trace)
     }
 }

@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::logging::{self, Level, MemoryRecording, Sink};
 use crate::run::{Prepared, Record, Setup};
 use crate::session::Session;
-use crate::simulation::{Options, Trace};
+use crate::simulation::Options;
 use crate::tables::choice::Choice;
 use crate::tables::{Method, Steps};
 
@@ -243,9 +243,7 @@ fn run_session(session: &Session, setup: &Setup, record: Option<&str>, o: &mut O
     if let (Some(r), Some(label)) = (&run.recorder, record.as_ref().and_then(|r| r.name.as_ref())) {
         r.event(Level::Info, &format!("stability case {label}"))?;
     }
-    let mut trace = Trace::new(&run.world);
-    let ran = run.run(&mut [&mut trace])?;
-    trace.finish(&run.world, &ran);
+    let trace = run.trace(&mut [])?;
     if let Some(m) = run.recorder.take().and_then(|r| r.into_memory()) {
         o.recordings.push(m);
     }
