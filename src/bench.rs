@@ -568,3 +568,69 @@ pub fn plan_saving(session: &Session, reps: usize) -> Result<PlanSaving, crate::
         bytes_everything: out[1].2,
     })
 }
+
+/// A compound vessel's exact functions next to a convex vessel of about the same face count
+/// (the convex hull of all its parts' points), at the same fixed-seed tilts and levels.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct CompoundBench {
+    /// Vessel name.
+    pub vessel: String,
+    /// Parts.
+    pub parts: usize,
+    /// Triangles of all parts together.
+    pub triangles: usize,
+    /// Triangles of the convex hull of all the points.
+    pub convex_triangles: usize,
+    /// v(H) of the liquid filling from the lowest point (reach through the portals, then the
+    /// reached parts' clipped volumes), ns.
+    pub fill_ns: f64,
+    /// v(H) of the convex hull at the same tilt and level (a new tilt each call), ns.
+    pub convex_ns: f64,
+    /// `fill_ns / convex_ns`.
+    pub fill_vs_convex: f64,
+    /// The sum of every part's clipped volume alone (no reach through the portals), ns: the
+    /// bookkeeping of the pockets is `fill_ns − parts_ns`.
+    pub parts_ns: f64,
+    /// `fill_ns / parts_ns`.
+    pub fill_vs_parts: f64,
+    /// Where a volume settles (bodies, saddles, bisected levels), µs.
+    pub settle_us: f64,
+}
+
+/// Measure `c` (parts in file coordinates) against its convex hull.
+pub fn compound(name: &str, c: &crate::vessel::compound::Compound, effort: Effort) -> CompoundBench {
+    let all: Vec<DVec3> = c.parts.iter().flat_map(|h| h.vertices.iter().copied()).collect();
+    let (hull, _) = crate::vessel::hull::convex_hull(&all).expect("the parts' points span a solid");
+    let mut rng = SplitMix64::new(5);
+    let samples: Vec<(DVec3, f64, f64)> = (0..effort.calls)
+        .map(|_| {
+            let up = Tilt::from_degrees(rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)).up_in_vessel();
+            let (lo, hi) =
+                all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(up.dot(*v)), b.max(up.dot(*v))));
+            (up, rng.range(lo, hi), rng.range(0.0, c.volume))
+        })
+        .collect();
+    let n = samples.len();
+    let fill_ns = time_batches(effort, |i| c.fill_volume(samples[i % n].0, black_box(samples[i % n].1)));
+    let convex_ns = time_batches(effort, |i| {
+        crate::vessel::functions::hull_below(&hull, samples[i % n].0, black_box(samples[i % n].1)).0
+    });
+    let parts_ns = time_batches(effort, |i| {
+        let (up, h) = (samples[i % n].0, black_box(samples[i % n].1));
+        c.parts.iter().map(|p| crate::vessel::functions::hull_below(p, up, h).0).sum()
+    });
+    let few = Effort { batches: effort.batches, calls: (effort.calls / 20).max(5) };
+    let settle_us = time_batches(few, |i| c.settle(samples[i % n].0, black_box(samples[i % n].2)).held()) * 1e-3;
+    CompoundBench {
+        vessel: name.to_string(),
+        parts: c.parts.len(),
+        triangles: c.parts.iter().map(|h| h.triangles.len()).sum(),
+        convex_triangles: hull.triangles.len(),
+        fill_ns,
+        convex_ns,
+        fill_vs_convex: fill_ns / convex_ns,
+        parts_ns,
+        fill_vs_parts: fill_ns / parts_ns,
+        settle_us,
+    }
+}

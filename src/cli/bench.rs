@@ -24,6 +24,9 @@ pub struct BenchArgs {
     /// Sessions whose logged runs are measured with the plan and with it off.
     #[arg(long, num_args = 1.., default_values = ["recordings/catch_hold_spill.json", "recordings/skim.json", "recordings/uphold.json", "recordings/pour_between.json", "recordings/recorded_pour.json", "recordings/stability/empty_and_full.json"])]
     plan_sessions: Vec<PathBuf>,
+    /// Compound vessels measured next to their convex hulls.
+    #[arg(long, num_args = 1.., default_values = ["vessels/compound/bottle.json", "vessels/compound/ice_tray.json"])]
+    compound: Vec<PathBuf>,
     /// Particles in flight for the stepping benchmark.
     #[arg(long, default_value_t = 1_000_000)]
     particles: u64,
@@ -73,6 +76,19 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     let worst_view = |pick: &dyn Fn(&str) -> bool| {
         tables.iter().filter(|r| pick(&r.method)).map(|r| r.v_ns_view).fold(0.0, f64::max)
     };
+    let mut compounds = Vec::new();
+    for path in &args.compound {
+        let Some(c) = crate::vessel::file::load_compound(path)? else {
+            return Err(InputError::new(
+                Some(path),
+                "--compound",
+                "is not a compound vessel",
+                "give a vessel file with `parts` or a `lathe`",
+            )
+            .into());
+        };
+        compounds.push(bench::compound(&c.name, &c.compound, effort));
+    }
     let session = crate::session::file::load(&args.session)?;
     eprintln!("running {} ...", session.name);
     let reps = if args.quick { 1 } else { 5 };
@@ -109,6 +125,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
             "particle_logging": part_log,
             "plan": savings,
+            "compound": compounds,
         });
         println!("{value}");
         return Ok(0);
@@ -224,5 +241,26 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         part_log.ms_per_frame_all,
         part_log.bytes_per_frame_all
     );
+    println!(
+        "\nCompound vessels next to the convex hull of their points (exact v at a new tilt, medians; settle: where a volume poured in comes to rest)\n"
+    );
+    println!(
+        "| vessel | parts | triangles | hull triangles | fill v ns | parts alone ns | fill / parts | hull v ns | fill / hull | settle µs |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for c in &compounds {
+        println!(
+            "| {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.2} | {:.1} |",
+            c.vessel,
+            c.parts,
+            c.triangles,
+            c.convex_triangles,
+            c.fill_ns,
+            c.parts_ns,
+            c.fill_vs_parts,
+            c.convex_ns,
+            c.fill_vs_convex,
+            c.settle_us
+        );
+    }
     Ok(0)
 }

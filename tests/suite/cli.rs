@@ -305,6 +305,15 @@ fn bench_prints_its_figures_as_json() {
         assert!(r["worst_dv"].as_f64().unwrap() <= r["stated_bound"].as_f64().unwrap(), "{r}");
         assert!(r["v_ns_view"].as_f64().unwrap() > 0.0, "{r}");
     }
+    // The compound vessels next to their hulls, with the parts' own cost.
+    let compound = v["compound"].as_array().unwrap();
+    assert_eq!(compound.len(), 2, "{compound:?}");
+    for c in compound {
+        assert!(c["parts"].as_u64().unwrap() >= 4, "{c}");
+        for key in ["fill_ns", "parts_ns", "convex_ns", "settle_us"] {
+            assert!(c[key].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{key}: {c}");
+        }
+    }
 }
 
 #[test]
