@@ -581,6 +581,14 @@ mod tests {
         assert!(c.portals.iter().all(|p| (p.area - 4.0).abs() < 1e-9));
         // Level upright: one level in both boxes and the pipe.
         assert!((c.fill_volume(DVec3::Y, 5.0) - (500.0 + 40.0 + 500.0)).abs() < 1e-9);
+        // Poured in, it comes to rest as one body with one level on both sides: 100 L + 100 L
+        // + 20 (L ≥ 2) = 1040 at L = 5; below the pipe's top, 220 L = 330 at L = 1.5.
+        for (v, level) in [(1040.0, 5.0), (330.0, 1.5)] {
+            let s = c.settle(DVec3::Y, v);
+            assert_eq!(s.bodies.len(), 1, "{s:?}");
+            assert_eq!(s.bodies[0].parts, vec![0, 1, 2]);
+            assert!((s.bodies[0].level - level).abs() < 1e-9, "{v} cc: {s:?}");
+        }
         // Seen along a tilt that lowers the first box: the pipe's mouth at x = 10 is its lowest
         // point; below it nothing passes.
         let up = DVec3::new(0.1, 1.0, 0.0).normalize();
