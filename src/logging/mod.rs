@@ -200,9 +200,7 @@ impl Recorder {
         plan: &Plan,
     ) -> Result<Recorder, Error> {
         let streams = plan.streams.clone();
-        let builder = rerun::RecordingStreamBuilder::new("decant")
-            .recording_name(name.to_string())
-            .with_blueprint(blueprint(&streams, &session.vessels.iter().map(|v| v.id.clone()).collect::<Vec<_>>()));
+        let builder = rerun::RecordingStreamBuilder::new("decant").recording_name(name.to_string());
         let (rec, memory, path) = match sink {
             Sink::File(path) => {
                 create_parent(path)?;
@@ -216,6 +214,9 @@ impl Recorder {
             }
         };
         rec.set_log_time_enabled(false);
+        let ids: Vec<String> = session.vessels.iter().map(|v| v.id.clone()).collect();
+        let (layout, world_view) = blueprint(&streams, &ids);
+        send_blueprint(&rec, &layout, &world_view, &eye(&scene_bounds(session, bundle.frames)))?;
         let mut r = Recorder {
             rec,
             memory,
@@ -707,8 +708,78 @@ pub fn describe(e: &Event, ids: &[String]) -> String {
     }
 }
 
-/// The default layout: the 3-D world large, plots beside it, events below.
-fn blueprint(streams: &Streams, ids: &[String]) -> Blueprint {
+/// The box (min, max corners, world cm) of what a session shows: every vessel's enclosing
+/// sphere at every frame time (at most 2000 of them, evenly spread) and the faucets.
+fn scene_bounds(session: &Session, frames: u64) -> [DVec3; 2] {
+    let frames = frames.max(1);
+    let step = frames.div_ceil(2000).max(1);
+    let mut b = [DVec3::INFINITY, DVec3::NEG_INFINITY];
+    for sv in &session.vessels {
+        let r = DVec3::splat(sv.vessel.radius);
+        for k in (0..=frames).step_by(step as usize).chain([frames]) {
+            let c = sv.track.at(k as f64 * session.dt()).center;
+            b = [b[0].min(c - r), b[1].max(c + r)];
+        }
+    }
+    for f in &session.faucets {
+        b = [b[0].min(f.position), b[1].max(f.position)];
+    }
+    if !b[0].is_finite() {
+        b = [DVec3::splat(-10.0), DVec3::splat(10.0)];
+    }
+    b
+}
+
+/// A three-quarter view of `bounds`, y up, far enough to show all of it.
+fn eye(bounds: &[DVec3; 2]) -> rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D {
+    let centre = 0.5 * (bounds[0] + bounds[1]);
+    let half = (0.5 * (bounds[1] - bounds[0]).length()).max(1.0);
+    let dir = DVec3::new(1.0, 0.75, 1.4).normalize();
+    rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D::new()
+        .with_position(v3(centre + dir * 2.4 * half))
+        .with_look_target(v3(centre))
+        .with_eye_up([0.0f32, 1.0, 0.0])
+}
+
+/// Send `layout` to `rec` with the eye of its 3-D view (`view`, the view's blueprint path) set:
+/// the Rust SDK's views take no eye in 0.36.3, so the property is logged into the same
+/// blueprint store before it is activated.
+fn send_blueprint(
+    rec: &RecordingStream,
+    layout: &Blueprint,
+    view: &rerun::EntityPath,
+    eye: &rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
+) -> Result<(), Error> {
+    use rerun::log::LogMsg;
+    let (staging, storage) = rerun::RecordingStreamBuilder::new("decant").memory().map_err(rr)?;
+    layout
+        .send(&staging, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })
+        .map_err(rr)?;
+    let (mut msgs, mut activation) = (Vec::new(), None);
+    for m in storage.take() {
+        match m {
+            LogMsg::BlueprintActivationCommand(c) => activation = Some(c),
+            m if m.store_id().kind() == rerun::StoreKind::Blueprint => msgs.push(m),
+            _ => {}
+        }
+    }
+    let Some(activation) = activation else { return Err(rr("the blueprint was not activated")) };
+    let (extra, extra_storage) = rerun::RecordingStreamBuilder::new("decant")
+        .recording_id(activation.blueprint_id.recording_id().clone())
+        .blueprint()
+        .memory()
+        .map_err(rr)?;
+    extra.set_time_sequence("blueprint", 0);
+    extra.log(view / "EyeControls3D", eye).map_err(rr)?;
+    extra.flush_blocking().map_err(rr)?;
+    msgs.extend(extra_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
+    rec.send_blueprint(msgs, activation);
+    Ok(())
+}
+
+/// The default layout: the 3-D world large, plots beside it, events below; and the 3-D view's
+/// blueprint path.
+fn blueprint(streams: &Streams, ids: &[String]) -> (Blueprint, rerun::EntityPath) {
     // Entity filters take `**` only at the end: name each vessel's series.
     let volumes: Vec<String> = ids
         .iter()
@@ -729,18 +800,21 @@ fn blueprint(streams: &Streams, ids: &[String]) -> Blueprint {
         side.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());
     }
     let n = side.len();
-    Blueprint::new(
+    let world = rerun::blueprint::ContainerLike::from(Spatial3DView::new("World").with_origin("/world"));
+    let path = match &world {
+        rerun::blueprint::ContainerLike::View(v) => v.blueprint_path(),
+        _ => unreachable!("a view converts to ContainerLike::View"),
+    };
+    let layout = Blueprint::new(
         Vertical::new([
-            Horizontal::new([
-                Spatial3DView::new("World").with_origin("/world").into(),
-                Vertical::new(side).with_row_shares(vec![1.0f32; n]).into(),
-            ])
-            .with_column_shares([3.0f32, 2.0])
-            .into(),
+            Horizontal::new([world, Vertical::new(side).with_row_shares(vec![1.0f32; n]).into()])
+                .with_column_shares([3.0f32, 2.0])
+                .into(),
             TextLogView::new("Events").with_origin("/events").into(),
         ])
         .with_row_shares([4.0f32, 1.0]),
-    )
+    );
+    (layout, path)
 }
 
 /// The default recording path of a session: `out/<name>.rrd` beside the session file.

@@ -32,6 +32,8 @@ pub struct Logged {
     pub documents: BTreeMap<String, String>,
     /// Entities that carry any data in the recording (not the blueprint).
     pub entities: Vec<String>,
+    /// The blueprint's 3-D view eyes: (position, look target), world cm.
+    pub eyes: Vec<([f32; 3], [f32; 3])>,
 }
 
 impl Logged {
@@ -40,11 +42,12 @@ impl Logged {
         let mut out = Logged::default();
         for msg in msgs {
             if let LogMsg::ArrowMsg(store, arrow) = msg {
-                if !store.is_recording() {
-                    continue;
-                }
                 let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| LogError::Rerun(format!("chunk: {e}")))?;
-                out.add(&chunk);
+                if store.is_recording() {
+                    out.add(&chunk);
+                } else {
+                    out.add_blueprint(&chunk);
+                }
             }
         }
         out.entities.sort();
@@ -87,6 +90,21 @@ impl Logged {
             }
         }
         Ok(stores.len())
+    }
+
+    /// The blueprint's 3-D eyes: (position, look target) of each `…/EyeControls3D`.
+    fn add_blueprint(&mut self, chunk: &Chunk) {
+        use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+        if !chunk.entity_path().to_string().ends_with("EyeControls3D") {
+            return;
+        }
+        let (p, t) =
+            (EyeControls3D::descriptor_position().component, EyeControls3D::descriptor_look_target().component);
+        for (pos, target) in chunk.iter_slices::<[f32; 3]>(p).zip(chunk.iter_slices::<[f32; 3]>(t)) {
+            if let (Some(a), Some(b)) = (pos.first(), target.first()) {
+                self.eyes.push((*a, *b));
+            }
+        }
     }
 
     fn add(&mut self, chunk: &Chunk) {

@@ -354,3 +354,33 @@ fn run_plan_prints_the_plan_without_running() {
     let lines = v["plan"]["lines"].as_array().unwrap();
     assert!(lines.iter().any(|l| l.as_str().unwrap().starts_with("functions of cup: hull-lut")), "{lines:?}");
 }
+
+#[test]
+fn the_blueprint_frames_every_vessel_at_every_frame_and_the_faucets() {
+    for name in ["catch_hold_spill", "pour_between", "skim"] {
+        let s = session::file::load(&common::recordings_dir().join(format!("{name}.json"))).unwrap();
+        let log = record(&s);
+        assert_eq!(log.eyes.len(), 1, "{name}: one eye for the 3-D view: {:?}", log.eyes);
+        let (eye, target) = log.eyes[0];
+        let (eye, target) = (glam::Vec3::from_array(eye).as_dvec3(), glam::Vec3::from_array(target).as_dvec3());
+        assert!(eye.y > target.y, "{name}: seen from above");
+        // Every vessel's enclosing sphere at every frame time, and every faucet, lies within a
+        // cone of 25° half-angle about the line of sight (the viewer's field is wider).
+        let axis = (target - eye).normalize();
+        let within = |c: glam::DVec3, r: f64| {
+            let d = c - eye;
+            let along = d.dot(axis);
+            let off = (d - along * axis).length();
+            along > 0.0 && (off + r) / along <= 25f64.to_radians().tan()
+        };
+        for v in &s.vessels {
+            for k in 0..=s.frames {
+                let c = v.track.at(k as f64 * s.dt()).center;
+                assert!(within(c, v.vessel.radius), "{name}: {} at frame {k} is out of the view", v.id);
+            }
+        }
+        for f in &s.faucets {
+            assert!(within(f.position, 0.0), "{name}: faucet {} is out of the view", f.id);
+        }
+    }
+}
