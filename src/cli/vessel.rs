@@ -62,15 +62,7 @@ fn compound_info(path: &Path, c: &file::LoadedCompound) -> Result<i32, Error> {
 
 /// One answer of `vessel query` on a compound vessel (levels relative to C).
 fn compound_answer(c: &file::LoadedCompound, line: &str) -> Result<serde_json::Value, QueryError> {
-    let q: Query = serde_json::from_str(line)?;
-    for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
-        if !x.is_finite() || x.abs() > 1e6 {
-            return Err(QueryError::Field(format!(
-                "`{name}` is {}: give an angle in degrees within ±1e6",
-                crate::error::num(x)
-            )));
-        }
-    }
+    let q = Query::parse(line)?;
     let up = Tilt::from_degrees(q.theta, q.phi).up_in_vessel();
     let k = &c.compound;
     let base = up.dot(c.center);
@@ -150,6 +142,22 @@ struct Query {
     volume: Option<f64>,
 }
 
+impl Query {
+    /// Parse a query line, refusing angles that are not finite or beyond ±1e6°.
+    fn parse(line: &str) -> Result<Query, QueryError> {
+        let q: Query = serde_json::from_str(line)?;
+        for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
+            if !x.is_finite() || x.abs() > 1e6 {
+                return Err(QueryError::Field(format!(
+                    "`{name}` is {}: give an angle in degrees within ±1e6",
+                    crate::error::num(x)
+                )));
+            }
+        }
+        Ok(q)
+    }
+}
+
 /// One answer line (vessel frame heights relative to C; `overflow` on world-aligned axes).
 #[derive(Debug, Serialize)]
 struct Answer {
@@ -179,12 +187,7 @@ enum QueryError {
 
 fn answer(vessel: &crate::Vessel, tables: Option<&VesselTables>, line: &str) -> Result<Answer, QueryError> {
     let field = |s: String| Err(QueryError::Field(s));
-    let q: Query = serde_json::from_str(line)?;
-    for (name, x) in [("theta", q.theta), ("phi", q.phi), ("psi", q.psi)] {
-        if !x.is_finite() || x.abs() > 1e6 {
-            return field(format!("`{name}` is {}: give an angle in degrees within ±1e6", crate::error::num(x)));
-        }
-    }
+    let q = Query::parse(line)?;
     let tilt = Tilt::from_degrees(q.theta, q.phi);
     let at = vessel.at(tilt);
     // The functions: exact, or the table (F by the sequential search over the mouth, as the paper).
