@@ -691,6 +691,70 @@ mod tests {
     }
 
     #[test]
+    fn a_bottle_lying_level_holds_the_volume_below_its_necks_lowest_line() {
+        // A cylindrical neck (r 1.5), so the neck's lowest line is the mouth's lowest point.
+        let (n, neck) = (48usize, 1.5);
+        let profile = [[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [neck, 15.0], [neck, 19.0]];
+        let (parts, mouth) = lathe(&profile, n).unwrap();
+        let c = Compound::build(&parts, parts.len() - 1, &mouth).unwrap();
+        // θ = 90°: up is the vessel's x axis; the bottle lies on its −x side.
+        let up = DVec3::X;
+        let line = -neck; // the neck's lowest line (a ring vertex at angle π)
+        // Independently: a section at height y is the regular n-gon of radius r(y) in the x–z
+        // plane; its part with x ≤ line, clipped in 2-D. With the cut edges fixed its corners move
+        // linearly in r, so its area is quadratic in r, and in y on a linear slab: Simpson's rule
+        // is exact between the heights where the line passes a corner (r·cos aₖ = line).
+        let section = |r: f64| -> f64 {
+            let ring: Vec<(f64, f64)> = (0..n)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / n as f64;
+                    (r * a.cos(), -r * a.sin())
+                })
+                .collect();
+            let mut out: Vec<(f64, f64)> = Vec::new();
+            for i in 0..n {
+                let (p, q) = (ring[i], ring[(i + 1) % n]);
+                let (ip, iq) = (p.0 <= line, q.0 <= line);
+                if ip {
+                    out.push(p);
+                }
+                if ip != iq {
+                    let t = (line - p.0) / (q.0 - p.0);
+                    out.push((line, p.1 + t * (q.1 - p.1)));
+                }
+            }
+            let k = out.len();
+            (0..k).map(|i| out[i].0 * out[(i + 1) % k].1 - out[(i + 1) % k].0 * out[i].1).sum::<f64>().abs() / 2.0
+        };
+        let mut want = 0.0;
+        for w in profile.windows(2) {
+            let ([r0, y0], [r1, y1]) = (w[0], w[1]);
+            let r = |y: f64| r0 + (r1 - r0) * (y - y0) / (y1 - y0);
+            let mut cuts = vec![y0, y1];
+            if r1 != r0 {
+                for i in 0..n {
+                    let ca = (std::f64::consts::TAU * i as f64 / n as f64).cos();
+                    if ca < 0.0 {
+                        let y = y0 + (line / ca - r0) / (r1 - r0) * (y1 - y0);
+                        if y > y0 && y < y1 {
+                            cuts.push(y);
+                        }
+                    }
+                }
+            }
+            cuts.sort_by(f64::total_cmp);
+            for p in cuts.windows(2) {
+                let (a, b) = (p[0], p[1]);
+                want += (b - a) / 6.0 * (section(r(a)) + 4.0 * section(r(0.5 * (a + b))) + section(r(b)));
+            }
+        }
+        let got = c.max_volume(up);
+        assert!((got - want).abs() <= 1e-12 * want, "lying: holds {got} against {want}");
+        let poured = c.settle(up, 2.0 * c.volume);
+        assert!((poured.held() - want).abs() <= 1e-12 * want && poured.spilled > 0.0, "{poured:?}");
+    }
+
+    #[test]
     fn bad_parts_are_refused_naming_the_part_and_the_fix() {
         let a = cuboid([0.0, 0.0, 0.0], [10.0, 10.0, 10.0]);
         let overlapping =
