@@ -120,20 +120,7 @@ impl Compound {
             }
         }
         // Every part reached from part 0 through the portals.
-        let mut reached = vec![false; hulls.len()];
-        reached[0] = true;
-        let mut grew = true;
-        while grew {
-            grew = false;
-            for p in &portals {
-                let [a, b] = p.parts;
-                if reached[a] != reached[b] {
-                    reached[a] = true;
-                    reached[b] = true;
-                    grew = true;
-                }
-            }
-        }
+        let reached = spread(&portals, hulls.len(), 0, |_| true);
         if let Some(k) = (0..hulls.len()).find(|&k| !reached[k]) {
             let touches = portals.iter().any(|p| p.parts.contains(&k));
             let apart: Vec<String> = (0..hulls.len()).filter(|&j| !reached[j]).map(|j| j.to_string()).collect();
@@ -162,25 +149,11 @@ impl Compound {
         let low = |pts: &[DVec3]| pts.iter().map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min);
         let lows: Vec<f64> = self.parts.iter().map(|h| low(&h.vertices)).collect();
         let start = (0..lows.len()).min_by(|&a, &b| lows[a].total_cmp(&lows[b])).unwrap_or(0);
-        let mut reached = vec![false; self.parts.len()];
         if !(level > lows[start]) {
-            return reached;
+            return vec![false; self.parts.len()];
         }
-        reached[start] = true;
         let open: Vec<bool> = self.portals.iter().map(|p| low(&p.polygon) < level).collect();
-        let mut grew = true;
-        while grew {
-            grew = false;
-            for (p, &open) in self.portals.iter().zip(&open) {
-                let [a, b] = p.parts;
-                if open && reached[a] != reached[b] {
-                    reached[a] = true;
-                    reached[b] = true;
-                    grew = true;
-                }
-            }
-        }
-        reached
+        spread(&self.portals, self.parts.len(), start, |k| open[k])
     }
 
     /// Volume (cc) below `level` (along `up`, file coordinates) of the liquid that fills the
@@ -259,21 +232,7 @@ struct Pour<'a> {
 impl Pour<'_> {
     /// The parts reached from `start` below `level` (portals strictly below it).
     fn component(&self, start: usize, level: f64) -> Vec<bool> {
-        let mut reached = vec![false; self.c.parts.len()];
-        reached[start] = true;
-        let mut grew = true;
-        while grew {
-            grew = false;
-            for (p, &s) in self.c.portals.iter().zip(self.saddles) {
-                let [a, b] = p.parts;
-                if s < level && reached[a] != reached[b] {
-                    reached[a] = true;
-                    reached[b] = true;
-                    grew = true;
-                }
-            }
-        }
-        reached
+        spread(&self.c.portals, self.c.parts.len(), start, |k| self.saddles[k] < level)
     }
 
     fn volume(&self, parts: &[bool], level: f64) -> f64 {
@@ -366,6 +325,25 @@ impl Pour<'_> {
         }
         0.5 * (a + b)
     }
+}
+
+/// The parts (of `parts`) reached from part `start` through the portals `open(k)` lets through.
+fn spread(portals: &[Portal], parts: usize, start: usize, open: impl Fn(usize) -> bool) -> Vec<bool> {
+    let mut reached = vec![false; parts];
+    reached[start] = true;
+    let mut grew = true;
+    while grew {
+        grew = false;
+        for (k, p) in portals.iter().enumerate() {
+            let [a, b] = p.parts;
+            if reached[a] != reached[b] && open(k) {
+                reached[a] = true;
+                reached[b] = true;
+                grew = true;
+            }
+        }
+    }
+    reached
 }
 
 /// The face of `hull` on `plane`: its vertices on the plane, counter-clockwise around the normal.
