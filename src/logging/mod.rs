@@ -781,9 +781,15 @@ fn send_blueprint(
 /// blueprint path.
 fn blueprint(streams: &Streams, ids: &[String]) -> (Blueprint, rerun::EntityPath) {
     // Entity filters take `**` only at the end: name each vessel's series.
+    // Displaced volumes only for the vessels whose stream the plan keeps.
     let volumes: Vec<String> = ids
         .iter()
-        .flat_map(|id| ["volume", "max_volume", "displaced"].map(|q| format!("+ /plots/vessels/{id}/{q}")))
+        .zip(&streams.displaced)
+        .flat_map(|(id, &displaced)| {
+            let quantities: &[&str] =
+                if displaced { &["volume", "max_volume", "displaced"] } else { &["volume", "max_volume"] };
+            quantities.iter().map(move |q| format!("+ /plots/vessels/{id}/{q}"))
+        })
         .collect();
     let levels: Vec<String> = ids.iter().map(|id| format!("+ /plots/vessels/{id}/height")).collect();
     let mut side = vec![

@@ -34,6 +34,8 @@ pub struct Logged {
     pub entities: Vec<String>,
     /// The blueprint's 3-D view eyes: (position, look target), world cm.
     pub eyes: Vec<([f32; 3], [f32; 3])>,
+    /// The blueprint's views' entity filters (`+ /plots/…`, `$origin/**`), one list per view.
+    pub view_contents: Vec<Vec<String>>,
 }
 
 impl Logged {
@@ -92,10 +94,17 @@ impl Logged {
         Ok(stores.len())
     }
 
-    /// The blueprint's 3-D eyes: (position, look target) of each `…/EyeControls3D`.
+    /// From the blueprint: the 3-D eyes, (position, look target) of each `…/EyeControls3D`, and
+    /// each view's entity filters (`…/ViewContents`).
     fn add_blueprint(&mut self, chunk: &Chunk) {
-        use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
-        if !chunk.entity_path().to_string().ends_with("EyeControls3D") {
+        use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, ViewContents};
+        let path = chunk.entity_path().to_string();
+        if path.ends_with("ViewContents") {
+            for q in chunk.iter_slices::<String>(ViewContents::descriptor_query().component) {
+                self.view_contents.push(q.iter().map(|s| s.as_str().to_string()).collect());
+            }
+        }
+        if !path.ends_with("EyeControls3D") {
             return;
         }
         let (p, t) =

@@ -384,3 +384,19 @@ fn the_blueprint_frames_every_vessel_at_every_frame_and_the_faucets() {
         }
     }
 }
+
+#[test]
+fn the_views_name_only_streams_the_run_logs() {
+    for s in shipped_sessions() {
+        let log = record(&s);
+        assert!(log.view_contents.len() >= 4, "{}: {:?}", s.name, log.view_contents);
+        for filter in log.view_contents.iter().flatten() {
+            // An exact path a view asks for (not a pattern) must be one the run logged.
+            let Some(path) = filter.strip_prefix("+ /") else { continue };
+            if path.contains('*') || path.contains('$') {
+                continue;
+            }
+            assert!(log.entities.iter().any(|e| e == path), "{}: a view asks for {path}, which is not logged", s.name);
+        }
+    }
+}
