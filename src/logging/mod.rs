@@ -125,6 +125,10 @@ pub struct Recorder {
     now: (i64, f64),
     /// Where the recording is saved, if it is a file.
     pub path: Option<PathBuf>,
+    /// The 3-D view's eye (kept for a layout sent again at the end).
+    eye: rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
+    /// Some uphold solve was logged.
+    solver_logged: std::cell::Cell<bool>,
 }
 
 /// A queued scalar: frame, sim_time (s), value.
@@ -216,7 +220,8 @@ impl Recorder {
         rec.set_log_time_enabled(false);
         let ids: Vec<String> = session.vessels.iter().map(|v| v.id.clone()).collect();
         let (layout, world_view) = blueprint(&streams, &ids);
-        send_blueprint(&rec, &layout, &world_view, &eye(&scene_bounds(session, bundle.frames)))?;
+        let eye = eye(&scene_bounds(session, bundle.frames));
+        send_blueprint(&rec, &layout, &world_view, &eye)?;
         let mut r = Recorder {
             rec,
             memory,
@@ -235,6 +240,8 @@ impl Recorder {
             pending: RefCell::new(Vec::new()),
             now: (0, 0.0),
             path,
+            eye,
+            solver_logged: std::cell::Cell::new(false),
         };
         r.statics(session, name, bundle)?;
         r.table_statics(world)?;
@@ -571,6 +578,9 @@ impl Recorder {
 
     /// Each uphold solve of the step: iterations, last residual and the convergence curve.
     fn log_solver(&self, report: &StepReport) -> Result<(), Error> {
+        if !report.upholds.is_empty() {
+            self.solver_logged.set(true);
+        }
         for u in &report.upholds {
             let paths = &self.paths[u.container];
             let its = &u.solve.iterates;
@@ -639,6 +649,12 @@ impl Recorder {
     /// Flush and close: for a file, this writes the footer.
     pub fn finish(&self) -> Result<(), Error> {
         self.flush_scalars()?;
+        if self.streams.uphold && !self.solver_logged.get() {
+            // No vessel was ever dipped: the layout again without the solver's (empty) views.
+            let streams = Streams { uphold: false, ..self.streams.clone() };
+            let (layout, world_view) = blueprint(&streams, &self.ids);
+            send_blueprint(&self.rec, &layout, &world_view, &self.eye)?;
+        }
         self.rec.flush_blocking().map_err(rr)?;
         if self.memory.is_none() {
             self.rec.disconnect();

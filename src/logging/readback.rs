@@ -32,10 +32,15 @@ pub struct Logged {
     pub documents: BTreeMap<String, String>,
     /// Entities that carry any data in the recording (not the blueprint).
     pub entities: Vec<String>,
-    /// The blueprint's 3-D view eyes: (position, look target), world cm.
-    pub eyes: Vec<([f32; 3], [f32; 3])>,
+    /// The blueprint's 3-D view eyes: (blueprint store, position, look target), world cm.
+    pub eyes: Vec<(String, [f32; 3], [f32; 3])>,
     /// The blueprint's views' entity filters (`+ /plots/…`, `$origin/**`), one list per view.
     pub view_contents: Vec<Vec<String>>,
+    /// Each blueprint view's origin, with the blueprint store it is in.
+    pub view_origins: Vec<(String, String)>,
+    /// The blueprint the last activation command makes active.
+    pub active_blueprint: Option<String>,
+    blueprint_store: Option<String>,
 }
 
 impl Logged {
@@ -43,13 +48,20 @@ impl Logged {
     pub fn from_messages(msgs: impl IntoIterator<Item = LogMsg>) -> Result<Logged, Error> {
         let mut out = Logged::default();
         for msg in msgs {
-            if let LogMsg::ArrowMsg(store, arrow) = msg {
-                let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| LogError::Rerun(format!("chunk: {e}")))?;
-                if store.is_recording() {
-                    out.add(&chunk);
-                } else {
-                    out.add_blueprint(&chunk);
+            match msg {
+                LogMsg::ArrowMsg(store, arrow) => {
+                    let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| LogError::Rerun(format!("chunk: {e}")))?;
+                    if store.is_recording() {
+                        out.add(&chunk);
+                    } else {
+                        out.blueprint_store = Some(format!("{store:?}"));
+                        out.add_blueprint(&chunk);
+                    }
                 }
+                LogMsg::BlueprintActivationCommand(c) if c.make_active => {
+                    out.active_blueprint = Some(format!("{:?}", c.blueprint_id));
+                }
+                _ => {}
             }
         }
         out.entities.sort();
@@ -99,6 +111,13 @@ impl Logged {
     fn add_blueprint(&mut self, chunk: &Chunk) {
         use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, ViewContents};
         let path = chunk.entity_path().to_string();
+        let origin =
+            rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint::descriptor_space_origin().component;
+        for o in chunk.iter_slices::<String>(origin) {
+            if let (Some(o), Some(store)) = (o.first(), self.blueprint_store.clone()) {
+                self.view_origins.push((store, o.as_str().to_string()));
+            }
+        }
         if path.ends_with("ViewContents") {
             for q in chunk.iter_slices::<String>(ViewContents::descriptor_query().component) {
                 self.view_contents.push(q.iter().map(|s| s.as_str().to_string()).collect());
@@ -110,8 +129,8 @@ impl Logged {
         let (p, t) =
             (EyeControls3D::descriptor_position().component, EyeControls3D::descriptor_look_target().component);
         for (pos, target) in chunk.iter_slices::<[f32; 3]>(p).zip(chunk.iter_slices::<[f32; 3]>(t)) {
-            if let (Some(a), Some(b)) = (pos.first(), target.first()) {
-                self.eyes.push((*a, *b));
+            if let (Some(a), Some(b), Some(store)) = (pos.first(), target.first(), &self.blueprint_store) {
+                self.eyes.push((store.clone(), *a, *b));
             }
         }
     }

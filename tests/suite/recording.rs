@@ -360,8 +360,10 @@ fn the_blueprint_frames_every_vessel_at_every_frame_and_the_faucets() {
     for name in ["catch_hold_spill", "pour_between", "skim"] {
         let s = session::file::load(&common::recordings_dir().join(format!("{name}.json"))).unwrap();
         let log = record(&s);
-        assert_eq!(log.eyes.len(), 1, "{name}: one eye for the 3-D view: {:?}", log.eyes);
-        let (eye, target) = log.eyes[0];
+        let active = log.active_blueprint.clone().expect("a blueprint is activated");
+        let eyes: Vec<_> = log.eyes.iter().filter(|e| e.0 == active).collect();
+        assert_eq!(eyes.len(), 1, "{name}: one eye for the 3-D view of the active layout: {:?}", log.eyes);
+        let (eye, target) = (eyes[0].1, eyes[0].2);
         let (eye, target) = (glam::Vec3::from_array(eye).as_dvec3(), glam::Vec3::from_array(target).as_dvec3());
         assert!(eye.y > target.y, "{name}: seen from above");
         // Every vessel's enclosing sphere at every frame time, and every faucet, lies within a
@@ -397,6 +399,24 @@ fn the_views_name_only_streams_the_run_logs() {
                 continue;
             }
             assert!(log.entities.iter().any(|e| e == path), "{}: a view asks for {path}, which is not logged", s.name);
+        }
+    }
+}
+
+#[test]
+fn the_active_layout_has_no_view_without_content() {
+    for s in shipped_sessions() {
+        let log = record(&s);
+        let active = log.active_blueprint.clone().expect("a blueprint is activated");
+        let origins: Vec<&str> =
+            log.view_origins.iter().filter(|(b, _)| *b == active).map(|(_, o)| o.trim_start_matches('/')).collect();
+        assert!(origins.contains(&"world") && origins.contains(&"events"), "{}: {origins:?}", s.name);
+        for o in &origins {
+            assert!(
+                log.entities.iter().any(|e| e == o || e.starts_with(&format!("{o}/"))),
+                "{}: the view at /{o} would stay empty",
+                s.name
+            );
         }
     }
 }
