@@ -15,6 +15,7 @@ use crate::plan::{Plan, Streams};
 use crate::session::Session;
 use crate::session::bundle::Bundle;
 use crate::simulation::{Event, Observer, StepReport, World};
+use rerun::external::re_sdk_types::blueprint::components::PanelState;
 
 /// Where a recording goes.
 #[derive(Clone, Debug, PartialEq)]
@@ -808,19 +809,23 @@ fn blueprint(streams: &Streams, ids: &[String]) -> (Blueprint, rerun::EntityPath
         })
         .collect();
     let levels: Vec<String> = ids.iter().map(|id| format!("+ /plots/vessels/{id}/height")).collect();
-    let mut side = vec![
-        TimeSeriesView::new("Volumes (cc)").with_origin("/plots/vessels").with_contents(volumes).into(),
-        TimeSeriesView::new("Levels (cm above C)").with_origin("/plots/vessels").with_contents(levels).into(),
-        TimeSeriesView::new("Liquid accounting (cc)").with_origin("/plots/liquid").into(),
-    ];
+    // Volumes and levels always in sight; the other families as tabs below them, so that each
+    // plot keeps a third of the column (at 1400 × 900, about 250 px) and its legend fits.
+    let mut more: Vec<rerun::blueprint::ContainerLike> =
+        vec![TimeSeriesView::new("Liquid accounting (cc)").with_origin("/plots/liquid").into()];
     if streams.tables {
-        side.push(TimeSeriesView::new("Table error against exact (cc)").with_origin("/lut").into());
-        side.push(Spatial2DView::new("Table v(H) at the current tilt (H cm, V cc)").with_origin("/lut").into());
+        more.push(TimeSeriesView::new("Table error against exact (cc)").with_origin("/lut").into());
+        more.push(Spatial2DView::new("Table v(H) at the current tilt (H cm, V cc)").with_origin("/lut").into());
     }
     if streams.uphold {
-        side.push(TimeSeriesView::new("Uphold solver (iterations, residual cc)").with_origin("/solver").into());
-        side.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());
+        more.push(TimeSeriesView::new("Uphold solver (iterations, residual cc)").with_origin("/solver").into());
+        more.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());
     }
+    let side: Vec<rerun::blueprint::ContainerLike> = vec![
+        TimeSeriesView::new("Volumes (cc)").with_origin("/plots/vessels").with_contents(volumes).into(),
+        TimeSeriesView::new("Levels (cm above C)").with_origin("/plots/vessels").with_contents(levels).into(),
+        if more.len() == 1 { more.remove(0) } else { rerun::blueprint::Tabs::new(more).into() },
+    ];
     let n = side.len();
     let world = rerun::blueprint::ContainerLike::from(Spatial3DView::new("World").with_origin("/world"));
     let path = match &world {
@@ -835,7 +840,12 @@ fn blueprint(streams: &Streams, ids: &[String]) -> (Blueprint, rerun::EntityPath
             TextLogView::new("Events").with_origin("/events").into(),
         ])
         .with_row_shares([4.0f32, 1.0]),
-    );
+    )
+    // The scene and the plots get the window; the blueprint, selection and streams panels are a
+    // click away (the time bar stays).
+    .with_blueprint_panel(rerun::blueprint::BlueprintPanel::from_state(PanelState::Collapsed))
+    .with_selection_panel(rerun::blueprint::SelectionPanel::from_state(PanelState::Collapsed))
+    .with_time_panel(rerun::blueprint::TimePanel::new().with_state(PanelState::Collapsed));
     (layout, path)
 }
 
