@@ -2,6 +2,7 @@
 
 mod bench;
 mod check;
+mod plot;
 pub mod report;
 pub mod reproduce;
 pub mod run;

@@ -27,6 +27,10 @@ pub enum ReportCommand {
         /// Also save the rows as a Rerun recording: log10 error against log10 ns per v query.
         #[arg(long, value_name = "FILE.rrd")]
         save: Option<PathBuf>,
+        /// Also draw worst |ΔV| against ns per v query (log–log, one series per vessel and
+        /// method, each point labelled with its resolution) as an SVG file.
+        #[arg(long, value_name = "FILE.svg")]
+        plot: Option<PathBuf>,
     },
     /// A session run with each vessel-function method: ms per frame against the worst deviation of
     /// every vessel's volume and level, and of particle counts, from the exact run.
@@ -47,8 +51,8 @@ pub enum ReportCommand {
 
 /// Run the command.
 pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
-    let (vessels, json, full, quick, save) = match cmd {
-        ReportCommand::Accuracy { vessels, json, full, quick, save } => (vessels, json, full, quick, save),
+    let (vessels, json, full, quick, save, plot) = match cmd {
+        ReportCommand::Accuracy { vessels, json, full, quick, save, plot } => (vessels, json, full, quick, save, plot),
         ReportCommand::Session { session, json, repeats, save } => {
             return session_report(session, *json, *repeats as usize, save);
         }
@@ -82,6 +86,50 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
             rows.iter().map(|r| (format!("{} {}", r.vessel, r.method), r.v_ns, r.worst_dv)).collect();
         crate::logging::save_plot(path, "accuracy", "ns per v query", "worst |ΔV| cc", &points)?;
         eprintln!("recording: {}", path.display());
+    }
+    if let Some(path) = plot {
+        // One series per vessel (marker) and method kind (colour); each point is one resolution.
+        let mut series: Vec<super::plot::Series> = Vec::new();
+        let (mut kinds, mut names): (Vec<String>, Vec<&str>) = (Vec::new(), Vec::new());
+        for r in &rows {
+            let (kind, steps) = r.method.split_once(' ').unwrap_or((r.method.as_str(), ""));
+            let kind = if steps.contains('≤') { format!("{kind} (stiff cells exact)") } else { kind.to_string() };
+            let name = format!("{} {kind}", r.vessel);
+            let label = if steps.is_empty() { kind.clone() } else { steps.split(' ').next().unwrap_or("").to_string() };
+            let colour = kinds.iter().position(|k| *k == kind).unwrap_or_else(|| {
+                kinds.push(kind.clone());
+                kinds.len() - 1
+            });
+            let marker = names.iter().position(|v| *v == r.vessel).unwrap_or_else(|| {
+                names.push(&r.vessel);
+                names.len() - 1
+            });
+            match series.iter_mut().find(|s| s.name == name) {
+                Some(s) => s.points.push((r.v_ns, r.worst_dv, label)),
+                None => {
+                    series.push(super::plot::Series { name, colour, marker, points: vec![(r.v_ns, r.worst_dv, label)] })
+                }
+            }
+        }
+        let svg = super::plot::scatter(
+            "Error against run time: the vessel functions",
+            "ns per v query (new tilt)",
+            "worst |ΔV| against exact (cc)",
+            &series,
+        );
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| crate::logging::LogError::Io {
+                what: "create",
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        }
+        std::fs::write(path, svg).map_err(|source| crate::logging::LogError::Io {
+            what: "write",
+            path: path.clone(),
+            source,
+        })?;
+        eprintln!("plot: {}", path.display());
     }
     if *json {
         println!("{}", serde_json::json!({ "samples": effort.calls, "rows": rows }));

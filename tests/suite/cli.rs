@@ -516,3 +516,27 @@ fn bad_compound_vessels_exit_2_naming_the_parts_and_sessions_refuse_them_for_now
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("bottle.json") && r.stderr.contains("not simulated yet"), "{}", r.stderr);
 }
+
+#[test]
+fn report_accuracy_plots_error_against_time_as_an_svg_with_both_axes_labelled() {
+    let dir = common::temp_dir("plot");
+    let svg = dir.join("accuracy.svg");
+    let r = decant(
+        &["report", "accuracy", "vessels/cube_30.json", "--quick", "--json", "--plot", svg.to_str().unwrap()],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let rows = json(&r.stdout)["rows"].as_array().unwrap().len();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\"") && text.trim_end().ends_with("</svg>"));
+    assert!(text.contains("class=\"x-label\"") && text.contains("ns per v query"), "no x label");
+    assert!(text.contains("class=\"y-label\"") && text.contains("worst |ΔV|"), "no y label");
+    // One marker per row of the report, exact among them, and every element closed.
+    assert_eq!(text.matches("class=\"point\"").count(), rows);
+    assert!(text.contains(">exact</text>"));
+    let count = |s: &str| text.matches(s).count();
+    assert_eq!(count("<circle"), count("</circle>"));
+    assert_eq!(count("<polygon"), count("</polygon>"));
+    assert_eq!(count("<rect class=\"point\"") + count("<rect class=\"key\""), count("</rect>"));
+    assert_eq!(count("<text"), count("</text>"));
+}
