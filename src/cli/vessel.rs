@@ -68,11 +68,9 @@ fn compound_answer(c: &file::LoadedCompound, line: &str) -> Result<serde_json::V
     let base = up.dot(c.center);
     let max_volume = k.max_volume(up);
     let head = json!({ "theta": q.theta, "phi": q.phi, "psi": q.psi, "max_volume": max_volume });
-    let mut out = match (q.height, q.volume) {
-        (Some(h), None) if h.abs() <= 1e9 => {
-            json!({ "height": h, "volume": k.fill_volume(up, base + h), "clamped": false })
-        }
-        (None, Some(v)) if (0.0..=1e30).contains(&v) => {
+    let mut out = match q.asks()? {
+        Asks::Height(h) => json!({ "height": h, "volume": k.fill_volume(up, base + h), "clamped": false }),
+        Asks::Volume(v) => {
             let s = k.settle(up, v);
             let bodies: Vec<serde_json::Value> = s
                 .bodies
@@ -82,20 +80,6 @@ fn compound_answer(c: &file::LoadedCompound, line: &str) -> Result<serde_json::V
             let height = s.bodies.first().map_or(f64::NAN, |b| b.level - base);
             json!({ "height": height, "volume": s.held(), "bodies": bodies, "spilled": s.spilled, "clamped": s.spilled > 0.0 })
         }
-        (Some(h), None) => {
-            return Err(QueryError::Field(format!(
-                "`height` is {}: give a height within ±1e9 cm of C",
-                crate::error::num(h)
-            )));
-        }
-        (None, Some(v)) => {
-            return Err(QueryError::Field(format!(
-                "`volume` is {}: give a volume in 0..=1e30 cc",
-                crate::error::num(v)
-            )));
-        }
-        (Some(_), Some(_)) => return Err(QueryError::Field("give either `height` or `volume`, not both".into())),
-        (None, None) => return Err(QueryError::Field("missing `height` or `volume`: give one of them".into())),
     };
     for (key, v) in head.as_object().into_iter().flatten() {
         out[key] = v.clone();
@@ -142,7 +126,30 @@ struct Query {
     volume: Option<f64>,
 }
 
+/// What a query asks for: the volume at a level, or the level of a volume.
+enum Asks {
+    /// `height`, cm relative to C.
+    Height(f64),
+    /// `volume`, cc.
+    Volume(f64),
+}
+
 impl Query {
+    /// The one of `height` and `volume` given, within range.
+    fn asks(&self) -> Result<Asks, QueryError> {
+        let field = |s: String| Err(QueryError::Field(s));
+        match (self.height, self.volume) {
+            (Some(h), None) if h.abs() <= 1e9 => Ok(Asks::Height(h)),
+            (None, Some(v)) if (0.0..=1e30).contains(&v) => Ok(Asks::Volume(v)),
+            (Some(h), None) => {
+                field(format!("`height` is {}: give a height within ±1e9 cm of C", crate::error::num(h)))
+            }
+            (None, Some(v)) => field(format!("`volume` is {}: give a volume in 0..=1e30 cc", crate::error::num(v))),
+            (Some(_), Some(_)) => field("give either `height` or `volume`, not both".into()),
+            (None, None) => field("missing `height` or `volume`: give one of them".into()),
+        }
+    }
+
     /// Parse a query line, refusing angles that are not finite or beyond ±1e6°.
     fn parse(line: &str) -> Result<Query, QueryError> {
         let q: Query = serde_json::from_str(line)?;
@@ -186,22 +193,15 @@ enum QueryError {
 }
 
 fn answer(vessel: &crate::Vessel, tables: Option<&VesselTables>, line: &str) -> Result<Answer, QueryError> {
-    let field = |s: String| Err(QueryError::Field(s));
     let q = Query::parse(line)?;
     let tilt = Tilt::from_degrees(q.theta, q.phi);
     let at = vessel.at(tilt);
     // The functions: exact, or the table (F by the sequential search over the mouth, as the paper).
     let max_volume = tables.map_or_else(|| at.max_volume(), |t| t.cavity.max_volume(tilt));
     let height_of = |v: f64| tables.map_or_else(|| at.height(v), |t| t.cavity.height(tilt, v));
-    let (height, clamped) = match (q.height, q.volume) {
-        (Some(h), None) if h.abs() <= 1e9 => (h, h < at.bottom() || h > at.overflow_height()),
-        (None, Some(v)) if (0.0..=1e30).contains(&v) => (height_of(v), v > max_volume),
-        (Some(h), None) => {
-            return field(format!("`height` is {}: give a height within ±1e9 cm of C", crate::error::num(h)));
-        }
-        (None, Some(v)) => return field(format!("`volume` is {}: give a volume in 0..=1e30 cc", crate::error::num(v))),
-        (Some(_), Some(_)) => return field("give either `height` or `volume`, not both".into()),
-        (None, None) => return field("missing `height` or `volume`: give one of them".into()),
+    let (height, clamped) = match q.asks()? {
+        Asks::Height(h) => (h, h < at.bottom() || h > at.overflow_height()),
+        Asks::Volume(v) => (height_of(v), v > max_volume),
     };
     let (volume, area, outer_volume) = match tables {
         None => {
