@@ -75,6 +75,16 @@ fn build(name: &str, points: &[DVec3], mouth: &[usize], thickness: f64) -> Resul
     Vessel::build(name, points, mouth, thickness).map_err(|e| InputError::new(None, e.field, e.problem, e.fix))
 }
 
+/// A vessel file's JSON read strictly into `T`; an error names the field at fault.
+fn strict<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, InputError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let location = if path == "." { String::new() } else { path };
+        InputError::new(None, location, e.into_inner().to_string(), "see the vessel file format in README.md")
+    })
+}
+
 /// Parse a JSON vessel (file name added by the caller).
 pub fn from_json(text: &str, default_name: &str) -> Result<(Vessel, Vec<String>), InputError> {
     if text.trim().is_empty() {
@@ -85,13 +95,7 @@ pub fn from_json(text: &str, default_name: &str) -> Result<(Vessel, Vec<String>)
             "write a JSON object with `vertices` and `mouth`, or `generate`",
         ));
     }
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let raw: RawVessel = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        let location = if path == "." { String::new() } else { path };
-        InputError::new(None, location, inner.to_string(), "see the vessel file format in README.md")
-    })?;
+    let raw: RawVessel = strict(text)?;
     let _ = raw.description;
     let name = raw.name.unwrap_or_else(|| default_name.to_string());
     let (points, mouth) = match (raw.vertices, raw.mouth, raw.generate) {
@@ -403,17 +407,7 @@ pub fn load_compound(path: &Path) -> Result<Option<LoadedCompound>, InputError> 
 }
 
 fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, InputError> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    let raw: RawCompound = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        InputError::new(
-            None,
-            if path == "." { String::new() } else { path },
-            inner.to_string(),
-            "see the vessel file format in README.md",
-        )
-    })?;
+    let raw: RawCompound = strict(text)?;
     let _ = raw.description;
     if raw.thickness != 0.0 {
         return Err(InputError::new(
