@@ -491,8 +491,7 @@ impl Recorder {
             .filter(|(_, o)| o.dipped_into == Some(j))
             .map(|(k, o)| (k, pose_key(o.pose)))
             .collect();
-        let holds = st.volume > 0.0 && !st.flooded;
-        let key = SurfaceKey { pose: pose_key(st.pose), height: st.height.to_bits(), holds, dips };
+        let key = SurfaceKey { pose: pose_key(st.pose), height: st.height.to_bits(), holds: st.has_surface(), dips };
         if self.last[j].surface.as_ref() == Some(&key) {
             return Ok(());
         }

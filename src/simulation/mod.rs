@@ -75,6 +75,13 @@ pub struct VesselState {
     pub cuts_into: Option<usize>,
 }
 
+impl VesselState {
+    /// Whether it has a free surface: it holds liquid and is not flooded.
+    pub fn has_surface(&self) -> bool {
+        self.volume > 0.0 && !self.flooded
+    }
+}
+
 /// Something that happened during a step, for the event log.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]

@@ -26,8 +26,7 @@ pub struct Surface {
 /// degenerate). Always from the exact geometry.
 pub fn free(world: &World, j: usize) -> Option<Surface> {
     let st = &world.vessels[j];
-    let holds = st.volume > 0.0 && !st.flooded;
-    if !holds {
+    if !st.has_surface() {
         return None;
     }
     let at = world.view(j).exact();
