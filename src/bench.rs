@@ -236,7 +236,7 @@ pub fn particle_logging(session: &Session, count: usize, frames: u64) -> Result<
         let mut run = crowded(session, count, frames)?;
         let record = Record { particle_budget: budget, ..Record::to(Sink::File(path.clone()), bench_command()) };
         run.record(&record)?;
-        let secs = timed_recorder(&mut run)?;
+        let (secs, _) = timed_recorder(&mut run)?;
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
         out[k] = (median(secs) * 1e3, bytes / frames.max(1) as f64);
     }
@@ -330,11 +330,9 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
         let start = Instant::now();
         run.record(&record)?;
         let opened = start.elapsed().as_secs_f64();
-        let frames = timed_recorder(&mut run)?;
-        let in_frame: f64 = frames.iter().sum();
-        let finishing = frames.last().copied().unwrap_or(0.0);
+        let (frames, finishing) = timed_recorder(&mut run)?;
         secs.push(start.elapsed().as_secs_f64());
-        parts.push((opened, in_frame - finishing, finishing));
+        parts.push((opened, frames.iter().sum(), finishing));
     }
     let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
     let _ = std::fs::remove_file(&path);
@@ -356,18 +354,17 @@ fn bench_command() -> Vec<String> {
     vec!["decant".into(), "bench".into()]
 }
 
-/// Step `run` with its recorder timed: the seconds of each frame's logging, and last the
-/// finishing (flush and footer).
-fn timed_recorder(run: &mut Prepared) -> Result<Vec<f64>, crate::Error> {
+/// Step `run` with its recorder timed: the seconds of each frame's logging, and of finishing
+/// (flush and footer).
+fn timed_recorder(run: &mut Prepared) -> Result<(Vec<f64>, f64), crate::Error> {
     let mut rec = run.recorder.take().expect("the run is recorded");
     let mut timed = Timed(&mut rec, Vec::new());
     run.run(&mut [&mut timed])?;
-    let mut secs = timed.1;
+    let frames = timed.1;
     let t = Instant::now();
     rec.finish()?;
     drop(rec);
-    secs.push(t.elapsed().as_secs_f64());
-    Ok(secs)
+    Ok((frames, t.elapsed().as_secs_f64()))
 }
 
 /// One row of the accuracy report: a way of evaluating v and h, its cost and its error against exact.
