@@ -65,7 +65,14 @@ impl Plan {
             for j in i + 1..n {
                 let reach = session.vessels[i].vessel.radius + session.vessels[j].vessel.radius + moves[i] + moves[j];
                 let closest = c[i].iter().zip(&c[j]).map(|(a, b)| a.distance(*b)).fold(f64::INFINITY, f64::min);
-                if everything || closest <= reach {
+                let compound = [i, j].into_iter().find(|&k| session.vessels[k].vessel.parts.is_some());
+                if let (Some(k), true) = (compound, closest <= reach) {
+                    left_out.push(format!(
+                        "interference of {} and {}: {} is a compound vessel, and uphold and flow-in with compound \
+                         vessels are not simulated yet (it passes through the other's liquid)",
+                        ids[i], ids[j], ids[k]
+                    ));
+                } else if everything || closest <= reach {
                     pairs.push((i, j));
                 } else {
                     left_out.push(format!(
@@ -109,7 +116,7 @@ impl Plan {
             if turns.len() > 4096 {
                 return true;
             }
-            let least = turns.iter().map(|&q| v.vessel.oriented(q).max_volume()).fold(f64::INFINITY, f64::min);
+            let least = turns.iter().map(|&q| v.vessel.max_volume_at(q)).fold(f64::INFINITY, f64::min);
             could_hold + displaced > least
         });
         let particles = everything || flowing || spill.is_some();

@@ -75,7 +75,8 @@ impl Sweep {
     /// along −y, step `dt` s) to `x1` at the step's end ends in the vessel: inside its cavity at
     /// the end (liquid never leaks through a wall), or through its mouth polygon on the way. The
     /// crossing is solved on the parabola against the mouth plane moving with the vessel, in
-    /// pieces of at most 0.02 rad of the vessel's turn, so a long step does not tunnel.
+    /// pieces of at most 0.02 rad of the vessel's turn, so a long step does not tunnel. Also
+    /// returns where, in the vessel frame: the crossing point, or the end point inside.
     #[allow(clippy::too_many_arguments)]
     pub fn catches(
         &self,
@@ -86,7 +87,7 @@ impl Sweep {
         from: f64,
         dt: f64,
         g: f64,
-    ) -> Option<Catch> {
+    ) -> Option<(Catch, DVec3)> {
         let r = self.radius;
         let start = if from > 0.0 { self.pose_at(from) } else { self.p0 };
         let turn = self.turn * (1.0 - from);
@@ -119,12 +120,15 @@ impl Sweep {
             let x = xa + va * t - DVec3::Y * (0.5 * g * t * t);
             let hit = rot.inverse() * (x - (pa.center + w * t));
             if vessel.mouth_contains(hit) {
-                return Some(Catch::Mouth);
+                return Some((Catch::Mouth, hit));
             }
         }
         let slack = 1e-9 * r;
-        if d1 <= r * (1.0 + 1e-9) && vessel.cavity_contains(self.p1.to_local(x1), slack) {
-            return Some(Catch::Inside);
+        if d1 <= r * (1.0 + 1e-9) {
+            let local = self.p1.to_local(x1);
+            if vessel.cavity_contains(local, slack) {
+                return Some((Catch::Inside, local));
+            }
         }
         None
     }

@@ -110,6 +110,13 @@ pub struct Recorder {
     streams: Streams,
     last: Vec<Last>,
     surface_shown: Vec<bool>,
+    /// Per vessel, the body series the layout names (a compound vessel's bodies at the start;
+    /// the layout is sent again at the end if more were logged).
+    parts: Vec<usize>,
+    /// Per compound vessel, the body surfaces drawn at the last change, and the body series
+    /// styled so far.
+    bodies_shown: Vec<usize>,
+    bodies_styled: Vec<usize>,
     paths: Vec<Paths>,
     liquid: [rerun::EntityPath; 4],
     particles_logged: bool,
@@ -153,6 +160,11 @@ const PALETTE: [[u8; 3]; 8] = [
     [90, 210, 220],
     [200, 200, 200],
 ];
+
+/// One key for a list of numbers' bit patterns (a compound vessel's body levels and volumes).
+fn levels_key(bits: &[u64]) -> u64 {
+    bits.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b).wrapping_mul(0x0000_0100_0000_01b3))
+}
 
 fn v3(p: DVec3) -> [f32; 3] {
     p.as_vec3().to_array()
@@ -220,7 +232,8 @@ impl Recorder {
         };
         rec.set_log_time_enabled(false);
         let ids: Vec<String> = session.vessels.iter().map(|v| v.id.clone()).collect();
-        let (layout, world_view) = blueprint(&streams, &ids);
+        let parts: Vec<usize> = world.vessels.iter().map(|v| v.bodies.len()).collect();
+        let (layout, world_view) = blueprint(&streams, &ids, &parts);
         let eye = eye(&scene_bounds(session, bundle.frames));
         send_blueprint(&rec, &layout, &world_view, &eye)?;
         let mut r = Recorder {
@@ -230,6 +243,9 @@ impl Recorder {
             streams,
             last: vec![Last::default(); session.vessels.len()],
             surface_shown: vec![false; session.vessels.len()],
+            bodies_shown: vec![0; session.vessels.len()],
+            bodies_styled: vec![0; session.vessels.len()],
+            parts,
             paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
@@ -262,23 +278,27 @@ impl Recorder {
             let base = format!("world/vessels/{}", sv.id);
             let outer = &sv.vessel.outer;
             let colour = PALETTE[k % PALETTE.len()];
-            rec.log_static(
-                format!("{base}/hull"),
-                &rerun::Mesh3D::new(outer.vertices.iter().map(|p| v3(*p)))
-                    .with_triangle_indices(outer.triangles.iter().copied())
-                    .with_albedo_factor([colour[0], colour[1], colour[2], 24]),
-            )
-            .map_err(rr)?;
-            let edges: Vec<[[f32; 3]; 2]> = outer
-                .feature_edges()
-                .into_iter()
-                .map(|[a, b]| [v3(outer.vertices[a]), v3(outer.vertices[b])])
-                .collect();
-            rec.log_static(
-                format!("{base}/edges"),
-                &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.02f32]),
-            )
-            .map_err(rr)?;
+            if let Some(c) = sv.vessel.parts.as_deref() {
+                self.compound_statics(&base, c, colour)?;
+            } else {
+                rec.log_static(
+                    format!("{base}/hull"),
+                    &rerun::Mesh3D::new(outer.vertices.iter().map(|p| v3(*p)))
+                        .with_triangle_indices(outer.triangles.iter().copied())
+                        .with_albedo_factor([colour[0], colour[1], colour[2], 24]),
+                )
+                .map_err(rr)?;
+                let edges: Vec<[[f32; 3]; 2]> = outer
+                    .feature_edges()
+                    .into_iter()
+                    .map(|[a, b]| [v3(outer.vertices[a]), v3(outer.vertices[b])])
+                    .collect();
+                rec.log_static(
+                    format!("{base}/edges"),
+                    &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.02f32]),
+                )
+                .map_err(rr)?;
+            }
             let mut rim: Vec<[f32; 3]> = sv.vessel.mouth_points().into_iter().map(v3).collect();
             rim.push(rim[0]);
             rec.log_static(
@@ -470,12 +490,120 @@ impl Recorder {
         self.rec
             .log(
                 paths.overflow.clone(),
-                &rerun::Points3D::new([v3(world.view(j).exact().overflow_local())])
-                    .with_radii([0.15f32])
-                    .with_colors([[255, 60, 60]]),
+                &rerun::Points3D::new([v3(match world.session.vessels[j].vessel.parts.as_deref() {
+                    Some(c) => c.overflow_point(crate::pose::up_in_vessel(q)),
+                    None => world.view(j).exact().overflow_local(),
+                })])
+                .with_radii([0.15f32])
+                .with_colors([[255, 60, 60]]),
             )
             .map_err(rr)?;
         self.last[j].pose = Some(key);
+        Ok(())
+    }
+
+    /// A compound vessel's parts (faint, with their edges) and portals, static.
+    fn compound_statics(
+        &self,
+        base: &str,
+        c: &crate::vessel::compound::Compound,
+        colour: [u8; 3],
+    ) -> Result<(), Error> {
+        for (k, h) in c.parts.iter().enumerate() {
+            self.rec
+                .log_static(
+                    format!("{base}/parts/{k}"),
+                    &rerun::Mesh3D::new(h.vertices.iter().map(|p| v3(*p)))
+                        .with_triangle_indices(h.triangles.iter().copied())
+                        .with_albedo_factor([colour[0], colour[1], colour[2], 20]),
+                )
+                .map_err(rr)?;
+        }
+        let edges: Vec<[[f32; 3]; 2]> = c
+            .parts
+            .iter()
+            .flat_map(|h| h.feature_edges().into_iter().map(|[a, b]| [v3(h.vertices[a]), v3(h.vertices[b])]))
+            .collect();
+        self.rec
+            .log_static(
+                format!("{base}/edges"),
+                &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.015f32]),
+            )
+            .map_err(rr)?;
+        let rings: Vec<Vec<[f32; 3]>> =
+            c.portals.iter().map(|p| p.polygon.iter().chain(p.polygon.first()).map(|v| v3(*v)).collect()).collect();
+        self.rec
+            .log_static(
+                format!("{base}/portals"),
+                &rerun::LineStrips3D::new(rings).with_colors([[250, 210, 60]]).with_radii([0.02f32]),
+            )
+            .map_err(rr)?;
+        Ok(())
+    }
+
+    /// A compound vessel's bodies: one surface each (`surface/{k}`: each part's section at the
+    /// body's level, outline and fill), when the pose or the bodies changed; surfaces of bodies
+    /// that are gone are cleared.
+    fn log_bodies(&mut self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), Error> {
+        let st = &world.vessels[j];
+        let levels: Vec<u64> = st.bodies.iter().flat_map(|b| [b.level.to_bits(), b.volume.to_bits()]).collect();
+        let key = SurfaceKey {
+            pose: pose_key(st.pose),
+            height: levels_key(&levels),
+            holds: st.has_surface(),
+            dips: Vec::new(),
+        };
+        if self.last[j].surface.as_ref() == Some(&key) {
+            return Ok(());
+        }
+        let up = crate::pose::up_in_vessel(st.pose.rotation);
+        let base = &self.paths[j].surface;
+        for (k, b) in st.bodies.iter().enumerate() {
+            let sections: Vec<Vec<DVec3>> = b
+                .parts
+                .iter()
+                .map(|&p| crate::vessel::functions::hull_section(&c.parts[p], up, b.level))
+                .filter(|s| s.len() >= 3)
+                .collect();
+            let path = rerun::EntityPath::from(format!("{base}/{k}"));
+            if sections.is_empty() {
+                self.rec.log(path, &rerun::Clear::flat()).map_err(rr)?;
+                continue;
+            }
+            let strips: Vec<Vec<[f32; 3]>> =
+                sections.iter().map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect()).collect();
+            let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+            for ring in &sections {
+                let first = positions.len() as u32;
+                positions.extend(ring.iter().map(|p| v3(*p)));
+                triangles.extend((1..ring.len() as u32 - 1).map(|i| [first, first + i, first + i + 1]));
+            }
+            let outline = rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]);
+            let fill =
+                rerun::Mesh3D::new(positions).with_triangle_indices(triangles).with_albedo_factor([60, 140, 255, 150]);
+            self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
+        }
+        for k in st.bodies.len()..self.bodies_shown[j] {
+            self.rec.log(format!("{base}/{k}"), &rerun::Clear::flat()).map_err(rr)?;
+        }
+        self.bodies_shown[j] = st.bodies.len();
+        let colour = PALETTE[j % PALETTE.len()];
+        for k in self.bodies_styled[j]..st.bodies.len() {
+            let id = &self.ids[j];
+            for (name, unit) in [("volume", "cc"), ("height", "cm")] {
+                self.rec
+                    .log_static(
+                        format!("plots/vessels/{id}/bodies/{k}/{name}"),
+                        &rerun::SeriesLines::new()
+                            .with_names([format!("{id} body {k} {name} ({unit})")])
+                            .with_colors([colour])
+                            .with_widths([1.0f32]),
+                    )
+                    .map_err(rr)?;
+            }
+        }
+        self.bodies_styled[j] = self.bodies_styled[j].max(st.bodies.len());
+        self.last[j].surface = Some(key);
         Ok(())
     }
 
@@ -483,6 +611,9 @@ impl Recorder {
     /// into it cut out), when what it depends on changed: the pose, the level, whether it holds
     /// liquid, and the poses of the vessels dipped in.
     fn log_surface(&mut self, world: &World, j: usize) -> Result<(), Error> {
+        if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
+            return self.log_bodies(world, j, c);
+        }
         let st = &world.vessels[j];
         let dips: Vec<(usize, PoseKey)> = world
             .vessels
@@ -612,6 +743,11 @@ impl Recorder {
         if self.streams.displaced[j] {
             self.scalar(paths.displaced.clone(), st.displaced);
         }
+        for (k, b) in st.bodies.iter().enumerate() {
+            let base = format!("plots/vessels/{}/bodies/{k}", self.ids[j]);
+            self.scalar(format!("{base}/volume").into(), b.volume);
+            self.scalar(format!("{base}/height").into(), b.level);
+        }
     }
 
     /// Queue one scalar at the current frame; queued series go out as columns (`send_columns`),
@@ -649,10 +785,12 @@ impl Recorder {
     /// Flush and close: for a file, this writes the footer.
     pub fn finish(&self) -> Result<(), Error> {
         self.flush_scalars()?;
-        if self.streams.uphold && !self.solver_logged.get() {
-            // No vessel was ever dipped: the layout again without the solver's (empty) views.
-            let streams = Streams { uphold: false, ..self.streams.clone() };
-            let (layout, world_view) = blueprint(&streams, &self.ids);
+        let no_solves = self.streams.uphold && !self.solver_logged.get();
+        if no_solves || self.bodies_styled != self.parts {
+            // No vessel was ever dipped: the layout again without the solver's (empty) views;
+            // compound vessels' bodies as many as were logged.
+            let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
+            let (layout, world_view) = blueprint(&streams, &self.ids, &self.bodies_styled);
             send_blueprint(&self.rec, &layout, &world_view, &self.eye)?;
         }
         self.rec.flush_blocking().map_err(rr)?;
@@ -715,6 +853,10 @@ pub fn describe(e: &Event, ids: &[String]) -> String {
             "{}: cuts through the walls of {} (larger than it, or pushed through it): not dipped",
             ids[vessel], ids[container]
         ),
+        Event::BodyForms { vessel, part } => format!("{}: a body of liquid forms in part {part}", ids[vessel]),
+        Event::BodiesMerge { vessel, part } => format!("{}: bodies merge (from part {part} up)", ids[vessel]),
+        Event::BodySplits { vessel, part } => format!("{}: the body from part {part} splits", ids[vessel]),
+        Event::BodyEmpties { vessel, part } => format!("{}: the body in part {part} is gone", ids[vessel]),
         Event::DoesNotFit { vessel, container } => {
             format!(
                 "{}: does not fit in {} (its cross-section is larger than the free surface)",
@@ -795,7 +937,7 @@ fn send_blueprint(
 
 /// The default layout: the 3-D world large, plots beside it, events below; and the 3-D view's
 /// blueprint path.
-fn blueprint(streams: &Streams, ids: &[String]) -> (Blueprint, rerun::EntityPath) {
+fn blueprint(streams: &Streams, ids: &[String], parts: &[usize]) -> (Blueprint, rerun::EntityPath) {
     // Entity filters take `**` only at the end: name each vessel's series.
     // Displaced volumes only for the vessels whose stream the plan keeps.
     let volumes: Vec<String> = ids
@@ -806,8 +948,10 @@ fn blueprint(streams: &Streams, ids: &[String]) -> (Blueprint, rerun::EntityPath
                 if displaced { &["volume", "max_volume", "displaced"] } else { &["volume", "max_volume"] };
             quantities.iter().map(move |q| format!("+ /plots/vessels/{id}/{q}"))
         })
+        .chain(bodies(ids, parts, "volume"))
         .collect();
-    let levels: Vec<String> = ids.iter().map(|id| format!("+ /plots/vessels/{id}/height")).collect();
+    let levels: Vec<String> =
+        ids.iter().map(|id| format!("+ /plots/vessels/{id}/height")).chain(bodies(ids, parts, "height")).collect();
     // Volumes and levels always in sight; the other families as tabs below them, so that each
     // plot keeps a third of the column (at 1400 × 900, about 250 px) and its legend fits.
     let mut more: Vec<rerun::blueprint::ContainerLike> =
@@ -846,6 +990,13 @@ fn blueprint(streams: &Streams, ids: &[String]) -> (Blueprint, rerun::EntityPath
     .with_selection_panel(rerun::blueprint::SelectionPanel::from_state(PanelState::Collapsed))
     .with_time_panel(rerun::blueprint::TimePanel::new().with_state(PanelState::Collapsed));
     (layout, path)
+}
+
+/// The filters of compound vessels' body series `quantity` (`plots/vessels/{id}/bodies/{k}/…`).
+fn bodies<'a>(ids: &'a [String], parts: &'a [usize], quantity: &'a str) -> impl Iterator<Item = String> + 'a {
+    ids.iter()
+        .zip(parts)
+        .flat_map(move |(id, &n)| (0..n).map(move |k| format!("+ /plots/vessels/{id}/bodies/{k}/{quantity}")))
 }
 
 /// The default recording path of a session: `out/<name>.rrd` beside the session file.

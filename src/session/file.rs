@@ -220,20 +220,29 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             ));
         }
         let shape_path = dir.join(&rv.shape);
-        let loaded = crate::vessel::file::load(&shape_path).map_err(|e| InputError {
-            location: format!(
-                "{at}.shape → {}{}",
-                e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
-                if e.location.is_empty() { String::new() } else { format!(": {}", e.location) }
-            ),
-            file: Some(path.to_path_buf()),
-            ..e
-        })?;
+        let loaded = crate::vessel::file::load_compound(&shape_path)
+            .map(|c| {
+                c.map(|c| crate::vessel::file::LoadedVessel {
+                    vessel: c.vessel,
+                    path: shape_path.clone(),
+                    warnings: Vec::new(),
+                })
+            })
+            .and_then(|c| c.map_or_else(|| crate::vessel::file::load(&shape_path), Ok))
+            .map_err(|e| InputError {
+                location: format!(
+                    "{at}.shape → {}{}",
+                    e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
+                    if e.location.is_empty() { String::new() } else { format!(": {}", e.location) }
+                ),
+                file: Some(path.to_path_buf()),
+                ..e
+            })?;
         let track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
         let vat = format!("{at}.volume");
         let volume = match &rv.volume {
             None => 0.0,
-            Some(Value::String(w)) if w == "full" => loaded.vessel.oriented(track.at(0.0).rotation).max_volume(),
+            Some(Value::String(w)) if w == "full" => loaded.vessel.max_volume_at(track.at(0.0).rotation),
             Some(Value::Number(x)) => finite(path, &vat, x.as_f64().unwrap_or(f64::NAN), 1e30)?,
             Some(other) => {
                 return Err(err(

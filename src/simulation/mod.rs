@@ -7,6 +7,7 @@
 //! the progress bar, Ctrl-C). Where the paper is ambiguous, what decant does is written down in
 //! `src/interaction/README.md`.
 
+mod compound;
 mod observer;
 mod particles;
 mod step;
@@ -73,6 +74,10 @@ pub struct VesselState {
     /// cavity, its lowest point outside it, below the container's surface); such a vessel is not
     /// dipped.
     pub cuts_into: Option<usize>,
+    /// A compound vessel's bodies of liquid (levels along up in its frame, relative to C): then
+    /// `volume` is their sum plus what is due to spill, and `height` the highest body's level.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub bodies: Vec<crate::vessel::pockets::Body>,
 }
 
 impl VesselState {
@@ -135,6 +140,35 @@ pub enum Event {
         vessel: usize,
         /// The container (index).
         container: usize,
+    },
+    /// A body of liquid formed in a compound vessel where none was (the first catch, or an
+    /// overflow at a saddle into an empty basin).
+    BodyForms {
+        /// The vessel (index).
+        vessel: usize,
+        /// The body's lowest part (index).
+        part: usize,
+    },
+    /// Bodies of a compound vessel met and became one.
+    BodiesMerge {
+        /// The vessel (index).
+        vessel: usize,
+        /// The merged body's lowest part (index).
+        part: usize,
+    },
+    /// A body of a compound vessel became several (a turn lifted a ridge through it).
+    BodySplits {
+        /// The vessel (index).
+        vessel: usize,
+        /// The body's lowest part before (index).
+        part: usize,
+    },
+    /// A body of a compound vessel is gone (spilled, or run into another).
+    BodyEmpties {
+        /// The vessel (index).
+        vessel: usize,
+        /// Its lowest part (index).
+        part: usize,
     },
     /// A vessel started to cut through a container's walls or bottom (it is larger than the
     /// container, or was pushed through it): it is not dipped while it does.
@@ -249,6 +283,9 @@ pub struct World<'s> {
     catch_order: Vec<usize>,
     /// Which vessel pairs are tested for interference (`None`: all), from the run's plan.
     pairs: Option<Vec<Vec<bool>>>,
+    /// Per vessel, liquid of a compound vessel that reached its mouth and is to leave as whole
+    /// particles (counted in its volume until it does), cc.
+    due: Vec<f64>,
 }
 
 impl<'s> World<'s> {
@@ -262,8 +299,9 @@ impl<'s> World<'s> {
         assert_eq!(tables.len(), session.vessels.len(), "one table slot per vessel");
         let mut catch_order: Vec<usize> = (0..session.vessels.len()).collect();
         catch_order.sort_by(|&a, &b| {
-            session.vessels[a].vessel.cavity.volume.total_cmp(&session.vessels[b].vessel.cavity.volume).then(a.cmp(&b))
+            session.vessels[a].vessel.capacity().total_cmp(&session.vessels[b].vessel.capacity()).then(a.cmp(&b))
         });
+        let mut due = vec![0.0; session.vessels.len()];
         let vessels = session
             .vessels
             .iter()
@@ -271,6 +309,29 @@ impl<'s> World<'s> {
             .map(|(j, sv)| {
                 let pose = sv.track.at(0.0);
                 let at = View::new(&sv.vessel, pose.rotation, tables[j].as_ref());
+                if let Some(c) = sv.vessel.parts.as_deref() {
+                    let up = crate::pose::up_in_vessel(pose.rotation);
+                    let (bodies, spilled) = compound::filled(c, up, sv.volume);
+                    let (height, max_volume, f) = compound::summary(c, up, &bodies);
+                    due[j] = spilled;
+                    return VesselState {
+                        pose,
+                        prev_pose: pose,
+                        velocity: [0.0; 3],
+                        omega: [0.0; 3],
+                        volume: sv.volume,
+                        height,
+                        max_volume,
+                        displaced: 0.0,
+                        overflow: pose.to_world(f).to_array(),
+                        flooded: false,
+                        dipped_into: None,
+                        spilling: false,
+                        catching: false,
+                        cuts_into: None,
+                        bodies,
+                    };
+                }
                 VesselState {
                     pose,
                     prev_pose: pose,
@@ -286,6 +347,7 @@ impl<'s> World<'s> {
                     spilling: false,
                     catching: false,
                     cuts_into: None,
+                    bodies: Vec::new(),
                 }
             })
             .collect();
@@ -308,6 +370,7 @@ impl<'s> World<'s> {
             view_keys: session.vessels.iter().map(|sv| sv.track.at(0.0).rotation).collect(),
             levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
+            due,
         }
     }
 
@@ -323,8 +386,12 @@ impl<'s> World<'s> {
         self.pairs = Some(m);
     }
 
+    /// Whether vessels `i` and `j` are tested for interference: the plan allows it, and neither
+    /// is compound (uphold and flow-in with compound vessels are not simulated yet; the plan says
+    /// so when such a pair comes within reach).
     fn may_interfere(&self, i: usize, j: usize) -> bool {
-        self.pairs.as_ref().is_none_or(|m| m[i][j])
+        let compound = |k: usize| self.session.vessels[k].vessel.parts.is_some();
+        !compound(i) && !compound(j) && self.pairs.as_ref().is_none_or(|m| m[i][j])
     }
 
     /// The tables answering vessel `j`'s functions, if any.
@@ -393,6 +460,14 @@ impl<'s> World<'s> {
         for v in &self.vessels {
             for x in [v.volume, v.height, v.max_volume, v.displaced] {
                 eat(x.to_bits());
+            }
+            for b in &v.bodies {
+                for x in [b.level, b.volume] {
+                    eat(x.to_bits());
+                }
+                for &k in &b.parts {
+                    eat(k as u64);
+                }
             }
         }
         let p = &self.particles;

@@ -21,6 +21,8 @@ pub(super) struct ChunkOut {
     pub swept: Vec<u64>,
     pub drained: u64,
     pub speed_sq: f64,
+    /// Catches by compound vessels: (vessel, where in its frame), in particle order.
+    pub entries: Vec<(usize, DVec3)>,
 }
 
 /// The step's particle pass: move ballistically, then catch (Eq. 5) or drain.
@@ -32,6 +34,8 @@ pub(super) struct ParticlePass<'a> {
     pub sweeps: &'a [interaction::Sweep],
     pub order: &'a [usize],
     pub session: &'a Session,
+    /// Per vessel, whether it is compound (its catches need where they entered).
+    pub compound: &'a [bool],
 }
 
 impl ParticlePass<'_> {
@@ -75,7 +79,14 @@ impl ParticlePass<'_> {
         nv: usize,
     ) -> ChunkOut {
         let (dt, drop, dv) = (self.dt, self.drop, self.dv);
-        let mut out = ChunkOut { gone: Vec::new(), caught: vec![0; nv], swept: vec![0; nv], drained: 0, speed_sq: 0.0 };
+        let mut out = ChunkOut {
+            gone: Vec::new(),
+            caught: vec![0; nv],
+            swept: vec![0; nv],
+            drained: 0,
+            speed_sq: 0.0,
+            entries: Vec::new(),
+        };
         for i in 0..x.len() {
             x[i] += vx[i] * dt;
             y[i] += vy[i] * dt - drop;
@@ -86,7 +97,10 @@ impl ParticlePass<'_> {
                 let x0 = x1 - v1 * dt - DVec3::Y * drop;
                 let v0 = v1 + DVec3::Y * dv;
                 let hit = catcher(self.sweeps, self.order, self.session, (x0, v0, x1), 0.0, skip[i]);
-                if let Some((j, how)) = hit {
+                if let Some((j, how, at)) = hit {
+                    if self.compound[j] {
+                        out.entries.push((j, at));
+                    }
                     out.caught[j] += 1;
                     out.swept[j] += (how == interaction::Catch::Inside) as u64;
                     out.gone.push(base + i);
@@ -104,7 +118,8 @@ impl ParticlePass<'_> {
     }
 }
 
-/// The vessel (index, other than `skip`) that catches a particle on its path this step, and how:
+/// The vessel (index, other than `skip`) that catches a particle on its path this step, how, and
+/// where in its frame:
 /// `path` is (where and how fast it started, where it ends), `from` the fraction of the step at
 /// which it started (0 for one in flight since the step began, later for one emitted during it).
 pub(super) fn catcher(
@@ -114,13 +129,13 @@ pub(super) fn catcher(
     path: (DVec3, DVec3, DVec3),
     from: f64,
     skip: u32,
-) -> Option<(usize, interaction::Catch)> {
+) -> Option<(usize, interaction::Catch, DVec3)> {
     let (x0, v0, x1) = path;
     order.iter().enumerate().find_map(|(k, &j)| {
         if j as u32 == skip {
             return None;
         }
-        sweeps[k].catches(&s.vessels[j].vessel, x0, v0, x1, from, s.dt(), s.gravity).map(|c| (j, c))
+        sweeps[k].catches(&s.vessels[j].vessel, x0, v0, x1, from, s.dt(), s.gravity).map(|(c, at)| (j, c, at))
     })
 }
 

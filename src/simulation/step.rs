@@ -12,6 +12,7 @@ use super::{Event, StepReport, UpholdReport, World};
 use crate::interaction::{self, Catch, Sweep, dip, flow_in};
 use crate::liquid::{self, NO_SKIP};
 use crate::tables::View;
+use crate::vessel::pockets::Body;
 
 /// Wall-clock laps of a step's stages.
 struct Lap(Instant);
@@ -27,7 +28,7 @@ impl Lap {
 
 /// Particles caught during the step outside the particle pass (spilled or emitted ones that
 /// reach a vessel within their part of the step): (vessel, how).
-type Fresh = Vec<(usize, Catch)>;
+type Fresh = Vec<(usize, Catch, DVec3)>;
 
 impl<'s> World<'s> {
     /// Advance one step of 1/frame_rate s.
@@ -45,12 +46,13 @@ impl<'s> World<'s> {
         // The vessel functions are moved out of the world for the step (not copied), so what
         // they cache during it (Vm, outer heights) is kept for the next one.
         let mut views = std::mem::take(&mut self.views);
+        let before: Vec<Vec<Body>> = self.vessels.iter().map(|v| v.bodies.clone()).collect();
         self.move_vessels(&mut views, report.time);
         lap.to(&mut report.timings.poses);
         let sweeps = self.sweeps();
-        let gone = self.move_particles(&sweeps, &mut report);
+        let (gone, entries) = self.move_particles(&sweeps, &mut report);
         lap.to(&mut report.timings.particles);
-        self.apply_catches(&gone, &report);
+        self.apply_catches(&gone, &entries, &report);
         lap.to(&mut report.timings.catch);
         let moved = self.particles.len();
         self.interact(&views, &mut report);
@@ -63,6 +65,11 @@ impl<'s> World<'s> {
         lap.to(&mut report.timings.emit);
         self.drain_fresh(moved, &mut report);
         self.levels(&views, &report);
+        for (j, before) in before.iter().enumerate() {
+            if self.vessels[j].bodies != *before {
+                super::compound::body_events(j, before, &self.vessels[j].bodies, &mut report.events);
+            }
+        }
         lap.to(&mut report.timings.finish);
         self.views = views;
         self.frame += 1;
@@ -70,7 +77,8 @@ impl<'s> World<'s> {
     }
 
     /// Stage 1: Poses at `t1`, velocities from consecutive poses; the vessel functions at each tilt,
-    /// rebuilt only for vessels whose orientation changed.
+    /// rebuilt only for vessels whose orientation changed; a compound vessel that turned has its
+    /// bodies re-settled (the turning rule).
     fn move_vessels(&mut self, views: &mut [View<'s>], t1: f64) {
         let s = self.session;
         let dt = s.dt();
@@ -80,14 +88,19 @@ impl<'s> World<'s> {
             state.velocity = ((state.pose.center - state.prev_pose.center) / dt).to_array();
             state.omega = interaction::angular_velocity(state.prev_pose.rotation, state.pose.rotation, dt).to_array();
         }
+        let mut turned = Vec::new();
         for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
             if self.view_keys[j] != st.pose.rotation {
                 self.view_keys[j] = st.pose.rotation;
                 views[j] = View::new(&sv.vessel, st.pose.rotation, self.tables[j].as_ref());
+                turned.push(j);
             }
             if views[j].fell_back() {
                 self.fallbacks[j] += 1;
             }
+        }
+        for j in turned {
+            self.turn_bodies(j);
         }
     }
 
@@ -109,11 +122,13 @@ impl<'s> World<'s> {
     /// catch test needs each path's start; it is recovered from the end exactly enough for a
     /// geometric test (x₀ = x₁ − v₁·dt − ½g·dt²·ŷ). Particles not caught and below the drain
     /// height are drained here too (emitted ones are drained in [`World::drain_fresh`]).
-    /// Returns the indices of the particles that left (caught or drained).
-    fn move_particles(&mut self, sweeps: &[Sweep], report: &mut StepReport) -> Vec<usize> {
+    /// Returns the indices of the particles that left (caught or drained), and where compound
+    /// vessels caught theirs.
+    fn move_particles(&mut self, sweeps: &[Sweep], report: &mut StepReport) -> (Vec<usize>, Vec<(usize, DVec3)>) {
         let s = self.session;
         let nv = s.vessels.len();
         let dt = s.dt();
+        let compound: Vec<bool> = s.vessels.iter().map(|v| v.vessel.parts.is_some()).collect();
         let pass = ParticlePass {
             dt,
             drop: 0.5 * s.gravity * dt * dt,
@@ -122,12 +137,15 @@ impl<'s> World<'s> {
             sweeps,
             order: &self.catch_order,
             session: s,
+            compound: &compound,
         };
         let chunks = pass.all(&mut self.particles, nv);
         let mut gone: Vec<usize> = Vec::new();
+        let mut entries = Vec::new();
         let mut speed_sq: f64 = 0.0;
         for c in chunks {
             gone.extend(c.gone);
+            entries.extend(c.entries);
             speed_sq = speed_sq.max(c.speed_sq);
             report.drained += c.drained;
             for j in 0..nv {
@@ -136,15 +154,15 @@ impl<'s> World<'s> {
             }
         }
         self.max_speed_sq = speed_sq;
-        gone
+        (gone, entries)
     }
 
     /// The particle pass's catches join their vessels and the particles that left (`gone`) are
     /// removed. A spilled particle cannot rejoin the
     /// vessel it left until it is out of that vessel's enclosing sphere: falling from F down a
     /// vertical outer wall it grazes the cavity's boundary, and must not be caught back frame
-    /// after frame.
-    fn apply_catches(&mut self, gone: &[usize], report: &StepReport) {
+    /// after frame. A compound vessel's catches land where they fall, in particle order.
+    fn apply_catches(&mut self, gone: &[usize], entries: &[(usize, DVec3)], report: &StepReport) {
         let s = self.session;
         self.particles.swap_remove(gone);
         let p = &mut self.particles;
@@ -158,7 +176,12 @@ impl<'s> World<'s> {
             }
         }
         for (j, &c) in report.caught.iter().enumerate() {
-            self.vessels[j].volume += c as f64 / s.exchange_rate;
+            if self.compound(j).is_some() {
+                let at = entries.iter().filter(|e| e.0 == j).map(|e| e.1);
+                self.catch_into_bodies(j, at, 1.0 / s.exchange_rate);
+            } else {
+                self.vessels[j].volume += c as f64 / s.exchange_rate;
+            }
             self.totals.caught += c;
         }
     }
@@ -237,14 +260,16 @@ impl<'s> World<'s> {
         let (dt, n) = (s.dt(), s.exchange_rate);
         for j in 0..s.vessels.len() {
             let st = &self.vessels[j];
-            let vm = views[j].max_volume();
-            let excess = st.volume + st.displaced - vm;
+            // A compound vessel spills what reached its mouth; a convex one what exceeds Vm.
+            let compound = self.compound(j).map(|c| c.overflow_point(views[j].up()));
+            let excess =
+                if compound.is_some() { self.due[j] } else { st.volume + st.displaced - views[j].max_volume() };
             // Whole particles only (the fraction stays for the next frame); the 1e-9 absorbs the
             // rounding of volumes that are whole numbers of particles.
             let count = if excess > 0.0 { (excess * n + 1e-9).floor() as u64 } else { 0 };
             let spilling = count > 0;
             if spilling {
-                let f_local = views[j].overflow_local();
+                let f_local = compound.unwrap_or_else(|| views[j].overflow_local());
                 let f = st.pose.to_world(f_local);
                 let vel = DVec3::from(st.velocity) + DVec3::from(st.omega).cross(f - st.pose.center);
                 let source = (s.faucets.len() + j) as u32;
@@ -257,6 +282,9 @@ impl<'s> World<'s> {
                     }
                 }
                 self.vessels[j].volume -= count as f64 / n;
+                if compound.is_some() {
+                    self.due[j] -= count as f64 / n;
+                }
                 report.spilled[j] = count;
                 self.totals.spilled += count;
             }
@@ -301,10 +329,14 @@ impl<'s> World<'s> {
     /// events for the whole step.
     fn catch_fresh(&mut self, fresh: &Fresh, report: &mut StepReport) {
         let n = self.session.exchange_rate;
-        for &(j, how) in fresh {
+        for &(j, how, at) in fresh {
             report.caught[j] += 1;
             report.swept[j] += (how == Catch::Inside) as u64;
-            self.vessels[j].volume += 1.0 / n;
+            if self.compound(j).is_some() {
+                self.catch_into_bodies(j, std::iter::once(at), 1.0 / n);
+            } else {
+                self.vessels[j].volume += 1.0 / n;
+            }
             self.totals.caught += 1;
         }
         for j in 0..self.vessels.len() {
@@ -333,6 +365,10 @@ impl<'s> World<'s> {
     fn levels(&mut self, views: &[View], report: &StepReport) {
         let containers: Vec<usize> = report.upholds.iter().map(|u| u.container).collect();
         for j in 0..self.vessels.len() {
+            if self.compound(j).is_some() {
+                self.compound_levels(j);
+                continue;
+            }
             let st = &mut self.vessels[j];
             let at = &views[j];
             st.max_volume = at.max_volume();

@@ -22,6 +22,8 @@ pub struct Trace {
     pub swept: Vec<Vec<u64>>,
     /// Per frame, the events.
     pub events: Vec<Vec<Event>>,
+    /// Per frame, each vessel's bodies (compound vessels; empty for convex ones).
+    pub bodies: Vec<Vec<Vec<crate::vessel::pockets::Body>>>,
     /// Per frame, the uphold solves.
     pub upholds: Vec<Vec<SolveFacts>>,
     /// Per frame, each vessel's (dipped into, flooded).
@@ -81,6 +83,7 @@ impl Observer for Trace {
         self.caught.push(report.caught.clone());
         self.swept.push(report.swept.clone());
         self.events.push(report.events.clone());
+        self.bodies.push(world.vessels.iter().map(|v| v.bodies.clone()).collect());
         Ok(())
     }
 }

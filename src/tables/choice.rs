@@ -113,6 +113,10 @@ pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunc
             let exact_ms = frames as f64 * QUERIES_PER_FRAME * exact_ns(tris) * 1e-6;
             let table_ms = build_ms + frames as f64 * QUERIES_PER_FRAME * TABLE_NS * 1e-6;
             let (method, reason) = match forced {
+                _ if sv.vessel.parts.is_some() => (
+                    Method::Exact,
+                    "a compound vessel: its bodies are always answered exactly (no tables per part yet)".to_string(),
+                ),
                 Some(m) => (m, "chosen with --vessel-functions".to_string()),
                 None if table_ms < 0.5 * exact_ms => (
                     Method::HullLut,
@@ -151,7 +155,7 @@ pub fn build(session: &Session, functions: &[VesselFunctions]) -> Result<Vec<Opt
         .zip(&session.vessels)
         .map(|(p, sv)| {
             let method = p.method;
-            if method == Method::Exact {
+            if method == Method::Exact || sv.vessel.parts.is_some() {
                 return Ok(None);
             }
             let steps = Steps { dtheta: p.steps[0], dphi: p.steps[1], dh: p.steps[2] };

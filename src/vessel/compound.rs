@@ -46,6 +46,8 @@ pub struct Compound {
     pub mouth_normal: DVec3,
     /// The whole cavity's volume (the parts' sum), cc.
     pub volume: f64,
+    /// Each part's face planes (outward): inside is `normal·x ≤ offset` for all.
+    pub planes: Vec<Vec<Plane>>,
 }
 
 /// Relative tolerance (of the extent) for coincident faces and separated parts.
@@ -139,7 +141,97 @@ impl Compound {
             });
         }
         let volume = hulls.iter().map(|h| h.volume).sum();
-        Ok(Compound { parts: hulls, portals, mouth_part, mouth: mouth_pts, mouth_normal, volume })
+        Ok(Compound { parts: hulls, portals, mouth_part, mouth: mouth_pts, mouth_normal, volume, planes })
+    }
+
+    /// The same cavity with `origin` moved to 0 (e.g. into a vessel frame centred on C).
+    pub fn relative_to(&self, origin: DVec3) -> Compound {
+        let parts: Vec<Hull> = self.parts.iter().map(|h| h.relative_to(origin)).collect();
+        Compound {
+            planes: parts.iter().map(Hull::planes).collect(),
+            parts,
+            portals: self
+                .portals
+                .iter()
+                .map(|p| Portal { polygon: p.polygon.iter().map(|v| *v - origin).collect(), ..p.clone() })
+                .collect(),
+            mouth: self.mouth.iter().map(|v| *v - origin).collect(),
+            ..self.clone()
+        }
+    }
+
+    /// The same cavity scaled by `lambda` about the origin (lengths × λ, volumes × λ³).
+    pub fn scaled(&self, lambda: f64) -> Compound {
+        let parts: Vec<Hull> = self.parts.iter().map(|h| h.scaled(lambda)).collect();
+        Compound {
+            planes: parts.iter().map(Hull::planes).collect(),
+            parts,
+            portals: self
+                .portals
+                .iter()
+                .map(|p| Portal {
+                    polygon: p.polygon.iter().map(|v| *v * lambda).collect(),
+                    area: p.area * lambda * lambda,
+                    ..p.clone()
+                })
+                .collect(),
+            mouth: self.mouth.iter().map(|v| *v * lambda).collect(),
+            volume: self.volume * lambda.powi(3),
+            ..self.clone()
+        }
+    }
+
+    /// Whether a point is inside some part (within `slack` cm of its faces).
+    pub fn contains(&self, x: DVec3, slack: f64) -> bool {
+        self.planes.iter().any(|planes| planes.iter().all(|p| p.normal.dot(x) <= p.offset + slack))
+    }
+
+    /// The part a point is in, or nearest to being in (the least violated face; the first of ties).
+    pub fn part_at(&self, x: DVec3) -> usize {
+        let outside =
+            |planes: &Vec<Plane>| planes.iter().map(|p| p.normal.dot(x) - p.offset).fold(f64::NEG_INFINITY, f64::max);
+        (0..self.planes.len())
+            .min_by(|&a, &b| outside(&self.planes[a]).max(0.0).total_cmp(&outside(&self.planes[b]).max(0.0)))
+            .unwrap_or(0)
+    }
+
+    /// A drop at `x` in part `part` falling along −`up`: where it leaves the part, if that is
+    /// through a portal (the part beyond and the point), or `None` where it lands on a wall.
+    pub fn drop_through(&self, part: usize, x: DVec3, up: DVec3) -> Option<(usize, DVec3)> {
+        let mut t = f64::INFINITY;
+        for p in &self.planes[part] {
+            let rate = -p.normal.dot(up);
+            if rate > 1e-12 {
+                t = t.min(((p.offset - p.normal.dot(x)) / rate).max(0.0));
+            }
+        }
+        if !t.is_finite() {
+            return None;
+        }
+        let y = x - up * t;
+        let scale = self.parts[part].vertices.iter().map(|v| (*v - y).length()).fold(0.0, f64::max);
+        let tol = 1e-9 * scale;
+        self.portals.iter().find_map(|p| {
+            let (out, other) = match p.parts {
+                [a, b] if a == part => (p.normal, b),
+                [a, b] if b == part => (-p.normal, a),
+                _ => return None,
+            };
+            if out.dot(up) >= 0.0 || (out.dot(y) - out.dot(p.polygon[0])).abs() > tol {
+                return None;
+            }
+            let n = p.polygon.len();
+            let inside = (0..n).all(|k| {
+                let (a, b) = (p.polygon[k], p.polygon[(k + 1) % n]);
+                (b - a).cross(y - a).dot(p.normal) >= -tol * (b - a).length()
+            });
+            inside.then_some((other, y))
+        })
+    }
+
+    /// The overflow point of the mouth along `up`: its lowest vertex (the first of ties).
+    pub fn overflow_point(&self, up: DVec3) -> DVec3 {
+        self.mouth.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b))).unwrap_or_default()
     }
 
     /// Which parts the liquid filling from the lowest point (along `up`) reaches below `level`:
@@ -161,169 +253,6 @@ impl Compound {
     pub fn fill_volume(&self, up: DVec3, level: f64) -> f64 {
         let reached = self.reached(up, level);
         self.parts.iter().zip(&reached).filter(|(_, r)| **r).map(|(h, _)| hull_below(h, up, level).0).sum()
-    }
-}
-
-/// One body of liquid at rest: a connected piece of the cavity below its own level.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Body {
-    /// The parts it occupies (indices, ascending).
-    pub parts: Vec<usize>,
-    /// Its level along the up vector, cm (file coordinates).
-    pub level: f64,
-    /// Its volume, cc.
-    pub volume: f64,
-}
-
-/// Where liquid poured into an empty compound cavity settles ([`Compound::settle`]).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Settled {
-    /// The bodies, by their lowest point (then by their parts).
-    pub bodies: Vec<Body>,
-    /// What left through the mouth, cc.
-    pub spilled: f64,
-}
-
-impl Settled {
-    /// The liquid held, cc.
-    pub fn held(&self) -> f64 {
-        self.bodies.iter().map(|b| b.volume).sum()
-    }
-}
-
-impl Compound {
-    /// Pour `volume` cc into the empty cavity at its lowest point (along `up`) and let it settle:
-    /// the body rises from the lowest point; at a saddle (the lowest point of a portal into a
-    /// part it has not reached) beyond which the cavity falls again, the overflow runs into that
-    /// basin at once and fills it from its own lowest point (and so on, recursively) while the
-    /// first body stays at the saddle; a basin filled to the saddle merges with the body; a body
-    /// reaching the mouth's lowest point keeps that level and the rest spills. A saddle beyond
-    /// which the cavity rises is simply passed.
-    pub fn settle(&self, up: DVec3, volume: f64) -> Settled {
-        let low = |pts: &[DVec3]| pts.iter().map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min);
-        let lows: Vec<f64> = self.parts.iter().map(|h| low(&h.vertices)).collect();
-        let saddles: Vec<f64> = self.portals.iter().map(|p| low(&p.polygon)).collect();
-        let mouth = low(&self.mouth);
-        let start = (0..lows.len()).min_by(|&a, &b| lows[a].total_cmp(&lows[b])).unwrap_or(0);
-        let mut bodies = Vec::new();
-        let ctx = Pour { c: self, up, lows: &lows, saddles: &saddles, mouth };
-        let left = ctx.pour(start, volume.max(0.0), f64::INFINITY, &mut bodies);
-        let lowest = |b: &Body| b.parts.iter().map(|&k| lows[k]).fold(f64::INFINITY, f64::min);
-        bodies.sort_by(|a, b| lowest(a).total_cmp(&lowest(b)).then(a.parts.cmp(&b.parts)));
-        Settled { bodies, spilled: left }
-    }
-
-    /// The most the cavity holds at this tilt filled from its lowest point, cc.
-    pub fn max_volume(&self, up: DVec3) -> f64 {
-        self.settle(up, f64::MAX).held()
-    }
-}
-
-/// The pouring of [`Compound::settle`]: heights of the parts' lowest points, the saddles and the
-/// mouth along `up`.
-struct Pour<'a> {
-    c: &'a Compound,
-    up: DVec3,
-    lows: &'a [f64],
-    saddles: &'a [f64],
-    mouth: f64,
-}
-
-impl Pour<'_> {
-    /// The parts reached from `start` below `level` (portals strictly below it).
-    fn component(&self, start: usize, level: f64) -> Vec<bool> {
-        spread(&self.c.portals, self.c.parts.len(), start, |k| self.saddles[k] < level)
-    }
-
-    fn volume(&self, parts: &[bool], level: f64) -> f64 {
-        self.c.parts.iter().zip(parts).filter(|(_, r)| **r).map(|(h, _)| hull_below(h, self.up, level).0).sum()
-    }
-
-    /// Pour `volume` into the basin whose lowest point is in part `start`, rising at most to
-    /// `ceiling`; push the bodies it makes and return what is left (spilled, or more than the
-    /// basin holds below the ceiling).
-    fn pour(&self, start: usize, volume: f64, ceiling: f64, bodies: &mut Vec<Body>) -> f64 {
-        let mut h = self.lows[start];
-        // The parts the body occupies, grown saddle by saddle.
-        let mut comp = vec![false; self.c.parts.len()];
-        comp[start] = true;
-        loop {
-            // The next event: the lowest saddle out of the body (at or above h), the ceiling, or
-            // the mouth.
-            let exit = self
-                .c
-                .portals
-                .iter()
-                .zip(self.saddles)
-                .filter(|(p, s)| **s >= h && comp[p.parts[0]] != comp[p.parts[1]])
-                .min_by(|a, b| a.1.total_cmp(b.1));
-            let mouth = if comp[self.c.mouth_part] { self.mouth } else { f64::INFINITY };
-            let top = exit.map_or(f64::INFINITY, |e| *e.1).min(ceiling).min(mouth);
-            let cap = if top.is_finite() { self.volume(&comp, top) } else { f64::INFINITY };
-            let parts = |comp: &[bool]| (0..comp.len()).filter(|&k| comp[k]).collect::<Vec<_>>();
-            if volume <= cap {
-                let level = self.level_of(&comp, volume, h, top);
-                bodies.push(Body { parts: parts(&comp), level, volume });
-                return 0.0;
-            }
-            if top == mouth || top == ceiling {
-                bodies.push(Body { parts: parts(&comp), level: top, volume: cap });
-                return volume - cap;
-            }
-            let (portal, &s) = exit.expect("a finite top that is neither mouth nor ceiling is a saddle");
-            let q = if comp[portal.parts[0]] { portal.parts[1] } else { portal.parts[0] };
-            h = s;
-            if self.lows[q] >= s {
-                comp[q] = true; // beyond the saddle the cavity rises: the body passes it
-                continue;
-            }
-            // Beyond it the cavity falls: the overflow fills that basin from its lowest point.
-            let basin = self.component(q, s);
-            let lowest = (0..basin.len())
-                .filter(|&k| basin[k])
-                .min_by(|&a, &b| self.lows[a].total_cmp(&self.lows[b]))
-                .unwrap_or(q);
-            let mut inner = Vec::new();
-            let left = self.pour(lowest, volume - cap, s, &mut inner);
-            let spilled = inner.iter().any(|b| b.level < s && b.parts.contains(&self.c.mouth_part));
-            if left <= 0.0 || spilled {
-                // The basin took the rest below the saddle (or spilled it): the body stays there.
-                bodies.push(Body { parts: parts(&comp), level: s, volume: cap });
-                bodies.extend(inner);
-                return left;
-            }
-            // Filled to the saddle with more to come: it merges with the body, which rises on
-            // with everything poured.
-            for b in &inner {
-                for &k in &b.parts {
-                    comp[k] = true;
-                }
-            }
-            comp[q] = true;
-        }
-    }
-
-    /// The level in `[lo, hi]` at which the component holds `volume` (bisection on the exact,
-    /// monotone volume).
-    fn level_of(&self, comp: &[bool], volume: f64, lo: f64, hi: f64) -> f64 {
-        let hi = if hi.is_finite() {
-            hi
-        } else {
-            self.c
-                .parts
-                .iter()
-                .map(|h| h.vertices.iter().map(|v| self.up.dot(*v)).fold(f64::NEG_INFINITY, f64::max))
-                .fold(lo, f64::max)
-        };
-        let (mut a, mut b) = (lo, hi);
-        for _ in 0..200 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
-            }
-            if self.volume(comp, m) < volume { a = m } else { b = m }
-        }
-        0.5 * (a + b)
     }
 }
 
@@ -482,6 +411,7 @@ pub fn lathe(profile: &[[f64; 2]], segments: usize) -> Result<(Vec<Vec<DVec3>>, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vessel::pockets::{Body, Settled};
 
     fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Vec<DVec3> {
         (0..8)

@@ -50,8 +50,8 @@ pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
         return Err(InputError::new(
             Some(path),
             "parts",
-            "a compound vessel (parts, or a lathe) is not simulated yet",
-            "`decant vessel info` and `decant vessel query` read it; a session takes convex vessels for now",
+            "this needs a convex vessel, and this file is a compound one (parts, or a lathe)",
+            "sessions, `decant vessel info` and `decant vessel query` take compound vessels; tables and their reports are for convex ones",
         ));
     }
     let (vessel, warnings) = match ext.as_str() {
@@ -341,6 +341,8 @@ pub struct LoadedCompound {
     pub center: DVec3,
     /// r, its radius, cm.
     pub radius: f64,
+    /// The vessel a session holds (vessel frame centred on C, with its parts).
+    pub vessel: Vessel,
 }
 
 /// The `mouth` of a compound vessel: a whole face of one part.
@@ -457,12 +459,7 @@ fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, 
         }
     }
     let compound = super::compound::Compound::build(&parts, mouth_part, &mouth).map_err(shape)?;
-    let all: Vec<DVec3> = parts.into_iter().flatten().collect();
-    let sphere = super::sphere::minimal_enclosing_sphere(&all);
-    Ok(LoadedCompound {
-        name: raw.name.unwrap_or_else(|| default_name.to_string()),
-        compound,
-        center: sphere.center,
-        radius: sphere.radius,
-    })
+    let name = raw.name.unwrap_or_else(|| default_name.to_string());
+    let vessel = Vessel::from_compound(&name, &parts, mouth_part, &mouth, &compound).map_err(shape)?;
+    Ok(LoadedCompound { name, compound, center: vessel.center, radius: vessel.radius, vessel })
 }

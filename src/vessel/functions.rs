@@ -425,6 +425,12 @@ impl VesselAt<'_> {
     }
 }
 
+/// Any closed convex `hull`'s cross-section at the plane `up·x = level`, counter-clockwise seen
+/// from above; empty outside (a compound vessel's bodies draw their surface with it).
+pub fn hull_section(hull: &Hull, up: DVec3, level: f64) -> Vec<DVec3> {
+    section_of(hull, &Heights::new(hull, up), up, level)
+}
+
 fn section_of(hull: &Hull, hs: &Heights, up: DVec3, level: f64) -> Vec<DVec3> {
     if level <= hs.min || level >= hs.max {
         return Vec::new();

@@ -8,8 +8,11 @@ pub mod compound;
 pub mod file;
 pub mod functions;
 pub mod hull;
+pub mod pockets;
 pub mod shapes;
 pub mod sphere;
+
+use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
@@ -43,6 +46,11 @@ pub struct Vessel {
     pub cavity_planes: Vec<hull::Plane>,
     /// The outer hull's bounding box in the vessel frame (min, max corners), cm.
     pub bounds: [DVec3; 2],
+    /// A compound vessel's cavity (vessel frame): its parts and portals. Then `cavity` is the
+    /// mouth's part alone (the mouth tests use it), `outer` the convex hull of every part (its
+    /// envelope: bounds, culls, drawing), and liquid is held as bodies
+    /// ([`pockets::Pockets`]), never through the convex functions of [`Vessel::at`].
+    pub parts: Option<Arc<compound::Compound>>,
 }
 
 /// What is wrong with a vessel description, naming the field at fault and the fix.
@@ -242,12 +250,65 @@ impl Vessel {
             mouth: mouth_hull,
             mouth_normal: normal,
             cavity_planes,
+            parts: None,
         };
         Ok((vessel, warnings))
     }
 
+    /// A compound vessel from its parts' points (file coordinates, cm), the mouth (indices into
+    /// part `mouth_part`'s points) and the validated cavity built from them
+    /// ([`compound::Compound::build`]); thin walls.
+    pub fn from_compound(
+        name: &str,
+        parts: &[Vec<DVec3>],
+        mouth_part: usize,
+        mouth: &[usize],
+        cavity: &compound::Compound,
+    ) -> Result<Vessel, ShapeError> {
+        let (alone, _) = Vessel::build(name, &parts[mouth_part], mouth, 0.0)?;
+        let all: Vec<DVec3> = parts.iter().flatten().copied().collect();
+        let (envelope, _) = hull::convex_hull(&all).map_err(|p| shape_error("parts", p.to_string(), p.fix()))?;
+        let sphere = sphere::minimal_enclosing_sphere(&all);
+        let c = sphere.center;
+        let mouth_cavity = alone.cavity.relative_to(c - alone.center);
+        let outer = envelope.relative_to(c);
+        let bounds =
+            outer.vertices.iter().fold([DVec3::INFINITY, DVec3::NEG_INFINITY], |b, &v| [b[0].min(v), b[1].max(v)]);
+        Ok(Vessel {
+            name: name.to_string(),
+            center: c,
+            radius: sphere.radius,
+            thickness: 0.0,
+            faces: cavity.planes.iter().map(Vec::len).sum(),
+            cavity_planes: mouth_cavity.planes(),
+            cavity: mouth_cavity,
+            outer,
+            mouth: alone.mouth,
+            mouth_normal: alone.mouth_normal,
+            bounds,
+            parts: Some(Arc::new(cavity.relative_to(c))),
+        })
+    }
+
+    /// Vm at orientation `q`: the most it holds filled from its lowest point (a compound
+    /// vessel's bodies, [`compound::Compound::max_volume`]), cc.
+    pub fn max_volume_at(&self, q: DQuat) -> f64 {
+        match &self.parts {
+            Some(c) => c.max_volume(pose::up_in_vessel(q)),
+            None => self.oriented(q).max_volume(),
+        }
+    }
+
+    /// The cavity's whole volume, cc (a compound vessel's: every part's).
+    pub fn capacity(&self) -> f64 {
+        self.parts.as_ref().map_or(self.cavity.volume, |c| c.volume)
+    }
+
     /// Whether a vessel-frame point is inside the cavity (within `slack` cm of its faces).
     pub fn cavity_contains(&self, local: DVec3, slack: f64) -> bool {
+        if let Some(c) = &self.parts {
+            return c.contains(local, slack);
+        }
         self.cavity_planes.iter().all(|p| p.normal.dot(local) <= p.offset + slack)
     }
 
@@ -296,6 +357,7 @@ impl Vessel {
             thickness: self.thickness * lambda,
             cavity: scale(&self.cavity),
             outer: scale(&self.outer),
+            parts: self.parts.as_ref().map(|c| Arc::new(c.scaled(lambda))),
             ..self.clone()
         }
     }

@@ -465,7 +465,7 @@ fn info_and_query_describe_compound_vessels_with_their_parts_portals_and_bodies(
 }
 
 #[test]
-fn bad_compound_vessels_exit_2_naming_the_parts_and_sessions_refuse_them_for_now() {
+fn bad_compound_vessels_exit_2_naming_the_parts_in_a_vessel_file_and_in_a_session() {
     let cube = |x: f64, y: f64| {
         let c: Vec<String> = (0..8)
             .map(|k| {
@@ -503,18 +503,25 @@ fn bad_compound_vessels_exit_2_naming_the_parts_and_sessions_refuse_them_for_now
             r.stderr
         );
     }
-    // A session with a compound vessel is refused with exit 2, naming the vessel file.
-    let vessels = common::vessels_dir();
+    // A session whose compound vessel is bad is refused with exit 2, naming the session, the
+    // vessel file and the part.
+    let bad = file("overlap_in_session.json", &[cube(0.0, 0.0), cube(5.0, 0.0)], top);
     let session = scratch(
-        "with_bottle.json",
+        "with_bad_compound.json",
         &format!(
-            "{{\"name\": \"b\", \"frame_rate\": 24, \"frames\": 2, \"vessels\": [{{\"id\": \"b\", \"shape\": \"{}/compound/bottle.json\", \"pose\": {{\"center\": [0, 0, 0]}}}}]}}",
-            vessels.display()
+            "{{\"name\": \"b\", \"frame_rate\": 24, \"frames\": 2, \"vessels\": [{{\"id\": \"b\", \"shape\": \"{}\", \"pose\": {{\"center\": [0, 0, 0]}}}}]}}",
+            bad.display()
         ),
     );
     let r = decant(&["run", session.to_str().unwrap(), "--no-log"], "");
     assert_eq!(r.code, 2, "{}", r.stderr);
-    assert!(r.stderr.contains("bottle.json") && r.stderr.contains("not simulated yet"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("with_bad_compound.json")
+            && r.stderr.contains("overlap_in_session.json")
+            && r.stderr.contains("parts 0 and 1 overlap"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]

@@ -4,6 +4,7 @@
 mod cli;
 mod closed_forms;
 mod common;
+mod compound;
 mod fuzz;
 mod hull;
 mod properties;

@@ -1,0 +1,102 @@
+//! The stages of a step for compound vessels (issue 13): their liquid is held as bodies
+//! ([`Pockets`]); a turn re-settles them (the turning rule), a catch lands where the particle
+//! falls, and what reaches the mouth waits as `due` to leave as whole particles at F (Eq. 16–17).
+//! The rules are in `src/interaction/README.md` ("Compound vessels").
+
+use glam::DVec3;
+
+use super::{Event, World};
+use crate::pose;
+use crate::vessel::compound::Compound;
+use crate::vessel::pockets::{Body, Pockets};
+
+/// What a compound vessel's bodies give its state at an orientation (`up`, vessel frame): the
+/// highest body's level (the cavity's lowest point when it holds none), Vm filled from the
+/// lowest point, and F (vessel frame).
+pub(super) fn summary(c: &Compound, up: DVec3, bodies: &[Body]) -> (f64, f64, DVec3) {
+    let bottom = || c.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min);
+    let height = bodies.iter().map(|b| b.level).reduce(f64::max).unwrap_or_else(bottom);
+    (height, c.max_volume(up), c.overflow_point(up))
+}
+
+/// `volume` cc poured into the empty cavity at its lowest point: the bodies and what spilled.
+pub(super) fn filled(c: &Compound, up: DVec3, volume: f64) -> (Vec<Body>, f64) {
+    let mut p = Pockets::empty(c, up);
+    let spilled = p.pour(p.lowest_part(), volume);
+    (p.into_bodies(), spilled)
+}
+
+/// The events of a compound vessel's bodies changing from `before` to `after` over a step: a
+/// body where none was (a cascade, or the first catch), bodies that became one, one that became
+/// several, one that is gone. Each names the body's lowest part (its first, parts ascending).
+pub(super) fn body_events(vessel: usize, before: &[Body], after: &[Body], out: &mut Vec<Event>) {
+    let meets = |a: &Body, b: &Body| a.parts.iter().any(|k| b.parts.contains(k));
+    for b in after {
+        match before.iter().filter(|o| meets(o, b)).count() {
+            0 => out.push(Event::BodyForms { vessel, part: b.parts[0] }),
+            1 => {}
+            _ => out.push(Event::BodiesMerge { vessel, part: b.parts[0] }),
+        }
+    }
+    for o in before {
+        match after.iter().filter(|b| meets(o, b)).count() {
+            0 => out.push(Event::BodyEmpties { vessel, part: o.parts[0] }),
+            1 => {}
+            _ => out.push(Event::BodySplits { vessel, part: o.parts[0] }),
+        }
+    }
+}
+
+impl World<'_> {
+    /// Vessel `j`'s compound cavity, if it is compound.
+    pub(super) fn compound(&self, j: usize) -> Option<&Compound> {
+        self.session.vessels[j].vessel.parts.as_deref()
+    }
+
+    /// Vessel `j`'s volume: its bodies and what is due to spill.
+    fn sync_volume(&mut self, j: usize) {
+        let st = &mut self.vessels[j];
+        st.volume = st.bodies.iter().map(|b| b.volume).sum::<f64>() + self.due[j];
+    }
+
+    /// The turning rule for compound vessel `j` after its orientation changed
+    /// ([`Pockets::turned`]); what reaches the mouth is due to spill.
+    pub(super) fn turn_bodies(&mut self, j: usize) {
+        let s = self.session;
+        let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let st = &self.vessels[j];
+        let (old_up, up) = (pose::up_in_vessel(st.prev_pose.rotation), pose::up_in_vessel(st.pose.rotation));
+        let (p, spilled) = Pockets::turned(c, &st.bodies, old_up, up);
+        self.vessels[j].bodies = p.into_bodies();
+        self.due[j] += spilled;
+        self.sync_volume(j);
+    }
+
+    /// Particles of `volume` cc each caught by compound vessel `j` at `entries` (its frame): each
+    /// lands where it falls ([`Pockets::catch`]), in order; what reaches the mouth is due to spill.
+    pub(super) fn catch_into_bodies(&mut self, j: usize, entries: impl Iterator<Item = DVec3>, volume: f64) {
+        let s = self.session;
+        let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let up = pose::up_in_vessel(self.vessels[j].pose.rotation);
+        let mut p = Pockets::with(c, up, std::mem::take(&mut self.vessels[j].bodies));
+        let mut spilled = 0.0;
+        for x in entries {
+            spilled += p.catch(x, volume);
+        }
+        self.vessels[j].bodies = p.into_bodies();
+        self.due[j] += spilled;
+        self.sync_volume(j);
+    }
+
+    /// Compound vessel `j`'s level, Vm and F at the end of the step.
+    pub(super) fn compound_levels(&mut self, j: usize) {
+        let s = self.session;
+        let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let st = &mut self.vessels[j];
+        let up = pose::up_in_vessel(st.pose.rotation);
+        let (height, vm, f) = summary(c, up, &st.bodies);
+        st.height = height;
+        st.max_volume = vm;
+        st.overflow = st.pose.to_world(f).to_array();
+    }
+}

@@ -1,0 +1,486 @@
+//! Bodies of liquid in a compound cavity at one orientation ([`Pockets`]): where liquid poured in
+//! comes to rest, where a caught particle lands, and what a turn does to the bodies a vessel
+//! holds. The rules are in `src/interaction/README.md` ("Compound vessels").
+//!
+//! A **body** is a connected piece of the cavity below its own level, in the parts it occupies;
+//! its volume is kept exactly (a number, never recomputed from its level), and its level is
+//! solved from it. A part belongs to at most one body.
+
+use glam::DVec3;
+
+use super::compound::{Compound, Portal};
+use super::functions::hull_below;
+
+/// One body of liquid at rest: a connected piece of the cavity below its own level.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Body {
+    /// The parts it occupies (indices, ascending).
+    pub parts: Vec<usize>,
+    /// Its level along the up vector, cm (in the compound's frame).
+    pub level: f64,
+    /// Its volume, cc.
+    pub volume: f64,
+}
+
+/// Where liquid poured into an empty compound cavity settles ([`Compound::settle`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settled {
+    /// The bodies, by their lowest point (then by their parts).
+    pub bodies: Vec<Body>,
+    /// What left through the mouth, cc.
+    pub spilled: f64,
+}
+
+impl Settled {
+    /// The liquid held, cc.
+    pub fn held(&self) -> f64 {
+        self.bodies.iter().map(|b| b.volume).sum()
+    }
+}
+
+impl Compound {
+    /// Pour `volume` cc into the empty cavity at its lowest point (along `up`) and let it settle
+    /// ([`Pockets::pour`]).
+    pub fn settle(&self, up: DVec3, volume: f64) -> Settled {
+        let mut p = Pockets::empty(self, up);
+        let spilled = p.pour(p.lowest_part(), volume.max(0.0));
+        Settled { bodies: p.into_bodies(), spilled }
+    }
+
+    /// The most the cavity holds at this tilt filled from its lowest point, cc.
+    pub fn max_volume(&self, up: DVec3) -> f64 {
+        self.settle(up, f64::MAX).held()
+    }
+}
+
+/// The liquid in a compound cavity at one orientation: its bodies, with the heights along `up`
+/// of each part's lowest point, each portal's lowest point (its saddle) and the mouth's.
+#[derive(Clone, Debug)]
+pub struct Pockets<'a> {
+    c: &'a Compound,
+    up: DVec3,
+    lows: Vec<f64>,
+    saddles: Vec<f64>,
+    mouth: f64,
+    /// Heights closer than this are one (cm): 1e-9 of the cavity's extent.
+    tol: f64,
+    /// The bodies; a merged-away body is left with no parts until [`Pockets::into_bodies`].
+    bodies: Vec<Body>,
+}
+
+fn lowest(pts: &[DVec3], up: DVec3) -> f64 {
+    pts.iter().map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min)
+}
+
+impl<'a> Pockets<'a> {
+    /// An empty cavity seen along `up` (a unit vector in the compound's frame).
+    pub fn empty(c: &'a Compound, up: DVec3) -> Pockets<'a> {
+        let lows: Vec<f64> = c.parts.iter().map(|h| lowest(&h.vertices, up)).collect();
+        let saddles = c.portals.iter().map(|p| lowest(&p.polygon, up)).collect();
+        let top = c.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v)).fold(f64::NEG_INFINITY, f64::max);
+        let bottom = lows.iter().copied().fold(f64::INFINITY, f64::min);
+        let tol = 1e-9 * (top - bottom).abs().max(f64::MIN_POSITIVE);
+        Pockets { c, up, lows, saddles, mouth: lowest(&c.mouth, up), tol, bodies: Vec::new() }
+    }
+
+    /// The cavity seen along `up` holding `bodies` (at rest at this orientation, as
+    /// [`Pockets::into_bodies`] gave them).
+    pub fn with(c: &'a Compound, up: DVec3, bodies: Vec<Body>) -> Pockets<'a> {
+        Pockets { bodies, ..Pockets::empty(c, up) }
+    }
+
+    /// The part holding the cavity's lowest point (the first of ties).
+    pub fn lowest_part(&self) -> usize {
+        (0..self.lows.len()).min_by(|&a, &b| self.lows[a].total_cmp(&self.lows[b])).unwrap_or(0)
+    }
+
+    /// Height of the mouth's lowest point (the overflow point F) along `up`, cm.
+    pub fn mouth_height(&self) -> f64 {
+        self.mouth
+    }
+
+    /// The bodies, by their lowest point (then by their parts), merged-away ones dropped.
+    pub fn into_bodies(self) -> Vec<Body> {
+        let lows = self.lows;
+        let mut bodies: Vec<Body> = self.bodies.into_iter().filter(|b| !b.parts.is_empty()).collect();
+        let low = |b: &Body| b.parts.iter().map(|&k| lows[k]).fold(f64::INFINITY, f64::min);
+        bodies.sort_by(|a, b| low(a).total_cmp(&low(b)).then(a.parts.cmp(&b.parts)));
+        bodies
+    }
+
+    /// The turning rule: the bodies held before a turn (`old`, at rest seen along `old_up`)
+    /// are split into each part's share (the part's own liquid below its body's level there,
+    /// the rounding put on the body's largest share so the shares add up to its volume exactly),
+    /// and each share is poured again at this orientation at its own part, lowest part first
+    /// ([`Pockets::pour`]: it runs downhill from there, joins a body it meets, overflows at
+    /// saddles, and what reaches the mouth spills). A cell of a merged body keeps what its rim
+    /// holds when a turn lifts the rim above the rest. Returns the bodies and what spilled, cc.
+    pub fn turned(c: &'a Compound, old: &[Body], old_up: DVec3, up: DVec3) -> (Pockets<'a>, f64) {
+        let mut p = Pockets::empty(c, up);
+        let mut shares: Vec<(usize, f64)> = Vec::new();
+        for b in old.iter().filter(|b| b.volume > 0.0 && !b.parts.is_empty()) {
+            let first = shares.len();
+            shares.extend(b.parts.iter().map(|&k| (k, hull_below(&c.parts[k], old_up, b.level).0)));
+            let sum: f64 = shares[first..].iter().map(|s| s.1).sum();
+            let largest = (first..shares.len()).max_by(|&x, &y| shares[x].1.total_cmp(&shares[y].1)).unwrap_or(first);
+            shares[largest].1 += b.volume - sum;
+        }
+        let mut order: Vec<usize> = (0..shares.len()).collect();
+        order.sort_by(|&x, &y| p.lows[shares[x].0].total_cmp(&p.lows[shares[y].0]).then(x.cmp(&y)));
+        let spilled = order.into_iter().map(|i| p.pour(shares[i].0, shares[i].1)).sum();
+        (p, spilled)
+    }
+
+    /// A particle's worth (`volume` cc) caught at `x` (compound frame: where it crossed the mouth,
+    /// or where it was found inside): it falls straight down (along −up) through the part it is
+    /// in and the portals it meets, onto the first body whose part it enters or onto a wall,
+    /// and runs downhill from there ([`Pockets::pour`]). Returns what spilled, cc.
+    pub fn catch(&mut self, x: DVec3, volume: f64) -> f64 {
+        let part = self.landing(x);
+        self.pour(part, volume)
+    }
+
+    /// The part where something dropped at `x` comes down: the part it falls into a body in, or
+    /// the part whose wall it lands on.
+    pub fn landing(&self, x: DVec3) -> usize {
+        let (mut part, mut x) = (self.c.part_at(x), x);
+        for _ in 0..=self.c.parts.len() {
+            if self.owner(part).is_some() {
+                break;
+            }
+            match self.c.drop_through(part, x, self.up) {
+                Some((next, y)) => (part, x) = (next, y),
+                None => break,
+            }
+        }
+        part
+    }
+
+    /// Pour `volume` cc in at part `part`: it runs down from that part's lowest point through
+    /// portals lying there into lower parts, onto the body it meets or into a new body; the body
+    /// rises; at a saddle (the lowest point of a portal into a part it has not reached) beyond
+    /// which the cavity falls, the overflow runs into that basin at once (recursively) while the
+    /// body stays at the saddle; a basin filled to the saddle merges with it; a saddle beyond
+    /// which the cavity rises is passed; a body reaching the mouth's lowest point keeps that
+    /// level and the rest spills. Returns what spilled, cc.
+    pub fn pour(&mut self, part: usize, volume: f64) -> f64 {
+        self.pour_below(part, volume, f64::INFINITY).1
+    }
+
+    /// The body owning part `q`, if any.
+    fn owner(&self, q: usize) -> Option<usize> {
+        self.bodies.iter().position(|b| b.parts.contains(&q))
+    }
+
+    /// Where liquid let in at part `q` comes to rest first: `q` if a body owns it, else on
+    /// through a portal at `q`'s lowest point into a lower part, and so on.
+    fn drain(&self, mut q: usize) -> usize {
+        for _ in 0..=self.c.parts.len() {
+            if self.owner(q).is_some() {
+                return q;
+            }
+            let next = self.c.portals.iter().enumerate().find_map(|(k, p)| {
+                let other = other_side(p, q)?;
+                (self.saddles[k] <= self.lows[q] + self.tol && self.lows[other] < self.lows[q] - self.tol)
+                    .then_some(other)
+            });
+            match next {
+                Some(o) => q = o,
+                None => return q,
+            }
+        }
+        q
+    }
+
+    /// Pour into the basin part `q` drains to, rising at most to `ceiling`: (what is left over at
+    /// the ceiling, what spilled through the mouth).
+    fn pour_below(&mut self, q: usize, volume: f64, ceiling: f64) -> (f64, f64) {
+        if !(volume > 0.0) {
+            return (0.0, 0.0);
+        }
+        let q = self.drain(q);
+        let b = match self.owner(q) {
+            Some(b) => b,
+            None => {
+                self.bodies.push(Body { parts: vec![q], level: self.lows[q], volume: 0.0 });
+                self.bodies.len() - 1
+            }
+        };
+        self.bodies[b].volume += volume;
+        self.rise(b, ceiling)
+    }
+
+    /// Body `b` (its volume just grown) rises to its level, overflowing as [`Pockets::pour`] says.
+    fn rise(&mut self, b: usize, ceiling: f64) -> (f64, f64) {
+        let n = self.c.parts.len();
+        loop {
+            let mut comp = vec![false; n];
+            for &k in &self.bodies[b].parts {
+                comp[k] = true;
+            }
+            let h = self.bodies[b].level;
+            // The next event: the lowest saddle out of the body, the ceiling, or the mouth.
+            let exit = (0..self.c.portals.len())
+                .filter(|&k| {
+                    let [x, y] = self.c.portals[k].parts;
+                    comp[x] != comp[y] && self.saddles[k] >= h - self.tol
+                })
+                .min_by(|&x, &y| self.saddles[x].total_cmp(&self.saddles[y]).then(x.cmp(&y)));
+            let saddle = exit.map_or(f64::INFINITY, |k| self.saddles[k].max(h));
+            let mouth = if comp[self.c.mouth_part] { self.mouth } else { f64::INFINITY };
+            let top = saddle.min(ceiling).min(mouth);
+            let v = self.bodies[b].volume;
+            let cap = if top.is_finite() { self.volume(&comp, top) } else { f64::INFINITY };
+            if v <= cap {
+                self.bodies[b].level = self.level_of(&comp, v, h.min(top), top);
+                return (0.0, 0.0);
+            }
+            let excess = v - cap;
+            self.bodies[b].level = top;
+            self.bodies[b].volume = cap;
+            if top == mouth {
+                return (0.0, excess);
+            }
+            if top == ceiling {
+                return (excess, 0.0);
+            }
+            let k = exit.expect("a finite top that is neither the mouth nor the ceiling is a saddle");
+            let [x, y] = self.c.portals[k].parts;
+            let q = if comp[x] { y } else { x };
+            let (left, spilled) = match self.owner(q) {
+                // Beyond the saddle a body stands at it already: they are one.
+                Some(o) if self.bodies[o].level >= saddle - self.tol => (excess, 0.0),
+                // Beyond it the cavity rises: the body passes the saddle.
+                None if self.lows[q] >= saddle - self.tol => {
+                    let parts = &mut self.bodies[b].parts;
+                    parts.push(q);
+                    parts.sort_unstable();
+                    self.bodies[b].volume += excess;
+                    continue;
+                }
+                // Beyond it the cavity falls: the overflow runs into that basin.
+                _ => self.pour_below(q, excess, saddle),
+            };
+            if spilled > 0.0 {
+                return (0.0, spilled);
+            }
+            if !(left > 0.0) {
+                return (0.0, 0.0);
+            }
+            // The basin beyond is full to the saddle: it merges with the body, which rises on.
+            let o = self.owner(q).expect("a basin full to its saddle holds a body");
+            let merged = std::mem::take(&mut self.bodies[o].parts);
+            let (ov, body) = (self.bodies[o].volume, &mut self.bodies[b]);
+            body.parts.extend(merged);
+            body.parts.sort_unstable();
+            body.volume += ov + left;
+            self.bodies[o].volume = 0.0;
+        }
+    }
+
+    /// Exact volume below `level` of the parts marked in `comp`, cc.
+    fn volume(&self, comp: &[bool], level: f64) -> f64 {
+        self.volume_and_area(comp, level).0
+    }
+
+    fn volume_and_area(&self, comp: &[bool], level: f64) -> (f64, f64) {
+        let mut out = (0.0, 0.0);
+        for (k, h) in self.c.parts.iter().enumerate() {
+            if comp[k] && level > self.lows[k] {
+                let (v, a) = hull_below(h, self.up, level);
+                out = (out.0 + v, out.1 + a);
+            }
+        }
+        out
+    }
+
+    /// The level in `[lo, hi]` at which the parts in `comp` hold `volume`: Newton steps on the
+    /// exact volume with its slope (the surface area), kept inside a shrinking bracket (a
+    /// bisection where a step would leave it).
+    fn level_of(&self, comp: &[bool], volume: f64, lo: f64, hi: f64) -> f64 {
+        let hi = if hi.is_finite() {
+            hi
+        } else {
+            let top =
+                |h: &crate::vessel::Hull| h.vertices.iter().map(|v| self.up.dot(*v)).fold(f64::NEG_INFINITY, f64::max);
+            self.c.parts.iter().enumerate().filter(|(k, _)| comp[*k]).map(|(_, h)| top(h)).fold(lo, f64::max)
+        };
+        if !(volume > 0.0) {
+            return lo;
+        }
+        let (mut a, mut b) = (lo, hi);
+        let mut x = 0.5 * (a + b);
+        for _ in 0..100 {
+            let (v, area) = self.volume_and_area(comp, x);
+            let err = v - volume;
+            if err.abs() <= 1e-13 * volume {
+                return x;
+            }
+            if err < 0.0 {
+                a = x
+            } else {
+                b = x
+            }
+            if !(b - a > self.tol * 1e-4) {
+                break;
+            }
+            let step = if area > 0.0 { x - err / area } else { f64::NAN };
+            x = if step > a && step < b { step } else { 0.5 * (a + b) };
+        }
+        x
+    }
+
+    /// The bodies as they stand (merged-away ones have no parts).
+    pub fn bodies(&self) -> impl Iterator<Item = &Body> {
+        self.bodies.iter().filter(|b| !b.parts.is_empty())
+    }
+}
+
+/// The part across portal `p` from part `q` (`None` if `p` does not touch `q`).
+fn other_side(p: &Portal, q: usize) -> Option<usize> {
+    match p.parts {
+        [a, b] if a == q => Some(b),
+        [a, b] if b == q => Some(a),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64 as Rng;
+
+    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Vec<DVec3> {
+        (0..8)
+            .map(|k| {
+                DVec3::new(
+                    if k & 1 == 0 { lo[0] } else { hi[0] },
+                    if k & 2 == 0 { lo[1] } else { hi[1] },
+                    if k & 4 == 0 { lo[2] } else { hi[2] },
+                )
+            })
+            .collect()
+    }
+
+    /// A tray: 3 × 2 cells 9 × 5 × 9 under a head space 30 × 10 × 20 open at the top.
+    fn tray() -> Compound {
+        let mut parts = vec![cuboid([0.0, 5.0, 0.0], [30.0, 15.0, 20.0])];
+        for i in 0..3 {
+            for j in 0..2 {
+                let (x, z) = (10.0 * i as f64 + 0.5, 10.0 * j as f64 + 0.5);
+                parts.push(cuboid([x, 0.0, z], [x + 9.0, 5.0, z + 9.0]));
+            }
+        }
+        Compound::build(&parts, 0, &[2, 3, 7, 6]).unwrap()
+    }
+
+    /// Two boxes joined by a pipe high up (y 8..10), open at the first's top.
+    fn high_pipe() -> Compound {
+        let parts = vec![
+            cuboid([0.0, 0.0, 0.0], [10.0, 10.0, 10.0]),
+            cuboid([10.0, 8.0, 4.0], [20.0, 10.0, 6.0]),
+            cuboid([20.0, 0.0, 0.0], [30.0, 10.0, 10.0]),
+        ];
+        Compound::build(&parts, 0, &[2, 3, 7, 6]).unwrap()
+    }
+
+    #[test]
+    fn a_drop_lands_in_the_cell_below_it_or_on_the_body_it_falls_onto() {
+        let c = tray();
+        let mut p = Pockets::empty(&c, DVec3::Y);
+        // Over cell (1, 1) (part 4: x 10.5..19.5, z 10.5..19.5), from the mouth.
+        assert_eq!(p.landing(DVec3::new(15.0, 15.0, 15.0)), 4);
+        // Over the wall between cells: it lands on the head space's floor.
+        assert_eq!(p.landing(DVec3::new(10.2, 15.0, 15.0)), 0);
+        p.catch(DVec3::new(15.0, 15.0, 15.0), 100.0);
+        let b: Vec<Body> = p.clone().into_bodies();
+        assert_eq!(b.len(), 1);
+        assert_eq!(b[0].parts, vec![4]);
+        assert!((b[0].level - 100.0 / 81.0).abs() < 1e-12, "{b:?}");
+        // Filled past the head space's floor, a drop over another cell falls onto that body.
+        p.catch(DVec3::new(15.0, 15.0, 15.0), 6.0 * 405.0 - 100.0 + 600.0);
+        assert_eq!(p.landing(DVec3::new(5.0, 15.0, 5.0)), 0, "{:?}", p.bodies().collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn liquid_at_a_saddle_stays_until_a_drop_more_runs_over_it() {
+        let c = high_pipe();
+        // Exactly to the saddle (y = 8): 800 cc in the first box, nothing beyond.
+        let s = c.settle(DVec3::Y, 800.0);
+        assert_eq!(s.bodies.len(), 1, "{s:?}");
+        assert!((s.bodies[0].level - 8.0).abs() < 1e-12 && s.bodies[0].parts == vec![0], "{s:?}");
+        let mut p = Pockets::with(&c, DVec3::Y, s.bodies);
+        p.catch(DVec3::new(5.0, 10.0, 5.0), 1.0);
+        let b = p.into_bodies();
+        assert_eq!(b.len(), 2, "{b:?}");
+        let far = b.iter().find(|b| b.parts == vec![2]).expect("a body in the far box");
+        assert!((far.volume - 1.0).abs() < 1e-12 && (far.level - 0.01).abs() < 1e-12, "{far:?}");
+    }
+
+    /// The invariants after any pour or turn: volume exact, parts owned once, no body above a
+    /// saddle out of it, none above the mouth.
+    fn check(c: &Compound, p: &Pockets, poured: f64, spilled: f64) {
+        let bodies: Vec<&Body> = p.bodies().collect();
+        let held: f64 = bodies.iter().map(|b| b.volume).sum();
+        assert!(
+            (held + spilled - poured).abs() <= 1e-9 * poured.max(1.0),
+            "held {held} + spilled {spilled} ≠ {poured}"
+        );
+        let mut owned = vec![false; c.parts.len()];
+        for b in &bodies {
+            for &k in &b.parts {
+                assert!(!owned[k], "part {k} in two bodies: {bodies:?}");
+                owned[k] = true;
+            }
+            let tol = 1e-9 * 30.0;
+            for (k, portal) in c.portals.iter().enumerate() {
+                let [x, y] = portal.parts;
+                if b.parts.contains(&x) != b.parts.contains(&y) {
+                    assert!(b.level <= p.saddles[k] + tol, "{b:?} above saddle {k} at {}", p.saddles[k]);
+                }
+            }
+            if b.parts.contains(&c.mouth_part) {
+                assert!(b.level <= p.mouth + tol, "{b:?} above the mouth {}", p.mouth);
+            }
+            let v = p.volume(&owned_of(c, b), b.level);
+            assert!((v - b.volume).abs() <= 1e-9 * b.volume.max(1.0), "level {} holds {v}, not {}", b.level, b.volume);
+        }
+    }
+
+    fn owned_of(c: &Compound, b: &Body) -> Vec<bool> {
+        (0..c.parts.len()).map(|k| b.parts.contains(&k)).collect()
+    }
+
+    #[test]
+    fn random_pours_and_turns_keep_the_volume_exact_and_no_body_above_a_saddle() {
+        let (profile, segments) = ([[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]], 16);
+        let (parts, mouth) = super::super::compound::lathe(&profile, segments).unwrap();
+        let bottle = Compound::build(&parts, parts.len() - 1, &mouth).unwrap();
+        let mut rng = Rng::new(13);
+        for c in [tray(), high_pipe(), bottle] {
+            let mut up = DVec3::Y;
+            let mut bodies = Vec::new();
+            let (mut poured, mut spilled) = (0.0, 0.0);
+            for _ in 0..300 {
+                if rng.unit() < 0.5 {
+                    // A turn of up to 10° about a random axis.
+                    let axis = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+                    let q = glam::DQuat::from_axis_angle(axis.normalize(), rng.range(0.0, 10f64.to_radians()));
+                    let next = (q * up).normalize();
+                    let (p, out) = Pockets::turned(&c, &bodies, up, next);
+                    spilled += out;
+                    check(&c, &p, poured, spilled);
+                    (up, bodies) = (next, p.into_bodies());
+                } else {
+                    let mut p = Pockets::with(&c, up, std::mem::take(&mut bodies));
+                    let v = rng.range(0.0, 0.2 * c.volume);
+                    let x = c.parts[c.mouth_part].centroid();
+                    poured += v;
+                    spilled += p.catch(x, v);
+                    check(&c, &p, poured, spilled);
+                    bodies = p.into_bodies();
+                }
+            }
+        }
+    }
+}

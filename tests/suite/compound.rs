@@ -1,0 +1,217 @@
+//! Compound vessels in the simulation (issue 13): closed forms for what a tilted tray, a tilted
+//! bottle and communicating vessels hold, cells filling one after another, bodies in the state.
+
+use decant::pose;
+use decant::session::{self, Session};
+use decant::simulation::{Event, Options, World};
+use decant::vessel::pockets::Body;
+use glam::DVec3;
+
+use crate::common;
+
+/// Write a session JSON (shapes given by absolute path) to a scratch file and load it.
+fn scratch_session(name: &str, json: &str) -> Session {
+    let path = common::scratch(name, &json.replace("VESSELS", common::vessels_dir().to_str().unwrap()));
+    session::file::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn shipped_session(name: &str) -> Session {
+    session::file::load(&common::recordings_dir().join(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Step `w` to the end of its session, checking conservation on every frame.
+fn run_conserving(w: &mut World, mut each: impl FnMut(&World)) {
+    for _ in 0..w.session.frames {
+        let r = w.step();
+        let err = w.conservation_error();
+        assert!(err.abs() <= 1e-9 * w.supplied().max(1.0), "{} frame {}: error {err} cc", w.session.name, r.frame);
+        let held: f64 = w.vessels[0].bodies.iter().map(|b| b.volume).sum();
+        assert!(
+            held <= w.vessels[0].volume + 1e-9,
+            "bodies hold {held}, more than the vessel's {}",
+            w.vessels[0].volume
+        );
+        each(w);
+    }
+}
+
+/// Volume of the box [lo, hi] below the plane up·x = level, with up = (n₁, n₂, 0), n₁, n₂ > 0:
+/// the rectangle's area below n₁x + n₂y ≤ level by inclusion–exclusion over its corners,
+/// Σ_S (−1)^|S| max(0, level − n·lo − Σ_{i∈S} nᵢaᵢ)² / (2 n₁ n₂), times the depth in z.
+fn box_below(lo: [f64; 3], hi: [f64; 3], up: DVec3, level: f64) -> f64 {
+    let (n1, n2) = (up.x, up.y);
+    let (a1, a2) = (hi[0] - lo[0], hi[1] - lo[1]);
+    let d = level - n1 * lo[0] - n2 * lo[1];
+    let sq = |x: f64| x.max(0.0).powi(2);
+    (sq(d) - sq(d - n1 * a1) - sq(d - n2 * a2) + sq(d - n1 * a1 - n2 * a2)) / (2.0 * n1 * n2) * (hi[2] - lo[2])
+}
+
+#[test]
+fn a_full_tray_tilted_slowly_keeps_in_each_high_cell_its_box_below_its_own_rim() {
+    let deg = 40.0f64;
+    let s = scratch_session(
+        "tray_tilt.json",
+        &r#"{ "frame_rate": 60, "frames": 600, "exchange_rate": 10, "vessels": [ { "id": "tray",
+              "shape": "VESSELS/compound/ice_tray.json", "volume": "full",
+              "pose": [ { "t": 0, "center": [0, 10, 0] }, { "t": 10, "center": [0, 10, 0], "theta": DEG } ] } ] }"#
+            .replace("DEG", &deg.to_string()),
+    );
+    let mut w = World::new(&s, Options::default());
+    assert!((w.vessels[0].volume - 409.5).abs() < 1e-9, "full upright: every cell and the head space");
+    run_conserving(&mut w, |_| {});
+    // The tray in file coordinates (vessels/compound/ice_tray.json): a head space
+    // [0, 13.5] × [3, 4] × [0, 9] open at the top, six cells 4 × 3 × 4 below it.
+    let c = s.vessels[0].vessel.center;
+    let up = pose::up_in_vessel(w.vessels[0].pose.rotation);
+    assert!((up.angle_between(DVec3::Y).to_degrees() - deg).abs() < 1e-9 && up.x > 0.0 && up.z.abs() < 1e-12);
+    let at = |p: [f64; 3]| up.dot(DVec3::from(p));
+    let f = at([0.0, 4.0, 0.0]); // the mouth's lowest corner
+    let mut want_main = box_below([0.0, 3.0, 0.0], [13.5, 4.0, 9.0], up, f);
+    let mut trapped: Vec<(f64, f64)> = Vec::new(); // (x of the cell, volume)
+    for x in [0.5, 5.0, 9.5] {
+        let rim = at([x, 3.0, 0.0]); // its rim's lowest point
+        for z in [0.5, 5.0] {
+            let (lo, hi) = ([x, 0.0, z], [x + 4.0, 3.0, z + 4.0]);
+            if rim < f {
+                want_main += box_below(lo, hi, up, f);
+            } else {
+                trapped.push((x, box_below(lo, hi, up, rim)));
+            }
+        }
+    }
+    assert_eq!(trapped.len(), 4, "at 40° the two high columns are above F");
+    let bodies = &w.vessels[0].bodies;
+    assert_eq!(bodies.len(), 1 + trapped.len(), "{bodies:?}");
+    // Body levels are relative to C: shift the closed forms' file coordinates.
+    let main = bodies.iter().find(|b| b.parts.contains(&0)).expect("the head space's body");
+    assert_eq!(main.parts, vec![0, 1, 2], "the head space and the low column's two cells");
+    assert!((main.level - (f - up.dot(c))).abs() < 1e-9, "the main body stands at F: {main:?}");
+    assert!((main.volume - want_main).abs() < 1e-9 * want_main, "main body {} against {want_main}", main.volume);
+    let mut cells: Vec<&Body> = bodies.iter().filter(|b| !b.parts.contains(&0)).collect();
+    cells.sort_by_key(|b| b.parts[0]);
+    for (b, (_, want)) in cells.iter().zip(&trapped) {
+        assert_eq!(b.parts.len(), 1);
+        assert!(
+            (b.volume - want).abs() < 1e-9 * want,
+            "cell {:?}: {} against its box below its rim {want}",
+            b.parts,
+            b.volume
+        );
+    }
+    let want_total = want_main + trapped.iter().map(|t| t.1).sum::<f64>();
+    let held = w.vessels[0].volume;
+    assert!(
+        held >= want_total - 1e-9 && held < want_total + 0.1,
+        "holds {held} against {want_total} (+ < 1 particle due)"
+    );
+    let spilled = w.totals.spilled as f64 / s.exchange_rate;
+    assert!((held + spilled - 409.5).abs() < 1e-9, "the rest has spilled: {spilled}");
+}
+
+#[test]
+fn a_bottle_tilted_slowly_holds_the_least_vm_it_has_passed_to_one_particle() {
+    let s = scratch_session(
+        "bottle_tilt.json",
+        r#"{ "frame_rate": 60, "frames": 540, "exchange_rate": 10, "vessels": [ { "id": "bottle",
+              "shape": "VESSELS/compound/bottle.json", "volume": 600,
+              "pose": [ { "t": 0, "center": [0, 0, 0] }, { "t": 9, "center": [0, 0, 0], "theta": 90 } ] } ] }"#,
+    );
+    let c = s.vessels[0].vessel.parts.clone().unwrap();
+    let mut w = World::new(&s, Options::default());
+    let mut least = f64::INFINITY;
+    let mut spilled_at = None;
+    run_conserving(&mut w, |w| {
+        let up = pose::up_in_vessel(w.vessels[0].pose.rotation);
+        least = least.min(c.max_volume(up));
+        let (held, want) = (w.vessels[0].volume, least.min(600.0));
+        assert!(held >= want - 1e-9 && held < want + 0.1, "frame {}: holds {held}, least Vm so far {want}", w.frame);
+        if held < 600.0 {
+            spilled_at.get_or_insert(w.frame);
+        }
+    });
+    assert!(spilled_at.is_some_and(|f| f > 60 && f < 540), "it starts spilling on the way: {spilled_at:?}");
+    assert_eq!(w.vessels[0].bodies.len(), 1);
+}
+
+#[test]
+fn communicating_vessels_filled_on_one_side_stand_at_one_level() {
+    let s = shipped_session("communicating.json");
+    let mut w = World::new(&s, Options::default());
+    run_conserving(&mut w, |_| {});
+    // Two 10 × 10 boxes and a 2 × 2 pipe 10 long at the bottom: below L ≥ 2 they hold
+    // 200 L + 40 cc; 1000 cc stand at L = 4.8 (file coordinates, y up from the bottoms).
+    assert!((w.vessels[0].volume - 1000.0).abs() < 1e-9, "all of it caught: {}", w.vessels[0].volume);
+    let b = &w.vessels[0].bodies;
+    assert_eq!(b.len(), 1, "one body: {b:?}");
+    assert_eq!(b[0].parts, vec![0, 1, 2], "in both boxes and the pipe");
+    let level = b[0].level + s.vessels[0].vessel.center.y;
+    assert!((level - 4.8).abs() < 1e-9, "one level {level} on both sides, against 4.8");
+}
+
+#[test]
+fn a_tray_under_a_faucet_fills_its_cells_one_after_another() {
+    let s = shipped_session("tray_fill.json");
+    let mut w = World::new(&s, Options::default());
+    let cell = 48.0;
+    let mut formed = Vec::new();
+    let mut fill_frames = 0;
+    run_conserving(&mut w, |w| {
+        if w.time() > 7.5 {
+            return;
+        }
+        fill_frames += 1;
+        // At most one cell is part-full at a time; the others are full or empty.
+        let partial = w.vessels[0]
+            .bodies
+            .iter()
+            .filter(|b| b.parts.len() == 1 && b.parts[0] != 0 && b.volume < cell - 1e-9)
+            .count();
+        assert!(partial <= 1, "frame {}: {:?}", w.frame, w.vessels[0].bodies);
+    });
+    // Every cell got its own body, one after another, the first under the faucet (part 1).
+    let mut w = World::new(&s, Options::default());
+    for _ in 0..(7.5 * s.frame_rate) as u64 {
+        for e in w.step().events {
+            if let Event::BodyForms { part, .. } = e {
+                formed.push(part);
+            }
+        }
+    }
+    assert!(fill_frames > 0);
+    assert_eq!(formed.first(), Some(&1), "the cell under the faucet first: {formed:?}");
+    let mut cells = formed.clone();
+    cells.sort_unstable();
+    cells.dedup();
+    assert_eq!(cells, vec![1, 2, 3, 4, 5, 6], "each cell fills: {formed:?}");
+    // 350 cc: six full cells and 62 cc in the head space, one body at one level.
+    let b = &w.vessels[0].bodies;
+    assert_eq!(b.len(), 1, "{b:?}");
+    let level = b[0].level + s.vessels[0].vessel.center.y;
+    assert!((level - (3.0 + 62.0 / 121.5)).abs() < 1e-9, "head space level {level}");
+}
+
+#[test]
+fn a_compound_vessel_near_another_is_left_out_of_interference_and_the_plan_says_so() {
+    let s = shipped_session("bottle_pour.json");
+    let plan = decant::plan::Plan::make(&s, s.frames, &decant::tables::choice::Choice::Auto(None), false);
+    assert!(plan.pairs.is_empty(), "{:?}", plan.pairs);
+    assert!(
+        plan.left_out.iter().any(|l| l.contains("bottle is a compound vessel") && l.contains("not simulated yet")),
+        "{:?}",
+        plan.left_out
+    );
+}
+
+#[test]
+fn a_bottle_pours_into_the_cube_and_every_cc_is_accounted_for() {
+    let s = shipped_session("bottle_pour.json");
+    let mut w = World::new(&s, Options::default());
+    run_conserving(&mut w, |_| {});
+    let (tank, bottle) = (&w.vessels[0], &w.vessels[1]);
+    assert!(tank.volume > 500.0, "the cube catches the pour: {}", tank.volume);
+    assert!((tank.volume + bottle.volume + w.airborne() + w.drained() - 600.0).abs() < 1e-9);
+    // Past 90° the bottle keeps only what its shoulder traps below the neck (Vm filled from the
+    // lowest point, the mouth, is 0): a few cc, in one body.
+    assert_eq!(bottle.max_volume, 0.0);
+    assert!(bottle.volume > 0.0 && bottle.volume < 20.0, "{}", bottle.volume);
+}
