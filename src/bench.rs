@@ -592,6 +592,12 @@ pub struct CompoundBench {
     pub fill_vs_parts: f64,
     /// Where a volume settles (bodies, saddles, bisected levels), µs.
     pub settle_us: f64,
+    /// What a frame of a turning compound vessel adds (the turning rule re-settling its bodies,
+    /// half full, after a turn of 1°, and Vm at the new tilt), µs.
+    pub turn_us: f64,
+    /// `turn_us` in units of `parts_ns` (one v of every part): the bookkeeping's cost in part
+    /// evaluations.
+    pub turn_in_parts: f64,
 }
 
 /// Measure `c` (parts in file coordinates) against its convex hull.
@@ -618,6 +624,21 @@ pub fn compound(name: &str, c: &crate::vessel::compound::Compound, effort: Effor
     });
     let few = Effort { batches: effort.batches, calls: (effort.calls / 20).max(5) };
     let settle_us = time_batches(few, |i| c.settle(samples[i % n].0, black_box(samples[i % n].2)).held()) * 1e-3;
+    // Half full at each sample tilt, then turned by 1° about z.
+    let turns: Vec<(Vec<crate::vessel::pockets::Body>, DVec3, DVec3)> = samples
+        .iter()
+        .take(few.calls)
+        .map(|&(up, _, _)| {
+            let next = glam::DQuat::from_rotation_z(1f64.to_radians()) * up;
+            (c.settle(up, 0.5 * c.max_volume(up)).bodies, up, next)
+        })
+        .collect();
+    let m = turns.len();
+    let turn_us = time_batches(few, |i| {
+        let (bodies, up, next) = &turns[i % m];
+        let (p, spilled) = crate::vessel::pockets::Pockets::turned(c, bodies, *up, black_box(*next));
+        spilled + p.bodies().count() as f64 + c.max_volume(*next)
+    }) * 1e-3;
     CompoundBench {
         vessel: name.to_string(),
         parts: c.parts.len(),
@@ -629,5 +650,7 @@ pub fn compound(name: &str, c: &crate::vessel::compound::Compound, effort: Effor
         parts_ns,
         fill_vs_parts: fill_ns / parts_ns,
         settle_us,
+        turn_us,
+        turn_in_parts: turn_us * 1e3 / parts_ns,
     }
 }

@@ -242,14 +242,14 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         part_log.bytes_per_frame_all
     );
     println!(
-        "\nCompound vessels next to the convex hull of their points (exact v at a new tilt, medians; settle: where a volume poured in comes to rest)\n"
+        "\nCompound vessels next to the convex hull of their points (exact v at a new tilt, medians; settle: where a volume poured in comes to rest; turn: what a frame of a turning vessel adds, re-settling its bodies and Vm)\n"
     );
     println!(
-        "| vessel | parts | triangles | hull triangles | fill v ns | parts alone ns | fill / parts | hull v ns | fill / hull | settle µs |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "| vessel | parts | triangles | hull triangles | fill v ns | parts alone ns | fill / parts | hull v ns | fill / hull | settle µs | turn µs | turn in part v's |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for c in &compounds {
         println!(
-            "| {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.2} | {:.1} |",
+            "| {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.2} | {:.1} | {:.1} | {:.0} |",
             c.vessel,
             c.parts,
             c.triangles,
@@ -259,7 +259,9 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             c.fill_vs_parts,
             c.convex_ns,
             c.fill_vs_convex,
-            c.settle_us
+            c.settle_us,
+            c.turn_us,
+            c.turn_in_parts
         );
     }
     Ok(0)

@@ -113,7 +113,111 @@ pub(super) fn all() -> Vec<Case> {
             expected: "v equals the closed forms there (0, 30d², (√3/2)d³, 900d), finite and continuous on both sides",
             run: plane_through_features,
         },
+        Case {
+            name: "body_split_and_merge",
+            stresses: "a full compound tray tilted to 20° and back, then refilled: its body split by a tilt and re-merged",
+            expected: "the body splits on the way (the high cells keep what their rims hold), the bodies merge again when the refill rises over the rims; one body at the end, full; volume conserved; a second run identical",
+            run: body_split_and_merge,
+        },
+        Case {
+            name: "pocket_at_saddle",
+            stresses: "a box filled exactly to the saddle of a pipe near its top, then 10 cc more",
+            expected: "at the saddle nothing passes (one body, level exactly the pipe's floor); the 10 cc more run over it into the far box, and the first box keeps exactly 800 cc",
+            run: pocket_at_saddle,
+        },
+        Case {
+            name: "zero_volume_part",
+            stresses: "a compound vessel with a part of no volume; one with a part of 0.004 cc (an opening in a wall 0.001 cm thick)",
+            expected: "the flat part is refused, naming parts[1].vertices and the fix; through the thin one both boxes fill to one level (the closed form)",
+            run: zero_volume_part,
+        },
     ]
+}
+
+/// Vessel `j`'s bodies at every frame of `run`.
+fn bodies_of(run: &SessionRun, j: usize) -> impl Iterator<Item = &Vec<crate::vessel::pockets::Body>> {
+    run.bodies.iter().map(move |f| &f[j])
+}
+
+fn body_split_and_merge(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
+    let s = ctx.session("split_merge")?;
+    let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
+    let splits = events(&run, |e| matches!(e, Event::BodySplits { .. }));
+    let merges = events(&run, |e| matches!(e, Event::BodiesMerge { .. }));
+    let refill = (6.0 * s.frame_rate) as usize;
+    let merged_late = run.events.iter().skip(refill).flatten().any(|e| matches!(e, Event::BodiesMerge { .. }));
+    let most = bodies_of(&run, 0).map(Vec::len).max().unwrap_or(0);
+    o.figure("most_bodies", most as f64);
+    o.check(
+        "the body splits on the tilt (several bodies at once)",
+        splits >= 1 && most >= 2,
+        format!("{splits} split events, at most {most} bodies"),
+    );
+    o.check("the refill merges them again", merged_late, format!("{merges} merge events in all"));
+    let end = bodies_of(&run, 0).last().cloned().unwrap_or_default();
+    let full = s.vessels[0].vessel.capacity();
+    let held = run.states.last().map_or(0.0, |f| f[0].0);
+    o.check(
+        "one body at the end, the tray full again",
+        end.len() == 1 && (held - full).abs() <= 1e-9 * full,
+        format!("{} bodies holding {held} cc of {full}", end.len()),
+    );
+    let again = super::run_session(&s, &super::exact(s.frames, Options::default()), None, o)?;
+    o.check("a second run is identical", again.hash == run.hash, format!("{:016x} vs {:016x}", run.hash, again.hash));
+    conserved(o, &run, supplied(&s));
+    Ok(())
+}
+
+fn pocket_at_saddle(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
+    let s = ctx.session("pocket_at_saddle")?;
+    let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
+    let cy = s.vessels[0].vessel.center.y;
+    // Before the faucet opens (t < 1 s): one body in the first box, its level the pipe's floor.
+    let first = bodies_of(&run, 0).next().cloned().unwrap_or_default();
+    o.check(
+        "at the saddle nothing passes: one body in the first box, at y = 8",
+        first.len() == 1 && first[0].parts == vec![0] && (first[0].level + cy - 8.0).abs() <= 1e-12 * 10.0,
+        format!("{first:?}"),
+    );
+    let end = bodies_of(&run, 0).last().cloned().unwrap_or_default();
+    let caught = run.totals.caught as f64 / s.exchange_rate;
+    let near = end.iter().find(|b| b.parts.contains(&0));
+    let far = end.iter().find(|b| b.parts == vec![2]);
+    o.check(
+        "what comes on runs over the saddle into the far box; the first keeps 800 cc at y = 8",
+        near.is_some_and(|b| (b.volume - 800.0).abs() <= 1e-9 * 800.0 && (b.level + cy - 8.0).abs() <= 1e-9)
+            && far.is_some_and(|b| (b.volume - caught).abs() <= 1e-9 && (b.level + cy - caught / 100.0).abs() <= 1e-9),
+        format!("{caught} cc caught; bodies {end:?}"),
+    );
+    conserved(o, &run, supplied(&s));
+    Ok(())
+}
+
+fn zero_volume_part(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
+    let flat = crate::vessel::file::load_compound(&ctx.settings.root.join("vessels/stability/flat_part.json"));
+    match flat {
+        Err(e) => o.check(
+            "a part of no volume is refused, naming it and the fix",
+            e.location == "parts[1].vertices" && !e.fix.is_empty(),
+            format!("{}: {} (fix: {})", e.location, e.problem, e.fix),
+        ),
+        Ok(_) => o.check("a part of no volume is refused, naming it and the fix", false, "it loaded"),
+    }
+    let s = ctx.session("thin_joint")?;
+    let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
+    // Two 10 × 10 boxes and a 2 × 2 opening 0.001 long: 200 L + 0.004 = V above L = 2.
+    let v = run.states.last().map_or(0.0, |f| f[0].0);
+    let want = (v - 0.004) / 200.0;
+    let end = bodies_of(&run, 0).last().cloned().unwrap_or_default();
+    o.check(
+        "through the thin part both boxes stand at one level",
+        end.len() == 1
+            && end[0].parts == vec![0, 1, 2]
+            && (end[0].level + s.vessels[0].vessel.center.y - want).abs() <= 1e-9,
+        format!("{v} cc; bodies {end:?}; closed form L = {want}"),
+    );
+    conserved(o, &run, supplied(&s));
+    Ok(())
 }
 
 fn index(s: &Session, id: &str) -> Result<usize, Error> {

@@ -232,7 +232,8 @@ impl<'a> Pockets<'a> {
             let v = self.bodies[b].volume;
             let cap = if top.is_finite() { self.volume(&comp, top) } else { f64::INFINITY };
             if v <= cap {
-                self.bodies[b].level = self.level_of(&comp, v, h.min(top), top);
+                // Exactly full to the top (a saddle, the mouth): the top, not a solve near it.
+                self.bodies[b].level = if v == cap { top } else { self.level_of(&comp, v, h.min(top), top) };
                 return (0.0, 0.0);
             }
             let excess = v - cap;

@@ -87,6 +87,34 @@ fn decants_hull_and_parrys_f64_hull_agree_on_the_fine_rim_and_every_shipped_vess
     files.sort();
     assert!(files.len() >= 10, "{files:?}");
     for f in &files {
-        same_hull(&f.display().to_string(), &input_points(f));
+        // A compound vessel's parts are hulls each.
+        let text = std::fs::read_to_string(f).unwrap();
+        let parts = serde_json::from_str::<serde_json::Value>(&text).ok().and_then(|v| v.get("parts").cloned());
+        match parts {
+            Some(parts) => {
+                for (k, part) in parts.as_array().unwrap().iter().enumerate() {
+                    let points: Vec<DVec3> = part["vertices"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|p| DVec3::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), p[2].as_f64().unwrap()))
+                        .collect();
+                    let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                    if k == 1 && name == "flat_part.json" {
+                        continue; // the part with no volume, refused by both
+                    }
+                    if k == 1 && name == "thin_joint.json" {
+                        // A slab 0.001 cm thick (2 × 2 cm): parry's hull flattens it to its 4
+                        // corners on one side (its tolerance is coarser); decant keeps all 8.
+                        let (ours, _) = decant::vessel::hull::convex_hull(&points).unwrap();
+                        assert_eq!(ours.vertices.len(), 8, "the sliver keeps its 8 corners");
+                        assert!((ours.volume - 0.004).abs() < 1e-12, "its volume {}", ours.volume);
+                        continue;
+                    }
+                    same_hull(&format!("{} part {k}", f.display()), &points);
+                }
+            }
+            None => same_hull(&f.display().to_string(), &input_points(f)),
+        }
     }
 }
