@@ -38,7 +38,14 @@ pub fn find(
     // Each container's surface height for Eq. 7 (world, cm), solved once for all vessels.
     let surface: Vec<f64> = placed
         .iter()
-        .map(|c| if c.volume > 0.0 { c.pose.center.y + c.height.max(c.view.height(c.volume)) } else { f64::NAN })
+        .map(|c| {
+            // A compound vessel is never a container (not simulated yet).
+            if c.volume > 0.0 && c.vessel.parts.is_none() {
+                c.pose.center.y + c.height.max(c.view.height(c.volume))
+            } else {
+                f64::NAN
+            }
+        })
         .collect();
     for j in 0..nv {
         let pj = &placed[j];

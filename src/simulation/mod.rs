@@ -386,12 +386,11 @@ impl<'s> World<'s> {
         self.pairs = Some(m);
     }
 
-    /// Whether vessels `i` and `j` are tested for interference: the plan allows it, and neither
-    /// is compound (uphold and flow-in with compound vessels are not simulated yet; the plan says
-    /// so when such a pair comes within reach).
-    fn may_interfere(&self, i: usize, j: usize) -> bool {
-        let compound = |k: usize| self.session.vessels[k].vessel.parts.is_some();
-        !compound(i) && !compound(j) && self.pairs.as_ref().is_none_or(|m| m[i][j])
+    /// Whether vessel `j` is tested for being dipped into container `c`: the plan allows the
+    /// pair, and `c` is not compound (a vessel dipped into a compound container is not simulated
+    /// yet; the plan says so when such a pair comes within reach).
+    fn may_interfere(&self, j: usize, c: usize) -> bool {
+        self.session.vessels[c].vessel.parts.is_none() && self.pairs.as_ref().is_none_or(|m| m[j][c])
     }
 
     /// The tables answering vessel `j`'s functions, if any.

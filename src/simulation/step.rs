@@ -246,9 +246,19 @@ impl<'s> World<'s> {
             self.vessels[c].displaced = settled.displaced;
             report.upholds.push(UpholdReport { container: c, dipped: settled.dipped, solve: settled.solve });
         }
-        for (st, (v, f)) in self.vessels.iter_mut().zip(volume.into_iter().zip(flooded)) {
-            st.volume = v;
-            st.flooded = f;
+        for (j, (v, f)) in volume.into_iter().zip(flooded).enumerate() {
+            self.vessels[j].flooded = f;
+            match self.compound(j).map(|c| c.mouth.iter().copied().sum::<DVec3>() / c.mouth.len() as f64) {
+                // Flow-in into a dipped compound vessel enters through its mouth and lands where
+                // it falls (a compound vessel is never a container, so it only gains).
+                Some(mouth) => {
+                    let gained = v - self.vessels[j].volume;
+                    if gained > 0.0 {
+                        self.catch_into_bodies(j, std::iter::once(mouth), gained);
+                    }
+                }
+                None => self.vessels[j].volume = v,
+            }
         }
     }
 

@@ -203,8 +203,11 @@ impl<'a> View<'a> {
         self.vessel.cavity.vertices[self.vessel.mouth[self.overflow] as usize]
     }
 
-    /// Vm, cc.
+    /// Vm, cc (a compound vessel's: filled from its lowest point, [`crate::vessel::compound::Compound::max_volume`]).
     pub fn max_volume(&self) -> f64 {
+        if let Some(c) = self.vessel.parts.as_deref() {
+            return c.max_volume(self.up);
+        }
         match self.located() {
             Some((t, at)) => t.max_volume_at(at),
             None => self.exact().max_volume(),
@@ -232,8 +235,17 @@ impl<'a> View<'a> {
         }
     }
 
-    /// (v⁺(H), dv⁺/dH), clamped at F_y.
+    /// (v⁺(H), dv⁺/dH), clamped at F_y. A compound vessel's (thin walls) is its parts' below
+    /// min(H, F_y): exact.
     pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
+        if let Some(c) = self.vessel.parts.as_deref() {
+            let (h, clamped) = (height.min(self.overflow_height), height > self.overflow_height);
+            let (v, a) = c.parts.iter().fold((0.0, 0.0), |(v, a), p| {
+                let (dv, da) = crate::vessel::functions::hull_below(p, self.up, h);
+                (v + dv, a + da)
+            });
+            return (v, if clamped { 0.0 } else { a });
+        }
         match (&self.tables, &self.located) {
             (Some(t), Some((at, _))) if self.vessel.thickness == 0.0 => t.cavity.volume_and_area_at(at, height),
             (Some(t), Some((_, Some(at)))) if let Some(o) = &t.outer => o.volume_and_area_at(at, height),

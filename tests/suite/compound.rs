@@ -191,15 +191,29 @@ fn a_tray_under_a_faucet_fills_its_cells_one_after_another() {
 }
 
 #[test]
-fn a_compound_vessel_near_another_is_left_out_of_interference_and_the_plan_says_so() {
+fn a_vessel_dipped_into_a_compound_container_is_left_out_and_the_plan_says_so() {
     let s = shipped_session("bottle_pour.json");
     let plan = decant::plan::Plan::make(&s, s.frames, &decant::tables::choice::Choice::Auto(None), false);
-    assert!(plan.pairs.is_empty(), "{:?}", plan.pairs);
+    assert_eq!(plan.pairs, vec![(0, 1)], "the bottle can be dipped into the tank");
     assert!(
-        plan.left_out.iter().any(|l| l.contains("bottle is a compound vessel") && l.contains("not simulated yet")),
+        plan.left_out.iter().any(|l| l.contains("tank dipped into bottle") && l.contains("not simulated yet")),
         "{:?}",
         plan.left_out
     );
+    // A cup lowered into the communicating boxes' open side: not dipped, their liquid untouched.
+    let s = scratch_session(
+        "cup_into_compound.json",
+        r#"{ "frame_rate": 24, "frames": 96, "vessels": [
+              { "id": "pair", "shape": "VESSELS/compound/communicating.json", "volume": 1000,
+                "pose": { "center": [0, 7.5, 0] } },
+              { "id": "cup", "shape": "VESSELS/cylinder_cup.json", "volume": 0,
+                "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 4, "center": [-10, 6, 0] } ] } ] }"#,
+    );
+    let mut w = World::new(&s, Options::default());
+    run_conserving(&mut w, |w| {
+        assert_eq!(w.vessels[1].dipped_into, None);
+        assert_eq!(w.vessels[0].volume, 1000.0);
+    });
 }
 
 #[test]
@@ -214,4 +228,63 @@ fn a_bottle_pours_into_the_cube_and_every_cc_is_accounted_for() {
     // lowest point, the mouth, is 0): a few cc, in one body.
     assert_eq!(bottle.max_volume, 0.0);
     assert!(bottle.volume > 0.0 && bottle.volume < 20.0, "{}", bottle.volume);
+}
+
+/// The shipped bottle's v(H) from its bottom: the sum of its lathe slabs' frustums, each a
+/// pyramid frustum of regular 48-gons, V = h (A₀ + A₁ + √(A₀A₁)) / 3.
+fn bottle_frustums(h: f64) -> f64 {
+    let profile = [[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]];
+    let n = 48.0;
+    let area = |r: f64| 0.5 * n * r * r * (std::f64::consts::TAU / n).sin();
+    profile
+        .windows(2)
+        .map(|w| {
+            let ([r0, y0], [r1, y1]): ([f64; 2], [f64; 2]) = (w[0], w[1]);
+            if h <= y0 {
+                return 0.0;
+            }
+            let y = h.min(y1);
+            let r = r0 + (r1 - r0) * (y - y0) / (y1 - y0);
+            let (a0, a1) = (area(r0), area(r));
+            (y - y0) * (a0 + a1 + (a0 * a1).sqrt()) / 3.0
+        })
+        .sum()
+}
+
+#[test]
+fn a_bottle_pushed_under_displaces_its_parts_then_fills_through_its_neck_and_comes_out_full() {
+    let s = shipped_session("bottle_dip.json");
+    let (tank, bottle) = (0, 1);
+    let full = bottle_frustums(19.0);
+    assert!((s.vessels[bottle].vessel.capacity() - full).abs() < 1e-9 * full);
+    let mut w = World::new(&s, Options::default());
+    let (mut displacing, mut submerged, mut flowed) = (0, 0, false);
+    let bottom_above_c = s.vessels[bottle].vessel.center.y; // file y of C: the bottom is at 0
+    run_conserving(&mut w, |w| {
+        let (t, b) = (&w.vessels[tank], &w.vessels[bottle]);
+        let surface = t.pose.center.y + t.height; // the tank's bottom is at y = 0: 900 cm² above it
+        let bottom = b.pose.center.y - bottom_above_c;
+        if b.dipped_into == Some(tank) && b.volume == 0.0 {
+            // Eq. 10 with the bottle's parts below the surface, independently.
+            displacing += 1;
+            let want = bottle_frustums(surface - bottom);
+            assert!((900.0 * surface - 22000.0 - want).abs() < 1e-9 * 22000.0, "t {}: {surface}", w.time());
+        }
+        if b.flooded {
+            // Under and full: the bottle is all water, the level that of 22 000 cc alone.
+            submerged += 1;
+            assert!((b.volume - full).abs() < 1e-9 * full, "{}", b.volume);
+            assert!((surface - 22000.0 / 900.0).abs() < 1e-9, "{surface}");
+        }
+    });
+    let (t, b) = (&w.vessels[tank], &w.vessels[bottle]);
+    assert!(displacing > 10 && submerged > 10, "{displacing} frames displacing, {submerged} under");
+    assert!((b.volume - full).abs() < 1e-9 * full, "it comes out full: {}", b.volume);
+    assert!((t.volume - (22000.0 - full)).abs() < 1e-9 * 22000.0);
+    assert_eq!(b.bodies.len(), 1);
+    let mut w = World::new(&s, Options::default());
+    for _ in 0..s.frames {
+        flowed |= w.step().events.iter().any(|e| matches!(e, Event::FlowIn { vessel: 1, container: 0, .. }));
+    }
+    assert!(flowed, "the water flows in through the neck");
 }

@@ -22,19 +22,16 @@ fn scratch_session(name: &str, json: &str) -> Session {
 fn every_shipped_session_conserves_volume_on_every_frame() {
     for s in shipped_sessions() {
         let mut w = World::new(&s, Options::default());
-        let mut moved = 0u64;
+        let (mut moved, mut displaced) = (0u64, false);
         for _ in 0..s.frames {
             let r = w.step();
             moved += r.caught.iter().sum::<u64>() + r.emitted + r.spilled.iter().sum::<u64>();
+            displaced |= w.vessels.iter().any(|v| v.displaced > 0.0);
             let err = w.conservation_error();
             assert!(err.abs() <= 1e-9 * w.supplied(), "{} frame {}: error {err} cc", s.name, r.frame);
             assert!(w.vessels.iter().all(|v| v.volume >= -1e-9 && v.volume.is_finite()), "{}", s.name);
         }
-        assert!(
-            moved > 0 || w.vessels.iter().any(|v| v.displaced > 0.0) || s.name == "uphold",
-            "{}: nothing happened",
-            s.name
-        );
+        assert!(moved > 0 || displaced, "{}: nothing happened", s.name);
     }
 }
 
