@@ -65,14 +65,6 @@ impl Plan {
             for j in i + 1..n {
                 let reach = session.vessels[i].vessel.radius + session.vessels[j].vessel.radius + moves[i] + moves[j];
                 let closest = c[i].iter().zip(&c[j]).map(|(a, b)| a.distance(*b)).fold(f64::INFINITY, f64::min);
-                for k in [i, j].into_iter().filter(|&k| closest <= reach && session.vessels[k].vessel.parts.is_some()) {
-                    let other = if k == i { j } else { i };
-                    left_out.push(format!(
-                        "{} dipped into {}: {} is a compound vessel, and a vessel dipped into a compound container \
-                         is not simulated yet (it would pass through its liquid); {} can be dipped into {}",
-                        ids[other], ids[k], ids[k], ids[k], ids[other]
-                    ));
-                }
                 if everything || closest <= reach {
                     pairs.push((i, j));
                 } else {

@@ -6,6 +6,7 @@ use glam::DVec3;
 use crate::session::Pose;
 use crate::tables::View;
 use crate::vessel::Vessel;
+use crate::vessel::pockets::{Body, Pockets};
 
 /// One vessel as the interaction stages see it during a step.
 #[derive(Clone, Copy, Debug)]
@@ -20,28 +21,43 @@ pub struct Placed<'a, 'v> {
     pub volume: f64,
     /// Its level before this step's interaction, cm relative to C.
     pub height: f64,
+    /// A compound vessel's bodies (empty for a convex one).
+    pub bodies: &'a [Body],
+}
+
+/// What [`find`] found for each vessel.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Found {
+    /// The container whose liquid it is dipped into.
+    pub into: Vec<Option<usize>>,
+    /// For a compound container, the body (index into its bodies) its lowest point is in.
+    pub body: Vec<Option<usize>>,
+    /// The container whose walls it cuts through instead.
+    pub cuts: Vec<Option<usize>>,
 }
 
 /// For each vessel, the container whose liquid it is dipped into (Eq. 7 plus a containment
 /// test), and the container whose walls it cuts through instead (its centre inside the cavity,
-/// its lowest point outside). Only pairs `may_interfere(j, c)` allows are tested.
-pub fn find(
-    placed: &[Placed],
-    may_interfere: impl Fn(usize, usize) -> bool,
-) -> (Vec<Option<usize>>, Vec<Option<usize>>) {
+/// its lowest point outside). Only pairs `may_interfere(j, c)` allows are tested. In a compound
+/// container, a vessel is dipped into the body its lowest point is in (below that body's top: its
+/// lowest saddle out, or the mouth); where no body is, it is not dipped.
+pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool) -> Found {
     let nv = placed.len();
     let mut into = vec![None; nv];
     let mut cuts = vec![None; nv];
+    let mut body = vec![None; nv];
     if nv < 2 {
-        return (into, cuts);
+        return Found { into, body, cuts };
     }
     // Each container's surface height for Eq. 7 (world, cm), solved once for all vessels.
     let surface: Vec<f64> = placed
         .iter()
         .map(|c| {
-            // A compound vessel is never a container (not simulated yet).
+            // A compound container's: its highest body's (upheld) level.
             if c.volume > 0.0 && c.vessel.parts.is_none() {
                 c.pose.center.y + c.height.max(c.view.height(c.volume))
+            } else if c.volume > 0.0 {
+                c.pose.center.y + c.height
             } else {
                 f64::NAN
             }
@@ -59,7 +75,7 @@ pub fn find(
                 pj.pose.to_world(x.unwrap_or_default())
             })
         };
-        let mut best: Option<usize> = None;
+        let mut best: Option<(usize, Option<usize>)> = None;
         for c in 0..nv {
             let pc = &placed[c];
             let vc = pc.vessel;
@@ -78,26 +94,36 @@ pub fn find(
                 }
                 continue;
             }
-            if low.y >= pc.pose.center.y + pc.view.overflow_height().max(pc.height) {
+            let (top, in_body) = match vc.parts.as_deref() {
+                Some(cc) => {
+                    let part = cc.part_at(local);
+                    let Some(b) = pc.bodies.iter().position(|b| b.parts.contains(&part)) else { continue };
+                    (Pockets::empty(cc, pc.view.up()).top_of(&pc.bodies[b]).0, Some(b))
+                }
+                None => (pc.view.overflow_height().max(pc.height), None),
+            };
+            if low.y >= pc.pose.center.y + top {
                 continue;
             }
             // Prefer the innermost container (smallest cavity) when nested.
-            if best.is_none_or(|b: usize| vc.cavity.volume < placed[b].vessel.cavity.volume) {
-                best = Some(c);
+            if best.is_none_or(|b: (usize, Option<usize>)| vc.capacity() < placed[b.0].vessel.capacity()) {
+                best = Some((c, in_body));
             }
         }
-        into[j] = best;
+        into[j] = best.map(|b| b.0);
+        body[j] = best.and_then(|b| b.1);
     }
     // A pair dipped into each other: the larger cavity is the container.
     for j in 0..nv {
         if let Some(c) = into[j]
             && into[c] == Some(j)
         {
-            let small = if placed[j].vessel.cavity.volume <= placed[c].vessel.cavity.volume { j } else { c };
+            let small = if placed[j].vessel.capacity() <= placed[c].vessel.capacity() { j } else { c };
             let big = if small == j { c } else { j };
             into[big] = None;
+            body[big] = None;
             into[small] = Some(big);
         }
     }
-    (into, cuts)
+    Found { into, body, cuts }
 }

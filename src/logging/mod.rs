@@ -546,7 +546,10 @@ impl Recorder {
     /// that are gone are cleared.
     fn log_bodies(&mut self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), Error> {
         let st = &world.vessels[j];
-        let levels: Vec<u64> = st.bodies.iter().flat_map(|b| [b.level.to_bits(), b.volume.to_bits()]).collect();
+        let mut levels: Vec<u64> = st.bodies.iter().flat_map(|b| [b.level.to_bits(), b.volume.to_bits()]).collect();
+        if let Some((k, h)) = st.upheld {
+            levels.extend([k as u64, h.to_bits()]);
+        }
         let key = SurfaceKey {
             pose: pose_key(st.pose),
             height: levels_key(&levels),
@@ -562,7 +565,11 @@ impl Recorder {
             let sections: Vec<Vec<DVec3>> = b
                 .parts
                 .iter()
-                .map(|&p| crate::vessel::functions::hull_section(&c.parts[p], up, b.level))
+                .map(|&p| {
+                    // An upheld body's surface stands at the upheld level.
+                    let level = st.upheld.filter(|u| u.0 == k).map_or(b.level, |u| u.1);
+                    crate::vessel::functions::hull_section(&c.parts[p], up, level)
+                })
                 .filter(|s| s.len() >= 3)
                 .collect();
             let path = rerun::EntityPath::from(format!("{base}/{k}"));

@@ -6,9 +6,11 @@
 use glam::DVec3;
 
 use super::{Event, World};
+use crate::interaction::{dip, flow_in, uphold};
 use crate::pose;
+use crate::tables::View;
 use crate::vessel::compound::Compound;
-use crate::vessel::pockets::{Body, Pockets};
+use crate::vessel::pockets::{self, Body, Pockets};
 
 /// What a compound vessel's bodies give its state at an orientation (`up`, vessel frame): the
 /// highest body's level (the cavity's lowest point when it holds none), Vm filled from the
@@ -47,14 +49,14 @@ pub(super) fn body_events(vessel: usize, before: &[Body], after: &[Body], out: &
     }
 }
 
-impl World<'_> {
+impl<'s> World<'s> {
     /// Vessel `j`'s compound cavity, if it is compound.
     pub(super) fn compound(&self, j: usize) -> Option<&Compound> {
         self.session.vessels[j].vessel.parts.as_deref()
     }
 
     /// Vessel `j`'s volume: its bodies and what is due to spill.
-    fn sync_volume(&mut self, j: usize) {
+    pub(super) fn sync_volume(&mut self, j: usize) {
         let st = &mut self.vessels[j];
         st.volume = st.bodies.iter().map(|b| b.volume).sum::<f64>() + self.due[j];
     }
@@ -88,15 +90,71 @@ impl World<'_> {
         self.sync_volume(j);
     }
 
-    /// Compound vessel `j`'s level, Vm and F at the end of the step.
+    /// Compound vessel `j`'s level (the highest body's, or the upheld surface), Vm and F at the
+    /// end of the step.
     pub(super) fn compound_levels(&mut self, j: usize) {
         let s = self.session;
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
         let st = &mut self.vessels[j];
         let up = pose::up_in_vessel(st.pose.rotation);
         let (height, vm, f) = summary(c, up, &st.bodies);
-        st.height = height;
+        st.height = st.upheld.map_or(height, |u| height.max(u.1));
         st.max_volume = vm;
         st.overflow = st.pose.to_world(f).to_array();
+    }
+
+    /// Uphold and flow-in (Eq. 9–15) in body `b` of compound container `c`: the body's parts are
+    /// the container ([`View::body`], up to its top: its lowest saddle out, or the mouth), `last`
+    /// its upheld surface in the last step. What the uphold lifts past the top leaves the body:
+    /// over the saddle into the basin beyond (poured there), or out of the mouth (due to spill).
+    /// The body keeps the level of its own liquid; the upheld surface is `upheld`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn settle_body(
+        &mut self,
+        c: usize,
+        b: usize,
+        last: Option<f64>,
+        dipped: Vec<usize>,
+        placed: &[dip::Placed<'_, 's>],
+        volume: &mut [f64],
+        flooded: &mut [bool],
+    ) -> flow_in::Settled {
+        let s = self.session;
+        let cc = s.vessels[c].vessel.parts.as_deref().expect("a compound container");
+        let (rotation, bodies) = (self.vessels[c].pose.rotation, self.vessels[c].bodies.clone());
+        let up = pose::up_in_vessel(rotation);
+        let body = &bodies[b];
+        let (top, beyond) = Pockets::empty(cc, up).top_of(body);
+        let mask: Vec<bool> = (0..cc.parts.len()).map(|k| body.parts.contains(&k)).collect();
+        let view = View::body(&s.vessels[c].vessel, rotation, mask.clone(), top);
+        let mut local: Vec<dip::Placed<'_, 's>> = placed.to_vec();
+        local[c].view = &view;
+        local[c].volume = body.volume;
+        local[c].height = last.unwrap_or(body.level);
+        let rest = volume[c] - body.volume;
+        volume[c] = body.volume;
+        let settled = flow_in::settle(self.options.uphold, c, dipped, &local, volume, flooded);
+        let mut own = volume[c];
+        let excess = if settled.solve.ending == uphold::Ending::Overflows {
+            (own + settled.displaced - view.volume(top)).clamp(0.0, own)
+        } else {
+            0.0
+        };
+        own -= excess;
+        let mut next = bodies.clone();
+        next[b].volume = own;
+        next[b].level = pockets::level_in(cc, up, &mask, own, top);
+        let mut p = Pockets::with(cc, up, next);
+        let spilled = match beyond {
+            Some(q) => p.pour_away(q, excess, body.parts[0]),
+            None => excess,
+        };
+        self.due[c] += spilled;
+        let first = body.parts[0];
+        let out = p.into_bodies();
+        self.vessels[c].upheld = out.iter().position(|x| x.parts.contains(&first)).map(|k| (k, settled.height));
+        self.vessels[c].bodies = out;
+        volume[c] = rest + own + excess;
+        settled
     }
 }

@@ -78,6 +78,10 @@ pub struct VesselState {
     /// `volume` is their sum plus what is due to spill, and `height` the highest body's level.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub bodies: Vec<crate::vessel::pockets::Body>,
+    /// A compound container's upheld body this step: (its index in `bodies`, the upheld surface
+    /// relative to C, cm); the body's own `level` is that of its liquid alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub upheld: Option<(usize, f64)>,
 }
 
 impl VesselState {
@@ -330,6 +334,7 @@ impl<'s> World<'s> {
                         catching: false,
                         cuts_into: None,
                         bodies,
+                        upheld: None,
                     };
                 }
                 VesselState {
@@ -348,6 +353,7 @@ impl<'s> World<'s> {
                     catching: false,
                     cuts_into: None,
                     bodies: Vec::new(),
+                    upheld: None,
                 }
             })
             .collect();
@@ -386,11 +392,9 @@ impl<'s> World<'s> {
         self.pairs = Some(m);
     }
 
-    /// Whether vessel `j` is tested for being dipped into container `c`: the plan allows the
-    /// pair, and `c` is not compound (a vessel dipped into a compound container is not simulated
-    /// yet; the plan says so when such a pair comes within reach).
+    /// Whether vessel `j` is tested for being dipped into container `c`: the plan allows the pair.
     fn may_interfere(&self, j: usize, c: usize) -> bool {
-        self.session.vessels[c].vessel.parts.is_none() && self.pairs.as_ref().is_none_or(|m| m[j][c])
+        self.pairs.as_ref().is_none_or(|m| m[j][c])
     }
 
     /// The tables answering vessel `j`'s functions, if any.

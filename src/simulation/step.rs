@@ -187,10 +187,12 @@ impl<'s> World<'s> {
     }
 
     /// Stage 4: Interference (Eq. 7), then uphold (Eq. 9–10) or flow-in / skim (Eq. 11–15), per
-    /// container ([`interaction::flow_in::settle`]).
-    fn interact(&mut self, views: &[View], report: &mut StepReport) {
+    /// container ([`interaction::flow_in::settle`]). A compound container upholds one body: the
+    /// one the first vessel dipped into it (in vessel order) entered ([`World::settle_body`]).
+    fn interact(&mut self, views: &[View<'s>], report: &mut StepReport) {
         let s = self.session;
         let nv = s.vessels.len();
+        let held: Vec<Vec<Body>> = self.vessels.iter().map(|v| v.bodies.clone()).collect();
         let placed: Vec<dip::Placed> = (0..nv)
             .map(|j| {
                 let st = &self.vessels[j];
@@ -200,10 +202,24 @@ impl<'s> World<'s> {
                     view: &views[j],
                     volume: st.volume,
                     height: st.height,
+                    bodies: &held[j],
                 }
             })
             .collect();
-        let (into, cuts) = dip::find(&placed, |i, j| self.may_interfere(i, j));
+        let dip::Found { mut into, body, cuts } = dip::find(&placed, |i, j| self.may_interfere(i, j));
+        // In a compound container, only the vessels in the first one's body are dipped.
+        let mut upheld_body: Vec<Option<usize>> = vec![None; nv];
+        for j in 0..nv {
+            if let Some(c) = into[j]
+                && self.compound(c).is_some()
+            {
+                match (upheld_body[c], body[j]) {
+                    (None, Some(b)) => upheld_body[c] = Some(b),
+                    (Some(a), Some(b)) if a == b => {}
+                    _ => into[j] = None,
+                }
+            }
+        }
         for (j, &c) in cuts.iter().enumerate() {
             if let Some(container) = c
                 && self.vessels[j].cuts_into != c
@@ -229,13 +245,20 @@ impl<'s> World<'s> {
         }
         let mut volume: Vec<f64> = self.vessels.iter().map(|v| v.volume).collect();
         let mut flooded: Vec<bool> = self.vessels.iter().map(|v| v.flooded).collect();
+        let was_upheld: Vec<Option<(usize, f64)>> = self.vessels.iter_mut().map(|v| v.upheld.take()).collect();
         for c in 0..nv {
             self.vessels[c].displaced = 0.0;
             let dipped: Vec<usize> = (0..nv).filter(|&j| into[j] == Some(c)).collect();
             if dipped.is_empty() {
                 continue;
             }
-            let settled = flow_in::settle(self.options.uphold, c, dipped, &placed, &mut volume, &mut flooded);
+            let settled = match upheld_body[c] {
+                Some(b) => {
+                    let last = was_upheld[c].filter(|u| u.0 == b).map(|u| u.1);
+                    self.settle_body(c, b, last, dipped, &placed, &mut volume, &mut flooded)
+                }
+                None => flow_in::settle(self.options.uphold, c, dipped, &placed, &mut volume, &mut flooded),
+            };
             for h in &settled.happened {
                 report.events.push(match *h {
                     flow_in::Happening::DoesNotFit(j) => Event::DoesNotFit { vessel: j, container: c },
@@ -250,10 +273,12 @@ impl<'s> World<'s> {
             self.vessels[j].flooded = f;
             match self.compound(j).map(|c| c.mouth.iter().copied().sum::<DVec3>() / c.mouth.len() as f64) {
                 // Flow-in into a dipped compound vessel enters through its mouth and lands where
-                // it falls (a compound vessel is never a container, so it only gains).
+                // it falls; a compound container's bodies were settled with its body.
                 Some(mouth) => {
                     let gained = v - self.vessels[j].volume;
-                    if gained > 0.0 {
+                    if upheld_body[j].is_some() {
+                        self.sync_volume(j);
+                    } else if gained > 0.0 {
                         self.catch_into_bodies(j, std::iter::once(mouth), gained);
                     }
                 }

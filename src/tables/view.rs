@@ -137,6 +137,8 @@ pub struct View<'a> {
     overflow: usize,
     overflow_height: f64,
     exact: OnceCell<VesselAt<'a>>,
+    /// A compound container's body this view answers for (its parts and its top).
+    body: Option<(Vec<bool>, f64)>,
 }
 
 impl<'a> View<'a> {
@@ -160,7 +162,31 @@ impl<'a> View<'a> {
             overflow,
             overflow_height,
             exact: OnceCell::new(),
+            body: None,
         }
+    }
+
+    /// Compound `vessel` turned by `q`, as the container of one of its bodies: the functions of
+    /// the body's parts (`parts[k]`), exactly, up to `top` (the body's lowest saddle out, or the
+    /// mouth: its overflow height, where it stops rising as one body).
+    pub fn body(vessel: &'a Vessel, q: DQuat, parts: Vec<bool>, top: f64) -> View<'a> {
+        View { body: Some((parts, top)), overflow_height: top, ..View::new(vessel, q, None) }
+    }
+
+    /// The body's (v(H), A(H)), clamped at its top (body views only).
+    fn body_volume_and_area(&self, height: f64) -> Option<(f64, f64)> {
+        let (parts, top) = self.body.as_ref()?;
+        let c = self.vessel.parts.as_deref()?;
+        Some(crate::vessel::pockets::volume_and_area(c, self.up, parts, height.min(*top)))
+            .map(|(v, a)| (v, if height > *top { 0.0 } else { a }))
+    }
+
+    /// The body's h(V) (body views only): its level for `volume`, at most its top.
+    fn body_height(&self, volume: f64) -> Option<HeightSolve> {
+        let (parts, top) = self.body.as_ref()?;
+        let c = self.vessel.parts.as_deref()?;
+        let height = crate::vessel::pockets::level_in(c, self.up, parts, volume, *top);
+        Some(HeightSolve { height, evaluations: 0, area: self.body_volume_and_area(height)?.1 })
     }
 
     /// The exact functions at this orientation (built on first use).
@@ -205,6 +231,9 @@ impl<'a> View<'a> {
 
     /// Vm, cc (a compound vessel's: filled from its lowest point, [`crate::vessel::compound::Compound::max_volume`]).
     pub fn max_volume(&self) -> f64 {
+        if let Some(&(_, top)) = self.body.as_ref() {
+            return self.volume(top);
+        }
         if let Some(c) = self.vessel.parts.as_deref() {
             return c.max_volume(self.up);
         }
@@ -216,6 +245,9 @@ impl<'a> View<'a> {
 
     /// v(H), cc.
     pub fn volume(&self, height: f64) -> f64 {
+        if let Some((v, _)) = self.body_volume_and_area(height) {
+            return v;
+        }
         match self.located() {
             Some((t, at)) => t.volume_at(at, height),
             None => self.exact().volume(height),
@@ -229,6 +261,9 @@ impl<'a> View<'a> {
 
     /// (v(H), A(H)).
     pub fn volume_and_area(&self, height: f64) -> (f64, f64) {
+        if let Some(va) = self.body_volume_and_area(height) {
+            return va;
+        }
         match self.located() {
             Some((t, at)) => t.volume_and_area_at(at, height),
             None => self.exact().volume_and_area(height),
@@ -255,6 +290,9 @@ impl<'a> View<'a> {
 
     /// h(V), cm.
     pub fn height(&self, volume: f64) -> f64 {
+        if let Some(h) = self.body_height(volume) {
+            return h.height;
+        }
         match self.located() {
             Some((t, at)) => t.height_at(at, volume),
             None => self.exact().height(volume),
@@ -263,6 +301,9 @@ impl<'a> View<'a> {
 
     /// h(V) started at `guess` (exact: safeguarded Newton; a table: its own inverse, no v passes).
     pub fn height_near(&self, volume: f64, guess: Option<f64>) -> HeightSolve {
+        if let Some(h) = self.body_height(volume) {
+            return h;
+        }
         match self.located() {
             Some((t, at)) => {
                 let height = t.height_at(at, volume);

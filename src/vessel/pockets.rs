@@ -66,6 +66,8 @@ pub struct Pockets<'a> {
     tol: f64,
     /// The bodies; a merged-away body is left with no parts until [`Pockets::into_bodies`].
     bodies: Vec<Body>,
+    /// Parts that are walls for the pour under way ([`Pockets::pour_away`]).
+    frozen: Vec<bool>,
 }
 
 fn lowest(pts: &[DVec3], up: DVec3) -> f64 {
@@ -80,7 +82,8 @@ impl<'a> Pockets<'a> {
         let top = c.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v)).fold(f64::NEG_INFINITY, f64::max);
         let bottom = lows.iter().copied().fold(f64::INFINITY, f64::min);
         let tol = 1e-9 * (top - bottom).abs().max(f64::MIN_POSITIVE);
-        Pockets { c, up, lows, saddles, mouth: lowest(&c.mouth, up), tol, bodies: Vec::new() }
+        let frozen = vec![false; c.parts.len()];
+        Pockets { c, up, lows, saddles, mouth: lowest(&c.mouth, up), tol, bodies: Vec::new(), frozen }
     }
 
     /// The cavity seen along `up` holding `bodies` (at rest at this orientation, as
@@ -167,6 +170,19 @@ impl<'a> Pockets<'a> {
         self.pour_below(part, volume, f64::INFINITY).1
     }
 
+    /// Pour `volume` cc in at part `q` away from the body holding part `from`: that body's parts
+    /// are walls for this pour (liquid lifted over its saddle by an uphold runs on into the basin
+    /// beyond, not back). Returns what spilled, cc.
+    pub fn pour_away(&mut self, q: usize, volume: f64, from: usize) -> f64 {
+        let Some(b) = self.owner(from) else { return self.pour(q, volume) };
+        for &k in &self.bodies[b].parts {
+            self.frozen[k] = true;
+        }
+        let spilled = self.pour(q, volume);
+        self.frozen.iter_mut().for_each(|f| *f = false);
+        spilled
+    }
+
     /// The body owning part `q`, if any.
     fn owner(&self, q: usize) -> Option<usize> {
         self.bodies.iter().position(|b| b.parts.contains(&q))
@@ -181,7 +197,9 @@ impl<'a> Pockets<'a> {
             }
             let next = self.c.portals.iter().enumerate().find_map(|(k, p)| {
                 let other = other_side(p, q)?;
-                (self.saddles[k] <= self.lows[q] + self.tol && self.lows[other] < self.lows[q] - self.tol)
+                (!self.frozen[other]
+                    && self.saddles[k] <= self.lows[q] + self.tol
+                    && self.lows[other] < self.lows[q] - self.tol)
                     .then_some(other)
             });
             match next {
@@ -223,7 +241,7 @@ impl<'a> Pockets<'a> {
             let exit = (0..self.c.portals.len())
                 .filter(|&k| {
                     let [x, y] = self.c.portals[k].parts;
-                    comp[x] != comp[y] && self.saddles[k] >= h - self.tol
+                    comp[x] != comp[y] && !self.frozen[x] && !self.frozen[y] && self.saddles[k] >= h - self.tol
                 })
                 .min_by(|&x, &y| self.saddles[x].total_cmp(&self.saddles[y]).then(x.cmp(&y)));
             let saddle = exit.map_or(f64::INFINITY, |k| self.saddles[k].max(h));
@@ -331,10 +349,56 @@ impl<'a> Pockets<'a> {
         x
     }
 
+    /// Where body `b` stops rising as one body: its lowest saddle out (and the part beyond), or
+    /// the mouth's lowest point if it holds the mouth's part and that is lower (no part).
+    pub fn top_of(&self, b: &Body) -> (f64, Option<usize>) {
+        let inside = |k: usize| b.parts.contains(&k);
+        let saddle = (0..self.c.portals.len())
+            .filter(|&k| inside(self.c.portals[k].parts[0]) != inside(self.c.portals[k].parts[1]))
+            .min_by(|&x, &y| self.saddles[x].total_cmp(&self.saddles[y]).then(x.cmp(&y)))
+            .map(|k| {
+                let [x, y] = self.c.portals[k].parts;
+                (self.saddles[k].max(b.level), Some(if inside(x) { y } else { x }))
+            });
+        let mouth = inside(self.c.mouth_part).then_some((self.mouth, None));
+        match (saddle, mouth) {
+            (Some(s), Some(m)) if m.0 <= s.0 => m,
+            (Some(s), _) => s,
+            (None, Some(m)) => m,
+            (None, None) => (f64::INFINITY, None),
+        }
+    }
+
+    /// The body (index into [`Pockets::bodies`]'s order) whose part holds `x`, if any.
+    pub fn body_at(&self, x: DVec3) -> Option<usize> {
+        let part = self.c.part_at(x);
+        self.bodies().position(|b| b.parts.contains(&part))
+    }
+
     /// The bodies as they stand (merged-away ones have no parts).
     pub fn bodies(&self) -> impl Iterator<Item = &Body> {
         self.bodies.iter().filter(|b| !b.parts.is_empty())
     }
+}
+
+/// Exact (volume, surface area) below `level` of the parts of `c` marked in `parts`, seen along
+/// `up`: the functions of a body as a container.
+pub fn volume_and_area(c: &Compound, up: DVec3, parts: &[bool], level: f64) -> (f64, f64) {
+    Pockets::empty(c, up).volume_and_area(parts, level)
+}
+
+/// The level at which the parts of `c` marked in `parts` hold `volume`, at most `top` (and at
+/// least their lowest point).
+pub fn level_in(c: &Compound, up: DVec3, parts: &[bool], volume: f64, top: f64) -> f64 {
+    let p = Pockets::empty(c, up);
+    let lo = (0..parts.len()).filter(|&k| parts[k]).map(|k| p.lows[k]).fold(f64::INFINITY, f64::min);
+    if !(volume > 0.0) || !lo.is_finite() {
+        return lo.min(top);
+    }
+    if volume >= p.volume(parts, top) {
+        return top;
+    }
+    p.level_of(parts, volume, lo, top)
 }
 
 /// The part across portal `p` from part `q` (`None` if `p` does not touch `q`).

@@ -191,32 +191,6 @@ fn a_tray_under_a_faucet_fills_its_cells_one_after_another() {
 }
 
 #[test]
-fn a_vessel_dipped_into_a_compound_container_is_left_out_and_the_plan_says_so() {
-    let s = shipped_session("bottle_pour.json");
-    let plan = decant::plan::Plan::make(&s, s.frames, &decant::tables::choice::Choice::Auto(None), false);
-    assert_eq!(plan.pairs, vec![(0, 1)], "the bottle can be dipped into the tank");
-    assert!(
-        plan.left_out.iter().any(|l| l.contains("tank dipped into bottle") && l.contains("not simulated yet")),
-        "{:?}",
-        plan.left_out
-    );
-    // A cup lowered into the communicating boxes' open side: not dipped, their liquid untouched.
-    let s = scratch_session(
-        "cup_into_compound.json",
-        r#"{ "frame_rate": 24, "frames": 96, "vessels": [
-              { "id": "pair", "shape": "VESSELS/compound/communicating.json", "volume": 1000,
-                "pose": { "center": [0, 7.5, 0] } },
-              { "id": "cup", "shape": "VESSELS/cylinder_cup.json", "volume": 0,
-                "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 4, "center": [-10, 6, 0] } ] } ] }"#,
-    );
-    let mut w = World::new(&s, Options::default());
-    run_conserving(&mut w, |w| {
-        assert_eq!(w.vessels[1].dipped_into, None);
-        assert_eq!(w.vessels[0].volume, 1000.0);
-    });
-}
-
-#[test]
 fn a_bottle_pours_into_the_cube_and_every_cc_is_accounted_for() {
     let s = shipped_session("bottle_pour.json");
     let mut w = World::new(&s, Options::default());
@@ -287,4 +261,66 @@ fn a_bottle_pushed_under_displaces_its_parts_then_fills_through_its_neck_and_com
         flowed |= w.step().events.iter().any(|e| matches!(e, Event::FlowIn { vessel: 1, container: 0, .. }));
     }
     assert!(flowed, "the water flows in through the neck");
+}
+
+#[test]
+fn a_box_dipped_into_one_side_of_communicating_vessels_raises_the_level_on_both_sides() {
+    let s = scratch_session(
+        "dip_into_compound.json",
+        r#"{ "frame_rate": 24, "frames": 120, "vessels": [
+              { "id": "pair", "shape": "VESSELS/compound/communicating.json", "volume": 1000,
+                "pose": { "center": [0, 7.5, 0] } },
+              { "id": "box", "shape": "VESSELS/stability/box_4.json", "volume": 0,
+                "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 3, "center": [-10, 7, 0] } ] } ] }"#,
+    );
+    let mut w = World::new(&s, Options::default());
+    let mut upheld = 0;
+    run_conserving(&mut w, |w| {
+        let (pair, dipped) = (&w.vessels[0], &w.vessels[1]);
+        assert_eq!(pair.volume, 1000.0, "no liquid moves");
+        if dipped.dipped_into == Some(0) {
+            upheld += 1;
+            // 200 L + 40 = 1000 + 16 (L − y_b): the 4 × 4 box displaces its cross-section
+            // times its depth below the level L (file y; y_b its bottom, world = file here).
+            let y_b = dipped.pose.center.y - 6.0;
+            let level = pair.height + 7.5;
+            if level > y_b {
+                let want = (960.0 - 16.0 * y_b) / 184.0;
+                assert!((level - want).abs() < 1e-9, "t {}: level {level} against {want}", w.time());
+                assert!((pair.displaced - 16.0 * (want - y_b)).abs() < 1e-9, "{}", pair.displaced);
+                let b = pair.upheld.expect("the body is upheld");
+                assert_eq!(pair.bodies[b.0].parts, vec![0, 1, 2], "one body, both sides");
+                assert!((pair.bodies[b.0].level + 7.5 - 4.8).abs() < 1e-9, "its own liquid alone stands at 4.8");
+            }
+        }
+    });
+    assert!(upheld > 10, "{upheld} frames dipped");
+    assert!((w.vessels[0].height + 7.5 - (960.0 - 16.0) / 184.0).abs() < 1e-9, "at rest with y_b = 1");
+}
+
+#[test]
+fn an_uphold_that_lifts_a_body_past_its_saddle_sends_the_excess_into_the_next_basin() {
+    // The high pipe (boxes 10 × 10 × 10 joined at y 8..10), the first box at 750 cc (y 7.5);
+    // a 4 × 4 box lowered to y = 1 would lift it to 7.5 + 16 · 6.5 / 84 ≈ 8.74 > 8: the level
+    // stops at the saddle (y = 8) and what is above it runs into the far box.
+    let s = scratch_session(
+        "uphold_over_saddle.json",
+        r#"{ "frame_rate": 24, "frames": 120, "vessels": [
+              { "id": "pair", "shape": "VESSELS/stability/high_pipe.json", "volume": 750,
+                "pose": { "center": [0, 5, 0] } },
+              { "id": "box", "shape": "VESSELS/stability/box_4.json", "volume": 0,
+                "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 3, "center": [-10, 7, 0] } ] } ] }"#,
+    );
+    let mut w = World::new(&s, Options::default());
+    run_conserving(&mut w, |w| assert!((w.vessels[0].volume - 750.0).abs() < 1e-9));
+    let pair = &w.vessels[0];
+    // At rest: the first box's liquid plus the box's 16 × 7 cc below y = 8 fill it to 8 exactly;
+    // the far box holds the rest.
+    let near_own = 800.0 - 16.0 * 7.0;
+    let far_want = 750.0 - near_own;
+    let near = pair.bodies.iter().find(|b| b.parts.contains(&0)).expect("the first box's body");
+    let far = pair.bodies.iter().find(|b| b.parts == vec![2]).expect("a body in the far box");
+    assert!((near.volume - near_own).abs() < 1e-9, "{near:?}");
+    assert!((far.volume - far_want).abs() < 1e-9 && (far.level + 5.0 - far_want / 100.0).abs() < 1e-9, "{far:?}");
+    assert!((pair.height + 5.0 - 8.0).abs() < 1e-9, "the upheld level stands at the saddle: {}", pair.height + 5.0);
 }
