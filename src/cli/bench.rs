@@ -27,6 +27,9 @@ pub struct BenchArgs {
     /// Compound vessels measured next to their convex hulls.
     #[arg(long, num_args = 1.., default_values = ["vessels/compound/bottle.json", "vessels/compound/ice_tray.json"])]
     compound: Vec<PathBuf>,
+    /// Sessions with compound vessels timed per whole frame, next to a convex pour (the last).
+    #[arg(long, num_args = 1.., default_values = ["recordings/bottle_pour.json", "recordings/tray_fill.json", "recordings/bottle_dip.json", "recordings/pour_between.json"])]
+    compound_sessions: Vec<PathBuf>,
     /// Particles in flight for the stepping benchmark.
     #[arg(long, default_value_t = 1_000_000)]
     particles: u64,
@@ -89,9 +92,15 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         };
         compounds.push(bench::compound(&c.name, &c.compound, effort));
     }
+    let reps = if args.quick { 1 } else { 5 };
+    let mut frames = Vec::new();
+    for p in &args.compound_sessions {
+        let s = crate::session::file::load(p)?;
+        eprintln!("running {} ...", s.name);
+        frames.push(bench::session_fps(&s, reps)?);
+    }
     let session = crate::session::file::load(&args.session)?;
     eprintln!("running {} ...", session.name);
-    let reps = if args.quick { 1 } else { 5 };
     let scene = bench::session_fps(&session, reps)?;
     eprintln!("running {} with logging ...", session.name);
     let logged = bench::logged_fps(&session, reps)?;
@@ -126,6 +135,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "particle_logging": part_log,
             "plan": savings,
             "compound": compounds,
+            "compound_frames": frames,
         });
         println!("{value}");
         return Ok(0);
@@ -263,6 +273,11 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             c.turn_us,
             c.turn_in_parts
         );
+    }
+    println!("\nWhole frames of sessions with compound vessels, next to a convex pour (bare, medians of {reps})\n");
+    println!("| session | frames | ms per frame | most particles |\n|---|---:|---:|---:|");
+    for f in &frames {
+        println!("| {} | {} | {:.4} | {} |", f.session, f.frames, f.ms_per_frame, f.peak_particles);
     }
     Ok(0)
 }

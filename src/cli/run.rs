@@ -84,11 +84,13 @@ fn summary_json(
         .iter()
         .zip(&world.vessels)
         .map(|(sv, st)| {
-            (
-                sv.id.as_str(),
-                json!({ "volume": st.volume, "height": st.height, "max_volume": st.max_volume,
-                        "displaced": st.displaced, "flooded": st.flooded }),
-            )
+            let mut v = json!({ "volume": st.volume, "height": st.height, "max_volume": st.max_volume,
+                                "displaced": st.displaced, "flooded": st.flooded });
+            if sv.vessel.parts.is_some() {
+                // A compound vessel's bodies: parts, level (relative to C) and volume each.
+                v["bodies"] = json!(st.bodies);
+            }
+            (sv.id.as_str(), v)
         })
         .collect();
     let ms = |s: f64| s * 1e3;
@@ -241,6 +243,14 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
             if st.displaced > 0.0 { format!(", {:.3} cc displaced", st.displaced) } else { String::new() },
             if st.flooded { ", flooded" } else { "" }
         );
+        if !st.bodies.is_empty() {
+            let bodies: Vec<String> = st
+                .bodies
+                .iter()
+                .map(|b| format!("{:.3} cc at {:.3} cm in parts {:?}", b.volume, b.level, b.parts))
+                .collect();
+            println!("  {:<14} bodies: {}", "", bodies.join("; "));
+        }
     }
     let t = world.totals;
     println!(

@@ -1,4 +1,4 @@
-//! Compound vessels, the geometry (issue 13, first part): a cavity that is the union of convex
+//! Compound vessels, the geometry (issue 13): a cavity that is the union of convex
 //! **parts** with disjoint interiors, two parts sharing a planar piece of boundary joined by a
 //! **portal** (the common polygon). Liquid passes a portal only where it lies below the level, so
 //! at one orientation the cavity below a height H falls into connected pieces through the parts
@@ -8,9 +8,8 @@
 //! one level each: a body reaching a saddle beyond which the cavity falls overflows into that
 //! basin inside the vessel, and merges with it once it is full to the saddle.
 //!
-//! Not yet here (the rest of issue 13): vessel files with `parts` or `lathe`, bodies held per
-//! basin in the simulation (and the rule for a turning vessel), catch, uphold and flow-in with
-//! compound vessels, their streams.
+//! The bodies a session holds, and how they pour, land and turn, are in [`super::pockets`];
+//! the stages of a step for compound vessels in `simulation::compound`.
 
 use glam::DVec3;
 
