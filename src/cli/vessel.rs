@@ -54,7 +54,7 @@ fn compound_info(path: &Path, c: &file::LoadedCompound) -> Result<i32, Error> {
         "mouth": k.mouth.iter().map(|v| rel(*v)).collect::<Vec<_>>(),
         "mouth_normal": arr(k.mouth_normal),
         "upright_max_volume": k.max_volume(glam::DVec3::Y),
-        "warnings": Vec::<String>::new(),
+        "warnings": c.warnings,
     });
     write_line(&mut std::io::stdout().lock(), &value)?;
     Ok(0)

@@ -225,7 +225,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                 c.map(|c| crate::vessel::file::LoadedVessel {
                     vessel: c.vessel,
                     path: shape_path.clone(),
-                    warnings: Vec::new(),
+                    warnings: c.warnings,
                 })
             })
             .and_then(|c| c.map_or_else(|| crate::vessel::file::load(&shape_path), Ok))

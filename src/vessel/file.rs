@@ -142,6 +142,58 @@ pub fn from_json(text: &str, default_name: &str) -> Result<(Vessel, Vec<String>)
 
 /// Parse a Wavefront OBJ mesh: its convex hull is the cavity and its one open boundary loop the mouth.
 pub fn from_obj(text: &str, name: &str) -> Result<(Vessel, Vec<String>), InputError> {
+    let (points, faces) = parse_obj(text)?;
+    let mouth = boundary_loop(&faces)?;
+    let (vessel, mut warnings) = build(name, &points, &mouth, 0.0)?;
+    let mesh_volume = closed_volume(&points, &faces, &mouth);
+    let diff = vessel.cavity.volume - mesh_volume;
+    if diff.abs() > 1e-6 * vessel.cavity.volume {
+        let why = match super::slabs::slabs(&points, &faces, &mouth, mesh_volume) {
+            Ok(_) => "a session or `vessel info` cuts it into exact slabs; this command takes its hull".to_string(),
+            Err(e) => format!("it cannot be cut into exact convex slabs: {e}"),
+        };
+        warnings.push(format!(
+            "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull ({why})",
+            vessel.cavity.volume, mesh_volume, diff
+        ));
+    }
+    Ok((vessel, warnings))
+}
+
+/// A concave OBJ mesh cut into exact slabs ([`super::slabs`]): `Ok(None)` for a convex mesh, or
+/// one that cannot be cut exactly (then the convex path takes its hull, with a warning).
+fn compound_from_obj(text: &str, name: &str) -> Result<Option<LoadedCompound>, InputError> {
+    let (points, faces) = parse_obj(text)?;
+    let mouth = boundary_loop(&faces)?;
+    let Ok((hull, _)) = super::hull::convex_hull(&points) else { return Ok(None) };
+    let mesh_volume = closed_volume(&points, &faces, &mouth);
+    if (hull.volume - mesh_volume).abs() <= 1e-6 * hull.volume {
+        return Ok(None);
+    }
+    let Ok((parts, mouth)) = super::slabs::slabs(&points, &faces, &mouth, mesh_volume) else { return Ok(None) };
+    let shape = |e: super::ShapeError| InputError::new(None, e.field, e.problem, e.fix);
+    let last = parts.len() - 1;
+    let compound = super::compound::Compound::build(&parts, last, &mouth).map_err(shape)?;
+    let vessel = Vessel::from_compound(name, &parts, last, &mouth, &compound).map_err(shape)?;
+    let warning = format!(
+        "the mesh is not convex: cut into {} exact convex slabs along its mouth's axis (they hold {:.6} cc, the mesh {:.6} cc; its hull would hold {:.6} cc)",
+        parts.len(),
+        compound.volume,
+        mesh_volume,
+        hull.volume
+    );
+    Ok(Some(LoadedCompound {
+        name: name.to_string(),
+        compound,
+        center: vessel.center,
+        radius: vessel.radius,
+        vessel,
+        warnings: vec![warning],
+    }))
+}
+
+/// The vertices and polygon faces of a Wavefront OBJ (other statements are ignored).
+fn parse_obj(text: &str) -> Result<(Vec<DVec3>, Vec<Vec<usize>>), InputError> {
     let mut points: Vec<DVec3> = Vec::new();
     let mut faces: Vec<Vec<usize>> = Vec::new();
     for (n, line) in text.lines().enumerate() {
@@ -219,17 +271,7 @@ pub fn from_obj(text: &str, name: &str) -> Result<(Vessel, Vec<String>), InputEr
             "export an open mesh (the vessel without its mouth face) as OBJ",
         ));
     }
-    let mouth = boundary_loop(&faces)?;
-    let (vessel, mut warnings) = build(name, &points, &mouth, 0.0)?;
-    let mesh_volume = closed_volume(&points, &faces, &mouth);
-    let diff = vessel.cavity.volume - mesh_volume;
-    if diff.abs() > 1e-6 * vessel.cavity.volume {
-        warnings.push(format!(
-            "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull",
-            vessel.cavity.volume, mesh_volume, diff
-        ));
-    }
-    Ok((vessel, warnings))
+    Ok((points, faces))
 }
 
 /// The mesh's single open boundary loop, walked along its faces' edge direction.
@@ -343,6 +385,8 @@ pub struct LoadedCompound {
     pub radius: f64,
     /// The vessel a session holds (vessel frame centred on C, with its parts).
     pub vessel: Vessel,
+    /// Non-fatal findings (an OBJ mesh cut into slabs, with the volumes).
+    pub warnings: Vec<String>,
 }
 
 /// The `mouth` of a compound vessel: a whole face of one part.
@@ -398,14 +442,18 @@ pub fn load_compound(path: &Path) -> Result<Option<LoadedCompound>, InputError> 
     let text = std::fs::read_to_string(path).map_err(|e| {
         InputError::new(Some(path), "", format!("cannot read the vessel file: {e}"), "give the path of a vessel file")
     })?;
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
+    let with_file = |mut e: InputError| {
+        e.file = Some(path.to_path_buf());
+        e
+    };
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+        return compound_from_obj(&text, &stem).map_err(with_file);
+    }
     if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) || !is_compound(&text) {
         return Ok(None);
     }
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
-    compound_from_json(&text, &stem).map(Some).map_err(|mut e| {
-        e.file = Some(path.to_path_buf());
-        e
-    })
+    compound_from_json(&text, &stem).map(Some).map_err(with_file)
 }
 
 fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, InputError> {
@@ -461,5 +509,5 @@ fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, 
     let compound = super::compound::Compound::build(&parts, mouth_part, &mouth).map_err(shape)?;
     let name = raw.name.unwrap_or_else(|| default_name.to_string());
     let vessel = Vessel::from_compound(&name, &parts, mouth_part, &mouth, &compound).map_err(shape)?;
-    Ok(LoadedCompound { name, compound, center: vessel.center, radius: vessel.radius, vessel })
+    Ok(LoadedCompound { name, compound, center: vessel.center, radius: vessel.radius, vessel, warnings: Vec::new() })
 }

@@ -10,6 +10,7 @@ pub mod functions;
 pub mod hull;
 pub mod pockets;
 pub mod shapes;
+pub mod slabs;
 pub mod sphere;
 
 use std::sync::Arc;

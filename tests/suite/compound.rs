@@ -324,3 +324,60 @@ fn an_uphold_that_lifts_a_body_past_its_saddle_sends_the_excess_into_the_next_ba
     assert!((far.volume - far_want).abs() < 1e-9 && (far.level + 5.0 - far_want / 100.0).abs() < 1e-9, "{far:?}");
     assert!((pair.height + 5.0 - 8.0).abs() < 1e-9, "the upheld level stands at the saddle: {}", pair.height + 5.0);
 }
+
+#[test]
+fn a_concave_obj_lathe_is_cut_into_exact_slabs_and_one_with_a_concave_section_keeps_its_hull() {
+    let path = common::vessels_dir().join("compound/vase.obj");
+    let loaded = decant::vessel::file::load_compound(&path).unwrap().expect("a concave mesh is compound");
+    let c = &loaded.compound;
+    assert_eq!(c.parts.len(), 5, "one slab between each two rings");
+    assert!(loaded.warnings[0].contains("exact convex slabs"), "{:?}", loaded.warnings);
+    // The vase's profile (the file's comment): frustums of regular 32-gons, V = h (A₀ + A₁ + √(A₀A₁)) / 3.
+    let profile = [[3.0, 0.0], [4.5, 3.0], [4.5, 10.0], [2.0, 14.0], [1.5, 17.0], [2.5, 19.0]];
+    let area = |r: f64| 16.0 * r * r * (std::f64::consts::TAU / 32.0).sin();
+    let frustums = |h: f64| -> f64 {
+        profile
+            .windows(2)
+            .map(|w| {
+                let ([r0, y0], [r1, y1]): ([f64; 2], [f64; 2]) = (w[0], w[1]);
+                if h <= y0 {
+                    return 0.0;
+                }
+                let y = h.min(y1);
+                let r = r0 + (r1 - r0) * (y - y0) / (y1 - y0);
+                (y - y0) * (area(r0) + area(r) + (area(r0) * area(r)).sqrt()) / 3.0
+            })
+            .sum()
+    };
+    for h in [1.0, 3.0, 7.5, 12.0, 15.5, 18.0, 19.0] {
+        let (got, want) = (c.fill_volume(DVec3::Y, h), frustums(h));
+        assert!((got - want).abs() <= 1e-12 * want.max(1.0), "H {h}: {got} against {want}");
+    }
+    // A square prism twisted by 30° from its bottom to its mouth, each side split along the
+    // diagonal that folds it in: not convex, and its one slab is not the hull of its sections.
+    let ring = |y: f64, turn: f64| -> Vec<[f64; 3]> {
+        (0..4)
+            .map(|k| {
+                let a = (45.0 + 90.0 * k as f64 + turn).to_radians();
+                [3.0 * a.cos(), y, -3.0 * a.sin()]
+            })
+            .collect()
+    };
+    let mut obj = String::new();
+    for p in ring(0.0, 0.0).into_iter().chain(ring(5.0, 30.0)) {
+        obj += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    obj += "f 4 3 2 1\n";
+    for i in 0..4 {
+        let (b0, b1, t0, t1) = (i + 1, (i + 1) % 4 + 1, i + 5, (i + 1) % 4 + 5);
+        obj += &format!("f {b0} {b1} {t1}\nf {b0} {t1} {t0}\n");
+    }
+    let path = common::scratch("twisted.obj", &obj);
+    let hull = decant::vessel::file::load(&path).unwrap();
+    assert!(
+        hull.warnings.iter().any(|w| w.contains("uses the hull") && w.contains("not all convex")),
+        "{:?}",
+        hull.warnings
+    );
+    assert!(decant::vessel::file::load_compound(&path).unwrap().is_none(), "not cut: its slab is not convex");
+}
