@@ -15,6 +15,7 @@
 
 #[doc(hidden)]
 pub mod bench;
+pub mod capture;
 #[doc(hidden)]
 pub mod cli;
 pub mod error;

@@ -1,7 +1,8 @@
-//! Implementation of the command line, not part of the library API: `decant vessel`, `run`, `reproduce`, `report`, `bench`, `check`. `run` returns the exit code.
+//! Implementation of the command line, not part of the library API: `decant vessel`, `run`, `reproduce`, `report`, `bench`, `check`, `import`. `run` returns the exit code.
 
 mod bench;
 mod check;
+pub mod import;
 mod plot;
 pub mod report;
 pub mod reproduce;
@@ -43,6 +44,11 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Measure speed: medians, with a baseline measured in the same run.
     Bench(bench::BenchArgs),
+    /// Import real captures: pose recordings in the units and axes robots and trackers write.
+    Import {
+        #[command(subcommand)]
+        command: import::ImportCommand,
+    },
     /// Checks: the numerical stability suite.
     Check {
         #[command(subcommand)]
@@ -107,5 +113,6 @@ where
         Command::Report { command } => report::run(&command),
         Command::Bench(args) => bench::run(&args),
         Command::Check { command } => check::run(&command),
+        Command::Import { command } => import::run(&command),
     }
 }
