@@ -30,6 +30,7 @@ pub mod session;
 pub mod simulation;
 pub mod stability;
 pub mod surface;
+pub mod swing;
 pub mod tables;
 pub mod vessel;
 

@@ -20,6 +20,9 @@ pub struct Streams {
     pub tables: bool,
     /// Per vessel: its displaced volume is logged (it can be dipped).
     pub displaced: Vec<bool>,
+    /// Per vessel: its surface swings or follows g − a (acceleration, tilt and g − a logged).
+    #[serde(default)]
+    pub swinging: Vec<bool>,
 }
 
 /// What a run will do and log.
@@ -136,6 +139,7 @@ impl Plan {
             uphold: !pairs.is_empty(),
             tables,
             displaced: (0..n).map(|j| everything || dippable[j]).collect(),
+            swinging: session.vessels.iter().map(|v| v.surface != crate::swing::SurfaceMode::Level).collect(),
         };
         for j in (0..n).filter(|&j| !streams.displaced[j] && n > 1) {
             left_out.push(format!("plots/vessels/{}/displaced: {} is never near another vessel", ids[j], ids[j]));

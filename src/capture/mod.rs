@@ -332,6 +332,7 @@ impl Capture {
             times: self.times.clone(),
             poses: self.poses.clone(),
             source: crate::session::PoseSource::Scripted,
+            spline: None,
         }
     }
 

@@ -70,7 +70,8 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool) -> 
         let mut lowest: Option<DVec3> = None;
         let mut low = || {
             *lowest.get_or_insert_with(|| {
-                let up = pj.view.up();
+                // World up (not its surface's normal: Eq. 7 is about world heights).
+                let up = crate::pose::up_in_vessel(pj.pose.rotation);
                 let x = vj.outer.vertices.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b)));
                 pj.pose.to_world(x.unwrap_or_default())
             })

@@ -117,6 +117,8 @@ pub struct Recorder {
     /// styled so far.
     bodies_shown: Vec<usize>,
     bodies_styled: Vec<usize>,
+    /// Per vessel, whether its surface swings or follows g − a (its streams are logged).
+    swinging: Vec<bool>,
     paths: Vec<Paths>,
     liquid: [rerun::EntityPath; 4],
     particles_logged: bool,
@@ -233,6 +235,7 @@ impl Recorder {
         rec.set_log_time_enabled(false);
         let ids: Vec<String> = session.vessels.iter().map(|v| v.id.clone()).collect();
         let parts: Vec<usize> = world.vessels.iter().map(|v| v.bodies.len()).collect();
+        let swinging = streams.swinging.clone();
         let (layout, world_view) = blueprint(&streams, &ids, &parts);
         let eye = eye(&scene_bounds(session, bundle.frames));
         send_blueprint(&rec, &layout, &world_view, &eye)?;
@@ -245,6 +248,7 @@ impl Recorder {
             surface_shown: vec![false; session.vessels.len()],
             bodies_shown: vec![0; session.vessels.len()],
             bodies_styled: vec![0; session.vessels.len()],
+            swinging: swinging.clone(),
             parts,
             paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
@@ -460,6 +464,9 @@ impl Recorder {
             self.log_pose(world, j)?;
             self.log_surface(world, j)?;
             self.log_plots(j, &world.vessels[j]);
+            if self.swinging[j] {
+                self.log_swing(world, j)?;
+            }
         }
         self.log_liquid(world);
         self.log_particles(world)?;
@@ -757,6 +764,27 @@ impl Recorder {
         }
     }
 
+    /// A swinging vessel's acceleration (three components, cm/s²), its surface's tilt from world
+    /// up (degrees), and an arrow for g − a at C (1 cm per 100 cm/s², in the vessel frame).
+    fn log_swing(&self, world: &World, j: usize) -> Result<(), Error> {
+        let st = &world.vessels[j];
+        let id = &self.ids[j];
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            self.scalar(format!("plots/vessels/{id}/acceleration/{axis}").into(), st.acceleration[k]);
+        }
+        let n = DVec3::from(st.normal);
+        self.scalar(format!("plots/vessels/{id}/surface_tilt").into(), n.angle_between(DVec3::Y).to_degrees());
+        let g_eff = DVec3::new(0.0, -world.session.gravity, 0.0) - DVec3::from(st.acceleration);
+        let local = st.pose.rotation.inverse() * g_eff * 0.01;
+        self.rec
+            .log(
+                format!("world/vessels/{id}/g_eff"),
+                &rerun::Arrows3D::from_vectors([v3(local)]).with_colors([[250, 120, 40]]).with_radii([0.06f32]),
+            )
+            .map_err(rr)?;
+        Ok(())
+    }
+
     /// Queue one scalar at the current frame; queued series go out as columns (`send_columns`),
     /// one call per series every [`SCALAR_BATCH`] frames instead of one per value.
     fn scalar(&self, path: rerun::EntityPath, value: f64) {
@@ -864,6 +892,15 @@ pub fn describe(e: &Event, ids: &[String]) -> String {
         Event::BodiesMerge { vessel, part } => format!("{}: bodies merge (from part {part} up)", ids[vessel]),
         Event::BodySplits { vessel, part } => format!("{}: the body from part {part} splits", ids[vessel]),
         Event::BodyEmpties { vessel, part } => format!("{}: the body in part {part} is gone", ids[vessel]),
+        Event::FreeFall { vessel } => {
+            format!("{}: its liquid is in free fall (g − a ≈ 0): the surface keeps its last tilt", ids[vessel])
+        }
+        Event::SpillBySwing { vessel } => {
+            format!(
+                "{}: the spill is caused by the swinging surface (a level one would not spill at this tilt)",
+                ids[vessel]
+            )
+        }
         Event::DoesNotFit { vessel, container } => {
             format!(
                 "{}: does not fit in {} (its cross-section is larger than the free surface)",
@@ -966,6 +1003,22 @@ fn blueprint(streams: &Streams, ids: &[String], parts: &[usize]) -> (Blueprint, 
     if streams.tables {
         more.push(TimeSeriesView::new("Table error against exact (cc)").with_origin("/lut").into());
         more.push(Spatial2DView::new("Table v(H) at the current tilt (H cm, V cc)").with_origin("/lut").into());
+    }
+    let swings: Vec<String> = ids
+        .iter()
+        .zip(&streams.swinging)
+        .filter(|(_, s)| **s)
+        .flat_map(|(id, _)| {
+            [format!("+ /plots/vessels/{id}/acceleration/**"), format!("+ /plots/vessels/{id}/surface_tilt")]
+        })
+        .collect();
+    if !swings.is_empty() {
+        more.push(
+            TimeSeriesView::new("Swinging surface (acceleration cm/s², tilt °)")
+                .with_origin("/plots/vessels")
+                .with_contents(swings)
+                .into(),
+        );
     }
     if streams.uphold {
         more.push(TimeSeriesView::new("Uphold solver (iterations, residual cc)").with_origin("/solver").into());

@@ -58,6 +58,61 @@ struct RawVessel {
     #[serde(default)]
     volume: Option<Value>,
     pose: Value,
+    /// `"level"` (default), `"quasi-static"`, or `{"swinging": {"frequency_hz": "auto" | Hz, "damping": ζ}}`.
+    #[serde(default)]
+    surface: Option<Value>,
+    /// Scripted keyframes: `"linear"` (default) or `"cubic"`.
+    #[serde(default)]
+    interpolation: Option<String>,
+    /// A recorded pose stream's smoothing window for its acceleration, s.
+    #[serde(default)]
+    smoothing_s: Option<f64>,
+}
+
+/// A vessel's `surface` field.
+fn surface_mode(file: &Path, at: &str, v: Option<&Value>) -> Result<crate::swing::SurfaceMode, InputError> {
+    use crate::swing::SurfaceMode;
+    let fix = "give \"level\", \"quasi-static\", or {\"swinging\": {\"frequency_hz\": \"auto\" or Hz > 0, \"damping\": ζ ≥ 0}}";
+    match v {
+        None => Ok(SurfaceMode::Level),
+        Some(Value::String(s)) if s == "level" => Ok(SurfaceMode::Level),
+        Some(Value::String(s)) if s == "quasi-static" => Ok(SurfaceMode::QuasiStatic),
+        Some(Value::Object(o)) if o.len() == 1 && o.contains_key("swinging") => {
+            let sw = &o["swinging"];
+            let frequency_hz = match sw.get("frequency_hz") {
+                None => None,
+                Some(Value::String(a)) if a == "auto" => None,
+                Some(Value::Number(x)) if x.as_f64().is_some_and(|f| f > 0.0 && f.is_finite() && f < 1e6) => x.as_f64(),
+                Some(other) => {
+                    return Err(err(
+                        file,
+                        format!("{at}.swinging.frequency_hz"),
+                        format!("{other} is not a frequency"),
+                        fix,
+                    ));
+                }
+            };
+            let damping = match sw.get("damping") {
+                Some(Value::Number(x)) if x.as_f64().is_some_and(|z| (0.0..=1e3).contains(&z)) => {
+                    x.as_f64().unwrap_or(0.0)
+                }
+                Some(other) => {
+                    return Err(err(
+                        file,
+                        format!("{at}.swinging.damping"),
+                        format!("{other} is not a damping ratio"),
+                        fix,
+                    ));
+                }
+                None => return Err(err(file, format!("{at}.swinging.damping"), "is missing", fix)),
+            };
+            if let Some(k) = sw.as_object().and_then(|m| m.keys().find(|k| *k != "frequency_hz" && *k != "damping")) {
+                return Err(err(file, format!("{at}.swinging.{k}"), "is not a field of swinging", fix));
+            }
+            Ok(SurfaceMode::Swinging { frequency_hz, damping })
+        }
+        Some(other) => Err(err(file, at, format!("{other} is not a surface"), fix)),
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -238,7 +293,43 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                 file: Some(path.to_path_buf()),
                 ..e
             })?;
-        let track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
+        let mut track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
+        let surface = surface_mode(path, &format!("{at}.surface"), rv.surface.as_ref())?;
+        match rv.interpolation.as_deref() {
+            None | Some("linear") => {}
+            Some("cubic") if track.source == PoseSource::Scripted => {
+                let centres: Vec<DVec3> = track.poses.iter().map(|p| p.center).collect();
+                track.spline = Some(std::sync::Arc::new(crate::session::spline::Spline::new(&track.times, &centres)));
+            }
+            Some("cubic") => {
+                return Err(err(
+                    path,
+                    format!("{at}.interpolation"),
+                    "cubic interpolation is for scripted keyframes",
+                    "drop it: a recorded stream is smoothed (smoothing_s), a fixed pose does not move",
+                ));
+            }
+            Some(other) => {
+                return Err(err(
+                    path,
+                    format!("{at}.interpolation"),
+                    format!("`{other}` is not an interpolation"),
+                    "give \"linear\" or \"cubic\"",
+                ));
+            }
+        }
+        let smoothing_s = match rv.smoothing_s {
+            None => crate::swing::DEFAULT_SMOOTHING_S,
+            Some(w) if w > 0.0 && w.is_finite() && w <= 60.0 => w,
+            Some(w) => {
+                return Err(err(
+                    path,
+                    format!("{at}.smoothing_s"),
+                    format!("{} s is not a window", num(w)),
+                    "give a window in (0, 60] s",
+                ));
+            }
+        };
         let vat = format!("{at}.volume");
         let volume = match &rv.volume {
             None => 0.0,
@@ -261,7 +352,23 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                 "give the initial liquid volume ≥ 0 cc",
             ));
         }
-        vessels.push(SessionVessel { id: rv.id.clone(), shape: shape_path, vessel: loaded.vessel, volume, track });
+        if surface != crate::swing::SurfaceMode::Level && loaded.vessel.parts.is_some() {
+            return Err(err(
+                path,
+                format!("{at}.surface"),
+                "a swinging surface for a compound vessel is not simulated yet",
+                "give \"level\" (the default) for a compound vessel",
+            ));
+        }
+        vessels.push(SessionVessel {
+            id: rv.id.clone(),
+            shape: shape_path,
+            vessel: loaded.vessel,
+            volume,
+            track,
+            surface,
+            smoothing_s,
+        });
     }
     let mut faucets = Vec::new();
     for (i, rf) in raw.faucets.iter().enumerate() {
@@ -376,7 +483,12 @@ fn track(file: &Path, dir: &Path, at: &str, value: &Value) -> Result<PoseTrack, 
                     "drop `t`, or make the pose an array of keyframes",
                 ));
             }
-            Ok(PoseTrack { times: vec![0.0], poses: vec![pose_of(file, at, &raw)?], source: PoseSource::Fixed })
+            Ok(PoseTrack {
+                times: vec![0.0],
+                poses: vec![pose_of(file, at, &raw)?],
+                source: PoseSource::Fixed,
+                spline: None,
+            })
         }
         Value::Array(keys) => {
             if keys.is_empty() {
@@ -403,7 +515,7 @@ fn track(file: &Path, dir: &Path, at: &str, value: &Value) -> Result<PoseTrack, 
                 times.push(t);
                 poses.push(pose_of(file, &kat, &raw)?);
             }
-            Ok(PoseTrack { times, poses, source: PoseSource::Scripted })
+            Ok(PoseTrack { times, poses, source: PoseSource::Scripted, spline: None })
         }
         Value::String(csv) => recorded(&dir.join(csv)).map_err(|e| {
             let csv = e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default();
@@ -486,5 +598,5 @@ pub fn recorded(path: &Path) -> Result<PoseTrack, InputError> {
     if times.is_empty() {
         return Err(err(path, "", "the CSV has a header but no samples", "add at least one sample row"));
     }
-    Ok(PoseTrack { times, poses, source: PoseSource::Recorded(PathBuf::from(path)) })
+    Ok(PoseTrack { times, poses, source: PoseSource::Recorded(PathBuf::from(path)), spline: None })
 }

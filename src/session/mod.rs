@@ -4,6 +4,7 @@
 
 pub mod bundle;
 pub mod file;
+pub mod spline;
 
 use std::path::PathBuf;
 
@@ -53,6 +54,8 @@ pub struct PoseTrack {
     pub poses: Vec<Pose>,
     /// Where the samples came from.
     pub source: PoseSource,
+    /// Scripted keys with `"interpolation": "cubic"`: the centre follows this spline.
+    pub spline: Option<std::sync::Arc<spline::Spline>>,
 }
 
 impl PoseTrack {
@@ -69,7 +72,11 @@ impl PoseTrack {
         let (t0, t1) = (self.times[k - 1], self.times[k]);
         let u = (t - t0) / (t1 - t0);
         let (a, b) = (self.poses[k - 1], self.poses[k]);
-        Pose { center: a.center.lerp(b.center, u), rotation: a.rotation.slerp(b.rotation, u).normalize() }
+        let center = match &self.spline {
+            Some(s) => s.at(t).0,
+            None => a.center.lerp(b.center, u),
+        };
+        Pose { center, rotation: a.rotation.slerp(b.rotation, u).normalize() }
     }
 }
 
@@ -86,6 +93,10 @@ pub struct SessionVessel {
     pub volume: f64,
     /// Its pose over time.
     pub track: PoseTrack,
+    /// How its free surface is oriented (level by default, as in the paper).
+    pub surface: crate::swing::SurfaceMode,
+    /// The smoothing window for the acceleration of a recorded pose stream, s.
+    pub smoothing_s: f64,
 }
 
 /// A faucet: emits liquid as particles at a fixed point.

@@ -11,6 +11,7 @@ mod compound;
 mod observer;
 mod particles;
 mod step;
+mod swing;
 mod trace;
 
 use std::sync::Arc;
@@ -82,6 +83,11 @@ pub struct VesselState {
     /// relative to C, cm); the body's own `level` is that of its liquid alone.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub upheld: Option<(usize, f64)>,
+    /// The acceleration of C from the pose stream, cm/s² (a swinging or quasi-static surface).
+    pub acceleration: [f64; 3],
+    /// The free surface's normal (world, unit): world up for a level surface; then `height` is
+    /// along it.
+    pub normal: [f64; 3],
 }
 
 impl VesselState {
@@ -173,6 +179,17 @@ pub enum Event {
         vessel: usize,
         /// Its lowest part (index).
         part: usize,
+    },
+    /// A vessel's liquid is in free fall (g − a ≈ 0): its surface keeps its last normal.
+    FreeFall {
+        /// The vessel (index).
+        vessel: usize,
+    },
+    /// A vessel started spilling because its surface swings with its motion: with a level
+    /// surface at the same orientation it would not spill.
+    SpillBySwing {
+        /// The vessel (index).
+        vessel: usize,
     },
     /// A vessel started to cut through a container's walls or bottom (it is larger than the
     /// container, or was pushed through it): it is not dipped while it does.
@@ -279,8 +296,12 @@ pub struct World<'s> {
     tables: Vec<Option<Arc<VesselTables>>>,
     /// Per vessel, frames where its tilt was outside its table's range (exact answered).
     pub fallbacks: Vec<u64>,
-    /// ... and that orientation.
-    view_keys: Vec<glam::DQuat>,
+    /// ... and that orientation and surface normal.
+    view_keys: Vec<(glam::DQuat, glam::DVec3)>,
+    /// Per vessel, the rate of its swinging surface normal (world, 1/s).
+    normal_rates: Vec<glam::DVec3>,
+    /// Per vessel, whether its liquid is in free fall.
+    free_fall: Vec<bool>,
     /// Per vessel, (volume, A) at its last solved level: the slope for the next warm start.
     levels: Vec<(f64, f64)>,
     /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
@@ -306,13 +327,18 @@ impl<'s> World<'s> {
             session.vessels[a].vessel.capacity().total_cmp(&session.vessels[b].vessel.capacity()).then(a.cmp(&b))
         });
         let mut due = vec![0.0; session.vessels.len()];
+        let normals: Vec<glam::DVec3> = session.vessels.iter().map(|sv| initial_normal(session, sv)).collect();
         let vessels = session
             .vessels
             .iter()
             .enumerate()
             .map(|(j, sv)| {
                 let pose = sv.track.at(0.0);
-                let at = View::new(&sv.vessel, pose.rotation, tables[j].as_ref());
+                let at = View::along(&sv.vessel, pose.rotation, normals[j], tables[j].as_ref());
+                let acceleration = match sv.surface {
+                    crate::swing::SurfaceMode::Level => [0.0; 3],
+                    _ => crate::swing::acceleration(&sv.track, 0.0, session.dt(), sv.smoothing_s).to_array(),
+                };
                 if let Some(c) = sv.vessel.parts.as_deref() {
                     let up = crate::pose::up_in_vessel(pose.rotation);
                     let (bodies, spilled) = compound::filled(c, up, sv.volume);
@@ -335,6 +361,8 @@ impl<'s> World<'s> {
                         cuts_into: None,
                         bodies,
                         upheld: None,
+                        acceleration,
+                        normal: normals[j].to_array(),
                     };
                 }
                 VesselState {
@@ -354,6 +382,8 @@ impl<'s> World<'s> {
                     cuts_into: None,
                     bodies: Vec::new(),
                     upheld: None,
+                    acceleration,
+                    normal: normals[j].to_array(),
                 }
             })
             .collect();
@@ -367,13 +397,15 @@ impl<'s> World<'s> {
             initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
             faucet_carry: vec![0.0; session.faucets.len()],
             max_speed_sq: 0.0,
-            views: (session.vessels.iter().zip(&tables))
-                .map(|(sv, t)| View::new(&sv.vessel, sv.track.at(0.0).rotation, t.as_ref()))
+            views: (session.vessels.iter().zip(&tables).zip(&normals))
+                .map(|((sv, t), n)| View::along(&sv.vessel, sv.track.at(0.0).rotation, *n, t.as_ref()))
                 .collect(),
             fallbacks: vec![0; session.vessels.len()],
             pairs: None,
             tables,
-            view_keys: session.vessels.iter().map(|sv| sv.track.at(0.0).rotation).collect(),
+            view_keys: session.vessels.iter().zip(&normals).map(|(sv, n)| (sv.track.at(0.0).rotation, *n)).collect(),
+            normal_rates: vec![glam::DVec3::ZERO; session.vessels.len()],
+            free_fall: vec![false; session.vessels.len()],
             levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
             due,
@@ -464,6 +496,11 @@ impl<'s> World<'s> {
             for x in [v.volume, v.height, v.max_volume, v.displaced] {
                 eat(x.to_bits());
             }
+            if v.normal != [0.0, 1.0, 0.0] {
+                for x in v.normal {
+                    eat(x.to_bits());
+                }
+            }
             for b in &v.bodies {
                 for x in [b.level, b.volume] {
                     eat(x.to_bits());
@@ -486,5 +523,17 @@ impl<'s> World<'s> {
             eat(x);
         }
         h
+    }
+}
+
+/// A vessel's surface normal at t = 0: world up for a level surface (or in free fall), else
+/// perpendicular to g − a at the first pose (a swinging surface starts at rest there).
+fn initial_normal(session: &Session, sv: &crate::session::SessionVessel) -> glam::DVec3 {
+    match sv.surface {
+        crate::swing::SurfaceMode::Level => crate::pose::UP,
+        _ => {
+            let a = crate::swing::acceleration(&sv.track, 0.0, session.dt(), sv.smoothing_s);
+            crate::swing::target(a, session.gravity).unwrap_or(crate::pose::UP)
+        }
     }
 }

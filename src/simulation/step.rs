@@ -47,7 +47,7 @@ impl<'s> World<'s> {
         // they cache during it (Vm, outer heights) is kept for the next one.
         let mut views = std::mem::take(&mut self.views);
         let before: Vec<Vec<Body>> = self.vessels.iter().map(|v| v.bodies.clone()).collect();
-        self.move_vessels(&mut views, report.time);
+        self.move_vessels(&mut views, report.time, &mut report.events);
         lap.to(&mut report.timings.poses);
         let sweeps = self.sweeps();
         let (gone, entries) = self.move_particles(&sweeps, &mut report);
@@ -79,7 +79,7 @@ impl<'s> World<'s> {
     /// Stage 1: Poses at `t1`, velocities from consecutive poses; the vessel functions at each tilt,
     /// rebuilt only for vessels whose orientation changed; a compound vessel that turned has its
     /// bodies re-settled (the turning rule).
-    fn move_vessels(&mut self, views: &mut [View<'s>], t1: f64) {
+    fn move_vessels(&mut self, views: &mut [View<'s>], t1: f64, events: &mut Vec<Event>) {
         let s = self.session;
         let dt = s.dt();
         for (state, sv) in self.vessels.iter_mut().zip(&s.vessels) {
@@ -88,11 +88,17 @@ impl<'s> World<'s> {
             state.velocity = ((state.pose.center - state.prev_pose.center) / dt).to_array();
             state.omega = interaction::angular_velocity(state.prev_pose.rotation, state.pose.rotation, dt).to_array();
         }
+        for j in 0..s.vessels.len() {
+            if s.vessels[j].surface != crate::swing::SurfaceMode::Level {
+                self.swing_surface(j, &views[j], t1, events);
+            }
+        }
         let mut turned = Vec::new();
         for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
-            if self.view_keys[j] != st.pose.rotation {
-                self.view_keys[j] = st.pose.rotation;
-                views[j] = View::new(&sv.vessel, st.pose.rotation, self.tables[j].as_ref());
+            let key = (st.pose.rotation, DVec3::from(st.normal));
+            if self.view_keys[j] != key {
+                self.view_keys[j] = key;
+                views[j] = View::along(&sv.vessel, st.pose.rotation, key.1, self.tables[j].as_ref());
                 turned.push(j);
             }
             if views[j].fell_back() {
@@ -252,10 +258,39 @@ impl<'s> World<'s> {
             if dipped.is_empty() {
                 continue;
             }
+            let nc = DVec3::from(self.vessels[c].normal);
+            let tilted =
+                std::iter::once(c).chain(dipped.iter().copied()).any(|k| self.vessels[k].normal != [0.0, 1.0, 0.0]);
             let settled = match upheld_body[c] {
                 Some(b) => {
                     let last = was_upheld[c].filter(|u| u.0 == b).map(|u| u.1);
                     self.settle_body(c, b, last, dipped, &placed, &mut volume, &mut flooded)
+                }
+                None if tilted => {
+                    // Along the container's surface normal: heights are n_c·x, and every vessel's
+                    // functions (the dipped ones' displacement and mouths) are seen along n_c.
+                    let local_views: Vec<View<'s>> = (0..nv)
+                        .map(|k| {
+                            View::along(
+                                &s.vessels[k].vessel,
+                                self.vessels[k].pose.rotation,
+                                nc,
+                                self.tables[k].as_ref(),
+                            )
+                        })
+                        .collect();
+                    let to = glam::DQuat::from_rotation_arc(nc, DVec3::Y);
+                    let local: Vec<dip::Placed> = (0..nv)
+                        .map(|k| dip::Placed {
+                            pose: crate::session::Pose {
+                                center: to * placed[k].pose.center,
+                                rotation: to * placed[k].pose.rotation,
+                            },
+                            view: &local_views[k],
+                            ..placed[k]
+                        })
+                        .collect();
+                    flow_in::settle(self.options.uphold, c, dipped, &local, &mut volume, &mut flooded)
                 }
                 None => flow_in::settle(self.options.uphold, c, dipped, &placed, &mut volume, &mut flooded),
             };
@@ -329,6 +364,14 @@ impl<'s> World<'s> {
                 } else {
                     Event::SpillStop { vessel: j }
                 });
+                // Would a level surface at this orientation spill? If not, the swing did it.
+                let st = &self.vessels[j];
+                if spilling && compound.is_none() && st.normal != [0.0, 1.0, 0.0] {
+                    let level = View::new(&s.vessels[j].vessel, st.pose.rotation, None);
+                    if st.volume + count as f64 / n + st.displaced <= level.max_volume() {
+                        report.events.push(Event::SpillBySwing { vessel: j });
+                    }
+                }
                 self.vessels[j].spilling = spilling;
             }
         }

@@ -144,7 +144,13 @@ pub struct View<'a> {
 impl<'a> View<'a> {
     /// `vessel` turned by `q` (vessel → world), answered by `tables` where they cover the tilt.
     pub fn new(vessel: &'a Vessel, q: DQuat, tables: Option<&Arc<VesselTables>>) -> View<'a> {
-        let up = pose::up_in_vessel(q);
+        Self::along(vessel, q, pose::UP, tables)
+    }
+
+    /// `vessel` turned by `q` with its free surface perpendicular to `normal` (world, unit)
+    /// instead of world up: a swinging surface ([`crate::swing`]).
+    pub fn along(vessel: &'a Vessel, q: DQuat, normal: DVec3, tables: Option<&Arc<VesselTables>>) -> View<'a> {
+        let up = q.inverse() * normal;
         let tilt = Tilt::from_up_in_vessel(up);
         let (overflow, overflow_height) = vessel.overflow_of(up);
         let covered = tables.filter(|t| t.cavity.covers(tilt));

@@ -12,4 +12,5 @@ mod properties;
 mod recording;
 mod simulation;
 mod stability;
+mod swing;
 mod tables;
