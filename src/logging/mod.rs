@@ -892,6 +892,10 @@ pub fn describe(e: &Event, ids: &[String]) -> String {
         Event::BodiesMerge { vessel, part } => format!("{}: bodies merge (from part {part} up)", ids[vessel]),
         Event::BodySplits { vessel, part } => format!("{}: the body from part {part} splits", ids[vessel]),
         Event::BodyEmpties { vessel, part } => format!("{}: the body in part {part} is gone", ids[vessel]),
+        Event::PoseGlitch { vessel, time, jump_cm } => format!(
+            "{}: its pose recording jumps {jump_cm:.2} cm off the trend at t = {time:.3} s (a glitch): left out of the acceleration",
+            ids[vessel]
+        ),
         Event::FreeFall { vessel } => {
             format!("{}: its liquid is in free fall (g − a ≈ 0): the surface keeps its last tilt", ids[vessel])
         }

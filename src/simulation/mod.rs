@@ -185,6 +185,16 @@ pub enum Event {
         /// The vessel (index).
         vessel: usize,
     },
+    /// A sample of a vessel's pose recording jumps off its neighbours' trend (a glitch): it is
+    /// left out of the acceleration the surface feels.
+    PoseGlitch {
+        /// The vessel (index).
+        vessel: usize,
+        /// The sample's time, s.
+        time: f64,
+        /// How far off, cm.
+        jump_cm: f64,
+    },
     /// A vessel started spilling because its surface swings with its motion: with a level
     /// surface at the same orientation it would not spill.
     SpillBySwing {
@@ -302,6 +312,9 @@ pub struct World<'s> {
     normal_rates: Vec<glam::DVec3>,
     /// Per vessel, whether its liquid is in free fall.
     free_fall: Vec<bool>,
+    /// Per vessel with a swinging surface and a recorded pose stream, its glitches (sample, cm):
+    /// left out of the acceleration, and reported when passed.
+    glitches: Vec<Vec<(usize, f64)>>,
     /// Per vessel, (volume, A) at its last solved level: the slope for the next warm start.
     levels: Vec<(f64, f64)>,
     /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
@@ -406,6 +419,14 @@ impl<'s> World<'s> {
             view_keys: session.vessels.iter().zip(&normals).map(|(sv, n)| (sv.track.at(0.0).rotation, *n)).collect(),
             normal_rates: vec![glam::DVec3::ZERO; session.vessels.len()],
             free_fall: vec![false; session.vessels.len()],
+            glitches: session
+                .vessels
+                .iter()
+                .map(|sv| match sv.surface {
+                    crate::swing::SurfaceMode::Level => Vec::new(),
+                    _ => crate::swing::glitches(&sv.track, sv.smoothing_s),
+                })
+                .collect(),
             levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
             due,

@@ -14,7 +14,15 @@ impl World<'_> {
     pub(super) fn swing_surface(&mut self, j: usize, view: &View, t1: f64, events: &mut Vec<Event>) {
         let s = self.session;
         let sv = &s.vessels[j];
-        let a = swing::acceleration(&sv.track, t1, s.dt(), sv.smoothing_s);
+        let skip: Vec<usize> = self.glitches[j].iter().map(|g| g.0).collect();
+        let t0 = self.time(); // the step runs over (t0, t1]
+        for &(k, off) in &self.glitches[j] {
+            let t = sv.track.times[k];
+            if t > t0 && t <= t1 || (k == 0 && t <= t0 && self.frame == 0) {
+                events.push(Event::PoseGlitch { vessel: j, time: t, jump_cm: off });
+            }
+        }
+        let a = swing::acceleration_without(&sv.track, t1, s.dt(), sv.smoothing_s, &skip);
         let st = &mut self.vessels[j];
         st.acceleration = a.to_array();
         let Some(target) = swing::target(a, s.gravity) else {

@@ -34,6 +34,11 @@ pub const DEFAULT_SMOOTHING_S: f64 = 0.15;
 /// within ±`smoothing`/2 s of `t` (at least the three nearest); otherwise the central second
 /// difference over `dt` (linear keys: a spike at each key, as their path has a kink there).
 pub fn acceleration(track: &PoseTrack, t: f64, dt: f64, smoothing: f64) -> DVec3 {
+    acceleration_without(track, t, dt, smoothing, &[])
+}
+
+/// [`acceleration`] with the recorded samples `skip` (glitches, ascending) left out of the fit.
+pub fn acceleration_without(track: &PoseTrack, t: f64, dt: f64, smoothing: f64, skip: &[usize]) -> DVec3 {
     if let Some(s) = &track.spline {
         return s.at(t).2;
     }
@@ -57,17 +62,74 @@ pub fn acceleration(track: &PoseTrack, t: f64, dt: f64, smoothing: f64) -> DVec3
                 b += 1;
             }
         }
+        if skip.iter().any(|&k| k >= a && k < b) {
+            let (times, poses): (Vec<f64>, Vec<crate::session::Pose>) =
+                (a..b).filter(|k| skip.binary_search(k).is_err()).map(|k| (track.times[k], track.poses[k])).unzip();
+            if times.len() >= 3 {
+                return quadratic_fit(&times, &poses, t);
+            }
+        }
         return quadratic_fit(&track.times[a..b], &track.poses[a..b], t);
     }
     let c = |s: f64| track.at(s).center;
     (c(t + dt) - 2.0 * c(t) + c(t - dt)) / (dt * dt)
 }
 
-/// Twice the quadratic coefficient of the least-squares quadratic through the centres at `times`
-/// (about `t`): the acceleration.
-fn quadratic_fit(times: &[f64], poses: &[crate::session::Pose], t: f64) -> DVec3 {
-    let mut s = [0.0f64; 5]; // Σ τ^k, k = 0..4
-    let mut r = [DVec3::ZERO; 3]; // Σ τ^k p, k = 0..2
+/// A glitch: a recorded sample this far (cm) off the quadratic through its neighbours within the
+/// window. 3 cm: above the largest such distance among all 9 270 samples of the 63 iflow
+/// demonstrations (1.9 cm; their jitter), below "a jump of centimetres in one sample".
+pub const GLITCH_CM: f64 = 3.0;
+
+/// The samples of a recorded track that jump off their neighbours' trend by more than
+/// [`GLITCH_CM`]: (index, how far, cm), ascending. Each is judged against the least-squares
+/// quadratic through the other samples within ±`smoothing`/2 s (at least three).
+pub fn glitches(track: &PoseTrack, smoothing: f64) -> Vec<(usize, f64)> {
+    if !matches!(track.source, PoseSource::Recorded(_)) || track.times.len() < 4 {
+        return Vec::new();
+    }
+    let n = track.times.len();
+    let mut out = Vec::new();
+    for i in 0..n {
+        let t = track.times[i];
+        let (lo, hi) = (t - 0.5 * smoothing, t + 0.5 * smoothing);
+        let mut a = track.times.partition_point(|&s| s < lo);
+        let mut b = track.times.partition_point(|&s| s <= hi);
+        while b - a < 4 {
+            if a > 0 && (b >= n || t - track.times[a - 1] <= track.times[b] - t) {
+                a -= 1;
+            } else {
+                b += 1;
+            }
+        }
+        let (times, poses): (Vec<f64>, Vec<crate::session::Pose>) =
+            (a..b).filter(|&k| k != i).map(|k| (track.times[k], track.poses[k])).unzip();
+        let off = track.poses[i].center.distance(quadratic_value(&times, &poses, t));
+        if off > GLITCH_CM {
+            out.push((i, off));
+        }
+    }
+    out
+}
+
+/// The value at `t` of the least-squares quadratic through the centres at `times`.
+fn quadratic_value(times: &[f64], poses: &[crate::session::Pose], t: f64) -> DVec3 {
+    let (m, r) = moments(times, poses, t);
+    let d = det3(m);
+    if d.abs() < 1e-300 {
+        return poses.iter().map(|p| p.center).sum::<DVec3>() / poses.len().max(1) as f64;
+    }
+    let c0 = |axis: usize| {
+        let col = [r[0][axis], r[1][axis], r[2][axis]];
+        det3([[col[0], m[0][1], m[0][2]], [col[1], m[1][1], m[1][2]], [col[2], m[2][1], m[2][2]]]) / d
+    };
+    DVec3::new(c0(0), c0(1), c0(2))
+}
+
+/// The normal equations of a least-squares quadratic in τ = tᵢ − t: the matrix of Σ τ^(j+k) and
+/// the right-hand sides Σ τ^k p.
+fn moments(times: &[f64], poses: &[crate::session::Pose], t: f64) -> ([[f64; 3]; 3], [DVec3; 3]) {
+    let mut s = [0.0f64; 5];
+    let mut r = [DVec3::ZERO; 3];
     for (ti, p) in times.iter().zip(poses) {
         let tau = ti - t;
         let mut pk = 1.0;
@@ -79,12 +141,19 @@ fn quadratic_fit(times: &[f64], poses: &[crate::session::Pose], t: f64) -> DVec3
             pk *= tau;
         }
     }
-    // Solve [[s0 s1 s2][s1 s2 s3][s2 s3 s4]] c = r for c₂ (Cramer's rule).
-    let det3 = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let m = [[s[0], s[1], s[2]], [s[1], s[2], s[3]], [s[2], s[3], s[4]]];
+    ([[s[0], s[1], s[2]], [s[1], s[2], s[3]], [s[2], s[3], s[4]]], r)
+}
+
+fn det3(m: [[f64; 3]; 3]) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// Twice the quadratic coefficient of the least-squares quadratic through the centres at `times`
+/// (about `t`): the acceleration.
+fn quadratic_fit(times: &[f64], poses: &[crate::session::Pose], t: f64) -> DVec3 {
+    // Solve the normal equations for c₂ (Cramer's rule).
+    let (m, r) = moments(times, poses, t);
     let d = det3(m);
     if d.abs() < 1e-300 {
         return DVec3::ZERO;

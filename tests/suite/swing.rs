@@ -195,3 +195,36 @@ fn the_shipped_carry_spills_from_its_swinging_surface_without_ever_tilting() {
     assert!(w.totals.spilled > 0 && by_swing > 0, "{} spilled, {by_swing} swing events", w.totals.spilled);
     assert!(tilt(&w) < 1e-3, "at rest again at the end, the surface is level: {}", tilt(&w));
 }
+
+#[test]
+fn a_glitch_in_a_recording_is_reported_and_does_not_throw_the_liquid_out() {
+    // At rest, but one sample jumped 5 cm sideways (and back).
+    let path = csv("glitch.csv", 2.0, |t| {
+        let jumped = (t - 1.0).abs() < 1e-9;
+        DVec3::new(if jumped { 5.0 } else { 0.0 }, 20.0, 0.0)
+    });
+    let s = session("glitch.json", "cylinder_cup.json", 450.0, &path, r#""quasi-static""#, 120);
+    let mut w = World::new(&s, Options::default());
+    let mut glitches = Vec::new();
+    let mut most: f64 = 0.0;
+    for _ in 0..s.frames {
+        for e in w.step().events {
+            if let Event::PoseGlitch { time, jump_cm, .. } = e {
+                glitches.push((time, jump_cm));
+            }
+        }
+        most = most.max(tilt(&w));
+    }
+    assert_eq!(glitches.len(), 1, "{glitches:?}");
+    assert!((glitches[0].0 - 1.0).abs() < 1e-9 && (glitches[0].1 - 5.0).abs() < 1e-9, "{glitches:?}");
+    assert_eq!(w.totals.spilled, 0, "the liquid stays in");
+    assert!(most < 1e-9, "the surface does not tilt: {most}");
+    // The same jump with the glitch kept in the fit would tilt it: the window's quadratic through a
+    // 5 cm spike of one sample has |a| of hundreds of cm/s².
+    let track = &s.vessels[0].track;
+    let raw = decant::swing::acceleration(track, 1.0, 1.0 / 60.0, s.vessels[0].smoothing_s);
+    assert!(raw.length() > 100.0, "{raw:?}");
+    // Real jitter is not a glitch: none in the shipped recorded session.
+    let rec = session::file::load(&common::recordings_dir().join("recorded_pour.json")).unwrap();
+    assert!(decant::swing::glitches(&rec.vessels[0].track, 0.15).is_empty());
+}
