@@ -286,8 +286,34 @@ fn every_iflow_demonstration_imports_and_runs_a_full_cup_above_the_cube_conservi
             );
         }
         frames += s.frames;
+        // And with the cup's surface swinging with the robot's motion (auto frequency, ζ = 0.1):
+        // still every cc accounted for, and nothing non-finite.
+        let text = std::fs::read_to_string(&session).unwrap();
+        let swinging = text.replacen(
+            "\"id\": \"held\",",
+            "\"id\": \"held\", \"surface\": {\"swinging\": {\"frequency_hz\": \"auto\", \"damping\": 0.1}},",
+            1,
+        );
+        assert_ne!(swinging, text);
+        let swung = dir.join(format!("{stem}_swinging.json"));
+        std::fs::write(&swung, swinging).unwrap();
+        let s = decant::session::file::load(&swung).unwrap_or_else(|e| panic!("{stem}: {e}"));
+        let mut w = World::new(&s, Options::default());
+        for _ in 0..s.frames {
+            w.step();
+            let err = w.conservation_error();
+            assert!(
+                err.abs() <= 1e-9 * w.supplied() && w.non_finite() == 0,
+                "{stem} swinging frame {}: {err}",
+                w.frame
+            );
+        }
+        frames += s.frames;
     }
-    eprintln!("63 iflow demonstrations imported and run ({frames} frames) in {:.2} s", started.elapsed().as_secs_f64());
+    eprintln!(
+        "63 iflow demonstrations imported and run, level and swinging ({frames} frames), in {:.2} s",
+        started.elapsed().as_secs_f64()
+    );
 }
 
 #[test]
