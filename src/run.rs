@@ -28,13 +28,21 @@ pub struct Setup {
     pub choice: Choice,
     /// Turn the plan off: every pair tested, every stream logged (`--no-plan`).
     pub everything: bool,
+    /// The catch tests' broad phase (`--no-broad-phase` turns it off, to measure it).
+    pub broad_phase: bool,
 }
 
 impl Setup {
     /// `frames` frames with the defaults of `decant run`: Newton, functions by the cost model,
     /// the plan on.
     pub fn frames(frames: u64) -> Setup {
-        Setup { frames, uphold: uphold::Method::Newton, choice: Choice::Auto(None), everything: false }
+        Setup {
+            frames,
+            uphold: uphold::Method::Newton,
+            choice: Choice::Auto(None),
+            everything: false,
+            broad_phase: true,
+        }
     }
 }
 
@@ -82,7 +90,8 @@ pub fn prepare<'s>(session: &'s Session, setup: &Setup) -> Result<Prepared<'s>, 
     let start = Instant::now();
     let tables = choice::build(session, &plan.functions)?;
     let build_ms = start.elapsed().as_secs_f64() * 1e3;
-    let mut world = World::with_tables(session, Options { uphold: setup.uphold }, tables);
+    let mut world =
+        World::with_tables(session, Options { uphold: setup.uphold, broad_phase: setup.broad_phase }, tables);
     world.limit_pairs(plan.pair_matrix(session.vessels.len()));
     Ok(Prepared { session, setup: setup.clone(), plan, world, build_ms, recorder: None })
 }

@@ -136,6 +136,7 @@ fn reproduce(bundle: &Bundle, session_path: &Path) -> Result<Logged, Error> {
         uphold: bundle.uphold,
         choice: Choice::Given(bundle.functions.clone()),
         everything: bundle.everything,
+        broad_phase: true,
     };
     let mut run = Prepared::new(&session, &setup, Some(&Record::to(Sink::Memory, bundle.command.clone())))?;
     run.run(&mut [])?;

@@ -65,6 +65,10 @@ pub struct RunArgs {
     /// Turn the plan off: test every pair and log every stream (to measure what the plan saves).
     #[arg(long)]
     no_plan: bool,
+    /// Test every particle against every vessel (the broad phase off: the same results, to
+    /// measure what it saves).
+    #[arg(long)]
+    no_broad_phase: bool,
 }
 
 fn on_path(program: &str) -> bool {
@@ -165,7 +169,7 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         Some(m) => Choice::Forced(m, steps),
         None => Choice::Auto(steps),
     };
-    let setup = Setup { frames, uphold: method, choice, everything: args.no_plan };
+    let setup = Setup { frames, uphold: method, choice, everything: args.no_plan, broad_phase: !args.no_broad_phase };
     if args.plan {
         let plan = crate::plan::Plan::make(&session, frames, &setup.choice, setup.everything);
         let lines = plan.lines(&session);

@@ -2,6 +2,7 @@
 //! the uphold level (Eq. 9–10, [`uphold`]), flow-in and skim (Eq. 11–15, [`flow_in`]). Spill
 //! (Eq. 16–17) is a stage of the step ([`crate::simulation`]), which owns the particles.
 
+pub mod broad;
 pub mod dip;
 pub mod flow_in;
 pub mod uphold;
@@ -24,6 +25,9 @@ pub struct Sweep {
     /// World box (min, max) holding the vessel's outer hull all along the step, grown by how far
     /// a path can move: a path ending outside it cannot reach the vessel.
     cull_box: [DVec3; 2],
+    /// World box holding the vessel's outer hull all along the step (the cull box without the
+    /// particles' move): a path whose own box misses it cannot reach the vessel.
+    hull_box: [DVec3; 2],
 }
 
 impl Sweep {
@@ -56,7 +60,21 @@ impl Sweep {
         }
         let corner = lo.abs().max(hi.abs()).length();
         let grow = DVec3::splat(max_move + turn * corner + 1e-9 * r);
-        Sweep { p0, p1, turn, radius: vessel.radius, cull_sq, cull_box: [min - grow, max + grow] }
+        let bulge = DVec3::splat(turn * corner + 1e-9 * r);
+        Sweep {
+            p0,
+            p1,
+            turn,
+            radius: vessel.radius,
+            cull_sq,
+            cull_box: [min - grow, max + grow],
+            hull_box: [min - bulge, max + bulge],
+        }
+    }
+
+    /// The box holding the vessel all along the step ([`broad`]).
+    pub fn hull_box(&self) -> [DVec3; 2] {
+        self.hull_box
     }
 
     /// Whether no path ending at `x1` this step can reach the vessel (a box and a squared distance).

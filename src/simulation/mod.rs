@@ -32,11 +32,14 @@ use crate::tables::{VesselTables, View};
 pub struct Options {
     /// The uphold solver.
     pub uphold: uphold::Method,
+    /// Catch tests through the broad phase (`interaction::broad`); off only to measure and test
+    /// that it changes nothing.
+    pub broad_phase: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { uphold: uphold::Method::Newton }
+        Options { uphold: uphold::Method::Newton, broad_phase: true }
     }
 }
 

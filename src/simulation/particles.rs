@@ -36,6 +36,8 @@ pub(super) struct ParticlePass<'a> {
     pub session: &'a Session,
     /// Per vessel, whether it is compound (its catches need where they entered).
     pub compound: &'a [bool],
+    /// The broad phase over the sweeps, when there are many.
+    pub grid: Option<&'a interaction::broad::Grid>,
 }
 
 impl ParticlePass<'_> {
@@ -79,6 +81,7 @@ impl ParticlePass<'_> {
         nv: usize,
     ) -> ChunkOut {
         let (dt, drop, dv) = (self.dt, self.drop, self.dv);
+        let mut cands: Vec<u32> = Vec::new();
         let mut out = ChunkOut {
             gone: Vec::new(),
             caught: vec![0; nv],
@@ -93,10 +96,20 @@ impl ParticlePass<'_> {
             vy[i] -= dv;
             z[i] += vz[i] * dt;
             let (x1, v1) = (DVec3::new(x[i], y[i], z[i]), DVec3::new(vx[i], vy[i], vz[i]));
-            if !self.sweeps.iter().all(|sw| sw.out_of_reach(x1)) {
+            let candidates = match self.grid {
+                Some(g) => {
+                    let x0 = x1 - v1 * dt - DVec3::Y * drop;
+                    let [lo, hi] = path_box(x0, v1 + DVec3::Y * dv, x1, self.session.gravity);
+                    g.query(lo, hi, &mut cands);
+                    !cands.is_empty()
+                }
+                None => !self.sweeps.iter().all(|sw| sw.out_of_reach(x1)),
+            };
+            if candidates {
                 let x0 = x1 - v1 * dt - DVec3::Y * drop;
                 let v0 = v1 + DVec3::Y * dv;
-                let hit = catcher(self.sweeps, self.order, self.session, (x0, v0, x1), 0.0, skip[i]);
+                let only = self.grid.map(|_| cands.as_slice());
+                let hit = catcher_in(self.sweeps, self.order, self.session, (x0, v0, x1), 0.0, skip[i], only);
                 if let Some((j, how, at)) = hit {
                     if self.compound[j] {
                         out.entries.push((j, at));
@@ -129,14 +142,54 @@ pub(super) fn catcher(
     path: (DVec3, DVec3, DVec3),
     from: f64,
     skip: u32,
+    grid: Option<&interaction::broad::Grid>,
+) -> Option<(usize, interaction::Catch, DVec3)> {
+    match grid {
+        Some(g) => {
+            let [lo, hi] = path_box(path.0, path.1, path.2, s.gravity);
+            let mut cands = Vec::new();
+            g.query(lo, hi, &mut cands);
+            catcher_in(sweeps, order, s, path, from, skip, Some(&cands))
+        }
+        None => catcher_in(sweeps, order, s, path, from, skip, None),
+    }
+}
+
+/// [`catcher`] over the sweeps `only` lists (indices into `sweeps`, ascending: catch order), or
+/// every sweep.
+fn catcher_in(
+    sweeps: &[interaction::Sweep],
+    order: &[usize],
+    s: &Session,
+    path: (DVec3, DVec3, DVec3),
+    from: f64,
+    skip: u32,
+    only: Option<&[u32]>,
 ) -> Option<(usize, interaction::Catch, DVec3)> {
     let (x0, v0, x1) = path;
-    order.iter().enumerate().find_map(|(k, &j)| {
+    let test = |k: usize| {
+        let j = order[k];
         if j as u32 == skip {
             return None;
         }
         sweeps[k].catches(&s.vessels[j].vessel, x0, v0, x1, from, s.dt(), s.gravity).map(|(c, at)| (j, c, at))
-    })
+    };
+    match only {
+        Some(ks) => ks.iter().find_map(|&k| test(k as usize)),
+        None => (0..order.len()).find_map(test),
+    }
+}
+
+/// The box of a ballistic path from `x0` (velocity `v0`) to `x1` under gravity `g` along −y: its
+/// ends, and its apex when it rises first.
+pub(super) fn path_box(x0: DVec3, v0: DVec3, x1: DVec3, g: f64) -> [DVec3; 2] {
+    let (lo, mut hi) = (x0.min(x1), x0.max(x1));
+    if v0.y > 0.0 && g > 0.0 {
+        hi.y = hi.y.max(x0.y + v0.y * v0.y / (2.0 * g));
+    }
+    // A hair wider: the narrow test's own arithmetic may place a path point an ulp outside.
+    let pad = DVec3::splat(1e-9 * (1.0 + x0.abs().max(x1.abs()).max_element()));
+    [lo - pad, hi + pad]
 }
 
 /// State after `tau` s of free flight from `p` with velocity `v` under gravity `g` (−y).

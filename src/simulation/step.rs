@@ -9,7 +9,12 @@ use glam::DVec3;
 
 use super::particles::{ParticlePass, advance, catcher};
 use super::{Event, StepReport, UpholdReport, World};
+use crate::interaction::broad::Grid;
 use crate::interaction::{self, Catch, Sweep, dip, flow_in};
+
+/// Vessels beyond which the catch tests go through the broad phase (below, testing every
+/// vessel's cull box is as cheap).
+pub const BROAD_PHASE_MIN: usize = 4;
 use crate::liquid::{self, NO_SKIP};
 use crate::tables::View;
 use crate::vessel::pockets::Body;
@@ -50,7 +55,9 @@ impl<'s> World<'s> {
         self.move_vessels(&mut views, report.time, &mut report.events);
         lap.to(&mut report.timings.poses);
         let sweeps = self.sweeps();
-        let (gone, entries) = self.move_particles(&sweeps, &mut report);
+        let grid = self.broad_phase(&sweeps);
+        let grid = grid.as_ref();
+        let (gone, entries) = self.move_particles(&sweeps, grid, &mut report);
         lap.to(&mut report.timings.particles);
         self.apply_catches(&gone, &entries, &report);
         lap.to(&mut report.timings.catch);
@@ -58,9 +65,9 @@ impl<'s> World<'s> {
         self.interact(&views, &mut report);
         lap.to(&mut report.timings.interaction);
         let mut fresh = Fresh::new();
-        self.spill(&views, &sweeps, &mut fresh, &mut report);
+        self.spill(&views, &sweeps, grid, &mut fresh, &mut report);
         lap.to(&mut report.timings.spill);
-        self.emit(&sweeps, &mut fresh, &mut report);
+        self.emit(&sweeps, grid, &mut fresh, &mut report);
         self.catch_fresh(&fresh, &mut report);
         lap.to(&mut report.timings.emit);
         self.drain_fresh(moved, &mut report);
@@ -110,6 +117,13 @@ impl<'s> World<'s> {
         }
     }
 
+    /// The broad phase over the step's sweeps ([`Grid`]), when it is on and there are more than
+    /// [`BROAD_PHASE_MIN`] vessels.
+    fn broad_phase(&self, sweeps: &[Sweep]) -> Option<Grid> {
+        (self.options.broad_phase && sweeps.len() > BROAD_PHASE_MIN)
+            .then(|| Grid::new(sweeps.iter().map(Sweep::hull_box).collect()))
+    }
+
     /// Each vessel's motion over the step, in catch order, for the catch tests.
     fn sweeps(&self) -> Vec<Sweep> {
         let s = self.session;
@@ -130,7 +144,12 @@ impl<'s> World<'s> {
     /// height are drained here too (emitted ones are drained in [`World::drain_fresh`]).
     /// Returns the indices of the particles that left (caught or drained), and where compound
     /// vessels caught theirs.
-    fn move_particles(&mut self, sweeps: &[Sweep], report: &mut StepReport) -> (Vec<usize>, Vec<(usize, DVec3)>) {
+    fn move_particles(
+        &mut self,
+        sweeps: &[Sweep],
+        grid: Option<&Grid>,
+        report: &mut StepReport,
+    ) -> (Vec<usize>, Vec<(usize, DVec3)>) {
         let s = self.session;
         let nv = s.vessels.len();
         let dt = s.dt();
@@ -144,6 +163,7 @@ impl<'s> World<'s> {
             order: &self.catch_order,
             session: s,
             compound: &compound,
+            grid,
         };
         let chunks = pass.all(&mut self.particles, nv);
         let mut gone: Vec<usize> = Vec::new();
@@ -325,7 +345,14 @@ impl<'s> World<'s> {
     /// Stage 5: Spill (Eq. 16–17): whole particles of what exceeds Vm leave at F. Spilled particles
     /// are tested for a catch along their part of the step (at a long step they would otherwise
     /// pass a mouth unseen).
-    fn spill(&mut self, views: &[View], sweeps: &[Sweep], fresh: &mut Fresh, report: &mut StepReport) {
+    fn spill(
+        &mut self,
+        views: &[View],
+        sweeps: &[Sweep],
+        grid: Option<&Grid>,
+        fresh: &mut Fresh,
+        report: &mut StepReport,
+    ) {
         let s = self.session;
         let (dt, n) = (s.dt(), s.exchange_rate);
         for j in 0..s.vessels.len() {
@@ -346,7 +373,7 @@ impl<'s> World<'s> {
                 for k in 0..count {
                     let tau = (k as f64 + 0.5) / count as f64 * dt;
                     let (p, v) = advance(f, vel, tau, s.gravity);
-                    match catcher(sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32) {
+                    match catcher(sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32, grid) {
                         Some(c) => fresh.push(c),
                         None => self.particles.push(p, v, source, j as u32),
                     }
@@ -379,7 +406,7 @@ impl<'s> World<'s> {
 
     /// Stage 6: Faucets, spread along the step; emitted particles are tested for a catch on their
     /// part of the step.
-    fn emit(&mut self, sweeps: &[Sweep], fresh: &mut Fresh, report: &mut StepReport) {
+    fn emit(&mut self, sweeps: &[Sweep], grid: Option<&Grid>, fresh: &mut Fresh, report: &mut StepReport) {
         let s = self.session;
         let (dt, n) = (s.dt(), s.exchange_rate);
         let (t0, t1) = (self.time(), report.time);
@@ -393,7 +420,7 @@ impl<'s> World<'s> {
                 let emitted_at = a + (m as f64 + 0.5) / count as f64 * (b - a);
                 let (p, v) = advance(f.position, f.velocity, t1 - emitted_at, s.gravity);
                 let from = (emitted_at - t0) / dt;
-                match catcher(sweeps, &self.catch_order, s, (f.position, f.velocity, p), from, NO_SKIP) {
+                match catcher(sweeps, &self.catch_order, s, (f.position, f.velocity, p), from, NO_SKIP, grid) {
                     Some(c) => fresh.push(c),
                     None => self.particles.push(p, v, k as u32, NO_SKIP),
                 }

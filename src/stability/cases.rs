@@ -543,7 +543,10 @@ fn stiff_uphold(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
     o.check("Newton's level equals the closed form", worst <= 1e-9, format!("worst |Δs| {worst:.2e} cm"));
     let fixed = super::run_session(
         &s,
-        &super::exact(if ctx.quick() { 72 } else { s.frames }, Options { uphold: uphold::Method::FixedPoint }),
+        &super::exact(
+            if ctx.quick() { 72 } else { s.frames },
+            Options { uphold: uphold::Method::FixedPoint, ..Options::default() },
+        ),
         ctx.settings.record.then_some("fixed-point"),
         o,
     )?;
