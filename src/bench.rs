@@ -158,9 +158,14 @@ impl Observer for Timed<'_> {
 
 /// Run `session` `reps` times as `decant run --no-log` does and report the median speed.
 pub fn session_fps(session: &Session, reps: usize) -> Result<SessionBench, crate::Error> {
+    session_fps_with(session, reps, true)
+}
+
+/// [`session_fps`] with the catch tests' broad phase on or off.
+pub fn session_fps_with(session: &Session, reps: usize, broad_phase: bool) -> Result<SessionBench, crate::Error> {
     let mut secs = Vec::new();
     let mut peak = Peak(0);
-    let mut run = prepare(session, &Setup::frames(session.frames))?;
+    let mut run = prepare(session, &Setup { broad_phase, ..Setup::frames(session.frames) })?;
     for _ in 0..reps.max(1) {
         run.restart();
         secs.push(run.run(&mut [&mut peak])?.seconds);
@@ -653,4 +658,63 @@ pub fn compound(name: &str, c: &crate::vessel::compound::Compound, effort: Effor
         turn_us,
         turn_in_parts: turn_us * 1e3 / parts_ns,
     }
+}
+
+/// One row of the scaling benchmark: a grid of n cylinder cups, 15 cm apart, each under its own
+/// faucet (20 cc/s) and tilting to 70° from 4 s to 8 s, 192 frames at 24 fps, bare.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ScalingRow {
+    /// Cups.
+    pub cups: usize,
+    /// ms per frame (median), broad phase on.
+    pub ms_per_frame: f64,
+    /// The same with every particle tested against every vessel (measured up to 100 cups).
+    pub ms_per_frame_without_broad_phase: Option<f64>,
+    /// Particles in flight at most.
+    pub airborne: usize,
+    /// ms per frame per cup.
+    pub ms_per_cup: f64,
+    /// `ms_per_cup` over that at the smallest n of the run.
+    pub vs_smallest: f64,
+}
+
+/// The generated grid scene of `n` cups (`cup`: the vessel file), as a session.
+pub fn grid_scene(cup: &std::path::Path, n: usize) -> Result<Session, crate::Error> {
+    let cup = std::path::absolute(cup).map_err(|e| crate::Error::Other(e.to_string()))?;
+    let side = (n as f64).sqrt().ceil() as usize;
+    let (mut vessels, mut faucets) = (Vec::new(), Vec::new());
+    for k in 0..n {
+        let (x, z) = ((k % side) as f64 * 15.0, (k / side) as f64 * 15.0);
+        vessels.push(serde_json::json!({ "id": format!("cup{k}"), "shape": cup, "volume": 0,
+            "pose": [ { "t": 0, "center": [x, 10, z] }, { "t": 4, "center": [x, 10, z] }, { "t": 8, "center": [x, 10, z], "theta": 70 } ] }));
+        faucets.push(serde_json::json!({ "id": format!("tap{k}"), "position": [x, 30, z], "velocity": [0, 0, 0], "rate_cc_per_s": 20 }));
+    }
+    let scene = serde_json::json!({ "name": format!("grid_{n}"), "frame_rate": 24, "frames": 192, "vessels": vessels, "faucets": faucets });
+    let path = std::env::temp_dir().join(format!("decant-bench-grid-{}-{n}.json", std::process::id()));
+    std::fs::write(&path, scene.to_string()).map_err(|e| crate::Error::Other(e.to_string()))?;
+    let session = crate::session::file::load(&path);
+    let _ = std::fs::remove_file(&path);
+    Ok(session?)
+}
+
+/// The scaling benchmark over `ns` cups ([`ScalingRow`]).
+pub fn scaling(cup: &std::path::Path, ns: &[usize], reps: usize) -> Result<Vec<ScalingRow>, crate::Error> {
+    let mut rows: Vec<ScalingRow> = Vec::new();
+    for &n in ns {
+        eprintln!("scaling: {n} cups ...");
+        let s = grid_scene(cup, n)?;
+        let on = session_fps_with(&s, reps, true)?;
+        let off = if n <= 100 { Some(session_fps_with(&s, reps.min(3), false)?.ms_per_frame) } else { None };
+        let ms_per_cup = on.ms_per_frame / n as f64;
+        let first = rows.first().map_or(ms_per_cup, |r| r.ms_per_cup);
+        rows.push(ScalingRow {
+            cups: n,
+            ms_per_frame: on.ms_per_frame,
+            ms_per_frame_without_broad_phase: off,
+            airborne: on.peak_particles,
+            ms_per_cup,
+            vs_smallest: ms_per_cup / first,
+        });
+    }
+    Ok(rows)
 }

@@ -45,6 +45,9 @@ pub struct Plan {
     pub everything: bool,
 }
 
+/// Pairs left out of interference listed one by one in the plan's lines (the rest are counted).
+const FAR_PAIRS_LISTED: usize = 10;
+
 /// Every vessel's pose at every frame time (0..=frames).
 fn poses(session: &Session, frames: u64) -> Vec<Vec<Pose>> {
     let dt = session.dt();
@@ -64,6 +67,7 @@ impl Plan {
         let c: Vec<Vec<DVec3>> = poses.iter().map(|p| p.iter().map(|q| q.center).collect()).collect();
         let moves: Vec<f64> = c.iter().map(|p| p.windows(2).map(|w| w[0].distance(w[1])).fold(0.0, f64::max)).collect();
         let mut pairs = Vec::new();
+        let mut far = 0usize;
         for i in 0..n {
             for j in i + 1..n {
                 let reach = session.vessels[i].vessel.radius + session.vessels[j].vessel.radius + moves[i] + moves[j];
@@ -71,12 +75,21 @@ impl Plan {
                 if everything || closest <= reach {
                     pairs.push((i, j));
                 } else {
-                    left_out.push(format!(
-                        "interference of {} and {}: their spheres are never within reach ({closest:.1} cm apart at the closest, reach {reach:.1} cm)",
-                        ids[i], ids[j]
-                    ));
+                    far += 1;
+                    if far <= FAR_PAIRS_LISTED {
+                        left_out.push(format!(
+                            "interference of {} and {}: their spheres are never within reach ({closest:.1} cm apart at the closest, reach {reach:.1} cm)",
+                            ids[i], ids[j]
+                        ));
+                    }
                 }
             }
+        }
+        if far > FAR_PAIRS_LISTED {
+            left_out.push(format!(
+                "interference of {} more pairs: their spheres are never within reach",
+                far - FAR_PAIRS_LISTED
+            ));
         }
         let mut dippable = vec![false; n];
         for &(i, j) in &pairs {

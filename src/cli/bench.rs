@@ -30,6 +30,12 @@ pub struct BenchArgs {
     /// Sessions with compound vessels timed per whole frame, next to a convex pour (the last).
     #[arg(long, num_args = 1.., default_values = ["recordings/bottle_pour.json", "recordings/tray_fill.json", "recordings/bottle_dip.json", "recordings/pour_between.json"])]
     compound_sessions: Vec<PathBuf>,
+    /// Cup counts of the scaling benchmark (a generated grid of tilting cups under faucets).
+    #[arg(long, value_delimiter = ',', default_values_t = [10usize, 30, 100, 300, 1000])]
+    scaling: Vec<usize>,
+    /// The cup of the scaling benchmark.
+    #[arg(long, default_value = "vessels/cylinder_cup.json")]
+    scaling_cup: PathBuf,
     /// Particles in flight for the stepping benchmark.
     #[arg(long, default_value_t = 1_000_000)]
     particles: u64,
@@ -93,6 +99,9 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         compounds.push(bench::compound(&c.name, &c.compound, effort));
     }
     let reps = if args.quick { 1 } else { 5 };
+    let ns: Vec<usize> =
+        if args.quick { args.scaling.iter().copied().filter(|&n| n <= 30).collect() } else { args.scaling.clone() };
+    let scaling = bench::scaling(&args.scaling_cup, &ns, if args.quick { 1 } else { 3 })?;
     let mut frames = Vec::new();
     for p in &args.compound_sessions {
         let s = crate::session::file::load(p)?;
@@ -136,6 +145,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "plan": savings,
             "compound": compounds,
             "compound_frames": frames,
+            "scaling": scaling,
         });
         println!("{value}");
         return Ok(0);
@@ -272,6 +282,23 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             c.settle_us,
             c.turn_us,
             c.turn_in_parts
+        );
+    }
+    println!(
+        "\nScaling: a grid of n cups, each tilting under its own faucet (192 frames, bare, medians); without the broad phase up to 100 cups\n"
+    );
+    println!(
+        "| cups | ms per frame | without broad phase | most airborne | ms per cup | per cup / at the smallest n |\n|---:|---:|---:|---:|---:|---:|"
+    );
+    for r in &scaling {
+        println!(
+            "| {} | {:.3} | {} | {} | {:.4} | {:.2} |",
+            r.cups,
+            r.ms_per_frame,
+            r.ms_per_frame_without_broad_phase.map_or("—".to_string(), |m| format!("{m:.3}")),
+            r.airborne,
+            r.ms_per_cup,
+            r.vs_smallest
         );
     }
     println!("\nWhole frames of sessions with compound vessels, next to a convex pour (bare, medians of {reps})\n");

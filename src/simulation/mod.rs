@@ -315,6 +315,8 @@ pub struct World<'s> {
     normal_rates: Vec<glam::DVec3>,
     /// Per vessel, whether its liquid is in free fall.
     free_fall: Vec<bool>,
+    /// Per vessel, where along its tied rim the next spilled particle leaves (a level mouth).
+    spill_cursor: Vec<usize>,
     /// Per vessel with a swinging surface and a recorded pose stream, its glitches (sample, cm):
     /// left out of the acceleration, and reported when passed.
     glitches: Vec<Vec<(usize, f64)>>,
@@ -422,6 +424,7 @@ impl<'s> World<'s> {
             view_keys: session.vessels.iter().zip(&normals).map(|(sv, n)| (sv.track.at(0.0).rotation, *n)).collect(),
             normal_rates: vec![glam::DVec3::ZERO; session.vessels.len()],
             free_fall: vec![false; session.vessels.len()],
+            spill_cursor: vec![0; session.vessels.len()],
             glitches: session
                 .vessels
                 .iter()

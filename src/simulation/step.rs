@@ -367,10 +367,23 @@ impl<'s> World<'s> {
             let spilling = count > 0;
             if spilling {
                 let f_local = compound.unwrap_or_else(|| views[j].overflow_local());
-                let f = st.pose.to_world(f_local);
-                let vel = DVec3::from(st.velocity) + DVec3::from(st.omega).cross(f - st.pose.center);
+                // A level mouth (every vertex of a stretch of rim tied for F) spills around the
+                // whole tied rim: particle k from the next tied vertex, in mouth order, the
+                // turn carried over between steps.
+                let tied: Vec<DVec3> = match compound {
+                    Some(_) => vec![f_local],
+                    None => {
+                        let v = &s.vessels[j].vessel;
+                        let (up, top) = (views[j].up(), views[j].overflow_height() + 1e-9 * v.radius);
+                        let rim: Vec<DVec3> = v.mouth_points().into_iter().filter(|p| up.dot(*p) <= top).collect();
+                        if rim.len() > 1 { rim } else { vec![f_local] }
+                    }
+                };
                 let source = (s.faucets.len() + j) as u32;
+                let first = self.spill_cursor[j];
                 for k in 0..count {
+                    let f = st.pose.to_world(tied[(first + k as usize) % tied.len()]);
+                    let vel = DVec3::from(st.velocity) + DVec3::from(st.omega).cross(f - st.pose.center);
                     let tau = (k as f64 + 0.5) / count as f64 * dt;
                     let (p, v) = advance(f, vel, tau, s.gravity);
                     match catcher(sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32, grid) {
@@ -378,6 +391,7 @@ impl<'s> World<'s> {
                         None => self.particles.push(p, v, source, j as u32),
                     }
                 }
+                self.spill_cursor[j] = (first + count as usize) % tied.len();
                 self.vessels[j].volume -= count as f64 / n;
                 if compound.is_some() {
                     self.due[j] -= count as f64 / n;

@@ -430,3 +430,51 @@ fn the_drawn_free_surface_has_every_dipped_vessel_cut_out() {
     assert!(check.with_three_holes >= 48, "three vessels cut out on {} frames", check.with_three_holes);
     assert!(check.worst <= 1e-9, "fill area against A₂ − ΣA⁺: worst relative error {:.2e}", check.worst);
 }
+
+#[test]
+fn the_broad_phase_changes_nothing_on_every_shipped_session_and_a_grid_of_cups() {
+    let run = |s: &Session, frames: u64, broad_phase: bool| {
+        let mut w = World::new(s, Options { broad_phase, ..Options::default() });
+        let mut caught = Vec::new();
+        for _ in 0..frames {
+            caught.push(w.step().caught);
+        }
+        (w.state_hash(), caught)
+    };
+    let mut sessions = shipped_sessions();
+    assert!(sessions.iter().any(|s| s.name == "champagne_tower" && s.vessels.len() >= 30), "the tower ships");
+    sessions.push(decant::bench::grid_scene(&common::vessels_dir().join("cylinder_cup.json"), 40).unwrap());
+    for s in &sessions {
+        let frames = s.frames.min(240);
+        // The same particles caught by the same vessels in every frame, and the same state.
+        assert_eq!(run(s, frames, true), run(s, frames, false), "{}", s.name);
+    }
+}
+
+#[test]
+fn the_champagne_tower_cascades_from_the_top_glass_into_every_level() {
+    let s = session::file::load(&recordings().join("champagne_tower.json")).unwrap();
+    let mut w = World::new(&s, Options::default());
+    for _ in 0..s.frames {
+        w.step();
+    }
+    let level = |l: usize| -> f64 {
+        s.vessels
+            .iter()
+            .zip(&w.vessels)
+            .filter(|(sv, _)| sv.id.starts_with(&format!("g{l}_")))
+            .map(|(_, st)| st.volume)
+            .sum()
+    };
+    let full = s.vessels[0].vessel.capacity();
+    let top = w.vessels[s.vessels.iter().position(|v| v.id == "g3_00").unwrap()].volume;
+    assert!((top - full).abs() < 0.1, "the top glass is full: {top} of {full}");
+    // Each level below gets what overflows the one above it: every level holds liquid.
+    for l in 0..3 {
+        assert!(level(l) > 2.0 * full, "level {l} holds {}", level(l));
+    }
+    // Around the whole rim: every glass of the level under the top one is filled alike.
+    let second: Vec<f64> =
+        s.vessels.iter().zip(&w.vessels).filter(|(sv, _)| sv.id.starts_with("g2_")).map(|(_, st)| st.volume).collect();
+    assert!(second.iter().all(|v| *v > 0.5 * full), "{second:?}");
+}
