@@ -48,6 +48,33 @@ pub struct Plan {
 /// Pairs left out of interference listed one by one in the plan's lines (the rest are counted).
 const FAR_PAIRS_LISTED: usize = 10;
 
+/// The vessel pairs (i < j, ascending) whose boxes (centre ± `half`) overlap at some frame of
+/// `c` (each vessel's centre at every frame): sort-and-sweep along x at each frame, the y and z
+/// extents checked for each overlap in x.
+fn sweep_pairs(c: &[Vec<DVec3>], half: &[f64]) -> Vec<(usize, usize)> {
+    let n = c.len();
+    let frames = c.first().map_or(0, Vec::len);
+    let mut found = std::collections::BTreeSet::new();
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut active: Vec<usize> = Vec::new();
+    for f in 0..frames {
+        order.sort_by(|&a, &b| (c[a][f].x - half[a]).total_cmp(&(c[b][f].x - half[b])));
+        active.clear();
+        for &i in &order {
+            let (ci, hi) = (c[i][f], half[i]);
+            active.retain(|&k| c[k][f].x + half[k] >= ci.x - hi);
+            for &k in &active {
+                let (ck, hk) = (c[k][f], half[k]);
+                if (ci.y - ck.y).abs() <= hi + hk && (ci.z - ck.z).abs() <= hi + hk {
+                    found.insert((i.min(k), i.max(k)));
+                }
+            }
+            active.push(i);
+        }
+    }
+    found.into_iter().collect()
+}
+
 /// Every vessel's pose at every frame time (0..=frames).
 fn poses(session: &Session, frames: u64) -> Vec<Vec<Pose>> {
     let dt = session.dt();
@@ -66,22 +93,43 @@ impl Plan {
         let poses = poses(session, frames);
         let c: Vec<Vec<DVec3>> = poses.iter().map(|p| p.iter().map(|q| q.center).collect()).collect();
         let moves: Vec<f64> = c.iter().map(|p| p.windows(2).map(|w| w[0].distance(w[1])).fold(0.0, f64::max)).collect();
+        let reach = |i: usize, j: usize| {
+            session.vessels[i].vessel.radius + session.vessels[j].vessel.radius + moves[i] + moves[j]
+        };
+        let closest =
+            |i: usize, j: usize| c[i].iter().zip(&c[j]).map(|(a, b)| a.distance(*b)).fold(f64::INFINITY, f64::min);
+        // Candidates by sort-and-sweep at each frame over boxes of half the reach (a hair wider,
+        // so the exact test below decides every pair as testing all pairs would).
+        let half: Vec<f64> =
+            (0..n).map(|i| (session.vessels[i].vessel.radius + moves[i]) * (1.0 + 1e-9) + 1e-9).collect();
+        let candidates: Vec<(usize, usize)> = if everything {
+            (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).collect()
+        } else {
+            sweep_pairs(&c, &half)
+        };
         let mut pairs = Vec::new();
-        let mut far = 0usize;
-        for i in 0..n {
+        for &(i, j) in &candidates {
+            if everything || closest(i, j) <= reach(i, j) {
+                pairs.push((i, j));
+            }
+        }
+        let far = n * n.saturating_sub(1) / 2 - pairs.len();
+        // The first far pairs, one by one (in pair order), with how close they come.
+        let mut listed = 0;
+        'list: for i in 0..n {
             for j in i + 1..n {
-                let reach = session.vessels[i].vessel.radius + session.vessels[j].vessel.radius + moves[i] + moves[j];
-                let closest = c[i].iter().zip(&c[j]).map(|(a, b)| a.distance(*b)).fold(f64::INFINITY, f64::min);
-                if everything || closest <= reach {
-                    pairs.push((i, j));
-                } else {
-                    far += 1;
-                    if far <= FAR_PAIRS_LISTED {
-                        left_out.push(format!(
-                            "interference of {} and {}: their spheres are never within reach ({closest:.1} cm apart at the closest, reach {reach:.1} cm)",
-                            ids[i], ids[j]
-                        ));
-                    }
+                if listed == FAR_PAIRS_LISTED.min(far) {
+                    break 'list;
+                }
+                if pairs.binary_search(&(i, j)).is_err() {
+                    listed += 1;
+                    left_out.push(format!(
+                        "interference of {} and {}: their spheres are never within reach ({:.1} cm apart at the closest, reach {:.1} cm)",
+                        ids[i],
+                        ids[j],
+                        closest(i, j),
+                        reach(i, j)
+                    ));
                 }
             }
         }

@@ -40,8 +40,9 @@ pub struct Found {
 /// test), and the container whose walls it cuts through instead (its centre inside the cavity,
 /// its lowest point outside). Only pairs `may_interfere(j, c)` allows are tested. In a compound
 /// container, a vessel is dipped into the body its lowest point is in (below that body's top: its
-/// lowest saddle out, or the mouth); where no body is, it is not dipped.
-pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool) -> Found {
+/// lowest saddle out, or the mouth); where no body is, it is not dipped. `partners[j]` (ascending)
+/// lists the only containers vessel `j` is tested against, when given.
+pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, partners: Option<&[Vec<usize>]>) -> Found {
     let nv = placed.len();
     let mut into = vec![None; nv];
     let mut cuts = vec![None; nv];
@@ -49,10 +50,11 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool) -> 
     if nv < 2 {
         return Found { into, body, cuts };
     }
-    // Each container's surface height for Eq. 7 (world, cm), solved once for all vessels.
-    let surface: Vec<f64> = placed
-        .iter()
-        .map(|c| {
+    // Each container's surface height for Eq. 7 (world, cm), solved once, when first needed.
+    let surfaces: Vec<std::cell::OnceCell<f64>> = vec![std::cell::OnceCell::new(); nv];
+    let surface = |c: usize| {
+        *surfaces[c].get_or_init(|| {
+            let c = &placed[c];
             // A compound container's: its highest body's (upheld) level.
             if c.volume > 0.0 && c.vessel.parts.is_none() {
                 c.pose.center.y + c.height.max(c.view.height(c.volume))
@@ -62,7 +64,7 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool) -> 
                 f64::NAN
             }
         })
-        .collect();
+    };
     for j in 0..nv {
         let pj = &placed[j];
         let vj = pj.vessel;
@@ -77,14 +79,22 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool) -> 
             })
         };
         let mut best: Option<(usize, Option<usize>)> = None;
-        for c in 0..nv {
+        let all: Vec<usize>;
+        let cs: &[usize] = match partners {
+            Some(p) => &p[j],
+            None => {
+                all = (0..nv).collect();
+                &all
+            }
+        };
+        for &c in cs {
             let pc = &placed[c];
             let vc = pc.vessel;
             if c == j || pc.volume <= 0.0 || !may_interfere(j, c) {
                 continue;
             }
             // Eq. 7: C₁y − r₁ < C₂y + h₂(V₂).
-            if pj.pose.center.y - vj.radius >= surface[c] {
+            if pj.pose.center.y - vj.radius >= surface(c) {
                 continue;
             }
             let low = low();

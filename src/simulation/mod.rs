@@ -326,6 +326,8 @@ pub struct World<'s> {
     catch_order: Vec<usize>,
     /// Which vessel pairs are tested for interference (`None`: all), from the run's plan.
     pairs: Option<Vec<Vec<bool>>>,
+    /// The same as lists: per vessel, its partners (ascending).
+    partners: Option<Vec<Vec<usize>>>,
     /// Per vessel, liquid of a compound vessel that reached its mouth and is to leave as whole
     /// particles (counted in its volume until it does), cc.
     due: Vec<f64>,
@@ -420,6 +422,7 @@ impl<'s> World<'s> {
                 .collect(),
             fallbacks: vec![0; session.vessels.len()],
             pairs: None,
+            partners: None,
             tables,
             view_keys: session.vessels.iter().zip(&normals).map(|(sv, n)| (sv.track.at(0.0).rotation, *n)).collect(),
             normal_rates: vec![glam::DVec3::ZERO; session.vessels.len()],
@@ -443,12 +446,19 @@ impl<'s> World<'s> {
     pub fn restart(&self) -> World<'s> {
         let mut w = World::with_tables(self.session, self.options, self.tables.clone());
         w.pairs = self.pairs.clone();
+        w.partners = self.partners.clone();
         w
     }
 
     /// Test for interference only the pairs `m[i][j]` allows (a run's plan); by default every pair.
     pub fn limit_pairs(&mut self, m: Vec<Vec<bool>>) {
+        self.partners = Some(m.iter().map(|row| (0..row.len()).filter(|&c| row[c]).collect()).collect());
         self.pairs = Some(m);
+    }
+
+    /// Per vessel, the vessels the plan pairs it with (ascending), if the plan limits them.
+    pub(super) fn partners(&self) -> Option<&[Vec<usize>]> {
+        self.partners.as_deref()
     }
 
     /// Whether vessel `j` is tested for being dipped into container `c`: the plan allows the pair.

@@ -232,7 +232,7 @@ impl<'s> World<'s> {
                 }
             })
             .collect();
-        let dip::Found { mut into, body, cuts } = dip::find(&placed, |i, j| self.may_interfere(i, j));
+        let dip::Found { mut into, body, cuts } = dip::find(&placed, |i, j| self.may_interfere(i, j), self.partners());
         // In a compound container, only the vessels in the first one's body are dipped.
         let mut upheld_body: Vec<Option<usize>> = vec![None; nv];
         for j in 0..nv {
@@ -272,9 +272,15 @@ impl<'s> World<'s> {
         let mut volume: Vec<f64> = self.vessels.iter().map(|v| v.volume).collect();
         let mut flooded: Vec<bool> = self.vessels.iter().map(|v| v.flooded).collect();
         let was_upheld: Vec<Option<(usize, f64)>> = self.vessels.iter_mut().map(|v| v.upheld.take()).collect();
+        let mut dipped_into: Vec<Vec<usize>> = vec![Vec::new(); nv];
+        for j in 0..nv {
+            if let Some(c) = into[j] {
+                dipped_into[c].push(j);
+            }
+        }
         for c in 0..nv {
             self.vessels[c].displaced = 0.0;
-            let dipped: Vec<usize> = (0..nv).filter(|&j| into[j] == Some(c)).collect();
+            let dipped = std::mem::take(&mut dipped_into[c]);
             if dipped.is_empty() {
                 continue;
             }

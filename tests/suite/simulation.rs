@@ -478,3 +478,31 @@ fn the_champagne_tower_cascades_from_the_top_glass_into_every_level() {
         s.vessels.iter().zip(&w.vessels).filter(|(sv, _)| sv.id.starts_with("g2_")).map(|(_, st)| st.volume).collect();
     assert!(second.iter().all(|v| *v > 0.5 * full), "{second:?}");
 }
+
+#[test]
+fn the_plans_sort_and_sweep_finds_exactly_the_pairs_that_come_within_reach() {
+    let mut sessions = shipped_sessions();
+    sessions.push(decant::bench::grid_scene(&common::vessels_dir().join("cylinder_cup.json"), 40).unwrap());
+    for s in &sessions {
+        let frames = s.frames;
+        let plan = decant::plan::Plan::make(s, frames, &decant::tables::choice::Choice::Auto(None), false);
+        // Every pair, every frame: the spheres' closest approach against their radii and moves.
+        let centres: Vec<Vec<glam::DVec3>> =
+            s.vessels.iter().map(|v| (0..=frames).map(|k| v.track.at(k as f64 * s.dt()).center).collect()).collect();
+        let moves: Vec<f64> =
+            centres.iter().map(|c| c.windows(2).map(|w| w[0].distance(w[1])).fold(0.0, f64::max)).collect();
+        let n = s.vessels.len();
+        let mut want = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                let reach = s.vessels[i].vessel.radius + s.vessels[j].vessel.radius + moves[i] + moves[j];
+                let closest =
+                    centres[i].iter().zip(&centres[j]).map(|(a, b)| a.distance(*b)).fold(f64::INFINITY, f64::min);
+                if closest <= reach {
+                    want.push((i, j));
+                }
+            }
+        }
+        assert_eq!(plan.pairs, want, "{}", s.name);
+    }
+}
