@@ -51,6 +51,7 @@ const FAR_PAIRS_LISTED: usize = 10;
 /// The vessel pairs (i < j, ascending) whose boxes (centre ± `half`) overlap at some frame of
 /// `c` (each vessel's centre at every frame): sort-and-sweep along x at each frame, the y and z
 /// extents checked for each overlap in x.
+#[allow(clippy::needless_range_loop)] // `f` indexes every vessel's centres at that frame
 fn sweep_pairs(c: &[Vec<DVec3>], half: &[f64]) -> Vec<(usize, usize)> {
     let n = c.len();
     let frames = c.first().map_or(0, Vec::len);
