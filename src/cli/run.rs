@@ -133,6 +133,9 @@ fn summary_json(
 /// Run the command.
 pub fn run(args: &RunArgs) -> Result<i32, Error> {
     let session = session::file::load(&args.session)?;
+    for w in &session.warnings {
+        eprintln!("warning: {}: {w}", args.session.display());
+    }
     let frames = args.frames.unwrap_or(session.frames);
     if frames > session::file::MAX_FRAMES {
         return Err(InputError::new(

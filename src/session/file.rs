@@ -264,6 +264,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
         return Err(err(path, "vessels", "the session has no vessels and no faucets", "add at least one vessel"));
     }
     let mut vessels = Vec::new();
+    let mut warnings = Vec::new();
     for (i, rv) in raw.vessels.iter().enumerate() {
         let at = format!("vessels[{i}]");
         if rv.id.is_empty() || vessels.iter().any(|v: &SessionVessel| v.id == rv.id) {
@@ -360,6 +361,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                 "give \"level\" (the default) for a compound vessel",
             ));
         }
+        warnings.extend(loaded.warnings.iter().map(|w| format!("{}: {w}", rv.id)));
         vessels.push(SessionVessel {
             id: rv.id.clone(),
             shape: shape_path,
@@ -460,6 +462,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
         drain_height,
         vessels,
         faucets,
+        warnings,
     })
 }
 

@@ -137,6 +137,9 @@ pub struct Session {
     pub vessels: Vec<SessionVessel>,
     /// The faucets.
     pub faucets: Vec<Faucet>,
+    /// What loading its vessel files found (a concave mesh cut into slabs or replaced by its
+    /// hull), each line naming the vessel.
+    pub warnings: Vec<String>,
 }
 
 impl Session {
