@@ -87,6 +87,16 @@ impl Grid {
         }
     }
 
+    /// The grid's lowest corner (cell boundaries are at `origin + k · cell`).
+    pub fn origin(&self) -> DVec3 {
+        self.origin
+    }
+
+    /// The cells' edge, cm.
+    pub fn cell(&self) -> f64 {
+        1.0 / self.inv_cell
+    }
+
     /// The boxes (indices, ascending, once each) that overlap [lo, hi] (closed: touching counts).
     pub fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
         out.clear();

@@ -506,3 +506,49 @@ fn the_plans_sort_and_sweep_finds_exactly_the_pairs_that_come_within_reach() {
         assert_eq!(plan.pairs, want, "{}", s.name);
     }
 }
+
+#[test]
+fn a_stream_falling_exactly_on_a_broad_phase_cell_boundary_is_still_caught() {
+    use decant::interaction::{Sweep, broad::Grid};
+    let cup = common::vessels_dir().join("cylinder_cup.json");
+    let base = decant::bench::grid_scene(&cup, 9).unwrap();
+    // The grid a step builds over these static cups: their hull boxes in catch order (equal
+    // capacities: vessel order).
+    let boxes: Vec<_> = base
+        .vessels
+        .iter()
+        .map(|v| {
+            let p = v.track.at(0.0);
+            Sweep::new(&v.vessel, p, p, 0.0).hull_box()
+        })
+        .collect();
+    let grid = Grid::new(boxes);
+    // A cell boundary x = origin + k·cell that crosses cup 1's mouth (centre x = 15, radius 4).
+    let (o, cell) = (grid.origin(), grid.cell());
+    let k = ((15.0 - o.x) / cell).round();
+    let xb = o.x + k * cell;
+    assert!((xb - 15.0).abs() < 3.0, "a boundary {xb} across the mouth (cell {cell})");
+    // A faucet exactly on it, over cup 1, for the first 2 s (before the cups tilt).
+    let mut s = base.clone();
+    s.faucets = vec![decant::session::Faucet {
+        id: "edge".into(),
+        position: glam::DVec3::new(xb, 30.0, 0.0),
+        velocity: glam::DVec3::ZERO,
+        rate: 20.0,
+        start: 0.0,
+        stop: 2.0,
+    }];
+    let run = |broad_phase: bool| {
+        let mut w = World::new(&s, Options { broad_phase, ..Options::default() });
+        let mut caught = vec![0u64; s.vessels.len()];
+        for _ in 0..72 {
+            for (c, k) in caught.iter_mut().zip(w.step().caught) {
+                *c += k;
+            }
+        }
+        (caught, w.state_hash())
+    };
+    let (on, off) = (run(true), run(false));
+    assert!(on.0[1] > 0 && on.0[1] as usize == on.0.iter().sum::<u64>() as usize, "cup 1 catches it all: {:?}", on.0);
+    assert_eq!(on, off);
+}
