@@ -16,9 +16,13 @@ use crate::vessel::pockets::{self, Body, Pockets};
 /// highest body's level (the cavity's lowest point when it holds none), Vm filled from the
 /// lowest point, and F (vessel frame).
 pub(super) fn summary(c: &Compound, up: DVec3, bodies: &[Body]) -> (f64, f64, DVec3) {
+    (level_of_bodies(c, up, bodies), c.max_volume(up), c.overflow_point(up))
+}
+
+/// The highest body's level, or the cavity's lowest point when it holds none.
+fn level_of_bodies(c: &Compound, up: DVec3, bodies: &[Body]) -> f64 {
     let bottom = || c.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min);
-    let height = bodies.iter().map(|b| b.level).reduce(f64::max).unwrap_or_else(bottom);
-    (height, c.max_volume(up), c.overflow_point(up))
+    bodies.iter().map(|b| b.level).reduce(f64::max).unwrap_or_else(bottom)
 }
 
 /// `volume` cc poured into the empty cavity at its lowest point: the bodies and what spilled.
@@ -97,10 +101,13 @@ impl<'s> World<'s> {
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
         let st = &mut self.vessels[j];
         let up = pose::up_in_vessel(st.pose.rotation);
-        let (height, vm, f) = summary(c, up, &st.bodies);
+        let height = level_of_bodies(c, up, &st.bodies);
         st.height = st.upheld.map_or(height, |u| height.max(u.1));
-        st.max_volume = vm;
-        st.overflow = st.pose.to_world(f).to_array();
+        // Vm and F change only with the orientation (settling a volume without end is the dear part).
+        if st.pose.rotation != st.prev_pose.rotation {
+            st.max_volume = c.max_volume(up);
+        }
+        st.overflow = st.pose.to_world(c.overflow_point(up)).to_array();
     }
 
     /// Uphold and flow-in (Eq. 9–15) in body `b` of compound container `c`: the body's parts are

@@ -348,13 +348,16 @@ impl<'s> World<'s> {
         });
         let mut due = vec![0.0; session.vessels.len()];
         let normals: Vec<glam::DVec3> = session.vessels.iter().map(|sv| initial_normal(session, sv)).collect();
+        let views: Vec<View<'s>> = (session.vessels.iter().zip(&tables).zip(&normals))
+            .map(|((sv, t), n)| View::along(&sv.vessel, sv.track.at(0.0).rotation, *n, t.as_ref()))
+            .collect();
         let vessels = session
             .vessels
             .iter()
             .enumerate()
             .map(|(j, sv)| {
                 let pose = sv.track.at(0.0);
-                let at = View::along(&sv.vessel, pose.rotation, normals[j], tables[j].as_ref());
+                let at = &views[j];
                 let acceleration = match sv.surface {
                     crate::swing::SurfaceMode::Level => [0.0; 3],
                     _ => crate::swing::acceleration(&sv.track, 0.0, session.dt(), sv.smoothing_s).to_array(),
@@ -417,9 +420,7 @@ impl<'s> World<'s> {
             initial_volume: session.vessels.iter().map(|v| v.volume).sum(),
             faucet_carry: vec![0.0; session.faucets.len()],
             max_speed_sq: 0.0,
-            views: (session.vessels.iter().zip(&tables).zip(&normals))
-                .map(|((sv, t), n)| View::along(&sv.vessel, sv.track.at(0.0).rotation, *n, t.as_ref()))
-                .collect(),
+            views,
             fallbacks: vec![0; session.vessels.len()],
             pairs: None,
             partners: None,

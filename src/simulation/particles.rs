@@ -96,18 +96,20 @@ impl ParticlePass<'_> {
             vy[i] -= dv;
             z[i] += vz[i] * dt;
             let (x1, v1) = (DVec3::new(x[i], y[i], z[i]), DVec3::new(vx[i], vy[i], vz[i]));
+            // The path's start, recovered from its end (only where a vessel may be near).
+            let start = || (x1 - v1 * dt - DVec3::Y * drop, v1 + DVec3::Y * dv);
+            let mut started = None;
             let candidates = match self.grid {
                 Some(g) => {
-                    let x0 = x1 - v1 * dt - DVec3::Y * drop;
-                    let [lo, hi] = path_box(x0, v1 + DVec3::Y * dv, x1, self.session.gravity);
+                    let (x0, v0) = *started.insert(start());
+                    let [lo, hi] = path_box(x0, v0, x1, self.session.gravity);
                     g.query(lo, hi, &mut cands);
                     !cands.is_empty()
                 }
                 None => !self.sweeps.iter().all(|sw| sw.out_of_reach(x1)),
             };
             if candidates {
-                let x0 = x1 - v1 * dt - DVec3::Y * drop;
-                let v0 = v1 + DVec3::Y * dv;
+                let (x0, v0) = started.unwrap_or_else(start);
                 let only = self.grid.map(|_| cands.as_slice());
                 let hit = catcher_in(self.sweeps, self.order, self.session, (x0, v0, x1), 0.0, skip[i], only);
                 if let Some((j, how, at)) = hit {

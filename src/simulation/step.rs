@@ -295,8 +295,11 @@ impl<'s> World<'s> {
                 None if tilted => {
                     // Along the container's surface normal: heights are n_c·x, and every vessel's
                     // functions (the dipped ones' displacement and mouths) are seen along n_c.
-                    let local_views: Vec<View<'s>> = (0..nv)
-                        .map(|k| {
+                    // Only the container and the vessels dipped into it take part in the solve.
+                    let involved: Vec<usize> = std::iter::once(c).chain(dipped.iter().copied()).collect();
+                    let local_views: Vec<View<'s>> = involved
+                        .iter()
+                        .map(|&k| {
                             View::along(
                                 &s.vessels[k].vessel,
                                 self.vessels[k].pose.rotation,
@@ -306,16 +309,15 @@ impl<'s> World<'s> {
                         })
                         .collect();
                     let to = glam::DQuat::from_rotation_arc(nc, DVec3::Y);
-                    let local: Vec<dip::Placed> = (0..nv)
-                        .map(|k| dip::Placed {
-                            pose: crate::session::Pose {
-                                center: to * placed[k].pose.center,
-                                rotation: to * placed[k].pose.rotation,
-                            },
-                            view: &local_views[k],
+                    let mut local: Vec<dip::Placed> = placed.clone();
+                    for (&k, view) in involved.iter().zip(&local_views) {
+                        let pose = placed[k].pose;
+                        local[k] = dip::Placed {
+                            pose: crate::session::Pose { center: to * pose.center, rotation: to * pose.rotation },
+                            view,
                             ..placed[k]
-                        })
-                        .collect();
+                        };
+                    }
                     flow_in::settle(self.options.uphold, c, dipped, &local, &mut volume, &mut flooded)
                 }
                 None => flow_in::settle(self.options.uphold, c, dipped, &placed, &mut volume, &mut flooded),

@@ -50,18 +50,7 @@ pub fn acceleration_without(track: &PoseTrack, t: f64, dt: f64, smoothing: f64, 
         if t < track.times[0] || t > track.times[n - 1] {
             return DVec3::ZERO; // held before and after the recording
         }
-        let (lo, hi) = (t - 0.5 * smoothing, t + 0.5 * smoothing);
-        let mut a = track.times.partition_point(|&s| s < lo);
-        let mut b = track.times.partition_point(|&s| s <= hi);
-        while b - a < 3 {
-            // Widen to the nearest samples.
-            let left = a > 0 && (b >= n || t - track.times[a - 1] <= track.times[b] - t);
-            if left {
-                a -= 1;
-            } else {
-                b += 1;
-            }
-        }
+        let (a, b) = window(&track.times, t, smoothing, 3);
         if skip.iter().any(|&k| k >= a && k < b) {
             let (times, poses): (Vec<f64>, Vec<crate::session::Pose>) =
                 (a..b).filter(|k| skip.binary_search(k).is_err()).map(|k| (track.times[k], track.poses[k])).unzip();
@@ -91,16 +80,7 @@ pub fn glitches(track: &PoseTrack, smoothing: f64) -> Vec<(usize, f64)> {
     let mut out = Vec::new();
     for i in 0..n {
         let t = track.times[i];
-        let (lo, hi) = (t - 0.5 * smoothing, t + 0.5 * smoothing);
-        let mut a = track.times.partition_point(|&s| s < lo);
-        let mut b = track.times.partition_point(|&s| s <= hi);
-        while b - a < 4 {
-            if a > 0 && (b >= n || t - track.times[a - 1] <= track.times[b] - t) {
-                a -= 1;
-            } else {
-                b += 1;
-            }
-        }
+        let (a, b) = window(&track.times, t, smoothing, 4);
         let (times, poses): (Vec<f64>, Vec<crate::session::Pose>) =
             (a..b).filter(|&k| k != i).map(|k| (track.times[k], track.poses[k])).unzip();
         let off = track.poses[i].center.distance(quadratic_value(&times, &poses, t));
@@ -147,6 +127,23 @@ fn moments(times: &[f64], poses: &[crate::session::Pose], t: f64) -> ([[f64; 3];
 fn det3(m: [[f64; 3]; 3]) -> f64 {
     m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// The samples (`times[a..b]`) within ±`smoothing`/2 s of `t`, widened to the nearest ones until
+/// there are at least `least` (of at least as many samples).
+fn window(times: &[f64], t: f64, smoothing: f64, least: usize) -> (usize, usize) {
+    let n = times.len();
+    let (lo, hi) = (t - 0.5 * smoothing, t + 0.5 * smoothing);
+    let mut a = times.partition_point(|&s| s < lo);
+    let mut b = times.partition_point(|&s| s <= hi);
+    while b - a < least {
+        if a > 0 && (b >= n || t - times[a - 1] <= times[b] - t) {
+            a -= 1;
+        } else {
+            b += 1;
+        }
+    }
+    (a, b)
 }
 
 /// Twice the quadratic coefficient of the least-squares quadratic through the centres at `times`

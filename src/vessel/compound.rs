@@ -408,11 +408,12 @@ pub fn lathe(profile: &[[f64; 2]], segments: usize) -> Result<(Vec<Vec<DVec3>>, 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::vessel::pockets::{Body, Settled};
 
-    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Vec<DVec3> {
+    /// The corners of the box [lo, hi] (corner k takes hi on axis i where bit i of k is set).
+    pub(crate) fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Vec<DVec3> {
         (0..8)
             .map(|k| {
                 DVec3::new(

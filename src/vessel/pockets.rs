@@ -384,7 +384,10 @@ impl<'a> Pockets<'a> {
 /// Exact (volume, surface area) below `level` of the parts of `c` marked in `parts`, seen along
 /// `up`: the functions of a body as a container.
 pub fn volume_and_area(c: &Compound, up: DVec3, parts: &[bool], level: f64) -> (f64, f64) {
-    Pockets::empty(c, up).volume_and_area(parts, level)
+    c.parts.iter().zip(parts).filter(|(_, in_body)| **in_body).fold((0.0, 0.0), |(v, a), (h, _)| {
+        let (dv, da) = hull_below(h, up, level);
+        (v + dv, a + da)
+    })
 }
 
 /// The level at which the parts of `c` marked in `parts` hold `volume`, at most `top` (and at
@@ -414,18 +417,7 @@ fn other_side(p: &Portal, q: usize) -> Option<usize> {
 mod tests {
     use super::*;
     use crate::rng::SplitMix64 as Rng;
-
-    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> Vec<DVec3> {
-        (0..8)
-            .map(|k| {
-                DVec3::new(
-                    if k & 1 == 0 { lo[0] } else { hi[0] },
-                    if k & 2 == 0 { lo[1] } else { hi[1] },
-                    if k & 4 == 0 { lo[2] } else { hi[2] },
-                )
-            })
-            .collect()
-    }
+    use crate::vessel::compound::tests::cuboid;
 
     /// A tray: 3 × 2 cells 9 × 5 × 9 under a head space 30 × 10 × 20 open at the top.
     fn tray() -> Compound {
