@@ -22,6 +22,13 @@ pub fn shipped_sessions() -> Vec<decant::session::Session> {
     files.iter().map(|p| decant::session::file::load(p).unwrap_or_else(|e| panic!("{e}"))).collect()
 }
 
+/// Write a session JSON (shapes given as `VESSELS/...`, the repository's vessels) to a scratch
+/// file and load it.
+pub fn scratch_session(name: &str, json: &str) -> decant::session::Session {
+    let path = scratch(name, &json.replace("VESSELS", vessels_dir().to_str().unwrap()));
+    decant::session::file::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// The repository's `vessels/` folder.
 pub fn vessels_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("vessels")

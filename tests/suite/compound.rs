@@ -8,12 +8,7 @@ use decant::vessel::pockets::Body;
 use glam::DVec3;
 
 use crate::common;
-
-/// Write a session JSON (shapes given by absolute path) to a scratch file and load it.
-fn scratch_session(name: &str, json: &str) -> Session {
-    let path = common::scratch(name, &json.replace("VESSELS", common::vessels_dir().to_str().unwrap()));
-    session::file::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
+use crate::common::scratch_session;
 
 fn shipped_session(name: &str) -> Session {
     session::file::load(&common::recordings_dir().join(name)).unwrap_or_else(|e| panic!("{e}"))
@@ -204,16 +199,15 @@ fn a_bottle_pours_into_the_cube_and_every_cc_is_accounted_for() {
     assert!(bottle.volume > 0.0 && bottle.volume < 20.0, "{}", bottle.volume);
 }
 
-/// The shipped bottle's v(H) from its bottom: the sum of its lathe slabs' frustums, each a
-/// pyramid frustum of regular 48-gons, V = h (A₀ + A₁ + √(A₀A₁)) / 3.
-fn bottle_frustums(h: f64) -> f64 {
-    let profile = [[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]];
-    let n = 48.0;
+/// v(H) from the bottom of a lathe of regular n-gons with `profile` ([radius, height] from the
+/// bottom up): the sum of its slabs' pyramid frustums, V = h (A₀ + A₁ + √(A₀A₁)) / 3, with
+/// A = n r² sin(2π/n) / 2.
+fn lathe_frustums(profile: &[[f64; 2]], n: f64, h: f64) -> f64 {
     let area = |r: f64| 0.5 * n * r * r * (std::f64::consts::TAU / n).sin();
     profile
         .windows(2)
         .map(|w| {
-            let ([r0, y0], [r1, y1]): ([f64; 2], [f64; 2]) = (w[0], w[1]);
+            let ([r0, y0], [r1, y1]) = (w[0], w[1]);
             if h <= y0 {
                 return 0.0;
             }
@@ -223,6 +217,11 @@ fn bottle_frustums(h: f64) -> f64 {
             (y - y0) * (a0 + a1 + (a0 * a1).sqrt()) / 3.0
         })
         .sum()
+}
+
+/// The shipped bottle's v(H) from its bottom (its file's lathe, 48 segments).
+fn bottle_frustums(h: f64) -> f64 {
+    lathe_frustums(&[[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]], 48.0, h)
 }
 
 #[test]
@@ -332,23 +331,9 @@ fn a_concave_obj_lathe_is_cut_into_exact_slabs_and_one_with_a_concave_section_ke
     let c = &loaded.compound;
     assert_eq!(c.parts.len(), 5, "one slab between each two rings");
     assert!(loaded.warnings[0].contains("exact convex slabs"), "{:?}", loaded.warnings);
-    // The vase's profile (the file's comment): frustums of regular 32-gons, V = h (A₀ + A₁ + √(A₀A₁)) / 3.
+    // The vase's profile (the file's generator): frustums of regular 32-gons.
     let profile = [[3.0, 0.0], [4.5, 3.0], [4.5, 10.0], [2.0, 14.0], [1.5, 17.0], [2.5, 19.0]];
-    let area = |r: f64| 16.0 * r * r * (std::f64::consts::TAU / 32.0).sin();
-    let frustums = |h: f64| -> f64 {
-        profile
-            .windows(2)
-            .map(|w| {
-                let ([r0, y0], [r1, y1]): ([f64; 2], [f64; 2]) = (w[0], w[1]);
-                if h <= y0 {
-                    return 0.0;
-                }
-                let y = h.min(y1);
-                let r = r0 + (r1 - r0) * (y - y0) / (y1 - y0);
-                (y - y0) * (area(r0) + area(r) + (area(r0) * area(r)).sqrt()) / 3.0
-            })
-            .sum()
-    };
+    let frustums = |h: f64| lathe_frustums(&profile, 32.0, h);
     for h in [1.0, 3.0, 7.5, 12.0, 15.5, 18.0, 19.0] {
         let (got, want) = (c.fill_volume(DVec3::Y, h), frustums(h));
         assert!((got - want).abs() <= 1e-12 * want.max(1.0), "H {h}: {got} against {want}");

@@ -1,6 +1,7 @@
 //! The simulation: conservation, determinism, spill onset, uphold, skim, and bad sessions.
 
 use crate::common;
+use crate::common::scratch_session;
 
 use decant::interaction::uphold::{self, Dipped, Ending, Method};
 use decant::session::{self, Session};
@@ -11,12 +12,6 @@ use decant::{Tilt, Vessel};
 use glam::DQuat;
 
 use crate::common::{recordings_dir as recordings, shipped_sessions};
-
-/// Write a session JSON (shapes given by absolute path) to a scratch file and load it.
-fn scratch_session(name: &str, json: &str) -> Session {
-    let path = common::scratch(name, &json.replace("VESSELS", common::vessels_dir().to_str().unwrap()));
-    session::file::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
 
 #[test]
 fn every_shipped_session_conserves_volume_on_every_frame() {
