@@ -329,7 +329,9 @@ impl VesselAt<'_> {
                     return HeightSolve { height: root, evaluations, area: a };
                 }
             }
-            prev = Some(here);
+            // At the lowest or highest point the clipping gives A = 0 whatever the face there (a
+            // flat bottom's A is its area just above): not a slope to interpolate with.
+            prev = (h > self.cavity.min && h < self.cavity.max).then_some(here);
             let step = if a > 0.0 { -res / a } else { f64::NAN };
             let next = h + step;
             if next > lo && next < hi {

@@ -200,3 +200,21 @@ fn wall_thickness_offsets_every_face_but_the_mouth() {
         assert!(at.outer_volume(h) > at.volume(h));
     }
 }
+
+#[test]
+fn a_cube_filled_from_empty_stands_at_volume_over_area() {
+    // From the bottom (where the clipping's A is 0, not the bottom face's area) the first level
+    // is V / A of the box, whatever the warm start.
+    let cube = crate::common::shipped("cube_30.json");
+    let at = cube.at(decant::pose::Tilt::from_degrees(0.0, 0.0));
+    let (lo, hi) =
+        cube.cavity.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v.x), b.max(v.x)));
+    let side = hi - lo;
+    for v in [3.3, 11.0, 900.0, 13_000.0] {
+        for guess in [None, Some(at.bottom()), Some(at.overflow_height())] {
+            let h = at.height_near(v, guess).height;
+            let want = at.bottom() + v / (side * side);
+            assert!((h - want).abs() <= 1e-12 * side, "{v} cc from {guess:?}: {h} vs {want}");
+        }
+    }
+}
