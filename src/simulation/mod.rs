@@ -242,6 +242,9 @@ pub struct UpholdReport {
     pub dipped: Vec<usize>,
     /// The solve.
     pub solve: uphold::Solve,
+    /// The container's volume the solve held, cc (a container that catches particles later in
+    /// the step is solved again with what it then holds).
+    pub volume: f64,
 }
 
 /// What a step did: counts are for this step only.

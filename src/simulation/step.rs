@@ -10,7 +10,7 @@ use glam::DVec3;
 use super::particles::{ParticlePass, advance, catcher};
 use super::{Event, StepReport, UpholdReport, World};
 use crate::interaction::broad::Grid;
-use crate::interaction::{self, Catch, Sweep, dip, flow_in};
+use crate::interaction::{self, Catch, Sweep, dip, flow_in, uphold};
 
 /// Vessels beyond which the catch tests go through the broad phase (below, testing every
 /// vessel's cull box is as cheap).
@@ -330,7 +330,12 @@ impl<'s> World<'s> {
             }
             self.vessels[c].height = settled.height;
             self.vessels[c].displaced = settled.displaced;
-            report.upholds.push(UpholdReport { container: c, dipped: settled.dipped, solve: settled.solve });
+            report.upholds.push(UpholdReport {
+                container: c,
+                dipped: settled.dipped,
+                solve: settled.solve,
+                volume: volume[c],
+            });
         }
         for (j, (v, f)) in volume.into_iter().zip(flooded).enumerate() {
             self.vessels[j].flooded = f;
@@ -510,6 +515,39 @@ impl<'s> World<'s> {
                 st.height = solve.height;
                 self.levels[j] = (st.volume, solve.area);
             }
+        }
+        for u in &report.upholds {
+            self.resettle(views, u);
+        }
+    }
+
+    /// A convex container with level surfaces that caught particles after its uphold solve in
+    /// this step (what a dipped vessel spilled, a faucet's fresh drops): its surface solved again
+    /// with the volume it now holds, so that its level holds it on every frame.
+    fn resettle(&mut self, views: &[View], u: &UpholdReport) {
+        let c = u.container;
+        let level = |k: usize| self.vessels[k].normal == [0.0, 1.0, 0.0];
+        let st = &self.vessels[c];
+        if st.volume == u.volume
+            || u.dipped.is_empty()
+            || self.compound(c).is_some()
+            || st.flooded
+            || !std::iter::once(c).chain(u.dipped.iter().copied()).all(level)
+            || u.solve.ending == uphold::Ending::DoesNotFit
+        {
+            return;
+        }
+        let cy = st.pose.center.y;
+        let dips: Vec<uphold::Dipped> = u
+            .dipped
+            .iter()
+            .map(|&k| uphold::Dipped { at: &views[k], center_y: self.vessels[k].pose.center.y })
+            .collect();
+        let r = self.session.vessels[c].vessel.radius;
+        let solve = uphold::solve(self.options.uphold, &views[c], cy, st.volume, &dips, r, Some(cy + st.height));
+        if solve.ending != uphold::Ending::DoesNotFit {
+            self.vessels[c].height = solve.surface - cy;
+            self.vessels[c].displaced = solve.displaced;
         }
     }
 }
