@@ -319,6 +319,16 @@ pub struct LoggedBench {
     pub frames_ms: f64,
     /// Finishing (flushing, footer), ms (median).
     pub finish_ms: f64,
+    /// Median frames per second logged without the liquid solids (`world/vessels/{id}/liquid`).
+    pub fps_logged_without_body: f64,
+    /// `fps_logged_without_body / fps_logged`: what drawing the liquid as a solid costs the
+    /// logged run (aim: at most 1.2).
+    pub liquid_body_cost: f64,
+    /// What the liquid solids add per frame: µs (median logged run with them less without,
+    /// over the frames) and bytes of recording.
+    pub liquid_body_us_per_frame: f64,
+    /// Recording bytes per frame added by the liquid solids.
+    pub liquid_body_bytes_per_frame: f64,
 }
 
 /// Run `session` `reps` times bare and `reps` times logged to a temporary file.
@@ -326,22 +336,34 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
     use crate::logging::Sink;
     let bare = session_fps(session, reps)?.fps;
     let path = std::env::temp_dir().join(format!("decant-bench-{}.rrd", std::process::id()));
-    let record = Record::to(Sink::File(path.clone()), bench_command());
-    let mut secs = Vec::new();
+    let with_body = Record::to(Sink::File(path.clone()), bench_command());
+    let without_body = Record { liquid_body: false, ..with_body.clone() };
+    let (mut secs, mut secs_without) = (Vec::new(), Vec::new());
     let mut parts = Vec::new();
+    let (mut bytes, mut bytes_without) = (0.0, 0.0);
     let mut run = prepare(session, &Setup::frames(session.frames))?;
+    // With and without the liquid solids in turn, so that drifts of the machine fall on both.
     for _ in 0..reps.max(1) {
-        run.restart();
-        let start = Instant::now();
-        run.record(&record)?;
-        let opened = start.elapsed().as_secs_f64();
-        let (frames, finishing) = timed_recorder(&mut run)?;
-        secs.push(start.elapsed().as_secs_f64());
-        parts.push((opened, frames.iter().sum(), finishing));
+        for (record, with) in [(&with_body, true), (&without_body, false)] {
+            run.restart();
+            let start = Instant::now();
+            run.record(record)?;
+            let opened = start.elapsed().as_secs_f64();
+            let (frames, finishing) = timed_recorder(&mut run)?;
+            let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
+            if with {
+                secs.push(start.elapsed().as_secs_f64());
+                parts.push((opened, frames.iter().sum(), finishing));
+                bytes = size;
+            } else {
+                secs_without.push(start.elapsed().as_secs_f64());
+                bytes_without = size;
+            }
+        }
     }
-    let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
     let _ = std::fs::remove_file(&path);
-    let logged = session.frames as f64 / median(secs);
+    let (t_with, t_without) = (median(secs), median(secs_without));
+    let logged = session.frames as f64 / t_with;
     let ms = |k: usize| median(parts.iter().map(|p: &(f64, f64, f64)| [p.0, p.1, p.2][k] * 1e3).collect());
     Ok(LoggedBench {
         fps_bare: bare,
@@ -351,6 +373,10 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
         open_ms: ms(0),
         frames_ms: ms(1),
         finish_ms: ms(2),
+        fps_logged_without_body: session.frames as f64 / t_without,
+        liquid_body_cost: t_with / t_without,
+        liquid_body_us_per_frame: (t_with - t_without) * 1e6 / session.frames as f64,
+        liquid_body_bytes_per_frame: (bytes - bytes_without) / session.frames as f64,
     })
 }
 

@@ -57,13 +57,15 @@ pub struct Record {
     pub name: Option<String>,
     /// Most particles drawn per frame.
     pub particle_budget: usize,
+    /// Draw the held liquid as a solid (`world/vessels/{id}/liquid`).
+    pub liquid_body: bool,
 }
 
 impl Record {
     /// A recording into `sink` made by `command`, named after the session, with the default
     /// particle budget.
     pub fn to(sink: Sink, command: Vec<String>) -> Record {
-        Record { sink, command, name: None, particle_budget: crate::logging::PARTICLE_BUDGET }
+        Record { sink, command, name: None, particle_budget: crate::logging::PARTICLE_BUDGET, liquid_body: true }
     }
 }
 
@@ -104,8 +106,9 @@ impl<'s> Prepared<'s> {
         bundle.functions = self.plan.functions.clone();
         bundle.everything = self.setup.everything;
         let name = record.name.as_deref().unwrap_or(&self.session.name);
-        let mut r = Recorder::open(&record.sink, self.session, name, &self.world, &bundle, &self.plan)?;
-        r.set_particle_budget(record.particle_budget);
+        let drawing =
+            crate::logging::Drawing { particle_budget: record.particle_budget, liquid_body: record.liquid_body };
+        let r = Recorder::open_drawing(&record.sink, self.session, name, &self.world, &bundle, &self.plan, drawing)?;
         self.recorder = Some(r);
         Ok(())
     }

@@ -220,6 +220,19 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         logged.finish_ms
     );
     println!(
+        "\nThe liquid drawn as a solid (world/vessels/{{id}}/liquid), the same logged run with it and without (aim: at most 1.2×)\n"
+    );
+    println!(
+        "| frames/s logged without | cost (with / without) | µs per frame | bytes per frame |\n|---:|---:|---:|---:|"
+    );
+    println!(
+        "| {:.0} | {:.2} | {:.1} | {:.0} |",
+        logged.fps_logged_without_body,
+        logged.liquid_body_cost,
+        logged.liquid_body_us_per_frame,
+        logged.liquid_body_bytes_per_frame
+    );
+    println!(
         "\nWhat the plan saves: each session logged to a file with its plan and with it off (--no-plan), medians of {reps} runs\n"
     );
     println!(

@@ -55,6 +55,9 @@ pub struct RunArgs {
     /// event log says so (the true count is always plots/particles/airborne)
     #[arg(long, value_name = "N", default_value_t = logging::PARTICLE_BUDGET as u64, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
     particle_budget: u64,
+    /// Do not draw the held liquid as a solid (world/vessels/{id}/liquid): a smaller recording
+    #[arg(long)]
+    no_liquid_body: bool,
     /// Do not record at all.
     #[arg(long)]
     no_log: bool,
@@ -211,6 +214,7 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         command: std::env::args().collect(),
         name: None,
         particle_budget: args.particle_budget as usize,
+        liquid_body: !args.no_liquid_body,
     });
     let mut run = Prepared::new(&session, &setup, record.as_ref())?;
     let mut sum = Summary::new(&run.world);

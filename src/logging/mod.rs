@@ -69,6 +69,7 @@ struct Paths {
     transform: rerun::EntityPath,
     overflow: rerun::EntityPath,
     surface: rerun::EntityPath,
+    liquid: rerun::EntityPath,
     volume: rerun::EntityPath,
     height: rerun::EntityPath,
     max_volume: rerun::EntityPath,
@@ -88,6 +89,7 @@ impl Paths {
             transform: p(format!("world/vessels/{id}")),
             overflow: p(format!("world/vessels/{id}/overflow")),
             surface: p(format!("world/vessels/{id}/surface")),
+            liquid: p(format!("world/vessels/{id}/liquid")),
             volume: p(format!("plots/vessels/{id}/volume")),
             height: p(format!("plots/vessels/{id}/height")),
             max_volume: p(format!("plots/vessels/{id}/max_volume")),
@@ -139,6 +141,104 @@ pub struct Recorder {
     eye: rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
     /// Some uphold solve was logged.
     solver_logged: std::cell::Cell<bool>,
+    /// How many faucets the session has (vessel j's colour follows theirs).
+    faucets: usize,
+    /// Whether the held liquid is drawn as a solid (`world/vessels/{id}/liquid`).
+    liquid_body: bool,
+    /// Per vessel, how many liquid solids the last change drew.
+    liquid_shown: Vec<usize>,
+    /// Per vessel, what its liquid solids were drawn at.
+    liquid_mark: Vec<Option<LiquidMark>>,
+}
+
+/// What a vessel's liquid solids were last drawn at: they are drawn again when the change since
+/// is visible ([`LiquidMark::due`]).
+#[derive(Clone, Debug, PartialEq)]
+struct LiquidMark {
+    /// sim_time, s.
+    time: f64,
+    /// The (highest) level, cm, and the volume held, cc.
+    height: f64,
+    volume: f64,
+    /// Up (the surface normal) in the vessel frame.
+    up: DVec3,
+    /// A compound vessel's bodies: their parts and volumes.
+    bodies: Vec<(Vec<usize>, f64)>,
+    /// The vessels dipped in, with their centres (world, cm).
+    dips: Vec<(usize, DVec3)>,
+}
+
+/// The liquid solids are drawn again once the level has moved by this much of the vessel's
+/// radius, the volume by this much of its capacity, or a dipped vessel by this much of the radius…
+const LIQUID_STEP: f64 = 0.04;
+/// …or the vessel has turned by this many degrees…
+const LIQUID_TURN_DEG: f64 = 4.0;
+/// …or this long (sim_time, s) has passed with any change.
+const LIQUID_WAIT_S: f64 = 0.5;
+
+impl LiquidMark {
+    fn of(world: &World, j: usize) -> LiquidMark {
+        let st = &world.vessels[j];
+        let height = match st.upheld {
+            Some((_, h)) => h.max(st.height),
+            None => st.height,
+        };
+        LiquidMark {
+            time: world.time(),
+            height,
+            volume: st.volume,
+            up: world.view(j).up(),
+            bodies: st.bodies.iter().map(|b| (b.parts.clone(), b.volume)).collect(),
+            dips: world
+                .vessels
+                .iter()
+                .enumerate()
+                .filter(|(_, o)| o.dipped_into == Some(j))
+                .map(|(k, o)| (k, o.pose.center))
+                .collect(),
+        }
+    }
+
+    /// Whether solids drawn at `self` should be drawn again at `now`, for a vessel of radius `r`
+    /// and capacity `capacity`: at once when the number of bodies or the set of dipped vessels
+    /// changes, otherwise when the change is visible or has waited long enough.
+    fn due(&self, now: &LiquidMark, r: f64, capacity: f64) -> bool {
+        let same_dips = self.dips.len() == now.dips.len() && self.dips.iter().zip(&now.dips).all(|(a, b)| a.0 == b.0);
+        let same_parts =
+            self.bodies.len() == now.bodies.len() && self.bodies.iter().zip(&now.bodies).all(|(a, b)| a.0 == b.0);
+        if !same_parts || !same_dips {
+            return true;
+        }
+        let body_change = self.bodies.iter().zip(&now.bodies).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
+        let moved = self.dips.iter().zip(&now.dips).map(|(a, b)| (a.1 - b.1).length()).fold(0.0, f64::max);
+        let changed = self.height != now.height
+            || self.volume != now.volume
+            || self.up != now.up
+            || moved > 0.0
+            || body_change > 0.0;
+        changed
+            && ((self.height - now.height).abs() >= LIQUID_STEP * r
+                || (self.volume - now.volume).abs() >= LIQUID_STEP * capacity
+                || body_change >= LIQUID_STEP * capacity
+                || moved >= LIQUID_STEP * r
+                || self.up.angle_between(now.up).to_degrees() >= LIQUID_TURN_DEG
+                || now.time - self.time >= LIQUID_WAIT_S)
+    }
+}
+
+/// What a recording draws beyond what the plan decides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Drawing {
+    /// Most particles drawn per frame ([`PARTICLE_BUDGET`] by default).
+    pub particle_budget: usize,
+    /// Draw the held liquid as a solid (on by default).
+    pub liquid_body: bool,
+}
+
+impl Default for Drawing {
+    fn default() -> Drawing {
+        Drawing { particle_budget: PARTICLE_BUDGET, liquid_body: true }
+    }
 }
 
 /// A queued scalar: frame, sim_time (s), value.
@@ -162,6 +262,11 @@ const PALETTE: [[u8; 3]; 8] = [
     [90, 210, 220],
     [200, 200, 200],
 ];
+
+/// A colour three quarters as bright (a surface's outline against its fill).
+fn darker(c: [u8; 3]) -> [u8; 3] {
+    c.map(|x| (x as u16 * 3 / 4) as u8)
+}
 
 /// One key for a list of numbers' bit patterns (a compound vessel's body levels and volumes).
 fn levels_key(bits: &[u64]) -> u64 {
@@ -218,6 +323,19 @@ impl Recorder {
         bundle: &Bundle,
         plan: &Plan,
     ) -> Result<Recorder, Error> {
+        Self::open_drawing(sink, session, name, world, bundle, plan, Drawing::default())
+    }
+
+    /// [`Recorder::open`] drawing as `drawing` says.
+    pub fn open_drawing(
+        sink: &Sink,
+        session: &Session,
+        name: &str,
+        world: &World,
+        bundle: &Bundle,
+        plan: &Plan,
+        drawing: Drawing,
+    ) -> Result<Recorder, Error> {
         let streams = plan.streams.clone();
         let builder = rerun::RecordingStreamBuilder::new("decant").recording_name(name.to_string());
         let (rec, memory, path) = match sink {
@@ -254,7 +372,7 @@ impl Recorder {
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
             lut_turn: RefCell::new(vec![None; session.vessels.len()]),
-            particle_budget: PARTICLE_BUDGET,
+            particle_budget: drawing.particle_budget.max(1),
             sampling_said: false,
             particle_count: rerun::EntityPath::from("plots/particles/airborne"),
             particles_path: rerun::EntityPath::from("world/particles"),
@@ -263,6 +381,10 @@ impl Recorder {
             path,
             eye,
             solver_logged: std::cell::Cell::new(false),
+            faucets: session.faucets.len(),
+            liquid_body: drawing.liquid_body,
+            liquid_shown: vec![0; session.vessels.len()],
+            liquid_mark: vec![None; session.vessels.len()],
         };
         r.statics(session, name, bundle)?;
         r.table_statics(world)?;
@@ -281,7 +403,7 @@ impl Recorder {
         for (k, sv) in session.vessels.iter().enumerate() {
             let base = format!("world/vessels/{}", sv.id);
             let outer = &sv.vessel.outer;
-            let colour = PALETTE[k % PALETTE.len()];
+            let colour = self.vessel_colour(k);
             if let Some(c) = sv.vessel.parts.as_deref() {
                 self.compound_statics(&base, c, colour)?;
             } else {
@@ -463,6 +585,7 @@ impl Recorder {
             }
             self.log_pose(world, j)?;
             self.log_surface(world, j)?;
+            self.log_liquid_body(world, j)?;
             self.log_plots(j, &world.vessels[j]);
             if self.swinging[j] {
                 self.log_swing(world, j)?;
@@ -568,6 +691,7 @@ impl Recorder {
         }
         let up = crate::pose::up_in_vessel(st.pose.rotation);
         let base = &self.paths[j].surface;
+        let (colour, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
         for (k, b) in st.bodies.iter().enumerate() {
             let sections: Vec<Vec<DVec3>> = b
                 .parts
@@ -592,16 +716,17 @@ impl Recorder {
                 positions.extend(ring.iter().map(|p| v3(*p)));
                 triangles.extend((1..ring.len() as u32 - 1).map(|i| [first, first + i, first + i + 1]));
             }
-            let outline = rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]);
-            let fill =
-                rerun::Mesh3D::new(positions).with_triangle_indices(triangles).with_albedo_factor([60, 140, 255, 150]);
+            let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
+            let fill = rerun::Mesh3D::new(positions)
+                .with_triangle_indices(triangles)
+                .with_albedo_factor([colour[0], colour[1], colour[2], 150]);
             self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
         }
         for k in st.bodies.len()..self.bodies_shown[j] {
             self.rec.log(format!("{base}/{k}"), &rerun::Clear::flat()).map_err(rr)?;
         }
         self.bodies_shown[j] = st.bodies.len();
-        let colour = PALETTE[j % PALETTE.len()];
+        let colour = self.vessel_colour(j);
         for k in self.bodies_styled[j]..st.bodies.len() {
             let id = &self.ids[j];
             for (name, unit) in [("volume", "cc"), ("height", "cm")] {
@@ -641,6 +766,7 @@ impl Recorder {
             return Ok(());
         }
         let path = self.paths[j].surface.clone();
+        let (c, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
         match crate::surface::free(world, j) {
             Some(surface) => {
                 let strips: Vec<Vec<[f32; 3]>> = std::iter::once(&surface.outline)
@@ -648,10 +774,10 @@ impl Recorder {
                     .map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect())
                     .collect();
                 // Outline and fill in one row.
-                let outline = rerun::LineStrips3D::new(strips).with_colors([[40, 110, 230]]).with_radii([0.04f32]);
+                let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
                 let fill = rerun::Mesh3D::new(surface.positions.iter().map(|p| v3(*p)))
                     .with_triangle_indices(surface.triangles)
-                    .with_albedo_factor([60, 140, 255, 150]);
+                    .with_albedo_factor([c[0], c[1], c[2], 150]);
                 self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
                 self.surface_shown[j] = true;
             }
@@ -686,11 +812,7 @@ impl Recorder {
         if p.is_empty() && !self.particles_logged {
             return Ok(());
         }
-        let faucets = world.session.faucets.len();
-        let colour = |s: u32| {
-            let k = if (s as usize) < faucets { s as usize } else { s as usize - faucets + 1 };
-            PALETTE[k % PALETTE.len()]
-        };
+        let colour = |s: u32| PALETTE[s as usize % PALETTE.len()];
         // Over the budget, every k-th particle by index is drawn (deterministic, and a stream
         // keeps its look); the true count stays in plots/particles/airborne.
         let stride = p.len().div_ceil(self.particle_budget.max(1)).max(1);
@@ -832,6 +954,66 @@ impl Recorder {
         if self.memory.is_none() {
             self.rec.disconnect();
         }
+        Ok(())
+    }
+
+    /// Vessel `j`'s colour: of its hull, its liquid and the particles it spills (a source's
+    /// colour: faucet k is `PALETTE[k]`, vessel j comes after the faucets).
+    fn vessel_colour(&self, j: usize) -> [u8; 3] {
+        PALETTE[(self.faucets + j) % PALETTE.len()]
+    }
+
+    /// Vessel `j`'s liquid as solids (`world/vessels/{id}/liquid`, and `…/liquid/{k}` per body
+    /// of a compound vessel), translucent in its colour; solids no longer there are cleared. They
+    /// are drawn when liquid appears and again when the change is visible ([`LiquidMark::due`]),
+    /// and on the last frame; cleared at once when the vessel empties.
+    fn log_liquid_body(&mut self, world: &World, j: usize) -> Result<(), Error> {
+        if !self.liquid_body {
+            return Ok(());
+        }
+        let holds = world.vessels[j].volume > 0.0;
+        if holds {
+            let now = LiquidMark::of(world, j);
+            let vessel = &world.session.vessels[j].vessel;
+            let last_frame = world.frame >= world.session.frames;
+            let due = match &self.liquid_mark[j] {
+                None => true,
+                Some(m) => {
+                    (last_frame && *m != LiquidMark { time: m.time, ..now.clone() })
+                        || m.due(&now, vessel.radius, vessel.capacity())
+                }
+            };
+            if !due {
+                return Ok(());
+            }
+            self.liquid_mark[j] = Some(now);
+        } else if self.liquid_mark[j].take().is_none() {
+            return Ok(());
+        }
+        let bodies = crate::surface::liquid(world, j);
+        let compound = world.session.vessels[j].vessel.parts.is_some();
+        let base = self.paths[j].liquid.clone();
+        let path = |k: usize| if compound { base.join(&rerun::EntityPath::from(k.to_string())) } else { base.clone() };
+        let c = self.vessel_colour(j);
+        let mut shown = 0;
+        for (k, b) in bodies.iter().enumerate() {
+            if b.triangles.is_empty() {
+                self.rec.log(path(k), &rerun::Clear::flat()).map_err(rr)?;
+                continue;
+            }
+            let mesh = rerun::Mesh3D::new(b.positions.iter().map(|p| v3(*p)))
+                .with_triangle_indices(b.triangles.iter().copied())
+                .with_albedo_factor([c[0], c[1], c[2], 90]);
+            self.rec.log(path(k), &mesh).map_err(rr)?;
+            shown = k + 1;
+        }
+        for k in bodies.len().max(shown)..self.liquid_shown[j] {
+            self.rec.log(path(k), &rerun::Clear::flat()).map_err(rr)?;
+        }
+        if bodies.is_empty() && self.liquid_shown[j] > 0 && !compound {
+            self.rec.log(base, &rerun::Clear::flat()).map_err(rr)?;
+        }
+        self.liquid_shown[j] = bodies.len();
         Ok(())
     }
 

@@ -41,7 +41,14 @@ pub struct Logged {
     /// The blueprint the last activation command makes active.
     pub active_blueprint: Option<String>,
     blueprint_store: Option<String>,
+    /// `Mesh3D`: entity → frame → (vertex positions, triangles).
+    pub meshes: Series<Mesh>,
+    /// `Clear`s: entity → the frames it was cleared at.
+    pub clears: BTreeMap<String, Vec<i64>>,
 }
+
+/// A logged mesh: vertex positions and triangle indices.
+pub type Mesh = (Vec<[f32; 3]>, Vec<[u32; 3]>);
 
 impl Logged {
     /// Decode messages (e.g. from a memory sink).
@@ -183,6 +190,7 @@ impl Logged {
                 }
             }
         }
+        self.add_meshes(chunk, &entity);
         let doc = rerun::TextDocument::descriptor_text().component;
         if has(doc) {
             for t in chunk.iter_slices::<String>(doc) {
@@ -190,6 +198,30 @@ impl Logged {
                     self.documents.insert(entity.clone(), s.as_str().to_string());
                 }
             }
+        }
+    }
+
+    /// The chunk's `Mesh3D` rows (positions and triangles logged together) and `Clear`s.
+    fn add_meshes(&mut self, chunk: &Chunk, entity: &str) {
+        let frame: rerun::TimelineName = "frame".into();
+        let frames = |component: rerun::ComponentIdentifier| -> Vec<i64> {
+            chunk.iter_component_indices(frame, component).map(|(t, _)| t.as_i64()).collect()
+        };
+        let has = |component: rerun::ComponentIdentifier| chunk.components_identifiers().any(|c| c == component);
+        let (pos, tri) = (
+            rerun::Mesh3D::descriptor_vertex_positions().component,
+            rerun::Mesh3D::descriptor_triangle_indices().component,
+        );
+        if has(pos) && has(tri) {
+            let at = frames(pos);
+            let rows = chunk.iter_slices::<[f32; 3]>(pos).zip(chunk.iter_slices::<[u32; 3]>(tri));
+            for (f, (p, t)) in at.into_iter().zip(rows) {
+                self.meshes.entry(entity.to_string()).or_default().insert(f, (p.to_vec(), t.to_vec()));
+            }
+        }
+        let clear = rerun::Clear::descriptor_is_recursive().component;
+        if has(clear) {
+            self.clears.entry(entity.to_string()).or_default().extend(frames(clear));
         }
     }
 

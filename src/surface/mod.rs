@@ -1,10 +1,12 @@
 //! The free surface of a vessel's liquid as it is drawn: the cavity's section at the level, with
 //! the outer sections of the vessels dipped into it cut out, triangulated (vessel frame, cm).
 
+mod body;
 mod polygon;
 
 use glam::DVec3;
 
+pub use body::{Body, liquid};
 pub use polygon::{clip_convex, fan, triangulate};
 
 use crate::simulation::World;

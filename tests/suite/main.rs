@@ -8,6 +8,7 @@ mod common;
 mod compound;
 mod fuzz;
 mod hull;
+mod liquid_body;
 mod properties;
 mod recording;
 mod simulation;
