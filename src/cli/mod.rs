@@ -3,7 +3,7 @@
 mod bench;
 mod check;
 pub mod import;
-mod plot;
+pub mod plot;
 pub mod report;
 pub mod reproduce;
 pub mod run;

@@ -81,36 +81,40 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         eprintln!("measuring {} ...", v.name);
         rows.extend(bench::accuracy(&v, &specs, effort));
     }
+    // One series per vessel (marker) and method kind (colour); each point is one resolution.
+    let mut series: Vec<super::plot::Series> = Vec::new();
+    let (mut kinds, mut names): (Vec<String>, Vec<&str>) = (Vec::new(), Vec::new());
+    for r in &rows {
+        let (kind, steps) = r.method.split_once(' ').unwrap_or((r.method.as_str(), ""));
+        let kind = if steps.contains('≤') { format!("{kind} (stiff cells exact)") } else { kind.to_string() };
+        let name = format!("{} {kind}", r.vessel);
+        let label = if steps.is_empty() { kind.clone() } else { steps.split(' ').next().unwrap_or("").to_string() };
+        let colour = kinds.iter().position(|k| *k == kind).unwrap_or_else(|| {
+            kinds.push(kind.clone());
+            kinds.len() - 1
+        });
+        let marker = names.iter().position(|v| *v == r.vessel).unwrap_or_else(|| {
+            names.push(&r.vessel);
+            names.len() - 1
+        });
+        match series.iter_mut().find(|s| s.name == name) {
+            Some(s) => s.points.push((r.v_ns, r.worst_dv, label)),
+            None => {
+                series.push(super::plot::Series { name, colour, marker, points: vec![(r.v_ns, r.worst_dv, label)] })
+            }
+        }
+    }
     if let Some(path) = save {
-        let points: Vec<(String, f64, f64)> =
-            rows.iter().map(|r| (format!("{} {}", r.vessel, r.method), r.v_ns, r.worst_dv)).collect();
-        crate::logging::save_plot(path, "accuracy", "ns per v query", "worst |ΔV| cc", &points)?;
+        crate::logging::save_plot(
+            path,
+            "Error against run time: the vessel functions",
+            "ns per v query (new tilt)",
+            "worst |ΔV| against exact (cc)",
+            &series,
+        )?;
         eprintln!("recording: {}", path.display());
     }
     if let Some(path) = plot {
-        // One series per vessel (marker) and method kind (colour); each point is one resolution.
-        let mut series: Vec<super::plot::Series> = Vec::new();
-        let (mut kinds, mut names): (Vec<String>, Vec<&str>) = (Vec::new(), Vec::new());
-        for r in &rows {
-            let (kind, steps) = r.method.split_once(' ').unwrap_or((r.method.as_str(), ""));
-            let kind = if steps.contains('≤') { format!("{kind} (stiff cells exact)") } else { kind.to_string() };
-            let name = format!("{} {kind}", r.vessel);
-            let label = if steps.is_empty() { kind.clone() } else { steps.split(' ').next().unwrap_or("").to_string() };
-            let colour = kinds.iter().position(|k| *k == kind).unwrap_or_else(|| {
-                kinds.push(kind.clone());
-                kinds.len() - 1
-            });
-            let marker = names.iter().position(|v| *v == r.vessel).unwrap_or_else(|| {
-                names.push(&r.vessel);
-                names.len() - 1
-            });
-            match series.iter_mut().find(|s| s.name == name) {
-                Some(s) => s.points.push((r.v_ns, r.worst_dv, label)),
-                None => {
-                    series.push(super::plot::Series { name, colour, marker, points: vec![(r.v_ns, r.worst_dv, label)] })
-                }
-            }
-        }
         let svg = super::plot::scatter(
             "Error against run time: the vessel functions",
             "ns per v query (new tilt)",
@@ -243,9 +247,18 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
         });
     }
     if let Some(p) = save {
-        let points: Vec<(String, f64, f64)> =
-            rows.iter().map(|r| (r.method.clone(), r.ms_per_frame, r.worst_dv.max(1e-16))).collect();
-        crate::logging::save_plot(p, &format!("session {}", session.name), "ms per frame", "worst |ΔV| cc", &points)?;
+        let series: Vec<super::plot::Series> = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| super::plot::Series {
+                name: r.method.clone(),
+                colour: k,
+                marker: 0,
+                points: vec![(r.ms_per_frame, r.worst_dv, r.method.clone())],
+            })
+            .collect();
+        let title = format!("session {}: error against run time", session.name);
+        crate::logging::save_plot(p, &title, "ms per frame", "worst |ΔV| against exact (cc)", &series)?;
         eprintln!("recording: {}", p.display());
     }
     if json {

@@ -45,6 +45,10 @@ pub struct Logged {
     pub meshes: Series<Mesh>,
     /// `Clear`s: entity → the frames it was cleared at.
     pub clears: BTreeMap<String, Vec<i64>>,
+    /// `Points2D` positions: entity → frame → points.
+    pub points2d: Series<Vec<[f32; 2]>>,
+    /// `Points2D` labels: entity → frame → labels.
+    pub labels2d: Series<Vec<String>>,
 }
 
 /// A logged mesh: vertex positions and triangle indices.
@@ -217,6 +221,19 @@ impl Logged {
             let rows = chunk.iter_slices::<[f32; 3]>(pos).zip(chunk.iter_slices::<[u32; 3]>(tri));
             for (f, (p, t)) in at.into_iter().zip(rows) {
                 self.meshes.entry(entity.to_string()).or_default().insert(f, (p.to_vec(), t.to_vec()));
+            }
+        }
+        let (pos2, labels) =
+            (rerun::Points2D::descriptor_positions().component, rerun::Points2D::descriptor_labels().component);
+        if has(pos2) {
+            for (f, pts) in frames(pos2).into_iter().zip(chunk.iter_slices::<[f32; 2]>(pos2)) {
+                self.points2d.entry(entity.to_string()).or_default().insert(f, pts.to_vec());
+            }
+        }
+        if has(labels) {
+            for (f, l) in frames(labels).into_iter().zip(chunk.iter_slices::<String>(labels)) {
+                let l = l.iter().map(|s| s.as_str().to_string()).collect();
+                self.labels2d.entry(entity.to_string()).or_default().insert(f, l);
             }
         }
         let clear = rerun::Clear::descriptor_is_recursive().component;

@@ -529,11 +529,64 @@ fn report_accuracy_plots_error_against_time_as_an_svg_with_both_axes_labelled() 
     let dir = common::temp_dir("plot");
     let svg = dir.join("accuracy.svg");
     let r = decant(
-        &["report", "accuracy", "vessels/cube_30.json", "--quick", "--json", "--plot", svg.to_str().unwrap()],
+        &[
+            "report",
+            "accuracy",
+            "vessels/cube_30.json",
+            "--quick",
+            "--json",
+            "--plot",
+            svg.to_str().unwrap(),
+            "--save",
+            dir.join("accuracy.rrd").to_str().unwrap(),
+        ],
         "",
     );
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let rows = json(&r.stdout)["rows"].as_array().unwrap().len();
+    let report = json(&r.stdout);
+    let rows = report["rows"].as_array().unwrap().len();
+    // The recording draws the same plot: read back, each row's point sits where the decade
+    // ticks put its (ns, |ΔV|), on log axes with y up; exact on the floor labelled 0.
+    let log = decant::logging::readback::Logged::from_file(&dir.join("accuracy.rrd")).unwrap();
+    let s = decant::logging::readback::STATIC;
+    let (ticks, labels) = (&log.points2d["report/ticks"][&s], &log.labels2d["report/ticks"][&s]);
+    let tick = |label: &str, axis: usize| -> Vec<(f64, f64)> {
+        labels
+            .iter()
+            .zip(ticks)
+            .filter(|(l, p)| {
+                l.starts_with(label)
+                    && (axis == 0) == (p[1] > ticks.iter().map(|q| q[1]).fold(f32::MIN, f32::max) - 1.0)
+            })
+            .map(|(l, p)| (l.trim_start_matches("1e").parse::<f64>().unwrap_or(f64::NAN), p[axis] as f64))
+            .collect()
+    };
+    let (xs, ys) = (tick("1e", 0), tick("1e", 1));
+    assert!(xs.len() >= 2 && ys.len() >= 2, "decade ticks on both axes: {labels:?}");
+    let inv = |t: &[(f64, f64)], page: f64| t[0].0 + (page - t[0].1) / (t[1].1 - t[0].1) * (t[1].0 - t[0].0);
+    assert!(ys.windows(2).all(|w| w[1].0 > w[0].0 && w[1].1 < w[0].1), "y runs up: larger errors higher: {ys:?}");
+    assert!(xs.windows(2).all(|w| w[1].0 > w[0].0 && w[1].1 > w[0].1), "x runs right: {xs:?}");
+    let floor = labels.iter().position(|l| l.starts_with("0")).map(|i| ticks[i][1] as f64).expect("a floor labelled 0");
+    let drawn: Vec<[f32; 2]> = log
+        .points2d
+        .iter()
+        .filter(|(e, _)| e.starts_with("report/series/") && !e.ends_with("/line"))
+        .flat_map(|(_, f)| f[&s].clone())
+        .collect();
+    assert_eq!(drawn.len(), rows, "one point per row");
+    for row in report["rows"].as_array().unwrap() {
+        let (ns, dv) = (row["v_ns"].as_f64().unwrap(), row["worst_dv"].as_f64().unwrap());
+        let found = drawn.iter().any(|p| {
+            let x_ok = (inv(&xs, p[0] as f64) - ns.log10()).abs() < 1e-3;
+            let y_ok = if dv > 0.0 {
+                (inv(&ys, p[1] as f64) - dv.log10()).abs() < 1e-3
+            } else {
+                (p[1] as f64 - floor).abs() < 1e-3
+            };
+            x_ok && y_ok
+        });
+        assert!(found, "row {} ({ns} ns, {dv} cc) is not drawn where the axes put it", row["method"]);
+    }
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\"") && text.trim_end().ends_with("</svg>"));
     assert!(text.contains("class=\"x-label\"") && text.contains("ns per v query"), "no x label");
