@@ -42,10 +42,19 @@ for v in d["vessels"]:
     if isinstance(v["pose"], list):
         for key in v["pose"]:
             key["t"] /= k
+for f in d.get("faucets", []):
+    f["start"] /= k
+    f["stop"] /= k
+    f["rate_cc_per_s"] *= k
 d["frame_rate"] *= k
 json.dump(d, open(dst, "w"))
 PY
 }
+
+# The paper's scene, 12 times faster (the faucet too): the bowl tilted and spilling, about 1 s in.
+compressed recordings/catch_hold_spill.json 12 "$out/catch_hold_spill.json"
+"$decant" run "$out/catch_hold_spill.json" --save "$out/catch_hold_spill.rrd" >/dev/null
+shot "$out/catch_hold_spill.rrd" docs/catch_hold_spill.png
 
 # The skim session, 8 times faster: the cup lifted out full and tilted, about 1 s in.
 compressed recordings/skim.json 8 "$out/skim.json"
