@@ -23,7 +23,7 @@ fn the_liquid_solid_holds_the_held_volume_on_every_frame_of_every_session() {
             for j in 0..s.vessels.len() {
                 let st = &w.vessels[j];
                 let bodies = decant::surface::liquid(w, j);
-                if !(st.volume > 0.0) {
+                if st.volume <= 0.0 {
                     assert!(
                         bodies.is_empty(),
                         "{} frame {}: {} holds nothing but is drawn",
@@ -143,12 +143,12 @@ fn the_logged_liquid_exists_exactly_while_a_vessel_holds_liquid_and_holds_its_vo
             // The last frame shows the held volume itself.
             let last = *volume.keys().max().unwrap();
             for (entity, held) in &bodies {
-                if let (Some(v), Some(m)) = (held.get(&last), log.meshes.get(entity.as_str())) {
-                    if *v > 0.0 {
-                        let (_, (p, t)) = m.range(..=last).next_back().unwrap();
-                        let v = expected(last, *v);
-                        assert!((mesh_volume(p, t) - v).abs() <= 2e-5 * v.max(1.0), "{name} {entity}: last frame");
-                    }
+                if let (Some(v), Some(m)) = (held.get(&last), log.meshes.get(entity.as_str()))
+                    && *v > 0.0
+                {
+                    let (_, (p, t)) = m.range(..=last).next_back().unwrap();
+                    let v = expected(last, *v);
+                    assert!((mesh_volume(p, t) - v).abs() <= 2e-5 * v.max(1.0), "{name} {entity}: last frame");
                 }
             }
         }
