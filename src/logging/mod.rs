@@ -621,7 +621,7 @@ impl Recorder {
             .log(
                 paths.overflow.clone(),
                 &rerun::Points3D::new([v3(match world.session.vessels[j].vessel.parts.as_deref() {
-                    Some(c) => c.overflow_point(crate::pose::up_in_vessel(q)),
+                    Some(c) => c.overflow_point(world.view(j).up()),
                     None => world.view(j).exact().overflow_local(),
                 })])
                 .with_radii([0.15f32])
@@ -689,7 +689,7 @@ impl Recorder {
         if self.last[j].surface.as_ref() == Some(&key) {
             return Ok(());
         }
-        let up = crate::pose::up_in_vessel(st.pose.rotation);
+        let up = world.view(j).up();
         let base = &self.paths[j].surface;
         let (colour, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
         for (k, b) in st.bodies.iter().enumerate() {

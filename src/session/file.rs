@@ -353,14 +353,6 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                 "give the initial liquid volume ≥ 0 cc",
             ));
         }
-        if surface != crate::swing::SurfaceMode::Level && loaded.vessel.parts.is_some() {
-            return Err(err(
-                path,
-                format!("{at}.surface"),
-                "a swinging surface for a compound vessel is not simulated yet",
-                "give \"level\" (the default) for a compound vessel",
-            ));
-        }
         warnings.extend(loaded.warnings.iter().map(|w| format!("{}: {w}", rv.id)));
         vessels.push(SessionVessel {
             id: rv.id.clone(),

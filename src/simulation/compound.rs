@@ -65,13 +65,20 @@ impl<'s> World<'s> {
         st.volume = st.bodies.iter().map(|b| b.volume).sum::<f64>() + self.due[j];
     }
 
-    /// The turning rule for compound vessel `j` after its orientation changed
-    /// ([`Pockets::turned`]); what reaches the mouth is due to spill.
-    pub(super) fn turn_bodies(&mut self, j: usize) {
+    /// Up along vessel `j`'s surface normal in its frame (world up for a level surface): the
+    /// direction a compound vessel's bodies stand in.
+    pub(super) fn up_of(&self, j: usize) -> DVec3 {
+        let st = &self.vessels[j];
+        st.pose.rotation.inverse() * DVec3::from(st.normal)
+    }
+
+    /// The turning rule for compound vessel `j` after its orientation (or its surface normal)
+    /// changed from `old_up` ([`Pockets::turned`]); what reaches the mouth is due to spill.
+    pub(super) fn turn_bodies(&mut self, j: usize, old_up: DVec3) {
         let s = self.session;
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let up = self.up_of(j);
         let st = &self.vessels[j];
-        let (old_up, up) = (pose::up_in_vessel(st.prev_pose.rotation), pose::up_in_vessel(st.pose.rotation));
         let (p, spilled) = Pockets::turned(c, &st.bodies, old_up, up);
         self.vessels[j].bodies = p.into_bodies();
         self.due[j] += spilled;
@@ -83,7 +90,7 @@ impl<'s> World<'s> {
     pub(super) fn catch_into_bodies(&mut self, j: usize, entries: impl Iterator<Item = DVec3>, volume: f64) {
         let s = self.session;
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
-        let up = pose::up_in_vessel(self.vessels[j].pose.rotation);
+        let up = self.up_of(j);
         let mut p = Pockets::with(c, up, std::mem::take(&mut self.vessels[j].bodies));
         let mut spilled = 0.0;
         for x in entries {
@@ -99,12 +106,14 @@ impl<'s> World<'s> {
     pub(super) fn compound_levels(&mut self, j: usize) {
         let s = self.session;
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let up = self.up_of(j);
+        let moving = s.vessels[j].surface != crate::swing::SurfaceMode::Level;
         let st = &mut self.vessels[j];
-        let up = pose::up_in_vessel(st.pose.rotation);
         let height = level_of_bodies(c, up, &st.bodies);
         st.height = st.upheld.map_or(height, |u| height.max(u.1));
-        // Vm and F change only with the orientation (settling a volume without end is the dear part).
-        if st.pose.rotation != st.prev_pose.rotation {
+        // Vm and F change only with the orientation or the surface normal (settling a volume
+        // without end is the dear part).
+        if st.pose.rotation != st.prev_pose.rotation || moving {
             st.max_volume = c.max_volume(up);
         }
         st.overflow = st.pose.to_world(c.overflow_point(up)).to_array();
@@ -129,12 +138,29 @@ impl<'s> World<'s> {
         let s = self.session;
         let cc = s.vessels[c].vessel.parts.as_deref().expect("a compound container");
         let (rotation, bodies) = (self.vessels[c].pose.rotation, self.vessels[c].bodies.clone());
-        let up = pose::up_in_vessel(rotation);
+        let up = self.up_of(c);
+        let nc = DVec3::from(self.vessels[c].normal);
         let body = &bodies[b];
         let (top, beyond) = Pockets::empty(cc, up).top_of(body);
         let mask: Vec<bool> = (0..cc.parts.len()).map(|k| body.parts.contains(&k)).collect();
-        let view = View::body(&s.vessels[c].vessel, rotation, mask.clone(), top);
+        let view = View::body(&s.vessels[c].vessel, rotation, nc, mask.clone(), top);
         let mut local: Vec<dip::Placed<'_, 's>> = placed.to_vec();
+        // A surface that is not level: heights along its normal n_c, every vessel taking part
+        // seen along it and turned with it (as a convex container's tilted solve).
+        let along: Vec<View<'s>> = if nc == pose::UP {
+            Vec::new()
+        } else {
+            dipped.iter().map(|&k| View::along(&s.vessels[k].vessel, self.vessels[k].pose.rotation, nc, None)).collect()
+        };
+        if nc != pose::UP {
+            let to = glam::DQuat::from_rotation_arc(nc, DVec3::Y);
+            let turn =
+                |p: crate::session::Pose| crate::session::Pose { center: to * p.center, rotation: to * p.rotation };
+            local[c].pose = turn(placed[c].pose);
+            for (&k, v) in dipped.iter().zip(&along) {
+                local[k] = dip::Placed { pose: turn(placed[k].pose), view: v, ..placed[k] };
+            }
+        }
         local[c].view = &view;
         local[c].volume = body.volume;
         local[c].height = last.unwrap_or(body.level);

@@ -366,7 +366,8 @@ impl<'s> World<'s> {
                     _ => crate::swing::acceleration(&sv.track, 0.0, session.dt(), sv.smoothing_s).to_array(),
                 };
                 if let Some(c) = sv.vessel.parts.as_deref() {
-                    let up = crate::pose::up_in_vessel(pose.rotation);
+                    // Along the surface normal (world up for a level surface).
+                    let up = pose.rotation.inverse() * normals[j];
                     let (bodies, spilled) = compound::filled(c, up, sv.volume);
                     let (height, max_volume, f) = compound::summary(c, up, &bodies);
                     due[j] = spilled;

@@ -103,17 +103,19 @@ impl<'s> World<'s> {
         let mut turned = Vec::new();
         for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
             let key = (st.pose.rotation, DVec3::from(st.normal));
-            if self.view_keys[j] != key {
+            let old = self.view_keys[j];
+            if old != key {
                 self.view_keys[j] = key;
                 views[j] = View::along(&sv.vessel, st.pose.rotation, key.1, self.tables[j].as_ref());
-                turned.push(j);
+                // Up along the surface normal before the turn, in the vessel frame.
+                turned.push((j, old.0.inverse() * old.1));
             }
             if views[j].fell_back() {
                 self.fallbacks[j] += 1;
             }
         }
-        for j in turned {
-            self.turn_bodies(j);
+        for (j, old_up) in turned {
+            self.turn_bodies(j, old_up);
         }
     }
 

@@ -175,8 +175,9 @@ impl<'a> View<'a> {
     /// Compound `vessel` turned by `q`, as the container of one of its bodies: the functions of
     /// the body's parts (`parts[k]`), exactly, up to `top` (the body's lowest saddle out, or the
     /// mouth: its overflow height, where it stops rising as one body).
-    pub fn body(vessel: &'a Vessel, q: DQuat, parts: Vec<bool>, top: f64) -> View<'a> {
-        View { body: Some((parts, top)), overflow_height: top, ..View::new(vessel, q, None) }
+    /// Heights are along `normal` (world, unit: world up for a level surface).
+    pub fn body(vessel: &'a Vessel, q: DQuat, normal: DVec3, parts: Vec<bool>, top: f64) -> View<'a> {
+        View { body: Some((parts, top)), overflow_height: top, ..View::along(vessel, q, normal, None) }
     }
 
     /// The body's (v(H), A(H)), clamped at its top (body views only).

@@ -33,7 +33,7 @@ fn run_conserving(w: &mut World, mut each: impl FnMut(&World)) {
 /// Volume of the box [lo, hi] below the plane up·x = level, with up = (n₁, n₂, 0), n₁, n₂ > 0:
 /// the rectangle's area below n₁x + n₂y ≤ level by inclusion–exclusion over its corners,
 /// Σ_S (−1)^|S| max(0, level − n·lo − Σ_{i∈S} nᵢaᵢ)² / (2 n₁ n₂), times the depth in z.
-fn box_below(lo: [f64; 3], hi: [f64; 3], up: DVec3, level: f64) -> f64 {
+pub fn box_below(lo: [f64; 3], hi: [f64; 3], up: DVec3, level: f64) -> f64 {
     let (n1, n2) = (up.x, up.y);
     let (a1, a2) = (hi[0] - lo[0], hi[1] - lo[1]);
     let d = level - n1 * lo[0] - n2 * lo[1];

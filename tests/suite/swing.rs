@@ -228,3 +228,48 @@ fn a_glitch_in_a_recording_is_reported_and_does_not_throw_the_liquid_out() {
     let rec = session::file::load(&common::recordings_dir().join("recorded_pour.json")).unwrap();
     assert!(decant::swing::glitches(&rec.vessels[0].track, 0.15).is_empty());
 }
+
+#[test]
+fn communicating_vessels_carried_at_constant_acceleration_stand_at_one_tilted_plane() {
+    // The two boxes joined by a pipe, 1000 cc, carried along +x at a = 200 cm/s² (quasi-static:
+    // at rest at the tilt from t = 0): one body through all three parts whose surface is the
+    // plane n·x = L, n ∝ (a, g, 0), holding 1000 cc — L solved here from the boxes' closed form.
+    let a = 200.0;
+    let path = csv("accel_pair.csv", 2.0, |t| DVec3::new(0.5 * a * t * t, 20.0, 0.0));
+    let s = session("accel_pair.json", "compound/communicating.json", 1000.0, &path, r#""quasi-static""#, 90);
+    let centre = s.vessels[0].vessel.center;
+    let n = DVec3::new(a, G, 0.0).normalize();
+    let boxes = [
+        ([0.0, 0.0, 0.0], [10.0, 15.0, 10.0]),
+        ([10.0, 0.0, 4.0], [20.0, 2.0, 6.0]),
+        ([20.0, 0.0, 0.0], [30.0, 15.0, 10.0]),
+    ];
+    let c = centre.to_array();
+    let local = |p: [f64; 3]| [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+    let held = |level: f64| -> Vec<f64> {
+        boxes.iter().map(|(lo, hi)| crate::compound::box_below(local(*lo), local(*hi), n, level)).collect()
+    };
+    let (mut lo, mut hi) = (-100.0, 100.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if held(mid).iter().sum::<f64>() < 1000.0 { lo = mid } else { hi = mid }
+    }
+    let level = 0.5 * (lo + hi);
+    let sides = held(level);
+    assert!(sides[0] > sides[2] + 100.0, "the liquid leans back: {sides:?}");
+    let mut w = World::new(&s, Options::default());
+    for _ in 0..s.frames {
+        w.step();
+        let st = &w.vessels[0];
+        assert!((DVec3::from(st.normal) - n).length() < 1e-9, "frame {}: the surface normal", w.frame);
+        assert_eq!(st.bodies.len(), 1, "frame {}: one body: {:?}", w.frame, st.bodies);
+        assert_eq!(st.bodies[0].parts, vec![0, 1, 2]);
+        assert!((st.volume - 1000.0).abs() < 1e-9, "nothing spills");
+        assert!(
+            (st.bodies[0].level - level).abs() < 1e-9,
+            "frame {}: level {} against {level}",
+            w.frame,
+            st.bodies[0].level
+        );
+    }
+}
