@@ -28,7 +28,7 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Inspect a vessel file and query its exact functions.
+    /// Inspect a vessel file, query its exact functions, or record them for the viewer.
     Vessel {
         #[command(subcommand)]
         command: VesselCommand,
@@ -82,6 +82,10 @@ enum VesselCommand {
         #[arg(long)]
         dh: Option<f64>,
     },
+    /// Record the vessel's geometry and functions for the viewer: a `tilt` timeline to scrub
+    /// (the vessel, its fullest surface and F, v(H) and A(H)), and Vm and each table's error as
+    /// maps over every tilt.
+    Show(vessel::ShowArgs),
 }
 
 /// Parse `args` and run the command; returns the process exit code.
@@ -108,6 +112,7 @@ where
             };
             vessel::query(&file, method, steps)
         }
+        Command::Vessel { command: VesselCommand::Show(args) } => vessel::show(&args),
         Command::Run(args) => run::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Report { command } => report::run(&command),

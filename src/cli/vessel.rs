@@ -1,12 +1,13 @@
-//! `decant vessel info` and `decant vessel query`.
+//! `decant vessel info`, `decant vessel query` and `decant vessel show`.
 
 use std::io::{BufRead, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::error::{Error, InputError};
+use crate::logging::{self, Sink};
 use crate::pose::Tilt;
 use crate::tables::{Method, Steps, TiltRange, VesselTables};
 use crate::vessel::file::{self, LoadedVessel};
@@ -291,4 +292,276 @@ fn answer_lines(answer: impl Fn(&str) -> Result<serde_json::Value, QueryError>) 
         }
     }
     Ok(if bad > 0 { 2 } else { 0 })
+}
+
+/// Options of `decant vessel show`.
+#[derive(Debug, clap::Args)]
+pub struct ShowArgs {
+    /// Vessel file (.json or .obj; a compound vessel too).
+    file: PathBuf,
+    /// Save the recording to this .rrd file (default: recordings/out/vessel_<name>.rrd).
+    #[arg(long, value_name = "FILE.rrd", conflicts_with = "spawn")]
+    save: Option<PathBuf>,
+    /// Stream to a Rerun viewer started from PATH (falls back to saving the file if there is none).
+    #[arg(long)]
+    spawn: bool,
+    /// φ of the tilt sweep, degrees: the `tilt` timeline tips the vessel from θ = 0° to 180° at it.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    phi: f64,
+    /// Pixel size of the Vm map over (θ, φ), degrees (divides 180; e.g. 1, 2.5, 5).
+    #[arg(long, default_value_t = 2.5)]
+    step: f64,
+}
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
+}
+
+/// A vessel as the inspector sees it: convex (with its tables) or compound.
+enum Shown<'a> {
+    Convex(&'a crate::Vessel),
+    Compound(&'a file::LoadedCompound),
+}
+
+/// Tilt (θ, φ) in degrees within the maps' domain: θ in [−90°, 90°], φ in [−180°, 180°).
+fn on_map(tilt: Tilt) -> [f64; 2] {
+    let t = Tilt::from_up_in_vessel(tilt.up_in_vessel());
+    let phi = (t.phi.to_degrees() + 180.0).rem_euclid(360.0) - 180.0;
+    [t.theta.to_degrees(), phi]
+}
+
+/// Vm over every tilt: row i at θ = 90° − i·step (both poles), column j at φ = −180° + j·step;
+/// each pixel as `vessel query` answers `max_volume` at that tilt.
+fn vm_map(shown: &Shown, step: f64) -> logging::inspector::TiltMap {
+    use rayon::prelude::*;
+    let rows = (180.0 / step).round() as usize + 1;
+    let cols = (360.0 / step).round() as usize;
+    let theta: Vec<f64> = (0..rows).map(|i| 90.0 - 180.0 * i as f64 / (rows - 1) as f64).collect();
+    let phi: Vec<f64> = (0..cols).map(|j| -180.0 + 360.0 * j as f64 / cols as f64).collect();
+    let values: Vec<f32> = (0..rows * cols)
+        .into_par_iter()
+        .map(|k| {
+            let tilt = Tilt::from_degrees(theta[k / cols], phi[k % cols]);
+            (match shown {
+                Shown::Convex(v) => v.at(tilt).max_volume(),
+                Shown::Compound(c) => c.compound.max_volume(tilt.up_in_vessel()),
+            }) as f32
+        })
+        .collect();
+    let note = match shown {
+        Shown::Convex(_) => "Vm(θ, φ) = v(F_y), the most the vessel holds at each tilt, from the exact geometry",
+        Shown::Compound(_) => {
+            "Vm(θ, φ), the most the compound vessel holds at each tilt filled from its lowest point (every body it forms), from the exact geometry"
+        }
+    };
+    logging::inspector::TiltMap {
+        name: "vm".into(),
+        title: "Vm (cc) at every tilt".into(),
+        theta,
+        phi,
+        values,
+        palette: logging::inspector::Palette::Quantity,
+        note: note.into(),
+    }
+}
+
+/// Levels a table's error is measured at, at one tilt: 32 evenly between the bottom and F_y
+/// (mid-steps, off the table's nodes) and F_y itself.
+const ERROR_LEVELS: usize = 32;
+
+/// A table's worst |ΔV| over H against exact, at the centre of each of its tilt cells (where its
+/// interpolation over tilt errs most): row i at θ = 90° − (i + ½)Δθ, column j at φ = −180° + (j + ½)Δφ.
+fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<logging::inspector::TiltMap, Error> {
+    use rayon::prelude::*;
+    let tables = VesselTables::build(vessel, method, steps, TiltRange::ALL, false, QUERY_TOLERANCE)
+        .map_err(|e| Error::Other(format!("{method} table of {}: {e}", vessel.name)))?;
+    let table = tables.cavity.as_ref();
+    let rows = (180.0 / steps.dtheta).round() as usize;
+    let cols = (360.0 / steps.dphi).round() as usize;
+    let theta: Vec<f64> = (0..rows).map(|i| 90.0 - (i as f64 + 0.5) * steps.dtheta).collect();
+    let phi: Vec<f64> = (0..cols).map(|j| -180.0 + (j as f64 + 0.5) * steps.dphi).collect();
+    let values: Vec<f32> = (0..rows * cols)
+        .into_par_iter()
+        .map(|k| {
+            let tilt = Tilt::from_degrees(theta[k / cols], phi[k % cols]);
+            let (exact, at) = (vessel.at(tilt), table.locate(tilt));
+            let (lo, hi) = (exact.bottom(), exact.overflow_height());
+            (0..=ERROR_LEVELS)
+                .map(|m| {
+                    let h =
+                        if m == ERROR_LEVELS { hi } else { lo + (hi - lo) * (m as f64 + 0.5) / ERROR_LEVELS as f64 };
+                    (table.volume_at(&at, h) - exact.volume(h)).abs()
+                })
+                .fold(0.0f64, f64::max) as f32
+        })
+        .collect();
+    let name = table.name();
+    Ok(logging::inspector::TiltMap {
+        name: method.name().into(),
+        title: format!("{name}: worst |ΔV| cc"),
+        theta,
+        phi,
+        values,
+        palette: logging::inspector::Palette::Error,
+        note: format!(
+            "the table `vessel query --method {method}` uses ({name}, built over every tilt), its largest |v_table(H) − v_exact(H)| \
+             over {} levels H from the bottom to F_y, at the centre of each of its {rows} × {cols} tilt cells{}",
+            ERROR_LEVELS + 1,
+            if method == Method::HullLut { "; cells it answers exactly (stiff) are 0" } else { "" }
+        ),
+    })
+}
+
+/// Levels the functions are drawn at: 121 from −r to r, and F_y.
+fn levels(radius: f64, overflow_height: f64) -> Vec<f64> {
+    let mut h: Vec<f64> = (0..=120).map(|k| radius * (k as f64 / 60.0 - 1.0)).collect();
+    h.push(overflow_height);
+    h.sort_by(f64::total_cmp);
+    h
+}
+
+/// The vessel at tilt θ (whole degrees) of the sweep at φ: pose, fullest surface, F, v(H), A(H).
+fn sample(shown: &Shown, radius: f64, theta: i64, phi: f64) -> logging::inspector::TiltSample {
+    let tilt = Tilt::from_degrees(theta as f64, phi);
+    let up = tilt.up_in_vessel();
+    let (surface, overflow, max_volume, heights, functions) = match shown {
+        Shown::Convex(v) => {
+            let at = v.at(tilt);
+            let fy = at.overflow_height();
+            let heights = levels(radius, fy);
+            let f: Vec<(f64, f64)> = heights.iter().map(|&h| at.volume_and_area(h)).collect();
+            (vec![at.section(fy)], at.overflow_local(), at.max_volume(), heights, f)
+        }
+        Shown::Compound(c) => {
+            let k = c.vessel.parts.as_deref().expect("a compound vessel has parts");
+            let settled = k.settle(up, f64::MAX);
+            let surface = settled
+                .bodies
+                .iter()
+                .flat_map(|b| b.parts.iter().map(|&p| crate::vessel::functions::hull_section(&k.parts[p], up, b.level)))
+                .collect();
+            let f = k.overflow_point(up);
+            let heights = levels(radius, up.dot(f));
+            let functions =
+                heights.iter().map(|&h| crate::vessel::pockets::volume_and_area(k, up, &k.reached(up, h), h)).collect();
+            (surface, f, settled.held(), heights, functions)
+        }
+    };
+    logging::inspector::TiltSample {
+        theta,
+        phi,
+        on_map: on_map(tilt),
+        rotation: crate::pose::rotation(tilt, 0.0),
+        surface,
+        overflow,
+        max_volume,
+        overflow_height: up.dot(overflow),
+        heights,
+        volume: functions.iter().map(|f| f.0).collect(),
+        area: functions.iter().map(|f| f.1).collect(),
+    }
+}
+
+/// A hull as the inspector draws it.
+fn mesh(h: &crate::vessel::Hull) -> logging::inspector::Mesh {
+    logging::inspector::Mesh {
+        vertices: h.vertices.clone(),
+        triangles: h.triangles.clone(),
+        edges: h.feature_edges().into_iter().map(|[a, b]| [h.vertices[a], h.vertices[b]]).collect(),
+    }
+}
+
+/// `decant vessel show FILE`: record the vessel's geometry and functions for the viewer.
+pub fn show(args: &ShowArgs) -> Result<i32, Error> {
+    let path = &args.file;
+    if !crate::tables::grid::divides(args.step, 180.0) || !(args.step >= 0.25) {
+        return Err(InputError::new(
+            None,
+            "--step",
+            format!("{} does not divide 180° into whole steps (of at least 0.25°)", crate::error::num(args.step)),
+            "give a step that divides 180, e.g. 1, 2.5 or 5",
+        )
+        .into());
+    }
+    if !args.phi.is_finite() || args.phi.abs() > 1e6 {
+        return Err(InputError::new(
+            None,
+            "--phi",
+            format!("{} is not an angle", crate::error::num(args.phi)),
+            "give φ in degrees, e.g. 0 or 45",
+        )
+        .into());
+    }
+    if let Some(p) = &args.save {
+        super::run::check_writable(p, "--save")?;
+    }
+    let compound = file::load_compound(path)?;
+    let convex = match &compound {
+        Some(c) => {
+            for w in &c.warnings {
+                eprintln!("warning: {}: {w}", path.display());
+            }
+            None
+        }
+        None => Some(load(path)?),
+    };
+    let (shown, vessel) = match (&compound, &convex) {
+        (Some(c), _) => (Shown::Compound(c), &c.vessel),
+        (None, Some(l)) => (Shown::Convex(&l.vessel), &l.vessel),
+        (None, None) => unreachable!("one of the two loads"),
+    };
+    let mut maps = vec![vm_map(&shown, args.step)];
+    let no_tables = match shown {
+        Shown::Convex(v) => {
+            for (method, steps) in [
+                (Method::PaperLut, Steps { dtheta: 2.5, dphi: 2.5, dh: 1.0 }),
+                (Method::HullLut, Steps { dtheta: 5.0, dphi: 5.0, dh: 2.0 }),
+            ] {
+                maps.push(error_map(v, method, steps)?);
+            }
+            None
+        }
+        Shown::Compound(_) => Some(
+            "The tables (paper-lut, hull-lut) do not cover compound vessels: their functions are always exact \
+             (`vessel query --method exact`), so there is no table error to show."
+                .to_string(),
+        ),
+    };
+    let (meshes, portals) = match vessel.parts.as_deref() {
+        Some(k) => (k.parts.iter().map(mesh).collect(), k.portals.iter().map(|p| p.polygon.clone()).collect()),
+        None => (vec![mesh(&vessel.outer)], Vec::new()),
+    };
+    let samples = (0..=180).map(|t| sample(&shown, vessel.radius, t, args.phi)).collect();
+    let ins = logging::inspector::Inspection {
+        name: vessel.name.clone(),
+        file: path.display().to_string(),
+        radius: vessel.radius,
+        meshes,
+        portals,
+        mouth: vessel.mouth_points(),
+        capacity: vessel.capacity(),
+        maps,
+        samples,
+        no_tables,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let safe: String =
+        vessel.name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let default_file = || PathBuf::from("recordings/out").join(format!("vessel_{safe}.rrd"));
+    let sink = match &args.save {
+        Some(p) => Sink::File(p.clone()),
+        None if args.spawn && on_path("rerun") => Sink::Spawn,
+        None if args.spawn => {
+            eprintln!(
+                "the Rerun viewer is not on PATH: install it with `pip install rerun-sdk==0.36.3`; saving to {} instead",
+                default_file().display()
+            );
+            Sink::File(default_file())
+        }
+        None => Sink::File(default_file()),
+    };
+    if let Some(p) = logging::inspector::record(&sink, &ins)? {
+        eprintln!("recording: {}", p.display());
+    }
+    Ok(0)
 }

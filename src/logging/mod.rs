@@ -1,6 +1,7 @@
 //! The one place that talks to Rerun: a read-only pass over the world and each step's report,
 //! turned into Rerun calls (entity paths are a contract, see README.md), and reading them back.
 
+pub mod inspector;
 pub mod readback;
 
 use std::cell::RefCell;
