@@ -41,6 +41,13 @@ pub struct Logged {
     /// The blueprint the last activation command makes active.
     pub active_blueprint: Option<String>,
     blueprint_store: Option<String>,
+    /// `decant vessel show`: `LineStrips2D` on its `tilt` timeline (static rows at [`STATIC`]),
+    /// entity → tilt → strips.
+    pub tilt_strips2d: Series<Vec<Vec<[f32; 2]>>>,
+    /// `decant vessel show`: `Points2D` positions on the `tilt` timeline, entity → tilt → points.
+    pub tilt_points2d: Series<Vec<[f32; 2]>>,
+    /// `DepthImage`s of f32 (the last logged of each): entity → (width, height, values row by row).
+    pub depth_images: BTreeMap<String, (u32, u32, Vec<f32>)>,
 }
 
 impl Logged {
@@ -189,6 +196,44 @@ impl Logged {
                 if let Some(s) = t.first() {
                     self.documents.insert(entity.clone(), s.as_str().to_string());
                 }
+            }
+        }
+        self.add_inspector(chunk, &entity);
+    }
+
+    /// What `decant vessel show` logs besides the above: 2-D strips and points on its `tilt`
+    /// timeline, and f32 depth images.
+    fn add_inspector(&mut self, chunk: &Chunk, entity: &str) {
+        let tilt: rerun::TimelineName = "tilt".into();
+        let at = |component: rerun::ComponentIdentifier| -> Vec<i64> {
+            chunk.iter_component_indices(tilt, component).map(|(t, _)| t.as_i64()).collect()
+        };
+        let has = |component: rerun::ComponentIdentifier| chunk.components_identifiers().any(|c| c == component);
+        let strips = rerun::LineStrips2D::descriptor_strips().component;
+        if has(strips) {
+            for (t, row) in at(strips).into_iter().zip(chunk.iter_slices::<&[[f32; 2]]>(strips)) {
+                let row = row.iter().map(|s| s.to_vec()).collect();
+                self.tilt_strips2d.entry(entity.to_string()).or_default().insert(t, row);
+            }
+        }
+        let points = rerun::Points2D::descriptor_positions().component;
+        if has(points) {
+            for (t, pts) in at(points).into_iter().zip(chunk.iter_slices::<[f32; 2]>(points)) {
+                self.tilt_points2d.entry(entity.to_string()).or_default().insert(t, pts.to_vec());
+            }
+        }
+        let (buffer, format) =
+            (rerun::DepthImage::descriptor_buffer().component, rerun::DepthImage::descriptor_format().component);
+        if has(buffer) && has(format) {
+            let formats: Vec<rerun::components::ImageFormat> =
+                chunk.iter_component::<rerun::components::ImageFormat>(format).flat_map(|f| f.to_vec()).collect();
+            for (bytes, f) in chunk.iter_slices::<&[u8]>(buffer).zip(formats) {
+                let Some(bytes) = bytes.first() else { continue };
+                if f.channel_datatype != Some(rerun::ChannelDatatype::F32) {
+                    continue;
+                }
+                let values = bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+                self.depth_images.insert(entity.to_string(), (f.width, f.height, values));
             }
         }
     }

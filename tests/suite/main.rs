@@ -8,6 +8,7 @@ mod common;
 mod compound;
 mod fuzz;
 mod hull;
+mod inspector;
 mod properties;
 mod recording;
 mod simulation;
