@@ -379,7 +379,7 @@ fn log_map(rec: &RecordingStream, map: &TiltMap) -> Result<(), Error> {
         let [x, _] = pixel(map, map.theta[0], phi);
         let x = x.min(w as f32);
         ticks.push([[x, h as f32], [x, h as f32 + u]]);
-        at.push([x, h as f32 + 1.2 * u]);
+        at.push([x, h as f32 + 2.0 * u]);
         labels.push(format!("φ {phi}°"));
     }
     rec.log_static(
@@ -494,7 +494,7 @@ fn log_sample(rec: &RecordingStream, ins: &Inspection, s: &TiltSample) -> Result
         &rerun::Points3D::new([v3(s.overflow)])
             .with_radii([0.03 * r])
             .with_colors([RED])
-            .with_labels([format!("F: Vm {:.2} cc at θ {}°", s.max_volume, s.theta)]),
+            .with_labels([format!("F (Vm {})", cc(s.max_volume))]),
     )
     .map_err(rr)?;
     let xy = |k: usize, values: &[f64]| [s.heights[k] as f32, values[k] as f32];
@@ -605,7 +605,7 @@ fn layout(ins: &Inspection) -> (Blueprint, Vec<Property>) {
         let u = h / 36.0;
         let bounds = rerun::datatypes::Range2D {
             x_range: [-12.0 * u, w + 21.0 * u].into(),
-            y_range: [-3.0 * u, h + 5.0 * u].into(),
+            y_range: [-3.0 * u, h + 6.0 * u].into(),
         };
         props.push((path, "VisualBounds2D", Box::new(bounds2d(bounds))));
         maps.push(view);
