@@ -70,6 +70,10 @@ PY
 "$decant" run "$out/tower.json" --save "$out/tower.rrd" >/dev/null
 shot "$out/tower.rrd" docs/champagne_tower.png
 
+# The vessel inspector on the cube: the tilt timeline plays from upright, about 30° in.
+"$decant" vessel show vessels/cube_30.json --save "$out/inspector.rrd" 2>/dev/null
+shot "$out/inspector.rrd" docs/inspector.png
+
 # One iflow demonstration (when ../shared/data/iflow-pouring is here): the README's two commands.
 demo=../shared/data/iflow-pouring/csv/demo_10.csv
 if [ -f "$demo" ]; then
