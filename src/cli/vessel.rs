@@ -412,10 +412,11 @@ fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<log
     })
 }
 
-/// Levels the functions are drawn at: 121 from −r to r, and F_y.
+/// Levels the functions are drawn at: 121 from −r to r, F_y, and just above F_y (where a convex
+/// vessel's A drops to 0).
 fn levels(radius: f64, overflow_height: f64) -> Vec<f64> {
     let mut h: Vec<f64> = (0..=120).map(|k| radius * (k as f64 / 60.0 - 1.0)).collect();
-    h.push(overflow_height);
+    h.extend([overflow_height, overflow_height + 1e-9 * radius]);
     h.sort_by(f64::total_cmp);
     h
 }
@@ -543,6 +544,7 @@ pub fn show(args: &ShowArgs) -> Result<i32, Error> {
         maps,
         samples,
         no_tables,
+        compound: compound.is_some(),
         command: std::env::args().collect::<Vec<_>>().join(" "),
     };
     let safe: String =

@@ -8,8 +8,9 @@
 //!   (radius r), and per tilt `surface` (the fullest surface, through F) and `overflow` (F);
 //! - `functions/volume` and `functions/area`: plots with axes in 2-D views (the frame in scene
 //!   units), their curves under `data` in data units (x: H in cm relative to C, y: v in cc or A in
-//!   cm²; a static transform maps them onto the frame): per tilt `data/held` (v up to F),
-//!   `data/above_F` (v = Vm beyond F), `data/curve` (A), `data/marks` (F) and `data/label`;
+//!   cm²; a static transform maps them onto the frame): per tilt `volume/data/held` and
+//!   `area/data/curve` (up to F_y), `…/data/above_F` (beyond it), `…/data/marks` (F) and
+//!   `…/data/label`;
 //! - `maps/{name}/image` (a static DepthImage of f32: Vm in cc, or a table's worst |ΔV| in cc;
 //!   row i at `theta[i]`, column j at `phi[j]`), with `legend`, `ticks`, `labels` and the
 //!   current tilt's marker `tilt` (per tilt);
@@ -114,6 +115,8 @@ pub struct Inspection {
     pub samples: Vec<TiltSample>,
     /// Why there are no table maps (a compound vessel), if there are none.
     pub no_tables: Option<String>,
+    /// A compound vessel: v(H) is the liquid filling from the lowest point, not clamped at F.
+    pub compound: bool,
     /// The command line, for `meta/about`.
     pub command: String,
 }
@@ -411,6 +414,17 @@ fn cc(v: f64) -> String {
     }
 }
 
+const CONVEX_FUNCTIONS: &str = "**v(H)**: the volume (cc) held below the level H (cm above C, from −r to r) at the \
+     current tilt. Blue up to the overflow level F_y; grey beyond it, where v stays at Vm (the rest spills). The red \
+     dot is F.\n\n**A(H)**: the area (cm²) of the liquid surface at level H, the slope of v(H); 0 beyond F_y.\n\n";
+
+const COMPOUND_FUNCTIONS: &str = "**v(H)**: the volume (cc) below the level H (cm above C, from −r to r) of liquid \
+     filling the cavity from its lowest point (each part reached through a portal lying below H), as `vessel query` \
+     answers a height. Blue up to F_y, the mouth's lowest point; grey beyond it (liquid there would spill at F). The \
+     red dot is F at Vm, everything the vessel holds when poured without end: more than v(F_y) where the way to the \
+     mouth passes a saddle above F_y. The blue surfaces in the vessel view are those bodies.\n\n\
+     **A(H)**: the area (cm²) of that liquid's surface at level H, the slope of v(H); grey beyond F_y.\n\n";
+
 /// `meta/about` (what each view shows) and `meta/maps` (the maps' rows and columns, JSON).
 fn log_docs(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
     let sweep_phi = ins.samples.first().map_or(0.0, |s| s.phi);
@@ -424,11 +438,10 @@ fn log_docs(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
          the mouth, C (the centre of the smallest sphere holding the vessel) and that sphere, of radius r = {r:.3} cm. \
          Blue: the fullest liquid surface at this tilt, the level of the overflow point F (red, labelled with Vm): \
          a drop more and the vessel spills at F.\n\n\
-         **v(H)**: the volume (cc) held below the level H (cm above C, from −r to r) at the current tilt. Blue up \
-         to the overflow level F_y; grey beyond it, where v stays at Vm (the rest spills). The red dot is F.\n\n\
-         **A(H)**: the area (cm²) of the liquid surface at level H, the slope of v(H); 0 beyond F_y.\n\n\
+         {functions}\
          Both plots keep their scales while the tilt changes: v up to the cavity's whole volume, A up to the \
          largest area of the sweep.\n\n",
+        functions = if ins.compound { COMPOUND_FUNCTIONS } else { CONVEX_FUNCTIONS },
         name = ins.name,
         file = ins.file,
         cmd = ins.command,
@@ -502,13 +515,14 @@ fn log_sample(rec: &RecordingStream, ins: &Inspection, s: &TiltSample) -> Result
     let top = s.overflow_height;
     let held: Vec<[f32; 2]> = (0..n).filter(|&k| s.heights[k] <= top).map(|k| xy(k, &s.volume)).collect();
     let above: Vec<[f32; 2]> = (0..n).filter(|&k| s.heights[k] >= top).map(|k| xy(k, &s.volume)).collect();
-    let mut area: Vec<[f32; 2]> = (0..n).filter(|&k| s.heights[k] <= top).map(|k| xy(k, &s.area)).collect();
-    area.extend((0..n).filter(|&k| s.heights[k] >= top).map(|k| [s.heights[k] as f32, 0.0]));
+    let area: Vec<[f32; 2]> = (0..n).filter(|&k| s.heights[k] <= top).map(|k| xy(k, &s.area)).collect();
+    let area_above: Vec<[f32; 2]> = (0..n).filter(|&k| s.heights[k] >= top).map(|k| xy(k, &s.area)).collect();
     let radius = [ui(1.5)];
     for (path, points, colour) in [
         ("functions/volume/data/held", held, [60, 140, 255]),
         ("functions/volume/data/above_F", above, [130, 130, 130]),
         ("functions/area/data/curve", area, [255, 140, 40]),
+        ("functions/area/data/above_F", area_above, [130, 130, 130]),
     ] {
         rec.log(path, &rerun::LineStrips2D::new([points]).with_colors([colour]).with_radii(radius)).map_err(rr)?;
     }

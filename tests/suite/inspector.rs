@@ -171,6 +171,9 @@ fn the_cubes_functions_at_tilt_0_are_the_closed_forms_and_its_vm_map_equals_vess
             assert_eq!(*a, 0.0, "A({h}) outside the cube");
         }
     }
+    for [h, a] in &log.tilt_strips2d["functions/area/data/above_F"][&0][0] {
+        assert!(*h as f64 <= 15.0 + 1e-5 || *a == 0.0, "beyond F: A({h}) = {a}");
+    }
     // F upright is a mouth corner at the top (y = 15 relative to C); one sample per degree.
     let marks = &log.tilt_points2d["functions/volume/data/marks"];
     assert_eq!(marks.keys().copied().collect::<Vec<i64>>(), (0..=180).collect::<Vec<i64>>());
