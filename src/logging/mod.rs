@@ -175,7 +175,7 @@ const LIQUID_STEP: f64 = 0.04;
 /// …or the vessel has turned by this many degrees…
 const LIQUID_TURN_DEG: f64 = 4.0;
 /// …or this long (sim_time, s) has passed with any change.
-const LIQUID_WAIT_S: f64 = 0.5;
+const LIQUID_WAIT_S: f64 = 2.0;
 
 impl LiquidMark {
     fn of(world: &World, j: usize) -> LiquidMark {
