@@ -113,13 +113,14 @@ impl Body {
     }
 }
 
-/// The solid a vessel displaces when dipped: its outer hull, its cavity when its walls are thin,
-/// or each part of a compound vessel (thin walls).
-fn displacing(vessel: &crate::Vessel) -> Vec<&Hull> {
+/// The solids a vessel displaces when dipped, each with whether it is taken back (counted
+/// negatively): its outer hull, its cavity when its walls are thin, or a compound vessel's outer
+/// solids ([`crate::vessel::compound::Compound::outer_solids`]).
+fn displacing(vessel: &crate::Vessel) -> Vec<(&Hull, bool)> {
     match vessel.parts.as_deref() {
-        Some(c) => c.parts.iter().collect(),
-        None if vessel.thickness == 0.0 => vec![&vessel.cavity],
-        None => vec![&vessel.outer],
+        Some(c) => c.outer_solids(),
+        None if vessel.thickness == 0.0 => vec![(&vessel.cavity, false)],
+        None => vec![(&vessel.outer, false)],
     }
 }
 
@@ -178,8 +179,8 @@ fn take_dipped(world: &World, j: usize, height: f64, body: &mut Body) {
         let view = View::along(vessel, d.pose.rotation, normal, None);
         let level = (plane - normal.dot(d.pose.center)).min(view.overflow_height());
         let place = |p: DVec3| into_c * (d.pose.to_world(p) - c.pose.center);
-        for hull in displacing(vessel) {
-            body.add_below(hull, view.up(), level, place, true);
+        for (hull, back) in displacing(vessel) {
+            body.add_below(hull, view.up(), level, place, !back);
         }
     }
 }

@@ -277,14 +277,15 @@ impl<'a> View<'a> {
         }
     }
 
-    /// (v⁺(H), dv⁺/dH), clamped at F_y. A compound vessel's (thin walls) is its parts' below
-    /// min(H, F_y): exact.
+    /// (v⁺(H), dv⁺/dH), clamped at F_y. A compound vessel's is its outer solid's below min(H, F_y):
+    /// its parts' with thin walls (exact); with walls, the grown parts' less their overlaps'
+    /// ([`crate::vessel::compound::Walls`]: exact up to its stated bound).
     pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
         if let Some(c) = self.vessel.parts.as_deref() {
             let (h, clamped) = (height.min(self.overflow_height), height > self.overflow_height);
-            let (v, a) = c.parts.iter().fold((0.0, 0.0), |(v, a), p| {
+            let (v, a) = c.outer_solids().into_iter().fold((0.0, 0.0), |(v, a), (p, less)| {
                 let (dv, da) = crate::vessel::functions::hull_below(p, self.up, h);
-                (v + dv, a + da)
+                if less { (v - dv, a - da) } else { (v + dv, a + da) }
             });
             return (v, if clamped { 0.0 } else { a });
         }

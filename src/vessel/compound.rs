@@ -47,6 +47,66 @@ pub struct Compound {
     pub volume: f64,
     /// Each part's face planes (outward): inside is `normal·x ≤ offset` for all.
     pub planes: Vec<Vec<Plane>>,
+    /// Its walls, when they have a thickness ([`Compound::with_walls`]).
+    pub walls: Option<Walls>,
+}
+
+/// A compound vessel's walls of `thickness` cm. The outer solid is the union of the parts each
+/// grown by the thickness (every face plane pushed out by it, the mouth's not). Its volume below
+/// a level is counted by inclusion–exclusion: the grown parts' volumes less their pairwise
+/// overlaps' (each overlap a convex solid of its own). That is exact where no three grown parts
+/// meet; where they do, it is low by at most `bound` (the triple overlaps' volume, Bonferroni).
+#[derive(Clone, Debug)]
+pub struct Walls {
+    /// Wall thickness, cm.
+    pub thickness: f64,
+    /// Each part grown by the thickness.
+    pub grown: Vec<Hull>,
+    /// The grown parts' pairwise overlaps.
+    pub overlaps: Vec<Hull>,
+    /// The volume of the outer solid (cavity and walls) as counted, cc.
+    pub volume: f64,
+    /// The most the count can be off, cc: the volume where three grown parts meet (0 when none
+    /// do: then it is exact).
+    pub bound: f64,
+}
+
+impl Walls {
+    fn map(&self, f: impl Fn(&Hull) -> Hull, lambda: f64) -> Walls {
+        Walls {
+            thickness: self.thickness * lambda,
+            grown: self.grown.iter().map(&f).collect(),
+            overlaps: self.overlaps.iter().map(&f).collect(),
+            volume: self.volume * lambda.powi(3),
+            bound: self.bound * lambda.powi(3),
+        }
+    }
+}
+
+/// The intersection of two convex solids (`None` when they do not overlap in a volume): `a`
+/// clipped by each face plane of `b` in turn.
+fn intersection(a: &Hull, b: &Hull) -> Option<Hull> {
+    let (lo_a, hi_a) =
+        a.vertices.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    let (lo_b, hi_b) =
+        b.vertices.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    if (lo_a.cmpgt(hi_b) | lo_b.cmpgt(hi_a)).any() {
+        return None;
+    }
+    let mut cur = a.clone();
+    for pl in b.planes() {
+        let mut cut = crate::surface::Body::default();
+        cut.add_below(&cur, pl.normal, pl.offset, |p| p, false);
+        if cut.triangles.is_empty() {
+            return None;
+        }
+        let (h, _) = hull::convex_hull(&cut.positions).ok()?;
+        if h.volume <= 1e-12 * a.volume.max(b.volume) {
+            return None;
+        }
+        cur = h;
+    }
+    Some(cur)
 }
 
 /// Relative tolerance (of the extent) for coincident faces and separated parts.
@@ -140,7 +200,67 @@ impl Compound {
             });
         }
         let volume = hulls.iter().map(|h| h.volume).sum();
-        Ok(Compound { parts: hulls, portals, mouth_part, mouth: mouth_pts, mouth_normal, volume, planes })
+        Ok(Compound { parts: hulls, portals, mouth_part, mouth: mouth_pts, mouth_normal, volume, planes, walls: None })
+    }
+
+    /// The same cavity with walls of `thickness` cm ([`Walls`]); 0 keeps thin walls.
+    pub fn with_walls(mut self, thickness: f64) -> Result<Compound, ShapeError> {
+        if !thickness.is_finite() || thickness < 0.0 {
+            return Err(shape_error(
+                "thickness",
+                format!("{} is not a wall thickness", crate::error::num(thickness)),
+                "give a finite thickness ≥ 0 cm (0 for thin walls)",
+            ));
+        }
+        if thickness == 0.0 {
+            self.walls = None;
+            return Ok(self);
+        }
+        let extent = self.parts.iter().flat_map(|h| &h.vertices).map(|v| v.length()).fold(0.0, f64::max);
+        let tol = COINCIDENT * extent.max(1.0);
+        let mut grown = Vec::with_capacity(self.parts.len());
+        for (k, (h, planes)) in self.parts.iter().zip(&self.planes).enumerate() {
+            let pushed: Vec<Plane> = planes
+                .iter()
+                .map(|p| {
+                    let mouth = k == self.mouth_part
+                        && p.normal.dot(self.mouth_normal) > 1.0 - 1e-9
+                        && (p.offset - p.normal.dot(self.mouth[0])).abs() <= tol;
+                    Plane { offset: if mouth { p.offset } else { p.offset + thickness }, ..*p }
+                })
+                .collect();
+            grown.push(hull::intersect_halfspaces(&pushed, h.centroid()).map_err(|e| {
+                shape_error("thickness", format!("part {k} grown by {thickness} cm: {e}"), "use a smaller thickness")
+            })?);
+        }
+        let mut overlaps = Vec::new();
+        let mut pairs = Vec::new();
+        for a in 0..grown.len() {
+            for b in a + 1..grown.len() {
+                if let Some(o) = intersection(&grown[a], &grown[b]) {
+                    overlaps.push(o);
+                    pairs.push(b);
+                }
+            }
+        }
+        let mut bound = 0.0;
+        for (o, &b) in overlaps.iter().zip(&pairs) {
+            for g in &grown[b + 1..] {
+                bound += intersection(o, g).map_or(0.0, |t| t.volume);
+            }
+        }
+        let volume = grown.iter().map(|h| h.volume).sum::<f64>() - overlaps.iter().map(|h| h.volume).sum::<f64>();
+        self.walls = Some(Walls { thickness, grown, overlaps, volume, bound });
+        Ok(self)
+    }
+
+    /// The hulls whose signed volumes below a level add up to the outer solid's: (hull, counted
+    /// negatively). Thin walls: the parts.
+    pub fn outer_solids(&self) -> Vec<(&Hull, bool)> {
+        match &self.walls {
+            None => self.parts.iter().map(|h| (h, false)).collect(),
+            Some(w) => w.grown.iter().map(|h| (h, false)).chain(w.overlaps.iter().map(|h| (h, true))).collect(),
+        }
     }
 
     /// The same cavity with `origin` moved to 0 (e.g. into a vessel frame centred on C).
@@ -155,6 +275,7 @@ impl Compound {
                 .map(|p| Portal { polygon: p.polygon.iter().map(|v| *v - origin).collect(), ..p.clone() })
                 .collect(),
             mouth: self.mouth.iter().map(|v| *v - origin).collect(),
+            walls: self.walls.as_ref().map(|w| w.map(|h| h.relative_to(origin), 1.0)),
             ..self.clone()
         }
     }
@@ -176,6 +297,7 @@ impl Compound {
                 .collect(),
             mouth: self.mouth.iter().map(|v| *v * lambda).collect(),
             volume: self.volume * lambda.powi(3),
+            walls: self.walls.as_ref().map(|w| w.map(|h| h.scaled(lambda), lambda)),
             ..self.clone()
         }
     }

@@ -459,14 +459,6 @@ pub fn load_compound(path: &Path) -> Result<Option<LoadedCompound>, InputError> 
 fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, InputError> {
     let raw: RawCompound = strict(text)?;
     let _ = raw.description;
-    if raw.thickness != 0.0 {
-        return Err(InputError::new(
-            None,
-            "thickness",
-            "walls are not supported for compound vessels yet",
-            "give thickness 0 (the parts are the cavity)",
-        ));
-    }
     let shape = |e: super::ShapeError| InputError::new(None, e.field, e.problem, e.fix);
     let (parts, mouth_part, mouth) = match (raw.parts, raw.mouth, raw.generate) {
         (Some(parts), Some(m), None) => {
@@ -506,7 +498,9 @@ fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, 
             ));
         }
     }
-    let compound = super::compound::Compound::build(&parts, mouth_part, &mouth).map_err(shape)?;
+    let compound = super::compound::Compound::build(&parts, mouth_part, &mouth)
+        .and_then(|c| c.with_walls(raw.thickness))
+        .map_err(shape)?;
     let name = raw.name.unwrap_or_else(|| default_name.to_string());
     let vessel = Vessel::from_compound(&name, &parts, mouth_part, &mouth, &compound).map_err(shape)?;
     Ok(LoadedCompound { name, compound, center: vessel.center, radius: vessel.radius, vessel, warnings: Vec::new() })

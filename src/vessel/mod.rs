@@ -258,7 +258,7 @@ impl Vessel {
 
     /// A compound vessel from its parts' points (file coordinates, cm), the mouth (indices into
     /// part `mouth_part`'s points) and the validated cavity built from them
-    /// ([`compound::Compound::build`]); thin walls.
+    /// ([`compound::Compound::build`], with its walls if it has them).
     pub fn from_compound(
         name: &str,
         parts: &[Vec<DVec3>],
@@ -268,7 +268,12 @@ impl Vessel {
     ) -> Result<Vessel, ShapeError> {
         let (alone, _) = Vessel::build(name, &parts[mouth_part], mouth, 0.0)?;
         let all: Vec<DVec3> = parts.iter().flatten().copied().collect();
-        let (envelope, _) = hull::convex_hull(&all).map_err(|p| shape_error("parts", p.to_string(), p.fix()))?;
+        // The envelope of the outer solid: of the grown parts when the walls have a thickness.
+        let outside: Vec<DVec3> = match &cavity.walls {
+            Some(w) => w.grown.iter().flat_map(|h| h.vertices.iter().copied()).collect(),
+            None => all.clone(),
+        };
+        let (envelope, _) = hull::convex_hull(&outside).map_err(|p| shape_error("parts", p.to_string(), p.fix()))?;
         let sphere = sphere::minimal_enclosing_sphere(&all);
         let c = sphere.center;
         let mouth_cavity = alone.cavity.relative_to(c - alone.center);
@@ -279,7 +284,7 @@ impl Vessel {
             name: name.to_string(),
             center: c,
             radius: sphere.radius,
-            thickness: 0.0,
+            thickness: cavity.walls.as_ref().map_or(0.0, |w| w.thickness),
             faces: cavity.planes.iter().map(Vec::len).sum(),
             cavity_planes: mouth_cavity.planes(),
             cavity: mouth_cavity,

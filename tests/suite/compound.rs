@@ -4,6 +4,7 @@
 use decant::pose;
 use decant::session::{self, Session};
 use decant::simulation::{Event, Options, World};
+use decant::tables::View;
 use decant::vessel::pockets::Body;
 use glam::DVec3;
 
@@ -365,4 +366,84 @@ fn a_concave_obj_lathe_is_cut_into_exact_slabs_and_one_with_a_concave_section_ke
         hull.warnings
     );
     assert!(decant::vessel::file::load_compound(&path).unwrap().is_none(), "not cut: its slab is not convex");
+}
+
+/// The eight corners of the box [lo, hi], index x + 2y + 4z.
+fn corners(lo: [f64; 3], hi: [f64; 3]) -> Vec<[f64; 3]> {
+    (0..8).map(|i| [[lo[0], hi[0]][i & 1], [lo[1], hi[1]][(i >> 1) & 1], [lo[2], hi[2]][(i >> 2) & 1]]).collect()
+}
+
+#[test]
+fn walls_of_a_compound_vessel_displace_what_the_same_convex_vessel_with_walls_does() {
+    // Two boxes stacked (the mouth on top) with walls of 0.5 cm are one 10 × 20 × 10 box with
+    // walls: their outer solid's volume below any level, at any tilt, is the convex one's.
+    let t = 0.5;
+    let stack = common::scratch(
+        "stack_walls.json",
+        &serde_json::json!({ "name": "stack", "thickness": t, "mouth": { "part": 1, "vertices": [2, 3, 7, 6] },
+            "parts": [ { "vertices": corners([0.0; 3], [10.0; 3]) }, { "vertices": corners([0.0, 10.0, 0.0], [10.0, 20.0, 10.0]) } ] })
+        .to_string(),
+    );
+    let single = common::scratch(
+        "box_walls.json",
+        &serde_json::json!({ "name": "box", "thickness": t, "mouth": [2, 3, 7, 6], "vertices": corners([0.0; 3], [10.0, 20.0, 10.0]) })
+            .to_string(),
+    );
+    let stack = decant::vessel::file::load_compound(&stack).unwrap().unwrap().vessel;
+    let single = decant::vessel::file::load(&single).unwrap().vessel;
+    let walls = stack.parts.as_ref().unwrap().walls.as_ref().expect("walls");
+    let whole = (10.0 + 2.0 * t) * (20.0 + t) * (10.0 + 2.0 * t);
+    assert!((walls.volume - whole).abs() < 1e-9 * whole && walls.bound == 0.0, "{} vs {whole}", walls.volume);
+    assert!((single.outer.volume - whole).abs() < 1e-9 * whole);
+    let mut rng = decant::rng::SplitMix64::new(13);
+    for _ in 0..300 {
+        let q = glam::DQuat::from_euler(
+            glam::EulerRot::ZXY,
+            rng.range(-3.0, 3.0),
+            rng.range(-1.5, 1.5),
+            rng.range(-3.0, 3.0),
+        );
+        let up = q.inverse() * DVec3::Y;
+        // One plane in file coordinates, seen from each vessel's C.
+        let level = rng.range(-25.0, 25.0);
+        let a = View::new(&stack, q, None).outer_volume_and_area(level - up.dot(stack.center));
+        let b = View::new(&single, q, None).outer_volume_and_area(level - up.dot(single.center));
+        assert!(
+            (a.0 - b.0).abs() < 1e-9 * whole && (a.1 - b.1).abs() < 1e-9 * whole,
+            "{q:?} at {level}: {a:?} vs {b:?}"
+        );
+    }
+}
+
+#[test]
+fn communicating_vessels_with_walls_count_their_outer_solid_exactly_and_the_tray_states_its_bound() {
+    let t: f64 = 0.3;
+    let mut pair: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::vessels_dir().join("compound/communicating.json")).unwrap(),
+    )
+    .unwrap();
+    pair["thickness"] = t.into();
+    let path = common::scratch("pair_walls.json", &pair.to_string());
+    let v = decant::vessel::file::load_compound(&path).unwrap().unwrap().vessel;
+    let w = v.parts.as_ref().unwrap().walls.as_ref().unwrap();
+    // Box 0 open on top, box 2 closed, the pipe's walls outside both boxes' walls.
+    let want = (10.0 + 2.0 * t) * (15.0 + t) * (10.0 + 2.0 * t)
+        + (10.0 + 2.0 * t) * (15.0 + 2.0 * t) * (10.0 + 2.0 * t)
+        + (10.0 - 2.0 * t) * (2.0 + 2.0 * t).powi(2);
+    assert!((w.volume - want).abs() < 1e-9 * want && w.bound == 0.0, "{} vs {want}", w.volume);
+    let r = common::decant(&["vessel", "info", path.to_str().unwrap()], "");
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let info: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(info["thickness"], t);
+    assert!((info["outer_volume"].as_f64().unwrap() - want).abs() < 1e-9 * want);
+    // The tray's cells meet the head space's grown floor and each other at the dividers'
+    // tops: three grown parts overlap there, and the count states how far it can be off.
+    let mut tray: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(common::vessels_dir().join("compound/ice_tray.json")).unwrap())
+            .unwrap();
+    tray["thickness"] = t.into();
+    let path = common::scratch("tray_walls.json", &tray.to_string());
+    let w = decant::vessel::file::load_compound(&path).unwrap().unwrap().vessel.parts.unwrap().walls.clone().unwrap();
+    let s1: f64 = w.grown.iter().map(|h| h.volume).sum();
+    assert!(w.bound > 0.0 && w.bound < 0.01 * s1, "bound {}", w.bound);
 }
