@@ -427,17 +427,24 @@ fn levels(radius: f64, overflow_height: f64) -> Vec<f64> {
 fn sample(shown: &Shown, radius: f64, theta: i64, phi: f64) -> logging::inspector::TiltSample {
     let tilt = Tilt::from_degrees(theta as f64, phi);
     let up = tilt.up_in_vessel();
+    let mut liquid = crate::surface::Body::default();
     let (surface, overflow, max_volume, heights, functions) = match shown {
         Shown::Convex(v) => {
             let at = v.at(tilt);
             let fy = at.overflow_height();
             let heights = levels(radius, fy);
             let f: Vec<(f64, f64)> = heights.iter().map(|&h| at.volume_and_area(h)).collect();
+            liquid.add_below(&v.cavity, up, fy, |p| p, false);
             (vec![at.section(fy)], at.overflow_local(), at.max_volume(), heights, f)
         }
         Shown::Compound(c) => {
             let k = c.vessel.parts.as_deref().expect("a compound vessel has parts");
             let settled = k.settle(up, f64::MAX);
+            for b in &settled.bodies {
+                for &p in &b.parts {
+                    liquid.add_below(&k.parts[p], up, b.level, |x| x, false);
+                }
+            }
             let surface = settled
                 .bodies
                 .iter()
@@ -456,6 +463,7 @@ fn sample(shown: &Shown, radius: f64, theta: i64, phi: f64) -> logging::inspecto
         on_map: on_map(tilt),
         rotation: crate::pose::rotation(tilt, 0.0),
         surface,
+        liquid,
         overflow,
         max_volume,
         overflow_height: up.dot(overflow),

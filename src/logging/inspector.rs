@@ -78,6 +78,8 @@ pub struct TiltSample {
     pub rotation: DQuat,
     /// The fullest surface (at the overflow level), one ring per body or part, vessel frame.
     pub surface: Vec<Vec<DVec3>>,
+    /// The liquid Vm fills, as a closed solid (vessel frame): its volume is `max_volume`.
+    pub liquid: crate::surface::Body,
     /// F, vessel frame.
     pub overflow: DVec3,
     /// Vm at this tilt, cc.
@@ -501,6 +503,18 @@ fn log_sample(rec: &RecordingStream, ins: &Inspection, s: &TiltSample) -> Result
         let outline = rerun::LineStrips3D::new(strips).with_colors([OUTLINE]).with_radii([0.006 * r]);
         let fill = rerun::Mesh3D::new(positions).with_triangle_indices(triangles).with_albedo_factor(SURFACE);
         rec.log("world/vessel/surface", &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
+    }
+    if s.liquid.triangles.is_empty() {
+        rec.log("world/vessel/liquid", &rerun::Clear::flat()).map_err(rr)?;
+    } else {
+        let c = SURFACE;
+        rec.log(
+            "world/vessel/liquid",
+            &rerun::Mesh3D::new(s.liquid.positions.iter().map(|p| v3(*p)))
+                .with_triangle_indices(s.liquid.triangles.iter().copied())
+                .with_albedo_factor([c[0], c[1], c[2], 70]),
+        )
+        .map_err(rr)?;
     }
     rec.log(
         "world/vessel/overflow",

@@ -56,6 +56,8 @@ pub struct Logged {
     pub tilt_points2d: Series<Vec<[f32; 2]>>,
     /// `DepthImage`s of f32 (the last logged of each): entity → (width, height, values row by row).
     pub depth_images: BTreeMap<String, (u32, u32, Vec<f32>)>,
+    /// `decant vessel show`: `Mesh3D`s on the `tilt` timeline, entity → tilt → mesh.
+    pub tilt_meshes: Series<Mesh>,
 }
 
 /// A logged mesh: vertex positions and triangle indices.
@@ -221,6 +223,16 @@ impl Logged {
             chunk.iter_component_indices(tilt, component).map(|(t, _)| t.as_i64()).collect()
         };
         let has = |component: rerun::ComponentIdentifier| chunk.components_identifiers().any(|c| c == component);
+        let (pos, tri) = (
+            rerun::Mesh3D::descriptor_vertex_positions().component,
+            rerun::Mesh3D::descriptor_triangle_indices().component,
+        );
+        if has(pos) && has(tri) {
+            let rows = chunk.iter_slices::<[f32; 3]>(pos).zip(chunk.iter_slices::<[u32; 3]>(tri));
+            for (t, (p, tr)) in at(pos).into_iter().zip(rows) {
+                self.tilt_meshes.entry(entity.to_string()).or_default().insert(t, (p.to_vec(), tr.to_vec()));
+            }
+        }
         let strips = rerun::LineStrips2D::descriptor_strips().component;
         if has(strips) {
             for (t, row) in at(strips).into_iter().zip(chunk.iter_slices::<&[[f32; 2]]>(strips)) {

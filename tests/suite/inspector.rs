@@ -248,3 +248,27 @@ fn bad_input_to_show_exits_2_naming_the_file_or_option() {
         assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
     }
 }
+
+#[test]
+fn the_inspectors_liquid_solid_holds_vm_at_every_tilt_of_the_sweep() {
+    // The fullest liquid drawn as a solid: its volume from the mesh alone (divergence theorem)
+    // is Vm from `vessel query` at that tilt, for a convex and a compound vessel.
+    for (vessel, name) in
+        [("vessels/hemisphere_r5.json", "hemisphere_solid"), ("vessels/compound/bottle.json", "bottle_solid")]
+    {
+        let log = show(vessel, name, &["--step", "15"]);
+        let meshes = log.tilt_meshes.get("world/vessel/liquid").expect("the liquid solid is logged");
+        let tilts: Vec<i64> = meshes.keys().copied().filter(|t| t % 10 == 0).collect();
+        let queries: Vec<Value> =
+            tilts.iter().map(|&t| serde_json::json!({ "theta": t as f64, "phi": 0.0, "volume": 1e9 })).collect();
+        let answers = query(vessel, &[], &queries);
+        for (t, a) in tilts.iter().zip(&answers) {
+            let (p, tr) = &meshes[t];
+            let x = |i: u32| glam::Vec3::from_array(p[i as usize]).as_dvec3();
+            let v = tr.iter().map(|t| x(t[0]).dot(x(t[1]).cross(x(t[2])))).sum::<f64>() / 6.0;
+            let vm = a["max_volume"].as_f64().unwrap();
+            assert!((v - vm).abs() <= 1e-5 * vm.max(1.0), "{vessel} θ {t}: solid {v} cc, Vm {vm} cc");
+        }
+        assert!(tilts.len() >= 10, "{vessel}: {tilts:?}");
+    }
+}
