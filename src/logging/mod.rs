@@ -685,7 +685,13 @@ impl Recorder {
             pose: pose_key(st.pose),
             height: levels_key(&levels),
             holds: st.has_surface(),
-            dips: Vec::new(),
+            dips: world
+                .vessels
+                .iter()
+                .enumerate()
+                .filter(|(_, o)| o.dipped_into == Some(j))
+                .map(|(k, o)| (k, pose_key(o.pose)))
+                .collect(),
         };
         if self.last[j].surface.as_ref() == Some(&key) {
             return Ok(());
@@ -709,13 +715,23 @@ impl Recorder {
                 self.rec.log(path, &rerun::Clear::flat()).map_err(rr)?;
                 continue;
             }
-            let strips: Vec<Vec<[f32; 3]>> =
-                sections.iter().map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect()).collect();
+            // The upheld body's surface has the vessels dipped into it cut out, part by part.
+            let upheld = st.upheld.filter(|u| u.0 == k).map(|u| u.1);
+            let holes: Vec<Vec<Vec<DVec3>>> = sections
+                .iter()
+                .map(|ring| upheld.map_or_else(Vec::new, |level| crate::surface::holes_in(world, j, level, ring)))
+                .collect();
+            let strips: Vec<Vec<[f32; 3]>> = sections
+                .iter()
+                .chain(holes.iter().flatten())
+                .map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect())
+                .collect();
             let (mut positions, mut triangles) = (Vec::new(), Vec::new());
-            for ring in &sections {
+            for (ring, holes) in sections.iter().zip(&holes) {
                 let first = positions.len() as u32;
-                positions.extend(ring.iter().map(|p| v3(*p)));
-                triangles.extend((1..ring.len() as u32 - 1).map(|i| [first, first + i, first + i + 1]));
+                let (p, t) = crate::surface::triangulate(ring, holes, up);
+                positions.extend(p.iter().map(|p| v3(*p)));
+                triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
             }
             let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
             let fill = rerun::Mesh3D::new(positions)

@@ -37,7 +37,18 @@ pub fn free(world: &World, j: usize) -> Option<Surface> {
         return None;
     }
     let up = at.up();
-    let surface_y = st.pose.center.y + st.height;
+    let holes = holes_in(world, j, st.height, &outline);
+    let (positions, triangles) = triangulate(&outline, &holes, up);
+    Some(Surface { outline, holes, positions, triangles })
+}
+
+/// The outer sections of the vessels dipped into vessel `j` at its surface (level `height`
+/// relative to its C), in its frame, each clipped to `outline` (a convex section of its cavity at
+/// that level); those that miss it are left out.
+pub fn holes_in(world: &World, j: usize, height: f64, outline: &[DVec3]) -> Vec<Vec<DVec3>> {
+    let st = &world.vessels[j];
+    let up = world.view(j).up();
+    let surface_y = st.pose.center.y + height;
     let mut holes: Vec<Vec<DVec3>> = Vec::new();
     for (k, other) in world.vessels.iter().enumerate().filter(|(_, o)| o.dipped_into == Some(j)) {
         let hole: Vec<DVec3> = world
@@ -47,11 +58,10 @@ pub fn free(world: &World, j: usize) -> Option<Surface> {
             .into_iter()
             .map(|p| st.pose.to_local(other.pose.to_world(p)))
             .collect();
-        let hole = clip_convex(&hole, &outline, up);
+        let hole = clip_convex(&hole, outline, up);
         if hole.len() >= 3 {
             holes.push(hole);
         }
     }
-    let (positions, triangles) = triangulate(&outline, &holes, up);
-    Some(Surface { outline, holes, positions, triangles })
+    holes
 }

@@ -447,3 +447,31 @@ fn communicating_vessels_with_walls_count_their_outer_solid_exactly_and_the_tray
     let s1: f64 = w.grown.iter().map(|h| h.volume).sum();
     assert!(w.bound > 0.0 && w.bound < 0.01 * s1, "bound {}", w.bound);
 }
+
+#[test]
+fn a_compound_containers_upheld_surface_has_the_dipped_vessel_cut_out() {
+    // The 4 × 4 box at rest in one side of the communicating vessels: the drawn surface is both
+    // boxes' 10 × 10 sections less the box's 4 × 4 (the level is above the pipe): 184 cm², the
+    // denominator of the level's closed form.
+    let s = scratch_session(
+        "dip_into_compound_drawn.json",
+        r#"{ "frame_rate": 24, "frames": 120, "vessels": [
+              { "id": "pair", "shape": "VESSELS/compound/communicating.json", "volume": 1000,
+                "pose": { "center": [0, 7.5, 0] } },
+              { "id": "box", "shape": "VESSELS/stability/box_4.json", "volume": 0,
+                "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 3, "center": [-10, 7, 0] } ] } ] }"#,
+    );
+    let record = decant::Record::to(decant::logging::Sink::Memory, vec!["test".into()]);
+    let mut run = decant::Prepared::new(&s, &decant::Setup::frames(s.frames), Some(&record)).unwrap();
+    run.run(&mut []).unwrap();
+    let log = decant::logging::readback::Logged::from_messages(run.recorder.unwrap().take()).unwrap();
+    let meshes = &log.meshes["world/vessels/pair/surface/0"];
+    let (_, (p, t)) = meshes.iter().next_back().unwrap();
+    let x = |i: u32| glam::Vec3::from_array(p[i as usize]).as_dvec3();
+    let area: f64 = t.iter().map(|t| (x(t[1]) - x(t[0])).cross(x(t[2]) - x(t[0])).length() / 2.0).sum();
+    assert!((area - 184.0).abs() < 1e-3, "drawn surface {area} cm²");
+    let first = meshes.iter().next().unwrap().1;
+    let y = |i: u32| glam::Vec3::from_array(first.0[i as usize]).as_dvec3();
+    let before: f64 = first.1.iter().map(|t| (y(t[1]) - y(t[0])).cross(y(t[2]) - y(t[0])).length() / 2.0).sum();
+    assert!((before - 200.0).abs() < 1e-3, "before the box is dipped: {before} cm²");
+}
