@@ -95,7 +95,7 @@ fn intersection(a: &Hull, b: &Hull) -> Option<Hull> {
     }
     let mut cur = a.clone();
     for pl in b.planes() {
-        let mut cut = crate::surface::Body::default();
+        let mut cut = super::clip::Body::default();
         cut.add_below(&cur, pl.normal, pl.offset, |p| p, false);
         if cut.triangles.is_empty() {
             return None;

@@ -4,6 +4,7 @@
 //! Shapes are kept apart from queries: a [`Vessel`] is built once (validated, in its own frame
 //! with origin C), and [`Vessel::at`] gives the functions at one tilt.
 
+pub mod clip;
 pub mod compound;
 pub mod file;
 pub mod functions;
