@@ -108,7 +108,7 @@ impl<'s> Prepared<'s> {
         let name = record.name.as_deref().unwrap_or(&self.session.name);
         let drawing =
             crate::logging::Drawing { particle_budget: record.particle_budget, liquid_body: record.liquid_body };
-        let r = Recorder::open_drawing(&record.sink, self.session, name, &self.world, &bundle, &self.plan, drawing)?;
+        let r = Recorder::open(&record.sink, self.session, name, &self.world, &bundle, &self.plan, drawing)?;
         self.recorder = Some(r);
         Ok(())
     }

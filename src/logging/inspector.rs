@@ -146,7 +146,10 @@ pub fn record(sink: &Sink, ins: &Inspection) -> Result<Option<PathBuf>, Error> {
         Sink::Memory => return Err(rr("the inspector records to a file or a viewer")),
     };
     rec.set_log_time_enabled(false);
-    send_layout(&rec, ins)?;
+    let (layout, props) = layout(ins);
+    let props: Vec<(rerun::EntityPath, &'static str, &dyn rerun::AsComponents)> =
+        props.iter().map(|(view, name, p)| (view.clone(), *name, p.as_ref())).collect();
+    super::send_blueprint(&rec, "decant-vessel", &layout, &props)?;
     statics(&rec, ins)?;
     for map in &ins.maps {
         log_map(&rec, map)?;
@@ -167,13 +170,7 @@ fn statics(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
     let base = "world/vessel";
     for (k, m) in ins.meshes.iter().enumerate() {
         let path = if ins.meshes.len() == 1 { format!("{base}/hull") } else { format!("{base}/parts/{k}") };
-        rec.log_static(
-            path,
-            &rerun::Mesh3D::new(m.vertices.iter().map(|p| v3(*p)))
-                .with_triangle_indices(m.triangles.iter().copied())
-                .with_albedo_factor([colour[0], colour[1], colour[2], 24]),
-        )
-        .map_err(rr)?;
+        rec.log_static(path, &super::mesh(&m.vertices, &m.triangles, colour, 24)).map_err(rr)?;
     }
     let edges: Vec<[[f32; 3]; 2]> = ins.meshes.iter().flat_map(|m| m.edges.iter().map(|e| e.map(v3))).collect();
     let r = ins.radius as f32;
@@ -508,13 +505,8 @@ fn log_sample(rec: &RecordingStream, ins: &Inspection, s: &TiltSample) -> Result
         rec.log("world/vessel/liquid", &rerun::Clear::flat()).map_err(rr)?;
     } else {
         let c = SURFACE;
-        rec.log(
-            "world/vessel/liquid",
-            &rerun::Mesh3D::new(s.liquid.positions.iter().map(|p| v3(*p)))
-                .with_triangle_indices(s.liquid.triangles.iter().copied())
-                .with_albedo_factor([c[0], c[1], c[2], 70]),
-        )
-        .map_err(rr)?;
+        rec.log("world/vessel/liquid", &super::mesh(&s.liquid.positions, &s.liquid.triangles, [c[0], c[1], c[2]], 70))
+            .map_err(rr)?;
     }
     rec.log(
         "world/vessel/overflow",
@@ -655,37 +647,4 @@ fn layout(ins: &Inspection) -> (Blueprint, Vec<Property>) {
             .with_loop_mode(rerun::blueprint::components::LoopMode::All),
     );
     (layout, props)
-}
-
-/// Send the layout with its view properties: as [`super::send_blueprint`] does for the run's
-/// eye, the properties go into the same blueprint store before it is activated.
-fn send_layout(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
-    use rerun::log::LogMsg;
-    let (layout, props) = layout(ins);
-    let (staging, storage) = rerun::RecordingStreamBuilder::new("decant-vessel").memory().map_err(rr)?;
-    layout
-        .send(&staging, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })
-        .map_err(rr)?;
-    let (mut msgs, mut activation) = (Vec::new(), None);
-    for m in storage.take() {
-        match m {
-            LogMsg::BlueprintActivationCommand(c) => activation = Some(c),
-            m if m.store_id().kind() == rerun::StoreKind::Blueprint => msgs.push(m),
-            _ => {}
-        }
-    }
-    let Some(activation) = activation else { return Err(rr("the blueprint was not activated")) };
-    let (extra, extra_storage) = rerun::RecordingStreamBuilder::new("decant-vessel")
-        .recording_id(activation.blueprint_id.recording_id().clone())
-        .blueprint()
-        .memory()
-        .map_err(rr)?;
-    extra.set_time_sequence("blueprint", 0);
-    for (view, name, property) in &props {
-        extra.log(view / *name, property.as_ref()).map_err(rr)?;
-    }
-    extra.flush_blocking().map_err(rr)?;
-    msgs.extend(extra_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
-    rec.send_blueprint(msgs, activation);
-    Ok(())
 }

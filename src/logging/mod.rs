@@ -190,13 +190,7 @@ impl LiquidMark {
             volume: st.volume,
             up: world.view(j).up(),
             bodies: st.bodies.iter().map(|b| (b.parts.clone(), b.volume)).collect(),
-            dips: world
-                .vessels
-                .iter()
-                .enumerate()
-                .filter(|(_, o)| o.dipped_into == Some(j))
-                .map(|(k, o)| (k, o.pose.center))
-                .collect(),
+            dips: world.dipped_into(j).map(|(k, o)| (k, o.pose.center)).collect(),
         }
     }
 
@@ -278,6 +272,13 @@ fn v3(p: DVec3) -> [f32; 3] {
     p.as_vec3().to_array()
 }
 
+/// A translucent mesh of `vertices` (f64, cm) and `triangles` in `colour` with opacity `alpha`.
+fn mesh(vertices: &[DVec3], triangles: &[[u32; 3]], colour: [u8; 3], alpha: u8) -> rerun::Mesh3D {
+    rerun::Mesh3D::new(vertices.iter().map(|p| v3(*p)))
+        .with_triangle_indices(triangles.iter().copied())
+        .with_albedo_factor([colour[0], colour[1], colour[2], alpha])
+}
+
 /// Why a recording could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
@@ -315,20 +316,9 @@ fn create_parent(path: &Path) -> Result<(), Error> {
 impl Recorder {
     /// Open a recording of `session` (named `name` in the viewer) into `sink`: the static
     /// scene, the blueprint, the bundle that reproduces the run, the plan's lines in the event
-    /// log at frame 0, and the initial state; it logs the streams of `plan`.
+    /// log at frame 0, and the initial state; it logs the streams of `plan`, drawn as `drawing`
+    /// says.
     pub fn open(
-        sink: &Sink,
-        session: &Session,
-        name: &str,
-        world: &World,
-        bundle: &Bundle,
-        plan: &Plan,
-    ) -> Result<Recorder, Error> {
-        Self::open_drawing(sink, session, name, world, bundle, plan, Drawing::default())
-    }
-
-    /// [`Recorder::open`] drawing as `drawing` says.
-    pub fn open_drawing(
         sink: &Sink,
         session: &Session,
         name: &str,
@@ -357,7 +347,7 @@ impl Recorder {
         let swinging = streams.swinging.clone();
         let (layout, world_view) = blueprint(&streams, &ids, &parts);
         let eye = eye(&scene_bounds(session, bundle.frames));
-        send_blueprint(&rec, &layout, &world_view, &eye)?;
+        send_blueprint(&rec, "decant", &layout, &[(world_view, "EyeControls3D", &eye)])?;
         let mut r = Recorder {
             rec,
             memory,
@@ -408,13 +398,8 @@ impl Recorder {
             if let Some(c) = sv.vessel.parts.as_deref() {
                 self.compound_statics(&base, c, colour)?;
             } else {
-                rec.log_static(
-                    format!("{base}/hull"),
-                    &rerun::Mesh3D::new(outer.vertices.iter().map(|p| v3(*p)))
-                        .with_triangle_indices(outer.triangles.iter().copied())
-                        .with_albedo_factor([colour[0], colour[1], colour[2], 24]),
-                )
-                .map_err(rr)?;
+                rec.log_static(format!("{base}/hull"), &mesh(&outer.vertices, &outer.triangles, colour, 24))
+                    .map_err(rr)?;
                 let edges: Vec<[[f32; 3]; 2]> = outer
                     .feature_edges()
                     .into_iter()
@@ -642,12 +627,7 @@ impl Recorder {
     ) -> Result<(), Error> {
         for (k, h) in c.parts.iter().enumerate() {
             self.rec
-                .log_static(
-                    format!("{base}/parts/{k}"),
-                    &rerun::Mesh3D::new(h.vertices.iter().map(|p| v3(*p)))
-                        .with_triangle_indices(h.triangles.iter().copied())
-                        .with_albedo_factor([colour[0], colour[1], colour[2], 20]),
-                )
+                .log_static(format!("{base}/parts/{k}"), &mesh(&h.vertices, &h.triangles, colour, 20))
                 .map_err(rr)?;
         }
         let edges: Vec<[[f32; 3]; 2]> = c
@@ -685,13 +665,7 @@ impl Recorder {
             pose: pose_key(st.pose),
             height: levels_key(&levels),
             holds: st.has_surface(),
-            dips: world
-                .vessels
-                .iter()
-                .enumerate()
-                .filter(|(_, o)| o.dipped_into == Some(j))
-                .map(|(k, o)| (k, pose_key(o.pose)))
-                .collect(),
+            dips: world.dipped_into(j).map(|(k, o)| (k, pose_key(o.pose))).collect(),
         };
         if self.last[j].surface.as_ref() == Some(&key) {
             return Ok(());
@@ -771,13 +745,7 @@ impl Recorder {
             return self.log_bodies(world, j, c);
         }
         let st = &world.vessels[j];
-        let dips: Vec<(usize, PoseKey)> = world
-            .vessels
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| o.dipped_into == Some(j))
-            .map(|(k, o)| (k, pose_key(o.pose)))
-            .collect();
+        let dips: Vec<(usize, PoseKey)> = world.dipped_into(j).map(|(k, o)| (k, pose_key(o.pose))).collect();
         let key = SurfaceKey { pose: pose_key(st.pose), height: st.height.to_bits(), holds: st.has_surface(), dips };
         if self.last[j].surface.as_ref() == Some(&key) {
             return Ok(());
@@ -792,9 +760,7 @@ impl Recorder {
                     .collect();
                 // Outline and fill in one row.
                 let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
-                let fill = rerun::Mesh3D::new(surface.positions.iter().map(|p| v3(*p)))
-                    .with_triangle_indices(surface.triangles)
-                    .with_albedo_factor([c[0], c[1], c[2], 150]);
+                let fill = mesh(&surface.positions, &surface.triangles, c, 150);
                 self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
                 self.surface_shown[j] = true;
             }
@@ -965,7 +931,7 @@ impl Recorder {
             // compound vessels' bodies as many as were logged.
             let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
             let (layout, world_view) = blueprint(&streams, &self.ids, &self.bodies_styled);
-            send_blueprint(&self.rec, &layout, &world_view, &self.eye)?;
+            send_blueprint(&self.rec, "decant", &layout, &[(world_view, "EyeControls3D", &self.eye)])?;
         }
         self.rec.flush_blocking().map_err(rr)?;
         if self.memory.is_none() {
@@ -1018,10 +984,7 @@ impl Recorder {
                 self.rec.log(path(k), &rerun::Clear::flat()).map_err(rr)?;
                 continue;
             }
-            let mesh = rerun::Mesh3D::new(b.positions.iter().map(|p| v3(*p)))
-                .with_triangle_indices(b.triangles.iter().copied())
-                .with_albedo_factor([c[0], c[1], c[2], 90]);
-            self.rec.log(path(k), &mesh).map_err(rr)?;
+            self.rec.log(path(k), &mesh(&b.positions, &b.triangles, c, 90)).map_err(rr)?;
             shown = k + 1;
         }
         for k in bodies.len().max(shown)..self.liquid_shown[j] {
@@ -1032,11 +995,6 @@ impl Recorder {
         }
         self.liquid_shown[j] = bodies.len();
         Ok(())
-    }
-
-    /// Draw at most `n` particles per frame (every k-th beyond it; the event log says so).
-    pub fn set_particle_budget(&mut self, n: usize) {
-        self.particle_budget = n.max(1);
     }
 
     /// For a memory sink: the recording, to be saved with others by [`save_recordings`].
@@ -1146,17 +1104,17 @@ fn eye(bounds: &[DVec3; 2]) -> rerun::external::re_sdk_types::blueprint::archety
         .with_eye_up([0.0f32, 1.0, 0.0])
 }
 
-/// Send `layout` to `rec` with the eye of its 3-D view (`view`, the view's blueprint path) set:
-/// the Rust SDK's views take no eye in 0.36.3, so the property is logged into the same
-/// blueprint store before it is activated.
-fn send_blueprint(
+/// Send `layout` to `rec` (staged under application id `app`) with view properties the Rust SDK's
+/// views do not take in 0.36.3 (a 3-D eye, 2-D bounds): each `(view, name, property)` is logged
+/// at `view/name` into the same blueprint store before the layout is activated.
+pub(crate) fn send_blueprint(
     rec: &RecordingStream,
+    app: &'static str,
     layout: &Blueprint,
-    view: &rerun::EntityPath,
-    eye: &rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
+    properties: &[(rerun::EntityPath, &'static str, &dyn rerun::AsComponents)],
 ) -> Result<(), Error> {
     use rerun::log::LogMsg;
-    let (staging, storage) = rerun::RecordingStreamBuilder::new("decant").memory().map_err(rr)?;
+    let (staging, storage) = rerun::RecordingStreamBuilder::new(app).memory().map_err(rr)?;
     layout
         .send(&staging, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })
         .map_err(rr)?;
@@ -1169,13 +1127,15 @@ fn send_blueprint(
         }
     }
     let Some(activation) = activation else { return Err(rr("the blueprint was not activated")) };
-    let (extra, extra_storage) = rerun::RecordingStreamBuilder::new("decant")
+    let (extra, extra_storage) = rerun::RecordingStreamBuilder::new(app)
         .recording_id(activation.blueprint_id.recording_id().clone())
         .blueprint()
         .memory()
         .map_err(rr)?;
     extra.set_time_sequence("blueprint", 0);
-    extra.log(view / "EyeControls3D", eye).map_err(rr)?;
+    for (view, name, property) in properties {
+        extra.log(view / *name, *property).map_err(rr)?;
+    }
     extra.flush_blocking().map_err(rr)?;
     msgs.extend(extra_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
     rec.send_blueprint(msgs, activation);

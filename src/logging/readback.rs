@@ -63,6 +63,26 @@ pub struct Logged {
 /// A logged mesh: vertex positions and triangle indices.
 pub type Mesh = (Vec<[f32; 3]>, Vec<[u32; 3]>);
 
+/// A chunk's `Mesh3D` rows (positions and triangles logged together) on `timeline` (static rows
+/// at [`STATIC`]).
+fn meshes_on(chunk: &Chunk, timeline: rerun::TimelineName) -> Vec<(i64, Mesh)> {
+    let (pos, tri) = (
+        rerun::Mesh3D::descriptor_vertex_positions().component,
+        rerun::Mesh3D::descriptor_triangle_indices().component,
+    );
+    let has = |component: rerun::ComponentIdentifier| chunk.components_identifiers().any(|c| c == component);
+    if !(has(pos) && has(tri)) {
+        return Vec::new();
+    }
+    let rows = chunk.iter_slices::<[f32; 3]>(pos).zip(chunk.iter_slices::<[u32; 3]>(tri));
+    chunk
+        .iter_component_indices(timeline, pos)
+        .map(|(t, _)| t.as_i64())
+        .zip(rows)
+        .map(|(t, (p, tr))| (t, (p.to_vec(), tr.to_vec())))
+        .collect()
+}
+
 impl Logged {
     /// Decode messages (e.g. from a memory sink).
     pub fn from_messages(msgs: impl IntoIterator<Item = LogMsg>) -> Result<Logged, Error> {
@@ -223,15 +243,8 @@ impl Logged {
             chunk.iter_component_indices(tilt, component).map(|(t, _)| t.as_i64()).collect()
         };
         let has = |component: rerun::ComponentIdentifier| chunk.components_identifiers().any(|c| c == component);
-        let (pos, tri) = (
-            rerun::Mesh3D::descriptor_vertex_positions().component,
-            rerun::Mesh3D::descriptor_triangle_indices().component,
-        );
-        if has(pos) && has(tri) {
-            let rows = chunk.iter_slices::<[f32; 3]>(pos).zip(chunk.iter_slices::<[u32; 3]>(tri));
-            for (t, (p, tr)) in at(pos).into_iter().zip(rows) {
-                self.tilt_meshes.entry(entity.to_string()).or_default().insert(t, (p.to_vec(), tr.to_vec()));
-            }
+        for (t, m) in meshes_on(chunk, tilt) {
+            self.tilt_meshes.entry(entity.to_string()).or_default().insert(t, m);
         }
         let strips = rerun::LineStrips2D::descriptor_strips().component;
         if has(strips) {
@@ -269,16 +282,8 @@ impl Logged {
             chunk.iter_component_indices(frame, component).map(|(t, _)| t.as_i64()).collect()
         };
         let has = |component: rerun::ComponentIdentifier| chunk.components_identifiers().any(|c| c == component);
-        let (pos, tri) = (
-            rerun::Mesh3D::descriptor_vertex_positions().component,
-            rerun::Mesh3D::descriptor_triangle_indices().component,
-        );
-        if has(pos) && has(tri) {
-            let at = frames(pos);
-            let rows = chunk.iter_slices::<[f32; 3]>(pos).zip(chunk.iter_slices::<[u32; 3]>(tri));
-            for (f, (p, t)) in at.into_iter().zip(rows) {
-                self.meshes.entry(entity.to_string()).or_default().insert(f, (p.to_vec(), t.to_vec()));
-            }
+        for (f, m) in meshes_on(chunk, frame) {
+            self.meshes.entry(entity.to_string()).or_default().insert(f, m);
         }
         let (pos2, labels) =
             (rerun::Points2D::descriptor_positions().component, rerun::Points2D::descriptor_labels().component);

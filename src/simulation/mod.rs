@@ -476,6 +476,11 @@ impl<'s> World<'s> {
         self.tables[j].as_ref()
     }
 
+    /// The vessels dipped into vessel `c`, with their indices.
+    pub fn dipped_into(&self, c: usize) -> impl Iterator<Item = (usize, &VesselState)> + '_ {
+        self.vessels.iter().enumerate().filter(move |(_, o)| o.dipped_into == Some(c))
+    }
+
     /// Vessel `j`'s functions at its current orientation (cached between steps while it does not turn).
     pub fn view(&self, j: usize) -> &View<'s> {
         &self.views[j]

@@ -70,7 +70,7 @@ fn take_dipped(world: &World, j: usize, height: f64, body: &mut Body) {
     let normal = DVec3::from(c.normal);
     let plane = normal.dot(c.pose.center) + height;
     let into_c: DQuat = c.pose.rotation.inverse();
-    for (k, d) in world.vessels.iter().enumerate().filter(|(_, d)| d.dipped_into == Some(j)) {
+    for (k, d) in world.dipped_into(j) {
         let vessel = &world.session.vessels[k].vessel;
         let view = View::along(vessel, d.pose.rotation, normal, None);
         let level = (plane - normal.dot(d.pose.center)).min(view.overflow_height());

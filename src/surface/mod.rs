@@ -50,7 +50,7 @@ pub fn holes_in(world: &World, j: usize, height: f64, outline: &[DVec3]) -> Vec<
     let up = world.view(j).up();
     let surface_y = st.pose.center.y + height;
     let mut holes: Vec<Vec<DVec3>> = Vec::new();
-    for (k, other) in world.vessels.iter().enumerate().filter(|(_, o)| o.dipped_into == Some(j)) {
+    for (k, other) in world.dipped_into(j) {
         let hole: Vec<DVec3> = world
             .view(k)
             .exact()

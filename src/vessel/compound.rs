@@ -86,10 +86,7 @@ impl Walls {
 /// The intersection of two convex solids (`None` when they do not overlap in a volume): `a`
 /// clipped by each face plane of `b` in turn.
 fn intersection(a: &Hull, b: &Hull) -> Option<Hull> {
-    let (lo_a, hi_a) =
-        a.vertices.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
-    let (lo_b, hi_b) =
-        b.vertices.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    let ([lo_a, hi_a], [lo_b, hi_b]) = (a.bounds(), b.bounds());
     if (lo_a.cmpgt(hi_b) | lo_b.cmpgt(hi_a)).any() {
         return None;
     }

@@ -507,6 +507,11 @@ impl Hull {
         out
     }
 
+    /// The smallest axis-aligned box holding the hull: [lowest corner, highest corner], cm.
+    pub fn bounds(&self) -> [DVec3; 2] {
+        self.vertices.iter().fold([DVec3::INFINITY, DVec3::NEG_INFINITY], |b, &v| [b[0].min(v), b[1].max(v)])
+    }
+
     /// The hull's volume centroid (cm).
     pub fn centroid(&self) -> DVec3 {
         let o = self.vertices[0];

@@ -238,8 +238,7 @@ impl Vessel {
         let cavity = hull.relative_to(sphere.center);
         let cavity_planes = cavity.planes();
         let outer = outer.relative_to(sphere.center);
-        let bounds =
-            outer.vertices.iter().fold([DVec3::INFINITY, DVec3::NEG_INFINITY], |b, &v| [b[0].min(v), b[1].max(v)]);
+        let bounds = outer.bounds();
         let vessel = Vessel {
             name: name.to_string(),
             center: sphere.center,
@@ -279,8 +278,7 @@ impl Vessel {
         let c = sphere.center;
         let mouth_cavity = alone.cavity.relative_to(c - alone.center);
         let outer = envelope.relative_to(c);
-        let bounds =
-            outer.vertices.iter().fold([DVec3::INFINITY, DVec3::NEG_INFINITY], |b, &v| [b[0].min(v), b[1].max(v)]);
+        let bounds = outer.bounds();
         Ok(Vessel {
             name: name.to_string(),
             center: c,

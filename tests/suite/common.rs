@@ -63,7 +63,7 @@ pub struct Run {
     pub stderr: String,
 }
 
-/// Run `decant` with `args`, feeding `stdin`.
+/// Run `decant` with `args`, feeding `stdin` (written from a thread while the output is read).
 pub fn decant(args: &[&str], stdin: &str) -> Run {
     use std::io::Write;
     let mut child = Command::new(env!("CARGO_BIN_EXE_decant"))
@@ -74,8 +74,11 @@ pub fn decant(args: &[&str], stdin: &str) -> Run {
         .stderr(Stdio::piped())
         .spawn()
         .expect("decant runs");
-    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
+    // From a thread: a long input's answers can fill the pipe before the last line is written.
+    let (mut pipe, input) = (child.stdin.take().unwrap(), stdin.to_string());
+    let writer = std::thread::spawn(move || pipe.write_all(input.as_bytes()));
     let out = child.wait_with_output().unwrap();
+    writer.join().unwrap().unwrap();
     Run {
         code: out.status.code().unwrap_or(-1),
         stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -98,4 +101,11 @@ pub fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// Volume of a closed triangle mesh read back from a recording, Σ a·(b × c) / 6, in f64 from its
+/// f32 vertices (the divergence theorem).
+pub fn mesh_volume(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> f64 {
+    let p = |i: u32| glam::Vec3::from_array(positions[i as usize]).as_dvec3();
+    triangles.iter().map(|t| p(t[0]).dot(p(t[1]).cross(p(t[2])))).sum::<f64>() / 6.0
 }

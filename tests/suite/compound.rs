@@ -263,16 +263,17 @@ fn a_bottle_pushed_under_displaces_its_parts_then_fills_through_its_neck_and_com
     assert!(flowed, "the water flows in through the neck");
 }
 
+/// The communicating vessels with 1000 cc and a 4 × 4 box lowered into one side over 3 s, to
+/// rest with its bottom at y = 1.
+const BOX_INTO_PAIR: &str = r#"{ "frame_rate": 24, "frames": 120, "vessels": [
+    { "id": "pair", "shape": "VESSELS/compound/communicating.json", "volume": 1000,
+      "pose": { "center": [0, 7.5, 0] } },
+    { "id": "box", "shape": "VESSELS/stability/box_4.json", "volume": 0,
+      "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 3, "center": [-10, 7, 0] } ] } ] }"#;
+
 #[test]
 fn a_box_dipped_into_one_side_of_communicating_vessels_raises_the_level_on_both_sides() {
-    let s = scratch_session(
-        "dip_into_compound.json",
-        r#"{ "frame_rate": 24, "frames": 120, "vessels": [
-              { "id": "pair", "shape": "VESSELS/compound/communicating.json", "volume": 1000,
-                "pose": { "center": [0, 7.5, 0] } },
-              { "id": "box", "shape": "VESSELS/stability/box_4.json", "volume": 0,
-                "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 3, "center": [-10, 7, 0] } ] } ] }"#,
-    );
+    let s = scratch_session("dip_into_compound.json", BOX_INTO_PAIR);
     let mut w = World::new(&s, Options::default());
     let mut upheld = 0;
     run_conserving(&mut w, |w| {
@@ -453,25 +454,18 @@ fn a_compound_containers_upheld_surface_has_the_dipped_vessel_cut_out() {
     // The 4 × 4 box at rest in one side of the communicating vessels: the drawn surface is both
     // boxes' 10 × 10 sections less the box's 4 × 4 (the level is above the pipe): 184 cm², the
     // denominator of the level's closed form.
-    let s = scratch_session(
-        "dip_into_compound_drawn.json",
-        r#"{ "frame_rate": 24, "frames": 120, "vessels": [
-              { "id": "pair", "shape": "VESSELS/compound/communicating.json", "volume": 1000,
-                "pose": { "center": [0, 7.5, 0] } },
-              { "id": "box", "shape": "VESSELS/stability/box_4.json", "volume": 0,
-                "pose": [ { "t": 0, "center": [-10, 30, 0] }, { "t": 3, "center": [-10, 7, 0] } ] } ] }"#,
-    );
+    let s = scratch_session("dip_into_compound_drawn.json", BOX_INTO_PAIR);
     let record = decant::Record::to(decant::logging::Sink::Memory, vec!["test".into()]);
     let mut run = decant::Prepared::new(&s, &decant::Setup::frames(s.frames), Some(&record)).unwrap();
     run.run(&mut []).unwrap();
     let log = decant::logging::readback::Logged::from_messages(run.recorder.unwrap().take()).unwrap();
+    let area = |(p, t): &decant::logging::readback::Mesh| -> f64 {
+        let x = |i: u32| glam::Vec3::from_array(p[i as usize]).as_dvec3();
+        t.iter().map(|t| (x(t[1]) - x(t[0])).cross(x(t[2]) - x(t[0])).length() / 2.0).sum()
+    };
     let meshes = &log.meshes["world/vessels/pair/surface/0"];
-    let (_, (p, t)) = meshes.iter().next_back().unwrap();
-    let x = |i: u32| glam::Vec3::from_array(p[i as usize]).as_dvec3();
-    let area: f64 = t.iter().map(|t| (x(t[1]) - x(t[0])).cross(x(t[2]) - x(t[0])).length() / 2.0).sum();
-    assert!((area - 184.0).abs() < 1e-3, "drawn surface {area} cm²");
-    let first = meshes.iter().next().unwrap().1;
-    let y = |i: u32| glam::Vec3::from_array(first.0[i as usize]).as_dvec3();
-    let before: f64 = first.1.iter().map(|t| (y(t[1]) - y(t[0])).cross(y(t[2]) - y(t[0])).length() / 2.0).sum();
+    let last = area(meshes.values().next_back().unwrap());
+    assert!((last - 184.0).abs() < 1e-3, "drawn surface {last} cm²");
+    let before = area(meshes.values().next().unwrap());
     assert!((before - 200.0).abs() < 1e-3, "before the box is dipped: {before} cm²");
 }

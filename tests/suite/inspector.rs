@@ -29,28 +29,12 @@ fn degrees(v: &Value) -> Vec<f64> {
     v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
 }
 
-/// `decant vessel query FILE [args]` on `queries`, one answer per line (stdin written from a
-/// thread: thousands of answers fill the pipe before the last query is written).
+/// `decant vessel query FILE [args]` on `queries`, one answer per line.
 fn query(vessel: &str, args: &[&str], queries: &[Value]) -> Vec<Value> {
-    use std::io::Write;
-    use std::process::{Command, Stdio};
     let input: String = queries.iter().map(|q| format!("{q}\n")).collect();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_decant"))
-        .args(["vessel", "query", vessel])
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()));
-    let out = child.wait_with_output().unwrap();
-    writer.join().unwrap().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let answers: Vec<Value> =
-        String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let out = decant(&[&["vessel", "query", vessel], args].concat(), &input);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    let answers: Vec<Value> = out.stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(answers.len(), queries.len());
     answers
 }
@@ -264,8 +248,7 @@ fn the_inspectors_liquid_solid_holds_vm_at_every_tilt_of_the_sweep() {
         let answers = query(vessel, &[], &queries);
         for (t, a) in tilts.iter().zip(&answers) {
             let (p, tr) = &meshes[t];
-            let x = |i: u32| glam::Vec3::from_array(p[i as usize]).as_dvec3();
-            let v = tr.iter().map(|t| x(t[0]).dot(x(t[1]).cross(x(t[2])))).sum::<f64>() / 6.0;
+            let v = crate::common::mesh_volume(p, tr);
             let vm = a["max_volume"].as_f64().unwrap();
             assert!((v - vm).abs() <= 1e-5 * vm.max(1.0), "{vessel} θ {t}: solid {v} cc, Vm {vm} cc");
         }

@@ -1,18 +1,12 @@
 //! The held liquid drawn as a solid (`world/vessels/{id}/liquid`): its volume, computed from the
 //! mesh alone by the divergence theorem, against the volume the simulation holds.
 
-use crate::common::{recordings_dir, shipped_sessions};
+use crate::common::{mesh_volume, recordings_dir, shipped_sessions};
 
 use decant::logging::readback::Logged;
 use decant::logging::{Sink, readback::STATIC};
 use decant::session::file;
 use decant::{Prepared, Record, Setup, prepare};
-
-/// Volume of a closed triangle mesh, Σ a·(b × c) / 6, in f64 from its f32 vertices.
-fn mesh_volume(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> f64 {
-    let p = |i: u32| glam::Vec3::from_array(positions[i as usize]).as_dvec3();
-    triangles.iter().map(|t| p(t[0]).dot(p(t[1]).cross(p(t[2])))).sum::<f64>() / 6.0
-}
 
 #[test]
 fn the_liquid_solid_holds_the_held_volume_on_every_frame_of_every_session() {

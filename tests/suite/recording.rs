@@ -138,7 +138,9 @@ fn a_saved_recording_reproduces_and_an_altered_vessel_is_found() {
     let altered = dir.join("altered.rrd");
     let mut run = prepare(&s, &Setup::frames(s.frames)).unwrap();
     bundle.functions = run.plan.functions.clone();
-    let rec = Recorder::open(&Sink::File(altered.clone()), &s, &s.name, &run.world, &bundle, &run.plan).unwrap();
+    let rec =
+        Recorder::open(&Sink::File(altered.clone()), &s, &s.name, &run.world, &bundle, &run.plan, Default::default())
+            .unwrap();
     run.recorder = Some(rec);
     run.run(&mut []).unwrap();
     drop(run);
