@@ -163,9 +163,23 @@ pub fn session_fps(session: &Session, reps: usize) -> Result<SessionBench, crate
 
 /// [`session_fps`] with the catch tests' broad phase on or off.
 pub fn session_fps_with(session: &Session, reps: usize, broad_phase: bool) -> Result<SessionBench, crate::Error> {
+    session_fps_by(session, reps, &Setup { broad_phase, ..Setup::frames(session.frames) })
+}
+
+/// [`session_fps`] with every vessel's functions `method` (tables built before the clock starts).
+pub fn session_fps_method(
+    session: &Session,
+    reps: usize,
+    method: crate::tables::Method,
+) -> Result<SessionBench, crate::Error> {
+    let choice = crate::tables::choice::Choice::Forced(method, None);
+    session_fps_by(session, reps, &Setup { choice, ..Setup::frames(session.frames) })
+}
+
+fn session_fps_by(session: &Session, reps: usize, setup: &Setup) -> Result<SessionBench, crate::Error> {
     let mut secs = Vec::new();
     let mut peak = Peak(0);
-    let mut run = prepare(session, &Setup { broad_phase, ..Setup::frames(session.frames) })?;
+    let mut run = prepare(session, setup)?;
     for _ in 0..reps.max(1) {
         run.restart();
         secs.push(run.run(&mut [&mut peak])?.seconds);
@@ -521,7 +535,8 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
         let (v_ns_view, h_ns_view) = match kind {
             Some(method) => {
                 let range = crate::tables::TiltRange::ALL;
-                let tables = crate::tables::VesselTables { method, cavity: table, outer: None, range, build_ms };
+                let tables =
+                    crate::tables::VesselTables { method, cavity: table, outer: None, range, build_ms, parts: None };
                 view_ns(Some(&std::sync::Arc::new(tables)))
             }
             None => (f64::NAN, f64::NAN),
@@ -629,10 +644,47 @@ pub struct CompoundBench {
     /// `turn_us` in units of `parts_ns` (one v of every part): the bookkeeping's cost in part
     /// evaluations.
     pub turn_in_parts: f64,
+    /// The per-part tables at the same tilts and levels (built over the samples' tilts).
+    pub tables: CompoundTables,
 }
 
-/// Measure `c` (parts in file coordinates) against its convex hull.
-pub fn compound(name: &str, c: &crate::vessel::compound::Compound, effort: Effort) -> CompoundBench {
+/// A compound vessel's per-part hull tables ([`crate::tables::PartsLut`], 1° × 1° × r/100, or
+/// 2.5° with a quick effort; one particle at 10 per cc) at the samples of [`CompoundBench`]; at
+/// a tilt in a stiff cell (a face level, or an error that could pass one particle) the exact
+/// parts answer, as in a run.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct CompoundTables {
+    /// Δθ = Δφ, degrees.
+    pub step_deg: f64,
+    /// Build time, ms.
+    pub build_ms: f64,
+    /// Bytes held.
+    pub bytes: usize,
+    /// The stated bound for any body, cc.
+    pub stated_bound: f64,
+    /// Fraction of cells answered exactly.
+    pub exact_cells: f64,
+    /// Fraction of the sample tilts the tables answer.
+    pub answered: f64,
+    /// v(H) of every part summed (a body of all parts) from the tables, ns (against `parts_ns`).
+    pub parts_ns: f64,
+    /// The same filling from the lowest point (reach through the portals, then the tables), ns.
+    pub fill_ns: f64,
+    /// A body's level for its volume (every part below the top), exact, ns.
+    pub level_exact_ns: f64,
+    /// The same from the tables, ns.
+    pub level_ns: f64,
+    /// The turning rule and Vm, as `turn_us`, from the tables, µs.
+    pub turn_us: f64,
+    /// `turn_us` (exact) over this.
+    pub turn_speedup: f64,
+}
+
+/// Measure compound vessel `v` (its parts in the vessel frame) against its convex hull, and its
+/// per-part tables against its exact parts.
+pub fn compound(name: &str, v: &crate::Vessel, effort: Effort) -> CompoundBench {
+    use crate::vessel::pockets::{self, PartTable, Pockets};
+    let c = v.parts.as_deref().expect("a compound vessel");
     let all: Vec<DVec3> = c.parts.iter().flat_map(|h| h.vertices.iter().copied()).collect();
     let (hull, _) = crate::vessel::hull::convex_hull(&all).expect("the parts' points span a solid");
     let mut rng = SplitMix64::new(5);
@@ -667,9 +719,53 @@ pub fn compound(name: &str, c: &crate::vessel::compound::Compound, effort: Effor
     let m = turns.len();
     let turn_us = time_batches(few, |i| {
         let (bodies, up, next) = &turns[i % m];
-        let (p, spilled) = crate::vessel::pockets::Pockets::turned(c, bodies, *up, black_box(*next));
+        let (p, spilled) = Pockets::turned(c, bodies, *up, black_box(*next), None);
         spilled + p.bodies().count() as f64 + c.max_volume(*next)
     }) * 1e-3;
+    // The per-part tables over the samples' tilts.
+    let start = std::time::Instant::now();
+    let step_deg = if effort.calls < Effort::FULL.calls { 2.5 } else { 1.0 };
+    let spec = crate::tables::HullLutSpec { dtheta: step_deg, dphi: step_deg, dh: 1.0, tolerance: Some(0.1) };
+    let range = crate::tables::TiltRange::covering(samples.iter().map(|s| Tilt::from_up_in_vessel(s.0)), 1.0);
+    let lut = crate::tables::PartsLut::build(v, spec, range, false).expect("steps that divide the ranges");
+    let build_ms = start.elapsed().as_secs_f64() * 1e3;
+    let table: Option<&dyn PartTable> = Some(&lut);
+    let every = vec![true; c.parts.len()];
+    let answered = samples.iter().filter(|s| lut.at(s.0).is_some()).count() as f64 / n as f64;
+    let table_parts_ns = time_batches(effort, |i| {
+        pockets::volume_and_area(c, samples[i % n].0, &every, black_box(samples[i % n].1), table).0
+    });
+    let table_fill_ns = time_batches(effort, |i| {
+        let (up, h) = (samples[i % n].0, black_box(samples[i % n].1));
+        pockets::volume_and_area(c, up, &c.reached(up, h), h, table).0
+    });
+    let top = |up: DVec3| all.iter().map(|x| up.dot(*x)).fold(f64::NEG_INFINITY, f64::max);
+    let level = |i: usize, lut: Option<&dyn PartTable>| {
+        let (up, _, volume) = samples[i % n];
+        pockets::level_in(c, up, &every, black_box(volume), top(up), lut)
+    };
+    let level_exact_ns = time_batches(few, |i| level(i, None));
+    let level_ns = time_batches(few, |i| level(i, table));
+    let table_turn_us = time_batches(few, |i| {
+        let (bodies, up, next) = &turns[i % m];
+        let (p, spilled) = Pockets::turned(c, bodies, *up, black_box(*next), table);
+        spilled + p.bodies().count() as f64 + c.max_volume_by(*next, table)
+    }) * 1e-3;
+    let (cells, stiff) = lut.stiff_cells();
+    let tables = CompoundTables {
+        step_deg,
+        build_ms,
+        bytes: lut.bytes(),
+        stated_bound: lut.error_bound(),
+        exact_cells: stiff as f64 / cells.max(1) as f64,
+        answered,
+        parts_ns: table_parts_ns,
+        fill_ns: table_fill_ns,
+        level_exact_ns,
+        level_ns,
+        turn_us: table_turn_us,
+        turn_speedup: turn_us / table_turn_us,
+    };
     CompoundBench {
         vessel: name.to_string(),
         parts: c.parts.len(),
@@ -683,6 +779,7 @@ pub fn compound(name: &str, c: &crate::vessel::compound::Compound, effort: Effor
         settle_us,
         turn_us,
         turn_in_parts: turn_us * 1e3 / parts_ns,
+        tables,
     }
 }
 

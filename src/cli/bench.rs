@@ -96,7 +96,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             )
             .into());
         };
-        compounds.push(bench::compound(&c.name, &c.compound, effort));
+        compounds.push(bench::compound(&c.name, &c.vessel, effort));
     }
     let reps = if args.quick { 1 } else { 5 };
     let ns: Vec<usize> =
@@ -106,7 +106,14 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     for p in &args.compound_sessions {
         let s = crate::session::file::load(p)?;
         eprintln!("running {} ...", s.name);
-        frames.push(bench::session_fps(&s, reps)?);
+        let exact = bench::session_fps_method(&s, reps, crate::tables::Method::Exact)?;
+        let tables = bench::session_fps_method(&s, reps, crate::tables::Method::HullLut)?;
+        let auto = bench::session_fps(&s, reps)?;
+        frames.push(serde_json::json!({
+            "session": auto.session, "frames": auto.frames, "peak_particles": auto.peak_particles,
+            "ms_per_frame": auto.ms_per_frame, "ms_per_frame_exact": exact.ms_per_frame,
+            "ms_per_frame_hull_lut": tables.ms_per_frame,
+        }));
     }
     let session = crate::session::file::load(&args.session)?;
     eprintln!("running {} ...", session.name);
@@ -315,9 +322,45 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         );
     }
     println!("\nWhole frames of sessions with compound vessels, next to a convex pour (bare, medians of {reps})\n");
-    println!("| session | frames | ms per frame | most particles |\n|---|---:|---:|---:|");
+    println!(
+        "| session | frames | ms per frame (chosen) | exact | hull-lut (per part) | most particles |\n|---|---:|---:|---:|---:|---:|"
+    );
     for f in &frames {
-        println!("| {} | {} | {:.4} | {} |", f.session, f.frames, f.ms_per_frame, f.peak_particles);
+        println!(
+            "| {} | {} | {:.4} | {:.4} | {:.4} | {} |",
+            f["session"].as_str().unwrap_or(""),
+            f["frames"],
+            f["ms_per_frame"].as_f64().unwrap_or(f64::NAN),
+            f["ms_per_frame_exact"].as_f64().unwrap_or(f64::NAN),
+            f["ms_per_frame_hull_lut"].as_f64().unwrap_or(f64::NAN),
+            f["peak_particles"]
+        );
+    }
+    println!(
+        "\nCompound vessels' per-part tables ({0}° × {0}° × r/100, ≤ 0.1 cc) at the same samples (stiff cells answered exactly)\n",
+        compounds.first().map_or(1.0, |c| c.tables.step_deg)
+    );
+    println!(
+        "| vessel | build ms | KiB | stated bound cc | exact cells | answered | all parts v ns (exact) | fill v ns | level ns (exact) | turn µs | turn speed-up |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for c in &compounds {
+        let t = &c.tables;
+        println!(
+            "| {} | {:.0} | {:.0} | {:.2e} | {:.1}% | {:.0}% | {:.0} ({:.0}) | {:.0} | {:.0} ({:.0}) | {:.1} | {:.2} |",
+            c.vessel,
+            t.build_ms,
+            t.bytes as f64 / 1024.0,
+            t.stated_bound,
+            100.0 * t.exact_cells,
+            100.0 * t.answered,
+            t.parts_ns,
+            c.parts_ns,
+            t.fill_ns,
+            t.level_ns,
+            t.level_exact_ns,
+            t.turn_us,
+            t.turn_speedup
+        );
     }
     Ok(0)
 }

@@ -64,17 +64,29 @@ fn compound_info(path: &Path, c: &file::LoadedCompound) -> Result<i32, Error> {
 }
 
 /// One answer of `vessel query` on a compound vessel (levels relative to C).
-fn compound_answer(c: &file::LoadedCompound, line: &str) -> Result<serde_json::Value, QueryError> {
+fn compound_answer(
+    c: &file::LoadedCompound,
+    tables: Option<&VesselTables>,
+    line: &str,
+) -> Result<serde_json::Value, QueryError> {
     let q = Query::parse(line)?;
     let up = Tilt::from_degrees(q.theta, q.phi).up_in_vessel();
-    let k = &c.compound;
-    let base = up.dot(c.center);
-    let max_volume = k.max_volume(up);
+    let lut = tables.and_then(|t| t.parts.as_deref()).map(|l| l as &dyn crate::vessel::pockets::PartTable);
+    // Exact: in file coordinates; the part tables: in the vessel frame centred on C, as built.
+    let (k, base) = match lut {
+        Some(_) => (c.vessel.parts.as_deref().expect("a compound vessel"), 0.0),
+        None => (&c.compound, up.dot(c.center)),
+    };
+    let max_volume = k.max_volume_by(up, lut);
     let head = json!({ "theta": q.theta, "phi": q.phi, "psi": q.psi, "max_volume": max_volume });
     let mut out = match q.asks()? {
-        Asks::Height(h) => json!({ "height": h, "volume": k.fill_volume(up, base + h), "clamped": false }),
+        Asks::Height(h) => {
+            let reached = k.reached(up, base + h);
+            let volume = crate::vessel::pockets::volume_and_area(k, up, &reached, base + h, lut).0;
+            json!({ "height": h, "volume": volume, "clamped": false })
+        }
         Asks::Volume(v) => {
-            let s = k.settle(up, v);
+            let s = k.settle_by(up, v, lut);
             let bodies: Vec<serde_json::Value> = s
                 .bodies
                 .iter()
@@ -241,16 +253,20 @@ pub const QUERY_TOLERANCE: f64 = 0.1;
 /// mouth, as in the paper.
 pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
     if let Some(c) = file::load_compound(path)? {
-        if method != Method::Exact {
-            return Err(InputError::new(
-                None,
-                "--method",
-                "tables do not cover compound vessels yet",
-                "query a compound vessel with --method exact",
-            )
-            .into());
-        }
-        return answer_lines(|line| compound_answer(&c, line));
+        // A compound vessel's tables: the hull table per part, over every tilt.
+        let tables = match method {
+            Method::Exact => None,
+            table => Some(
+                VesselTables::build(&c.vessel, table, steps, TiltRange::ALL, false, QUERY_TOLERANCE).map_err(|e| {
+                    let fix = match e {
+                        crate::tables::TableError::CompoundNeedsHullLut { .. } => "use --method hull-lut or exact",
+                        _ => "use steps that divide 180°, 360° and 200, e.g. 2.5 2.5 1",
+                    };
+                    InputError::new(Some(path), "--method/--dtheta/--dphi/--dh", e.to_string(), fix)
+                })?,
+            ),
+        };
+        return answer_lines(|line| compound_answer(&c, tables.as_ref(), line));
     }
     let LoadedVessel { vessel, .. } = load(path)?;
     let tables = match method {
@@ -387,12 +403,27 @@ fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<log
         .map(|k| {
             let tilt = Tilt::from_degrees(theta[k / cols], phi[k % cols]);
             let (exact, at) = (vessel.at(tilt), table.locate(tilt));
-            let (lo, hi) = (exact.bottom(), exact.overflow_height());
+            let up = tilt.up_in_vessel();
+            // A compound vessel: the liquid filling from the lowest point, over all its parts'
+            // heights (its per-part tables sum what every body holds).
+            let (lo, hi) = match vessel.parts.as_deref() {
+                Some(c) => c
+                    .parts
+                    .iter()
+                    .flat_map(|p| &p.vertices)
+                    .map(|x| up.dot(*x))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y))),
+                None => (exact.bottom(), exact.overflow_height()),
+            };
+            let exact_volume = |h: f64| match vessel.parts.as_deref() {
+                Some(c) => c.fill_volume(up, h),
+                None => exact.volume(h),
+            };
             (0..=ERROR_LEVELS)
                 .map(|m| {
                     let h =
                         if m == ERROR_LEVELS { hi } else { lo + (hi - lo) * (m as f64 + 0.5) / ERROR_LEVELS as f64 };
-                    (table.volume_at(&at, h) - exact.volume(h)).abs()
+                    (table.volume_at(&at, h) - exact_volume(h)).abs()
                 })
                 .fold(0.0f64, f64::max) as f32
         })
@@ -409,7 +440,12 @@ fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<log
             "the table `vessel query --method {method}` uses ({name}, built over every tilt), its largest |v_table(H) − v_exact(H)| \
              over {} levels H from the bottom to F_y, at the centre of each of its {rows} × {cols} tilt cells{}",
             ERROR_LEVELS + 1,
-            if method == Method::HullLut { "; cells it answers exactly (stiff) are 0" } else { "" }
+            match (method, vessel.parts.is_some()) {
+                (Method::HullLut, false) => "; cells it answers exactly (stiff) are 0",
+                (_, true) =>
+                    "; for a compound vessel from its lowest point over all its parts' heights, stiff cells (a face level) 0",
+                _ => "",
+            }
         ),
     })
 }
@@ -452,8 +488,10 @@ fn sample(shown: &Shown, radius: f64, theta: i64, phi: f64) -> logging::inspecto
                 .collect();
             let f = k.overflow_point(up);
             let heights = levels(radius, up.dot(f));
-            let functions =
-                heights.iter().map(|&h| crate::vessel::pockets::volume_and_area(k, up, &k.reached(up, h), h)).collect();
+            let functions = heights
+                .iter()
+                .map(|&h| crate::vessel::pockets::volume_and_area(k, up, &k.reached(up, h), h, None))
+                .collect();
             (surface, f, settled.held(), heights, functions)
         }
     };
@@ -532,11 +570,16 @@ pub fn show(args: &ShowArgs) -> Result<i32, Error> {
             }
             None
         }
-        Shown::Compound(_) => Some(
-            "The tables (paper-lut, hull-lut) do not cover compound vessels: their functions are always exact \
-             (`vessel query --method exact`), so there is no table error to show."
-                .to_string(),
-        ),
+        Shown::Compound(c) => {
+            // Finer than a convex vessel's: at 5° no cell of a bottle's parts meets one particle.
+            maps.push(error_map(&c.vessel, Method::HullLut, Steps { dtheta: 2.5, dphi: 2.5, dh: 1.0 })?);
+            Some(
+                "The paper's table is of a convex cavity's clamped function and does not cover compound vessels; \
+                 the hull table does, one table per part on one grid (`vessel query --method hull-lut --dtheta 2.5 \
+                 --dphi 2.5 --dh 1`): its map shows the error of the liquid filling from the lowest point."
+                    .to_string(),
+            )
+        }
     };
     let (meshes, portals) = match vessel.parts.as_deref() {
         Some(k) => (k.parts.iter().map(mesh).collect(), k.portals.iter().map(|p| p.polygon.clone()).collect()),

@@ -8,15 +8,22 @@ use glam::DVec3;
 use super::{Event, World};
 use crate::interaction::{dip, flow_in, uphold};
 use crate::pose;
-use crate::tables::View;
+use std::sync::Arc;
+
+use crate::tables::{VesselTables, View};
 use crate::vessel::compound::Compound;
-use crate::vessel::pockets::{self, Body, Pockets};
+use crate::vessel::pockets::{self, Body, PartTable, Pockets};
 
 /// What a compound vessel's bodies give its state at an orientation (`up`, vessel frame): the
 /// highest body's level (the cavity's lowest point when it holds none), Vm filled from the
-/// lowest point, and F (vessel frame).
-pub(super) fn summary(c: &Compound, up: DVec3, bodies: &[Body]) -> (f64, f64, DVec3) {
-    (level_of_bodies(c, up, bodies), c.max_volume(up), c.overflow_point(up))
+/// lowest point, and F (vessel frame); the parts' functions from `lut` where it answers.
+pub(super) fn summary(c: &Compound, up: DVec3, bodies: &[Body], lut: Option<&dyn PartTable>) -> (f64, f64, DVec3) {
+    (level_of_bodies(c, up, bodies), c.max_volume_by(up, lut), c.overflow_point(up))
+}
+
+/// The part tables of `tables`, as the geometry asks for them.
+pub(super) fn part_table(tables: &Option<Arc<VesselTables>>) -> Option<&dyn PartTable> {
+    tables.as_ref().and_then(|t| t.parts.as_deref()).map(|l| l as &dyn PartTable)
 }
 
 /// The highest body's level, or the cavity's lowest point when it holds none.
@@ -26,8 +33,8 @@ fn level_of_bodies(c: &Compound, up: DVec3, bodies: &[Body]) -> f64 {
 }
 
 /// `volume` cc poured into the empty cavity at its lowest point: the bodies and what spilled.
-pub(super) fn filled(c: &Compound, up: DVec3, volume: f64) -> (Vec<Body>, f64) {
-    let mut p = Pockets::empty(c, up);
+pub(super) fn filled(c: &Compound, up: DVec3, volume: f64, lut: Option<&dyn PartTable>) -> (Vec<Body>, f64) {
+    let mut p = Pockets::empty_by(c, up, lut);
     let spilled = p.pour(p.lowest_part(), volume);
     (p.into_bodies(), spilled)
 }
@@ -78,8 +85,9 @@ impl<'s> World<'s> {
         let s = self.session;
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
         let up = self.up_of(j);
+        let tables = self.tables[j].clone();
         let st = &self.vessels[j];
-        let (p, spilled) = Pockets::turned(c, &st.bodies, old_up, up);
+        let (p, spilled) = Pockets::turned(c, &st.bodies, old_up, up, part_table(&tables));
         self.vessels[j].bodies = p.into_bodies();
         self.due[j] += spilled;
         self.sync_volume(j);
@@ -91,7 +99,8 @@ impl<'s> World<'s> {
         let s = self.session;
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
         let up = self.up_of(j);
-        let mut p = Pockets::with(c, up, std::mem::take(&mut self.vessels[j].bodies));
+        let tables = self.tables[j].clone();
+        let mut p = Pockets::with_by(c, up, std::mem::take(&mut self.vessels[j].bodies), part_table(&tables));
         let mut spilled = 0.0;
         for x in entries {
             spilled += p.catch(x, volume);
@@ -108,13 +117,14 @@ impl<'s> World<'s> {
         let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
         let up = self.up_of(j);
         let moving = s.vessels[j].surface != crate::swing::SurfaceMode::Level;
+        let tables = self.tables[j].clone();
         let st = &mut self.vessels[j];
         let height = level_of_bodies(c, up, &st.bodies);
         st.height = st.upheld.map_or(height, |u| height.max(u.1));
         // Vm and F change only with the orientation or the surface normal (settling a volume
         // without end is the dear part).
         if st.pose.rotation != st.prev_pose.rotation || moving {
-            st.max_volume = c.max_volume(up);
+            st.max_volume = c.max_volume_by(up, part_table(&tables));
         }
         st.overflow = st.pose.to_world(c.overflow_point(up)).to_array();
     }
@@ -143,7 +153,8 @@ impl<'s> World<'s> {
         let body = &bodies[b];
         let (top, beyond) = Pockets::empty(cc, up).top_of(body);
         let mask: Vec<bool> = (0..cc.parts.len()).map(|k| body.parts.contains(&k)).collect();
-        let view = View::body(&s.vessels[c].vessel, rotation, nc, mask.clone(), top);
+        let tables = self.tables[c].clone();
+        let view = View::body(&s.vessels[c].vessel, rotation, nc, mask.clone(), top, tables.as_ref());
         let mut local: Vec<dip::Placed<'_, 's>> = placed.to_vec();
         // A surface that is not level: heights along its normal n_c, every vessel taking part
         // seen along it and turned with it (as a convex container's tilted solve).
@@ -176,8 +187,8 @@ impl<'s> World<'s> {
         own -= excess;
         let mut next = bodies.clone();
         next[b].volume = own;
-        next[b].level = pockets::level_in(cc, up, &mask, own, top);
-        let mut p = Pockets::with(cc, up, next);
+        next[b].level = pockets::level_in(cc, up, &mask, own, top, part_table(&tables));
+        let mut p = Pockets::with_by(cc, up, next, part_table(&tables));
         let spilled = match beyond {
             Some(q) => p.pour_away(q, excess, body.parts[0]),
             None => excess,

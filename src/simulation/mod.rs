@@ -368,8 +368,9 @@ impl<'s> World<'s> {
                 if let Some(c) = sv.vessel.parts.as_deref() {
                     // Along the surface normal (world up for a level surface).
                     let up = pose.rotation.inverse() * normals[j];
-                    let (bodies, spilled) = compound::filled(c, up, sv.volume);
-                    let (height, max_volume, f) = compound::summary(c, up, &bodies);
+                    let lut = compound::part_table(&tables[j]);
+                    let (bodies, spilled) = compound::filled(c, up, sv.volume, lut);
+                    let (height, max_volume, f) = compound::summary(c, up, &bodies, lut);
                     due[j] = spilled;
                     return VesselState {
                         pose,

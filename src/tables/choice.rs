@@ -107,15 +107,21 @@ pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunc
             let whole = forced == Some(Method::PaperLut);
             let steps = steps.unwrap_or_else(|| auto_steps(if whole { TiltRange::ALL } else { reached }));
             let range = reached.widened(steps.dtheta.max(steps.dphi));
-            let tris = sv.vessel.cavity.triangles.len();
+            // A compound vessel's functions sum its parts' (per-part tables: `parts.rs`).
+            let tris = match sv.vessel.parts.as_deref() {
+                Some(c) => c.parts.iter().map(|h| h.triangles.len()).sum(),
+                None => sv.vessel.cavity.triangles.len(),
+            };
             let build_ms =
                 cells(range, steps.dtheta, steps.dphi) * (100.0 / steps.dh) * exact_ns(tris) * BUILD_PER_NODE * 1e-6;
             let exact_ms = frames as f64 * QUERIES_PER_FRAME * exact_ns(tris) * 1e-6;
             let table_ms = build_ms + frames as f64 * QUERIES_PER_FRAME * TABLE_NS * 1e-6;
             let (method, reason) = match forced {
-                _ if sv.vessel.parts.is_some() => (
+                Some(Method::PaperLut) if sv.vessel.parts.is_some() => (
                     Method::Exact,
-                    "a compound vessel: its bodies are always answered exactly (no tables per part yet)".to_string(),
+                    "a compound vessel: the paper's table is of a convex cavity; its parts take the hull table \
+                     (--vessel-functions hull-lut)"
+                        .to_string(),
                 ),
                 Some(m) => (m, "chosen with --vessel-functions".to_string()),
                 None if table_ms < 0.5 * exact_ms => (
@@ -155,7 +161,7 @@ pub fn build(session: &Session, functions: &[VesselFunctions]) -> Result<Vec<Opt
         .zip(&session.vessels)
         .map(|(p, sv)| {
             let method = p.method;
-            if method == Method::Exact || sv.vessel.parts.is_some() {
+            if method == Method::Exact {
                 return Ok(None);
             }
             let steps = Steps { dtheta: p.steps[0], dphi: p.steps[1], dh: p.steps[2] };

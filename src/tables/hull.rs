@@ -14,7 +14,8 @@ use super::Located;
 use super::TableError;
 use super::grid::{Cell, TiltGrid, TiltRange, divides};
 use crate::pose::Tilt;
-use crate::vessel::Vessel;
+use crate::vessel::functions::hull_below;
+use crate::vessel::{Hull, Vessel};
 use glam::DVec3;
 
 /// Grid steps of a hull table.
@@ -112,6 +113,19 @@ pub(super) fn limit_slopes(nodes: &mut [[f64; 2]], step: f64) {
     }
 }
 
+/// Columns from each column's (first node, overflow vertex, (v, A) at its nodes): slopes
+/// limited so every piece rises, stored as f32 one band after another.
+fn pack(bands: Vec<(i32, u32, Vec<[f64; 2]>)>, step: f64) -> (Vec<Column>, Vec<[f32; 2]>) {
+    let mut columns = Vec::with_capacity(bands.len());
+    let mut nodes = Vec::with_capacity(bands.iter().map(|b| b.2.len()).sum());
+    for (first, overflow, mut band) in bands {
+        limit_slopes(&mut band, step);
+        columns.push(Column { first, overflow, start: nodes.len() as u32, len: band.len() as u32 });
+        nodes.extend(band.into_iter().map(|[v, a]| [v as f32, a as f32]));
+    }
+    (columns, nodes)
+}
+
 /// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
 fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f64) {
     if outer { at.outer_volume_and_area_unclamped(height) } else { at.volume_and_area_unclamped(height) }
@@ -128,6 +142,59 @@ impl HullLut {
         Self::build_of(vessel, spec, range, true)
     }
 
+    /// The table of one closed convex solid (a compound vessel's part, or one of its outer
+    /// solids) over `range`: v̂(H), no clamp, no mouth, with `hull` given about its own centre
+    /// (every vertex within `radius` of the origin, so the tilt turns it about itself) and H
+    /// nodes `step` cm apart from −radius. Nothing is checked or answered exactly here:
+    /// [`super::parts::PartsLut`] checks the sums its bodies use.
+    pub fn closed(
+        hull: &Hull,
+        radius: f64,
+        step: f64,
+        spec: HullLutSpec,
+        range: TiltRange,
+    ) -> Result<HullLut, TableError> {
+        let grid = TiltGrid::over(spec.dtheta, spec.dphi, range)?;
+        let r = radius;
+        let nh = ((2.0 * r / step).ceil() as i32 + 1).max(2);
+        let bands: Vec<(i32, u32, Vec<[f64; 2]>)> = (0..grid.len())
+            .into_par_iter()
+            .map(|c| {
+                let up = grid.tilt(c).up_in_vessel();
+                let (lo, hi) = hull
+                    .vertices
+                    .iter()
+                    .map(|v| up.dot(*v))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| (a.min(h), b.max(h)));
+                let first = (((lo + r) / step).floor() as i32).clamp(0, nh - 1);
+                let last = (((hi + r) / step).ceil() as i32).clamp(first, nh - 1);
+                let nodes = (first..=last)
+                    .map(|k| {
+                        let (v, a) = hull_below(hull, up, -r + k as f64 * step);
+                        [v, a]
+                    })
+                    .collect();
+                (first, 0, nodes)
+            })
+            .collect();
+        let (columns, nodes) = pack(bands, step);
+        Ok(HullLut {
+            spec,
+            radius: r,
+            step,
+            nh,
+            total: hull.volume,
+            grid,
+            columns,
+            nodes,
+            mouth: Vec::new(),
+            stiff: vec![false; grid.len()],
+            exact: None,
+            outer: false,
+            bound: 0.0,
+        })
+    }
+
     fn build_of(vessel: &Vessel, spec: HullLutSpec, range: TiltRange, outer: bool) -> Result<HullLut, TableError> {
         let grid = TiltGrid::over(spec.dtheta, spec.dphi, range)?;
         if !divides(spec.dh, 200.0) {
@@ -142,7 +209,7 @@ impl HullLut {
         // to the highest F_y of the neighbouring nodes, plus what F_y can rise inside a cell.
         let (dt, dp) = (spec.dtheta.to_radians(), spec.dphi.to_radians());
         let rise = r * (dt * dt + dp * dp) + 2.0 * step;
-        let bands: Vec<(i32, u32, Vec<[f32; 2]>)> = (0..grid.len())
+        let bands: Vec<(i32, u32, Vec<[f64; 2]>)> = (0..grid.len())
             .into_par_iter()
             .map(|c| {
                 let tilt = grid.tilt(c);
@@ -158,22 +225,16 @@ impl HullLut {
                 let lo = if outer { at.outer_bottom() } else { at.bottom() };
                 let first = (node(lo).floor() as i32).clamp(0, nh - 1);
                 let last = (node(reach + rise).ceil() as i32).clamp(first, nh - 1);
-                let mut nodes: Vec<[f64; 2]> = (first..=last)
+                let nodes: Vec<[f64; 2]> = (first..=last)
                     .map(|k| {
                         let (v, a) = unclamped(&at, outer, -r + k as f64 * step);
                         [v, a]
                     })
                     .collect();
-                limit_slopes(&mut nodes, step);
-                (first, at.overflow_index() as u32, nodes.into_iter().map(|[v, a]| [v as f32, a as f32]).collect())
+                (first, at.overflow_index() as u32, nodes)
             })
             .collect();
-        let mut columns = Vec::with_capacity(bands.len());
-        let mut nodes = Vec::with_capacity(bands.iter().map(|b| b.2.len()).sum());
-        for (first, overflow, band) in bands {
-            columns.push(Column { first, overflow, start: nodes.len() as u32, len: band.len() as u32 });
-            nodes.extend(band);
-        }
+        let (columns, nodes) = pack(bands, step);
         let mut lut = HullLut {
             spec,
             radius: r,
@@ -246,6 +307,21 @@ impl HullLut {
         self.bound = bound;
     }
 
+    /// The tilt grid (a compound vessel's part tables share one).
+    pub(super) fn grid(&self) -> TiltGrid {
+        self.grid
+    }
+
+    /// H nodes: node k at −radius + k·step.
+    pub(super) fn nodes_h(&self) -> i32 {
+        self.nh
+    }
+
+    /// The height of node 0 below the table's origin, cm.
+    pub(super) fn radius(&self) -> f64 {
+        self.radius
+    }
+
     /// The grid steps.
     pub fn spec(&self) -> HullLutSpec {
         self.spec
@@ -285,7 +361,7 @@ impl HullLut {
     /// piece is linear in its end values and slopes, so the four columns' (v, A) are blended
     /// first and one piece is built from the blend.
     #[inline]
-    fn piece(&self, cell: &Cell, k: i32) -> [f64; 4] {
+    pub(super) fn piece(&self, cell: &Cell, k: i32) -> [f64; 4] {
         let (mut p, mut q) = ([0.0; 2], [0.0; 2]);
         for c in 0..4 {
             let (a, b, w) = (self.node(cell.cols[c], k), self.node(cell.cols[c], k + 1), cell.w[c]);
@@ -304,7 +380,7 @@ impl HullLut {
 
     /// The blend at height H (cm relative to C), unclamped.
     #[inline]
-    fn blend(&self, cell: &Cell, height: f64) -> f64 {
+    pub(super) fn blend(&self, cell: &Cell, height: f64) -> f64 {
         let x = ((height + self.radius) / self.step).clamp(0.0, (self.nh - 1) as f64);
         let k = (x.floor() as i32).min(self.nh - 2);
         horner(&self.piece(cell, k), x - k as f64)

@@ -16,8 +16,10 @@ pub mod hull;
 pub use grid::TiltRange;
 pub use hull::{HullLut, HullLutSpec};
 pub mod choice;
+pub mod parts;
 pub mod view;
 
+pub use parts::PartsLut;
 pub use view::{Method, Steps, VesselTables, View};
 
 use crate::pose::Tilt;
@@ -59,6 +61,14 @@ pub enum TableError {
     /// Exact evaluation was asked to build a table.
     #[error("exact evaluation needs no table")]
     ExactNeedsNoTable,
+    /// A table kind that does not cover compound vessels.
+    #[error(
+        "a compound vessel's tables are the hull table's, per part: {method} does not cover it (use hull-lut or exact)"
+    )]
+    CompoundNeedsHullLut {
+        /// The kind asked for.
+        method: &'static str,
+    },
     /// A table of one of a session's vessels.
     #[error("vessel {id}: {source}")]
     Vessel {

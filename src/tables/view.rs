@@ -12,8 +12,10 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3};
 
+use super::parts::{PartsLut, PartsTable};
 use super::{HullLut, HullLutSpec, Located, PaperLut, PaperLutSpec, Table, TableError, TiltRange};
 use crate::pose::{self, Tilt};
+use crate::vessel::pockets::{PartTable, PartsBelow};
 use crate::vessel::{HeightSolve, Vessel, VesselAt};
 
 /// How the vessel functions are evaluated: one name on every command (`--method`,
@@ -73,6 +75,9 @@ pub struct VesselTables {
     pub range: TiltRange,
     /// Build time, ms.
     pub build_ms: f64,
+    /// A compound vessel's part tables: its bodies' functions (`cavity` then answers the
+    /// functions filled from the lowest point, [`super::parts::PartsTable`]).
+    pub parts: Option<Arc<PartsLut>>,
 }
 
 impl std::fmt::Debug for VesselTables {
@@ -95,6 +100,18 @@ impl VesselTables {
     ) -> Result<VesselTables, TableError> {
         let start = std::time::Instant::now();
         let outer = outer && vessel.thickness > 0.0;
+        if let Some(compound) = &vessel.parts {
+            // Per part: the paper's table is of a convex cavity's clamped function, so a compound
+            // vessel's tables are the hull table's, one per part on one grid.
+            if method != Method::HullLut {
+                return Err(TableError::CompoundNeedsHullLut { method: method.name() });
+            }
+            let spec = HullLutSpec { dtheta: steps.dtheta, dphi: steps.dphi, dh: steps.dh, tolerance: Some(tolerance) };
+            let lut = Arc::new(PartsLut::build(vessel, spec, range, outer)?);
+            let cavity = Box::new(PartsTable { lut: lut.clone(), compound: compound.clone() });
+            let build_ms = start.elapsed().as_secs_f64() * 1e3;
+            return Ok(VesselTables { method, cavity, outer: None, range, build_ms, parts: Some(lut) });
+        }
         let (cavity, outer): (Box<dyn Table>, Option<Box<dyn Table>>) = match method {
             Method::Exact => return Err(TableError::ExactNeedsNoTable),
             Method::PaperLut => {
@@ -115,7 +132,7 @@ impl VesselTables {
             }
         };
         let range = if method == Method::PaperLut { TiltRange::ALL } else { range };
-        Ok(VesselTables { method, cavity, outer, range, build_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(VesselTables { method, cavity, outer, range, build_ms: start.elapsed().as_secs_f64() * 1e3, parts: None })
     }
 
     /// Bytes held by the tables.
@@ -139,6 +156,8 @@ pub struct View<'a> {
     exact: OnceCell<VesselAt<'a>>,
     /// A compound container's body this view answers for (its parts and its top).
     body: Option<(Vec<bool>, f64)>,
+    /// A compound vessel's part tables (its bodies' and outer solid's functions where they answer).
+    parts: Option<Arc<PartsLut>>,
 }
 
 impl<'a> View<'a> {
@@ -153,7 +172,9 @@ impl<'a> View<'a> {
         let up = q.inverse() * normal;
         let tilt = Tilt::from_up_in_vessel(up);
         let (overflow, overflow_height) = vessel.overflow_of(up);
-        let covered = tables.filter(|t| t.cavity.covers(tilt));
+        // A compound vessel's tables answer its bodies (through `parts`), not the convex path.
+        let compound = vessel.parts.is_some();
+        let covered = tables.filter(|t| !compound && t.cavity.covers(tilt));
         // A stiff cell is answered exactly by design: through this view's own exact functions,
         // whose set-up is then paid once per orientation rather than once per query.
         let answering = covered.filter(|t| !t.cavity.exact_at(tilt));
@@ -164,27 +185,41 @@ impl<'a> View<'a> {
             tilt,
             tables: answering.cloned(),
             located,
-            fell_back: tables.is_some() && covered.is_none(),
+            fell_back: tables.is_some_and(|t| !t.cavity.covers(tilt)),
             overflow,
             overflow_height,
             exact: OnceCell::new(),
             body: None,
+            parts: tables.and_then(|t| t.parts.clone()),
         }
     }
 
     /// Compound `vessel` turned by `q`, as the container of one of its bodies: the functions of
     /// the body's parts (`parts[k]`), exactly, up to `top` (the body's lowest saddle out, or the
     /// mouth: its overflow height, where it stops rising as one body).
-    /// Heights are along `normal` (world, unit: world up for a level surface).
-    pub fn body(vessel: &'a Vessel, q: DQuat, normal: DVec3, parts: Vec<bool>, top: f64) -> View<'a> {
-        View { body: Some((parts, top)), overflow_height: top, ..View::along(vessel, q, normal, None) }
+    /// Heights are along `normal` (world, unit: world up for a level surface). The parts'
+    /// functions come from `tables` where they answer.
+    pub fn body(
+        vessel: &'a Vessel,
+        q: DQuat,
+        normal: DVec3,
+        parts: Vec<bool>,
+        top: f64,
+        tables: Option<&Arc<VesselTables>>,
+    ) -> View<'a> {
+        View { body: Some((parts, top)), overflow_height: top, ..View::along(vessel, q, normal, tables) }
+    }
+
+    /// The part tables, as the geometry asks for them.
+    fn part_table(&self) -> Option<&dyn PartTable> {
+        self.parts.as_deref().map(|l| l as &dyn PartTable)
     }
 
     /// The body's (v(H), A(H)), clamped at its top (body views only).
     fn body_volume_and_area(&self, height: f64) -> Option<(f64, f64)> {
         let (parts, top) = self.body.as_ref()?;
         let c = self.vessel.parts.as_deref()?;
-        Some(crate::vessel::pockets::volume_and_area(c, self.up, parts, height.min(*top)))
+        Some(crate::vessel::pockets::volume_and_area(c, self.up, parts, height.min(*top), self.part_table()))
             .map(|(v, a)| (v, if height > *top { 0.0 } else { a }))
     }
 
@@ -192,7 +227,7 @@ impl<'a> View<'a> {
     fn body_height(&self, volume: f64) -> Option<HeightSolve> {
         let (parts, top) = self.body.as_ref()?;
         let c = self.vessel.parts.as_deref()?;
-        let height = crate::vessel::pockets::level_in(c, self.up, parts, volume, *top);
+        let height = crate::vessel::pockets::level_in(c, self.up, parts, volume, *top, self.part_table());
         Some(HeightSolve { height, evaluations: 0, area: self.body_volume_and_area(height)?.1 })
     }
 
@@ -242,7 +277,7 @@ impl<'a> View<'a> {
             return self.volume(top);
         }
         if let Some(c) = self.vessel.parts.as_deref() {
-            return c.max_volume(self.up);
+            return c.max_volume_by(self.up, self.part_table());
         }
         match self.located() {
             Some((t, at)) => t.max_volume_at(at),
@@ -283,9 +318,16 @@ impl<'a> View<'a> {
     pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
         if let Some(c) = self.vessel.parts.as_deref() {
             let (h, clamped) = (height.min(self.overflow_height), height > self.overflow_height);
-            let (v, a) = c.outer_solids().into_iter().fold((0.0, 0.0), |(v, a), (p, less)| {
-                let (dv, da) = crate::vessel::functions::hull_below(p, self.up, h);
-                if less { (v - dv, a - da) } else { (v + dv, a + da) }
+            // The part tables' outer solids (with walls, when built) or parts (thin walls).
+            let table = self.parts.as_deref().and_then(|l| l.locate(self.tilt)).and_then(|p| match c.walls {
+                Some(_) => p.outer(h),
+                None => Some(p.below(&|_| true, h)),
+            });
+            let (v, a) = table.unwrap_or_else(|| {
+                c.outer_solids().into_iter().fold((0.0, 0.0), |(v, a), (p, less)| {
+                    let (dv, da) = crate::vessel::functions::hull_below(p, self.up, h);
+                    if less { (v - dv, a - da) } else { (v + dv, a + da) }
+                })
             });
             return (v, if clamped { 0.0 } else { a });
         }

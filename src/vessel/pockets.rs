@@ -6,6 +6,8 @@
 //! its volume is kept exactly (a number, never recomputed from its level), and its level is
 //! solved from it. A part belongs to at most one body.
 
+use std::rc::Rc;
+
 use glam::DVec3;
 
 use super::compound::{Compound, Portal};
@@ -38,18 +40,43 @@ impl Settled {
     }
 }
 
+/// A table of a compound vessel's parts (`tables::PartsLut`): the geometry knows it only
+/// through this trait, and evaluates exactly where it gives no answer.
+pub trait PartTable: Sync {
+    /// The table at orientation `up` (compound frame, unit), if it answers there (inside its tilt
+    /// range and not in a cell it hands to exact evaluation).
+    fn at(&self, up: DVec3) -> Option<Rc<dyn PartsBelow + '_>>;
+}
+
+/// A part table at one orientation.
+pub trait PartsBelow: std::fmt::Debug {
+    /// (volume, cross-section) below `level` of the parts `mask` marks, summed, cc and cm²:
+    /// each part's closed hull, as [`hull_below`] gives it exactly.
+    fn below(&self, mask: &dyn Fn(usize) -> bool, level: f64) -> (f64, f64);
+}
+
 impl Compound {
     /// Pour `volume` cc into the empty cavity at its lowest point (along `up`) and let it settle
     /// ([`Pockets::pour`]).
     pub fn settle(&self, up: DVec3, volume: f64) -> Settled {
-        let mut p = Pockets::empty(self, up);
+        self.settle_by(up, volume, None)
+    }
+
+    /// [`Compound::settle`] with the parts' functions from `lut` where it answers.
+    pub fn settle_by(&self, up: DVec3, volume: f64, lut: Option<&dyn PartTable>) -> Settled {
+        let mut p = Pockets::empty_by(self, up, lut);
         let spilled = p.pour(p.lowest_part(), volume.max(0.0));
         Settled { bodies: p.into_bodies(), spilled }
     }
 
     /// The most the cavity holds at this tilt filled from its lowest point, cc.
     pub fn max_volume(&self, up: DVec3) -> f64 {
-        self.settle(up, f64::MAX).held()
+        self.max_volume_by(up, None)
+    }
+
+    /// [`Compound::max_volume`] with the parts' functions from `lut` where it answers.
+    pub fn max_volume_by(&self, up: DVec3, lut: Option<&dyn PartTable>) -> f64 {
+        self.settle_by(up, f64::MAX, lut).held()
     }
 }
 
@@ -68,6 +95,8 @@ pub struct Pockets<'a> {
     bodies: Vec<Body>,
     /// Parts that are walls for the pour under way ([`Pockets::pour_away`]).
     frozen: Vec<bool>,
+    /// The parts' functions from a table at this orientation (`None`: exact).
+    table: Option<Rc<dyn PartsBelow + 'a>>,
 }
 
 fn lowest(pts: &[DVec3], up: DVec3) -> f64 {
@@ -77,19 +106,30 @@ fn lowest(pts: &[DVec3], up: DVec3) -> f64 {
 impl<'a> Pockets<'a> {
     /// An empty cavity seen along `up` (a unit vector in the compound's frame).
     pub fn empty(c: &'a Compound, up: DVec3) -> Pockets<'a> {
+        Self::empty_by(c, up, None)
+    }
+
+    /// An empty cavity seen along `up`, its parts' functions from `lut` where it answers.
+    pub fn empty_by(c: &'a Compound, up: DVec3, lut: Option<&'a dyn PartTable>) -> Pockets<'a> {
         let lows: Vec<f64> = c.parts.iter().map(|h| lowest(&h.vertices, up)).collect();
         let saddles = c.portals.iter().map(|p| lowest(&p.polygon, up)).collect();
         let top = c.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v)).fold(f64::NEG_INFINITY, f64::max);
         let bottom = lows.iter().copied().fold(f64::INFINITY, f64::min);
         let tol = 1e-9 * (top - bottom).abs().max(f64::MIN_POSITIVE);
         let frozen = vec![false; c.parts.len()];
-        Pockets { c, up, lows, saddles, mouth: lowest(&c.mouth, up), tol, bodies: Vec::new(), frozen }
+        let table = lut.and_then(|l| l.at(up));
+        Pockets { c, up, lows, saddles, mouth: lowest(&c.mouth, up), tol, bodies: Vec::new(), frozen, table }
     }
 
     /// The cavity seen along `up` holding `bodies` (at rest at this orientation, as
     /// [`Pockets::into_bodies`] gave them).
     pub fn with(c: &'a Compound, up: DVec3, bodies: Vec<Body>) -> Pockets<'a> {
-        Pockets { bodies, ..Pockets::empty(c, up) }
+        Self::with_by(c, up, bodies, None)
+    }
+
+    /// [`Pockets::with`], its parts' functions from `lut` where it answers.
+    pub fn with_by(c: &'a Compound, up: DVec3, bodies: Vec<Body>, lut: Option<&'a dyn PartTable>) -> Pockets<'a> {
+        Pockets { bodies, ..Pockets::empty_by(c, up, lut) }
     }
 
     /// The part holding the cavity's lowest point (the first of ties).
@@ -118,12 +158,24 @@ impl<'a> Pockets<'a> {
     /// ([`Pockets::pour`]: it runs downhill from there, joins a body it meets, overflows at
     /// saddles, and what reaches the mouth spills). A cell of a merged body keeps what its rim
     /// holds when a turn lifts the rim above the rest. Returns the bodies and what spilled, cc.
-    pub fn turned(c: &'a Compound, old: &[Body], old_up: DVec3, up: DVec3) -> (Pockets<'a>, f64) {
-        let mut p = Pockets::empty(c, up);
+    /// The shares and the pours take the parts' functions from `lut` where it answers.
+    pub fn turned(
+        c: &'a Compound,
+        old: &[Body],
+        old_up: DVec3,
+        up: DVec3,
+        lut: Option<&'a dyn PartTable>,
+    ) -> (Pockets<'a>, f64) {
+        let mut p = Pockets::empty_by(c, up, lut);
+        let before = lut.and_then(|l| l.at(old_up));
+        let share = |k: usize, level: f64| match &before {
+            Some(t) => t.below(&|q| q == k, level).0,
+            None => hull_below(&c.parts[k], old_up, level).0,
+        };
         let mut shares: Vec<(usize, f64)> = Vec::new();
         for b in old.iter().filter(|b| b.volume > 0.0 && !b.parts.is_empty()) {
             let first = shares.len();
-            shares.extend(b.parts.iter().map(|&k| (k, hull_below(&c.parts[k], old_up, b.level).0)));
+            shares.extend(b.parts.iter().map(|&k| (k, share(k, b.level))));
             let sum: f64 = shares[first..].iter().map(|s| s.1).sum();
             let largest = (first..shares.len()).max_by(|&x, &y| shares[x].1.total_cmp(&shares[y].1)).unwrap_or(first);
             shares[largest].1 += b.volume - sum;
@@ -303,6 +355,9 @@ impl<'a> Pockets<'a> {
     }
 
     fn volume_and_area(&self, comp: &[bool], level: f64) -> (f64, f64) {
+        if let Some(t) = &self.table {
+            return t.below(&|k| comp[k] && level > self.lows[k], level);
+        }
         let mut out = (0.0, 0.0);
         for (k, h) in self.c.parts.iter().enumerate() {
             if comp[k] && level > self.lows[k] {
@@ -381,9 +436,12 @@ impl<'a> Pockets<'a> {
     }
 }
 
-/// Exact (volume, surface area) below `level` of the parts of `c` marked in `parts`, seen along
-/// `up`: the functions of a body as a container.
-pub fn volume_and_area(c: &Compound, up: DVec3, parts: &[bool], level: f64) -> (f64, f64) {
+/// (volume, surface area) below `level` of the parts of `c` marked in `parts`, seen along `up`:
+/// the functions of a body as a container; from `lut` where it answers, else exact.
+pub fn volume_and_area(c: &Compound, up: DVec3, parts: &[bool], level: f64, lut: Option<&dyn PartTable>) -> (f64, f64) {
+    if let Some(t) = lut.and_then(|l| l.at(up)) {
+        return t.below(&|k| parts[k], level);
+    }
     c.parts.iter().zip(parts).filter(|(_, in_body)| **in_body).fold((0.0, 0.0), |(v, a), (h, _)| {
         let (dv, da) = hull_below(h, up, level);
         (v + dv, a + da)
@@ -391,9 +449,9 @@ pub fn volume_and_area(c: &Compound, up: DVec3, parts: &[bool], level: f64) -> (
 }
 
 /// The level at which the parts of `c` marked in `parts` hold `volume`, at most `top` (and at
-/// least their lowest point).
-pub fn level_in(c: &Compound, up: DVec3, parts: &[bool], volume: f64, top: f64) -> f64 {
-    let p = Pockets::empty(c, up);
+/// least their lowest point); the parts' functions from `lut` where it answers.
+pub fn level_in(c: &Compound, up: DVec3, parts: &[bool], volume: f64, top: f64, lut: Option<&dyn PartTable>) -> f64 {
+    let p = Pockets::empty_by(c, up, lut);
     let lo = (0..parts.len()).filter(|&k| parts[k]).map(|k| p.lows[k]).fold(f64::INFINITY, f64::min);
     if !(volume > 0.0) || !lo.is_finite() {
         return lo.min(top);
@@ -524,7 +582,7 @@ mod tests {
                     let axis = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
                     let q = glam::DQuat::from_axis_angle(axis.normalize(), rng.range(0.0, 10f64.to_radians()));
                     let next = (q * up).normalize();
-                    let (p, out) = Pockets::turned(&c, &bodies, up, next);
+                    let (p, out) = Pockets::turned(&c, &bodies, up, next, None);
                     spilled += out;
                     check(&c, &p, poured, spilled);
                     (up, bodies) = (next, p.into_bodies());

@@ -313,6 +313,17 @@ fn bench_prints_its_figures_as_json() {
         for key in ["fill_ns", "parts_ns", "convex_ns", "settle_us"] {
             assert!(c[key].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{key}: {c}");
         }
+        // Its per-part tables, within one particle, timed on the same samples.
+        let t = &c["tables"];
+        assert!(t["stated_bound"].as_f64().is_some_and(|b| b > 0.0 && b <= 0.1), "{t}");
+        for key in ["parts_ns", "fill_ns", "level_ns", "level_exact_ns", "turn_us"] {
+            assert!(t[key].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{key}: {t}");
+        }
+    }
+    for f in v["compound_frames"].as_array().unwrap() {
+        for key in ["ms_per_frame", "ms_per_frame_exact", "ms_per_frame_hull_lut"] {
+            assert!(f[key].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{key}: {f}");
+        }
     }
 }
 

@@ -172,15 +172,57 @@ fn the_cubes_functions_at_tilt_0_are_the_closed_forms_and_its_vm_map_equals_vess
 }
 
 #[test]
-fn a_compound_vessels_vm_map_equals_vessel_query_and_the_recording_says_tables_do_not_cover_it() {
+fn a_compound_vessels_vm_map_equals_vessel_query_and_its_part_tables_map_their_error() {
     let vessel = "vessels/compound/bottle.json";
     let log = show(vessel, "bottle", &["--step", "5"]);
     vm_map_matches_query(vessel, &log, 5.0);
-    assert!(log.depth_images.keys().all(|k| !k.contains("lut")), "{:?}", log.depth_images.keys());
+    assert!(!log.depth_images.contains_key("maps/paper-lut/image"), "the paper's table is of convex cavities");
     let note = log.documents.get("meta/tables").expect("a note on the tables");
-    assert!(note.contains("do not cover compound vessels"), "{note}");
+    assert!(note.contains("one table per part"), "{note}");
     assert!(log.entities.iter().any(|e| e.starts_with("world/vessel/parts/")), "the parts are drawn");
     assert!(log.entities.iter().any(|e| e == "world/vessel/portals"));
+    // The per-part table's map: at its cells' centres, the largest |v_table − v_exact| of the
+    // liquid filling from the lowest point, over the parts' heights, as `vessel query` answers
+    // with and without the table.
+    let grid = grids(&log);
+    let (t, p) = (degrees(&grid["hull-lut"]["theta"]), degrees(&grid["hull-lut"]["phi"]));
+    let (_, _, err) = log.depth_images.get("maps/hull-lut/image").unwrap().clone();
+    assert_eq!(err.len(), t.len() * p.len());
+    let worst = (0..err.len()).max_by(|a, b| err[*a].total_cmp(&err[*b])).unwrap();
+    // Some pixels spread over the map, the worst, and some where the table answers (not 0).
+    let answered = (0..err.len()).filter(|k| err[*k] > 0.0);
+    let pixels: Vec<usize> =
+        (0..err.len()).step_by(err.len() / 11).chain(answered.step_by(97).take(6)).chain([worst]).collect();
+    let v = decant::vessel::file::load_compound(std::path::Path::new(vessel)).unwrap().unwrap().vessel;
+    let c = v.parts.clone().unwrap();
+    let mut levels = Vec::new();
+    for k in &pixels {
+        let (th, ph) = (t[k / p.len()], p[k % p.len()]);
+        let up = decant::Tilt::from_degrees(th, ph).up_in_vessel();
+        let heights = c.parts.iter().flat_map(|h| &h.vertices).map(|x| up.dot(*x));
+        let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        for m in 0..=32 {
+            let h = if m == 32 { hi } else { lo + (hi - lo) * (m as f64 + 0.5) / 32.0 };
+            levels.push(serde_json::json!({ "theta": th, "phi": ph, "height": h }));
+        }
+    }
+    let exact = query(vessel, &[], &levels);
+    let table = query(vessel, &["--method", "hull-lut", "--dtheta", "2.5", "--dphi", "2.5", "--dh", "1"], &levels);
+    for (n, k) in pixels.iter().enumerate() {
+        let dv = (n * 33..(n + 1) * 33)
+            .map(|q| (table[q]["volume"].as_f64().unwrap() - exact[q]["volume"].as_f64().unwrap()).abs())
+            .fold(0.0f64, f64::max);
+        assert!(
+            ((err[*k] as f64) - dv).abs() <= 1e-6 * dv.max(1e-3),
+            "pixel {k}: {} in the map, {dv} from vessel query",
+            err[*k]
+        );
+    }
+    assert!(
+        err[worst] > 0.0 && err[worst] <= 0.1,
+        "the part tables err somewhere, within one particle: {}",
+        err[worst]
+    );
 }
 
 #[test]

@@ -263,3 +263,142 @@ mod hull {
         assert!(t.try_volume(Tilt::from_degrees(11.0, 0.0), 0.0).is_err());
     }
 }
+
+/// Compound vessels' tables, one per part (issue 13), against the exact hulls.
+mod parts {
+    use super::*;
+    use decant::tables::{HullLutSpec, PartsLut, TiltRange};
+    use decant::vessel::functions::hull_below;
+    use decant::vessel::pockets::PartTable;
+
+    const fn spec(d: f64) -> HullLutSpec {
+        HullLutSpec { dtheta: d, dphi: d, dh: 1.0, tolerance: Some(0.1) }
+    }
+    /// A pour's tilts: from upright to lying on its side and a little out of the plane of the pour.
+    const RANGE: TiltRange = TiltRange { theta: [-10.0, 10.0], phi_start: 0.0, phi_span: 90.0 };
+
+    fn compound(file: &str, thickness: f64) -> decant::Vessel {
+        let mut json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(common::vessels_dir().join("compound").join(file)).unwrap())
+                .unwrap();
+        json["thickness"] = thickness.into();
+        let path = common::scratch(&format!("parts_{thickness}_{file}"), &json.to_string());
+        decant::vessel::file::load_compound(&path).unwrap().unwrap().vessel
+    }
+
+    #[test]
+    fn part_tables_stay_within_the_bound_they_state_for_any_body_and_the_outer_solid() {
+        let mut rng = SplitMix64::new(51);
+        // The big boxes need finer tilt steps for one particle (their vertices sweep farther, and
+        // most of their cells still answer exactly): the least fraction of tilts answered.
+        for (file, thickness, step, least) in [
+            ("bottle.json", 0.0, 1.0, 0.5),
+            ("erlenmeyer.json", 0.0, 1.0, 0.5),
+            ("ice_tray.json", 0.0, 1.0, 0.5),
+            ("l_channel.json", 0.0, 0.5, 0.03),
+            ("communicating.json", 0.3, 0.5, 0.5),
+        ] {
+            let v = compound(file, thickness);
+            let c = v.parts.clone().unwrap();
+            let lut = PartsLut::build(&v, spec(step), RANGE, true).unwrap();
+            let bound = lut.error_bound();
+            assert!(bound > 0.0 && bound <= 0.1, "{file}: states {bound} cc, not within one particle");
+            let (cells, stiff) = lut.stiff_cells();
+            assert!(stiff < cells, "{file}: every cell answers exactly");
+            let (mut answered, mut worst, mut worst_outer) = (0, 0.0f64, 0.0f64);
+            for _ in 0..1500 {
+                let tilt = Tilt::from_degrees(rng.range(-10.0, 10.0), rng.range(0.0, 90.0));
+                let up = tilt.up_in_vessel();
+                let Some(at) = lut.at(up) else {
+                    assert!(lut.is_stiff_at(tilt), "{file}: a covered tilt that is not stiff answers");
+                    continue;
+                };
+                answered += 1;
+                // Any set of parts (a body is one), at any level over the cavity's heights.
+                let mask: Vec<bool> = (0..c.parts.len()).map(|_| rng.range(0.0, 1.0) < 0.6).collect();
+                let heights: Vec<f64> = c.parts.iter().flat_map(|h| &h.vertices).map(|x| up.dot(*x)).collect();
+                let (lo, hi) =
+                    heights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                let level = rng.range(lo - 0.05 * v.radius, hi + 0.05 * v.radius);
+                let exact: f64 =
+                    c.parts.iter().zip(&mask).filter(|(_, m)| **m).map(|(h, _)| hull_below(h, up, level).0).sum();
+                worst = worst.max((at.below(&|k| mask[k], level).0 - exact).abs());
+                if thickness > 0.0 {
+                    let located = lut.locate(tilt).unwrap();
+                    let (table, _) = located.outer(level).expect("outer solids tabulated");
+                    let exact: f64 = c
+                        .outer_solids()
+                        .into_iter()
+                        .map(|(h, less)| if less { -hull_below(h, up, level).0 } else { hull_below(h, up, level).0 })
+                        .sum();
+                    worst_outer = worst_outer.max((table - exact).abs());
+                }
+            }
+            let fraction = answered as f64 / 1500.0;
+            eprintln!("{file}: the part tables answer {fraction:.3} of the tilts, worst {worst:.2e} of {bound:.2e} cc");
+            assert!(fraction >= least, "{file}: the table answers only {answered} of 1500 tilts");
+            assert!(worst <= bound, "{file}: a body errs by {worst} cc, above the stated {bound} cc");
+            assert!(worst_outer <= bound, "{file}: the outer solid errs by {worst_outer} cc, above {bound} cc");
+        }
+    }
+
+    #[test]
+    fn a_part_table_answers_exactly_where_a_face_is_level() {
+        // Upright, every box of the tray has level floors and lids, every slab of the bottle
+        // level ends: the cells around upright hand the bodies to the exact hulls; tilted by
+        // 30° in the plane of the pour, the tables answer.
+        for file in ["ice_tray.json", "bottle.json"] {
+            let v = compound(file, 0.0);
+            let lut = PartsLut::build(&v, spec(1.0), RANGE, false).unwrap();
+            assert!(lut.is_stiff_at(Tilt::from_degrees(0.3, 0.3)), "{file}");
+            assert!(lut.at(glam::DVec3::Y).is_none(), "{file}");
+            assert!(lut.at(Tilt::from_degrees(0.5, 30.5).up_in_vessel()).is_some(), "{file}");
+        }
+    }
+
+    #[test]
+    fn a_bottle_tilted_slowly_to_75_degrees_with_part_tables_holds_its_least_vm_to_one_particle_and_its_bound() {
+        let s = common::scratch_session(
+            "bottle_tilt_tables.json",
+            r#"{ "frame_rate": 60, "frames": 540, "exchange_rate": 10, "vessels": [ { "id": "bottle",
+                  "shape": "VESSELS/compound/bottle.json", "volume": 600,
+                  "pose": [ { "t": 0, "center": [0, 0, 0] }, { "t": 9, "center": [0, 0, 0], "theta": 75 } ] } ] }"#,
+        );
+        let v = &s.vessels[0].vessel;
+        let c = v.parts.clone().unwrap();
+        let range = decant::tables::choice::tilt_range(&s, 0, s.frames, 0.0).widened(0.5);
+        let tables = decant::tables::VesselTables::build(
+            v,
+            decant::tables::Method::HullLut,
+            decant::tables::Steps { dtheta: 0.5, dphi: 0.5, dh: 1.0 },
+            range,
+            false,
+            0.1,
+        )
+        .unwrap();
+        let bound = tables.cavity.error_bound().unwrap();
+        assert!(bound <= 0.1 && tables.cavity.name().contains("per part"), "{} {bound}", tables.cavity.name());
+        let lut = tables.parts.clone().unwrap();
+        let mut w = decant::simulation::World::with_tables(
+            &s,
+            decant::simulation::Options::default(),
+            vec![Some(std::sync::Arc::new(tables))],
+        );
+        let (mut least, mut tabled) = (f64::INFINITY, 0);
+        for _ in 0..s.frames {
+            w.step();
+            let err = w.conservation_error();
+            assert!(err.abs() <= 1e-9 * w.supplied(), "frame {}: error {err} cc", w.frame);
+            let up = decant::pose::up_in_vessel(w.vessels[0].pose.rotation);
+            tabled += usize::from(lut.at(up).is_some());
+            least = least.min(c.max_volume(up));
+            let (held, want) = (w.vessels[0].volume, least.min(600.0));
+            assert!(
+                held >= want - bound - 1e-9 && held < want + 0.1 + bound,
+                "frame {}: holds {held}, least exact Vm so far {want}, bound {bound}",
+                w.frame
+            );
+        }
+        assert!(tabled > 270, "the part tables answered on {tabled} of 540 frames");
+    }
+}

@@ -1,0 +1,324 @@
+//! Tables for compound vessels, one per part (issue 13): each convex part's closed hull
+//! tabulated as the hull table tabulates a convex cavity (v̂ and its slope A at the H nodes,
+//! Hermite in H, bilinear over (θ, φ)), on one grid and one set of H nodes for the whole vessel,
+//! so a body's functions (the sum over its parts) are one blended Hermite piece per H step.
+//! The bodies, saddles and the mouth stay exact geometry ([`crate::vessel::pockets`]); only the
+//! parts' volumes below a level come from here. See `src/tables/README.md` ("Compound vessels").
+
+use std::rc::Rc;
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::grid::{Cell, TiltGrid, TiltRange};
+use super::{HullLut, HullLutSpec, TableError};
+use crate::pose::Tilt;
+use crate::vessel::compound::Compound;
+use crate::vessel::functions::hull_below;
+use crate::vessel::pockets::{PartTable, PartsBelow};
+use crate::vessel::{Hull, Vessel};
+
+/// One closed convex solid's table, about the solid's own centre.
+#[derive(Clone, Debug)]
+struct Solid {
+    table: HullLut,
+    /// The centre it is tabulated about (vessel frame relative to C, cm).
+    center: DVec3,
+    /// +1, or −1 for an outer solid counted negatively (an overlap of grown parts).
+    sign: f64,
+}
+
+/// The part tables of one compound vessel: its parts' and, when asked and it has walls, its
+/// outer solids' ([`Compound::outer_solids`], signed).
+#[derive(Clone, Debug)]
+pub struct PartsLut {
+    spec: HullLutSpec,
+    radius: f64,
+    step: f64,
+    grid: TiltGrid,
+    parts: Vec<Solid>,
+    /// The outer solids (empty: v⁺ from the parts, thin walls, or not asked).
+    outer: Vec<Solid>,
+    /// Per cell (indexed by its first column): answered by exact evaluation.
+    stiff: Vec<bool>,
+    bound: f64,
+}
+
+/// A part table located at one tilt: the cell and its weights, and each solid's centre height.
+#[derive(Clone, Debug)]
+pub struct PartsAt<'a> {
+    lut: &'a PartsLut,
+    cell: Cell,
+    /// up·centre of each part, then of each outer solid, cm.
+    offsets: Vec<f64>,
+}
+
+fn solid(h: &Hull, sign: f64, step: f64, spec: HullLutSpec, range: TiltRange) -> Result<Solid, TableError> {
+    let sphere = crate::vessel::sphere::minimal_enclosing_sphere(&h.vertices);
+    let local = h.relative_to(sphere.center);
+    let radius = local.vertices.iter().map(|v| v.length()).fold(sphere.radius, f64::max);
+    Ok(Solid { table: HullLut::closed(&local, radius, step, spec, range)?, center: sphere.center, sign })
+}
+
+impl PartsLut {
+    /// Build the tables of compound `vessel`'s parts over `range` (and of its outer solids with
+    /// `outer`, when it has walls), each about its own centre with H nodes ΔH = dh·r/100 apart
+    /// (r the vessel's), then check every cell at its centre tilt against the exact hulls: a
+    /// cell whose stated error could exceed `spec.tolerance`, or where a face of any solid is
+    /// level within the cell's diagonal, is answered exactly.
+    pub fn build(vessel: &Vessel, spec: HullLutSpec, range: TiltRange, outer: bool) -> Result<PartsLut, TableError> {
+        if !super::grid::divides(spec.dh, 200.0) {
+            return Err(TableError::HeightStep { what: "height", step: spec.dh, rule: "divide 200" });
+        }
+        let c = vessel.parts.as_deref().expect("a compound vessel");
+        let step = spec.dh * vessel.radius / 100.0;
+        let parts = c.parts.iter().map(|h| solid(h, 1.0, step, spec, range)).collect::<Result<Vec<_>, _>>()?;
+        let outer = match (&c.walls, outer) {
+            (Some(_), true) => c
+                .outer_solids()
+                .into_iter()
+                .map(|(h, less)| solid(h, if less { -1.0 } else { 1.0 }, step, spec, range))
+                .collect::<Result<Vec<_>, _>>()?,
+            _ => Vec::new(),
+        };
+        let grid = parts[0].table.grid();
+        let mut lut = PartsLut { spec, radius: vessel.radius, step, grid, parts, outer, stiff: Vec::new(), bound: 0.0 };
+        lut.check(c);
+        Ok(lut)
+    }
+
+    /// The error of each cell at its centre tilt: at every H half-node over the cavity and just
+    /// inside each solid's lowest and highest points, the sum over the parts of each one's
+    /// |table − exact| (a body holds at most all of them), and the same over the outer solids;
+    /// the largest. Stated: twice that, plus f32 rounding of the totals.
+    fn check(&mut self, c: &Compound) {
+        let g = self.grid;
+        let per_row = if g.wrap { g.nphi } else { g.nphi - 1 };
+        let level = (g.dtheta.powi(2) + g.dphi.powi(2)).sqrt().to_radians().cos();
+        let outer: Vec<(&Hull, bool)> = if self.outer.is_empty() { Vec::new() } else { c.outer_solids() };
+        let planes: Vec<DVec3> = c
+            .planes
+            .iter()
+            .flatten()
+            .map(|p| p.normal)
+            .chain(outer.iter().flat_map(|(h, _)| h.planes()).map(|p| p.normal))
+            .collect();
+        let (r, step) = (self.radius, self.step);
+        let errors: Vec<(usize, f64)> = (0..(g.ntheta - 1) * per_row)
+            .into_par_iter()
+            .map(|n| {
+                let tilt = g.tilt_at((n / per_row) as f64 + 0.5, (n % per_row) as f64 + 0.5);
+                let cell = g.cell(tilt);
+                let up = tilt.up_in_vessel();
+                if planes.iter().any(|p| p.dot(up).abs() >= level) {
+                    return (cell.cols[0], f64::INFINITY);
+                }
+                let worst = |solids: &[Solid], hulls: &[&Hull]| -> f64 {
+                    let extents: Vec<(f64, f64)> = hulls.iter().map(|h| extent(h, up)).collect();
+                    let (lo, hi) =
+                        extents.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), e| (a.min(e.0), b.max(e.1)));
+                    let mut heights: Vec<f64> = Vec::new();
+                    let mut k = ((lo + r) / step).floor() * 2.0;
+                    while -r + 0.5 * k * step <= hi + step {
+                        heights.push(-r + 0.5 * k * step);
+                        k += 1.0;
+                    }
+                    for &(a, b) in &extents {
+                        for f in [1e-3, 3e-3, 1e-2, 3e-2] {
+                            heights.extend([a + f * r, b - f * r]);
+                        }
+                    }
+                    heights
+                        .into_iter()
+                        .map(|x| {
+                            (solids.iter().zip(hulls).zip(&extents))
+                                .filter(|(_, e)| x > e.0 - step && x < e.1 + step)
+                                .map(|((s, h), _)| {
+                                    (s.table.blend(&cell, x - up.dot(s.center)) - hull_below(h, up, x).0).abs()
+                                })
+                                .sum::<f64>()
+                        })
+                        .fold(0.0, f64::max)
+                };
+                let parts: Vec<&Hull> = c.parts.iter().collect();
+                let outer_hulls: Vec<&Hull> = outer.iter().map(|o| o.0).collect();
+                (cell.cols[0], worst(&self.parts, &parts).max(worst(&self.outer, &outer_hulls)))
+            })
+            .collect();
+        let tol = self.spec.tolerance.unwrap_or(f64::INFINITY);
+        let total: f64 = c.volume + outer.iter().map(|(h, _)| h.volume).sum::<f64>();
+        let rounding = total * f32::EPSILON as f64;
+        let mut stiff = vec![false; g.len()];
+        let mut bound: f64 = 0.0;
+        for (cell, e) in errors {
+            let stated = 2.0 * e + rounding;
+            if !e.is_finite() || stated > tol {
+                stiff[cell] = true;
+            } else {
+                bound = bound.max(stated);
+            }
+        }
+        self.stiff = stiff;
+        self.bound = bound;
+    }
+
+    /// The steps and the tolerance.
+    pub fn spec(&self) -> HullLutSpec {
+        self.spec
+    }
+
+    /// The tilt range covered.
+    pub fn range(&self) -> TiltRange {
+        self.grid.range()
+    }
+
+    /// How many part tables (and outer-solid tables).
+    pub fn tables(&self) -> (usize, usize) {
+        (self.parts.len(), self.outer.len())
+    }
+
+    /// The bound on |v_table − v_exact| of any body (any set of parts) and of the outer solid,
+    /// cc: twice the largest sum over the solids of their errors at one level, checked at a
+    /// cell's centre, plus f32 rounding. Stiff cells answer exactly and add nothing.
+    pub fn error_bound(&self) -> f64 {
+        self.bound
+    }
+
+    /// Cells of the grid and how many answer exactly.
+    pub fn stiff_cells(&self) -> (usize, usize) {
+        let g = self.grid;
+        let cells = (g.ntheta - 1) * if g.wrap { g.nphi } else { g.nphi - 1 };
+        (cells, self.stiff.iter().filter(|&&s| s).count())
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.parts.iter().chain(&self.outer).map(|s| s.table.bytes()).sum::<usize>()
+            + self.stiff.len()
+            + std::mem::size_of::<Self>()
+    }
+
+    /// Whether the table covers `tilt` (inside its range).
+    pub fn covers(&self, tilt: Tilt) -> bool {
+        self.grid.cell_within(tilt).is_ok()
+    }
+
+    /// Whether `tilt` falls in a cell answered exactly.
+    pub fn is_stiff_at(&self, tilt: Tilt) -> bool {
+        self.stiff[self.grid.cell(tilt).cols[0]]
+    }
+
+    /// The table located at `tilt`, if it answers there (covered, not stiff).
+    pub fn locate(&self, tilt: Tilt) -> Option<PartsAt<'_>> {
+        let cell = self.grid.cell_within(tilt).ok()?;
+        if self.stiff[cell.cols[0]] {
+            return None;
+        }
+        let up = tilt.up_in_vessel();
+        let offsets = self.parts.iter().chain(&self.outer).map(|s| up.dot(s.center)).collect();
+        Some(PartsAt { lut: self, cell, offsets })
+    }
+}
+
+/// The lowest and highest heights of `h` along `up`.
+fn extent(h: &Hull, up: DVec3) -> (f64, f64) {
+    h.vertices.iter().map(|v| up.dot(*v)).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+}
+
+impl PartsAt<'_> {
+    /// Σ sign·(v̂, A) of the solids `which` marks (from `first` in the offsets) below `height`:
+    /// each solid's Hermite piece at its own height, cubic and slope summed.
+    fn sum(&self, solids: &[Solid], first: usize, which: &dyn Fn(usize) -> bool, height: f64) -> (f64, f64) {
+        let step = self.lut.step;
+        let (mut v, mut a) = (0.0, 0.0);
+        for (k, s) in solids.iter().enumerate().filter(|(k, _)| which(*k)) {
+            let t = &s.table;
+            let nh = t.nodes_h();
+            let x = (height - self.offsets[first + k] + t.radius()) / step;
+            let xc = x.clamp(0.0, (nh - 1) as f64);
+            let n = (xc.floor() as i32).min(nh - 2);
+            let (c, u) = (t.piece(&self.cell, n), xc - n as f64);
+            v += s.sign * super::hull::horner(&c, u);
+            if x >= 0.0 && x <= (nh - 1) as f64 {
+                a += s.sign * ((3.0 * c[3] * u + 2.0 * c[2]) * u + c[1]) / step;
+            }
+        }
+        (v, a)
+    }
+
+    /// (v⁺, dv⁺/dH) of the outer solid below `height` (unclamped), or `None` when the table holds
+    /// no outer solids (thin walls: the parts are the outer solid).
+    pub fn outer(&self, height: f64) -> Option<(f64, f64)> {
+        let o = &self.lut.outer;
+        (!o.is_empty()).then(|| self.sum(o, self.lut.parts.len(), &|_| true, height))
+    }
+}
+
+impl PartsBelow for PartsAt<'_> {
+    fn below(&self, mask: &dyn Fn(usize) -> bool, level: f64) -> (f64, f64) {
+        self.sum(&self.lut.parts, 0, mask, level)
+    }
+}
+
+impl PartTable for PartsLut {
+    fn at(&self, up: DVec3) -> Option<Rc<dyn PartsBelow + '_>> {
+        self.locate(Tilt::from_up_in_vessel(up)).map(|p| Rc::new(p) as Rc<dyn PartsBelow>)
+    }
+}
+
+/// A compound vessel's part tables as a [`super::Table`] of the whole cavity: its functions
+/// filled from the lowest point (v(H) the volume below H of the piece that fills from there,
+/// Vm the most it holds, h(V) the level of the body that holds the lowest point), as
+/// `decant vessel query` answers them for a compound vessel.
+#[derive(Clone, Debug)]
+pub struct PartsTable {
+    /// The part tables.
+    pub lut: std::sync::Arc<PartsLut>,
+    /// The cavity, vessel frame relative to C.
+    pub compound: std::sync::Arc<Compound>,
+}
+
+impl PartsTable {
+    fn filled(&self, tilt: Tilt, height: f64) -> (f64, f64) {
+        let up = tilt.up_in_vessel();
+        let reached = self.compound.reached(up, height);
+        crate::vessel::pockets::volume_and_area(&self.compound, up, &reached, height, Some(self.lut.as_ref()))
+    }
+}
+
+impl super::Table for PartsTable {
+    fn name(&self) -> String {
+        let s = self.lut.spec;
+        let t = s.tolerance.map_or(String::new(), |t| format!(" ≤{t}cc"));
+        format!("hull-lut per part ({} parts) {}°×{}°×{}r/100{t}", self.lut.parts.len(), s.dtheta, s.dphi, s.dh)
+    }
+    fn volume(&self, tilt: Tilt, height: f64) -> f64 {
+        self.filled(tilt, height).0
+    }
+    fn height(&self, tilt: Tilt, volume: f64) -> f64 {
+        let s = self.compound.settle_by(tilt.up_in_vessel(), volume, Some(self.lut.as_ref()));
+        s.bodies.first().map_or(f64::NAN, |b| b.level)
+    }
+    fn area(&self, tilt: Tilt, height: f64) -> f64 {
+        self.filled(tilt, height).1
+    }
+    fn max_volume(&self, tilt: Tilt) -> f64 {
+        self.compound.max_volume_by(tilt.up_in_vessel(), Some(self.lut.as_ref()))
+    }
+    fn bytes(&self) -> usize {
+        self.lut.bytes()
+    }
+    fn error_bound(&self) -> Option<f64> {
+        Some(self.lut.error_bound())
+    }
+    fn covers(&self, tilt: Tilt) -> bool {
+        self.lut.covers(tilt)
+    }
+    fn exact_at(&self, tilt: Tilt) -> bool {
+        self.lut.is_stiff_at(tilt)
+    }
+    fn exact_fraction(&self) -> f64 {
+        let (cells, stiff) = self.lut.stiff_cells();
+        stiff as f64 / cells.max(1) as f64
+    }
+}
