@@ -2,6 +2,7 @@
 //! turned into Rerun calls (entity paths are a contract, see README.md), and reading them back.
 
 pub mod inspector;
+mod liquid;
 pub mod readback;
 
 use std::cell::RefCell;
@@ -146,8 +147,8 @@ pub struct Recorder {
     faucets: usize,
     /// Whether the held liquid is drawn as a solid (`world/vessels/{id}/liquid`).
     liquid_body: bool,
-    /// Per vessel, how many liquid solids the last change drew.
-    liquid_shown: Vec<usize>,
+    /// The thread drawing the liquid solids (`None`: not drawn).
+    drawer: RefCell<Option<liquid::Drawer>>,
     /// Per vessel, what its liquid solids were drawn at.
     liquid_mark: Vec<Option<LiquidMark>>,
 }
@@ -374,9 +375,19 @@ impl Recorder {
             solver_logged: std::cell::Cell::new(false),
             faucets: session.faucets.len(),
             liquid_body: drawing.liquid_body,
-            liquid_shown: vec![0; session.vessels.len()],
+            drawer: RefCell::new(None),
             liquid_mark: vec![None; session.vessels.len()],
         };
+        if drawing.liquid_body {
+            let drawn = (session.vessels.iter().enumerate())
+                .map(|(j, sv)| liquid::Drawn {
+                    vessel: sv.vessel.clone(),
+                    path: r.paths[j].liquid.clone(),
+                    colour: r.vessel_colour(j),
+                })
+                .collect();
+            *r.drawer.borrow_mut() = Some(liquid::Drawer::start(r.rec.clone(), drawn)?);
+        }
         r.statics(session, name, bundle)?;
         r.table_statics(world)?;
         r.rec.set_time_sequence("frame", world.frame as i64);
@@ -924,6 +935,9 @@ impl Recorder {
 
     /// Flush and close: for a file, this writes the footer.
     pub fn finish(&self) -> Result<(), Error> {
+        if let Some(d) = self.drawer.borrow_mut().as_mut() {
+            d.finish()?;
+        }
         self.flush_scalars()?;
         let no_solves = self.streams.uphold && !self.solver_logged.get();
         if no_solves || self.bodies_styled != self.parts {
@@ -973,37 +987,25 @@ impl Recorder {
         } else if self.liquid_mark[j].take().is_none() {
             return Ok(());
         }
-        let bodies = crate::surface::liquid(world, j);
-        let compound = world.session.vessels[j].vessel.parts.is_some();
-        let base = self.paths[j].liquid.clone();
-        let path = |k: usize| if compound { base.join(&rerun::EntityPath::from(k.to_string())) } else { base.clone() };
-        let c = self.vessel_colour(j);
-        let mut shown = 0;
-        for (k, b) in bodies.iter().enumerate() {
-            if b.triangles.is_empty() {
-                self.rec.log(path(k), &rerun::Clear::flat()).map_err(rr)?;
-                continue;
-            }
-            self.rec.log(path(k), &mesh(&b.positions, &b.triangles, c, 90)).map_err(rr)?;
-            shown = k + 1;
+        match self.drawer.borrow().as_ref() {
+            Some(d) => d.draw(world.frame as i64, world.time(), j, crate::surface::cut(world, j)),
+            None => Ok(()),
         }
-        for k in bodies.len().max(shown)..self.liquid_shown[j] {
-            self.rec.log(path(k), &rerun::Clear::flat()).map_err(rr)?;
-        }
-        if bodies.is_empty() && self.liquid_shown[j] > 0 && !compound {
-            self.rec.log(base, &rerun::Clear::flat()).map_err(rr)?;
-        }
-        self.liquid_shown[j] = bodies.len();
-        Ok(())
     }
 
     /// For a memory sink: the recording, to be saved with others by [`save_recordings`].
     pub fn into_memory(self) -> Option<MemoryRecording> {
+        if let Some(d) = self.drawer.borrow_mut().as_mut() {
+            let _ = d.finish();
+        }
         self.memory.map(MemoryRecording)
     }
 
-    /// For a memory sink: every message logged so far.
+    /// For a memory sink: every message logged so far (the liquid solids queued included).
     pub fn take(&self) -> Vec<rerun::log::LogMsg> {
+        if let Some(d) = self.drawer.borrow().as_ref() {
+            let _ = d.sync();
+        }
         self.memory.as_ref().map(|m| m.take()).unwrap_or_default()
     }
 }

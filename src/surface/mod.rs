@@ -6,7 +6,7 @@ mod polygon;
 
 use glam::DVec3;
 
-pub use body::{Body, liquid};
+pub use body::{Body, Cut, cut, liquid};
 pub use polygon::{clip_convex, fan, triangulate};
 
 use crate::simulation::World;

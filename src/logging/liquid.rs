@@ -1,0 +1,137 @@
+//! The liquid solids drawn off the stepping thread: the recorder decides when a vessel's solids
+//! are due and what they are cut from ([`crate::surface::Cut`], no clipping), and a drawing
+//! thread cuts them and logs the meshes (and the clears) at that frame's times, in the order they
+//! were asked for. The meshes are the same as cut in place; only the wall time moves to the
+//! other core. `finish` (and every read of a memory recording) waits for the queue to drain.
+
+use std::sync::Arc;
+use std::sync::mpsc;
+
+use rerun::RecordingStream;
+
+use super::{Error, mesh, rr};
+use crate::surface::Cut;
+use crate::vessel::Vessel;
+
+/// One vessel's solids to draw at one frame.
+struct Job {
+    frame: i64,
+    time: f64,
+    vessel: usize,
+    cut: Cut,
+}
+
+enum Message {
+    Draw(Job),
+    /// Answer once every job before this one is logged.
+    Sync(mpsc::Sender<()>),
+}
+
+/// What the drawing thread needs of each vessel: its geometry, where its solids go, its colour.
+pub(super) struct Drawn {
+    /// The vessel (a copy, so the thread owns what it cuts).
+    pub vessel: Vessel,
+    /// `world/vessels/{id}/liquid`.
+    pub path: rerun::EntityPath,
+    /// Its colour.
+    pub colour: [u8; 3],
+}
+
+/// The drawing thread and its queue.
+pub(super) struct Drawer {
+    tx: Option<mpsc::Sender<Message>>,
+    handle: Option<std::thread::JoinHandle<Result<(), String>>>,
+}
+
+impl Drawer {
+    /// Start the thread, logging into `rec`.
+    pub fn start(rec: RecordingStream, vessels: Vec<Drawn>) -> Result<Drawer, Error> {
+        let (tx, rx) = mpsc::channel::<Message>();
+        let vessels = Arc::new(vessels);
+        let handle = std::thread::Builder::new()
+            .name("decant-liquid".into())
+            .spawn(move || draw(&rec, &vessels, rx))
+            .map_err(|e| Error::Other(format!("cannot start the thread drawing the liquid: {e}")))?;
+        Ok(Drawer { tx: Some(tx), handle: Some(handle) })
+    }
+
+    /// Queue vessel `vessel`'s solids `cut` at this frame (`frame`, `time` s).
+    pub fn draw(&self, frame: i64, time: f64, vessel: usize, cut: Cut) -> Result<(), Error> {
+        let tx = self.tx.as_ref().ok_or_else(|| Error::Other("the liquid drawing has finished".into()))?;
+        if tx.send(Message::Draw(Job { frame, time, vessel, cut })).is_err() {
+            return Err(self.failure());
+        }
+        Ok(())
+    }
+
+    /// Wait until everything queued is logged.
+    pub fn sync(&self) -> Result<(), Error> {
+        let Some(tx) = self.tx.as_ref() else { return Ok(()) };
+        let (done, wait) = mpsc::channel();
+        if tx.send(Message::Sync(done)).is_err() || wait.recv().is_err() {
+            return Err(self.failure());
+        }
+        Ok(())
+    }
+
+    /// Drain the queue and stop the thread (again: nothing).
+    pub fn finish(&mut self) -> Result<(), Error> {
+        self.tx = None;
+        match self.handle.take().map(|h| h.join()) {
+            None | Some(Ok(Ok(()))) => Ok(()),
+            Some(Ok(Err(e))) => Err(rr(e)),
+            Some(Err(_)) => Err(Error::Other("the thread drawing the liquid panicked".into())),
+        }
+    }
+
+    fn failure(&self) -> Error {
+        Error::Other("the thread drawing the liquid stopped".into())
+    }
+}
+
+impl Drop for Drawer {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
+
+/// The drawing thread: each job's solids, cut and logged at the job's frame (meshes, and clears
+/// of the solids no longer there), as `Recorder::log_liquid_body` describes.
+fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>) -> Result<(), String> {
+    let mut shown = vec![0usize; vessels.len()];
+    for message in rx {
+        let job = match message {
+            Message::Draw(job) => job,
+            Message::Sync(done) => {
+                let _ = done.send(());
+                continue;
+            }
+        };
+        rec.set_time_sequence("frame", job.frame);
+        rec.set_duration_secs("sim_time", job.time);
+        let v = &vessels[job.vessel];
+        let bodies = job.cut.bodies(|k| &vessels[k].vessel);
+        let compound = v.vessel.parts.is_some();
+        let path =
+            |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
+        let log =
+            |path: rerun::EntityPath, what: &dyn rerun::AsComponents| rec.log(path, what).map_err(|e| e.to_string());
+        let mut drawn = 0;
+        for (k, b) in bodies.iter().enumerate() {
+            if b.triangles.is_empty() {
+                log(path(k), &rerun::Clear::flat())?;
+                continue;
+            }
+            log(path(k), &mesh(&b.positions, &b.triangles, v.colour, 90))?;
+            drawn = k + 1;
+        }
+        for k in bodies.len().max(drawn)..shown[job.vessel] {
+            log(path(k), &rerun::Clear::flat())?;
+        }
+        if bodies.is_empty() && shown[job.vessel] > 0 && !compound {
+            log(v.path.clone(), &rerun::Clear::flat())?;
+        }
+        shown[job.vessel] = bodies.len();
+    }
+    Ok(())
+}
