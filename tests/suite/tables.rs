@@ -391,6 +391,17 @@ mod parts {
             assert!(err.abs() <= 1e-9 * w.supplied(), "frame {}: error {err} cc", w.frame);
             let up = decant::pose::up_in_vessel(w.vessels[0].pose.rotation);
             tabled += usize::from(lut.at(up).is_some());
+            // Each body holds, at the level the tables gave it, the exact parts' volume there to
+            // within the stated bound.
+            for b in &w.vessels[0].bodies {
+                let exact: f64 = b.parts.iter().map(|&k| hull_below(&c.parts[k], up, b.level).0).sum();
+                assert!(
+                    (b.volume - exact).abs() <= bound + 1e-9,
+                    "frame {}: {} cc at a level holding {exact}",
+                    w.frame,
+                    b.volume
+                );
+            }
             least = least.min(c.max_volume(up));
             let (held, want) = (w.vessels[0].volume, least.min(600.0));
             assert!(
@@ -400,5 +411,33 @@ mod parts {
             );
         }
         assert!(tabled > 270, "the part tables answered on {tabled} of 540 frames");
+    }
+
+    #[test]
+    fn a_recorded_run_with_part_tables_logs_their_error_within_the_bound_it_reports() {
+        let session = common::scratch(
+            "bottle_tilt_tables_run.json",
+            &r#"{ "frame_rate": 30, "frames": 150, "exchange_rate": 10, "vessels": [ { "id": "bottle",
+                  "shape": "VESSELS/compound/bottle.json", "volume": 600,
+                  "pose": [ { "t": 0, "center": [0, 0, 0] }, { "t": 5, "center": [0, 0, 0], "theta": 75 } ] } ] }"#
+                .replace("VESSELS", common::vessels_dir().to_str().unwrap()),
+        );
+        let rrd = common::temp_dir("part_tables").join("run.rrd");
+        let args = ["--vessel-functions", "hull-lut", "--dtheta", "1", "--dphi", "1", "--dh", "1"];
+        let (s, r) = (session.to_str().unwrap(), rrd.to_str().unwrap());
+        let run = common::decant(&[&["run", s, "--json", "--save", r][..], &args[..]].concat(), "");
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+        let f = &v["functions"]["vessels"][0];
+        assert_eq!(f["method"], "hull-lut", "{f}");
+        let table = &f["table"];
+        assert!(table["name"].as_str().unwrap().contains("per part"), "{table}");
+        let bound = table["stated_bound"].as_f64().unwrap();
+        assert!(bound > 0.0 && bound <= 0.1 && table["exact_cells"].as_f64().unwrap() < 0.5, "{table}");
+        let log = decant::logging::readback::Logged::from_file(&rrd).unwrap();
+        let errors = log.series("lut/bottle/error").expect("the table's error is plotted");
+        assert!(errors.len() > 100, "{} frames", errors.len());
+        assert!(errors.values().all(|e| e.abs() <= bound + 1e-9), "{errors:?}");
+        assert!(errors.values().any(|e| *e != 0.0), "the tables answered somewhere");
     }
 }
