@@ -40,6 +40,14 @@ fn query(vessel: &str, args: &[&str], queries: &[Value]) -> Vec<Value> {
 }
 
 /// Each pixel of the Vm map equals `vessel query`'s `max_volume` at the pixel's tilt, to f32.
+/// `vessel query` at `levels` exactly and with `table` (its options): the largest |ΔV| of each
+/// run of `per` consecutive levels (one pixel's).
+fn worst_dv(vessel: &str, table: &[&str], levels: &[Value], per: usize) -> Vec<f64> {
+    let (exact, table) = (query(vessel, &[], levels), query(vessel, table, levels));
+    let dv = |q: usize| (table[q]["volume"].as_f64().unwrap() - exact[q]["volume"].as_f64().unwrap()).abs();
+    (0..levels.len() / per).map(|n| (n * per..(n + 1) * per).map(dv).fold(0.0f64, f64::max)).collect()
+}
+
 fn vm_map_matches_query(vessel: &str, log: &Logged, step: f64) -> (Vec<f64>, Vec<f64>, Vec<f32>) {
     let grid = grids(log);
     let (theta, phi) = (degrees(&grid["vm"]["theta"]), degrees(&grid["vm"]["phi"]));
@@ -112,12 +120,8 @@ fn the_hemispheres_vm_map_equals_vessel_query_at_every_pixel_and_the_tables_maps
                 levels.push(serde_json::json!({ "theta": t, "phi": p, "height": h }));
             }
         }
-        let exact = query(vessel, &[], &levels);
-        let table = query(vessel, &["--method", method], &levels);
-        for (n, k) in pixels.iter().enumerate() {
-            let dv = (n * 33..(n + 1) * 33)
-                .map(|q| (table[q]["volume"].as_f64().unwrap() - exact[q]["volume"].as_f64().unwrap()).abs())
-                .fold(0.0f64, f64::max);
+        let dvs = worst_dv(vessel, &["--method", method], &levels, 33);
+        for (n, (k, dv)) in pixels.iter().zip(dvs).enumerate() {
             assert!(
                 ((err[*k] as f64) - dv).abs() <= 1e-6 * dv.max(1e-3),
                 "{method} at θ {} φ {}: {} in the map, {dv} from vessel query",
@@ -206,12 +210,8 @@ fn a_compound_vessels_vm_map_equals_vessel_query_and_its_part_tables_map_their_e
             levels.push(serde_json::json!({ "theta": th, "phi": ph, "height": h }));
         }
     }
-    let exact = query(vessel, &[], &levels);
-    let table = query(vessel, &["--method", "hull-lut", "--dtheta", "2.5", "--dphi", "2.5", "--dh", "1"], &levels);
-    for (n, k) in pixels.iter().enumerate() {
-        let dv = (n * 33..(n + 1) * 33)
-            .map(|q| (table[q]["volume"].as_f64().unwrap() - exact[q]["volume"].as_f64().unwrap()).abs())
-            .fold(0.0f64, f64::max);
+    let dvs = worst_dv(vessel, &["--method", "hull-lut", "--dtheta", "2.5", "--dphi", "2.5", "--dh", "1"], &levels, 33);
+    for (k, dv) in pixels.iter().zip(dvs) {
         assert!(
             ((err[*k] as f64) - dv).abs() <= 1e-6 * dv.max(1e-3),
             "pixel {k}: {} in the map, {dv} from vessel query",
