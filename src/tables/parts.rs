@@ -1,7 +1,9 @@
 //! Tables for compound vessels, one per part (issue 13): each convex part's closed hull
 //! tabulated as the hull table tabulates a convex cavity (v̂ and its slope A at the H nodes,
-//! Hermite in H, bilinear over (θ, φ)), on one grid and one set of H nodes for the whole vessel,
-//! so a body's functions (the sum over its parts) are one blended Hermite piece per H step.
+//! Hermite in H, bilinear over (θ, φ)), about the part's own centre (so a tilt turns it about
+//! itself and the blend errs by its own size, not by its distance from C), on one tilt grid and
+//! one H step for the whole vessel; a body's functions are the sum of its parts' pieces, each at
+//! its own height above its centre.
 //! The bodies, saddles and the mouth stay exact geometry ([`crate::vessel::pockets`]); only the
 //! parts' volumes below a level come from here. See `src/tables/README.md` ("Compound vessels").
 
