@@ -292,7 +292,15 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     }
     for (j, f) in functions.iter().enumerate() {
         let table = world.tables(j).map_or(String::new(), |t| {
-            format!(" {} ({:.0} KiB, built in {:.0} ms)", t.cavity.name(), t.bytes() as f64 / 1024.0, t.build_ms)
+            let exact = t.cavity.exact_fraction();
+            format!(
+                " {} ({:.0} KiB, built in {:.0} ms; {:.0}% of its cells answer exactly: a face level within \
+                 the cell, or an error that finer --dtheta/--dphi would need for one particle)",
+                t.cavity.name(),
+                t.bytes() as f64 / 1024.0,
+                t.build_ms,
+                100.0 * exact
+            )
         });
         let fell = if world.fallbacks[j] > 0 {
             format!("; {} frames outside the table's tilt range answered exactly", world.fallbacks[j])

@@ -266,6 +266,18 @@ pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
                 })?,
             ),
         };
+        if let Some(t) = &tables {
+            let exact = t.cavity.exact_fraction();
+            if exact > 0.5 {
+                eprintln!(
+                    "note: {}: {:.0}% of its cells answer exactly (a face level within the cell, or an error \
+                     that could pass {} cc: finer steps, e.g. --dtheta 1 --dphi 1 --dh 1, help with the latter)",
+                    t.cavity.name(),
+                    100.0 * exact,
+                    QUERY_TOLERANCE
+                );
+            }
+        }
         return answer_lines(|line| compound_answer(&c, tables.as_ref(), line));
     }
     let LoadedVessel { vessel, .. } = load(path)?;
