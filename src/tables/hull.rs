@@ -14,7 +14,7 @@ use super::Located;
 use super::TableError;
 use super::grid::{Cell, TiltGrid, TiltRange, divides};
 use crate::pose::Tilt;
-use crate::vessel::functions::hull_below;
+use crate::vessel::functions::HullAt;
 use crate::vessel::{Hull, Vessel};
 use glam::DVec3;
 
@@ -160,17 +160,13 @@ impl HullLut {
         let bands: Vec<(i32, u32, Vec<[f64; 2]>)> = (0..grid.len())
             .into_par_iter()
             .map(|c| {
-                let up = grid.tilt(c).up_in_vessel();
-                let (lo, hi) = hull
-                    .vertices
-                    .iter()
-                    .map(|v| up.dot(*v))
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| (a.min(h), b.max(h)));
+                let at = HullAt::new(hull, grid.tilt(c).up_in_vessel());
+                let (lo, hi) = at.extent();
                 let first = (((lo + r) / step).floor() as i32).clamp(0, nh - 1);
                 let last = (((hi + r) / step).ceil() as i32).clamp(first, nh - 1);
                 let nodes = (first..=last)
                     .map(|k| {
-                        let (v, a) = hull_below(hull, up, -r + k as f64 * step);
+                        let (v, a) = at.below(-r + k as f64 * step);
                         [v, a]
                     })
                     .collect();

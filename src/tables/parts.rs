@@ -16,7 +16,7 @@ use super::grid::{Cell, TiltGrid, TiltRange};
 use super::{HullLut, HullLutSpec, TableError};
 use crate::pose::Tilt;
 use crate::vessel::compound::Compound;
-use crate::vessel::functions::hull_below;
+use crate::vessel::functions::HullAt;
 use crate::vessel::pockets::{PartTable, PartsBelow};
 use crate::vessel::{Hull, Vessel};
 
@@ -116,7 +116,8 @@ impl PartsLut {
                     return (cell.cols[0], f64::INFINITY);
                 }
                 let worst = |solids: &[Solid], hulls: &[&Hull]| -> f64 {
-                    let extents: Vec<(f64, f64)> = hulls.iter().map(|h| extent(h, up)).collect();
+                    let ats: Vec<HullAt> = hulls.iter().map(|h| HullAt::new(h, up)).collect();
+                    let extents: Vec<(f64, f64)> = ats.iter().map(HullAt::extent).collect();
                     let (lo, hi) =
                         extents.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), e| (a.min(e.0), b.max(e.1)));
                     let mut heights: Vec<f64> = Vec::new();
@@ -133,11 +134,9 @@ impl PartsLut {
                     heights
                         .into_iter()
                         .map(|x| {
-                            (solids.iter().zip(hulls).zip(&extents))
+                            (solids.iter().zip(&ats).zip(&extents))
                                 .filter(|(_, e)| x > e.0 - step && x < e.1 + step)
-                                .map(|((s, h), _)| {
-                                    (s.table.blend(&cell, x - up.dot(s.center)) - hull_below(h, up, x).0).abs()
-                                })
+                                .map(|((s, at), _)| (s.table.blend(&cell, x - up.dot(s.center)) - at.below(x).0).abs())
                                 .sum::<f64>()
                         })
                         .fold(0.0, f64::max)
@@ -220,11 +219,6 @@ impl PartsLut {
         let offsets = self.parts.iter().chain(&self.outer).map(|s| up.dot(s.center)).collect();
         Some(PartsAt { lut: self, cell, offsets })
     }
-}
-
-/// The lowest and highest heights of `h` along `up`.
-fn extent(h: &Hull, up: DVec3) -> (f64, f64) {
-    h.vertices.iter().map(|v| up.dot(*v)).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
 }
 
 impl PartsAt<'_> {

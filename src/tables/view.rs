@@ -15,6 +15,7 @@ use glam::{DQuat, DVec3};
 use super::parts::{PartsLut, PartsTable};
 use super::{HullLut, HullLutSpec, Located, PaperLut, PaperLutSpec, Table, TableError, TiltRange};
 use crate::pose::{self, Tilt};
+use crate::vessel::functions::HullAt;
 use crate::vessel::pockets::{PartTable, PartsBelow};
 use crate::vessel::{HeightSolve, Vessel, VesselAt};
 
@@ -158,6 +159,8 @@ pub struct View<'a> {
     body: Option<(Vec<bool>, f64)>,
     /// A compound vessel's part tables (its bodies' and outer solid's functions where they answer).
     parts: Option<Arc<PartsLut>>,
+    /// A compound vessel's parts seen along `up` (exact body functions; set up on first use).
+    seen: OnceCell<Vec<HullAt<'a>>>,
 }
 
 impl<'a> View<'a> {
@@ -191,6 +194,7 @@ impl<'a> View<'a> {
             exact: OnceCell::new(),
             body: None,
             parts: tables.and_then(|t| t.parts.clone()),
+            seen: OnceCell::new(),
         }
     }
 
@@ -218,9 +222,20 @@ impl<'a> View<'a> {
     /// The body's (v(H), A(H)), clamped at its top (body views only).
     fn body_volume_and_area(&self, height: f64) -> Option<(f64, f64)> {
         let (parts, top) = self.body.as_ref()?;
-        let c = self.vessel.parts.as_deref()?;
-        Some(crate::vessel::pockets::volume_and_area(c, self.up, parts, height.min(*top), self.part_table()))
-            .map(|(v, a)| (v, if height > *top { 0.0 } else { a }))
+        let vessel: &'a Vessel = self.vessel;
+        let c = vessel.parts.as_deref()?;
+        let h = height.min(*top);
+        let (v, a) = match self.part_table().and_then(|l| l.at(self.up)) {
+            Some(t) => t.below(&|k| parts[k], h),
+            None => {
+                let seen = self.seen.get_or_init(|| c.parts.iter().map(|p| HullAt::new(p, self.up)).collect());
+                seen.iter().zip(parts).filter(|(_, m)| **m).fold((0.0, 0.0), |(v, a), (s, _)| {
+                    let (dv, da) = s.below(h);
+                    (v + dv, a + da)
+                })
+            }
+        };
+        Some((v, if height > *top { 0.0 } else { a }))
     }
 
     /// The body's h(V) (body views only): its level for `volume`, at most its top.

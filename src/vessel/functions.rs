@@ -57,6 +57,32 @@ pub fn hull_below(hull: &Hull, up: DVec3, level: f64) -> (f64, f64) {
     below(hull, &Heights::new(hull, up), up, level)
 }
 
+/// A closed convex hull seen along one up vector, its vertices' heights found once for many
+/// levels ([`HullAt::below`] is [`hull_below`] without that set-up, bit for bit).
+#[derive(Clone, Debug)]
+pub struct HullAt<'h> {
+    hull: &'h Hull,
+    up: DVec3,
+    heights: Heights,
+}
+
+impl<'h> HullAt<'h> {
+    /// `hull` seen along `up` (unit).
+    pub fn new(hull: &'h Hull, up: DVec3) -> HullAt<'h> {
+        HullAt { hull, up, heights: Heights::new(hull, up) }
+    }
+
+    /// (volume, cross-section) below `level`, cc and cm², as [`hull_below`].
+    pub fn below(&self, level: f64) -> (f64, f64) {
+        below(self.hull, &self.heights, self.up, level)
+    }
+
+    /// The lowest and highest heights of its vertices, cm.
+    pub fn extent(&self) -> (f64, f64) {
+        (self.heights.min, self.heights.max)
+    }
+}
+
 /// Volume (cc) and cross-section area (cm²) of `hull` below the plane `n·x = level`.
 ///
 /// Each triangle is clipped to `n·x ≤ level` and its signed tetrahedron summed from an apex on

@@ -11,7 +11,7 @@ use std::rc::Rc;
 use glam::DVec3;
 
 use super::compound::{Compound, Portal};
-use super::functions::hull_below;
+use super::functions::{HullAt, hull_below};
 
 /// One body of liquid at rest: a connected piece of the cavity below its own level.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -97,6 +97,8 @@ pub struct Pockets<'a> {
     frozen: Vec<bool>,
     /// The parts' functions from a table at this orientation (`None`: exact).
     table: Option<Rc<dyn PartsBelow + 'a>>,
+    /// Each part seen along `up`, set up on first use (the exact functions' vertex heights).
+    seen: Vec<std::cell::OnceCell<HullAt<'a>>>,
 }
 
 fn lowest(pts: &[DVec3], up: DVec3) -> f64 {
@@ -118,7 +120,9 @@ impl<'a> Pockets<'a> {
         let tol = 1e-9 * (top - bottom).abs().max(f64::MIN_POSITIVE);
         let frozen = vec![false; c.parts.len()];
         let table = lut.and_then(|l| l.at(up));
-        Pockets { c, up, lows, saddles, mouth: lowest(&c.mouth, up), tol, bodies: Vec::new(), frozen, table }
+        let seen = vec![std::cell::OnceCell::new(); c.parts.len()];
+        let mouth = lowest(&c.mouth, up);
+        Pockets { c, up, lows, saddles, mouth, tol, bodies: Vec::new(), frozen, table, seen }
     }
 
     /// The cavity seen along `up` holding `bodies` (at rest at this orientation, as
@@ -361,7 +365,7 @@ impl<'a> Pockets<'a> {
         let mut out = (0.0, 0.0);
         for (k, h) in self.c.parts.iter().enumerate() {
             if comp[k] && level > self.lows[k] {
-                let (v, a) = hull_below(h, self.up, level);
+                let (v, a) = self.seen[k].get_or_init(|| HullAt::new(h, self.up)).below(level);
                 out = (out.0 + v, out.1 + a);
             }
         }
