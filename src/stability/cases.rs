@@ -126,6 +126,12 @@ pub(super) fn all() -> Vec<Case> {
             run: pocket_at_saddle,
         },
         Case {
+            name: "compound_tables",
+            stresses: "the tray tilted, split and refilled (body_split_and_merge) with its per-part hull tables: upright every cell has level faces and answers exactly, tilted the tables answer, so the run switches between the two",
+            expected: "on every frame each body holds, at the level the tables gave it, the exact parts' volume there to within the stated bound (at most one particle); the tables answer on the tilted frames; the body splits and merges as exact; one full body at the end; volume conserved",
+            run: compound_tables,
+        },
+        Case {
             name: "zero_volume_part",
             stresses: "a compound vessel with a part of no volume; one with a part of 0.004 cc (an opening in a wall 0.001 cm thick)",
             expected: "the flat part is refused, naming parts[1].vertices and the fix; through the thin one both boxes fill to one level (the closed form)",
@@ -188,6 +194,56 @@ fn pocket_at_saddle(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         near.is_some_and(|b| (b.volume - 800.0).abs() <= 1e-9 * 800.0 && (b.level + cy - 8.0).abs() <= 1e-9)
             && far.is_some_and(|b| (b.volume - caught).abs() <= 1e-9 && (b.level + cy - caught / 100.0).abs() <= 1e-9),
         format!("{caught} cc caught; bodies {end:?}"),
+    );
+    conserved(o, &run, supplied(&s));
+    Ok(())
+}
+
+fn compound_tables(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
+    use crate::tables::choice::{self, Choice};
+    use crate::vessel::pockets::PartTable;
+    let s = ctx.session("split_merge")?;
+    let steps = crate::tables::Steps { dtheta: 1.0, dphi: 1.0, dh: 1.0 };
+    let choice = Choice::Forced(Method::HullLut, Some(steps));
+    let functions = choice::choose(&s, &choice, s.frames);
+    let tables = choice::build(&s, &functions).map_err(|e| Error::Other(e.to_string()))?;
+    let t = tables[0].clone().ok_or_else(|| Error::Other("the tray's tables were not built".into()))?;
+    let (lut, bound) = (t.parts.clone().expect("per-part tables"), t.cavity.error_bound().unwrap_or(f64::NAN));
+    let setup = crate::run::Setup { choice, ..crate::run::Setup::frames(s.frames) };
+    let run = super::run_session(&s, &setup, ctx.settings.record.then_some("hull-lut per part"), o)?;
+    o.absorb(&run);
+    o.figure("stated_bound", bound);
+    let c = s.vessels[0].vessel.parts.clone().expect("a compound tray");
+    let (mut worst, mut answered): (f64, usize) = (0.0, 0);
+    for (i, bodies) in bodies_of(&run, 0).enumerate() {
+        let up = pose::up_in_vessel(s.vessels[0].track.at((i + 1) as f64 * s.dt()).rotation);
+        answered += usize::from(lut.at(up).is_some());
+        for b in bodies {
+            let exact: f64 =
+                b.parts.iter().map(|&k| crate::vessel::functions::hull_below(&c.parts[k], up, b.level).0).sum();
+            worst = worst.max((b.volume - exact).abs());
+        }
+    }
+    o.figure("worst_body_dv", worst);
+    o.check(
+        "each body holds the exact parts' volume at its level within the stated bound, at most one particle",
+        bound <= 1.0 / s.exchange_rate && worst <= bound + 1e-9,
+        format!("worst {worst:.3e} cc, stated {bound:.3e} cc"),
+    );
+    let upright = bodies_of(&run, 0).count() - answered;
+    o.check(
+        "the tables answer the tilted frames, the upright ones answer exactly",
+        answered > 0 && upright > 0,
+        format!("{answered} frames by the tables, {upright} exactly"),
+    );
+    let splits = events(&run, |e| matches!(e, Event::BodySplits { .. }));
+    let merges = events(&run, |e| matches!(e, Event::BodiesMerge { .. }));
+    let end = bodies_of(&run, 0).last().cloned().unwrap_or_default();
+    let (full, held) = (s.vessels[0].vessel.capacity(), run.states.last().map_or(0.0, |f| f[0].0));
+    o.check(
+        "the body splits and merges again; one full body at the end",
+        splits >= 1 && merges >= 1 && end.len() == 1 && (held - full).abs() <= 1e-9 * full,
+        format!("{splits} splits, {merges} merges; {} bodies holding {held} cc of {full}", end.len()),
     );
     conserved(o, &run, supplied(&s));
     Ok(())
