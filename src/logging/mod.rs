@@ -273,11 +273,47 @@ fn v3(p: DVec3) -> [f32; 3] {
     p.as_vec3().to_array()
 }
 
-/// A translucent mesh of `vertices` (f64, cm) and `triangles` in `colour` with opacity `alpha`.
-fn mesh(vertices: &[DVec3], triangles: &[[u32; 3]], colour: [u8; 3], alpha: u8) -> rerun::Mesh3D {
-    rerun::Mesh3D::new(vertices.iter().map(|p| v3(*p)))
-        .with_triangle_indices(triangles.iter().copied())
-        .with_albedo_factor([colour[0], colour[1], colour[2], alpha])
+/// A translucent mesh of `vertices` (f64, cm) and `triangles` in `colour` with opacity `alpha`:
+/// a `Mesh3D`'s vertex positions, triangle indices and albedo factor. The two large columns are
+/// built as Arrow arrays straight from flat buffers (the archetype's builder serialises element
+/// by element: 140 µs for a liquid solid of 4 900 triangles, against 5–10 µs this way).
+fn mesh(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    colour: [u8; 3],
+    alpha: u8,
+) -> Vec<rerun::SerializedComponentBatch> {
+    use rerun::external::arrow::array::{ArrayRef, FixedSizeListArray, Float32Array, UInt32Array};
+    use rerun::external::arrow::datatypes::DataType;
+    use rerun::{AsComponents, Loggable};
+    // Triples as the component's own list type (so the recording holds what the builder makes).
+    let triples = |datatype: DataType, values: ArrayRef| -> ArrayRef {
+        match datatype {
+            DataType::FixedSizeList(field, 3) => std::sync::Arc::new(FixedSizeListArray::new(field, 3, values, None)),
+            other => unreachable!("a 3-vector component is a list of 3, not {other:?}"),
+        }
+    };
+    let flat: Vec<f32> = vertices.iter().flat_map(|p| v3(*p)).collect();
+    let indices: Vec<u32> = triangles.iter().flatten().copied().collect();
+    let mut batches = vec![
+        rerun::SerializedComponentBatch::new(
+            triples(rerun::components::Position3D::arrow_datatype(), std::sync::Arc::new(Float32Array::from(flat))),
+            rerun::Mesh3D::descriptor_vertex_positions(),
+        ),
+        rerun::SerializedComponentBatch::new(
+            triples(
+                rerun::components::TriangleIndices::arrow_datatype(),
+                std::sync::Arc::new(UInt32Array::from(indices)),
+            ),
+            rerun::Mesh3D::descriptor_triangle_indices(),
+        ),
+    ];
+    batches.extend(
+        rerun::Mesh3D::update_fields()
+            .with_albedo_factor([colour[0], colour[1], colour[2], alpha])
+            .as_serialized_batches(),
+    );
+    batches
 }
 
 /// Why a recording could not be written or read.

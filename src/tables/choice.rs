@@ -124,6 +124,13 @@ pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunc
                         .to_string(),
                 ),
                 Some(m) => (m, "chosen with --vessel-functions".to_string()),
+                None if sv.vessel.parts.is_some() => (
+                    Method::Exact,
+                    "a compound vessel: exact unless asked (--vessel-functions hull-lut builds its per-part tables, \
+                     which answer exactly wherever a part's face is level and take more to build than the cost \
+                     model knows)"
+                        .to_string(),
+                ),
                 None if table_ms < 0.5 * exact_ms => (
                     Method::HullLut,
                     format!(
