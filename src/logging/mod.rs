@@ -276,7 +276,7 @@ fn v3(p: DVec3) -> [f32; 3] {
 /// A translucent mesh of `vertices` (f64, cm) and `triangles` in `colour` with opacity `alpha`:
 /// a `Mesh3D`'s vertex positions, triangle indices and albedo factor. The two large columns are
 /// built as Arrow arrays straight from flat buffers (the archetype's builder serialises element
-/// by element: 140 µs for a liquid solid of 4 900 triangles, against 5–10 µs this way).
+/// by element: 140 µs for a liquid solid of 4 900 triangles, against 10–11 µs this way).
 fn mesh(
     vertices: &[DVec3],
     triangles: &[[u32; 3]],
