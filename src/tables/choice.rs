@@ -107,11 +107,7 @@ pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunc
             let whole = forced == Some(Method::PaperLut);
             let steps = steps.unwrap_or_else(|| auto_steps(if whole { TiltRange::ALL } else { reached }));
             let range = reached.widened(steps.dtheta.max(steps.dphi));
-            // A compound vessel's functions sum its parts' (per-part tables: `parts.rs`).
-            let tris = match sv.vessel.parts.as_deref() {
-                Some(c) => c.parts.iter().map(|h| h.triangles.len()).sum(),
-                None => sv.vessel.cavity.triangles.len(),
-            };
+            let tris = sv.vessel.cavity.triangles.len();
             let build_ms =
                 cells(range, steps.dtheta, steps.dphi) * (100.0 / steps.dh) * exact_ns(tris) * BUILD_PER_NODE * 1e-6;
             let exact_ms = frames as f64 * QUERIES_PER_FRAME * exact_ns(tris) * 1e-6;

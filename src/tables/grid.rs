@@ -147,6 +147,30 @@ impl TiltGrid {
         self.ntheta * self.nphi
     }
 
+    /// Cells along φ in a row: every gap between φ nodes, and the one across ±180° when φ wraps.
+    pub fn cells_per_row(&self) -> usize {
+        if self.wrap { self.nphi } else { self.nphi - 1 }
+    }
+
+    /// Number of cells.
+    pub fn cells(&self) -> usize {
+        (self.ntheta - 1) * self.cells_per_row()
+    }
+
+    /// The tilt at the centre of cell `n` (row-major over [`TiltGrid::cells`]) and its cell: where
+    /// a bilinear blend errs most, so where the tables check themselves.
+    pub fn cell_centre(&self, n: usize) -> (Tilt, Cell) {
+        let per_row = self.cells_per_row();
+        let tilt = self.tilt_at((n / per_row) as f64 + 0.5, (n % per_row) as f64 + 0.5);
+        (tilt, self.cell(tilt))
+    }
+
+    /// The cosine of a cell's diagonal: a face whose normal is within it of ±up is level
+    /// somewhere in the cell (a kink in v that no check at nodes resolves).
+    pub fn level_cos(&self) -> f64 {
+        (self.dtheta.powi(2) + self.dphi.powi(2)).sqrt().to_radians().cos()
+    }
+
     /// Whether the grid has no columns (never, for a valid grid).
     pub fn is_empty(&self) -> bool {
         self.len() == 0

@@ -126,6 +126,30 @@ fn pack(bands: Vec<(i32, u32, Vec<[f64; 2]>)>, step: f64) -> (Vec<Column>, Vec<[
     (columns, nodes)
 }
 
+/// From each cell's error checked at its centre (indexed by its first column; infinite: a level
+/// face), which cells answer exactly and the stated bound: twice the largest error of the others
+/// plus f32 rounding of `total` (cc); a cell whose stated error would pass `tolerance` is stiff.
+pub(super) fn certify(
+    errors: Vec<(usize, f64)>,
+    columns: usize,
+    tolerance: Option<f64>,
+    total: f64,
+) -> (Vec<bool>, f64) {
+    let tol = tolerance.unwrap_or(f64::INFINITY);
+    let rounding = total * f32::EPSILON as f64;
+    let mut stiff = vec![false; columns];
+    let mut bound: f64 = 0.0;
+    for (c, e) in errors {
+        let stated = 2.0 * e + rounding;
+        if !e.is_finite() || stated > tol {
+            stiff[c] = true;
+        } else {
+            bound = bound.max(stated);
+        }
+    }
+    (stiff, bound)
+}
+
 /// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
 fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f64) {
     if outer { at.outer_volume_and_area_unclamped(height) } else { at.volume_and_area_unclamped(height) }
@@ -254,17 +278,13 @@ impl HullLut {
     /// to F_y and at F_y; mark the cells that could exceed the tolerance and set the stated bound.
     fn check(&mut self, vessel: &Vessel) {
         let g = self.grid;
-        let cells = g.ntheta - 1;
-        let per_row = if g.wrap { g.nphi } else { g.nphi - 1 };
         // Where the mouth face is level (within the cell's diagonal) the closed hull's volume has a
         // kink just below F that no check at nodes resolves: those cells answer exactly.
-        let level = (g.dtheta.powi(2) + g.dphi.powi(2)).sqrt().to_radians().cos();
-        let errors: Vec<(usize, f64)> = (0..cells * per_row)
+        let level = g.level_cos();
+        let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
-                let (i, j) = (n / per_row, n % per_row);
-                let tilt = g.tilt_at(i as f64 + 0.5, j as f64 + 0.5);
-                let cell = g.cell(tilt);
+                let (tilt, cell) = g.cell_centre(n);
                 if vessel.mouth_normal.dot(tilt.up_in_vessel()).abs() >= level {
                     return (cell.cols[0], f64::INFINITY);
                 }
@@ -284,18 +304,7 @@ impl HullLut {
                 (cell.cols[0], worst)
             })
             .collect();
-        let tol = self.spec.tolerance.unwrap_or(f64::INFINITY);
-        let rounding = self.total * f32::EPSILON as f64;
-        let mut stiff = vec![false; self.columns.len()];
-        let mut bound: f64 = 0.0;
-        for (c, e) in errors {
-            let stated = 2.0 * e + rounding;
-            if !e.is_finite() || stated > tol {
-                stiff[c] = true;
-            } else {
-                bound = bound.max(stated);
-            }
-        }
+        let (stiff, bound) = certify(errors, self.columns.len(), self.spec.tolerance, self.total);
         if stiff.iter().any(|&s| s) {
             self.exact = Some(Box::new(vessel.clone()));
         }
@@ -422,9 +431,7 @@ impl HullLut {
 
     /// Cells of the grid and how many of them answer exactly.
     pub fn stiff_cells(&self) -> (usize, usize) {
-        let g = self.grid;
-        let cells = (g.ntheta - 1) * if g.wrap { g.nphi } else { g.nphi - 1 };
-        (cells, self.stiff.iter().filter(|&&s| s).count())
+        (self.grid.cells(), self.stiff.iter().filter(|&&s| s).count())
     }
 
     /// The cell of `tilt`, or why the table cannot answer there.

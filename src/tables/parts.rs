@@ -95,8 +95,7 @@ impl PartsLut {
     /// the largest. Stated: twice that, plus f32 rounding of the totals.
     fn check(&mut self, c: &Compound) {
         let g = self.grid;
-        let per_row = if g.wrap { g.nphi } else { g.nphi - 1 };
-        let level = (g.dtheta.powi(2) + g.dphi.powi(2)).sqrt().to_radians().cos();
+        let level = g.level_cos();
         let outer: Vec<(&Hull, bool)> = if self.outer.is_empty() { Vec::new() } else { c.outer_solids() };
         let planes: Vec<DVec3> = c
             .planes
@@ -106,11 +105,10 @@ impl PartsLut {
             .chain(outer.iter().flat_map(|(h, _)| h.planes()).map(|p| p.normal))
             .collect();
         let (r, step) = (self.radius, self.step);
-        let errors: Vec<(usize, f64)> = (0..(g.ntheta - 1) * per_row)
+        let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
-                let tilt = g.tilt_at((n / per_row) as f64 + 0.5, (n % per_row) as f64 + 0.5);
-                let cell = g.cell(tilt);
+                let (tilt, cell) = g.cell_centre(n);
                 let up = tilt.up_in_vessel();
                 if planes.iter().any(|p| p.dot(up).abs() >= level) {
                     return (cell.cols[0], f64::INFINITY);
@@ -146,21 +144,8 @@ impl PartsLut {
                 (cell.cols[0], worst(&self.parts, &parts).max(worst(&self.outer, &outer_hulls)))
             })
             .collect();
-        let tol = self.spec.tolerance.unwrap_or(f64::INFINITY);
         let total: f64 = c.volume + outer.iter().map(|(h, _)| h.volume).sum::<f64>();
-        let rounding = total * f32::EPSILON as f64;
-        let mut stiff = vec![false; g.len()];
-        let mut bound: f64 = 0.0;
-        for (cell, e) in errors {
-            let stated = 2.0 * e + rounding;
-            if !e.is_finite() || stated > tol {
-                stiff[cell] = true;
-            } else {
-                bound = bound.max(stated);
-            }
-        }
-        self.stiff = stiff;
-        self.bound = bound;
+        (self.stiff, self.bound) = super::hull::certify(errors, g.len(), self.spec.tolerance, total);
     }
 
     /// The steps and the tolerance.
@@ -173,11 +158,6 @@ impl PartsLut {
         self.grid.range()
     }
 
-    /// How many part tables (and outer-solid tables).
-    pub fn tables(&self) -> (usize, usize) {
-        (self.parts.len(), self.outer.len())
-    }
-
     /// The bound on |v_table − v_exact| of any body (any set of parts) and of the outer solid,
     /// cc: twice the largest sum over the solids of their errors at one level, checked at a
     /// cell's centre, plus f32 rounding. Stiff cells answer exactly and add nothing.
@@ -187,9 +167,7 @@ impl PartsLut {
 
     /// Cells of the grid and how many answer exactly.
     pub fn stiff_cells(&self) -> (usize, usize) {
-        let g = self.grid;
-        let cells = (g.ntheta - 1) * if g.wrap { g.nphi } else { g.nphi - 1 };
-        (cells, self.stiff.iter().filter(|&&s| s).count())
+        (self.grid.cells(), self.stiff.iter().filter(|&&s| s).count())
     }
 
     /// Bytes held.
