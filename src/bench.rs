@@ -691,8 +691,7 @@ pub fn compound(name: &str, v: &crate::Vessel, effort: Effort) -> CompoundBench 
     let samples: Vec<(DVec3, f64, f64)> = (0..effort.calls)
         .map(|_| {
             let up = Tilt::from_degrees(rng.range(-60.0, 60.0), rng.range(-60.0, 60.0)).up_in_vessel();
-            let (lo, hi) =
-                all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(up.dot(*v)), b.max(up.dot(*v))));
+            let (lo, hi) = c.extent(up);
             (up, rng.range(lo, hi), rng.range(0.0, c.volume))
         })
         .collect();
@@ -739,10 +738,9 @@ pub fn compound(name: &str, v: &crate::Vessel, effort: Effort) -> CompoundBench 
         let (up, h) = (samples[i % n].0, black_box(samples[i % n].1));
         pockets::volume_and_area(c, up, &c.reached(up, h), h, table).0
     });
-    let top = |up: DVec3| all.iter().map(|x| up.dot(*x)).fold(f64::NEG_INFINITY, f64::max);
     let level = |i: usize, lut: Option<&dyn PartTable>| {
         let (up, _, volume) = samples[i % n];
-        pockets::level_in(c, up, &every, black_box(volume), top(up), lut)
+        pockets::level_in(c, up, &every, black_box(volume), c.extent(up).1, lut)
     };
     let level_exact_ns = time_batches(few, |i| level(i, None));
     let level_ns = time_batches(few, |i| level(i, table));

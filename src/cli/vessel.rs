@@ -419,12 +419,7 @@ fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<log
             // A compound vessel: the liquid filling from the lowest point, over all its parts'
             // heights (its per-part tables sum what every body holds).
             let (lo, hi) = match vessel.parts.as_deref() {
-                Some(c) => c
-                    .parts
-                    .iter()
-                    .flat_map(|p| &p.vertices)
-                    .map(|x| up.dot(*x))
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y))),
+                Some(c) => c.extent(up),
                 None => (exact.bottom(), exact.overflow_height()),
             };
             let exact_volume = |h: f64| match vessel.parts.as_deref() {

@@ -563,79 +563,43 @@ impl Recorder {
         Ok(())
     }
 
-    /// The table's v(H) at vessel `j`'s current tilt (when it turned), the current level on it,
-    /// and the table's error against exact there.
     /// The table's slice v(H) at the vessel's tilt (re-logged only when it turns), the current
     /// level on it, and its error against exact there. Asked through the run's own view, so a
-    /// stiff cell the view answers exactly shows as exact (error 0), as the run used it.
+    /// stiff cell the view answers exactly shows as exact (error 0), as the run used it. For a
+    /// compound vessel's part tables the slice is v(H) of the liquid filling from the lowest
+    /// point, the point the highest body's level and what the bodies hold by the tables at their
+    /// levels, and the error that less the exact parts' volumes at the same levels.
     fn log_table(&self, world: &World, j: usize) -> Result<(), Error> {
-        if world.tables(j).is_none() {
-            return Ok(());
-        }
-        let (view, st) = (world.view(j), &world.vessels[j]);
-        if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
-            return self.log_part_tables(world, j, c);
-        }
-        let exact = view.exact();
-        let turn = st.pose.rotation.to_array();
-        if self.lut_turn.borrow()[j] != Some(turn) {
-            self.lut_turn.borrow_mut()[j] = Some(turn);
-            let paths = &self.paths[j];
-            let (lo, hi) = (exact.bottom(), view.overflow_height());
-            let curve: Vec<[f32; 2]> = (0..=96)
-                .map(|i| {
-                    let h = lo + (hi - lo) * i as f64 / 96.0;
-                    [h as f32, view.volume(h) as f32]
-                })
-                .collect();
-            self.rec
-                .log(paths.lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32]))
-                .map_err(rr)?;
-        }
-        let paths = &self.paths[j];
-        let v_table = view.volume(st.height);
-        self.rec
-            .log(
-                paths.lut_level.clone(),
-                &rerun::Points2D::new([[st.height as f32, v_table as f32]])
-                    .with_radii([0.08f32])
-                    .with_colors([[255, 60, 60]]),
-            )
-            .map_err(rr)?;
-        self.scalar(paths.lut_error.clone(), v_table - exact.volume(st.height));
-        Ok(())
-    }
-
-    /// [`Recorder::log_table`] for a compound vessel's part tables: the slice is v(H) of the liquid
-    /// filling from the lowest point, from the tables; the point is the highest body's level and
-    /// what the bodies hold by the tables at their levels; the error is that less the exact
-    /// parts' volumes at the same levels.
-    fn log_part_tables(&self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), Error> {
         use crate::vessel::pockets::{PartTable, volume_and_area};
+        let Some(tables) = world.tables(j) else { return Ok(()) };
         let (view, st) = (world.view(j), &world.vessels[j]);
-        let lut = world.tables(j).and_then(|t| t.parts.as_deref()).map(|l| l as &dyn PartTable);
+        let compound = world.session.vessels[j].vessel.parts.as_deref();
+        let lut = tables.parts.as_deref().map(|l| l as &dyn PartTable);
         let up = view.up();
         let turn = st.pose.rotation.to_array();
         if self.lut_turn.borrow()[j] != Some(turn) {
             self.lut_turn.borrow_mut()[j] = Some(turn);
-            let heights = c.parts.iter().flat_map(|h| &h.vertices).map(|x| up.dot(*x));
-            let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+            let ((lo, hi), slice): ((f64, f64), Box<dyn Fn(f64) -> f64>) = match compound {
+                Some(c) => (c.extent(up), Box::new(move |h| volume_and_area(c, up, &c.reached(up, h), h, lut).0)),
+                None => ((view.exact().bottom(), view.overflow_height()), Box::new(|h| view.volume(h))),
+            };
             let curve: Vec<[f32; 2]> = (0..=96)
                 .map(|i| {
                     let h = lo + (hi - lo) * i as f64 / 96.0;
-                    [h as f32, volume_and_area(c, up, &c.reached(up, h), h, lut).0 as f32]
+                    [h as f32, slice(h) as f32]
                 })
                 .collect();
             self.rec
                 .log(self.paths[j].lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32]))
                 .map_err(rr)?;
         }
-        let (mut table, mut exact) = (0.0, 0.0);
-        for b in &st.bodies {
-            let mask: Vec<bool> = (0..c.parts.len()).map(|k| b.parts.contains(&k)).collect();
-            table += volume_and_area(c, up, &mask, b.level, lut).0;
-            exact += volume_and_area(c, up, &mask, b.level, None).0;
-        }
+        let (table, exact) = match compound {
+            Some(c) => st.bodies.iter().fold((0.0, 0.0), |(t, e), b| {
+                let mask: Vec<bool> = (0..c.parts.len()).map(|k| b.parts.contains(&k)).collect();
+                (t + volume_and_area(c, up, &mask, b.level, lut).0, e + volume_and_area(c, up, &mask, b.level, None).0)
+            }),
+            None => (view.volume(st.height), view.exact().volume(st.height)),
+        };
         self.rec
             .log(
                 self.paths[j].lut_level.clone(),

@@ -28,8 +28,7 @@ pub(super) fn part_table(tables: &Option<Arc<VesselTables>>) -> Option<&dyn Part
 
 /// The highest body's level, or the cavity's lowest point when it holds none.
 fn level_of_bodies(c: &Compound, up: DVec3, bodies: &[Body]) -> f64 {
-    let bottom = || c.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v)).fold(f64::INFINITY, f64::min);
-    bodies.iter().map(|b| b.level).reduce(f64::max).unwrap_or_else(bottom)
+    bodies.iter().map(|b| b.level).reduce(f64::max).unwrap_or_else(|| c.extent(up).0)
 }
 
 /// `volume` cc poured into the empty cavity at its lowest point: the bodies and what spilled.

@@ -347,6 +347,12 @@ impl Compound {
         })
     }
 
+    /// The lowest and highest heights of the cavity's vertices along `up`, cm.
+    pub fn extent(&self, up: DVec3) -> (f64, f64) {
+        let heights = self.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v));
+        heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| (lo.min(y), hi.max(y)))
+    }
+
     /// The overflow point of the mouth along `up`: its lowest vertex (the first of ties).
     pub fn overflow_point(&self, up: DVec3) -> DVec3 {
         self.mouth.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b))).unwrap_or_default()

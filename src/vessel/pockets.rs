@@ -115,7 +115,7 @@ impl<'a> Pockets<'a> {
     pub fn empty_by(c: &'a Compound, up: DVec3, lut: Option<&'a dyn PartTable>) -> Pockets<'a> {
         let lows: Vec<f64> = c.parts.iter().map(|h| lowest(&h.vertices, up)).collect();
         let saddles = c.portals.iter().map(|p| lowest(&p.polygon, up)).collect();
-        let top = c.parts.iter().flat_map(|h| &h.vertices).map(|v| up.dot(*v)).fold(f64::NEG_INFINITY, f64::max);
+        let top = c.extent(up).1;
         let bottom = lows.iter().copied().fold(f64::INFINITY, f64::min);
         let tol = 1e-9 * (top - bottom).abs().max(f64::MIN_POSITIVE);
         let frozen = vec![false; c.parts.len()];
