@@ -177,7 +177,8 @@ impl<'a> View<'a> {
         let (overflow, overflow_height) = vessel.overflow_of(up);
         // A compound vessel's tables answer its bodies (through `parts`), not the convex path.
         let compound = vessel.parts.is_some();
-        let covered = tables.filter(|t| !compound && t.cavity.covers(tilt));
+        let covers = tables.is_some_and(|t| t.cavity.covers(tilt));
+        let covered = tables.filter(|_| !compound && covers);
         // A stiff cell is answered exactly by design: through this view's own exact functions,
         // whose set-up is then paid once per orientation rather than once per query.
         let answering = covered.filter(|t| !t.cavity.exact_at(tilt));
@@ -188,7 +189,7 @@ impl<'a> View<'a> {
             tilt,
             tables: answering.cloned(),
             located,
-            fell_back: tables.is_some_and(|t| !t.cavity.covers(tilt)),
+            fell_back: tables.is_some() && !covers,
             overflow,
             overflow_height,
             exact: OnceCell::new(),
