@@ -579,9 +579,13 @@ impl Recorder {
         let turn = st.pose.rotation.to_array();
         if self.lut_turn.borrow()[j] != Some(turn) {
             self.lut_turn.borrow_mut()[j] = Some(turn);
-            let ((lo, hi), slice): ((f64, f64), Box<dyn Fn(f64) -> f64>) = match compound {
-                Some(c) => (c.extent(up), Box::new(move |h| volume_and_area(c, up, &c.reached(up, h), h, lut).0)),
-                None => ((view.exact().bottom(), view.overflow_height()), Box::new(|h| view.volume(h))),
+            let (lo, hi) = match compound {
+                Some(c) => c.extent(up),
+                None => (view.exact().bottom(), view.overflow_height()),
+            };
+            let slice = |h: f64| match compound {
+                Some(c) => volume_and_area(c, up, &c.reached(up, h), h, lut).0,
+                None => view.volume(h),
             };
             let curve: Vec<[f32; 2]> = (0..=96)
                 .map(|i| {
