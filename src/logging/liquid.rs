@@ -29,8 +29,8 @@ enum Message {
 
 /// What the drawing thread needs of each vessel: its geometry, where its solids go, its colour.
 pub(super) struct Drawn {
-    /// The vessel (a copy, so the thread owns what it cuts).
-    pub vessel: Vessel,
+    /// The vessel (shared with the session, so the thread holds what it cuts).
+    pub vessel: std::sync::Arc<Vessel>,
     /// `world/vessels/{id}/liquid`.
     pub path: rerun::EntityPath,
     /// Its colour.

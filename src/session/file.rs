@@ -265,6 +265,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
     }
     let mut vessels = Vec::new();
     let mut warnings = Vec::new();
+    let mut shapes: Vec<(PathBuf, std::sync::Arc<crate::vessel::Vessel>, Vec<String>)> = Vec::new();
     for (i, rv) in raw.vessels.iter().enumerate() {
         let at = format!("vessels[{i}]");
         if rv.id.is_empty() || vessels.iter().any(|v: &SessionVessel| v.id == rv.id) {
@@ -276,24 +277,33 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             ));
         }
         let shape_path = dir.join(&rv.shape);
-        let loaded = crate::vessel::file::load_compound(&shape_path)
-            .map(|c| {
-                c.map(|c| crate::vessel::file::LoadedVessel {
-                    vessel: c.vessel,
-                    path: shape_path.clone(),
-                    warnings: c.warnings,
-                })
-            })
-            .and_then(|c| c.map_or_else(|| crate::vessel::file::load(&shape_path), Ok))
-            .map_err(|e| InputError {
-                location: format!(
-                    "{at}.shape → {}{}",
-                    e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
-                    if e.location.is_empty() { String::new() } else { format!(": {}", e.location) }
-                ),
-                file: Some(path.to_path_buf()),
-                ..e
-            })?;
+        // A shape file is read once: the vessels loaded from it share its geometry.
+        let (vessel, shape_warnings) = match shapes.iter().find(|(p, ..)| *p == shape_path) {
+            Some((_, v, w)) => (std::sync::Arc::clone(v), w.clone()),
+            None => {
+                let l = crate::vessel::file::load_compound(&shape_path)
+                    .map(|c| {
+                        c.map(|c| crate::vessel::file::LoadedVessel {
+                            vessel: c.vessel,
+                            path: shape_path.clone(),
+                            warnings: c.warnings,
+                        })
+                    })
+                    .and_then(|c| c.map_or_else(|| crate::vessel::file::load(&shape_path), Ok))
+                    .map_err(|e| InputError {
+                        location: format!(
+                            "{at}.shape → {}{}",
+                            e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
+                            if e.location.is_empty() { String::new() } else { format!(": {}", e.location) }
+                        ),
+                        file: Some(path.to_path_buf()),
+                        ..e
+                    })?;
+                let v = std::sync::Arc::new(l.vessel);
+                shapes.push((shape_path.clone(), std::sync::Arc::clone(&v), l.warnings.clone()));
+                (v, l.warnings)
+            }
+        };
         let mut track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
         let surface = surface_mode(path, &format!("{at}.surface"), rv.surface.as_ref())?;
         match rv.interpolation.as_deref() {
@@ -334,7 +344,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
         let vat = format!("{at}.volume");
         let volume = match &rv.volume {
             None => 0.0,
-            Some(Value::String(w)) if w == "full" => loaded.vessel.max_volume_at(track.at(0.0).rotation),
+            Some(Value::String(w)) if w == "full" => vessel.max_volume_at(track.at(0.0).rotation),
             Some(Value::Number(x)) => finite(path, &vat, x.as_f64().unwrap_or(f64::NAN), 1e30)?,
             Some(other) => {
                 return Err(err(
@@ -353,11 +363,11 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                 "give the initial liquid volume ≥ 0 cc",
             ));
         }
-        warnings.extend(loaded.warnings.iter().map(|w| format!("{}: {w}", rv.id)));
+        warnings.extend(shape_warnings.iter().map(|w| format!("{}: {w}", rv.id)));
         vessels.push(SessionVessel {
             id: rv.id.clone(),
             shape: shape_path,
-            vessel: loaded.vessel,
+            vessel,
             volume,
             track,
             surface,

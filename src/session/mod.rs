@@ -87,8 +87,9 @@ pub struct SessionVessel {
     pub id: String,
     /// The shape file it was loaded from.
     pub shape: PathBuf,
-    /// The validated shape.
-    pub vessel: Vessel,
+    /// The validated shape, shared by every vessel of the session loaded from the same file (a
+    /// bar of identical glasses keeps one copy of the geometry, hot in cache).
+    pub vessel: std::sync::Arc<Vessel>,
     /// Liquid it holds at t = 0, cc.
     pub volume: f64,
     /// Its pose over time.
@@ -157,8 +158,18 @@ impl Session {
         s.gravity *= lambda;
         s.drain_height *= lambda;
         s.exchange_rate /= l3;
+        // Scaled once per shape, so vessels that shared one still do.
+        let mut scaled: Vec<(*const Vessel, std::sync::Arc<Vessel>)> = Vec::new();
         for v in &mut s.vessels {
-            v.vessel = v.vessel.scaled(lambda);
+            let key = std::sync::Arc::as_ptr(&v.vessel);
+            v.vessel = match scaled.iter().find(|(k, _)| *k == key) {
+                Some((_, done)) => done.clone(),
+                None => {
+                    let done = std::sync::Arc::new(v.vessel.scaled(lambda));
+                    scaled.push((key, done.clone()));
+                    done
+                }
+            };
             v.volume *= l3;
             for p in &mut v.track.poses {
                 p.center *= lambda;
