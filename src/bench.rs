@@ -791,6 +791,9 @@ pub struct ScalingRow {
     pub ms_per_frame: f64,
     /// The same with every particle tested against every vessel (measured up to 100 cups).
     pub ms_per_frame_without_broad_phase: Option<f64>,
+    /// The same with each cup's geometry a copy of its own, as if every cup came from its own
+    /// shape file (measured at the largest n only): vessels from one file share theirs.
+    pub ms_per_frame_own_shapes: Option<f64>,
     /// Particles in flight at most.
     pub airborne: usize,
     /// ms per frame per cup.
@@ -826,12 +829,22 @@ pub fn scaling(cup: &std::path::Path, ns: &[usize], reps: usize) -> Result<Vec<S
         let s = grid_scene(cup, n)?;
         let on = session_fps_with(&s, reps, true)?;
         let off = if n <= 100 { Some(session_fps_with(&s, reps.min(3), false)?.ms_per_frame) } else { None };
+        let own = if Some(&n) == ns.iter().max() && n > 10 {
+            let mut own = s.clone();
+            for v in &mut own.vessels {
+                v.vessel = std::sync::Arc::new((*v.vessel).clone());
+            }
+            Some(session_fps_with(&own, reps.min(3), true)?.ms_per_frame)
+        } else {
+            None
+        };
         let ms_per_cup = on.ms_per_frame / n as f64;
         let first = rows.first().map_or(ms_per_cup, |r| r.ms_per_cup);
         rows.push(ScalingRow {
             cups: n,
             ms_per_frame: on.ms_per_frame,
             ms_per_frame_without_broad_phase: off,
+            ms_per_frame_own_shapes: own,
             airborne: on.peak_particles,
             ms_per_cup,
             vs_smallest: ms_per_cup / first,

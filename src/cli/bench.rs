@@ -305,17 +305,19 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         );
     }
     println!(
-        "\nScaling: a grid of n cups, each tilting under its own faucet (192 frames, bare, medians); without the broad phase up to 100 cups\n"
+        "\nScaling: a grid of n cups, each tilting under its own faucet (192 frames, bare, medians); without the broad phase up to 100 cups; every cup with its own copy of the shape at the largest n\n"
     );
     println!(
-        "| cups | ms per frame | without broad phase | most airborne | ms per cup | per cup / at the smallest n |\n|---:|---:|---:|---:|---:|---:|"
+        "| cups | ms per frame | without broad phase | own shapes | most airborne | ms per cup | per cup / at the smallest n |\n|---:|---:|---:|---:|---:|---:|---:|"
     );
+    let opt = |m: Option<f64>| m.map_or("—".to_string(), |m| format!("{m:.3}"));
     for r in &scaling {
         println!(
-            "| {} | {:.3} | {} | {} | {:.4} | {:.2} |",
+            "| {} | {:.3} | {} | {} | {} | {:.4} | {:.2} |",
             r.cups,
             r.ms_per_frame,
-            r.ms_per_frame_without_broad_phase.map_or("—".to_string(), |m| format!("{m:.3}")),
+            opt(r.ms_per_frame_without_broad_phase),
+            opt(r.ms_per_frame_own_shapes),
             r.airborne,
             r.ms_per_cup,
             r.vs_smallest

@@ -447,6 +447,36 @@ fn the_broad_phase_changes_nothing_on_every_shipped_session_and_a_grid_of_cups()
 }
 
 #[test]
+fn vessels_from_one_shape_file_share_its_geometry_and_run_as_copies_would() {
+    use std::sync::Arc;
+    let s = session::file::load(&recordings().join("champagne_tower.json")).unwrap();
+    let glasses: Vec<_> = s.vessels.iter().filter(|v| v.id.starts_with('g')).collect();
+    assert!(glasses.len() >= 30);
+    assert!(glasses.iter().all(|g| Arc::ptr_eq(&g.vessel, &glasses[0].vessel)), "one geometry for the glasses");
+    let jug = s.vessels.iter().find(|v| !v.id.starts_with('g')).unwrap();
+    assert!(!Arc::ptr_eq(&jug.vessel, &glasses[0].vessel), "the jug has its own");
+    // Scaled (units), the glasses still share one, scaled once.
+    let big = s.scaled(100.0);
+    assert!(
+        big.vessels.iter().filter(|v| v.id.starts_with('g')).all(|g| Arc::ptr_eq(&g.vessel, &big.vessels[0].vessel))
+    );
+    assert!(
+        (big.vessels[0].vessel.radius - 100.0 * s.vessels[0].vessel.radius).abs()
+            <= 1e-12 * big.vessels[0].vessel.radius
+    );
+    // Every vessel with a copy of its own: the same run, state for state.
+    let mut own = s.clone();
+    for v in &mut own.vessels {
+        v.vessel = Arc::new((*v.vessel).clone());
+    }
+    let hash = |s: &Session| {
+        let mut w = World::new(s, Options::default());
+        (0..s.frames.min(240)).map(|_| (w.step().caught, w.state_hash())).collect::<Vec<_>>()
+    };
+    assert_eq!(hash(&s), hash(&own));
+}
+
+#[test]
 fn the_champagne_tower_cascades_from_the_top_glass_into_every_level() {
     let s = session::file::load(&recordings().join("champagne_tower.json")).unwrap();
     let mut w = World::new(&s, Options::default());
