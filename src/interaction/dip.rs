@@ -32,6 +32,8 @@ pub struct Found {
     pub into: Vec<Option<usize>>,
     /// For a compound container, the body (index into its bodies) its lowest point is in.
     pub body: Vec<Option<usize>>,
+    /// For a compound container, the part its lowest point is in.
+    pub part: Vec<Option<usize>>,
     /// The container whose walls it cuts through instead.
     pub cuts: Vec<Option<usize>>,
 }
@@ -47,8 +49,9 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
     let mut into = vec![None; nv];
     let mut cuts = vec![None; nv];
     let mut body = vec![None; nv];
+    let mut part = vec![None; nv];
     if nv < 2 {
-        return Found { into, body, cuts };
+        return Found { into, body, part, cuts };
     }
     // Each container's surface height for Eq. 7 (world, cm), solved once, when first needed.
     let surfaces: Vec<std::cell::OnceCell<f64>> = vec![std::cell::OnceCell::new(); nv];
@@ -78,7 +81,7 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
                 pj.pose.to_world(x.unwrap_or_default())
             })
         };
-        let mut best: Option<(usize, Option<usize>)> = None;
+        let mut best: Option<(usize, Option<(usize, usize)>)> = None;
         let all: Vec<usize>;
         let cs: &[usize] = match partners {
             Some(p) => &p[j],
@@ -109,7 +112,7 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
                 Some(cc) => {
                     let part = cc.part_at(local);
                     let Some(b) = pc.bodies.iter().position(|b| b.parts.contains(&part)) else { continue };
-                    (Pockets::empty(cc, pc.view.up()).top_of(&pc.bodies[b]).0, Some(b))
+                    (Pockets::empty(cc, pc.view.up()).top_of(&pc.bodies[b]).0, Some((b, part)))
                 }
                 None => (pc.view.overflow_height().max(pc.height), None),
             };
@@ -117,12 +120,13 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
                 continue;
             }
             // Prefer the innermost container (smallest cavity) when nested.
-            if best.is_none_or(|b: (usize, Option<usize>)| vc.capacity() < placed[b.0].vessel.capacity()) {
+            if best.is_none_or(|b: (usize, Option<(usize, usize)>)| vc.capacity() < placed[b.0].vessel.capacity()) {
                 best = Some((c, in_body));
             }
         }
         into[j] = best.map(|b| b.0);
-        body[j] = best.and_then(|b| b.1);
+        body[j] = best.and_then(|b| b.1).map(|b| b.0);
+        part[j] = best.and_then(|b| b.1).map(|b| b.1);
     }
     // A pair dipped into each other: the larger cavity is the container.
     for j in 0..nv {
@@ -133,8 +137,9 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
             let big = if small == j { c } else { j };
             into[big] = None;
             body[big] = None;
+            part[big] = None;
             into[small] = Some(big);
         }
     }
-    Found { into, body, cuts }
+    Found { into, body, part, cuts }
 }

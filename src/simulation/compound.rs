@@ -128,16 +128,36 @@ impl<'s> World<'s> {
         st.overflow = st.pose.to_world(c.overflow_point(up)).to_array();
     }
 
-    /// Uphold and flow-in (Eq. 9–15) in body `b` of compound container `c`: the body's parts are
+    /// The dip into compound container `c` ended (the first vessel dipped stood in part `kept`):
+    /// its surface falls to the own level of the body holding `kept`, and where that is below a
+    /// saddle inside the body, the pockets cut off stay behind full to it
+    /// ([`Pockets::separate`]): what flowed out went from `kept`'s pocket.
+    pub(super) fn release_body(&mut self, c: usize, kept: usize) {
+        let s = self.session;
+        let Some(cc) = s.vessels[c].vessel.parts.as_deref() else { return };
+        let bodies = &self.vessels[c].bodies;
+        let Some(b) = bodies.iter().position(|x| x.parts.contains(&kept)) else { return };
+        let level = bodies[b].level;
+        let tables = self.tables[c].clone();
+        let mut p = Pockets::with_by(cc, self.up_of(c), bodies.clone(), part_table(&tables));
+        if p.separate(b, level, kept) {
+            self.vessels[c].bodies = p.into_bodies();
+        }
+    }
+
+    /// Uphold and flow-in (Eq. 9–15) in body `b` of compound container `c` (the first vessel
+    /// dipped into it stands in part `kept`): the body's parts are
     /// the container ([`View::body`], up to its top: its lowest saddle out, or the mouth), `last`
     /// its upheld surface in the last step. What the uphold lifts past the top leaves the body:
     /// over the saddle into the basin beyond (poured there), or out of the mouth (due to spill).
+    /// Where the upheld surface falls below a saddle inside the body, the pockets cut off from
+    /// `kept`'s stay behind full to it ([`Pockets::separate`]).
     /// The body keeps the level of its own liquid; the upheld surface is `upheld`.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn settle_body(
         &mut self,
         c: usize,
-        b: usize,
+        (b, kept): (usize, usize),
         last: Option<f64>,
         dipped: Vec<usize>,
         placed: &[dip::Placed<'_, 's>],
@@ -193,7 +213,9 @@ impl<'s> World<'s> {
             None => excess,
         };
         self.due[c] += spilled;
-        let first = body.parts[0];
+        let split = excess == 0.0 && p.separate(b, settled.height, kept);
+        self.kept[c] = Some(kept);
+        let first = if split { kept } else { body.parts[0] };
         let out = p.into_bodies();
         self.vessels[c].upheld = out.iter().position(|x| x.parts.contains(&first)).map(|k| (k, settled.height));
         self.vessels[c].bodies = out;

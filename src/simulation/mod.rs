@@ -334,6 +334,9 @@ pub struct World<'s> {
     /// Per vessel, liquid of a compound vessel that reached its mouth and is to leave as whole
     /// particles (counted in its volume until it does), cc.
     due: Vec<f64>,
+    /// Per compound container, the part the first vessel dipped into it stood in at its last
+    /// uphold (where a pocket the surface leaves behind lets go of the rest when the dip ends).
+    kept: Vec<Option<usize>>,
 }
 
 impl<'s> World<'s> {
@@ -445,6 +448,7 @@ impl<'s> World<'s> {
             levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
             catch_order,
             due,
+            kept: vec![None; session.vessels.len()],
         }
     }
 

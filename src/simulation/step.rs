@@ -234,16 +234,18 @@ impl<'s> World<'s> {
                 }
             })
             .collect();
-        let dip::Found { mut into, body, cuts } = dip::find(&placed, |i, j| self.may_interfere(i, j), self.partners());
-        // In a compound container, only the vessels in the first one's body are dipped.
-        let mut upheld_body: Vec<Option<usize>> = vec![None; nv];
+        let dip::Found { mut into, body, part, cuts } =
+            dip::find(&placed, |i, j| self.may_interfere(i, j), self.partners());
+        // In a compound container, only the vessels in the first one's body are dipped; the
+        // body is upheld with the part that first one stands in.
+        let mut upheld_body: Vec<Option<(usize, usize)>> = vec![None; nv];
         for j in 0..nv {
             if let Some(c) = into[j]
                 && self.compound(c).is_some()
             {
-                match (upheld_body[c], body[j]) {
+                match (upheld_body[c], body[j].zip(part[j])) {
                     (None, Some(b)) => upheld_body[c] = Some(b),
-                    (Some(a), Some(b)) if a == b => {}
+                    (Some(a), Some(b)) if a.0 == b.0 => {}
                     _ => into[j] = None,
                 }
             }
@@ -284,15 +286,20 @@ impl<'s> World<'s> {
             self.vessels[c].displaced = 0.0;
             let dipped = std::mem::take(&mut dipped_into[c]);
             if dipped.is_empty() {
+                if let Some(kept) = self.kept[c].take()
+                    && was_upheld[c].is_some()
+                {
+                    self.release_body(c, kept);
+                }
                 continue;
             }
             let nc = DVec3::from(self.vessels[c].normal);
             let tilted =
                 std::iter::once(c).chain(dipped.iter().copied()).any(|k| self.vessels[k].normal != [0.0, 1.0, 0.0]);
             let settled = match upheld_body[c] {
-                Some(b) => {
+                Some((b, kept)) => {
                     let last = was_upheld[c].filter(|u| u.0 == b).map(|u| u.1);
-                    self.settle_body(c, b, last, dipped, &placed, &mut volume, &mut flooded)
+                    self.settle_body(c, (b, kept), last, dipped, &placed, &mut volume, &mut flooded)
                 }
                 None if tilted => {
                     // Along the container's surface normal: heights are n_c·x, and every vessel's

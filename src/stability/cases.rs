@@ -126,6 +126,12 @@ pub(super) fn all() -> Vec<Case> {
             run: pocket_at_saddle,
         },
         Case {
+            name: "pocket_left_behind",
+            stresses: "a dipper filled by flow-in in one cell of a tray filled 1 mm over its dividers, then lifted out slowly, or pulled out in one frame: the surface falls below the dividers",
+            expected: "the other five cells stay full to the dividers (48 cc each, the closed form) as bodies of their own, the dipped cell keeps the rest; the same end whether lifted or pulled; volume conserved",
+            run: pocket_left_behind,
+        },
+        Case {
             name: "compound_tables",
             stresses: "the tray tilted, split and refilled (body_split_and_merge) with its per-part hull tables: upright every cell has level faces and answers exactly, tilted the tables answer, so the run switches between the two",
             expected: "on every frame each body holds, at the level the tables gave it, the exact parts' volume there to within the stated bound (at most one particle); the tables answer on the tilted frames; the body splits and merges as exact; one full body at the end; volume conserved",
@@ -196,6 +202,46 @@ fn pocket_at_saddle(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         format!("{caught} cc caught; bodies {end:?}"),
     );
     conserved(o, &run, supplied(&s));
+    Ok(())
+}
+
+fn pocket_left_behind(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
+    for name in ["cell_drain", "cell_yank"] {
+        let s = ctx.session(name)?;
+        let (tray, dipper) = (index(&s, "tray")?, index(&s, "dipper")?);
+        let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
+        let c = s.vessels[tray].vessel.parts.clone().expect("a compound tray");
+        let cy = s.vessels[tray].vessel.center.y;
+        let flowed = run.events.iter().flatten().any(|e| matches!(e, Event::FlowIn { .. }));
+        let (held, caught) = run.states.last().map_or((0.0, 0.0), |f| (f[tray].0, f[dipper].0));
+        o.check(
+            &format!("{name}: the dipper fills through its mouth"),
+            flowed && caught > 0.9 * s.vessels[dipper].vessel.capacity(),
+            format!("{caught} cc in the dipper"),
+        );
+        // The cell the dipper stood in (its centre while held, in the tray's frame).
+        let kept = c.part_at(s.vessels[dipper].track.at(4.0).center - s.vessels[tray].track.at(0.0).center);
+        let end = bodies_of(&run, tray).last().cloned().unwrap_or_default();
+        // Each of the other cells is a 4 × 3 × 4 cm box: full to its rim (file y = 3), 48 cc.
+        let full_cells = end.iter().filter(|b| {
+            b.parts.len() == 1
+                && b.parts[0] != kept
+                && (b.volume - 48.0).abs() <= 1e-9 * 48.0
+                && (b.level + cy - 3.0).abs() <= 1e-9
+        });
+        let rest = end.iter().find(|b| b.parts == vec![kept]);
+        o.check(
+            &format!("{name}: five cells stay full to the dividers, the dipped cell keeps the rest"),
+            full_cells.count() == 5
+                && end.len() == 6
+                && rest.is_some_and(|b| {
+                    // A 4 × 4 cm cell: its level is its volume over 16 cm² above its floor (y = 0).
+                    (b.volume - (held - 240.0)).abs() <= 1e-9 * held && (b.level + cy - b.volume / 16.0).abs() <= 1e-9
+                }),
+            format!("the dipper stood in part {kept}; the tray holds {held} cc in {end:?}"),
+        );
+        conserved(o, &run, supplied(&s));
+    }
     Ok(())
 }
 

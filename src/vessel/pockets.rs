@@ -408,6 +408,98 @@ impl<'a> Pockets<'a> {
         x
     }
 
+    /// Body `b` once its surface has fallen to `surface` (with what is dipped in it, which stands
+    /// in part `kept`): where the surface fell below a saddle inside the body that joined pockets
+    /// only through it, the pockets cut off from `kept`'s stay full to that saddle (their parts'
+    /// volume there, nothing dipped in them) as bodies of their own, and body `b` keeps the rest of
+    /// its volume in the pocket holding `kept`, its parts that fell dry dropped. Highest saddle
+    /// first, so a pocket cut off lower down keeps its lower saddle. Returns whether it split
+    /// (not when `kept` is dry or not in `b`, or when the pockets cut off would hold more than `b`).
+    pub fn separate(&mut self, b: usize, surface: f64, kept: usize) -> bool {
+        let mut parts = self.bodies[b].parts.clone();
+        let mut cut: Vec<Body> = Vec::new();
+        let mut floor = f64::INFINITY;
+        'down: loop {
+            if !parts.contains(&kept) {
+                return false;
+            }
+            let inside = |q: usize| parts.contains(&q);
+            let mut inner: Vec<usize> = (0..self.c.portals.len())
+                .filter(|&k| {
+                    let [x, y] = self.c.portals[k].parts;
+                    inside(x) && inside(y) && self.saddles[k] > surface + self.tol
+                })
+                .collect();
+            inner.sort_by(|&x, &y| self.saddles[y].total_cmp(&self.saddles[x]).then(x.cmp(&y)));
+            for k in inner {
+                let s = self.saddles[k];
+                let pockets = self.pockets_below(&parts, s);
+                if pockets.len() < 2 {
+                    continue;
+                }
+                let Some(home) = pockets.iter().position(|q| q.contains(&kept)) else { return false };
+                for (i, q) in pockets.iter().enumerate() {
+                    if i != home {
+                        let mask: Vec<bool> = (0..self.c.parts.len()).map(|k| q.contains(&k)).collect();
+                        cut.push(Body { parts: q.clone(), level: s, volume: self.volume(&mask, s) });
+                    }
+                }
+                parts = pockets[home].clone();
+                floor = s;
+                continue 'down;
+            }
+            break;
+        }
+        let rest = self.bodies[b].volume - cut.iter().map(|q| q.volume).sum::<f64>();
+        if cut.is_empty() || !(rest >= 0.0) {
+            return false;
+        }
+        let mask: Vec<bool> = (0..self.c.parts.len()).map(|k| parts.contains(&k)).collect();
+        let lo = parts.iter().map(|&k| self.lows[k]).fold(f64::INFINITY, f64::min);
+        let full = self.volume(&mask, floor);
+        let level = if rest >= full { floor } else { self.level_of(&mask, rest, lo, floor) };
+        self.bodies[b] = Body { parts, level, volume: rest };
+        self.bodies.extend(cut);
+        true
+    }
+
+    /// The pockets of `parts` below height `s`: its parts wet there (lowest point below `s`),
+    /// joined through the portals between them whose saddles are below `s` (each pocket's parts
+    /// ascending, pockets by their first part).
+    fn pockets_below(&self, parts: &[usize], s: f64) -> Vec<Vec<usize>> {
+        let wet: Vec<usize> = parts.iter().copied().filter(|&k| self.lows[k] < s - self.tol).collect();
+        let mut pocket: Vec<usize> = (0..wet.len()).collect();
+        let find = |pocket: &mut Vec<usize>, mut i: usize| {
+            while pocket[i] != i {
+                pocket[i] = pocket[pocket[i]];
+                i = pocket[i];
+            }
+            i
+        };
+        for (k, portal) in self.c.portals.iter().enumerate() {
+            let [x, y] = portal.parts;
+            if let (Some(i), Some(j)) = (wet.iter().position(|&q| q == x), wet.iter().position(|&q| q == y))
+                && self.saddles[k] < s - self.tol
+            {
+                let (a, b) = (find(&mut pocket, i), find(&mut pocket, j));
+                pocket[a.max(b)] = a.min(b);
+            }
+        }
+        let mut out: Vec<Vec<usize>> = Vec::new();
+        let mut root_of: Vec<(usize, usize)> = Vec::new();
+        for (i, &k) in wet.iter().enumerate() {
+            let r = find(&mut pocket, i);
+            match root_of.iter().find(|(root, _)| *root == r) {
+                Some(&(_, o)) => out[o].push(k),
+                None => {
+                    root_of.push((r, out.len()));
+                    out.push(vec![k]);
+                }
+            }
+        }
+        out
+    }
+
     /// Where body `b` stops rising as one body: its lowest saddle out (and the part beyond), or
     /// the mouth's lowest point if it holds the mouth's part and that is lower (no part).
     pub fn top_of(&self, b: &Body) -> (f64, Option<usize>) {
@@ -534,6 +626,42 @@ mod tests {
         assert_eq!(b.len(), 2, "{b:?}");
         let far = b.iter().find(|b| b.parts == vec![2]).expect("a body in the far box");
         assert!((far.volume - 1.0).abs() < 1e-12 && (far.level - 0.01).abs() < 1e-12, "{far:?}");
+    }
+
+    #[test]
+    fn a_surface_falling_below_saddles_leaves_each_pocket_full_to_the_saddle_that_cut_it_off() {
+        // Boxes A, B, C (10 × 10 × 10) in a row; a pipe from A to B at y 4..5, one from B to C at
+        // y 7..8 (2 cm wide, 10 long: 20 cc each); the mouth is A's top.
+        let parts = vec![
+            cuboid([0.0, 0.0, 0.0], [10.0, 10.0, 10.0]),
+            cuboid([10.0, 4.0, 4.0], [20.0, 5.0, 6.0]),
+            cuboid([20.0, 0.0, 0.0], [30.0, 10.0, 10.0]),
+            cuboid([30.0, 7.0, 4.0], [40.0, 8.0, 6.0]),
+            cuboid([40.0, 0.0, 0.0], [50.0, 10.0, 10.0]),
+        ];
+        let c = Compound::build(&parts, 0, &[2, 3, 7, 6]).unwrap();
+        let one = |volume: f64| vec![Body { parts: vec![0, 1, 2, 3, 4], level: 9.0, volume }];
+        // Drawn down to 1300 cc from A with the surface at y = 2: C was cut off at y = 7 (700 cc),
+        // B at y = 4 (400 cc), and A keeps 200 cc, at y = 2; the dry pipes belong to none.
+        let mut p = Pockets::with(&c, DVec3::Y, one(1300.0));
+        assert!(p.separate(0, 2.0, 0));
+        let b = p.into_bodies();
+        let find = |k: usize| b.iter().find(|x| x.parts == vec![k]).unwrap_or_else(|| panic!("{b:?}"));
+        for (k, level, volume) in [(0, 2.0, 200.0), (2, 4.0, 400.0), (4, 7.0, 700.0)] {
+            let x = find(k);
+            assert!((x.level - level).abs() < 1e-9 && (x.volume - volume).abs() < 1e-9, "{b:?}");
+        }
+        assert_eq!(b.len(), 3, "{b:?}");
+        // Drawn down from B instead: A and C are cut off at their saddles.
+        let mut p = Pockets::with(&c, DVec3::Y, one(1300.0));
+        assert!(p.separate(0, 2.0, 2));
+        let b = p.into_bodies();
+        let find = |k: usize| b.iter().find(|x| x.parts == vec![k]).unwrap_or_else(|| panic!("{b:?}"));
+        assert!((find(0).volume - 400.0).abs() < 1e-9 && (find(4).volume - 700.0).abs() < 1e-9, "{b:?}");
+        assert!((find(2).volume - 200.0).abs() < 1e-9 && (find(2).level - 2.0).abs() < 1e-9, "{b:?}");
+        // The surface still above every saddle, or pockets that would hold more than the body: no split.
+        assert!(!Pockets::with(&c, DVec3::Y, one(2000.0)).separate(0, 8.5, 0));
+        assert!(!Pockets::with(&c, DVec3::Y, one(1000.0)).separate(0, 2.0, 0));
     }
 
     /// The invariants after any pour or turn: volume exact, parts owned once, no body above a
