@@ -43,24 +43,38 @@ pub fn free(world: &World, j: usize) -> Option<Surface> {
 }
 
 /// The outer sections of the vessels dipped into vessel `j` at its surface (level `height`
-/// relative to its C), in its frame, each clipped to `outline` (a convex section of its cavity at
-/// that level); those that miss it are left out.
+/// relative to its C, along its surface normal), in its frame, each clipped to `outline` (a
+/// convex section of its cavity at that level); those that miss it are left out. A dipped
+/// compound vessel gives one section per outer solid (its parts, or its parts grown by its
+/// walls): convex pieces that touch where the parts meet, whose union is its section.
 pub fn holes_in(world: &World, j: usize, height: f64, outline: &[DVec3]) -> Vec<Vec<DVec3>> {
     let st = &world.vessels[j];
     let up = world.view(j).up();
-    let surface_y = st.pose.center.y + height;
+    // The surface plane (world): its normal and a point on it.
+    let normal = DVec3::from(st.normal);
+    let on = st.pose.center + normal * height;
     let mut holes: Vec<Vec<DVec3>> = Vec::new();
     for (k, other) in world.dipped_into(j) {
-        let hole: Vec<DVec3> = world
-            .view(k)
-            .exact()
-            .outer_section(surface_y - other.pose.center.y)
-            .into_iter()
-            .map(|p| st.pose.to_local(other.pose.to_world(p)))
-            .collect();
-        let hole = clip_convex(&hole, outline, up);
-        if hole.len() >= 3 {
-            holes.push(hole);
+        let (vessel, view) = (&world.session.vessels[k].vessel, world.view(k));
+        // The plane in vessel k's frame: along `up_k`, at `level` above its C.
+        let up_k = other.pose.rotation.inverse() * normal;
+        let level = normal.dot(on - other.pose.center);
+        let sections: Vec<Vec<DVec3>> = match vessel.parts.as_deref() {
+            Some(c) => c
+                .outer_solids()
+                .into_iter()
+                .filter(|(_, negative)| !negative)
+                .map(|(h, _)| crate::vessel::functions::hull_section(h, up_k, level))
+                .collect(),
+            None if view.up() == up_k => vec![view.exact().outer_section(level)],
+            None => vec![crate::vessel::functions::hull_section(&vessel.outer, up_k, level)],
+        };
+        for section in sections {
+            let hole: Vec<DVec3> = section.into_iter().map(|p| st.pose.to_local(other.pose.to_world(p))).collect();
+            let hole = clip_convex(&hole, outline, up);
+            if hole.len() >= 3 {
+                holes.push(hole);
+            }
         }
     }
     holes

@@ -427,6 +427,62 @@ fn the_drawn_free_surface_has_every_dipped_vessel_cut_out() {
 }
 
 #[test]
+fn a_dipped_compound_vessel_is_cut_out_of_the_surface_by_every_part_it_crosses() {
+    use decant::simulation::{Observer, StepReport};
+    // The tank's drawn fill against its section's area less the bottle's parts' sections there
+    // (each part's exact cross-section, summed: hull_below's slope).
+    #[derive(Default)]
+    struct Check {
+        frames: usize,
+        below_the_neck: usize,
+        worst: f64,
+    }
+    impl Observer for Check {
+        fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), decant::Error> {
+            let Some(surface) = decant::surface::free(world, 0) else { return Ok(()) };
+            let (at, st, bottle) = (world.view(0).exact(), &world.vessels[0], &world.vessels[1]);
+            if bottle.dipped_into != Some(0) {
+                return Ok(());
+            }
+            let up = at.up();
+            let fill: f64 = surface
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| surface.positions[i as usize]);
+                    0.5 * (b - a).cross(c - a).dot(up)
+                })
+                .sum();
+            let c = world.session.vessels[1].vessel.parts.clone().expect("a compound bottle");
+            let (up_b, level) =
+                (bottle.pose.rotation.inverse() * glam::DVec3::Y, st.pose.center.y + st.height - bottle.pose.center.y);
+            let cut: Vec<f64> =
+                c.parts.iter().map(|p| decant::vessel::functions::hull_below(p, up_b, level).1).collect();
+            let free = at.area(st.height) - cut.iter().sum::<f64>();
+            self.worst = self.worst.max((fill - free).abs() / free);
+            self.frames += 1;
+            self.below_the_neck += cut.iter().enumerate().any(|(k, a)| k != c.mouth_part && *a > 0.0) as usize;
+            Ok(())
+        }
+    }
+    let s = session::file::load(&recordings().join("bottle_dip.json")).unwrap();
+    let mut run = decant::prepare(&s, &decant::Setup::frames(s.frames)).unwrap();
+    let mut check = Check::default();
+    run.run(&mut [&mut check]).unwrap();
+    assert!(
+        check.below_the_neck >= 24,
+        "the surface crosses the bottle below its neck on {} frames",
+        check.below_the_neck
+    );
+    assert!(
+        check.worst <= 1e-9,
+        "fill area against A − Σ parts' sections: worst relative error {:.2e} over {} frames",
+        check.worst,
+        check.frames
+    );
+}
+
+#[test]
 fn the_broad_phase_changes_nothing_on_every_shipped_session_and_a_grid_of_cups() {
     let run = |s: &Session, frames: u64, broad_phase: bool| {
         let mut w = World::new(s, Options { broad_phase, ..Options::default() });
