@@ -5,7 +5,7 @@
 
 use glam::DVec3;
 
-use super::{Event, World};
+use super::{Event, UpholdReport, World};
 use crate::interaction::{dip, flow_in, uphold};
 use crate::pose;
 use std::sync::Arc;
@@ -126,6 +126,43 @@ impl<'s> World<'s> {
             st.max_volume = c.max_volume_by(up, part_table(&tables));
         }
         st.overflow = st.pose.to_world(c.overflow_point(up)).to_array();
+    }
+
+    /// A compound container's upheld body that caught particles after its uphold solve in this
+    /// step (a faucet's fresh drops, what a dipped vessel spilled): its upheld surface solved
+    /// again with what the body now holds, as [`World::resettle`] does for a convex container, so
+    /// that it holds the body's liquid on every frame. The body is found again by the part the
+    /// first dipped vessel stands in (the catches may have re-ordered the bodies); the surface is
+    /// left as it was where the solve does not converge below the body's top (the next step's
+    /// settle lets the excess go).
+    pub(super) fn resettle_body(&mut self, views: &[View<'s>], u: &UpholdReport) {
+        let (c, s) = (u.container, self.session);
+        let Some(cc) = s.vessels[c].vessel.parts.as_deref() else { return };
+        let (Some(kept), Some((_, last))) = (self.kept[c], self.vessels[c].upheld) else { return };
+        let st = &self.vessels[c];
+        let Some(b) = st.bodies.iter().position(|x| x.parts.contains(&kept)) else { return };
+        let body = &st.bodies[b];
+        let up = self.up_of(c);
+        let (top, _) = Pockets::empty(cc, up).top_of(body);
+        let mask: Vec<bool> = (0..cc.parts.len()).map(|k| body.parts.contains(&k)).collect();
+        let tables = self.tables[c].clone();
+        let view = View::body(&s.vessels[c].vessel, st.pose.rotation, pose::UP, mask, top, tables.as_ref());
+        let cy = st.pose.center.y;
+        let dips: Vec<uphold::Dipped> = u
+            .dipped
+            .iter()
+            .map(|&k| uphold::Dipped { at: &views[k], center_y: self.vessels[k].pose.center.y })
+            .collect();
+        let r = s.vessels[c].vessel.radius;
+        let solve = uphold::solve(self.options.uphold, &view, cy, body.volume, &dips, r, Some(cy + last));
+        let height = level_of_bodies(cc, up, &st.bodies);
+        let st = &mut self.vessels[c];
+        st.upheld = Some((b, last));
+        if solve.ending == uphold::Ending::Converged && solve.surface - cy <= top {
+            st.upheld = Some((b, solve.surface - cy));
+            st.height = height.max(solve.surface - cy);
+            st.displaced = solve.displaced;
+        }
     }
 
     /// The dip into compound container `c` ended (the first vessel dipped stood in part `kept`):

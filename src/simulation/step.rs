@@ -503,7 +503,7 @@ impl<'s> World<'s> {
     }
 
     /// Stage 8: Levels (Eq. 6) of the vessels that are not containers of dipped ones, Vm and F.
-    fn levels(&mut self, views: &[View], report: &StepReport) {
+    fn levels(&mut self, views: &[View<'s>], report: &StepReport) {
         let containers: Vec<usize> = report.upholds.iter().map(|u| u.container).collect();
         for j in 0..self.vessels.len() {
             if self.compound(j).is_some() {
@@ -530,21 +530,24 @@ impl<'s> World<'s> {
         }
     }
 
-    /// A convex container with level surfaces that caught particles after its uphold solve in
-    /// this step (what a dipped vessel spilled, a faucet's fresh drops): its surface solved again
-    /// with the volume it now holds, so that its level holds it on every frame.
-    fn resettle(&mut self, views: &[View], u: &UpholdReport) {
+    /// A container with level surfaces that caught particles after its uphold solve in this step
+    /// (what a dipped vessel spilled, a faucet's fresh drops): its surface solved again with the
+    /// volume it now holds, so that its level holds it on every frame (a compound container's
+    /// upheld body: [`World::resettle_body`]).
+    fn resettle(&mut self, views: &[View<'s>], u: &UpholdReport) {
         let c = u.container;
         let level = |k: usize| self.vessels[k].normal == [0.0, 1.0, 0.0];
         let st = &self.vessels[c];
         if st.volume == u.volume
             || u.dipped.is_empty()
-            || self.compound(c).is_some()
             || st.flooded
             || !std::iter::once(c).chain(u.dipped.iter().copied()).all(level)
             || u.solve.ending == uphold::Ending::DoesNotFit
         {
             return;
+        }
+        if self.compound(c).is_some() {
+            return self.resettle_body(views, u);
         }
         let cy = st.pose.center.y;
         let dips: Vec<uphold::Dipped> = u

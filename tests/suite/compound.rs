@@ -469,3 +469,36 @@ fn a_compound_containers_upheld_surface_has_the_dipped_vessel_cut_out() {
     let before = area(meshes.values().next().unwrap());
     assert!((before - 200.0).abs() < 1e-3, "before the box is dipped: {before} cm²");
 }
+
+#[test]
+fn an_upheld_body_holds_its_liquid_on_every_frame_though_drops_land_after_the_solve() {
+    // A dipper stands in one cell of the tray, its mouth above the surface; a faucet just above
+    // the surface (inside the tray) drops particles that are caught within the step they are
+    // emitted, after the uphold solve. The upheld surface h must hold the body on every frame:
+    // the tray's boxes below h (six cells of 48 cc under a head space of 13.5 × 9 cm, from
+    // file y = 3) less the dipper's outer solid below h.
+    let s = scratch_session(
+        "late_catches.json",
+        r#"{ "frame_rate": 24, "frames": 120, "vessels": [
+              { "id": "tray", "shape": "VESSELS/compound/ice_tray.json", "volume": 300.15, "pose": { "center": [0, 10, 0] } },
+              { "id": "dipper", "shape": "VESSELS/stability/dipper.json", "pose": { "center": [-4.25, 10.4, -2] } } ],
+            "faucets": [ { "id": "tap", "position": [0.25, 11.6, -2], "velocity": [0, 0, 0], "rate_cc_per_s": 20 } ] }"#,
+    );
+    let mut w = World::new(&s, Options::default());
+    let cy = s.vessels[0].vessel.center.y;
+    let mut checked = 0;
+    run_conserving(&mut w, |w| {
+        let (tray, dipper) = (&w.vessels[0], &w.vessels[1]);
+        let Some((b, h)) = tray.upheld else { return };
+        let body = &tray.bodies[b];
+        assert!(body.parts.contains(&1), "the upheld body is the dipper's: {:?}", tray.bodies);
+        let y = h + cy; // file y of the surface
+        assert!((3.0..=4.0).contains(&y), "above the dividers: y = {y}");
+        let tray_below = 6.0 * 48.0 + 13.5 * 9.0 * (y - 3.0);
+        let dip = w.view(1).exact().outer_volume_and_area_unclamped(tray.pose.center.y + h - dipper.pose.center.y).0;
+        let err = tray_below - dip - body.volume;
+        assert!(err.abs() <= 1e-9 * body.volume, "frame {}: the surface holds {err:e} cc more than the body", w.frame);
+        checked += 1;
+    });
+    assert_eq!(checked, s.frames as usize, "upheld on every frame");
+}
