@@ -699,17 +699,34 @@ mod tests {
     }
 
     #[test]
-    fn random_pours_and_turns_keep_the_volume_exact_and_no_body_above_a_saddle() {
+    fn random_pours_turns_and_drains_keep_the_volume_exact_and_no_body_above_a_saddle() {
         let (profile, segments) = ([[3.0, 0.0], [4.0, 2.0], [4.0, 12.0], [1.5, 15.0], [1.2, 19.0]], 16);
         let (parts, mouth) = super::super::compound::lathe(&profile, segments).unwrap();
         let bottle = Compound::build(&parts, parts.len() - 1, &mouth).unwrap();
         let mut rng = Rng::new(13);
+        let mut splits = 0;
         for c in [tray(), high_pipe(), bottle] {
             let mut up = DVec3::Y;
-            let mut bodies = Vec::new();
+            let mut bodies: Vec<Body> = Vec::new();
             let (mut poured, mut spilled) = (0.0, 0.0);
             for _ in 0..300 {
-                if rng.unit() < 0.5 {
+                let what = rng.unit();
+                if what < 0.25 && !bodies.is_empty() {
+                    // Part of a body drawn out from one of its parts, its surface falling with it.
+                    let b = ((rng.unit() * bodies.len() as f64) as usize).min(bodies.len() - 1);
+                    let n = bodies[b].parts.len();
+                    let kept = bodies[b].parts[((rng.unit() * n as f64) as usize).min(n - 1)];
+                    let keep = rng.unit() * bodies[b].volume;
+                    poured -= bodies[b].volume - keep;
+                    let top = bodies[b].level;
+                    bodies[b].level = level_in(&c, up, &owned_of(&c, &bodies[b]), keep, top, None);
+                    bodies[b].volume = keep;
+                    let surface = bodies[b].level;
+                    let mut p = Pockets::with(&c, up, std::mem::take(&mut bodies));
+                    splits += p.separate(b, surface, kept) as usize;
+                    check(&c, &p, poured, spilled);
+                    bodies = p.into_bodies();
+                } else if what < 0.6 {
                     // A turn of up to 10° about a random axis.
                     let axis = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
                     let q = glam::DQuat::from_axis_angle(axis.normalize(), rng.range(0.0, 10f64.to_radians()));
@@ -729,5 +746,6 @@ mod tests {
                 }
             }
         }
+        assert!(splits >= 5, "drains split bodies {splits} times");
     }
 }
