@@ -45,7 +45,8 @@ pub struct Plan {
     pub everything: bool,
 }
 
-/// Pairs left out of interference listed one by one in the plan's lines (the rest are counted).
+/// Pairs left out of interference (and vessels left out of the displaced plots) listed one by one
+/// in the plan's lines; the rest are counted.
 const FAR_PAIRS_LISTED: usize = 10;
 
 /// The vessel pairs (i < j, ascending) whose boxes (centre ± `half`) overlap at some frame of
@@ -203,8 +204,15 @@ impl Plan {
             displaced: (0..n).map(|j| everything || dippable[j]).collect(),
             swinging: session.vessels.iter().map(|v| v.surface != crate::swing::SurfaceMode::Level).collect(),
         };
-        for j in (0..n).filter(|&j| !streams.displaced[j] && n > 1) {
+        let alone: Vec<usize> = (0..n).filter(|&j| !streams.displaced[j] && n > 1).collect();
+        for &j in alone.iter().take(FAR_PAIRS_LISTED) {
             left_out.push(format!("plots/vessels/{}/displaced: {} is never near another vessel", ids[j], ids[j]));
+        }
+        if alone.len() > FAR_PAIRS_LISTED {
+            left_out.push(format!(
+                "plots/vessels/*/displaced of {} more vessels: they are never near another vessel",
+                alone.len() - FAR_PAIRS_LISTED
+            ));
         }
         if !streams.uphold && n > 1 {
             left_out.push("the uphold solver and its streams: no two vessels come within reach".into());

@@ -244,10 +244,9 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         ran.seconds * 1e3,
         value["timing"]["ms_per_frame"].as_f64().unwrap_or(0.0)
     );
-    for (sv, st) in session.vessels.iter().zip(&world.vessels) {
-        println!(
-            "  {:<14} {:>10.3} cc  level {:>8.3} cm  (Vm {:.3} cc{}{})",
-            sv.id,
+    let states = session.vessels.iter().zip(&world.vessels).map(|(sv, st)| {
+        let mut line = format!(
+            "{:>10.3} cc  level {:>8.3} cm  (Vm {:.3} cc{}{})",
             st.volume,
             st.height,
             st.max_volume,
@@ -260,7 +259,17 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
                 .iter()
                 .map(|b| format!("{:.3} cc at {:.3} cm in parts {:?}", b.volume, b.level, b.parts))
                 .collect();
-            println!("  {:<14} bodies: {}", "", bodies.join("; "));
+            line += &format!("\nbodies: {}", bodies.join("; "));
+        }
+        (sv.id.as_str(), line)
+    });
+    let states = folded(states);
+    let width = states.iter().map(|(ids, _)| ids.chars().count()).max().unwrap_or(0).clamp(14, 40);
+    for (ids, text) in states {
+        let mut lines = text.lines();
+        println!("  {ids:<width$} {}", lines.next().unwrap_or_default());
+        for more in lines {
+            println!("  {:<width$} {more}", "");
         }
     }
     let t = world.totals;
@@ -290,7 +299,7 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     for line in plan_lines.iter().filter(|l| !l.starts_with("functions of")) {
         println!("  plan: {line}");
     }
-    for (j, f) in functions.iter().enumerate() {
+    let lines = functions.iter().enumerate().map(|(j, f)| {
         let table = world.tables(j).map_or(String::new(), |t| {
             let exact = t.cavity.exact_fraction();
             format!(
@@ -307,10 +316,39 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         } else {
             String::new()
         };
-        println!("  functions of {}: {}{table} — {}{fell}", f.id, f.method, f.reason);
+        (f.id.as_str(), format!("{}{table} — {}{fell}", f.method, f.reason))
+    });
+    for (ids, line) in folded(lines) {
+        println!("  functions of {ids}: {line}");
     }
     println!("  {} events", sum.events.len());
     Ok(code)
+}
+
+/// Rows of (id, text) with each run of consecutive rows of the same text folded into one, named
+/// by its first and last id and its length: a grid of a thousand identical cups prints one line
+/// for them, and nothing is lost (`--json` lists every vessel too).
+fn folded<'a>(rows: impl IntoIterator<Item = (&'a str, String)>) -> Vec<(String, String)> {
+    let mut runs: Vec<(&str, &str, usize, String)> = Vec::new();
+    for (id, text) in rows {
+        match runs.last_mut() {
+            Some((_, last, n, t)) if *t == text => {
+                *last = id;
+                *n += 1;
+            }
+            _ => runs.push((id, id, 1, text)),
+        }
+    }
+    runs.into_iter()
+        .map(|(first, last, n, text)| {
+            let ids = match n {
+                1 => first.to_string(),
+                2 => format!("{first}, {last}"),
+                _ => format!("{first} … {last} ({n} vessels)"),
+            };
+            (ids, text)
+        })
+        .collect()
 }
 
 /// Refuse table steps that do not divide their ranges, naming the option.
@@ -379,4 +417,18 @@ pub(crate) fn check_writable(path: &std::path::Path, option: &str) -> Result<(),
         let _ = std::fs::remove_file(path);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::folded;
+
+    #[test]
+    fn runs_of_the_same_text_fold_into_one_row_and_nothing_else_does() {
+        let rows = [("a", "x"), ("b", "x"), ("c", "y"), ("d", "x"), ("e", "z"), ("f", "z"), ("g", "z")];
+        let got = folded(rows.iter().map(|&(id, t)| (id, t.to_string())));
+        let want = [("a, b", "x"), ("c", "y"), ("d", "x"), ("e … g (3 vessels)", "z")];
+        assert_eq!(got, want.iter().map(|&(i, t)| (i.to_string(), t.to_string())).collect::<Vec<_>>());
+        assert!(folded(std::iter::empty()).is_empty());
+    }
 }
