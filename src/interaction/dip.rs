@@ -6,7 +6,7 @@ use glam::DVec3;
 use crate::session::Pose;
 use crate::tables::View;
 use crate::vessel::Vessel;
-use crate::vessel::pockets::{Body, Pockets};
+use crate::vessel::pockets::{self, Body, Pockets};
 
 /// One vessel as the interaction stages see it during a step.
 #[derive(Clone, Copy, Debug)]
@@ -111,7 +111,7 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
             let (top, in_body) = match vc.parts.as_deref() {
                 Some(cc) => {
                     let part = cc.part_at(local);
-                    let Some(b) = pc.bodies.iter().position(|b| b.parts.contains(&part)) else { continue };
+                    let Some(b) = pockets::holding(pc.bodies, part) else { continue };
                     (Pockets::empty(cc, pc.view.up()).top_of(&pc.bodies[b]).0, Some((b, part)))
                 }
                 None => (pc.view.overflow_height().max(pc.height), None),

@@ -599,7 +599,7 @@ impl Recorder {
         }
         let (table, exact) = match compound {
             Some(c) => st.bodies.iter().fold((0.0, 0.0), |(t, e), b| {
-                let mask: Vec<bool> = (0..c.parts.len()).map(|k| b.parts.contains(&k)).collect();
+                let mask = c.mask(&b.parts);
                 (t + volume_and_area(c, up, &mask, b.level, lut).0, e + volume_and_area(c, up, &mask, b.level, None).0)
             }),
             None => (view.volume(st.height), view.exact().volume(st.height)),

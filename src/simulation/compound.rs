@@ -140,11 +140,11 @@ impl<'s> World<'s> {
         let Some(cc) = s.vessels[c].vessel.parts.as_deref() else { return };
         let (Some(kept), Some((_, last))) = (self.kept[c], self.vessels[c].upheld) else { return };
         let st = &self.vessels[c];
-        let Some(b) = st.bodies.iter().position(|x| x.parts.contains(&kept)) else { return };
+        let Some(b) = pockets::holding(&st.bodies, kept) else { return };
         let body = &st.bodies[b];
         let up = self.up_of(c);
         let (top, _) = Pockets::empty(cc, up).top_of(body);
-        let mask: Vec<bool> = (0..cc.parts.len()).map(|k| body.parts.contains(&k)).collect();
+        let mask = cc.mask(&body.parts);
         let tables = self.tables[c].clone();
         let view = View::body(&s.vessels[c].vessel, st.pose.rotation, pose::UP, mask, top, tables.as_ref());
         let cy = st.pose.center.y;
@@ -173,7 +173,7 @@ impl<'s> World<'s> {
         let s = self.session;
         let Some(cc) = s.vessels[c].vessel.parts.as_deref() else { return };
         let bodies = &self.vessels[c].bodies;
-        let Some(b) = bodies.iter().position(|x| x.parts.contains(&kept)) else { return };
+        let Some(b) = pockets::holding(bodies, kept) else { return };
         let level = bodies[b].level;
         let tables = self.tables[c].clone();
         let mut p = Pockets::with_by(cc, self.up_of(c), bodies.clone(), part_table(&tables));
@@ -208,7 +208,7 @@ impl<'s> World<'s> {
         let nc = DVec3::from(self.vessels[c].normal);
         let body = &bodies[b];
         let (top, beyond) = Pockets::empty(cc, up).top_of(body);
-        let mask: Vec<bool> = (0..cc.parts.len()).map(|k| body.parts.contains(&k)).collect();
+        let mask = cc.mask(&body.parts);
         let tables = self.tables[c].clone();
         let view = View::body(&s.vessels[c].vessel, rotation, nc, mask.clone(), top, tables.as_ref());
         let mut local: Vec<dip::Placed<'_, 's>> = placed.to_vec();
@@ -254,7 +254,7 @@ impl<'s> World<'s> {
         self.kept[c] = Some(kept);
         let first = if split { kept } else { body.parts[0] };
         let out = p.into_bodies();
-        self.vessels[c].upheld = out.iter().position(|x| x.parts.contains(&first)).map(|k| (k, settled.height));
+        self.vessels[c].upheld = pockets::holding(&out, first).map(|k| (k, settled.height));
         self.vessels[c].bodies = out;
         volume[c] = rest + own + excess;
         settled

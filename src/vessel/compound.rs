@@ -358,6 +358,11 @@ impl Compound {
         self.mouth.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b))).unwrap_or_default()
     }
 
+    /// Each part marked when `parts` lists it: a body's parts as the functions take them.
+    pub fn mask(&self, parts: &[usize]) -> Vec<bool> {
+        (0..self.parts.len()).map(|k| parts.contains(&k)).collect()
+    }
+
     /// Which parts the liquid filling from the lowest point (along `up`) reaches below `level`:
     /// the part holding the lowest vertex, and every part joined to a reached one by a portal
     /// whose lowest point is below the level.

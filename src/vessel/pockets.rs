@@ -241,7 +241,7 @@ impl<'a> Pockets<'a> {
 
     /// The body owning part `q`, if any.
     fn owner(&self, q: usize) -> Option<usize> {
-        self.bodies.iter().position(|b| b.parts.contains(&q))
+        holding(&self.bodies, q)
     }
 
     /// Where liquid let in at part `q` comes to rest first: `q` if a body owns it, else on
@@ -440,7 +440,7 @@ impl<'a> Pockets<'a> {
                 let Some(home) = pockets.iter().position(|q| q.contains(&kept)) else { return false };
                 for (i, q) in pockets.iter().enumerate() {
                     if i != home {
-                        let mask: Vec<bool> = (0..self.c.parts.len()).map(|k| q.contains(&k)).collect();
+                        let mask = self.c.mask(q);
                         cut.push(Body { parts: q.clone(), level: s, volume: self.volume(&mask, s) });
                     }
                 }
@@ -454,7 +454,7 @@ impl<'a> Pockets<'a> {
         if cut.is_empty() || !(rest >= 0.0) {
             return false;
         }
-        let mask: Vec<bool> = (0..self.c.parts.len()).map(|k| parts.contains(&k)).collect();
+        let mask = self.c.mask(&parts);
         let lo = parts.iter().map(|&k| self.lows[k]).fold(f64::INFINITY, f64::min);
         let full = self.volume(&mask, floor);
         let level = if rest >= full { floor } else { self.level_of(&mask, rest, lo, floor) };
@@ -530,6 +530,11 @@ impl<'a> Pockets<'a> {
     pub fn bodies(&self) -> impl Iterator<Item = &Body> {
         self.bodies.iter().filter(|b| !b.parts.is_empty())
     }
+}
+
+/// The body (index into `bodies`) that holds part `part`, if any.
+pub fn holding(bodies: &[Body], part: usize) -> Option<usize> {
+    bodies.iter().position(|b| b.parts.contains(&part))
 }
 
 /// (volume, surface area) below `level` of the parts of `c` marked in `parts`, seen along `up`:
@@ -689,13 +694,9 @@ mod tests {
             if b.parts.contains(&c.mouth_part) {
                 assert!(b.level <= p.mouth + tol, "{b:?} above the mouth {}", p.mouth);
             }
-            let v = p.volume(&owned_of(c, b), b.level);
+            let v = p.volume(&c.mask(&b.parts), b.level);
             assert!((v - b.volume).abs() <= 1e-9 * b.volume.max(1.0), "level {} holds {v}, not {}", b.level, b.volume);
         }
-    }
-
-    fn owned_of(c: &Compound, b: &Body) -> Vec<bool> {
-        (0..c.parts.len()).map(|k| b.parts.contains(&k)).collect()
     }
 
     #[test]
@@ -719,7 +720,7 @@ mod tests {
                     let keep = rng.unit() * bodies[b].volume;
                     poured -= bodies[b].volume - keep;
                     let top = bodies[b].level;
-                    bodies[b].level = level_in(&c, up, &owned_of(&c, &bodies[b]), keep, top, None);
+                    bodies[b].level = level_in(&c, up, &c.mask(&bodies[b].parts), keep, top, None);
                     bodies[b].volume = keep;
                     let surface = bodies[b].level;
                     let mut p = Pockets::with(&c, up, std::mem::take(&mut bodies));
