@@ -142,20 +142,10 @@ impl<'s> World<'s> {
         let st = &self.vessels[c];
         let Some(b) = pockets::holding(&st.bodies, kept) else { return };
         let body = &st.bodies[b];
-        let up = self.up_of(c);
-        let (top, _) = Pockets::empty(cc, up).top_of(body);
-        let mask = cc.mask(&body.parts);
-        let tables = self.tables[c].clone();
-        let view = View::body(&s.vessels[c].vessel, st.pose.rotation, pose::UP, mask, top, tables.as_ref());
+        let (view, top, _) = self.body_view(c, body, pose::UP);
         let cy = st.pose.center.y;
-        let dips: Vec<uphold::Dipped> = u
-            .dipped
-            .iter()
-            .map(|&k| uphold::Dipped { at: &views[k], center_y: self.vessels[k].pose.center.y })
-            .collect();
-        let r = s.vessels[c].vessel.radius;
-        let solve = uphold::solve(self.options.uphold, &view, cy, body.volume, &dips, r, Some(cy + last));
-        let height = level_of_bodies(cc, up, &st.bodies);
+        let solve = self.solve_again(views, c, &view, body.volume, &u.dipped, cy + last);
+        let height = level_of_bodies(cc, self.up_of(c), &st.bodies);
         let st = &mut self.vessels[c];
         st.upheld = Some((b, last));
         if solve.ending == uphold::Ending::Converged && solve.surface - cy <= top {
@@ -163,6 +153,18 @@ impl<'s> World<'s> {
             st.height = height.max(solve.surface - cy);
             st.displaced = solve.displaced;
         }
+    }
+
+    /// Body `body` of compound container `c` as a container with its surface along `normal`
+    /// (world): its functions ([`View::body`]: its parts up to its top, from the part tables
+    /// where they answer), that top (its lowest saddle out, or the mouth) and the part beyond the
+    /// saddle.
+    fn body_view(&self, c: usize, body: &Body, normal: DVec3) -> (View<'s>, f64, Option<usize>) {
+        let vessel = &self.session.vessels[c].vessel;
+        let cc = vessel.parts.as_deref().expect("a compound container");
+        let (top, beyond) = Pockets::empty(cc, self.up_of(c)).top_of(body);
+        let tables = self.tables[c].as_ref();
+        (View::body(vessel, self.vessels[c].pose.rotation, normal, cc.mask(&body.parts), top, tables), top, beyond)
     }
 
     /// The dip into compound container `c` ended (the first vessel dipped stood in part `kept`):
@@ -203,14 +205,13 @@ impl<'s> World<'s> {
     ) -> flow_in::Settled {
         let s = self.session;
         let cc = s.vessels[c].vessel.parts.as_deref().expect("a compound container");
-        let (rotation, bodies) = (self.vessels[c].pose.rotation, self.vessels[c].bodies.clone());
+        let bodies = self.vessels[c].bodies.clone();
         let up = self.up_of(c);
         let nc = DVec3::from(self.vessels[c].normal);
         let body = &bodies[b];
-        let (top, beyond) = Pockets::empty(cc, up).top_of(body);
+        let (view, top, beyond) = self.body_view(c, body, nc);
         let mask = cc.mask(&body.parts);
         let tables = self.tables[c].clone();
-        let view = View::body(&s.vessels[c].vessel, rotation, nc, mask.clone(), top, tables.as_ref());
         let mut local: Vec<dip::Placed<'_, 's>> = placed.to_vec();
         // A surface that is not level: heights along its normal n_c, every vessel taking part
         // seen along it and turned with it (as a convex container's tilted solve).

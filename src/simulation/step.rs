@@ -530,6 +530,25 @@ impl<'s> World<'s> {
         }
     }
 
+    /// Container `c`'s uphold (Eq. 10) solved again from `guess` (world cm): `view` (the container,
+    /// or a compound container's body) holding `volume` cc, with the vessels `dipped`, each seen
+    /// through its own view (level surfaces).
+    pub(super) fn solve_again(
+        &self,
+        views: &[View<'s>],
+        c: usize,
+        view: &View,
+        volume: f64,
+        dipped: &[usize],
+        guess: f64,
+    ) -> uphold::Solve {
+        let cy = self.vessels[c].pose.center.y;
+        let dips: Vec<uphold::Dipped> =
+            dipped.iter().map(|&k| uphold::Dipped { at: &views[k], center_y: self.vessels[k].pose.center.y }).collect();
+        let r = self.session.vessels[c].vessel.radius;
+        uphold::solve(self.options.uphold, view, cy, volume, &dips, r, Some(guess))
+    }
+
     /// A container with level surfaces that caught particles after its uphold solve in this step
     /// (what a dipped vessel spilled, a faucet's fresh drops): its surface solved again with the
     /// volume it now holds, so that its level holds it on every frame (a compound container's
@@ -550,13 +569,7 @@ impl<'s> World<'s> {
             return self.resettle_body(views, u);
         }
         let cy = st.pose.center.y;
-        let dips: Vec<uphold::Dipped> = u
-            .dipped
-            .iter()
-            .map(|&k| uphold::Dipped { at: &views[k], center_y: self.vessels[k].pose.center.y })
-            .collect();
-        let r = self.session.vessels[c].vessel.radius;
-        let solve = uphold::solve(self.options.uphold, &views[c], cy, st.volume, &dips, r, Some(cy + st.height));
+        let solve = self.solve_again(views, c, &views[c], st.volume, &u.dipped, cy + st.height);
         if solve.ending != uphold::Ending::DoesNotFit {
             self.vessels[c].height = solve.surface - cy;
             self.vessels[c].displaced = solve.displaced;
