@@ -317,16 +317,6 @@ impl HullLut {
         self.grid
     }
 
-    /// H nodes: node k at −radius + k·step.
-    pub(super) fn nodes_h(&self) -> i32 {
-        self.nh
-    }
-
-    /// The height of node 0 below the table's origin, cm.
-    pub(super) fn radius(&self) -> f64 {
-        self.radius
-    }
-
     /// The grid steps.
     pub fn spec(&self) -> HullLutSpec {
         self.spec
@@ -366,7 +356,7 @@ impl HullLut {
     /// piece is linear in its end values and slopes, so the four columns' (v, A) are blended
     /// first and one piece is built from the blend.
     #[inline]
-    pub(super) fn piece(&self, cell: &Cell, k: i32) -> [f64; 4] {
+    fn piece(&self, cell: &Cell, k: i32) -> [f64; 4] {
         let (mut p, mut q) = ([0.0; 2], [0.0; 2]);
         for c in 0..4 {
             let (a, b, w) = (self.node(cell.cols[c], k), self.node(cell.cols[c], k + 1), cell.w[c]);
@@ -525,10 +515,17 @@ impl HullLut {
         if height > at.top {
             return (self.blend(&at.cell, at.top), 0.0);
         }
+        self.blend_and_slope(&at.cell, height)
+    }
+
+    /// (v, dv/dH) of the blend in `cell` at H (cm relative to the table's origin), unclamped: one
+    /// Hermite piece, its slope 0 outside the nodes.
+    #[inline]
+    pub(super) fn blend_and_slope(&self, cell: &Cell, height: f64) -> (f64, f64) {
         let x = (height + self.radius) / self.step;
         let xc = x.clamp(0.0, (self.nh - 1) as f64);
         let k = (xc.floor() as i32).min(self.nh - 2);
-        let (c, t) = (self.piece(&at.cell, k), xc - k as f64);
+        let (c, t) = (self.piece(cell, k), xc - k as f64);
         let inside = x >= 0.0 && x <= (self.nh - 1) as f64;
         let area = if inside { ((3.0 * c[3] * t + 2.0 * c[2]) * t + c[1]) / self.step } else { 0.0 };
         (horner(&c, t), area)

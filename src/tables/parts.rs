@@ -203,19 +203,11 @@ impl PartsAt<'_> {
     /// Σ sign·(v̂, A) of the solids `which` marks (from `first` in the offsets) below `height`:
     /// each solid's Hermite piece at its own height, cubic and slope summed.
     fn sum(&self, solids: &[Solid], first: usize, which: &dyn Fn(usize) -> bool, height: f64) -> (f64, f64) {
-        let step = self.lut.step;
         let (mut v, mut a) = (0.0, 0.0);
         for (k, s) in solids.iter().enumerate().filter(|(k, _)| which(*k)) {
-            let t = &s.table;
-            let nh = t.nodes_h();
-            let x = (height - self.offsets[first + k] + t.radius()) / step;
-            let xc = x.clamp(0.0, (nh - 1) as f64);
-            let n = (xc.floor() as i32).min(nh - 2);
-            let (c, u) = (t.piece(&self.cell, n), xc - n as f64);
-            v += s.sign * super::hull::horner(&c, u);
-            if x >= 0.0 && x <= (nh - 1) as f64 {
-                a += s.sign * ((3.0 * c[3] * u + 2.0 * c[2]) * u + c[1]) / step;
-            }
+            let (dv, da) = s.table.blend_and_slope(&self.cell, height - self.offsets[first + k]);
+            v += s.sign * dv;
+            a += s.sign * da;
         }
         (v, a)
     }
