@@ -134,6 +134,39 @@ pub struct SessionBench {
     pub ms_per_frame: f64,
 }
 
+/// A session's whole frames with the functions the run chooses, and with every vessel exact and
+/// with every vessel's hull tables (per part for compound vessels), bare, medians.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct MethodFrames {
+    /// Session name.
+    pub session: String,
+    /// Frames per run.
+    pub frames: u64,
+    /// Most particles in flight at once.
+    pub peak_particles: usize,
+    /// ms per frame, the functions chosen.
+    pub ms_per_frame: f64,
+    /// ms per frame, every vessel exact.
+    pub ms_per_frame_exact: f64,
+    /// ms per frame, every vessel's hull tables.
+    pub ms_per_frame_hull_lut: f64,
+}
+
+/// [`MethodFrames`] of `session`.
+pub fn method_frames(session: &Session, reps: usize) -> Result<MethodFrames, crate::Error> {
+    let exact = session_fps_method(session, reps, crate::tables::Method::Exact)?;
+    let tables = session_fps_method(session, reps, crate::tables::Method::HullLut)?;
+    let auto = session_fps(session, reps)?;
+    Ok(MethodFrames {
+        session: auto.session,
+        frames: auto.frames,
+        peak_particles: auto.peak_particles,
+        ms_per_frame: auto.ms_per_frame,
+        ms_per_frame_exact: exact.ms_per_frame,
+        ms_per_frame_hull_lut: tables.ms_per_frame,
+    })
+}
+
 /// The most particles in flight after any step.
 struct Peak(usize);
 

@@ -106,14 +106,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     for p in &args.compound_sessions {
         let s = crate::session::file::load(p)?;
         eprintln!("running {} ...", s.name);
-        let exact = bench::session_fps_method(&s, reps, crate::tables::Method::Exact)?;
-        let tables = bench::session_fps_method(&s, reps, crate::tables::Method::HullLut)?;
-        let auto = bench::session_fps(&s, reps)?;
-        frames.push(serde_json::json!({
-            "session": auto.session, "frames": auto.frames, "peak_particles": auto.peak_particles,
-            "ms_per_frame": auto.ms_per_frame, "ms_per_frame_exact": exact.ms_per_frame,
-            "ms_per_frame_hull_lut": tables.ms_per_frame,
-        }));
+        frames.push(bench::method_frames(&s, reps)?);
     }
     let session = crate::session::file::load(&args.session)?;
     eprintln!("running {} ...", session.name);
@@ -330,12 +323,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     for f in &frames {
         println!(
             "| {} | {} | {:.4} | {:.4} | {:.4} | {} |",
-            f["session"].as_str().unwrap_or(""),
-            f["frames"],
-            f["ms_per_frame"].as_f64().unwrap_or(f64::NAN),
-            f["ms_per_frame_exact"].as_f64().unwrap_or(f64::NAN),
-            f["ms_per_frame_hull_lut"].as_f64().unwrap_or(f64::NAN),
-            f["peak_particles"]
+            f.session, f.frames, f.ms_per_frame, f.ms_per_frame_exact, f.ms_per_frame_hull_lut, f.peak_particles
         );
     }
     println!(
