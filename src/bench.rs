@@ -769,7 +769,7 @@ pub fn compound(name: &str, v: &crate::Vessel, effort: Effort) -> CompoundBench 
     });
     let table_fill_ns = time_batches(effort, |i| {
         let (up, h) = (samples[i % n].0, black_box(samples[i % n].1));
-        pockets::volume_and_area(c, up, &c.reached(up, h), h, table).0
+        pockets::fill_below(c, up, h, table).0
     });
     let level = |i: usize, lut: Option<&dyn PartTable>| {
         let (up, _, volume) = samples[i % n];

@@ -81,8 +81,7 @@ fn compound_answer(
     let head = json!({ "theta": q.theta, "phi": q.phi, "psi": q.psi, "max_volume": max_volume });
     let mut out = match q.asks()? {
         Asks::Height(h) => {
-            let reached = k.reached(up, base + h);
-            let volume = crate::vessel::pockets::volume_and_area(k, up, &reached, base + h, lut).0;
+            let volume = crate::vessel::pockets::fill_below(k, up, base + h, lut).0;
             json!({ "height": h, "volume": volume, "clamped": false })
         }
         Asks::Volume(v) => {
@@ -495,10 +494,7 @@ fn sample(shown: &Shown, radius: f64, theta: i64, phi: f64) -> logging::inspecto
                 .collect();
             let f = k.overflow_point(up);
             let heights = levels(radius, up.dot(f));
-            let functions = heights
-                .iter()
-                .map(|&h| crate::vessel::pockets::volume_and_area(k, up, &k.reached(up, h), h, None))
-                .collect();
+            let functions = heights.iter().map(|&h| crate::vessel::pockets::fill_below(k, up, h, None)).collect();
             (surface, f, settled.held(), heights, functions)
         }
     };

@@ -570,7 +570,7 @@ impl Recorder {
     /// point, the point the highest body's level and what the bodies hold by the tables at their
     /// levels, and the error that less the exact parts' volumes at the same levels.
     fn log_table(&self, world: &World, j: usize) -> Result<(), Error> {
-        use crate::vessel::pockets::{PartTable, volume_and_area};
+        use crate::vessel::pockets::{PartTable, fill_below, volume_and_area};
         let Some(tables) = world.tables(j) else { return Ok(()) };
         let (view, st) = (world.view(j), &world.vessels[j]);
         let compound = world.session.vessels[j].vessel.parts.as_deref();
@@ -584,7 +584,7 @@ impl Recorder {
                 None => (view.exact().bottom(), view.overflow_height()),
             };
             let slice = |h: f64| match compound {
-                Some(c) => volume_and_area(c, up, &c.reached(up, h), h, lut).0,
+                Some(c) => fill_below(c, up, h, lut).0,
                 None => view.volume(h),
             };
             let curve: Vec<[f32; 2]> = (0..=96)

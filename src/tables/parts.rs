@@ -246,9 +246,7 @@ pub struct PartsTable {
 
 impl PartsTable {
     fn filled(&self, tilt: Tilt, height: f64) -> (f64, f64) {
-        let up = tilt.up_in_vessel();
-        let reached = self.compound.reached(up, height);
-        crate::vessel::pockets::volume_and_area(&self.compound, up, &reached, height, Some(self.lut.as_ref()))
+        crate::vessel::pockets::fill_below(&self.compound, tilt.up_in_vessel(), height, Some(self.lut.as_ref()))
     }
 }
 

@@ -549,6 +549,12 @@ pub fn volume_and_area(c: &Compound, up: DVec3, parts: &[bool], level: f64, lut:
     })
 }
 
+/// (volume, surface area) of the liquid filling `c` from its lowest point up to `level` (along
+/// `up`): [`volume_and_area`] of the parts [`Compound::reached`] below it.
+pub fn fill_below(c: &Compound, up: DVec3, level: f64, lut: Option<&dyn PartTable>) -> (f64, f64) {
+    volume_and_area(c, up, &c.reached(up, level), level, lut)
+}
+
 /// The level at which the parts of `c` marked in `parts` hold `volume`, at most `top` (and at
 /// least their lowest point); the parts' functions from `lut` where it answers.
 pub fn level_in(c: &Compound, up: DVec3, parts: &[bool], volume: f64, top: f64, lut: Option<&dyn PartTable>) -> f64 {
