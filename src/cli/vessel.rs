@@ -59,8 +59,50 @@ fn compound_info(path: &Path, c: &file::LoadedCompound) -> Result<i32, Error> {
         "upright_max_volume": k.max_volume(glam::DVec3::Y),
         "warnings": c.warnings,
     });
+    let value = with_mesh(value, c.mesh.as_deref(), &k.mouth, k.mouth_normal);
     write_line(&mut std::io::stdout().lock(), &value)?;
     Ok(0)
+}
+
+/// `vessel info`'s fields for a vessel read from a mesh: the mouth's area, the repairs, the
+/// pieces and their roles, the wall thickness measured, and how the mesh was read. Every vessel
+/// gets `mouth_area` and `repairs` (empty for JSON shapes).
+fn with_mesh(
+    mut value: serde_json::Value,
+    mesh: Option<&file::MeshInfo>,
+    mouth: &[glam::DVec3],
+    normal: glam::DVec3,
+) -> serde_json::Value {
+    let area = crate::vessel::mesh::cut::vector_area(mouth).dot(normal).abs();
+    let o = value.as_object_mut().expect("an object");
+    o.insert("mouth_area".into(), json!(area));
+    o.insert("repairs".into(), json!(mesh.map_or(Vec::new(), |m| m.cavity.repairs.clone())));
+    if let Some(m) = mesh {
+        let c = &m.cavity;
+        o.insert("pieces".into(), json!(c.pieces));
+        o.insert("mesh_volume".into(), json!(c.mesh_volume));
+        o.insert(
+            "wall_thickness".into(),
+            c.wall.map_or(serde_json::Value::Null, |[lo, hi]| json!({ "least": lo, "largest": hi })),
+        );
+        o.insert(
+            "mesh".into(),
+            json!({
+                "file": m.spec.mesh.display().to_string(),
+                "units": m.spec.frame.units.symbol(),
+                "up": m.spec.frame.up_name(),
+                "object": m.spec.object,
+                "cut": m.spec.mouth.cut,
+                "triangles_read": c.read.triangles.len(),
+                "vertices_read": c.read.positions.len(),
+                "cavity": match &c.shape {
+                    crate::vessel::mesh::cavity::Shape::Convex { .. } => "convex".to_string(),
+                    crate::vessel::mesh::cavity::Shape::Compound { parts, how, .. } => format!("{} convex {how}", parts.len()),
+                },
+            }),
+        );
+    }
+    value
 }
 
 /// One answer of `vessel query` on a compound vessel (levels relative to C).
@@ -106,7 +148,7 @@ pub fn info(path: &Path) -> Result<i32, Error> {
     if let Some(c) = file::load_compound(path)? {
         return compound_info(path, &c);
     }
-    let LoadedVessel { vessel, warnings, .. } = load(path)?;
+    let LoadedVessel { vessel, warnings, mesh, .. } = load(path)?;
     let arr = |v: glam::DVec3| [v.x, v.y, v.z];
     let value = json!({
         "name": vessel.name,
@@ -124,6 +166,8 @@ pub fn info(path: &Path) -> Result<i32, Error> {
         "upright_max_volume": vessel.at(Tilt::from_degrees(0.0, 0.0)).max_volume(),
         "warnings": warnings,
     });
+    let mouth: Vec<glam::DVec3> = vessel.mouth_points().iter().map(|p| *p + vessel.center).collect();
+    let value = with_mesh(value, mesh.as_deref(), &mouth, vessel.mouth_normal);
     write_line(&mut std::io::stdout().lock(), &value)?;
     Ok(0)
 }

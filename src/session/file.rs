@@ -287,6 +287,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
                             vessel: c.vessel,
                             path: shape_path.clone(),
                             warnings: c.warnings,
+                            mesh: c.mesh,
                         })
                     })
                     .and_then(|c| c.map_or_else(|| crate::vessel::file::load(&shape_path), Ok))

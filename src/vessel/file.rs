@@ -1,12 +1,15 @@
-//! Vessel files: JSON (vertex form or `generate` form) and Wavefront OBJ, validated into a [`Vessel`].
+//! Vessel files: JSON (vertex form, `generate` form, or the mesh form wrapping a mesh file) and
+//! bare mesh files (`super::mesh`), validated into a [`Vessel`].
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use glam::DVec3;
 use serde::Deserialize;
 
 use super::Vessel;
+use super::mesh::cavity::{MeshCavity, Shape};
+use super::mesh::{MeshSpec, RawMeshForm, formats};
 use super::shapes::Generate;
 use crate::error::InputError;
 
@@ -19,6 +22,17 @@ pub struct LoadedVessel {
     pub path: PathBuf,
     /// Non-fatal findings (e.g. a non-convex mesh replaced by its hull, with the volume difference).
     pub warnings: Vec<String>,
+    /// What was read from a mesh file (the mesh form, or a bare mesh path): `None` for JSON shapes.
+    pub mesh: Option<Arc<MeshInfo>>,
+}
+
+/// What decant read from a mesh file, for `vessel info` and `vessel show`.
+#[derive(Clone, Debug)]
+pub struct MeshInfo {
+    /// How the mesh was read.
+    pub spec: MeshSpec,
+    /// The cavity, the repairs and the pieces.
+    pub cavity: Arc<MeshCavity>,
 }
 
 /// The JSON vessel file as written (validated into a [`Vessel`] by [`load`]).
@@ -34,14 +48,19 @@ struct RawVessel {
     thickness: f64,
 }
 
-/// Load and validate a vessel file (`.json` or `.obj`).
+/// Load and validate a vessel file: JSON (vertex, `generate` or mesh form) or a mesh file
+/// (`.obj`, `.stl`, `.ply`, `.gltf`, `.glb`). A compound cavity (a concave mesh) is taken as its
+/// hull here, with a warning: sessions and `vessel info` read it with [`load_compound`].
 pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
+    if let Some(form) = mesh_form(path)? {
+        return convex_from_mesh(path, &form);
+    }
     let text = std::fs::read_to_string(path).map_err(|e| {
         InputError::new(
             Some(path),
             "",
             format!("cannot read the vessel file: {e}"),
-            "give the path of a .json or .obj vessel file",
+            "give the path of a .json vessel file or a mesh (.obj, .stl, .ply, .gltf, .glb)",
         )
     })?;
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
@@ -56,19 +75,210 @@ pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
     }
     let (vessel, warnings) = match ext.as_str() {
         "json" => from_json(&text, &stem),
-        "obj" => from_obj(&text, &stem),
         _ => Err(InputError::new(
             None,
             "",
             format!("unknown vessel format `.{ext}`"),
-            "use a .json vessel file or a Wavefront .obj mesh",
+            "use a .json vessel file or a mesh: .obj, .stl, .ply, .gltf or .glb",
         )),
     }
     .map_err(|mut e| {
         e.file = Some(path.to_path_buf());
         e
     })?;
-    Ok(LoadedVessel { vessel, path: path.to_path_buf(), warnings })
+    Ok(LoadedVessel { vessel, path: path.to_path_buf(), warnings, mesh: None })
+}
+
+/// A vessel file that is a mesh: its spec, its name, and whether it is the mesh form (a JSON
+/// wrapper) rather than a bare mesh path.
+struct MeshForm {
+    spec: MeshSpec,
+    name: String,
+    wrapped: bool,
+}
+
+/// The mesh a vessel file names, if it is one: a bare mesh path, or JSON with `mesh`.
+fn mesh_form(path: &Path) -> Result<Option<MeshForm>, InputError> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
+    if formats::is_mesh_path(path) {
+        return Ok(Some(MeshForm { spec: MeshSpec::bare(path), name: stem, wrapped: false }));
+    }
+    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        return Ok(None);
+    }
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
+    let is_mesh = serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|v| v.get("mesh").is_some());
+    if !is_mesh {
+        return Ok(None);
+    }
+    let with_file = |mut e: InputError| {
+        e.file = Some(path.to_path_buf());
+        e
+    };
+    let raw: RawMeshForm = strict(&text).map_err(with_file)?;
+    let _ = &raw.description;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let spec = raw.spec(dir).map_err(with_file)?;
+    if !formats::is_mesh_path(&spec.mesh) {
+        return Err(InputError::new(
+            Some(path),
+            "mesh",
+            format!("`{}` is not a mesh file decant reads", raw.mesh),
+            "name a .obj, .stl, .ply, .gltf or .glb file (relative to this file's folder)",
+        ));
+    }
+    Ok(Some(MeshForm { spec, name: raw.name.unwrap_or(stem), wrapped: true }))
+}
+
+/// A mesh read: its spec, the file's modification time, and what it gave.
+type MeshRead = (MeshSpec, Option<std::time::SystemTime>, Arc<MeshCavity>);
+
+/// The last mesh read, kept so that `load_compound` then `load` of one file read it once.
+static LAST_MESH: Mutex<Option<MeshRead>> = Mutex::new(None);
+
+/// The cavity of a mesh form (read once per file and spec); errors of a mesh form name the
+/// JSON file, and the mesh file in the location.
+fn mesh_cavity(path: &Path, form: &MeshForm) -> Result<Arc<MeshCavity>, InputError> {
+    let stamp = std::fs::metadata(&form.spec.mesh).and_then(|m| m.modified()).ok();
+    if let Ok(last) = LAST_MESH.lock()
+        && let Some((spec, t, c)) = last.as_ref()
+        && *spec == form.spec
+        && *t == stamp
+        && stamp.is_some()
+    {
+        return Ok(Arc::clone(c));
+    }
+    let cavity = super::mesh::cavity::from_spec(&form.spec).map_err(|e| {
+        if !form.wrapped {
+            return e;
+        }
+        let mesh = form.spec.mesh.display().to_string();
+        let location = if e.location.is_empty() || e.location == "mesh" {
+            format!("mesh ({mesh})")
+        } else if e.file.as_deref() == Some(form.spec.mesh.as_path())
+            && e.location.starts_with(char::is_alphabetic)
+            && !matches!(e.location.as_str(), "mouth.cut" | "object" | "holes")
+        {
+            format!("mesh ({mesh}): {}", e.location)
+        } else {
+            format!("{} (mesh {mesh})", e.location)
+        };
+        InputError { file: Some(path.to_path_buf()), location, ..e }
+    })?;
+    let cavity = Arc::new(cavity);
+    if let Ok(mut last) = LAST_MESH.lock() {
+        *last = Some((form.spec.clone(), stamp, Arc::clone(&cavity)));
+    }
+    Ok(cavity)
+}
+
+/// A mesh's cavity as a convex vessel: the cavity itself, or a compound one's hull (warned).
+fn convex_from_mesh(path: &Path, form: &MeshForm) -> Result<LoadedVessel, InputError> {
+    let mc = mesh_cavity(path, form)?;
+    let shape_err = |e: super::ShapeError| InputError::new(Some(path), e.field, e.problem, e.fix);
+    let mut warnings = mc.warnings.clone();
+    let thickness = mc.wall.map_or(form.spec.thickness, |w| w[0]);
+    let (vessel, more) = match &mc.shape {
+        Shape::Convex { points, mouth } => {
+            Vessel::build_walled(&form.name, points, mouth, thickness, mc.outer.as_deref()).map_err(shape_err)?
+        }
+        Shape::Compound { parts, .. } => {
+            let points: Vec<DVec3> = parts.iter().flatten().copied().collect();
+            let (hull, _) = super::hull::convex_hull(&points)
+                .map_err(|p| InputError::new(Some(path), "mesh", p.to_string(), p.fix()))?;
+            let mut mouth: Vec<usize> = Vec::new();
+            for m in &mc.mouth {
+                if hull.vertices.contains(m)
+                    && let Some(i) = points.iter().position(|p| p == m)
+                    && !mouth.contains(&i)
+                {
+                    mouth.push(i);
+                }
+            }
+            warnings.push(format!(
+                "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull (a session or `vessel info` cuts it into exact convex parts; this command takes its hull)",
+                hull.volume,
+                mc.mesh_volume,
+                hull.volume - mc.mesh_volume
+            ));
+            Vessel::build_walled(&form.name, &points, &mouth, thickness, mc.outer.as_deref()).map_err(shape_err)?
+        }
+    };
+    warnings.extend(more);
+    Ok(LoadedVessel {
+        vessel,
+        path: path.to_path_buf(),
+        warnings,
+        mesh: Some(Arc::new(MeshInfo { spec: form.spec.clone(), cavity: mc })),
+    })
+}
+
+/// A mesh's compound cavity (`None`: the cavity is convex), with the mesh's own outer wall as
+/// its walls when it has one.
+fn compound_from_mesh(path: &Path, form: &MeshForm) -> Result<Option<LoadedCompound>, InputError> {
+    let mc = mesh_cavity(path, form)?;
+    let Shape::Compound { parts, mouth_part, mouth, how } = &mc.shape else { return Ok(None) };
+    let shape = |e: super::ShapeError| InputError::new(Some(path), e.field, e.problem, e.fix);
+    let compound = super::compound::Compound::build(parts, *mouth_part, mouth).map_err(shape)?;
+    let compound = match &mc.outer {
+        Some(op) => {
+            let (outer, _) = super::hull::convex_hull(op)
+                .map_err(|p| InputError::new(Some(path), "mesh", format!("the outer wall: {p}"), p.fix()))?;
+            let thickness = mc.wall.map_or_else(|| least_wall(&outer, parts), |w| w[0]);
+            super::compound::Compound {
+                walls: Some(super::compound::Walls {
+                    thickness,
+                    volume: outer.volume,
+                    grown: vec![outer],
+                    overlaps: Vec::new(),
+                    bound: 0.0,
+                }),
+                ..compound
+            }
+        }
+        None => compound.with_walls(form.spec.thickness).map_err(shape)?,
+    };
+    let vessel = Vessel::from_compound(&form.name, parts, *mouth_part, mouth, &compound).map_err(shape)?;
+    let hull_volume =
+        super::hull::convex_hull(&parts.iter().flatten().copied().collect::<Vec<_>>()).map_or(0.0, |(h, _)| h.volume);
+    let mut warnings = mc.warnings.clone();
+    warnings.push(match how.as_str() {
+        "slabs" => format!(
+            "the mesh is not convex: cut into {} exact convex slabs along its mouth's axis (they hold {:.6} cc, the mesh {:.6} cc; its hull would hold {:.6} cc)",
+            parts.len(),
+            compound.volume,
+            mc.mesh_volume,
+            hull_volume
+        ),
+        _ => format!(
+            "the cavity the solids enclose is not convex: {} exact convex parts (they hold {:.6} cc; its hull would hold {:.6} cc)",
+            parts.len(),
+            compound.volume,
+            hull_volume
+        ),
+    });
+    Ok(Some(LoadedCompound {
+        name: form.name.clone(),
+        compound,
+        center: vessel.center,
+        radius: vessel.radius,
+        vessel,
+        warnings,
+        mesh: Some(Arc::new(MeshInfo { spec: form.spec.clone(), cavity: mc })),
+    }))
+}
+
+/// The least distance from a cavity's corners below its top to the outer hull's faces, cm.
+fn least_wall(outer: &super::Hull, parts: &[Vec<DVec3>]) -> f64 {
+    let planes = outer.planes();
+    let top = parts.iter().flatten().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
+    parts
+        .iter()
+        .flatten()
+        .filter(|p| p.y < top)
+        .map(|p| planes.iter().map(|pl| pl.offset - pl.normal.dot(*p)).fold(f64::INFINITY, f64::min))
+        .fold(f64::INFINITY, f64::min)
+        .max(0.0)
 }
 
 fn build(name: &str, points: &[DVec3], mouth: &[usize], thickness: f64) -> Result<(Vessel, Vec<String>), InputError> {
@@ -140,237 +350,6 @@ pub fn from_json(text: &str, default_name: &str) -> Result<(Vessel, Vec<String>)
     build(&name, &points, &mouth, raw.thickness)
 }
 
-/// Parse a Wavefront OBJ mesh: its convex hull is the cavity and its one open boundary loop the mouth.
-pub fn from_obj(text: &str, name: &str) -> Result<(Vessel, Vec<String>), InputError> {
-    let (points, faces) = parse_obj(text)?;
-    let mouth = boundary_loop(&faces)?;
-    let (vessel, mut warnings) = build(name, &points, &mouth, 0.0)?;
-    let mesh_volume = closed_volume(&points, &faces, &mouth);
-    let diff = vessel.cavity.volume - mesh_volume;
-    if diff.abs() > 1e-6 * vessel.cavity.volume {
-        let why = match super::slabs::slabs(&points, &faces, &mouth, mesh_volume) {
-            Ok(_) => "a session or `vessel info` cuts it into exact slabs; this command takes its hull".to_string(),
-            Err(e) => format!("it cannot be cut into exact convex slabs: {e}"),
-        };
-        warnings.push(format!(
-            "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull ({why})",
-            vessel.cavity.volume, mesh_volume, diff
-        ));
-    }
-    Ok((vessel, warnings))
-}
-
-/// A concave OBJ mesh cut into exact slabs ([`super::slabs`]): `Ok(None)` for a convex mesh, or
-/// one that cannot be cut exactly (then the convex path takes its hull, with a warning).
-fn compound_from_obj(text: &str, name: &str) -> Result<Option<LoadedCompound>, InputError> {
-    let (points, faces) = parse_obj(text)?;
-    let mouth = boundary_loop(&faces)?;
-    let Ok((hull, _)) = super::hull::convex_hull(&points) else { return Ok(None) };
-    let mesh_volume = closed_volume(&points, &faces, &mouth);
-    if (hull.volume - mesh_volume).abs() <= 1e-6 * hull.volume {
-        return Ok(None);
-    }
-    let Ok((parts, mouth)) = super::slabs::slabs(&points, &faces, &mouth, mesh_volume) else { return Ok(None) };
-    let shape = |e: super::ShapeError| InputError::new(None, e.field, e.problem, e.fix);
-    let last = parts.len() - 1;
-    let compound = super::compound::Compound::build(&parts, last, &mouth).map_err(shape)?;
-    let vessel = Vessel::from_compound(name, &parts, last, &mouth, &compound).map_err(shape)?;
-    let warning = format!(
-        "the mesh is not convex: cut into {} exact convex slabs along its mouth's axis (they hold {:.6} cc, the mesh {:.6} cc; its hull would hold {:.6} cc)",
-        parts.len(),
-        compound.volume,
-        mesh_volume,
-        hull.volume
-    );
-    Ok(Some(LoadedCompound {
-        name: name.to_string(),
-        compound,
-        center: vessel.center,
-        radius: vessel.radius,
-        vessel,
-        warnings: vec![warning],
-    }))
-}
-
-/// The vertices and polygon faces of a Wavefront OBJ (other statements are ignored).
-fn parse_obj(text: &str) -> Result<(Vec<DVec3>, Vec<Vec<usize>>), InputError> {
-    let mut points: Vec<DVec3> = Vec::new();
-    let mut faces: Vec<Vec<usize>> = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let at = format!("line {}", n + 1);
-        let line = line.split('#').next().unwrap_or("").trim();
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") => {
-                let mut xyz = [0.0; 3];
-                for c in &mut xyz {
-                    let w = words.next().ok_or_else(|| {
-                        InputError::new(
-                            None,
-                            &at,
-                            format!("`{line}` has fewer than 3 coordinates"),
-                            "write `v x y z` in cm",
-                        )
-                    })?;
-                    *c = w.parse::<f64>().map_err(|_| {
-                        InputError::new(
-                            None,
-                            &at,
-                            format!("`{w}` is not a number"),
-                            "write `v x y z` with decimal numbers",
-                        )
-                    })?;
-                    if !c.is_finite() {
-                        return Err(InputError::new(
-                            None,
-                            &at,
-                            format!("`{w}` is not a finite number"),
-                            "give finite coordinates in cm",
-                        ));
-                    }
-                }
-                points.push(DVec3::from_array(xyz));
-            }
-            Some("f") => {
-                let mut face = Vec::new();
-                for w in words {
-                    let first = w.split('/').next().unwrap_or("");
-                    let i: i64 = first.parse().map_err(|_| {
-                        InputError::new(
-                            None,
-                            &at,
-                            format!("`{w}` is not a vertex index"),
-                            "write `f i j k` with 1-based vertex indices",
-                        )
-                    })?;
-                    let nv = points.len() as i64;
-                    let idx = if i > 0 { i - 1 } else { nv + i };
-                    if i == 0 || idx < 0 || idx >= nv {
-                        return Err(InputError::new(
-                            None,
-                            &at,
-                            format!("vertex index {i} is out of range: {nv} vertices are defined so far"),
-                            "use 1..=N, or -N..=-1 counting back",
-                        ));
-                    }
-                    face.push(idx as usize);
-                }
-                if face.len() < 3 {
-                    return Err(InputError::new(None, &at, "a face needs at least 3 vertices", "write `f i j k ...`"));
-                }
-                faces.push(face);
-            }
-            _ => {} // comments, vt, vn, o, g, s, usemtl, mtllib: not needed for a hull
-        }
-    }
-    if points.is_empty() || faces.is_empty() {
-        return Err(InputError::new(
-            None,
-            "",
-            "the mesh has no vertices or no faces",
-            "export an open mesh (the vessel without its mouth face) as OBJ",
-        ));
-    }
-    Ok((points, faces))
-}
-
-/// The mesh's single open boundary loop, walked along its faces' edge direction.
-fn boundary_loop(faces: &[Vec<usize>]) -> Result<Vec<usize>, InputError> {
-    let mut count: HashMap<(usize, usize), i32> = HashMap::new();
-    for f in faces {
-        for k in 0..f.len() {
-            let (a, b) = (f[k], f[(k + 1) % f.len()]);
-            *count.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    let mut next: HashMap<usize, usize> = HashMap::new();
-    for f in faces {
-        for k in 0..f.len() {
-            let (a, b) = (f[k], f[(k + 1) % f.len()]);
-            if count[&(a.min(b), a.max(b))] == 1 && next.insert(a, b).is_some() {
-                return Err(InputError::new(
-                    None,
-                    "faces",
-                    format!("the open boundary touches vertex {} twice", a + 1),
-                    "the mesh's open edges must form one simple loop (the mouth)",
-                ));
-            }
-        }
-    }
-    if next.is_empty() {
-        return Err(InputError::new(
-            None,
-            "faces",
-            "the mesh is closed: it has no open edge loop for a mouth",
-            "leave the mouth face out of the mesh",
-        ));
-    }
-    let mut loops: Vec<Vec<usize>> = Vec::new();
-    let mut seen: Vec<usize> = Vec::new();
-    let mut starts: Vec<usize> = next.keys().copied().collect();
-    starts.sort_unstable();
-    for s in starts {
-        if seen.contains(&s) {
-            continue;
-        }
-        let mut l = vec![s];
-        seen.push(s);
-        let mut v = s;
-        loop {
-            v = *next.get(&v).ok_or_else(|| {
-                InputError::new(
-                    None,
-                    "faces",
-                    format!("the open boundary ends at vertex {}", v + 1),
-                    "the mesh's open edges must form one closed loop",
-                )
-            })?;
-            if v == s {
-                break;
-            }
-            if seen.contains(&v) {
-                return Err(InputError::new(
-                    None,
-                    "faces",
-                    "the open boundary is not a simple loop",
-                    "fix the mesh so its open edges form one loop",
-                ));
-            }
-            seen.push(v);
-            l.push(v);
-        }
-        loops.push(l);
-    }
-    if loops.len() > 1 {
-        let sizes: Vec<String> = loops.iter().map(|l| l.len().to_string()).collect();
-        return Err(InputError::new(
-            None,
-            "faces",
-            format!("the mesh has {} open boundary loops (of {} edges)", loops.len(), sizes.join(", ")),
-            "a vessel has one mouth: close every hole but the mouth",
-        ));
-    }
-    Ok(loops.pop().unwrap())
-}
-
-/// Volume enclosed by the mesh with its mouth capped (|signed volume|), cc.
-fn closed_volume(points: &[DVec3], faces: &[Vec<usize>], mouth: &[usize]) -> f64 {
-    let o = points[0];
-    let mut six = 0.0;
-    let mut fan = |poly: &mut dyn Iterator<Item = usize>| {
-        let idx: Vec<usize> = poly.collect();
-        for k in 1..idx.len() - 1 {
-            let (a, b, c) = (points[idx[0]] - o, points[idx[k]] - o, points[idx[k + 1]] - o);
-            six += a.dot(b.cross(c));
-        }
-    };
-    for f in faces {
-        fan(&mut f.iter().copied());
-    }
-    fan(&mut mouth.iter().rev().copied());
-    (six / 6.0).abs()
-}
-
 /// A compound vessel as loaded from a file (`parts` or `generate.lathe`), in the frame of its
 /// minimal enclosing sphere's centre C (heights relative to C, as for convex vessels).
 #[derive(Clone, Debug)]
@@ -387,6 +366,8 @@ pub struct LoadedCompound {
     pub vessel: Vessel,
     /// Non-fatal findings (an OBJ mesh cut into slabs, with the volumes).
     pub warnings: Vec<String>,
+    /// What was read from a mesh file: `None` for JSON shapes.
+    pub mesh: Option<Arc<MeshInfo>>,
 }
 
 /// The `mouth` of a compound vessel: a whole face of one part.
@@ -439,6 +420,9 @@ fn is_compound(text: &str) -> bool {
 
 /// Load a compound vessel file; `Ok(None)` for a file that is not one (a convex vessel).
 pub fn load_compound(path: &Path) -> Result<Option<LoadedCompound>, InputError> {
+    if let Some(form) = mesh_form(path)? {
+        return compound_from_mesh(path, &form);
+    }
     let text = std::fs::read_to_string(path).map_err(|e| {
         InputError::new(Some(path), "", format!("cannot read the vessel file: {e}"), "give the path of a vessel file")
     })?;
@@ -447,9 +431,6 @@ pub fn load_compound(path: &Path) -> Result<Option<LoadedCompound>, InputError> 
         e.file = Some(path.to_path_buf());
         e
     };
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
-        return compound_from_obj(&text, &stem).map_err(with_file);
-    }
     if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) || !is_compound(&text) {
         return Ok(None);
     }
@@ -503,5 +484,13 @@ fn compound_from_json(text: &str, default_name: &str) -> Result<LoadedCompound, 
         .map_err(shape)?;
     let name = raw.name.unwrap_or_else(|| default_name.to_string());
     let vessel = Vessel::from_compound(&name, &parts, mouth_part, &mouth, &compound).map_err(shape)?;
-    Ok(LoadedCompound { name, compound, center: vessel.center, radius: vessel.radius, vessel, warnings: Vec::new() })
+    Ok(LoadedCompound {
+        name,
+        compound,
+        center: vessel.center,
+        radius: vessel.radius,
+        vessel,
+        warnings: Vec::new(),
+        mesh: None,
+    })
 }

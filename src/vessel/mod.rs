@@ -9,6 +9,7 @@ pub mod compound;
 pub mod file;
 pub mod functions;
 pub mod hull;
+pub mod mesh;
 pub mod pockets;
 pub mod shapes;
 pub mod slabs;
@@ -81,6 +82,19 @@ impl Vessel {
         points: &[DVec3],
         mouth: &[usize],
         thickness: f64,
+    ) -> Result<(Vessel, Vec<String>), ShapeError> {
+        Vessel::build_walled(name, points, mouth, thickness, None)
+    }
+
+    /// [`Vessel::build`] with the outer solid given as points (their convex hull, which must
+    /// contain the cavity: a mesh's outer wall), `thickness` then the least wall thickness
+    /// measured (cm, > 0).
+    pub fn build_walled(
+        name: &str,
+        points: &[DVec3],
+        mouth: &[usize],
+        thickness: f64,
+        outer_points: Option<&[DVec3]>,
     ) -> Result<(Vessel, Vec<String>), ShapeError> {
         let mut warnings = Vec::new();
         for (i, p) in points.iter().enumerate() {
@@ -220,7 +234,20 @@ impl Vessel {
                 .push(format!("{inside} vertices lie inside the convex hull and are ignored (the cavity is the hull)"));
         }
 
-        let outer = if thickness > 0.0 {
+        let outer = if let Some(op) = outer_points {
+            let (outer, _) = hull::convex_hull(op).map_err(|p| shape_error("outer wall", p.to_string(), p.fix()))?;
+            let slack = 1e-9 * extent.max(f64::MIN_POSITIVE);
+            let planes = outer.planes();
+            if let Some(v) = hull.vertices.iter().find(|v| planes.iter().any(|p| p.normal.dot(**v) > p.offset + slack))
+            {
+                return Err(shape_error(
+                    "outer wall",
+                    format!("the cavity's corner {v:?} lies outside the outer wall"),
+                    "give a mesh whose outer wall encloses its inner wall",
+                ));
+            }
+            outer
+        } else if thickness > 0.0 {
             let planes: Vec<hull::Plane> = hull
                 .planes()
                 .into_iter()

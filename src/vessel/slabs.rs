@@ -9,12 +9,15 @@ use glam::DVec3;
 
 /// The slabs of a mesh (`points`, polygon `faces` as indices, the open boundary `mouth`): each
 /// part's points (file coordinates) from the bottom up, and the mouth as indices into the last
-/// part's points. `Err` says why it cannot be cut exactly.
+/// part's points. The parts must hold the mesh's volume to 1e-9 of it plus `slack` cc (how much
+/// the mesh's own volume depends on cutting its non-planar polygons into triangles). `Err` says
+/// why it cannot be cut exactly.
 pub fn slabs(
     points: &[DVec3],
     faces: &[Vec<usize>],
     mouth: &[usize],
     mesh_volume: f64,
+    slack: f64,
 ) -> Result<(Vec<Vec<DVec3>>, Vec<usize>), String> {
     let m: Vec<DVec3> = mouth.iter().map(|&i| points[i]).collect();
     let centre = m.iter().copied().sum::<DVec3>() / m.len() as f64;
@@ -47,7 +50,10 @@ pub fn slabs(
     heights.sort_by(f64::total_cmp);
     heights.dedup_by(|a, b| (*a - *b).abs() <= tol);
     *heights.last_mut().expect("the mesh has points") = top;
-    let section = |t: f64| -> Vec<DVec3> {
+    // The section just above (`above`) or just below a height: the points at that height of the
+    // edges that reach above (below) it. At a height with level faces (a shoulder, a step) the
+    // two differ, and each slab takes the one on its own side.
+    let section = |t: f64, above: bool| -> Vec<DVec3> {
         let mut out: Vec<DVec3> = Vec::new();
         let mut push = |p: DVec3| {
             if !out.iter().any(|q| (*q - p).length() <= tol) {
@@ -58,24 +64,30 @@ pub fn slabs(
             for k in 0..f.len() {
                 let (a, b) = (points[f[k]], points[f[(k + 1) % f.len()]]);
                 let (da, db) = (h(a) - t, h(b) - t);
+                let (lo, hi) = (da.min(db), da.max(db));
+                let reaches = if above { hi > tol && lo <= tol } else { lo < -tol && hi >= -tol };
+                if !reaches {
+                    continue;
+                }
                 if da.abs() <= tol {
                     push(a);
-                } else if db.abs() > tol && (da < 0.0) != (db < 0.0) {
+                } else if db.abs() <= tol {
+                    push(b);
+                } else {
                     push(a + (b - a) * (da / (da - db)));
                 }
             }
         }
         out
     };
-    let sections: Vec<Vec<DVec3>> = heights.iter().map(|&t| section(t)).collect();
-    let last = sections.len() - 1;
+    let last = heights.len() - 1;
     let mut parts = Vec::with_capacity(last);
     for k in 0..last {
-        let mut p = sections[k].clone();
+        let mut p = section(heights[k], true);
         if k + 1 == last {
             p.extend(m.iter().copied()); // the top is the mouth itself
         } else {
-            p.extend(sections[k + 1].iter().copied());
+            p.extend(section(heights[k + 1], false));
         }
         parts.push(p);
     }
@@ -83,7 +95,7 @@ pub fn slabs(
         return Err("the mesh is flat".into());
     }
     let volume: f64 = parts.iter().map(|p| super::hull::convex_hull(p).map(|(h, _)| h.volume).unwrap_or(0.0)).sum();
-    if (volume - mesh_volume).abs() > 1e-9 * mesh_volume.max(f64::MIN_POSITIVE) {
+    if (volume - mesh_volume).abs() > 1e-9 * mesh_volume.max(f64::MIN_POSITIVE) + slack {
         return Err(format!(
             "its sections along the mouth's axis are not all convex: slabs would hold {volume:.6} cc, the mesh {mesh_volume:.6} cc"
         ));

@@ -206,10 +206,11 @@ const BAD: &[(&str, &str, &[&str])] = &[
         &["generate.hemisphere.segments", "3..="],
     ),
     ("nan.obj", "v 0 0 0\nv 1 0 0\nv 0 nan 1\nf 1 2 3\n", &["line 3", "finite"]),
-    ("word.obj", "v 0 0 0\nv 1 zero 0\n", &["line 2", "`zero` is not a number"]),
+    ("word.obj", "v 0 0 0\nv 1 zero 0\n", &["line 2", "three numbers"]),
     ("closed.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n", &["closed", "mouth"]),
-    ("index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n", &["line 4", "index 7"]),
-    ("mesh.stl", "solid x\n", &["unknown vessel format", ".obj"]),
+    ("index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n", &["line 4", "vertex 7"]),
+    ("mesh.xyz", "solid x\n", &["unknown vessel format", ".obj", ".stl"]),
+    ("mesh.stl", "solid x\n", &["has no faces"]),
 ];
 
 #[test]
@@ -237,7 +238,7 @@ fn a_missing_file_is_an_input_error() {
 }
 
 #[test]
-fn a_tube_open_at_both_ends_has_two_mouths() {
+fn a_tube_open_at_both_ends_has_a_hole_too_large_to_close() {
     let mut obj = String::new();
     for y in [0, 1] {
         for k in 0..4 {
@@ -252,7 +253,8 @@ fn a_tube_open_at_both_ends_has_two_mouths() {
     let path = scratch("tube.obj", &obj);
     let run = decant(&["vessel", "info", path.to_str().unwrap()], "");
     assert_eq!(run.code, 2);
-    assert!(run.stderr.contains("2 open boundary loops"), "{}", run.stderr);
+    // Its two ends are alike: one is the mouth, the other a hole as large as it.
+    assert!(run.stderr.contains("hole of 4 edges") && run.stderr.contains("100.000%"), "{}", run.stderr);
 }
 
 #[test]

@@ -10,6 +10,7 @@ mod fuzz;
 mod hull;
 mod inspector;
 mod liquid_body;
+mod meshes;
 mod properties;
 mod recording;
 mod simulation;

@@ -1,0 +1,617 @@
+//! The cavity a repaired mesh bounds: an open surface with one loop, a closed solid opened by a
+//! cut, a walled vessel (the inner wall bounds the cavity, the outer wall is what it displaces),
+//! or several solids that together enclose it ([`super::solids`]). See `README.md` here.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::cut::{self, boundary_loops, inside_xz, vector_area};
+use super::repair::{self, Edges, Repair};
+use super::{Mesh, MeshSpec};
+use crate::error::InputError;
+use crate::vessel::hull::convex_hull;
+
+/// Relative tolerance (of the cavity's volume) for a surface to count as convex: its capped
+/// volume equals its hull's.
+pub const CONVEX: f64 = 1e-9;
+
+/// The cavity's shape, in decant's coordinates (cm, y up).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// A convex cavity: its points and the mouth (indices into them, the hull's corners on it).
+    Convex {
+        /// The cavity surface's points.
+        points: Vec<DVec3>,
+        /// The mouth's corners, as indices into `points`.
+        mouth: Vec<usize>,
+    },
+    /// A compound cavity: convex parts and the mouth, a face of part `mouth_part`.
+    Compound {
+        /// Each part's points.
+        parts: Vec<Vec<DVec3>>,
+        /// The part the mouth is a face of.
+        mouth_part: usize,
+        /// The mouth's corners, as indices into that part's points.
+        mouth: Vec<usize>,
+        /// How the parts were found (`slabs`, `cells`).
+        how: String,
+    },
+}
+
+/// One connected piece of the mesh and what it is to the vessel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Piece {
+    /// The objects it comes from.
+    pub objects: Vec<String>,
+    /// Its triangles (after the cut).
+    pub triangles: usize,
+    /// `cavity` (bounds the cavity), `outer wall` (what it displaces), `solid` (one of several
+    /// enclosing it), or `outside` (bounds no cavity, e.g. a handle).
+    pub role: String,
+}
+
+/// What a mesh gives: the cavity, the outer wall if the mesh has one, and the report.
+#[derive(Clone, Debug)]
+pub struct MeshCavity {
+    /// The cavity.
+    pub shape: Shape,
+    /// The outer wall's points (its convex hull is the outer solid, v⁺), when the mesh has walls.
+    pub outer: Option<Vec<DVec3>>,
+    /// The least and largest wall thickness measured between the inner and the outer wall, cm.
+    pub wall: Option<[f64; 2]>,
+    /// Repairs made, in order.
+    pub repairs: Vec<Repair>,
+    /// The connected pieces and their roles.
+    pub pieces: Vec<Piece>,
+    /// The cavity's volume as the mesh encloses it (the capped surface, or the cells), cc.
+    pub mesh_volume: f64,
+    /// Warnings (an outer wall that is not convex, a cavity taken as its hull).
+    pub warnings: Vec<String>,
+    /// The mesh as read (decant's coordinates), for drawing.
+    pub read: Mesh,
+    /// The mouth polygon (decant's coordinates).
+    pub mouth: Vec<DVec3>,
+}
+
+/// Read, repair, cut and classify the mesh a spec names.
+pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
+    let file = spec.mesh.as_path();
+    let read = super::read_mesh(spec)?;
+    let mut mesh = read.clone();
+    let mut repairs = repair::repair(&mut mesh, &spec.frame, file)?;
+    let tol = repair::WELD * mesh.diagonal();
+    let frame = spec.frame;
+    let [lo, hi] = mesh.bounds();
+    let level = match spec.mouth.cut {
+        Some(h) => {
+            let y = frame.height_to_decant(h);
+            if y >= hi.y - tol || y <= lo.y + tol {
+                return Err(InputError::new(
+                    Some(file),
+                    "mouth.cut",
+                    format!(
+                        "{} {} is {} the mesh, which spans {} from {} to {} {}",
+                        super::short(h),
+                        frame.units.symbol(),
+                        if y >= hi.y - tol { "above" } else { "below" },
+                        frame.up_name(),
+                        super::short(frame.height_to_file(lo.y)),
+                        super::short(frame.height_to_file(hi.y)),
+                        frame.units.symbol()
+                    ),
+                    "give a cut height between the two, in the file's units along its up axis",
+                ));
+            }
+            let clipped = cut::cut(&mut mesh, y, tol);
+            repairs.push(Repair::new(
+                "cut",
+                clipped,
+                format!(
+                    "cut at {} = {} {}: {clipped} triangles clipped, everything above removed",
+                    frame.up_name(),
+                    super::short(h),
+                    frame.units.symbol()
+                ),
+                0.0,
+            ));
+            Some(y)
+        }
+        None => None,
+    };
+    let edges = Edges::of(&mesh.triangles);
+    let (piece_of, n_pieces) = cut::pieces(&mesh.triangles, &edges);
+    let (loops, pinches) = boundary_loops(&mesh.triangles, &edges, &piece_of);
+    let loop_points = |l: &[u32]| l.iter().map(|&i| mesh.positions[i as usize]).collect::<Vec<DVec3>>();
+    let piece_info = |role: &[&str]| -> Vec<Piece> {
+        (0..n_pieces)
+            .map(|p| {
+                let tris: Vec<usize> = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == p).collect();
+                let mut objects: Vec<String> =
+                    tris.iter().map(|&t| mesh.objects[mesh.object_of[t] as usize].clone()).collect();
+                objects.sort();
+                objects.dedup();
+                Piece { objects, triangles: tris.len(), role: role[p].to_string() }
+            })
+            .collect()
+    };
+    let mut warnings = Vec::new();
+    let range_hint = || {
+        format!(
+            "open it with `\"mouth\": {{\"cut\": H}}`, H a height along {} from {} to {} {}",
+            frame.up_name(),
+            super::short(frame.height_to_file(lo.y)),
+            super::short(frame.height_to_file(hi.y)),
+            frame.units.symbol()
+        )
+    };
+
+    // The loops that make mouths: on the cut plane, or (no cut) the largest open loop.
+    let (cavity_piece, mouth_loop, outer_piece, solids) = match level {
+        Some(y) => {
+            let on: Vec<usize> =
+                (0..loops.len()).filter(|&k| loops[k].0.iter().all(|&i| mesh.positions[i as usize].y == y)).collect();
+            if on.is_empty() {
+                return Err(InputError::new(
+                    Some(file),
+                    "mouth.cut",
+                    format!(
+                        "the cut at {} {} crosses no surface of the mesh",
+                        super::short(frame.height_to_file(y)),
+                        frame.units.symbol()
+                    ),
+                    range_hint(),
+                ));
+            }
+            // Nesting on the plane: how many other loops enclose each one (every point of it
+            // inside the other's polygon: loops of solids that overlap side by side do not nest).
+            let within = |k: usize, j: usize| {
+                let outer = loop_points(&loops[j].0);
+                loops[k].0.iter().all(|&i| inside_xz(&outer, mesh.positions[i as usize]))
+            };
+            let depth: Vec<usize> =
+                on.iter().map(|&k| on.iter().filter(|&&j| j != k && within(k, j)).count()).collect();
+            let inner: Vec<usize> = (0..on.len()).filter(|&i| depth[i] == 1).collect();
+            let deeper = depth.iter().any(|&d| d > 1);
+            if deeper || inner.len() > 1 {
+                return Err(InputError::new(
+                    Some(file),
+                    "mouth.cut",
+                    format!(
+                        "the cut opens {} cavities inside walls (decant takes one mouth per vessel)",
+                        inner.len().max(2)
+                    ),
+                    "pick one vessel with `object`, or cut where the mesh has one opening",
+                ));
+            }
+            if let [i] = inner[..] {
+                let k = on[i];
+                let p = mesh.positions[loops[k].0[0] as usize];
+                let around =
+                    on.iter().copied().find(|&j| j != k && within(k, j)).expect("a loop at depth 1 is inside another");
+                let (cp, op) = (piece_of[loops[k].1 as usize], piece_of[loops[around].1 as usize]);
+                if cp == op {
+                    return Err(InputError::new(
+                        Some(file),
+                        "mouth.cut",
+                        format!(
+                            "the inner and the outer wall at the cut near {} are one surface: the wall is open below (no floor), so nothing is held",
+                            frame.show(p)
+                        ),
+                        "cut a mesh whose inner wall closes below the mouth",
+                    ));
+                }
+                (Some(cp), Some(k), Some(op), Vec::new())
+            } else if on.len() == 1 {
+                (Some(piece_of[loops[on[0]].1 as usize]), Some(on[0]), None, Vec::new())
+            } else {
+                // Several solids side by side at the cut: they enclose the cavity together.
+                (None, None, None, on)
+            }
+        }
+        None => {
+            if loops.is_empty() {
+                return Err(InputError::new(
+                    Some(file),
+                    "mesh",
+                    "the mesh is closed: it has no open edge loop for a mouth",
+                    range_hint(),
+                ));
+            }
+            let k = (0..loops.len())
+                .max_by(|&a, &b| {
+                    vector_area(&loop_points(&loops[a].0))
+                        .length()
+                        .total_cmp(&vector_area(&loop_points(&loops[b].0)).length())
+                })
+                .expect("there are loops");
+            (Some(piece_of[loops[k].1 as usize]), Some(k), None, Vec::new())
+        }
+    };
+
+    if let (None, Some(y)) = (cavity_piece, level) {
+        // Several solids: each piece capped at the cut, or closed below it.
+        let mut role = vec!["outside"; n_pieces];
+        let mut chosen: Vec<usize> = solids.iter().map(|&k| piece_of[loops[k].1 as usize] as usize).collect();
+        for (p, r) in role.iter_mut().enumerate() {
+            let tris = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == p);
+            let closed = tris.clone().all(|t| {
+                let tri = mesh.triangles[t];
+                (0..3).all(|k| edges.valence(tri[k], tri[(k + 1) % 3]) == 2)
+            });
+            if closed && !chosen.contains(&p) {
+                chosen.push(p);
+            }
+            if chosen.contains(&p) {
+                *r = "solid";
+            }
+        }
+        chosen.sort_unstable();
+        // Each solid closed: its triangles and the caps of its loops on the cut.
+        let mut closed_solids = Vec::new();
+        for &p in &chosen {
+            let mut m = Mesh {
+                positions: mesh.positions.clone(),
+                triangles: (0..mesh.triangles.len())
+                    .filter(|&t| piece_of[t] as usize == p)
+                    .map(|t| mesh.triangles[t])
+                    .collect(),
+                ..Mesh::default()
+            };
+            for (l, t) in &loops {
+                if piece_of[*t as usize] as usize == p {
+                    let pts: Vec<DVec3> = l.iter().map(|&i| mesh.positions[i as usize]).collect();
+                    let c = m.positions.len() as u32;
+                    m.positions.push(pts.iter().copied().sum::<DVec3>() / pts.len() as f64);
+                    for j in 0..l.len() {
+                        m.triangles.push([l[(j + 1) % l.len()], l[j], c]);
+                    }
+                }
+            }
+            repair::drop_unused(&mut m);
+            m.object_of = vec![0; m.triangles.len()];
+            closed_solids.push(m);
+        }
+        let enclosed = super::solids::enclosed(&closed_solids, y, tol).map_err(|e| {
+            InputError::new(
+                Some(file),
+                "mouth.cut",
+                e,
+                "cut below the lowest rim of the solids, where they close the cavity all round",
+            )
+        })?;
+        let (shape, mesh_volume, mouth) = (enclosed.shape, enclosed.volume, enclosed.mouth);
+        if enclosed.hull_error > 0.0 {
+            warnings.push(format!(
+                "the space the solids enclose is not convex and its convex parts do not share one mouth: decant takes its hull, which holds {:.6} cc more than the {:.6} cc they enclose ({:.3e} of it)",
+                enclosed.hull_error,
+                mesh_volume,
+                enclosed.hull_error / mesh_volume
+            ));
+        }
+        let outer_points: Vec<DVec3> = closed_solids.iter().flat_map(|m| m.positions.iter().copied()).collect();
+        return Ok(MeshCavity {
+            shape,
+            outer: Some(outer_points),
+            wall: None,
+            repairs,
+            pieces: piece_info(&role),
+            mesh_volume,
+            warnings,
+            read,
+            mouth,
+        });
+    }
+
+    let cavity_piece = cavity_piece.expect("a cavity piece") as usize;
+    let mouth_loop = mouth_loop.expect("a mouth loop");
+    let mut role = vec!["outside"; n_pieces];
+    role[cavity_piece] = "cavity";
+    if let Some(op) = outer_piece {
+        role[op as usize] = "outer wall";
+    }
+
+    // The cavity surface: its triangles, with holes and slits closed.
+    let mut surface = Mesh {
+        positions: mesh.positions.clone(),
+        triangles: (0..mesh.triangles.len())
+            .filter(|&t| piece_of[t] as usize == cavity_piece)
+            .map(|t| mesh.triangles[t])
+            .collect(),
+        ..Mesh::default()
+    };
+    // How much the cavity's volume depends on how its non-planar polygons are cut into
+    // triangles: the tolerance of every "exact" below.
+    let warped: Vec<usize> =
+        (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == cavity_piece && mesh.warp[t] > 0.0).collect();
+    let ambiguity: f64 = warped.iter().map(|&t| mesh.warp[t]).sum();
+    let mouth_pts = loop_points(&loops[mouth_loop].0);
+    let mouth_area = vector_area(&mouth_pts).length();
+    let mut mouth_idx = loops[mouth_loop].0.clone();
+    if pinches > 0 {
+        repairs.push(Repair::new(
+            "figure_eight",
+            pinches,
+            format!(
+                "{pinches} open boundaries met themselves at a vertex (a figure eight): split there into simple loops"
+            ),
+            0.0,
+        ));
+    }
+    let holes: Vec<usize> = (0..loops.len())
+        .filter(|&k| k != mouth_loop && piece_of[loops[k].1 as usize] as usize == cavity_piece)
+        .collect();
+    let mut closed = 0;
+    let mut closed_area = 0.0;
+    for &k in &holes {
+        let pts = loop_points(&loops[k].0);
+        let m = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+        let fan: f64 = (0..pts.len()).map(|j| (pts[j] - m).cross(pts[(j + 1) % pts.len()] - m).length() / 2.0).sum();
+        if fan > spec.holes * mouth_area {
+            return Err(InputError::new(
+                Some(file),
+                "holes",
+                format!(
+                    "the cavity's wall has a hole of {} edges near {} ({:.3}% of the mouth's area), too large to close",
+                    pts.len(),
+                    frame.show(m),
+                    100.0 * fan / mouth_area
+                ),
+                format!(
+                    "close it in the mesh, cut below it with `mouth.cut`, or raise `holes` above {:.3} (now {})",
+                    fan / mouth_area,
+                    spec.holes
+                ),
+            ));
+        }
+        let c = surface.positions.len() as u32;
+        surface.positions.push(m);
+        let l = &loops[k].0;
+        for j in 0..l.len() {
+            // The patch runs the hole's loop backwards (the loop runs the surface's open edges).
+            surface.triangles.push([l[(j + 1) % l.len()], l[j], c]);
+        }
+        closed += 1;
+        closed_area += fan;
+    }
+    if closed > 0 {
+        repairs.push(Repair::new(
+            "hole",
+            closed,
+            format!(
+                "{closed} holes or slits in the cavity's wall closed ({:.3}% of the mouth's area in all; at most {} of it each)",
+                100.0 * closed_area / mouth_area,
+                spec.holes
+            ),
+            0.0,
+        ));
+    }
+    surface.object_of = vec![0; surface.triangles.len()];
+    // Orient the surface so that, capped by its mouth, it encloses positive volume (a walled
+    // solid's inner wall faces into the cavity: turned).
+    let mut volume = capped(&surface, &mouth_idx);
+    if volume < 0.0 {
+        for t in &mut surface.triangles {
+            t.swap(1, 2);
+        }
+        mouth_idx.reverse();
+        volume = -volume;
+    }
+    // Only the surface's own points, renumbered (the mouth with them).
+    let used = used_points(&surface);
+    let mut new_index = vec![u32::MAX; surface.positions.len()];
+    for (n, &i) in used.iter().enumerate() {
+        new_index[i] = n as u32;
+    }
+    let points: Vec<DVec3> = used.iter().map(|&i| surface.positions[i]).collect();
+    let faces: Vec<Vec<usize>> =
+        surface.triangles.iter().map(|t| t.iter().map(|&i| new_index[i as usize] as usize).collect()).collect();
+    let mouth_idx: Vec<usize> = mouth_idx.iter().map(|&i| new_index[i as usize] as usize).collect();
+    // The mouth's corners: the rim points that are corners of its convex hull in its plane.
+    // Points on straight runs (within the weld tolerance of the hull's edges) or dented in by
+    // less than the warp of the faces they come from are no corner of it: left out of the hull
+    // and the mouth.
+    let mut distinct: Vec<usize> = Vec::new();
+    for &i in &mouth_idx {
+        if !distinct.iter().any(|&j| points[j] == points[i]) {
+            distinct.push(i);
+        }
+    }
+    let plane_normal = vector_area(&distinct.iter().map(|&i| points[i]).collect::<Vec<_>>()).normalize_or_zero();
+    let corners = hull_corners(&points, &distinct, plane_normal, tol);
+    let straight: Vec<usize> = distinct.iter().copied().filter(|i| !corners.contains(i)).collect();
+    let kept: Vec<usize> = (0..points.len()).filter(|i| !straight.contains(i)).collect();
+    let hull_points: Vec<DVec3> = kept.iter().map(|&i| points[i]).collect();
+    let (h, _) = convex_hull(&hull_points)
+        .map_err(|e| InputError::new(Some(file), "mesh", format!("the cavity's surface: {e}"), e.fix()))?;
+    if ambiguity > CONVEX * volume {
+        repairs.push(Repair::new(
+            "warped",
+            warped.len(),
+            format!(
+                "the cavity's polygons are not all planar: how they are cut into triangles changes its volume by at most {ambiguity:.3e} cc ({:.1e} of it); decant's cavity is exact to that",
+                ambiguity / volume
+            ),
+            ambiguity,
+        ));
+    }
+    let slack = if ambiguity > CONVEX * volume { ambiguity } else { 0.0 };
+    if !straight.is_empty() {
+        repairs.push(Repair::new(
+            "rim",
+            straight.len(),
+            format!(
+                "{} rim points on straight runs of the mouth (no corner of it) left out of the mouth polygon",
+                straight.len()
+            ),
+            0.0,
+        ));
+    }
+    let shape = if (h.volume - volume).abs() <= CONVEX * h.volume + slack {
+        let mouth = corners.iter().map(|&i| kept.binary_search(&i).expect("a corner is kept")).collect();
+        Shape::Convex { points: hull_points.clone(), mouth }
+    } else {
+        match crate::vessel::slabs::slabs(&points, &faces, &corners, volume, slack) {
+            Ok((parts, mouth)) => {
+                let last = parts.len() - 1;
+                Shape::Compound { parts, mouth_part: last, mouth, how: "slabs".into() }
+            }
+            Err(why) => {
+                warnings.push(format!(
+                    "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull (it cannot be cut into exact convex slabs: {why})",
+                    h.volume,
+                    volume,
+                    h.volume - volume
+                ));
+                let mouth = corners
+                    .iter()
+                    .filter(|&&i| h.vertices.contains(&points[i]))
+                    .map(|&i| kept.binary_search(&i).expect("a corner is kept"))
+                    .collect();
+                Shape::Convex { points: hull_points.clone(), mouth }
+            }
+        }
+    };
+
+    // The outer wall: its hull is the outer solid (v⁺); the wall thickness measured from the
+    // inner wall's points to it.
+    let (outer, wall) = match outer_piece {
+        Some(op) => {
+            let op = op as usize;
+            let opts = piece_points(&mesh, &piece_of, op);
+            let ov = capped_volume(&mesh, &piece_of, op, &loops).abs();
+            let (oh, _) = convex_hull(&opts)
+                .map_err(|e| InputError::new(Some(file), "mesh", format!("the outer wall: {e}"), e.fix()))?;
+            if (oh.volume - ov).abs() > CONVEX * oh.volume {
+                warnings.push(format!(
+                    "the outer wall is not convex: v⁺ (what the vessel displaces when dipped) comes from its hull, {:.6} cc against the wall's {:.6} cc",
+                    oh.volume, ov
+                ));
+            }
+            let outer_mesh = Mesh {
+                positions: mesh.positions.clone(),
+                triangles: (0..mesh.triangles.len())
+                    .filter(|&t| piece_of[t] as usize == op)
+                    .map(|t| mesh.triangles[t])
+                    .collect(),
+                ..Mesh::default()
+            };
+            let wall = wall_thickness(&outer_mesh, &points);
+            (Some(opts), wall)
+        }
+        None => (None, None),
+    };
+    let others = role.iter().filter(|r| **r == "outside").count();
+    if others > 0 && outer.is_some() {
+        warnings.push(format!(
+            "{others} pieces bound no cavity (a handle): they are drawn but not counted in v⁺, which is the outer wall's hull"
+        ));
+    }
+    Ok(MeshCavity {
+        shape,
+        outer,
+        wall,
+        repairs,
+        pieces: piece_info(&role),
+        mesh_volume: volume,
+        warnings,
+        read,
+        mouth: mouth_pts,
+    })
+}
+
+/// The points of `loop_` (indices into `points`) that are corners of their convex hull in the
+/// plane of normal `n`, in the loop's order; points within `tol` of the hull's edges are not.
+fn hull_corners(points: &[DVec3], loop_: &[usize], n: DVec3, tol: f64) -> Vec<usize> {
+    if loop_.len() < 3 || n == DVec3::ZERO {
+        return loop_.to_vec();
+    }
+    let u = n.any_orthonormal_vector();
+    let w = n.cross(u);
+    let mut idx: Vec<usize> = loop_.to_vec();
+    let at = |i: usize| (points[i].dot(u), points[i].dot(w));
+    idx.sort_by(|&a, &b| at(a).partial_cmp(&at(b)).expect("finite"));
+    // Andrew's monotone chain; a point within tol of the chord is popped.
+    let turn = |o: usize, a: usize, b: usize| {
+        let ((ox, oy), (ax, ay), (bx, by)) = (at(o), at(a), at(b));
+        let cross = (ax - ox) * (by - oy) - (ay - oy) * (bx - ox);
+        cross / ((bx - ox).hypot(by - oy)).max(f64::MIN_POSITIVE)
+    };
+    let mut hull: Vec<usize> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let seq: Vec<usize> = if pass == 0 { idx.clone() } else { idx.iter().rev().copied().collect() };
+        for i in seq {
+            while hull.len() >= start + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], i) <= tol {
+                hull.pop();
+            }
+            hull.push(i);
+        }
+        hull.pop();
+    }
+    loop_.iter().copied().filter(|i| hull.contains(i)).collect()
+}
+
+/// The indices of the points a mesh's triangles use, sorted.
+fn used_points(m: &Mesh) -> Vec<usize> {
+    let mut u: Vec<usize> = m.triangles.iter().flatten().map(|&i| i as usize).collect();
+    u.sort_unstable();
+    u.dedup();
+    u
+}
+
+fn piece_points(mesh: &Mesh, piece_of: &[u32], p: usize) -> Vec<DVec3> {
+    let mut u: Vec<usize> = (0..mesh.triangles.len())
+        .filter(|&t| piece_of[t] as usize == p)
+        .flat_map(|t| mesh.triangles[t])
+        .map(|i| i as usize)
+        .collect();
+    u.sort_unstable();
+    u.dedup();
+    u.into_iter().map(|i| mesh.positions[i]).collect()
+}
+
+/// The volume a piece encloses with its open loops capped (about each loop's mean), cc.
+fn capped_volume(mesh: &Mesh, piece_of: &[u32], p: usize, loops: &[(Vec<u32>, u32)]) -> f64 {
+    let piece = Mesh {
+        positions: mesh.positions.clone(),
+        triangles: (0..mesh.triangles.len())
+            .filter(|&t| piece_of[t] as usize == p)
+            .map(|t| mesh.triangles[t])
+            .collect(),
+        ..Mesh::default()
+    };
+    let mut v = super::signed_volume(&piece.positions, &piece.triangles, DVec3::ZERO);
+    for (l, t) in loops {
+        if piece_of[*t as usize] as usize == p {
+            v += cap(&mesh.positions, l);
+        }
+    }
+    v
+}
+
+/// The signed volume of the cap closing a loop (the fan about its mean, run backwards), about 0.
+fn cap(positions: &[DVec3], l: &[u32]) -> f64 {
+    let pts: Vec<DVec3> = l.iter().map(|&i| positions[i as usize]).collect();
+    let m = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+    (0..pts.len()).map(|k| m.dot(pts[(k + 1) % pts.len()].cross(pts[k]))).sum::<f64>() / 6.0
+}
+
+/// The volume a surface encloses with its mouth loop capped, cc (signed).
+fn capped(surface: &Mesh, mouth: &[u32]) -> f64 {
+    super::signed_volume(&surface.positions, &surface.triangles, DVec3::ZERO) + cap(&surface.positions, mouth)
+}
+
+/// The least and largest distance from the inner wall's points to the outer wall (parry3d-f64's
+/// point projection on the outer wall's triangles), cm.
+fn wall_thickness(outer: &Mesh, inner: &[DVec3]) -> Option<[f64; 2]> {
+    let v: Vec<parry3d_f64::math::Vector> = outer.positions.iter().map(|p| repair::to_vector(*p)).collect();
+    let t = parry3d_f64::shape::TriMesh::new(v, outer.triangles.clone()).ok()?;
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for p in inner {
+        let q = parry3d_f64::query::PointQuery::project_local_point(&t, repair::to_vector(*p), false);
+        let d = (repair::from_vector(q.point) - *p).length();
+        lo = lo.min(d);
+        hi = hi.max(d);
+    }
+    lo.is_finite().then_some([lo, hi])
+}

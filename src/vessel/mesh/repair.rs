@@ -1,0 +1,562 @@
+//! Mesh repair with a report: weld, drop degenerate and duplicate triangles, remove internal
+//! membranes, orient every connected piece consistently (see `README.md` here).
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::{Frame, Mesh};
+use crate::error::InputError;
+
+/// Vertices closer than this share of the mesh's bounds diagonal are welded.
+pub const WELD: f64 = 1e-6;
+
+/// One repair made to a mesh, for `vessel info`'s `repairs`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Repair {
+    /// What was done (`weld`, `degenerate`, `duplicate`, `membrane`, `orient`, `hole`, `rim`, `figure_eight`, `cut`).
+    pub kind: String,
+    /// How many vertices, triangles, loops or points it concerned.
+    pub count: usize,
+    /// What it did, in words (positions in the file's units and axes).
+    pub detail: String,
+    /// The most it can have changed the cavity's volume, cc (0: it changed no enclosed volume).
+    pub volume_change: f64,
+}
+
+impl Repair {
+    /// A repair record.
+    pub fn new(kind: &str, count: usize, detail: impl Into<String>, volume_change: f64) -> Repair {
+        Repair { kind: kind.into(), count, detail: detail.into(), volume_change }
+    }
+}
+
+/// The edges of a triangle mesh: each undirected edge with the triangles using it.
+pub struct Edges {
+    /// (smaller, larger) vertex pair → triangles.
+    pub faces: HashMap<(u32, u32), Vec<u32>>,
+}
+
+impl Edges {
+    /// The edge map of `triangles`.
+    pub fn of(triangles: &[[u32; 3]]) -> Edges {
+        let mut faces: HashMap<(u32, u32), Vec<u32>> = HashMap::with_capacity(triangles.len() * 3 / 2);
+        for (t, tri) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                faces.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push(t as u32);
+            }
+        }
+        Edges { faces }
+    }
+
+    /// How many triangles use the edge (a, b).
+    pub fn valence(&self, a: u32, b: u32) -> usize {
+        self.faces.get(&key(a, b)).map_or(0, Vec::len)
+    }
+}
+
+/// An undirected edge's key.
+pub fn key(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
+/// Repair `mesh` in place and say what was done. Errors: a surface that cannot be oriented.
+pub fn repair(mesh: &mut Mesh, frame: &Frame, file: &std::path::Path) -> Result<Vec<Repair>, InputError> {
+    let mut repairs = Vec::new();
+    let tol = WELD * mesh.diagonal();
+    let area: f64 = (0..mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = mesh.corners(t);
+            (b - a).cross(c - a).length() / 2.0
+        })
+        .sum();
+    let merged = weld(mesh, tol);
+    if merged > 0 {
+        repairs.push(Repair::new(
+            "weld",
+            merged,
+            format!(
+                "{merged} vertices welded to another within {} {} ({WELD:e} of the mesh's size)",
+                super::short(frame.height_to_file(tol)),
+                frame.units.symbol()
+            ),
+            tol * area,
+        ));
+    }
+    let degenerate = drop_degenerate(mesh, tol);
+    if degenerate > 0 {
+        repairs.push(Repair::new("degenerate", degenerate, format!("{degenerate} triangles of no area dropped"), 0.0));
+    }
+    let duplicates = drop_duplicates(mesh);
+    if duplicates > 0 {
+        repairs.push(Repair::new(
+            "duplicate",
+            duplicates,
+            format!("{duplicates} triangles repeating another's corners dropped"),
+            0.0,
+        ));
+    }
+    let split = split_t_junctions(mesh, tol);
+    if split > 0 {
+        repairs.push(Repair::new(
+            "t_junction",
+            split,
+            format!("{split} open edges split at a vertex lying on them (a seam whose two sides were cut at different points)"),
+            0.0,
+        ));
+    }
+    if let Some(r) = remove_membranes(mesh, frame, file)? {
+        repairs.push(r);
+    }
+    let flipped = orient(mesh, frame, file)?;
+    if flipped > 0 {
+        repairs.push(Repair::new(
+            "orient",
+            flipped,
+            format!("{flipped} triangles turned to face the way their neighbours do"),
+            0.0,
+        ));
+    }
+    drop_unused(mesh);
+    Ok(repairs)
+}
+
+/// Weld vertices within `tol` of an earlier one (grid hashing, in file order); returns how many
+/// were merged.
+pub fn weld(mesh: &mut Mesh, tol: f64) -> usize {
+    if tol <= 0.0 {
+        return 0;
+    }
+    let cell = |p: DVec3| ((p.x / tol).floor() as i64, (p.y / tol).floor() as i64, (p.z / tol).floor() as i64);
+    let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::with_capacity(mesh.positions.len());
+    let mut to: Vec<u32> = Vec::with_capacity(mesh.positions.len());
+    let mut kept: Vec<DVec3> = Vec::with_capacity(mesh.positions.len());
+    let mut merged = 0;
+    for p in &mesh.positions {
+        let (cx, cy, cz) = cell(*p);
+        let mut found = None;
+        'search: for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) {
+                        for &k in list {
+                            if (kept[k as usize] - *p).length() <= tol {
+                                found = Some(k);
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        match found {
+            Some(k) => {
+                to.push(k);
+                merged += 1;
+            }
+            None => {
+                let k = kept.len() as u32;
+                kept.push(*p);
+                grid.entry((cx, cy, cz)).or_default().push(k);
+                to.push(k);
+            }
+        }
+    }
+    for t in &mut mesh.triangles {
+        *t = t.map(|i| to[i as usize]);
+    }
+    mesh.positions = kept;
+    merged
+}
+
+/// Drop triangles with a repeated corner or of no area (height below `tol`² / edge); returns how many.
+fn drop_degenerate(mesh: &mut Mesh, tol: f64) -> usize {
+    let before = mesh.triangles.len();
+    let keep: Vec<bool> = (0..before)
+        .map(|t| {
+            let [i, j, k] = mesh.triangles[t];
+            if i == j || j == k || i == k {
+                return false;
+            }
+            let [a, b, c] = mesh.corners(t);
+            (b - a).cross(c - a).length() > tol * tol
+        })
+        .collect();
+    retain(mesh, &keep);
+    before - mesh.triangles.len()
+}
+
+/// Drop triangles whose corners repeat an earlier triangle's (either orientation); returns how many.
+fn drop_duplicates(mesh: &mut Mesh) -> usize {
+    let before = mesh.triangles.len();
+    let mut seen = std::collections::HashSet::with_capacity(before);
+    let keep: Vec<bool> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let mut s = *t;
+            s.sort_unstable();
+            seen.insert(s)
+        })
+        .collect();
+    retain(mesh, &keep);
+    before - mesh.triangles.len()
+}
+
+/// Close seams whose two sides were cut at different points (T-junctions): an open edge with
+/// another open edge's vertex lying on it, within `tol`, is split there, so the two sides share
+/// their edges. Returns how many splits were made.
+pub fn split_t_junctions(mesh: &mut Mesh, tol: f64) -> usize {
+    let mut splits = 0;
+    for _pass in 0..32 {
+        let edges = Edges::of(&mesh.triangles);
+        let open: Vec<(u32, u32, u32)> =
+            edges.faces.iter().filter(|(_, l)| l.len() == 1).map(|(&(a, b), l)| (a, b, l[0])).collect();
+        if open.is_empty() {
+            break;
+        }
+        let mut on_boundary: Vec<u32> = open.iter().flat_map(|&(a, b, _)| [a, b]).collect();
+        on_boundary.sort_unstable();
+        on_boundary.dedup();
+        // A grid of the open edges' vertices, cells about as long as a typical open edge.
+        let mut lengths: Vec<f64> =
+            open.iter().map(|&(a, b, _)| (mesh.positions[a as usize] - mesh.positions[b as usize]).length()).collect();
+        lengths.sort_by(f64::total_cmp);
+        let cell = lengths[lengths.len() / 2].max(tol * 4.0).max(f64::MIN_POSITIVE);
+        let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
+        let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+        for &v in &on_boundary {
+            grid.entry(key(mesh.positions[v as usize])).or_default().push(v);
+        }
+        // For each open edge, the vertex nearest its start that lies on it.
+        let mut cuts: Vec<(u32, u32, u32, u32)> = Vec::new(); // (triangle, a, b, v)
+        let mut cut_tri = std::collections::HashSet::new();
+        let mut sorted = open.clone();
+        sorted.sort_unstable();
+        for (a, b, t) in sorted {
+            if cut_tri.contains(&t) {
+                continue;
+            }
+            let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+            let ab = pb - pa;
+            let len2 = ab.length_squared();
+            let (lo, hi) = (key(pa.min(pb) - DVec3::splat(tol)), key(pa.max(pb) + DVec3::splat(tol)));
+            let mut best: Option<(f64, u32)> = None;
+            for x in lo.0..=hi.0 {
+                for y in lo.1..=hi.1 {
+                    for z in lo.2..=hi.2 {
+                        for &v in grid.get(&(x, y, z)).map_or(&[][..], |l| &l[..]) {
+                            if v == a || v == b {
+                                continue;
+                            }
+                            let p = mesh.positions[v as usize];
+                            let s = (p - pa).dot(ab) / len2;
+                            if s <= 0.0 || s >= 1.0 || (pa + ab * s - p).length() > tol {
+                                continue;
+                            }
+                            if best.is_none_or(|(bs, _)| s < bs) {
+                                best = Some((s, v));
+                            }
+                        }
+                    }
+                }
+            }
+            if let Some((_, v)) = best {
+                cuts.push((t, a, b, v));
+                cut_tri.insert(t);
+            }
+        }
+        if cuts.is_empty() {
+            break;
+        }
+        for (t, a, b, v) in cuts {
+            let tri = mesh.triangles[t as usize];
+            // The triangle as (p, q, c) with p → q the edge in its own direction.
+            let k = (0..3).find(|&k| key2(tri[k], tri[(k + 1) % 3]) == key2(a, b)).expect("the edge is the triangle's");
+            let (p, q, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+            mesh.triangles[t as usize] = [p, v, c];
+            mesh.triangles.push([v, q, c]);
+            mesh.object_of.push(mesh.object_of[t as usize]);
+            let w = mesh.warp.get(t as usize).copied().unwrap_or(0.0) / 2.0;
+            if let Some(x) = mesh.warp.get_mut(t as usize) {
+                *x = w;
+            }
+            if mesh.warp.len() + 1 == mesh.triangles.len() {
+                mesh.warp.push(w);
+            }
+            splits += 1;
+        }
+    }
+    splits
+}
+
+fn key2(a: u32, b: u32) -> (u32, u32) {
+    key(a, b)
+}
+
+/// Keep the triangles marked `keep`.
+pub fn retain(mesh: &mut Mesh, keep: &[bool]) {
+    let mut k = 0;
+    mesh.triangles.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    let mut k = 0;
+    mesh.object_of.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    let mut k = 0;
+    mesh.warp.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+}
+
+/// Drop vertices no triangle uses (renumbering the rest in order).
+pub fn drop_unused(mesh: &mut Mesh) {
+    let mut used = vec![u32::MAX; mesh.positions.len()];
+    let mut positions = Vec::new();
+    for t in &mut mesh.triangles {
+        for i in t.iter_mut() {
+            if used[*i as usize] == u32::MAX {
+                used[*i as usize] = positions.len() as u32;
+                positions.push(mesh.positions[*i as usize]);
+            }
+            *i = used[*i as usize];
+        }
+    }
+    mesh.positions = positions;
+}
+
+/// Sheets: the connected sets of triangles joined through edges that exactly two triangles use
+/// (a sheet stops at open edges and at edges three or more triangles share). Returns each
+/// triangle's sheet and the number of sheets.
+pub fn sheets(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
+    let mut sheet = vec![u32::MAX; triangles.len()];
+    let mut count = 0u32;
+    let mut stack = Vec::new();
+    for s in 0..triangles.len() {
+        if sheet[s] != u32::MAX {
+            continue;
+        }
+        sheet[s] = count;
+        stack.push(s as u32);
+        while let Some(t) = stack.pop() {
+            let tri = triangles[t as usize];
+            for k in 0..3 {
+                let list = &edges.faces[&key(tri[k], tri[(k + 1) % 3])];
+                if list.len() == 2 {
+                    for &u in list {
+                        if sheet[u as usize] == u32::MAX {
+                            sheet[u as usize] = count;
+                            stack.push(u);
+                        }
+                    }
+                }
+            }
+        }
+        count += 1;
+    }
+    (sheet, count as usize)
+}
+
+/// Remove internal membranes: sheets bounded only by edges that three or more triangles share,
+/// with the solid the rest of the mesh bounds on both sides (parry3d-f64's point containment
+/// with pseudo-normals). Other sheets so bounded (a body and a neck meeting at the membrane)
+/// stay.
+fn remove_membranes(mesh: &mut Mesh, frame: &Frame, file: &std::path::Path) -> Result<Option<Repair>, InputError> {
+    let edges = Edges::of(&mesh.triangles);
+    if edges.faces.values().all(|l| l.len() <= 2) {
+        return Ok(None);
+    }
+    let (sheet, n) = sheets(&mesh.triangles, &edges);
+    // A sheet whose every edge that is not inside it is shared by three or more triangles.
+    let mut closed_by_junction = vec![true; n];
+    let mut touches_junction = vec![false; n];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let v = edges.valence(tri[k], tri[(k + 1) % 3]);
+            if v == 1 {
+                closed_by_junction[sheet[t] as usize] = false;
+            } else if v >= 3 {
+                touches_junction[sheet[t] as usize] = true;
+            }
+        }
+    }
+    let candidates: Vec<usize> = (0..n).filter(|&s| closed_by_junction[s] && touches_junction[s]).collect();
+    if candidates.is_empty() {
+        return Ok(None);
+    }
+    let mut removed = 0;
+    let mut keep = vec![true; mesh.triangles.len()];
+    for &s in &candidates {
+        let own: Vec<usize> = (0..mesh.triangles.len()).filter(|&t| sheet[t] as usize == s).collect();
+        let mut rest = Mesh {
+            positions: mesh.positions.clone(),
+            triangles: (0..mesh.triangles.len())
+                .filter(|&t| keep[t] && sheet[t] as usize != s)
+                .map(|t| mesh.triangles[t])
+                .collect(),
+            ..Mesh::default()
+        };
+        rest.object_of = vec![0; rest.triangles.len()];
+        // The rest must be a closed, oriented solid for the containment test.
+        if orient(&mut rest, frame, file).is_err() || !is_closed(&rest.triangles) {
+            continue;
+        }
+        // A probe on either side of the sheet's largest triangle: a membrane has the solid on
+        // both sides.
+        let [a, b, c] = own
+            .iter()
+            .map(|&t| mesh.corners(t))
+            .max_by(|x, y| area(x).total_cmp(&area(y)))
+            .expect("a sheet has triangles");
+        let (centre, normal) = ((a + b + c) / 3.0, (b - a).cross(c - a).normalize_or_zero());
+        let step = 1e-4 * mesh.diagonal();
+        if contains(&rest, centre + normal * step) && contains(&rest, centre - normal * step) {
+            for &t in &own {
+                keep[t] = false;
+            }
+            removed += own.len();
+        }
+    }
+    retain(mesh, &keep);
+    if removed == 0 {
+        return Ok(None);
+    }
+    Ok(Some(Repair::new(
+        "membrane",
+        removed,
+        format!("{removed} triangles inside the solid (a membrane closing one part off from another) removed"),
+        0.0,
+    )))
+}
+
+fn area([a, b, c]: &[DVec3; 3]) -> f64 {
+    (*b - *a).cross(*c - *a).length()
+}
+
+/// Whether every edge of `triangles` is used by exactly two of them.
+pub fn is_closed(triangles: &[[u32; 3]]) -> bool {
+    Edges::of(triangles).faces.values().all(|l| l.len() == 2)
+}
+
+/// Whether `p` is inside the closed, outward-oriented mesh (parry3d-f64, pseudo-normals).
+pub fn contains(mesh: &Mesh, p: DVec3) -> bool {
+    match to_parry(mesh) {
+        Some(t) => parry3d_f64::query::PointQuery::contains_local_point(&t, to_vector(p)),
+        None => false,
+    }
+}
+
+/// decant's point as parry's (glam through `[f64; 3]`: the one place the two meet).
+pub fn to_vector(p: DVec3) -> parry3d_f64::math::Vector {
+    parry3d_f64::math::Vector::from_array(p.to_array())
+}
+
+/// parry's point as decant's.
+pub fn from_vector(p: parry3d_f64::math::Vector) -> DVec3 {
+    DVec3::from_array(p.to_array())
+}
+
+/// The mesh as parry's oriented triangle mesh (`None` when parry refuses it).
+pub fn to_parry(mesh: &Mesh) -> Option<parry3d_f64::shape::TriMesh> {
+    let v: Vec<parry3d_f64::math::Vector> = mesh.positions.iter().map(|p| to_vector(*p)).collect();
+    parry3d_f64::shape::TriMesh::with_flags(v, mesh.triangles.clone(), parry3d_f64::shape::TriMeshFlags::ORIENTED).ok()
+}
+
+/// Orient every connected piece consistently (through edges two triangles share), then each
+/// piece so that it encloses positive volume (closed pieces) or positive volume with its open
+/// loops capped. Returns how many triangles were turned; a piece that cannot be oriented (a
+/// Möbius band) is an error naming where.
+pub fn orient(mesh: &mut Mesh, frame: &Frame, file: &std::path::Path) -> Result<usize, InputError> {
+    let edges = Edges::of(&mesh.triangles);
+    let n = mesh.triangles.len();
+    let mut piece = vec![u32::MAX; n];
+    let mut flip = vec![false; n];
+    let mut pieces = 0u32;
+    let mut stack = Vec::new();
+    // The directed edge (a → b) as the triangle, flipped or not, runs it.
+    let runs = |tri: [u32; 3], flipped: bool, a: u32, b: u32| {
+        let t = if flipped { [tri[0], tri[2], tri[1]] } else { tri };
+        (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b)
+    };
+    for s in 0..n {
+        if piece[s] != u32::MAX {
+            continue;
+        }
+        piece[s] = pieces;
+        stack.push(s);
+        while let Some(t) = stack.pop() {
+            let tri = mesh.triangles[t];
+            let ft = if flip[t] { [tri[0], tri[2], tri[1]] } else { tri };
+            for k in 0..3 {
+                let (a, b) = (ft[k], ft[(k + 1) % 3]);
+                let list = &edges.faces[&key(a, b)];
+                if list.len() != 2 {
+                    continue;
+                }
+                let u = if list[0] as usize == t { list[1] } else { list[0] } as usize;
+                // Consistent: the neighbour runs the edge the other way (b → a).
+                let want_flip = runs(mesh.triangles[u], false, a, b);
+                if piece[u] == u32::MAX {
+                    piece[u] = pieces;
+                    flip[u] = want_flip;
+                    stack.push(u);
+                } else if flip[u] != want_flip {
+                    let [p, q, r] = mesh.corners(t);
+                    return Err(InputError::new(
+                        Some(file),
+                        "mesh",
+                        format!(
+                            "the surface near {} cannot be oriented (its faces twist like a Möbius band)",
+                            frame.show((p + q + r) / 3.0)
+                        ),
+                        "export a surface whose two sides can be told apart",
+                    ));
+                }
+            }
+        }
+        pieces += 1;
+    }
+    // Each piece's sign: the volume it encloses with its open loops capped (fans about each
+    // loop's centroid) must be positive.
+    let mut six = vec![0.0; pieces as usize];
+    let centre = {
+        let [lo, hi] = mesh.bounds();
+        (lo + hi) / 2.0
+    };
+    for t in 0..n {
+        let tri = mesh.triangles[t];
+        let ft = if flip[t] { [tri[0], tri[2], tri[1]] } else { tri };
+        let [a, b, c] = ft.map(|i| mesh.positions[i as usize] - centre);
+        six[piece[t] as usize] += a.dot(b.cross(c));
+    }
+    // Open loops: directed boundary edges of the oriented pieces, capped about their loop's mean.
+    let oriented: Vec<[u32; 3]> = (0..n)
+        .map(|t| {
+            if flip[t] { [mesh.triangles[t][0], mesh.triangles[t][2], mesh.triangles[t][1]] } else { mesh.triangles[t] }
+        })
+        .collect();
+    for (l, p) in super::cut::boundary_loops(&oriented, &edges, &piece).0 {
+        let pts: Vec<DVec3> = l.iter().map(|&i| mesh.positions[i as usize] - centre).collect();
+        let m = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+        for k in 0..pts.len() {
+            // The cap runs the loop backwards.
+            let (a, b) = (pts[(k + 1) % pts.len()], pts[k]);
+            six[piece[p as usize] as usize] += m.dot(a.cross(b));
+        }
+    }
+    let mut turned = 0;
+    for t in 0..n {
+        let f = flip[t] != (six[piece[t] as usize] < 0.0);
+        if f {
+            let tri = &mut mesh.triangles[t];
+            tri.swap(1, 2);
+            turned += 1;
+        }
+    }
+    Ok(turned)
+}
