@@ -885,3 +885,121 @@ pub fn scaling(cup: &std::path::Path, ns: &[usize], reps: usize) -> Result<Vec<S
     }
     Ok(rows)
 }
+
+/// Loading a mesh vessel: a walled cup of about `triangles` triangles (its inner and outer walls
+/// paraboloids turned about y, a floor between them), written as an OBJ in metres with z up and
+/// read through the mesh form with a cut below its rim: read, repaired, cut and classified.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct MeshLoadBench {
+    /// Triangles in the file.
+    pub triangles: usize,
+    /// Reading the file alone (the format crate), ms (median).
+    pub read_ms: f64,
+    /// The whole load: read, repair, cut, cavity and the vessel built, ms (median).
+    pub load_ms: f64,
+    /// The cavity's volume, cc.
+    pub volume: f64,
+}
+
+/// The mesh loading benchmark ([`MeshLoadBench`]), median of `reps`.
+pub fn mesh_loading(triangles: usize, reps: usize) -> Result<MeshLoadBench, crate::Error> {
+    let segments = ((triangles as f64 / 4.0).sqrt() * 2.0).round().max(8.0) as usize;
+    let rings = (triangles / (4 * segments)).max(2);
+    let dir = std::env::temp_dir().join(format!("decant-bench-mesh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| crate::Error::Other(e.to_string()))?;
+    let obj = dir.join("cup.obj");
+    // Inner wall r = 3√y cm from y = 0.5 to 10, outer r = 3√y + 0.4 from y = 0 to 10, in metres
+    // with z up; a rim joins them at y = 10.
+    let mut text = String::new();
+    let ring = |r: f64, y: f64, text: &mut String| {
+        for k in 0..segments {
+            let a = std::f64::consts::TAU * k as f64 / segments as f64;
+            text.push_str(&format!("v {} {} {}\n", r * a.cos() / 100.0, -r * a.sin() / 100.0, y / 100.0));
+        }
+    };
+    for j in 0..=rings {
+        let y = 0.5 + 9.5 * j as f64 / rings as f64;
+        ring(3.0 * y.sqrt(), y, &mut text);
+    }
+    for j in 0..=rings {
+        let y = 10.0 * j as f64 / rings as f64;
+        ring(3.0 * y.sqrt() + 0.4, y, &mut text);
+    }
+    let n = segments;
+    let (inner, outer) = (1, 1 + (rings + 1) * n);
+    // The floor's and the bottom's centres.
+    text.push_str("v 0 0 0.005\nv 0 0 0\n");
+    let (floor, bottom) = (1 + 2 * (rings + 1) * n, 2 + 2 * (rings + 1) * n);
+    let mut faces = 0;
+    let quad = |a: usize, b: usize, c: usize, d: usize, text: &mut String, faces: &mut usize| {
+        text.push_str(&format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
+        *faces += 2;
+    };
+    for j in 0..rings {
+        for k in 0..n {
+            let k1 = (k + 1) % n;
+            quad(
+                inner + j * n + k,
+                inner + j * n + k1,
+                inner + (j + 1) * n + k1,
+                inner + (j + 1) * n + k,
+                &mut text,
+                &mut faces,
+            );
+            quad(
+                outer + j * n + k,
+                outer + (j + 1) * n + k,
+                outer + (j + 1) * n + k1,
+                outer + j * n + k1,
+                &mut text,
+                &mut faces,
+            );
+        }
+    }
+    for k in 0..n {
+        let k1 = (k + 1) % n;
+        // The rim, and fans closing the inner floor and the outer bottom (r = 0.4 ring at y = 0).
+        quad(
+            inner + rings * n + k,
+            inner + rings * n + k1,
+            outer + rings * n + k1,
+            outer + rings * n + k,
+            &mut text,
+            &mut faces,
+        );
+        text.push_str(&format!("f {} {} {floor}\n", inner + k1, inner + k));
+        text.push_str(&format!("f {} {} {bottom}\n", outer + k, outer + k1));
+        faces += 2;
+    }
+    std::fs::write(&obj, &text).map_err(|e| crate::Error::Other(e.to_string()))?;
+    let spec = crate::vessel::mesh::MeshSpec {
+        mouth: crate::vessel::mesh::MouthSpec { cut: Some(0.095) },
+        frame: crate::vessel::mesh::Frame { units: crate::vessel::mesh::Units::M, up: crate::vessel::mesh::Up::Z },
+        ..crate::vessel::mesh::MeshSpec::bare(&obj)
+    };
+    let (mut read, mut load, mut volume) = (Vec::new(), Vec::new(), 0.0);
+    for _ in 0..reps.max(1) {
+        let t = Instant::now();
+        black_box(crate::vessel::mesh::formats::read(&obj)?);
+        read.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        let c = crate::vessel::mesh::cavity::from_spec(&spec)?;
+        volume = match &c.shape {
+            crate::vessel::mesh::cavity::Shape::Convex { points, mouth, hull } => {
+                let thickness = c.wall.map_or(0.0, |w| w[0]);
+                let made = hull.as_ref().map(|h| (**h).clone());
+                let (v, _) = Vessel::build_on("cup", points, mouth, thickness, c.outer.as_ref(), made)
+                    .map_err(|e| crate::Error::Other(e.problem))?;
+                v.cavity.volume
+            }
+            crate::vessel::mesh::cavity::Shape::Compound { parts, mouth_part, mouth, .. } => {
+                crate::vessel::compound::Compound::build(parts, *mouth_part, mouth)
+                    .map_err(|e| crate::Error::Other(e.problem))?
+                    .volume
+            }
+        };
+        load.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(MeshLoadBench { triangles: faces, read_ms: median(read), load_ms: median(load), volume })
+}

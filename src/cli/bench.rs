@@ -123,6 +123,8 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     let parts = bench::particles(&session, args.particles as usize, if args.quick { 3 } else { 11 })?;
     eprintln!("logging {} particles ...", args.particles);
     let part_log = bench::particle_logging(&session, args.particles as usize, if args.quick { 2 } else { 5 })?;
+    eprintln!("loading a mesh vessel of 100 000 triangles ...");
+    let mesh_load = bench::mesh_loading(100_000, if args.quick { 1 } else { 5 })?;
     if args.json {
         let ratio = rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
         let value = serde_json::json!({
@@ -146,6 +148,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "compound": compounds,
             "compound_frames": frames,
             "scaling": scaling,
+            "mesh_load": mesh_load,
         });
         println!("{value}");
         return Ok(0);
@@ -316,6 +319,14 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             r.vs_smallest
         );
     }
+    println!(
+        "\nLoading a mesh vessel: a walled cup as an OBJ in metres, z up, cut below its rim (medians; aim: under 1 s)\n"
+    );
+    println!("| triangles | read ms | whole load ms | cavity cc |\n|---:|---:|---:|---:|");
+    println!(
+        "| {} | {:.1} | {:.1} | {:.3} |",
+        mesh_load.triangles, mesh_load.read_ms, mesh_load.load_ms, mesh_load.volume
+    );
     println!("\nWhole frames of sessions with compound vessels, next to a convex pour (bare, medians of {reps})\n");
     println!(
         "| session | frames | ms per frame (chosen) | exact | hull-lut (per part) | most particles |\n|---|---:|---:|---:|---:|---:|"

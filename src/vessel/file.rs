@@ -179,9 +179,15 @@ fn convex_from_mesh(path: &Path, form: &MeshForm) -> Result<LoadedVessel, InputE
     let mut warnings = mc.warnings.clone();
     let thickness = mc.wall.map_or(form.spec.thickness, |w| w[0]);
     let (vessel, more) = match &mc.shape {
-        Shape::Convex { points, mouth } => {
-            Vessel::build_walled(&form.name, points, mouth, thickness, mc.outer.as_deref()).map_err(shape_err)?
-        }
+        Shape::Convex { points, mouth, hull } => Vessel::build_on(
+            &form.name,
+            points,
+            mouth,
+            thickness,
+            mc.outer.as_ref(),
+            hull.as_ref().map(|h| (**h).clone()),
+        )
+        .map_err(shape_err)?,
         Shape::Compound { parts, .. } => {
             let points: Vec<DVec3> = parts.iter().flatten().copied().collect();
             let (hull, _) = super::hull::convex_hull(&points)
@@ -201,7 +207,7 @@ fn convex_from_mesh(path: &Path, form: &MeshForm) -> Result<LoadedVessel, InputE
                 mc.mesh_volume,
                 hull.volume - mc.mesh_volume
             ));
-            Vessel::build_walled(&form.name, &points, &mouth, thickness, mc.outer.as_deref()).map_err(shape_err)?
+            Vessel::build_walled(&form.name, &points, &mouth, thickness, mc.outer.as_ref()).map_err(shape_err)?
         }
     };
     warnings.extend(more);
@@ -221,9 +227,8 @@ fn compound_from_mesh(path: &Path, form: &MeshForm) -> Result<Option<LoadedCompo
     let shape = |e: super::ShapeError| InputError::new(Some(path), e.field, e.problem, e.fix);
     let compound = super::compound::Compound::build(parts, *mouth_part, mouth).map_err(shape)?;
     let compound = match &mc.outer {
-        Some(op) => {
-            let (outer, _) = super::hull::convex_hull(op)
-                .map_err(|p| InputError::new(Some(path), "mesh", format!("the outer wall: {p}"), p.fix()))?;
+        Some(outer) => {
+            let outer = outer.clone();
             let thickness = mc.wall.map_or_else(|| least_wall(&outer, parts), |w| w[0]);
             super::compound::Compound {
                 walls: Some(super::compound::Walls {

@@ -18,7 +18,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 /// A fast, fixed (unseeded) hasher for the hull's integer keys (vertex indices and edges): the
 /// standard SipHash was a fifth of loading the 4097-point hemisphere.
 #[derive(Default)]
-struct IndexHasher(u64);
+pub(crate) struct IndexHasher(u64);
 
 impl Hasher for IndexHasher {
     fn finish(&self) -> u64 {
@@ -41,7 +41,7 @@ impl Hasher for IndexHasher {
 }
 
 /// A map keyed by vertex indices or edges, hashed with [`IndexHasher`].
-type IndexMap<K, V> = HashMap<K, V, BuildHasherDefault<IndexHasher>>;
+pub(crate) type IndexMap<K, V> = HashMap<K, V, BuildHasherDefault<IndexHasher>>;
 
 use glam::DVec3;
 

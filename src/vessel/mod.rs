@@ -10,6 +10,7 @@ pub mod file;
 pub mod functions;
 pub mod hull;
 pub mod mesh;
+pub mod parry;
 pub mod pockets;
 pub mod shapes;
 pub mod slabs;
@@ -86,7 +87,7 @@ impl Vessel {
         Vessel::build_walled(name, points, mouth, thickness, None)
     }
 
-    /// [`Vessel::build`] with the outer solid given as points (their convex hull, which must
+    /// [`Vessel::build`] with the outer solid given (a convex hull, file coordinates, which must
     /// contain the cavity: a mesh's outer wall), `thickness` then the least wall thickness
     /// measured (cm, > 0).
     pub fn build_walled(
@@ -94,7 +95,20 @@ impl Vessel {
         points: &[DVec3],
         mouth: &[usize],
         thickness: f64,
-        outer_points: Option<&[DVec3]>,
+        outer_hull: Option<&Hull>,
+    ) -> Result<(Vessel, Vec<String>), ShapeError> {
+        Vessel::build_on(name, points, mouth, thickness, outer_hull, None)
+    }
+
+    /// [`Vessel::build_walled`] with the points' convex hull already made (and for each hull
+    /// vertex the point it came from), as [`hull::convex_hull`] gives it.
+    pub fn build_on(
+        name: &str,
+        points: &[DVec3],
+        mouth: &[usize],
+        thickness: f64,
+        outer_hull: Option<&Hull>,
+        made: Option<(Hull, Vec<usize>)>,
     ) -> Result<(Vessel, Vec<String>), ShapeError> {
         let mut warnings = Vec::new();
         for (i, p) in points.iter().enumerate() {
@@ -143,7 +157,10 @@ impl Vessel {
                 ));
             }
         }
-        let (hull, source) = hull::convex_hull(points).map_err(|p| shape_error("vertices", p.to_string(), p.fix()))?;
+        let (hull, source) = match made {
+            Some(m) => m,
+            None => hull::convex_hull(points).map_err(|p| shape_error("vertices", p.to_string(), p.fix()))?,
+        };
         let extent = hull.vertices.iter().map(|v| (*v - hull.vertices[0]).length()).fold(0.0, f64::max);
         let tol = PLANAR * extent;
 
@@ -228,25 +245,36 @@ impl Vessel {
         }
         let mouth_hull = order_ccw(&hull.vertices, mouth_hull, normal);
 
-        let inside = (0..points.len()).filter(|i| !source.contains(i) && !hull.vertices.contains(&points[*i])).count();
+        // Points that are no hull vertex (by index or by position), counted in O(n).
+        let sources: std::collections::HashSet<usize> = source.iter().copied().collect();
+        let corners: std::collections::HashSet<[u64; 3]> =
+            hull.vertices.iter().map(|v| v.to_array().map(|c| (c + 0.0).to_bits())).collect();
+        let inside = (0..points.len())
+            .filter(|i| !sources.contains(i) && !corners.contains(&points[*i].to_array().map(|c| (c + 0.0).to_bits())))
+            .count();
         if inside > 0 {
             warnings
                 .push(format!("{inside} vertices lie inside the convex hull and are ignored (the cavity is the hull)"));
         }
 
-        let outer = if let Some(op) = outer_points {
-            let (outer, _) = hull::convex_hull(op).map_err(|p| shape_error("outer wall", p.to_string(), p.fix()))?;
+        let outer = if let Some(outer) = outer_hull {
+            // Every corner of the cavity inside the outer solid, or on it (parry3d-f64's
+            // projection onto the closed hull: a point inside projects onto itself).
             let slack = 1e-9 * extent.max(f64::MIN_POSITIVE);
-            let planes = outer.planes();
-            if let Some(v) = hull.vertices.iter().find(|v| planes.iter().any(|p| p.normal.dot(**v) > p.offset + slack))
-            {
+            let solid = parry::trimesh(&outer.vertices, &outer.triangles, true)
+                .ok_or_else(|| shape_error("outer wall", "its hull is no closed mesh", "give a closed outer wall"))?;
+            use rayon::prelude::*;
+            if let Some(v) = hull.vertices.par_iter().find_first(|v| {
+                let (q, inside) = parry::project(&solid, **v, true);
+                !inside && (q - **v).length() > slack
+            }) {
                 return Err(shape_error(
                     "outer wall",
                     format!("the cavity's corner {v:?} lies outside the outer wall"),
                     "give a mesh whose outer wall encloses its inner wall",
                 ));
             }
-            outer
+            outer.clone()
         } else if thickness > 0.0 {
             let planes: Vec<hull::Plane> = hull
                 .planes()

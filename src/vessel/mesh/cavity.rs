@@ -16,7 +16,7 @@ use crate::vessel::hull::convex_hull;
 pub const CONVEX: f64 = 1e-9;
 
 /// The cavity's shape, in decant's coordinates (cm, y up).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum Shape {
     /// A convex cavity: its points and the mouth (indices into them, the hull's corners on it).
     Convex {
@@ -24,6 +24,8 @@ pub enum Shape {
         points: Vec<DVec3>,
         /// The mouth's corners, as indices into `points`.
         mouth: Vec<usize>,
+        /// Their convex hull and each hull vertex's point, when made already.
+        hull: Option<std::sync::Arc<(crate::vessel::Hull, Vec<usize>)>>,
     },
     /// A compound cavity: convex parts and the mouth, a face of part `mouth_part`.
     Compound {
@@ -55,8 +57,9 @@ pub struct Piece {
 pub struct MeshCavity {
     /// The cavity.
     pub shape: Shape,
-    /// The outer wall's points (its convex hull is the outer solid, v⁺), when the mesh has walls.
-    pub outer: Option<Vec<DVec3>>,
+    /// The outer solid (v⁺): the convex hull of the outer wall, or of the solids enclosing the
+    /// cavity, when the mesh has walls.
+    pub outer: Option<crate::vessel::Hull>,
     /// The least and largest wall thickness measured between the inner and the outer wall, cm.
     pub wall: Option<[f64; 2]>,
     /// Repairs made, in order.
@@ -289,9 +292,11 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
             ));
         }
         let outer_points: Vec<DVec3> = closed_solids.iter().flat_map(|m| m.positions.iter().copied()).collect();
+        let (outer, _) = convex_hull(&outer_points)
+            .map_err(|e| InputError::new(Some(file), "mesh", format!("the solids' hull: {e}"), e.fix()))?;
         return Ok(MeshCavity {
             shape,
-            outer: Some(outer_points),
+            outer: Some(outer),
             wall: None,
             repairs,
             pieces: piece_info(&role),
@@ -421,8 +426,12 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     let straight: Vec<usize> = distinct.iter().copied().filter(|i| !corners.contains(i)).collect();
     let kept: Vec<usize> = (0..points.len()).filter(|i| !straight.contains(i)).collect();
     let hull_points: Vec<DVec3> = kept.iter().map(|&i| points[i]).collect();
-    let (h, _) = convex_hull(&hull_points)
-        .map_err(|e| InputError::new(Some(file), "mesh", format!("the cavity's surface: {e}"), e.fix()))?;
+    // The cavity's hull, and the outer wall's beside it (on the other core).
+    let outer_points = outer_piece.map(|op| piece_points(&mesh, &piece_of, op as usize));
+    let (cavity_hull, outer_hull) =
+        rayon::join(|| convex_hull(&hull_points), || outer_points.as_ref().map(|p| convex_hull(p)));
+    let (h, source) =
+        cavity_hull.map_err(|e| InputError::new(Some(file), "mesh", format!("the cavity's surface: {e}"), e.fix()))?;
     if ambiguity > CONVEX * volume {
         repairs.push(Repair::new(
             "warped",
@@ -448,7 +457,11 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     }
     let shape = if (h.volume - volume).abs() <= CONVEX * h.volume + slack {
         let mouth = corners.iter().map(|&i| kept.binary_search(&i).expect("a corner is kept")).collect();
-        Shape::Convex { points: hull_points.clone(), mouth }
+        Shape::Convex {
+            points: hull_points.clone(),
+            mouth,
+            hull: Some(std::sync::Arc::new((h.clone(), source.clone()))),
+        }
     } else {
         match crate::vessel::slabs::slabs(&points, &faces, &corners, volume, slack) {
             Ok((parts, mouth)) => {
@@ -467,7 +480,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
                     .filter(|&&i| h.vertices.contains(&points[i]))
                     .map(|&i| kept.binary_search(&i).expect("a corner is kept"))
                     .collect();
-                Shape::Convex { points: hull_points.clone(), mouth }
+                Shape::Convex { points: hull_points.clone(), mouth, hull: None }
             }
         }
     };
@@ -477,9 +490,9 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     let (outer, wall) = match outer_piece {
         Some(op) => {
             let op = op as usize;
-            let opts = piece_points(&mesh, &piece_of, op);
             let ov = capped_volume(&mesh, &piece_of, op, &loops).abs();
-            let (oh, _) = convex_hull(&opts)
+            let (oh, _) = outer_hull
+                .expect("made with the cavity's")
                 .map_err(|e| InputError::new(Some(file), "mesh", format!("the outer wall: {e}"), e.fix()))?;
             if (oh.volume - ov).abs() > CONVEX * oh.volume {
                 warnings.push(format!(
@@ -496,7 +509,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
                 ..Mesh::default()
             };
             let wall = wall_thickness(&outer_mesh, &points);
-            (Some(opts), wall)
+            (Some(oh), wall)
         }
         None => (None, None),
     };
@@ -604,14 +617,14 @@ fn capped(surface: &Mesh, mouth: &[u32]) -> f64 {
 /// The least and largest distance from the inner wall's points to the outer wall (parry3d-f64's
 /// point projection on the outer wall's triangles), cm.
 fn wall_thickness(outer: &Mesh, inner: &[DVec3]) -> Option<[f64; 2]> {
-    let v: Vec<parry3d_f64::math::Vector> = outer.positions.iter().map(|p| repair::to_vector(*p)).collect();
-    let t = parry3d_f64::shape::TriMesh::new(v, outer.triangles.clone()).ok()?;
-    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-    for p in inner {
-        let q = parry3d_f64::query::PointQuery::project_local_point(&t, repair::to_vector(*p), false);
-        let d = (repair::from_vector(q.point) - *p).length();
-        lo = lo.min(d);
-        hi = hi.max(d);
-    }
+    let t = crate::vessel::parry::trimesh(&outer.positions, &outer.triangles, false)?;
+    use rayon::prelude::*;
+    let (lo, hi) = inner
+        .par_iter()
+        .map(|p| {
+            let d = (crate::vessel::parry::project(&t, *p, false).0 - *p).length();
+            (d, d)
+        })
+        .reduce(|| (f64::INFINITY, 0.0f64), |a, b| (a.0.min(b.0), a.1.max(b.1)));
     lo.is_finite().then_some([lo, hi])
 }

@@ -1,12 +1,11 @@
 //! A mesh cut by a level plane (everything above it cut away), its connected pieces and their
 //! open boundary loops.
 
-use std::collections::HashMap;
-
 use glam::DVec3;
 
 use super::Mesh;
 use super::repair::{Edges, key};
+use crate::vessel::hull::IndexMap;
 
 /// Cut away everything of `mesh` above `y = level` (cm): triangles wholly above go, triangles
 /// across are clipped (a cut point on an edge is shared by both triangles of the edge), and
@@ -18,7 +17,7 @@ pub fn cut(mesh: &mut Mesh, level: f64, tol: f64) -> usize {
             p.y = level;
         }
     }
-    let mut split: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut split: IndexMap<(u32, u32), u32> = IndexMap::default();
     let mut triangles = Vec::with_capacity(mesh.triangles.len());
     let mut object_of = Vec::with_capacity(mesh.triangles.len());
     let mut warp = Vec::with_capacity(mesh.triangles.len());
@@ -86,7 +85,7 @@ pub fn pieces(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
         while let Some(t) = stack.pop() {
             let tri = triangles[t as usize];
             for k in 0..3 {
-                for &u in &edges.faces[&key(tri[k], tri[(k + 1) % 3])] {
+                for u in edges.on(tri[k], tri[(k + 1) % 3]).iter() {
                     if piece[u as usize] == u32::MAX {
                         piece[u as usize] = count;
                         stack.push(u);
@@ -104,7 +103,7 @@ pub fn pieces(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
 /// triangle on it. A boundary that meets itself at a vertex (a figure eight) is split there into
 /// simple loops; the second number counts those splits.
 pub fn boundary_loops(triangles: &[[u32; 3]], edges: &Edges, piece_of: &[u32]) -> (Vec<(Vec<u32>, u32)>, usize) {
-    let mut out: HashMap<(u32, u32), Vec<(u32, u32)>> = HashMap::new();
+    let mut out: IndexMap<(u32, u32), Vec<(u32, u32)>> = IndexMap::default();
     let mut starts: Vec<(u32, u32)> = Vec::new();
     for (t, tri) in triangles.iter().enumerate() {
         for k in 0..3 {

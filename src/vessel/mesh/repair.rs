@@ -1,7 +1,7 @@
 //! Mesh repair with a report: weld, drop degenerate and duplicate triangles, remove internal
 //! membranes, orient every connected piece consistently (see `README.md` here).
 
-use std::collections::HashMap;
+use crate::vessel::hull::IndexMap;
 
 use glam::DVec3;
 use serde::Serialize;
@@ -35,13 +35,53 @@ impl Repair {
 /// The edges of a triangle mesh: each undirected edge with the triangles using it.
 pub struct Edges {
     /// (smaller, larger) vertex pair → triangles.
-    pub faces: HashMap<(u32, u32), Vec<u32>>,
+    faces: IndexMap<(u32, u32), Faces>,
+}
+
+/// The triangles on one edge: two kept inline (an edge of a closed surface), more beside.
+#[derive(Clone, Debug, Default)]
+pub struct Faces {
+    two: [u32; 2],
+    n: u32,
+    more: Vec<u32>,
+}
+
+impl Faces {
+    fn push(&mut self, t: u32) {
+        if (self.n as usize) < 2 {
+            self.two[self.n as usize] = t;
+        } else {
+            self.more.push(t);
+        }
+        self.n += 1;
+    }
+
+    /// How many triangles use the edge.
+    pub fn len(&self) -> usize {
+        self.n as usize
+    }
+
+    /// Whether no triangle uses it (never, for an edge of the map).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The triangles, in the order they were added.
+    pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
+        self.two[..(self.n as usize).min(2)].iter().chain(&self.more).copied()
+    }
+
+    /// The `k`-th triangle.
+    pub fn get(&self, k: usize) -> u32 {
+        if k < 2 { self.two[k] } else { self.more[k - 2] }
+    }
 }
 
 impl Edges {
     /// The edge map of `triangles`.
     pub fn of(triangles: &[[u32; 3]]) -> Edges {
-        let mut faces: HashMap<(u32, u32), Vec<u32>> = HashMap::with_capacity(triangles.len() * 3 / 2);
+        let mut faces: IndexMap<(u32, u32), Faces> = IndexMap::default();
+        faces.reserve(triangles.len() * 3 / 2 + 16);
         for (t, tri) in triangles.iter().enumerate() {
             for k in 0..3 {
                 faces.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push(t as u32);
@@ -52,7 +92,17 @@ impl Edges {
 
     /// How many triangles use the edge (a, b).
     pub fn valence(&self, a: u32, b: u32) -> usize {
-        self.faces.get(&key(a, b)).map_or(0, Vec::len)
+        self.faces.get(&key(a, b)).map_or(0, Faces::len)
+    }
+
+    /// The triangles on the edge (a, b) (an edge of the mesh).
+    pub fn on(&self, a: u32, b: u32) -> &Faces {
+        &self.faces[&key(a, b)]
+    }
+
+    /// Every edge with its triangles.
+    pub fn iter(&self) -> impl Iterator<Item = (&(u32, u32), &Faces)> {
+        self.faces.iter()
     }
 }
 
@@ -129,7 +179,8 @@ pub fn weld(mesh: &mut Mesh, tol: f64) -> usize {
         return 0;
     }
     let cell = |p: DVec3| ((p.x / tol).floor() as i64, (p.y / tol).floor() as i64, (p.z / tol).floor() as i64);
-    let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::with_capacity(mesh.positions.len());
+    let mut grid: IndexMap<(i64, i64, i64), Vec<u32>> =
+        IndexMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
     let mut to: Vec<u32> = Vec::with_capacity(mesh.positions.len());
     let mut kept: Vec<DVec3> = Vec::with_capacity(mesh.positions.len());
     let mut merged = 0;
@@ -212,7 +263,7 @@ pub fn split_t_junctions(mesh: &mut Mesh, tol: f64) -> usize {
     for _pass in 0..32 {
         let edges = Edges::of(&mesh.triangles);
         let open: Vec<(u32, u32, u32)> =
-            edges.faces.iter().filter(|(_, l)| l.len() == 1).map(|(&(a, b), l)| (a, b, l[0])).collect();
+            edges.iter().filter(|(_, l)| l.len() == 1).map(|(&(a, b), l)| (a, b, l.get(0))).collect();
         if open.is_empty() {
             break;
         }
@@ -225,7 +276,7 @@ pub fn split_t_junctions(mesh: &mut Mesh, tol: f64) -> usize {
         lengths.sort_by(f64::total_cmp);
         let cell = lengths[lengths.len() / 2].max(tol * 4.0).max(f64::MIN_POSITIVE);
         let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
-        let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+        let mut grid: IndexMap<(i64, i64, i64), Vec<u32>> = IndexMap::default();
         for &v in &on_boundary {
             grid.entry(key(mesh.positions[v as usize])).or_default().push(v);
         }
@@ -346,9 +397,9 @@ pub fn sheets(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
         while let Some(t) = stack.pop() {
             let tri = triangles[t as usize];
             for k in 0..3 {
-                let list = &edges.faces[&key(tri[k], tri[(k + 1) % 3])];
+                let list = edges.on(tri[k], tri[(k + 1) % 3]);
                 if list.len() == 2 {
-                    for &u in list {
+                    for u in list.iter() {
                         if sheet[u as usize] == u32::MAX {
                             sheet[u as usize] = count;
                             stack.push(u);
@@ -368,7 +419,7 @@ pub fn sheets(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
 /// stay.
 fn remove_membranes(mesh: &mut Mesh, frame: &Frame, file: &std::path::Path) -> Result<Option<Repair>, InputError> {
     let edges = Edges::of(&mesh.triangles);
-    if edges.faces.values().all(|l| l.len() <= 2) {
+    if edges.iter().all(|(_, l)| l.len() <= 2) {
         return Ok(None);
     }
     let (sheet, n) = sheets(&mesh.triangles, &edges);
@@ -440,31 +491,17 @@ fn area([a, b, c]: &[DVec3; 3]) -> f64 {
 
 /// Whether every edge of `triangles` is used by exactly two of them.
 pub fn is_closed(triangles: &[[u32; 3]]) -> bool {
-    Edges::of(triangles).faces.values().all(|l| l.len() == 2)
+    Edges::of(triangles).iter().all(|(_, l)| l.len() == 2)
 }
 
 /// Whether `p` is inside the closed, outward-oriented mesh (parry3d-f64, pseudo-normals).
 pub fn contains(mesh: &Mesh, p: DVec3) -> bool {
-    match to_parry(mesh) {
-        Some(t) => parry3d_f64::query::PointQuery::contains_local_point(&t, to_vector(p)),
-        None => false,
-    }
-}
-
-/// decant's point as parry's (glam through `[f64; 3]`: the one place the two meet).
-pub fn to_vector(p: DVec3) -> parry3d_f64::math::Vector {
-    parry3d_f64::math::Vector::from_array(p.to_array())
-}
-
-/// parry's point as decant's.
-pub fn from_vector(p: parry3d_f64::math::Vector) -> DVec3 {
-    DVec3::from_array(p.to_array())
+    to_parry(mesh).is_some_and(|t| crate::vessel::parry::contains(&t, p))
 }
 
 /// The mesh as parry's oriented triangle mesh (`None` when parry refuses it).
 pub fn to_parry(mesh: &Mesh) -> Option<parry3d_f64::shape::TriMesh> {
-    let v: Vec<parry3d_f64::math::Vector> = mesh.positions.iter().map(|p| to_vector(*p)).collect();
-    parry3d_f64::shape::TriMesh::with_flags(v, mesh.triangles.clone(), parry3d_f64::shape::TriMeshFlags::ORIENTED).ok()
+    crate::vessel::parry::trimesh(&mesh.positions, &mesh.triangles, true)
 }
 
 /// Orient every connected piece consistently (through edges two triangles share), then each
@@ -494,11 +531,11 @@ pub fn orient(mesh: &mut Mesh, frame: &Frame, file: &std::path::Path) -> Result<
             let ft = if flip[t] { [tri[0], tri[2], tri[1]] } else { tri };
             for k in 0..3 {
                 let (a, b) = (ft[k], ft[(k + 1) % 3]);
-                let list = &edges.faces[&key(a, b)];
+                let list = edges.on(a, b);
                 if list.len() != 2 {
                     continue;
                 }
-                let u = if list[0] as usize == t { list[1] } else { list[0] } as usize;
+                let u = if list.get(0) as usize == t { list.get(1) } else { list.get(0) } as usize;
                 // Consistent: the neighbour runs the edge the other way (b → a).
                 let want_flip = runs(mesh.triangles[u], false, a, b);
                 if piece[u] == u32::MAX {

@@ -211,7 +211,7 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
     let mouth = top(&parts[g]);
     let mouth_pts: Vec<DVec3> = mouth.iter().map(|&i| parts[g][i]).collect();
     let shape = if parts.len() == 1 {
-        Shape::Convex { points: parts.pop().expect("one part"), mouth }
+        Shape::Convex { points: parts.pop().expect("one part"), mouth, hull: None }
     } else {
         Shape::Compound { parts, mouth_part: g, mouth, how: "cells".into() }
     };
@@ -265,9 +265,7 @@ fn split_cell(
         return Ok(());
     }
     let centre = cell.centroid();
-    let solid = solids
-        .iter()
-        .any(|m| parry3d_f64::query::PointQuery::contains_local_point(m, super::repair::to_vector(centre)));
+    let solid = solids.iter().any(|m| crate::vessel::parry::contains(m, centre));
     leaves.push(Leaf { hull: cell, planes, solid });
     Ok(())
 }
