@@ -83,6 +83,15 @@ shot "$out/tower.rrd" docs/champagne_tower.png
 "$decant" vessel show vessels/cube_30.json --save "$out/inspector.rrd" 2>/dev/null
 shot "$out/inspector.rrd" docs/inspector.png
 
+# The shared robotics mug through the mesh form (metres, z up, cut below its rounded rim), when
+# ../shared is there: the file as read, faint, beside the cavity's slabs.
+mug="$(pwd)/../shared/data/meshes/pybullet/mug.obj"
+if [ -f "$mug" ]; then
+  printf '{"name": "mug", "mesh": "%s", "units": "m", "up": "z", "mouth": {"cut": 0.0995}}' "$mug" >"$out/mug.json"
+  "$decant" vessel show "$out/mug.json" --save "$out/mug.rrd" 2>/dev/null
+  shot "$out/mug.rrd" docs/mug.png
+fi
+
 # One iflow demonstration (when ../shared/data/iflow-pouring is here): the README's two commands.
 demo=../shared/data/iflow-pouring/csv/demo_10.csv
 if [ -f "$demo" ]; then

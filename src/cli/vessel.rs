@@ -633,12 +633,23 @@ pub fn show(args: &ShowArgs) -> Result<i32, Error> {
         None => (vec![mesh(&vessel.outer)], Vec::new()),
     };
     let samples = (0..=180).map(|t| sample(&shown, vessel.radius, t, args.phi)).collect();
+    // A mesh vessel: the file as read, in the vessel frame (about C).
+    let read = compound.as_ref().and_then(|c| c.mesh.clone()).or_else(|| convex.as_ref().and_then(|l| l.mesh.clone()));
+    let source = read.map(|m| {
+        let r = &m.cavity.read;
+        logging::inspector::Mesh {
+            vertices: r.positions.iter().map(|p| *p - vessel.center).collect(),
+            triangles: r.triangles.clone(),
+            edges: Vec::new(),
+        }
+    });
     let ins = logging::inspector::Inspection {
         name: vessel.name.clone(),
         file: path.display().to_string(),
         radius: vessel.radius,
         meshes,
         portals,
+        source,
         mouth: vessel.mouth_points(),
         capacity: vessel.capacity(),
         maps,

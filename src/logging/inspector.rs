@@ -5,7 +5,7 @@
 //! Entities (a contract, read back by the tests):
 //! - `world/vessel` (Transform3D on the `tilt` timeline: the vessel turned about C, y up) with
 //!   the static `hull` or `parts/{k}`, `edges`, `portals`, `mouth`, `center` (C) and `sphere`
-//!   (radius r), and per tilt `surface` (the fullest surface, through F) and `overflow` (F);
+//!   (radius r), `source` (a mesh vessel's file as read, faint), and per tilt `surface` (the fullest surface, through F) and `overflow` (F);
 //! - `functions/volume` and `functions/area`: plots with axes in 2-D views (the frame in scene
 //!   units), their curves under `data` in data units (x: H in cm relative to C, y: v in cc or A in
 //!   cm²; a static transform maps them onto the frame): per tilt `volume/data/held` and
@@ -107,6 +107,8 @@ pub struct Inspection {
     pub meshes: Vec<Mesh>,
     /// A compound vessel's portals (vessel frame).
     pub portals: Vec<Vec<DVec3>>,
+    /// The mesh file as read (vessel frame), drawn faint beside the cavity decant made from it.
+    pub source: Option<Mesh>,
     /// The mouth polygon (vessel frame).
     pub mouth: Vec<DVec3>,
     /// The cavity's volume, cc (the v(H) plot's height).
@@ -132,6 +134,8 @@ const OUTLINE: [u8; 3] = [40, 110, 230];
 const RED: [u8; 3] = [255, 60, 60];
 const HULL: [u8; 3] = [175, 175, 185];
 const MOUTH: [u8; 3] = [240, 240, 240];
+/// The mesh as read (a mesh vessel), drawn faint.
+const SOURCE: [u8; 3] = [235, 170, 100];
 
 /// Record `ins` into `sink` (a file, or a spawned viewer); returns the file written, if any.
 pub fn record(sink: &Sink, ins: &Inspection) -> Result<Option<PathBuf>, Error> {
@@ -171,6 +175,9 @@ fn statics(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
     for (k, m) in ins.meshes.iter().enumerate() {
         let path = if ins.meshes.len() == 1 { format!("{base}/hull") } else { format!("{base}/parts/{k}") };
         rec.log_static(path, &super::mesh(&m.vertices, &m.triangles, colour, 24)).map_err(rr)?;
+    }
+    if let Some(m) = &ins.source {
+        rec.log_static(format!("{base}/source"), &super::mesh(&m.vertices, &m.triangles, SOURCE, 40)).map_err(rr)?;
     }
     let edges: Vec<[[f32; 3]; 2]> = ins.meshes.iter().flat_map(|m| m.edges.iter().map(|e| e.map(v3))).collect();
     let r = ins.radius as f32;
@@ -464,6 +471,14 @@ fn log_docs(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
     }
     if let Some(why) = &ins.no_tables {
         about.push_str(&format!("\n**Tables**: {why}\n"));
+    }
+    if let Some(m) = &ins.source {
+        about.push_str(&format!(
+            "\n**The mesh as read** (`world/vessel/source`, faint orange): the file's {} triangles in decant's \
+             units and axes, before repair and cut, beside the cavity decant made of it (grey parts, white mouth). \
+             `decant vessel info` lists the repairs.\n",
+            m.triangles.len()
+        ));
     }
     rec.log_static("meta/about", &rerun::TextDocument::from_markdown(about)).map_err(rr)?;
     if let Some(why) = &ins.no_tables {

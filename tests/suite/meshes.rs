@@ -816,3 +816,35 @@ fn the_same_cup_reads_alike_from_obj_stl_and_ply() {
         assert_eq!(i["mouth"].as_array().unwrap().len(), 4, "{}", path.display());
     }
 }
+
+#[test]
+fn vessel_show_draws_the_mesh_as_read_beside_the_cavity() {
+    // The walled box's file as read (before the cut), in the vessel frame: its volume from the
+    // recorded triangles is the closed solid's, 6·5·6 less the 4·4·4 pocket.
+    let outer: Vec<[[f64; 3]; 4]> =
+        box_quads([0.0; 3], [6.0, 5.0, 6.0]).into_iter().filter(|q| !q.iter().all(|c| c[1] == 5.0)).collect();
+    let mut inner: Vec<[[f64; 3]; 4]> =
+        box_quads([1.0; 3], [5.0, 5.0, 5.0]).into_iter().filter(|q| !q.iter().all(|c| c[1] == 5.0)).collect();
+    for q in &mut inner {
+        q.reverse();
+    }
+    let y = 5.0;
+    let rim = vec![
+        [[0.0, y, 0.0], [0.0, y, 6.0], [1.0, y, 5.0], [1.0, y, 1.0]],
+        [[0.0, y, 6.0], [6.0, y, 6.0], [5.0, y, 5.0], [1.0, y, 5.0]],
+        [[6.0, y, 6.0], [6.0, y, 0.0], [5.0, y, 1.0], [5.0, y, 5.0]],
+        [[6.0, y, 0.0], [0.0, y, 0.0], [1.0, y, 1.0], [5.0, y, 1.0]],
+    ];
+    let quads: Vec<[[f64; 3]; 4]> = outer.into_iter().chain(inner).chain(rim).collect();
+    let path = scratch("walled_show.obj", &quads_obj(&quads, true));
+    let form = scratch("walled_show.json", &format!(r#"{{"mesh": "{}", "mouth": {{"cut": 4.5}}}}"#, path.display()));
+    let out = crate::common::temp_dir("mesh_show").join("show.rrd");
+    let run = decant(&["vessel", "show", form.to_str().unwrap(), "--save", out.to_str().unwrap(), "--step", "30"], "");
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let log = decant::logging::readback::Logged::from_file(&out).unwrap();
+    let source = log.meshes.get("world/vessel/source").expect("the mesh as read is logged");
+    let (p, t) = source.values().next().unwrap();
+    let v = crate::common::mesh_volume(p, t).abs();
+    assert!((v - (180.0 - 64.0)).abs() < 1e-4, "the file's solid: {v} cc");
+    assert!(log.documents["meta/about"].contains("The mesh as read"), "about explains it");
+}
