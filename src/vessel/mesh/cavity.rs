@@ -494,7 +494,10 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
             let (oh, _) = outer_hull
                 .expect("made with the cavity's")
                 .map_err(|e| InputError::new(Some(file), "mesh", format!("the outer wall: {e}"), e.fix()))?;
-            if (oh.volume - ov).abs() > CONVEX * oh.volume {
+            // The outer wall's own warped polygons leave its volume that uncertain.
+            let warp: f64 =
+                (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == op).map(|t| mesh.warp[t]).sum();
+            if (oh.volume - ov).abs() > CONVEX * oh.volume + warp {
                 warnings.push(format!(
                     "the outer wall is not convex: v⁺ (what the vessel displaces when dipped) comes from its hull, {:.6} cc against the wall's {:.6} cc",
                     oh.volume, ov
@@ -516,7 +519,8 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     let others = role.iter().filter(|r| **r == "outside").count();
     if others > 0 && outer.is_some() {
         warnings.push(format!(
-            "{others} pieces bound no cavity (a handle): they are drawn but not counted in v⁺, which is the outer wall's hull"
+            "{others} {} no cavity (a handle): drawn, but not counted in v⁺, which is the outer wall's hull",
+            if others == 1 { "piece bounds" } else { "pieces bound" }
         ));
     }
     Ok(MeshCavity {
