@@ -146,6 +146,9 @@ fn compound_answer(
 /// `decant vessel info FILE`: one JSON object on stdout.
 pub fn info(path: &Path) -> Result<i32, Error> {
     if let Some(c) = file::load_compound(path)? {
+        for w in &c.warnings {
+            eprintln!("warning: {}: {w}", path.display());
+        }
         return compound_info(path, &c);
     }
     let LoadedVessel { vessel, warnings, mesh, .. } = load(path)?;

@@ -189,18 +189,16 @@ fn convex_from_mesh(path: &Path, form: &MeshForm) -> Result<LoadedVessel, InputE
         )
         .map_err(shape_err)?,
         Shape::Compound { parts, .. } => {
-            let points: Vec<DVec3> = parts.iter().flatten().copied().collect();
-            let (hull, _) = super::hull::convex_hull(&points)
+            let all: Vec<DVec3> = parts.iter().flatten().copied().collect();
+            let (hull, _) = super::hull::convex_hull(&all)
                 .map_err(|p| InputError::new(Some(path), "mesh", p.to_string(), p.fix()))?;
-            let mut mouth: Vec<usize> = Vec::new();
-            for m in &mc.mouth {
-                if hull.vertices.contains(m)
-                    && let Some(i) = points.iter().position(|p| p == m)
-                    && !mouth.contains(&i)
-                {
-                    mouth.push(i);
-                }
-            }
+            // The hull's corners, the mouth those of them on the mouth's plane.
+            let n = super::mesh::cut::vector_area(&mc.mouth).normalize_or_zero();
+            let d = mc.mouth.first().map_or(0.0, |p| n.dot(*p));
+            let extent = hull.vertices.iter().map(|v| (*v - hull.vertices[0]).length()).fold(0.0, f64::max);
+            let points = hull.vertices.clone();
+            let mouth: Vec<usize> =
+                (0..points.len()).filter(|&i| (n.dot(points[i]) - d).abs() <= 1e-9 * extent).collect();
             warnings.push(format!(
                 "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull (a session or `vessel info` cuts it into exact convex parts; this command takes its hull)",
                 hull.volume,
@@ -250,6 +248,13 @@ fn compound_from_mesh(path: &Path, form: &MeshForm) -> Result<Option<LoadedCompo
     warnings.push(match how.as_str() {
         "slabs" => format!(
             "the mesh is not convex: cut into {} exact convex slabs along its mouth's axis (they hold {:.6} cc, the mesh {:.6} cc; its hull would hold {:.6} cc)",
+            parts.len(),
+            compound.volume,
+            mc.mesh_volume,
+            hull_volume
+        ),
+        "cut" => format!(
+            "the mesh is not convex: cut exactly into {} convex parts by its own faces' planes (they hold {:.6} cc, the mesh {:.6} cc; its hull would hold {:.6} cc)",
             parts.len(),
             compound.volume,
             mc.mesh_volume,

@@ -258,22 +258,22 @@ fn a_tube_open_at_both_ends_has_a_hole_too_large_to_close() {
 }
 
 #[test]
-fn a_non_convex_mesh_is_used_as_its_hull_with_the_volume_difference() {
+fn a_non_convex_mesh_is_cut_into_exact_convex_parts_and_the_convex_loader_takes_its_hull() {
     // A unit open box whose bottom is pushed up in the middle: the hull holds more than the mesh.
     let obj = "v 0 0 0\nv 2 0 0\nv 2 0 2\nv 0 0 2\nv 0 2 0\nv 2 2 0\nv 2 2 2\nv 0 2 2\nv 1 1 1\n\
                f 1 2 9\nf 2 3 9\nf 3 4 9\nf 4 1 9\n\
                f 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";
     let path = scratch("dented.obj", obj);
+    // `vessel info` holds it exactly: the box less the dent, a pyramid of base 2×2 and height 1.
     let run = decant(&["vessel", "info", path.to_str().unwrap()], "");
     assert_eq!(run.code, 0, "{}", run.stderr);
-    assert!(run.stderr.contains("warning") && run.stderr.contains("not convex"), "{}", run.stderr);
-    // The dent is a pyramid of base 2×2 and height 1: 4/3 cc.
-    assert!(run.stderr.contains("difference 1.333333 cc"), "{}", run.stderr);
+    assert!(run.stderr.contains("cut exactly into"), "{}", run.stderr);
     let v = json(&run.stdout);
-    assert!((v["volume"].as_f64().unwrap() - 8.0).abs() < 1e-9);
-    let warnings: Vec<&str> = v["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
-    assert_eq!(warnings.len(), 2, "{warnings:?}");
-    assert!(warnings.iter().any(|w| w.starts_with("1 vertices lie inside")), "{warnings:?}");
+    assert!((v["volume"].as_f64().unwrap() - (8.0 - 4.0 / 3.0)).abs() < 1e-9, "{v}");
+    // What takes convex vessels only (tables, their reports) takes its hull, and says by how much.
+    let hull = decant::vessel::file::load(&path).unwrap();
+    assert!((hull.vessel.cavity.volume - 8.0).abs() < 1e-9);
+    assert!(hull.warnings.iter().any(|w| w.contains("difference 1.333333 cc")), "{:?}", hull.warnings);
 }
 
 #[test]

@@ -848,3 +848,23 @@ fn vessel_show_draws_the_mesh_as_read_beside_the_cavity() {
     assert!((v - (180.0 - 64.0)).abs() < 1e-4, "the file's solid: {v} cc");
     assert!(log.documents["meta/about"].contains("The mesh as read"), "about explains it");
 }
+
+#[test]
+fn a_dented_floor_is_cut_exactly_into_convex_parts_and_fills_as_the_closed_form() {
+    // A 2 cm open box whose floor is pushed up into a pyramid of height 1 (a bottle's kick-up):
+    // its sections are rings, so no slabs; its own faces' planes cut it exactly.
+    let obj = "v 0 0 0\nv 2 0 0\nv 2 0 2\nv 0 0 2\nv 0 2 0\nv 2 2 0\nv 2 2 2\nv 0 2 2\nv 1 1 1\n\
+               f 1 2 9\nf 2 3 9\nf 3 4 9\nf 4 1 9\n\
+               f 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";
+    let path = scratch("kick_up.obj", obj);
+    let (v, volume) = decant_v(&path);
+    assert!((volume - (8.0 - 4.0 / 3.0)).abs() < 1e-12, "{volume}");
+    // Upright: the box's 4H less the dent below H, ∫₀ᴴ 4(1 − y)² dy.
+    for h in [0.25f64, 0.5, 0.9, 1.0, 1.5, 2.0] {
+        let dent = 4.0 / 3.0 * (1.0 - (1.0 - h.min(1.0)).powi(3));
+        let want = 4.0 * h - dent;
+        assert!((v(DVec3::Y, h) - want).abs() < 1e-12, "H {h}: {} against {want}", v(DVec3::Y, h));
+    }
+    let loaded = decant::vessel::file::load_compound(&path).unwrap().expect("compound");
+    assert!(loaded.warnings.iter().any(|w| w.contains("cut exactly into")), "{:?}", loaded.warnings);
+}

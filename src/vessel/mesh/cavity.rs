@@ -35,7 +35,8 @@ pub enum Shape {
         mouth_part: usize,
         /// The mouth's corners, as indices into that part's points.
         mouth: Vec<usize>,
-        /// How the parts were found (`slabs`, `cells`).
+        /// How the parts were found: `slabs` (between vertex heights), `cut` (the cavity cut by
+        /// its faces' planes), `cells` (the space several solids enclose).
         how: String,
     },
 }
@@ -469,18 +470,44 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
                 Shape::Compound { parts, mouth_part: last, mouth, how: "slabs".into() }
             }
             Err(why) => {
-                warnings.push(format!(
-                    "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull (it cannot be cut into exact convex slabs: {why})",
-                    h.volume,
-                    volume,
-                    h.volume - volume
-                ));
-                let mouth = corners
-                    .iter()
-                    .filter(|&&i| h.vertices.contains(&points[i]))
-                    .map(|&i| kept.binary_search(&i).expect("a corner is kept"))
-                    .collect();
-                Shape::Convex { points: hull_points.clone(), mouth, hull: None }
+                // Not slabs: the cavity, closed by its mouth, cut by its own faces' planes into
+                // convex cells (exact), merged into convex parts with the mouth on one of them.
+                let mut closed = Mesh { positions: points.clone(), ..Mesh::default() };
+                closed.triangles = faces.iter().map(|f| [f[0] as u32, f[1] as u32, f[2] as u32]).collect();
+                let c = closed.positions.len() as u32;
+                let ring: Vec<DVec3> = mouth_idx.iter().map(|&i| points[i]).collect();
+                closed.positions.push(ring.iter().copied().sum::<DVec3>() / ring.len() as f64);
+                for j in 0..mouth_idx.len() {
+                    closed.triangles.push([mouth_idx[(j + 1) % mouth_idx.len()] as u32, mouth_idx[j] as u32, c]);
+                }
+                closed.object_of = vec![0; closed.triangles.len()];
+                let n = -vector_area(&ring).normalize_or_zero();
+                let cells = super::solids::decompose(&closed, n, n.dot(ring[0]), tol)
+                    .ok()
+                    .filter(|e| e.hull_error == 0.0 && (e.volume - volume).abs() <= CONVEX * volume + slack);
+                match cells {
+                    Some(e) => {
+                        let mut shape = e.shape;
+                        if let Shape::Compound { how, .. } = &mut shape {
+                            *how = "cut".into();
+                        }
+                        shape
+                    }
+                    None => {
+                        warnings.push(format!(
+                            "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull (it cannot be cut into exact convex slabs: {why}; nor into exact convex parts with the mouth on one of them)",
+                            h.volume,
+                            volume,
+                            h.volume - volume
+                        ));
+                        let mouth = corners
+                            .iter()
+                            .filter(|&&i| h.vertices.contains(&points[i]))
+                            .map(|&i| kept.binary_search(&i).expect("a corner is kept"))
+                            .collect();
+                        Shape::Convex { points: hull_points.clone(), mouth, hull: None }
+                    }
+                }
             }
         }
     };

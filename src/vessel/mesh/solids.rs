@@ -17,6 +17,8 @@ struct Leaf {
     hull: Hull,
     planes: Vec<Plane>,
     solid: bool,
+    /// Each face plane with the cell's corners on it (filled in once the cells are made).
+    faces: Vec<(Plane, Vec<DVec3>)>,
 }
 
 /// A solid's triangle with its plane and bounds.
@@ -43,8 +45,10 @@ pub struct Enclosed {
 /// The most triangles the several-solids cut takes.
 pub const MAX_TRIANGLES: usize = 20_000;
 
-/// The cavity the closed, outward `solids` enclose below `y = level`; `Err` says why there is none.
-pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, String> {
+/// The cells of the space around the closed, outward `solids` (a box around them grown by 5% of
+/// their size, its top at `top` when given), each inside a solid or outside all, with which
+/// cells share a face.
+fn bsp(solids: &[Mesh], top: Option<f64>, tol: f64) -> Result<(Vec<Leaf>, Vec<Vec<usize>>, [DVec3; 2]), String> {
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
     for v in solids.iter().flat_map(|m| &m.positions) {
@@ -54,8 +58,7 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
     let count: usize = solids.iter().map(|m| m.triangles.len()).sum();
     if count > MAX_TRIANGLES {
         return Err(format!(
-            "the {} solids have {count} triangles, more than the {MAX_TRIANGLES} the cut of several solids takes",
-            solids.len()
+            "the mesh has {count} triangles here, more than the {MAX_TRIANGLES} the cut into convex cells takes"
         ));
     }
     let mut tris = Vec::with_capacity(count);
@@ -80,7 +83,8 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
         return Err("a solid's triangles do not make a closed mesh parry3d can query".into());
     }
     let margin = 0.05 * (hi - lo).length();
-    let (lo, hi) = (lo - DVec3::splat(margin), DVec3::new(hi.x + margin, level, hi.z + margin));
+    let (lo, hi) = (lo - DVec3::splat(margin), hi + DVec3::splat(margin));
+    let hi = DVec3::new(hi.x, top.unwrap_or(hi.y), hi.z);
     let corners: Vec<DVec3> = (0..8)
         .map(|k| {
             DVec3::new(
@@ -94,21 +98,31 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
     let mut leaves = Vec::new();
     let active: Vec<usize> = (0..tris.len()).collect();
     split_cell(root, &tris, active, &parry, tol, &mut leaves, 0)?;
-    let air: Vec<usize> = (0..leaves.len()).filter(|&k| !leaves[k].solid).collect();
-    // Adjacency between empty cells: a face of each on one plane, facing each other, overlapping.
+    // Adjacency between cells of one kind: a face of each on one plane, facing each other,
+    // overlapping.
     let faces: Vec<Vec<(Plane, Vec<DVec3>)>> =
         leaves.iter().map(|l| l.planes.iter().map(|p| (*p, on_plane(&l.hull, p, tol))).collect()).collect();
     let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); leaves.len()];
-    for (i, &a) in air.iter().enumerate() {
-        for &b in &air[i + 1..] {
-            if touches(&faces[a], &faces[b], tol) {
+    for a in 0..leaves.len() {
+        for b in a + 1..leaves.len() {
+            if leaves[a].solid == leaves[b].solid && touches(&faces[a], &faces[b], tol) {
                 adjacent[a].push(b);
                 adjacent[b].push(a);
             }
         }
     }
+    for (l, f) in leaves.iter_mut().zip(faces) {
+        l.faces = f;
+    }
+    Ok((leaves, adjacent, [lo, hi]))
+}
+
+/// The cavity the closed, outward `solids` enclose below `y = level`; `Err` says why there is none.
+pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, String> {
+    let (leaves, adjacent, [lo, hi]) = bsp(solids, Some(level), tol)?;
+    let air: Vec<usize> = (0..leaves.len()).filter(|&k| !leaves[k].solid).collect();
     let on_root = |k: usize, top: bool| {
-        faces[k].iter().any(|(p, poly)| {
+        leaves[k].faces.iter().any(|(p, poly)| {
             poly.len() >= 3
                 && if top {
                     p.normal.y > 1.0 - 1e-9 && (p.offset - level).abs() <= tol
@@ -157,10 +171,35 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
     if !cavity.iter().any(|&k| on_root(k, true)) {
         return Err("the cavity the solids enclose is closed above: the cut does not open it".into());
     }
-    let volume: f64 = cavity.iter().map(|&k| leaves[k].hull.volume).sum();
+    finish(&leaves, &adjacent, &cavity, DVec3::Y, level, tol)
+}
+
+/// A concave cavity (its surface closed by the mouth, outward) cut exactly into convex parts:
+/// the cells inside it, merged where their hull holds exactly their volume; the mouth is on the
+/// plane `normal·x = offset`.
+pub fn decompose(cavity: &Mesh, normal: DVec3, offset: f64, tol: f64) -> Result<Enclosed, String> {
+    let (leaves, adjacent, _) = bsp(std::slice::from_ref(cavity), None, tol)?;
+    let inside: Vec<usize> = (0..leaves.len()).filter(|&k| leaves[k].solid).collect();
+    if inside.is_empty() {
+        return Err("no cell lies inside the cavity".into());
+    }
+    finish(&leaves, &adjacent, &inside, normal, offset, tol)
+}
+
+/// The cavity of `cells`: merged into convex parts where their hull holds exactly their volume,
+/// the mouth on the plane `n·x = d` (on one part, or the hull with its error stated).
+fn finish(
+    leaves: &[Leaf],
+    adjacent: &[Vec<usize>],
+    cells: &[usize],
+    n: DVec3,
+    d: f64,
+    tol: f64,
+) -> Result<Enclosed, String> {
+    let volume: f64 = cells.iter().map(|&k| leaves[k].hull.volume).sum();
     // Merge adjacent cells whose union is convex (its hull holds exactly their volumes).
     let mut groups: Vec<(Vec<DVec3>, f64, Vec<usize>)> =
-        cavity.iter().map(|&k| (leaves[k].hull.vertices.clone(), leaves[k].hull.volume, vec![k])).collect();
+        cells.iter().map(|&k| (leaves[k].hull.vertices.clone(), leaves[k].hull.volume, vec![k])).collect();
     loop {
         let mut merged = false;
         'pairs: for a in 0..groups.len() {
@@ -186,7 +225,7 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
             break;
         }
     }
-    let top = |pts: &[DVec3]| -> Vec<usize> { (0..pts.len()).filter(|&i| (pts[i].y - level).abs() <= tol).collect() };
+    let top = |pts: &[DVec3]| -> Vec<usize> { (0..pts.len()).filter(|&i| (n.dot(pts[i]) - d).abs() <= tol).collect() };
     let open: Vec<usize> = (0..groups.len()).filter(|&g| top(&groups[g].0).len() >= 3).collect();
     let mut hull_error = 0.0;
     if open.len() != 1 {
@@ -201,9 +240,11 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
     for (pts, _, _) in &groups {
         let (h, _) = convex_hull(pts).map_err(|e| e.to_string())?;
         let mut v = h.vertices;
+        // Corners on the mouth's plane put on it exactly.
         for p in &mut v {
-            if (p.y - level).abs() <= tol {
-                p.y = level;
+            let off = n.dot(*p) - d;
+            if off.abs() <= tol {
+                *p -= n * off;
             }
         }
         parts.push(v);
@@ -215,7 +256,7 @@ pub fn enclosed(solids: &[Mesh], level: f64, tol: f64) -> Result<Enclosed, Strin
     } else {
         Shape::Compound { parts, mouth_part: g, mouth, how: "cells".into() }
     };
-    Ok(Enclosed { shape, volume, mouth: order_ccw(mouth_pts, DVec3::Y), hull_error })
+    Ok(Enclosed { shape, volume, mouth: order_ccw(mouth_pts, n), hull_error })
 }
 
 /// Split `cell` by the plane of the first triangle in `active` that crosses its inside, down to
@@ -266,7 +307,7 @@ fn split_cell(
     }
     let centre = cell.centroid();
     let solid = solids.iter().any(|m| crate::vessel::parry::contains(m, centre));
-    leaves.push(Leaf { hull: cell, planes, solid });
+    leaves.push(Leaf { hull: cell, planes, solid, faces: Vec::new() });
     Ok(())
 }
 
