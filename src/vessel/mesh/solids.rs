@@ -45,10 +45,13 @@ pub struct Enclosed {
 /// The most triangles the several-solids cut takes.
 pub const MAX_TRIANGLES: usize = 20_000;
 
+/// The cells, which of them share a face (per cell, the others), and the box they fill.
+type Cells = (Vec<Leaf>, Vec<Vec<usize>>, [DVec3; 2]);
+
 /// The cells of the space around the closed, outward `solids` (a box around them grown by 5% of
 /// their size, its top at `top` when given), each inside a solid or outside all, with which
 /// cells share a face.
-fn bsp(solids: &[Mesh], top: Option<f64>, tol: f64) -> Result<(Vec<Leaf>, Vec<Vec<usize>>, [DVec3; 2]), String> {
+fn bsp(solids: &[Mesh], top: Option<f64>, tol: f64) -> Result<Cells, String> {
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
     for v in solids.iter().flat_map(|m| &m.positions) {
