@@ -868,3 +868,18 @@ fn a_dented_floor_is_cut_exactly_into_convex_parts_and_fills_as_the_closed_form(
     let loaded = decant::vessel::file::load_compound(&path).unwrap().expect("compound");
     assert!(loaded.warnings.iter().any(|w| w.contains("cut exactly into")), "{:?}", loaded.warnings);
 }
+
+#[test]
+fn a_wall_that_passes_through_another_is_refused_naming_where() {
+    // The cup's z = 0 wall fanned about a point pushed out to z = 5: it pierces the z = 4 wall.
+    let (a, b, c, d, m) = ([0.0, 0.0], [0.0, 4.0], [4.0, 4.0], [4.0, 0.0], [2.0, 2.0]);
+    let mut text = cup_with_wall(&[[a, b, m], [b, c, m], [c, d, m], [d, a, m]]);
+    text = text.replace("v 2 2 0\n", "v 2 2 5\n");
+    let path = scratch("pierced.obj", &text);
+    let run = decant(&["vessel", "info", path.to_str().unwrap()], "");
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stdout.is_empty());
+    for needle in ["passes through itself", " cm", "fix:", path.to_str().unwrap()] {
+        assert!(run.stderr.contains(needle), "`{needle}` missing: {}", run.stderr);
+    }
+}

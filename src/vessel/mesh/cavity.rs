@@ -427,6 +427,15 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     let straight: Vec<usize> = distinct.iter().copied().filter(|i| !corners.contains(i)).collect();
     let kept: Vec<usize> = (0..points.len()).filter(|i| !straight.contains(i)).collect();
     let hull_points: Vec<DVec3> = kept.iter().map(|&i| points[i]).collect();
+    // Walls that pass through each other bound no cavity.
+    if let Some(at) = self_crossing(&points, &faces, tol) {
+        return Err(InputError::new(
+            Some(file),
+            "mesh",
+            format!("the cavity's wall passes through itself near {}", spec.frame.show(at)),
+            "repair the mesh so that its walls do not cross (or pick the vessel's own part with `object`)",
+        ));
+    }
     // The cavity's hull, and the outer wall's beside it (on the other core).
     let outer_points = outer_piece.map(|op| piece_points(&mesh, &piece_of, op as usize));
     let (cavity_hull, outer_hull) =
@@ -593,6 +602,49 @@ fn hull_corners(points: &[DVec3], loop_: &[usize], n: DVec3, tol: f64) -> Vec<us
         hull.pop();
     }
     loop_.iter().copied().filter(|i| hull.contains(i)).collect()
+}
+
+/// Where two triangles of a surface that share no corner cross (penetrate by more than `tol`):
+/// candidates from parry3d-f64's bounding-volume tree, each pair cleared at once when one lies
+/// wholly on one side of the other's plane, the rest by parry's contact query.
+fn self_crossing(points: &[DVec3], faces: &[Vec<usize>], tol: f64) -> Option<DVec3> {
+    use parry3d_f64::bounding_volume::Aabb;
+    use parry3d_f64::shape::Triangle;
+    use rayon::prelude::*;
+    let tris: Vec<[u32; 3]> = faces.iter().map(|f| [f[0] as u32, f[1] as u32, f[2] as u32]).collect();
+    let mesh = crate::vessel::parry::trimesh(points, &tris, false)?;
+    let v = crate::vessel::parry::to_vector;
+    let corners = |t: usize| tris[t].map(|i| points[i as usize]);
+    let side = |a: [DVec3; 3], b: [DVec3; 3]| {
+        // Whether b lies wholly on one side of a's plane (beyond tol).
+        let n = (a[1] - a[0]).cross(a[2] - a[0]).normalize_or_zero();
+        let d: Vec<f64> = b.iter().map(|p| n.dot(*p - a[0])).collect();
+        d.iter().all(|x| *x > tol) || d.iter().all(|x| *x < -tol)
+    };
+    (0..tris.len()).into_par_iter().find_map_first(|i| {
+        let a = corners(i);
+        let lo = a[0].min(a[1]).min(a[2]) - DVec3::splat(tol);
+        let hi = a[0].max(a[1]).max(a[2]) + DVec3::splat(tol);
+        let aabb = Aabb::new(v(lo), v(hi));
+        for j in mesh.bvh().intersect_aabb(&aabb) {
+            let j = j as usize;
+            if j <= i || tris[j].iter().any(|k| tris[i].contains(k)) {
+                continue;
+            }
+            let b = corners(j);
+            if side(a, b) || side(b, a) {
+                continue;
+            }
+            let (ta, tb) = (Triangle::new(v(a[0]), v(a[1]), v(a[2])), Triangle::new(v(b[0]), v(b[1]), v(b[2])));
+            let id = parry3d_f64::math::Pose::IDENTITY;
+            if let Ok(Some(c)) = parry3d_f64::query::contact(&id, &ta, &id, &tb, 0.0)
+                && c.dist < -tol
+            {
+                return Some(crate::vessel::parry::from_vector(c.point1));
+            }
+        }
+        None
+    })
 }
 
 /// The indices of the points a mesh's triangles use, sorted.
