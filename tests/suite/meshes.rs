@@ -883,3 +883,71 @@ fn a_wall_that_passes_through_another_is_refused_naming_where() {
         assert!(run.stderr.contains(needle), "`{needle}` missing: {}", run.stderr);
     }
 }
+
+/// A GLB of one node (`translation`, uniform `scale`) holding the triangles, built by hand per
+/// the glTF 2.0 binary layout.
+fn glb(tris: &[[[f64; 3]; 3]], translation: [f64; 3], scale: f64) -> Vec<u8> {
+    let mut verts: Vec<[f32; 3]> = Vec::new();
+    let mut idx: Vec<u32> = Vec::new();
+    for t in tris {
+        for c in t {
+            let c = c.map(|x| x as f32);
+            let i = verts.iter().position(|v| *v == c).unwrap_or_else(|| {
+                verts.push(c);
+                verts.len() - 1
+            });
+            idx.push(i as u32);
+        }
+    }
+    let mut bin: Vec<u8> = verts.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+    let positions = bin.len();
+    bin.extend(idx.iter().flat_map(|i| i.to_le_bytes()));
+    let (lo, hi) = verts.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), v| {
+        ([lo[0].min(v[0]), lo[1].min(v[1]), lo[2].min(v[2])], [hi[0].max(v[0]), hi[1].max(v[1]), hi[2].max(v[2])])
+    });
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "cup", "mesh": 0, "translation": translation, "scale": [scale, scale, scale]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [{"byteLength": bin.len()}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": positions},
+                        {"buffer": 0, "byteOffset": positions, "byteLength": bin.len() - positions}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": verts.len(), "type": "VEC3", "min": lo, "max": hi},
+                      {"bufferView": 1, "componentType": 5125, "count": idx.len(), "type": "SCALAR"}]
+    })
+    .to_string();
+    let mut j = json.into_bytes();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let mut out = Vec::new();
+    out.extend(0x4654_6C67u32.to_le_bytes());
+    out.extend(2u32.to_le_bytes());
+    out.extend(((12 + 8 + j.len() + 8 + bin.len()) as u32).to_le_bytes());
+    out.extend((j.len() as u32).to_le_bytes());
+    out.extend(0x4E4F_534Au32.to_le_bytes());
+    out.extend(j);
+    out.extend((bin.len() as u32).to_le_bytes());
+    out.extend(0x004E_4942u32.to_le_bytes());
+    out.extend(bin);
+    out
+}
+
+#[test]
+fn a_glb_cup_is_read_with_its_node_transform_and_units() {
+    // The 4 cm cup in metres (0.04), its node scaled by 2 and moved: an 8 cm cup, 512 cc.
+    let tris: Vec<[[f64; 3]; 3]> =
+        cup_quads(0.04).iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let path = crate::common::temp_dir("glb").join("cup.glb");
+    std::fs::write(&path, glb(&tris, [1.0, 2.0, 3.0], 2.0)).unwrap();
+    let form = scratch("cup_glb.json", &format!(r#"{{"mesh": "{}", "units": "m", "object": "cup"}}"#, path.display()));
+    let i = info(&form);
+    assert!((i["volume"].as_f64().unwrap() - 512.0).abs() < 1e-3, "{i}");
+    // The mouth at the node's y: 2 m + 2 × 0.04 m, in cm.
+    let c = i["center"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>();
+    let top = c[1] + i["mouth"][0][1].as_f64().unwrap();
+    assert!((top - 208.0).abs() < 1e-3, "mouth at y {top}");
+}
