@@ -917,10 +917,10 @@ fn glb(tris: &[[[f64; 3]; 3]], translation: [f64; 3], scale: f64) -> Vec<u8> {
     })
     .to_string();
     let mut j = json.into_bytes();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut out = Vec::new();

@@ -253,14 +253,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
         // Each solid closed: its triangles and the caps of its loops on the cut.
         let mut closed_solids = Vec::new();
         for &p in &chosen {
-            let mut m = Mesh {
-                positions: mesh.positions.clone(),
-                triangles: (0..mesh.triangles.len())
-                    .filter(|&t| piece_of[t] as usize == p)
-                    .map(|t| mesh.triangles[t])
-                    .collect(),
-                ..Mesh::default()
-            };
+            let mut m = piece_mesh(&mesh, &piece_of, p);
             for (l, t) in &loops {
                 if piece_of[*t as usize] as usize == p {
                     let pts: Vec<DVec3> = l.iter().map(|&i| mesh.positions[i as usize]).collect();
@@ -317,14 +310,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     }
 
     // The cavity surface: its triangles, with holes and slits closed.
-    let mut surface = Mesh {
-        positions: mesh.positions.clone(),
-        triangles: (0..mesh.triangles.len())
-            .filter(|&t| piece_of[t] as usize == cavity_piece)
-            .map(|t| mesh.triangles[t])
-            .collect(),
-        ..Mesh::default()
-    };
+    let mut surface = piece_mesh(&mesh, &piece_of, cavity_piece);
     // How much the cavity's volume depends on how its non-planar polygons are cut into
     // triangles: the tolerance of every "exact" below.
     let warped: Vec<usize> =
@@ -539,14 +525,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
                     oh.volume, ov
                 ));
             }
-            let outer_mesh = Mesh {
-                positions: mesh.positions.clone(),
-                triangles: (0..mesh.triangles.len())
-                    .filter(|&t| piece_of[t] as usize == op)
-                    .map(|t| mesh.triangles[t])
-                    .collect(),
-                ..Mesh::default()
-            };
+            let outer_mesh = piece_mesh(&mesh, &piece_of, op);
             let wall = wall_thickness(&outer_mesh, &points);
             (Some(oh), wall)
         }
@@ -655,6 +634,13 @@ fn used_points(m: &Mesh) -> Vec<usize> {
     u
 }
 
+/// Piece `p` of the mesh as a mesh of its own (all the positions, its triangles).
+fn piece_mesh(mesh: &Mesh, piece_of: &[u32], p: usize) -> Mesh {
+    let triangles: Vec<[u32; 3]> =
+        (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == p).map(|t| mesh.triangles[t]).collect();
+    Mesh { positions: mesh.positions.clone(), object_of: vec![0; triangles.len()], triangles, ..Mesh::default() }
+}
+
 fn piece_points(mesh: &Mesh, piece_of: &[u32], p: usize) -> Vec<DVec3> {
     let mut u: Vec<usize> = (0..mesh.triangles.len())
         .filter(|&t| piece_of[t] as usize == p)
@@ -668,14 +654,7 @@ fn piece_points(mesh: &Mesh, piece_of: &[u32], p: usize) -> Vec<DVec3> {
 
 /// The volume a piece encloses with its open loops capped (about each loop's mean), cc.
 fn capped_volume(mesh: &Mesh, piece_of: &[u32], p: usize, loops: &[(Vec<u32>, u32)]) -> f64 {
-    let piece = Mesh {
-        positions: mesh.positions.clone(),
-        triangles: (0..mesh.triangles.len())
-            .filter(|&t| piece_of[t] as usize == p)
-            .map(|t| mesh.triangles[t])
-            .collect(),
-        ..Mesh::default()
-    };
+    let piece = piece_mesh(mesh, piece_of, p);
     let mut v = super::signed_volume(&piece.positions, &piece.triangles, DVec3::ZERO);
     for (l, t) in loops {
         if piece_of[*t as usize] as usize == p {
