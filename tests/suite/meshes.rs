@@ -951,3 +951,20 @@ fn a_glb_cup_is_read_with_its_node_transform_and_units() {
     let top = c[1] + i["mouth"][0][1].as_f64().unwrap();
     assert!((top - 208.0).abs() < 1e-3, "mouth at y {top}");
 }
+
+#[test]
+fn a_fin_hanging_off_an_edge_is_removed_and_the_cup_holds_its_box() {
+    // A stray triangle glued along the cup's bottom edge (three triangles share that edge).
+    let mut quads = quads_obj(&cup_quads(4.0), true);
+    let corner = |c: [f64; 3], text: &str| {
+        let lines: Vec<&str> = text.lines().filter(|l| l.starts_with("v ")).collect();
+        1 + lines.iter().position(|l| *l == format!("v {} {} {}", c[0], c[1], c[2])).unwrap()
+    };
+    let (a, b) = (corner([0.0, 0.0, 0.0], &quads), corner([4.0, 0.0, 0.0], &quads));
+    let n = quads.lines().filter(|l| l.starts_with("v ")).count();
+    quads = quads.replacen("f ", &format!("v 2 -0.3 -0.3\nf {a} {b} {}\nf ", n + 1), 1);
+    let path = scratch("fin.obj", &quads);
+    let i = info(&path);
+    assert!((i["volume"].as_f64().unwrap() - 64.0).abs() < 1e-9, "{i}");
+    assert!(repairs(&i).contains(&("fin".to_string(), 1)), "{:?}", repairs(&i));
+}

@@ -15,7 +15,8 @@ pub const WELD: f64 = 1e-6;
 /// One repair made to a mesh, for `vessel info`'s `repairs`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Repair {
-    /// What was done (`weld`, `degenerate`, `duplicate`, `membrane`, `orient`, `hole`, `rim`, `figure_eight`, `cut`).
+    /// What was done (`weld`, `degenerate`, `duplicate`, `t_junction`, `membrane`, `fin`, `orient`,
+    /// `cut`, `warped` (said, not changed), `figure_eight`, `hole`, `rim`).
     pub kind: String,
     /// How many vertices, triangles, loops or points it concerned.
     pub count: usize,
@@ -157,6 +158,9 @@ pub fn repair(mesh: &mut Mesh, frame: &Frame, file: &std::path::Path) -> Result<
         ));
     }
     if let Some(r) = remove_membranes(mesh, frame, file)? {
+        repairs.push(r);
+    }
+    if let Some(r) = remove_fins(mesh, frame) {
         repairs.push(r);
     }
     let flipped = orient(mesh, frame, file)?;
@@ -483,6 +487,65 @@ fn remove_membranes(mesh: &mut Mesh, frame: &Frame, file: &std::path::Path) -> R
         format!("{removed} triangles inside the solid (a membrane closing one part off from another) removed"),
         0.0,
     )))
+}
+
+/// Remove fins: a sheet with open edges hanging off edges that three or more triangles share,
+/// whose removal leaves each of those edges shared by exactly two (a flap glued along a seam, a
+/// stray face).
+/// The smallest such sheets go first; the surface the fin hung off keeps its shape.
+fn remove_fins(mesh: &mut Mesh, frame: &Frame) -> Option<Repair> {
+    let mut removed = 0;
+    let mut first: Option<DVec3> = None;
+    for _pass in 0..64 {
+        let edges = Edges::of(&mesh.triangles);
+        if edges.iter().all(|(_, l)| l.len() <= 2) {
+            break;
+        }
+        let (sheet, n) = sheets(&mesh.triangles, &edges);
+        let mut junctions: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
+        let mut open = vec![false; n];
+        let mut sheet_area = vec![0.0; n];
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            sheet_area[sheet[t] as usize] += area(&mesh.corners(t));
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                match edges.valence(a, b) {
+                    1 => open[sheet[t] as usize] = true,
+                    2 => {}
+                    _ => junctions[sheet[t] as usize].push(key(a, b)),
+                }
+            }
+        }
+        // Dangling (it has open edges: a closed solid glued along an edge is no fin), and
+        // without it every junction edge it uses is left with exactly two triangles.
+        let fin = (0..n)
+            .filter(|&s| {
+                open[s]
+                    && !junctions[s].is_empty()
+                    && junctions[s].iter().all(|&(a, b)| {
+                        let own = junctions[s].iter().filter(|&&e| e == (a, b)).count();
+                        edges.valence(a, b) - own == 2
+                    })
+            })
+            .min_by(|&a, &b| sheet_area[a].total_cmp(&sheet_area[b]));
+        let Some(f) = fin else { break };
+        let (a, b) = junctions[f][0];
+        first.get_or_insert((mesh.positions[a as usize] + mesh.positions[b as usize]) / 2.0);
+        let keep: Vec<bool> = (0..mesh.triangles.len()).map(|t| sheet[t] as usize != f).collect();
+        removed += keep.iter().filter(|k| !**k).count();
+        retain(mesh, &keep);
+    }
+    (removed > 0).then(|| {
+        Repair::new(
+            "fin",
+            removed,
+            format!(
+                "{removed} triangles hanging off edges that three triangles shared (a fin, the first near {}) removed",
+                frame.show(first.unwrap_or_default())
+            ),
+            0.0,
+        )
+    })
 }
 
 fn area([a, b, c]: &[DVec3; 3]) -> f64 {
