@@ -22,8 +22,11 @@ pub struct Bundle {
     pub uphold: crate::interaction::uphold::Method,
     /// The session file's path inside `files`.
     pub session: String,
-    /// Every file (session, vessel shapes, pose CSVs): relative path → contents.
+    /// Every text file (session, vessel shapes, pose CSVs, meshes): relative path → contents.
     pub files: BTreeMap<String, String>,
+    /// Binary files (a binary STL or PLY, a GLB, a glTF's buffers): relative path → base64.
+    #[serde(default)]
+    pub binary: BTreeMap<String, String>,
     /// Each vessel's functions in the run (absent in older recordings: exact).
     #[serde(default)]
     pub functions: Vec<crate::tables::choice::VesselFunctions>,
@@ -57,7 +60,13 @@ impl Bundle {
     ) -> Result<Bundle, InputError> {
         let mut paths = vec![normal(&session.path)];
         for v in &session.vessels {
-            paths.push(normal(&v.shape));
+            // The shape file and what it reads: a mesh form's mesh, a glTF's buffers.
+            for p in crate::vessel::file::files_of(&v.shape) {
+                let p = normal(&p);
+                if !paths.contains(&p) {
+                    paths.push(p);
+                }
+            }
             if let PoseSource::Recorded(csv) = &v.track.source {
                 paths.push(normal(csv));
             }
@@ -69,8 +78,9 @@ impl Bundle {
             }
         }
         let mut files = BTreeMap::new();
+        let mut binary = BTreeMap::new();
         for p in &paths {
-            let text = std::fs::read_to_string(p).map_err(|e| {
+            let bytes = std::fs::read(p).map_err(|e| {
                 InputError::new(
                     Some(p),
                     "",
@@ -79,7 +89,15 @@ impl Bundle {
                 )
             })?;
             let rel = p.strip_prefix(&root).unwrap_or(p).to_string_lossy().replace('\\', "/");
-            files.insert(rel, text);
+            match String::from_utf8(bytes) {
+                Ok(text) => {
+                    files.insert(rel, text);
+                }
+                Err(e) => {
+                    use base64::Engine;
+                    binary.insert(rel, base64::engine::general_purpose::STANDARD.encode(e.into_bytes()));
+                }
+            }
         }
         let session_rel = paths[0].strip_prefix(&root).unwrap_or(&paths[0]).to_string_lossy().replace('\\', "/");
         Ok(Bundle {
@@ -89,6 +107,7 @@ impl Bundle {
             uphold,
             session: session_rel,
             files,
+            binary,
             functions: Vec::new(),
             everything: false,
         })
@@ -103,6 +122,18 @@ impl Bundle {
                 std::fs::create_dir_all(parent)?;
             }
             std::fs::write(&path, text)?;
+        }
+        for (rel, b64) in &self.binary {
+            use base64::Engine;
+            let bytes = base64::engine::general_purpose::STANDARD
+                .decode(b64)
+                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, format!("{rel}: {e}")))?;
+            let safe: PathBuf = Path::new(rel).components().filter(|c| matches!(c, Component::Normal(_))).collect();
+            let path = dir.join(safe);
+            if let Some(parent) = path.parent() {
+                std::fs::create_dir_all(parent)?;
+            }
+            std::fs::write(&path, bytes)?;
         }
         Ok(dir.join(&self.session))
     }

@@ -89,6 +89,35 @@ pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
     Ok(LoadedVessel { vessel, path: path.to_path_buf(), warnings, mesh: None })
 }
 
+/// The files a vessel file reads: itself, a mesh form's mesh, and a glTF's buffer files (data
+/// URIs aside), for a recording to embed. Files that cannot be read are left to the loader to
+/// report.
+pub fn files_of(path: &Path) -> Vec<PathBuf> {
+    let mut out = vec![path.to_path_buf()];
+    let mesh = match mesh_form(path) {
+        Ok(Some(form)) if form.wrapped => Some(form.spec.mesh),
+        _ => None,
+    };
+    if let Some(m) = &mesh {
+        out.push(m.clone());
+    }
+    let gltf = mesh.as_deref().unwrap_or(path);
+    if gltf.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf"))
+        && let Ok(text) = std::fs::read_to_string(gltf)
+        && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+    {
+        let dir = gltf.parent().unwrap_or(Path::new("."));
+        for b in v["buffers"].as_array().into_iter().flatten() {
+            if let Some(uri) = b["uri"].as_str()
+                && !uri.starts_with("data:")
+            {
+                out.push(dir.join(uri));
+            }
+        }
+    }
+    out
+}
+
 /// A vessel file that is a mesh: its spec, its name, and whether it is the mesh form (a JSON
 /// wrapper) rather than a bare mesh path.
 struct MeshForm {

@@ -968,3 +968,49 @@ fn a_fin_hanging_off_an_edge_is_removed_and_the_cup_holds_its_box() {
     assert!((i["volume"].as_f64().unwrap() - 64.0).abs() < 1e-9, "{i}");
     assert!(repairs(&i).contains(&("fin".to_string(), 1)), "{:?}", repairs(&i));
 }
+
+#[test]
+fn a_recording_of_a_session_with_mesh_vessels_embeds_the_meshes_and_reproduces() {
+    // A binary STL cup and a mesh form around an OBJ cup, under faucets; the recording carries
+    // both meshes (the STL as bytes), and `decant reproduce` runs it again from them alone.
+    let dir = crate::common::temp_dir("mesh_session");
+    let quads = cup_quads(4.0);
+    let tris: Vec<stl_io::Triangle> = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .map(|t| stl_io::Triangle {
+            normal: stl_io::Normal::new([0.0; 3]),
+            vertices: t.map(|p| stl_io::Vertex::new([p[0] as f32, p[1] as f32, p[2] as f32])),
+        })
+        .collect();
+    let mut f = std::fs::File::create(dir.join("cup.stl")).unwrap();
+    stl_io::write_stl(&mut f, tris.iter()).unwrap();
+    drop(f);
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::write(dir.join("meshes/cup.obj"), quads_obj(&quads, true)).unwrap();
+    std::fs::write(dir.join("form.json"), r#"{"name": "obj_cup", "mesh": "meshes/cup.obj", "units": "cm"}"#).unwrap();
+    let session = r#"{ "name": "mesh_cups", "frame_rate": 24, "frames": 48,
+      "vessels": [
+        { "id": "a", "shape": "cup.stl", "pose": { "center": [0, 5, 0] } },
+        { "id": "b", "shape": "form.json", "pose": { "center": [20, 5, 0] } } ],
+      "faucets": [
+        { "id": "ta", "position": [0, 20, 0], "velocity": [0, 0, 0], "rate_cc_per_s": 20 },
+        { "id": "tb", "position": [20, 20, 0], "velocity": [0, 0, 0], "rate_cc_per_s": 20 } ] }"#;
+    std::fs::write(dir.join("session.json"), session).unwrap();
+    let rrd = dir.join("out.rrd");
+    let run = decant(&["run", dir.join("session.json").to_str().unwrap(), "--save", rrd.to_str().unwrap()], "");
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let log = decant::logging::readback::Logged::from_file(&rrd).unwrap();
+    let bundle: Value = serde_json::from_str(&log.documents["meta/bundle"]).unwrap();
+    assert!(bundle["binary"].as_object().unwrap().keys().any(|k| k.ends_with("cup.stl")), "{}", bundle["binary"]);
+    assert!(bundle["files"].as_object().unwrap().keys().any(|k| k.ends_with("meshes/cup.obj")));
+    // Both cups caught liquid.
+    for id in ["a", "b"] {
+        let v = log.scalars[&format!("plots/vessels/{id}/volume")].values().last().copied().unwrap();
+        assert!(v > 10.0, "{id} holds {v} cc");
+    }
+    let again = decant(&["reproduce", rrd.to_str().unwrap(), "--json"], "");
+    assert_eq!(again.code, 0, "{}{}", again.stdout, again.stderr);
+    let v: Value = serde_json::from_str(&again.stdout).unwrap();
+    assert_eq!(v["identical"], true, "{v}");
+}
