@@ -24,8 +24,9 @@ pub struct Bundle {
     pub session: String,
     /// Every text file (session, vessel shapes, pose CSVs, meshes): relative path → contents.
     pub files: BTreeMap<String, String>,
-    /// Binary files (a binary STL or PLY, a GLB, a glTF's buffers): relative path → base64.
-    #[serde(default)]
+    /// Binary files (a binary STL or PLY, a GLB, a glTF's buffers): relative path → base64
+    /// (left out of the JSON when there are none, so a recording without meshes is as before).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub binary: BTreeMap<String, String>,
     /// Each vessel's functions in the run (absent in older recordings: exact).
     #[serde(default)]
