@@ -70,32 +70,10 @@ pub fn cut(mesh: &mut Mesh, level: f64, tol: f64) -> usize {
     clipped
 }
 
-/// The connected pieces of a triangle mesh (triangles joined through shared edges): each
+/// The connected pieces of a triangle mesh (triangles joined through any shared edge): each
 /// triangle's piece and the number of pieces.
 pub fn pieces(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
-    let mut piece = vec![u32::MAX; triangles.len()];
-    let mut count = 0u32;
-    let mut stack = Vec::new();
-    for s in 0..triangles.len() {
-        if piece[s] != u32::MAX {
-            continue;
-        }
-        piece[s] = count;
-        stack.push(s as u32);
-        while let Some(t) = stack.pop() {
-            let tri = triangles[t as usize];
-            for k in 0..3 {
-                for u in edges.on(tri[k], tri[(k + 1) % 3]).iter() {
-                    if piece[u as usize] == u32::MAX {
-                        piece[u as usize] = count;
-                        stack.push(u);
-                    }
-                }
-            }
-        }
-        count += 1;
-    }
-    (piece, count as usize)
+    super::repair::components(triangles, edges, |_| true)
 }
 
 /// The open boundary loops of oriented triangles, piece by piece (`piece_of` each triangle's

@@ -279,10 +279,11 @@ pub fn split_t_junctions(mesh: &mut Mesh, tol: f64) -> usize {
             open.iter().map(|&(a, b, _)| (mesh.positions[a as usize] - mesh.positions[b as usize]).length()).collect();
         lengths.sort_by(f64::total_cmp);
         let cell = lengths[lengths.len() / 2].max(tol * 4.0).max(f64::MIN_POSITIVE);
-        let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
+        let cell_of =
+            |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
         let mut grid: IndexMap<(i64, i64, i64), Vec<u32>> = IndexMap::default();
         for &v in &on_boundary {
-            grid.entry(key(mesh.positions[v as usize])).or_default().push(v);
+            grid.entry(cell_of(mesh.positions[v as usize])).or_default().push(v);
         }
         // For each open edge, the vertex nearest its start that lies on it.
         let mut cuts: Vec<(u32, u32, u32, u32)> = Vec::new(); // (triangle, a, b, v)
@@ -296,7 +297,7 @@ pub fn split_t_junctions(mesh: &mut Mesh, tol: f64) -> usize {
             let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
             let ab = pb - pa;
             let len2 = ab.length_squared();
-            let (lo, hi) = (key(pa.min(pb) - DVec3::splat(tol)), key(pa.max(pb) + DVec3::splat(tol)));
+            let (lo, hi) = (cell_of(pa.min(pb) - DVec3::splat(tol)), cell_of(pa.max(pb) + DVec3::splat(tol)));
             let mut best: Option<(f64, u32)> = None;
             for x in lo.0..=hi.0 {
                 for y in lo.1..=hi.1 {
@@ -328,26 +329,19 @@ pub fn split_t_junctions(mesh: &mut Mesh, tol: f64) -> usize {
         for (t, a, b, v) in cuts {
             let tri = mesh.triangles[t as usize];
             // The triangle as (p, q, c) with p → q the edge in its own direction.
-            let k = (0..3).find(|&k| key2(tri[k], tri[(k + 1) % 3]) == key2(a, b)).expect("the edge is the triangle's");
+            let k = (0..3).find(|&k| key(tri[k], tri[(k + 1) % 3]) == key(a, b)).expect("the edge is the triangle's");
             let (p, q, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
             mesh.triangles[t as usize] = [p, v, c];
             mesh.triangles.push([v, q, c]);
             mesh.object_of.push(mesh.object_of[t as usize]);
-            let w = mesh.warp.get(t as usize).copied().unwrap_or(0.0) / 2.0;
-            if let Some(x) = mesh.warp.get_mut(t as usize) {
-                *x = w;
-            }
-            if mesh.warp.len() + 1 == mesh.triangles.len() {
-                mesh.warp.push(w);
-            }
+            // The two halves share the polygon's warp.
+            let w = mesh.warp[t as usize] / 2.0;
+            mesh.warp[t as usize] = w;
+            mesh.warp.push(w);
             splits += 1;
         }
     }
     splits
-}
-
-fn key2(a: u32, b: u32) -> (u32, u32) {
-    key(a, b)
 }
 
 /// Keep the triangles marked `keep`.
@@ -385,27 +379,26 @@ pub fn drop_unused(mesh: &mut Mesh) {
     mesh.positions = positions;
 }
 
-/// Sheets: the connected sets of triangles joined through edges that exactly two triangles use
-/// (a sheet stops at open edges and at edges three or more triangles share). Returns each
-/// triangle's sheet and the number of sheets.
-pub fn sheets(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
-    let mut sheet = vec![u32::MAX; triangles.len()];
+/// The connected sets of triangles joined through the edges `through` accepts (given how many
+/// triangles share the edge): each triangle's set and the number of sets.
+pub fn components(triangles: &[[u32; 3]], edges: &Edges, through: impl Fn(usize) -> bool) -> (Vec<u32>, usize) {
+    let mut set = vec![u32::MAX; triangles.len()];
     let mut count = 0u32;
     let mut stack = Vec::new();
     for s in 0..triangles.len() {
-        if sheet[s] != u32::MAX {
+        if set[s] != u32::MAX {
             continue;
         }
-        sheet[s] = count;
+        set[s] = count;
         stack.push(s as u32);
         while let Some(t) = stack.pop() {
             let tri = triangles[t as usize];
             for k in 0..3 {
                 let list = edges.on(tri[k], tri[(k + 1) % 3]);
-                if list.len() == 2 {
+                if through(list.len()) {
                     for u in list.iter() {
-                        if sheet[u as usize] == u32::MAX {
-                            sheet[u as usize] = count;
+                        if set[u as usize] == u32::MAX {
+                            set[u as usize] = count;
                             stack.push(u);
                         }
                     }
@@ -414,7 +407,13 @@ pub fn sheets(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
         }
         count += 1;
     }
-    (sheet, count as usize)
+    (set, count as usize)
+}
+
+/// Sheets: the triangles joined through edges that exactly two triangles use (a sheet stops at
+/// open edges and at edges three or more triangles share).
+pub fn sheets(triangles: &[[u32; 3]], edges: &Edges) -> (Vec<u32>, usize) {
+    components(triangles, edges, |n| n == 2)
 }
 
 /// Remove internal membranes: sheets bounded only by edges that three or more triangles share,
