@@ -52,17 +52,10 @@ struct RawVessel {
 /// (`.obj`, `.stl`, `.ply`, `.gltf`, `.glb`). A compound cavity (a concave mesh) is taken as its
 /// hull here, with a warning: sessions and `vessel info` read it with [`load_compound`].
 pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
-    if let Some(form) = mesh_form(path)? {
-        return convex_from_mesh(path, &form);
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        InputError::new(
-            Some(path),
-            "",
-            format!("cannot read the vessel file: {e}"),
-            "give the path of a .json vessel file or a mesh (.obj, .stl, .ply, .gltf, .glb)",
-        )
-    })?;
+    let text = match source(path)? {
+        Source::Mesh(form) => return convex_from_mesh(path, &form),
+        Source::Text(text) => text,
+    };
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
     if ext == "json" && is_compound(&text) {
@@ -94,8 +87,8 @@ pub fn load(path: &Path) -> Result<LoadedVessel, InputError> {
 /// report.
 pub fn files_of(path: &Path) -> Vec<PathBuf> {
     let mut out = vec![path.to_path_buf()];
-    let mesh = match mesh_form(path) {
-        Ok(Some(form)) if form.wrapped => Some(form.spec.mesh),
+    let mesh = match source(path) {
+        Ok(Source::Mesh(form)) if form.wrapped => Some(form.spec.mesh),
         _ => None,
     };
     if let Some(m) = &mesh {
@@ -126,19 +119,31 @@ struct MeshForm {
     wrapped: bool,
 }
 
-/// The mesh a vessel file names, if it is one: a bare mesh path, or JSON with `mesh`.
-fn mesh_form(path: &Path) -> Result<Option<MeshForm>, InputError> {
+/// What a vessel file holds, read once: a mesh (a bare mesh path, or JSON with `mesh`), or the
+/// text of any other vessel file.
+enum Source {
+    Mesh(MeshForm),
+    Text(String),
+}
+
+/// Read a vessel file: a bare mesh path is not read here (its crate reads it); other files are
+/// read once, and JSON with `mesh` is the mesh form.
+fn source(path: &Path) -> Result<Source, InputError> {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
     if formats::is_mesh_path(path) {
-        return Ok(Some(MeshForm { spec: MeshSpec::bare(path), name: stem, wrapped: false }));
+        return Ok(Source::Mesh(MeshForm { spec: MeshSpec::bare(path), name: stem, wrapped: false }));
     }
-    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-        return Ok(None);
-    }
-    let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
-    let is_mesh = serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|v| v.get("mesh").is_some());
-    if !is_mesh {
-        return Ok(None);
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(
+            Some(path),
+            "",
+            format!("cannot read the vessel file: {e}"),
+            "give the path of a .json vessel file or a mesh (.obj, .stl, .ply, .gltf, .glb)",
+        )
+    })?;
+    let json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    if !json || !serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|v| v.get("mesh").is_some()) {
+        return Ok(Source::Text(text));
     }
     let with_file = |mut e: InputError| {
         e.file = Some(path.to_path_buf());
@@ -156,7 +161,7 @@ fn mesh_form(path: &Path) -> Result<Option<MeshForm>, InputError> {
             "name a .obj, .stl, .ply, .gltf or .glb file (relative to this file's folder)",
         ));
     }
-    Ok(Some(MeshForm { spec, name: raw.name.unwrap_or(stem), wrapped: true }))
+    Ok(Source::Mesh(MeshForm { spec, name: raw.name.unwrap_or(stem), wrapped: true }))
 }
 
 /// A mesh read: its spec, the file's modification time, and what it gave.
@@ -234,7 +239,7 @@ fn convex_from_mesh(path: &Path, form: &MeshForm) -> Result<LoadedVessel, InputE
                 mc.mesh_volume,
                 hull.volume - mc.mesh_volume
             ));
-            Vessel::build_walled(&form.name, &points, &mouth, thickness, mc.outer.as_ref()).map_err(shape_err)?
+            Vessel::build_on(&form.name, &points, &mouth, thickness, mc.outer.as_ref(), None).map_err(shape_err)?
         }
     };
     warnings.extend(more);
@@ -459,12 +464,10 @@ fn is_compound(text: &str) -> bool {
 
 /// Load a compound vessel file; `Ok(None)` for a file that is not one (a convex vessel).
 pub fn load_compound(path: &Path) -> Result<Option<LoadedCompound>, InputError> {
-    if let Some(form) = mesh_form(path)? {
-        return compound_from_mesh(path, &form);
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        InputError::new(Some(path), "", format!("cannot read the vessel file: {e}"), "give the path of a vessel file")
-    })?;
+    let text = match source(path)? {
+        Source::Mesh(form) => return compound_from_mesh(path, &form),
+        Source::Text(text) => text,
+    };
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("vessel").to_string();
     let with_file = |mut e: InputError| {
         e.file = Some(path.to_path_buf());

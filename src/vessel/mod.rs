@@ -84,24 +84,13 @@ impl Vessel {
         mouth: &[usize],
         thickness: f64,
     ) -> Result<(Vessel, Vec<String>), ShapeError> {
-        Vessel::build_walled(name, points, mouth, thickness, None)
+        Vessel::build_on(name, points, mouth, thickness, None, None)
     }
 
     /// [`Vessel::build`] with the outer solid given (a convex hull, file coordinates, which must
-    /// contain the cavity: a mesh's outer wall), `thickness` then the least wall thickness
-    /// measured (cm, > 0).
-    pub fn build_walled(
-        name: &str,
-        points: &[DVec3],
-        mouth: &[usize],
-        thickness: f64,
-        outer_hull: Option<&Hull>,
-    ) -> Result<(Vessel, Vec<String>), ShapeError> {
-        Vessel::build_on(name, points, mouth, thickness, outer_hull, None)
-    }
-
-    /// [`Vessel::build_walled`] with the points' convex hull already made (and for each hull
-    /// vertex the point it came from), as [`hull::convex_hull`] gives it.
+    /// contain the cavity: a mesh's outer wall; `thickness` is then the least wall thickness
+    /// measured, cm) and the points' convex hull already made (with each hull vertex's point, as
+    /// [`hull::convex_hull`] gives it), each when there is one.
     pub fn build_on(
         name: &str,
         points: &[DVec3],
