@@ -260,9 +260,7 @@ fn a_tube_open_at_both_ends_has_a_hole_too_large_to_close() {
 #[test]
 fn a_non_convex_mesh_is_cut_into_exact_convex_parts_and_the_convex_loader_takes_its_hull() {
     // A unit open box whose bottom is pushed up in the middle: the hull holds more than the mesh.
-    let obj = "v 0 0 0\nv 2 0 0\nv 2 0 2\nv 0 0 2\nv 0 2 0\nv 2 2 0\nv 2 2 2\nv 0 2 2\nv 1 1 1\n\
-               f 1 2 9\nf 2 3 9\nf 3 4 9\nf 4 1 9\n\
-               f 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";
+    let obj = crate::common::DENTED_BOX;
     let path = scratch("dented.obj", obj);
     // `vessel info` holds it exactly: the box less the dent, a pyramid of base 2×2 and height 1.
     let run = decant(&["vessel", "info", path.to_str().unwrap()], "");

@@ -109,3 +109,9 @@ pub fn mesh_volume(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> f64 {
     let p = |i: u32| glam::Vec3::from_array(positions[i as usize]).as_dvec3();
     triangles.iter().map(|t| p(t[0]).dot(p(t[1]).cross(p(t[2])))).sum::<f64>() / 6.0
 }
+
+/// An open 2 cm box whose floor is pushed up into a pyramid of height 1 (a bottle's kick-up),
+/// as an OBJ: 8 − 4/3 cc, its hull 8 cc.
+pub const DENTED_BOX: &str = "v 0 0 0\nv 2 0 0\nv 2 0 2\nv 0 0 2\nv 0 2 0\nv 2 2 0\nv 2 2 2\nv 0 2 2\nv 1 1 1\n\
+    f 1 2 9\nf 2 3 9\nf 3 4 9\nf 4 1 9\n\
+    f 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";

@@ -648,10 +648,9 @@ fn a_closed_solid_is_opened_by_a_cut_in_its_own_units_and_axes() {
     }
 }
 
-#[test]
-fn a_walled_box_holds_its_inner_wall_and_displaces_its_outer_one() {
-    // Outer [0,6]×[0,5]×[0,6], inner pocket [1,5]×[1,5]×[1,5] open at the top, the rim between
-    // them at y = 5; cut at 4.5: the cavity is 4 × 3.5 × 4, the outer solid 6 × 4.5 × 6.
+/// A walled box as one closed solid: outer [0,6]×[0,5]×[0,6], an inner pocket [1,5]×[1,5]×[1,5]
+/// open at the top, and the rim between them at y = 5.
+fn walled_box() -> Vec<[[f64; 3]; 4]> {
     let outer: Vec<[[f64; 3]; 4]> =
         box_quads([0.0; 3], [6.0, 5.0, 6.0]).into_iter().filter(|q| !q.iter().all(|c| c[1] == 5.0)).collect();
     let mut inner: Vec<[[f64; 3]; 4]> =
@@ -666,7 +665,14 @@ fn a_walled_box_holds_its_inner_wall_and_displaces_its_outer_one() {
         [[6.0, y, 6.0], [6.0, y, 0.0], [5.0, y, 1.0], [5.0, y, 5.0]],
         [[6.0, y, 0.0], [0.0, y, 0.0], [1.0, y, 1.0], [5.0, y, 1.0]],
     ];
-    let quads: Vec<[[f64; 3]; 4]> = outer.into_iter().chain(inner).chain(rim).collect();
+    outer.into_iter().chain(inner).chain(rim).collect()
+}
+
+#[test]
+fn a_walled_box_holds_its_inner_wall_and_displaces_its_outer_one() {
+    // Outer [0,6]×[0,5]×[0,6], inner pocket [1,5]×[1,5]×[1,5] open at the top, the rim between
+    // them at y = 5; cut at 4.5: the cavity is 4 × 3.5 × 4, the outer solid 6 × 4.5 × 6.
+    let quads = walled_box();
     let path = scratch("walled.obj", &quads_obj(&quads, true));
     let json = format!(r#"{{"mesh": "{}", "mouth": {{"cut": 4.5}}}}"#, path.display());
     let form = scratch("walled.json", &json);
@@ -821,21 +827,7 @@ fn the_same_cup_reads_alike_from_obj_stl_and_ply() {
 fn vessel_show_draws_the_mesh_as_read_beside_the_cavity() {
     // The walled box's file as read (before the cut), in the vessel frame: its volume from the
     // recorded triangles is the closed solid's, 6·5·6 less the 4·4·4 pocket.
-    let outer: Vec<[[f64; 3]; 4]> =
-        box_quads([0.0; 3], [6.0, 5.0, 6.0]).into_iter().filter(|q| !q.iter().all(|c| c[1] == 5.0)).collect();
-    let mut inner: Vec<[[f64; 3]; 4]> =
-        box_quads([1.0; 3], [5.0, 5.0, 5.0]).into_iter().filter(|q| !q.iter().all(|c| c[1] == 5.0)).collect();
-    for q in &mut inner {
-        q.reverse();
-    }
-    let y = 5.0;
-    let rim = vec![
-        [[0.0, y, 0.0], [0.0, y, 6.0], [1.0, y, 5.0], [1.0, y, 1.0]],
-        [[0.0, y, 6.0], [6.0, y, 6.0], [5.0, y, 5.0], [1.0, y, 5.0]],
-        [[6.0, y, 6.0], [6.0, y, 0.0], [5.0, y, 1.0], [5.0, y, 5.0]],
-        [[6.0, y, 0.0], [0.0, y, 0.0], [1.0, y, 1.0], [5.0, y, 1.0]],
-    ];
-    let quads: Vec<[[f64; 3]; 4]> = outer.into_iter().chain(inner).chain(rim).collect();
+    let quads = walled_box();
     let path = scratch("walled_show.obj", &quads_obj(&quads, true));
     let form = scratch("walled_show.json", &format!(r#"{{"mesh": "{}", "mouth": {{"cut": 4.5}}}}"#, path.display()));
     let out = crate::common::temp_dir("mesh_show").join("show.rrd");
@@ -853,9 +845,7 @@ fn vessel_show_draws_the_mesh_as_read_beside_the_cavity() {
 fn a_dented_floor_is_cut_exactly_into_convex_parts_and_fills_as_the_closed_form() {
     // A 2 cm open box whose floor is pushed up into a pyramid of height 1 (a bottle's kick-up):
     // its sections are rings, so no slabs; its own faces' planes cut it exactly.
-    let obj = "v 0 0 0\nv 2 0 0\nv 2 0 2\nv 0 0 2\nv 0 2 0\nv 2 2 0\nv 2 2 2\nv 0 2 2\nv 1 1 1\n\
-               f 1 2 9\nf 2 3 9\nf 3 4 9\nf 4 1 9\n\
-               f 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";
+    let obj = crate::common::DENTED_BOX;
     let path = scratch("kick_up.obj", obj);
     let (v, volume) = decant_v(&path);
     assert!((volume - (8.0 - 4.0 / 3.0)).abs() < 1e-12, "{volume}");
