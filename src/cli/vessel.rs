@@ -82,6 +82,16 @@ fn with_mesh(
         o.insert("pieces".into(), json!(c.pieces));
         o.insert("mesh_volume".into(), json!(c.mesh_volume));
         o.insert(
+            "handles".into(),
+            json!(
+                c.handles
+                    .iter()
+                    .map(|h| json!({ "triangles": h.triangles, "parts": h.parts.len(), "encloses": h.volume,
+                                 "parts_volume": h.parts.iter().map(|p| p.volume).sum::<f64>() }))
+                    .collect::<Vec<_>>()
+            ),
+        );
+        o.insert(
             "wall_thickness".into(),
             c.wall.map_or(serde_json::Value::Null, |[lo, hi]| json!({ "least": lo, "largest": hi })),
         );

@@ -72,6 +72,29 @@ pub struct Walls {
 }
 
 impl Walls {
+    /// The walls whose outer solid is the union of the convex solids `grown`, counted by
+    /// inclusion–exclusion (their pairwise overlaps subtracted; the triple overlaps bound it).
+    pub fn union(thickness: f64, grown: Vec<Hull>) -> Walls {
+        let mut overlaps = Vec::new();
+        let mut pairs = Vec::new();
+        for a in 0..grown.len() {
+            for b in a + 1..grown.len() {
+                if let Some(o) = intersection(&grown[a], &grown[b]) {
+                    overlaps.push(o);
+                    pairs.push(b);
+                }
+            }
+        }
+        let mut bound = 0.0;
+        for (o, &b) in overlaps.iter().zip(&pairs) {
+            for g in &grown[b + 1..] {
+                bound += intersection(o, g).map_or(0.0, |t| t.volume);
+            }
+        }
+        let volume = grown.iter().map(|h| h.volume).sum::<f64>() - overlaps.iter().map(|h| h.volume).sum::<f64>();
+        Walls { thickness, grown, overlaps, volume, bound }
+    }
+
     fn map(&self, f: impl Fn(&Hull) -> Hull, lambda: f64) -> Walls {
         Walls {
             thickness: self.thickness * lambda,
@@ -230,24 +253,7 @@ impl Compound {
                 shape_error("thickness", format!("part {k} grown by {thickness} cm: {e}"), "use a smaller thickness")
             })?);
         }
-        let mut overlaps = Vec::new();
-        let mut pairs = Vec::new();
-        for a in 0..grown.len() {
-            for b in a + 1..grown.len() {
-                if let Some(o) = intersection(&grown[a], &grown[b]) {
-                    overlaps.push(o);
-                    pairs.push(b);
-                }
-            }
-        }
-        let mut bound = 0.0;
-        for (o, &b) in overlaps.iter().zip(&pairs) {
-            for g in &grown[b + 1..] {
-                bound += intersection(o, g).map_or(0.0, |t| t.volume);
-            }
-        }
-        let volume = grown.iter().map(|h| h.volume).sum::<f64>() - overlaps.iter().map(|h| h.volume).sum::<f64>();
-        self.walls = Some(Walls { thickness, grown, overlaps, volume, bound });
+        self.walls = Some(Walls::union(thickness, grown));
         Ok(self)
     }
 

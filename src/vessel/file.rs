@@ -243,6 +243,15 @@ fn convex_from_mesh(path: &Path, form: &MeshForm) -> Result<LoadedVessel, InputE
         }
     };
     warnings.extend(more);
+    if !mc.handles.is_empty() {
+        warnings.push(format!(
+            "{} {} no cavity (a handle): this command takes one convex vessel, whose v⁺ is the outer wall's hull without {} (a session counts {})",
+            mc.handles.len(),
+            if mc.handles.len() == 1 { "piece bounds" } else { "pieces bound" },
+            if mc.handles.len() == 1 { "it" } else { "them" },
+            if mc.handles.len() == 1 { "it" } else { "them" },
+        ));
+    }
     Ok(LoadedVessel {
         vessel,
         path: path.to_path_buf(),
@@ -255,51 +264,70 @@ fn convex_from_mesh(path: &Path, form: &MeshForm) -> Result<LoadedVessel, InputE
 /// its walls when it has one.
 fn compound_from_mesh(path: &Path, form: &MeshForm) -> Result<Option<LoadedCompound>, InputError> {
     let mc = mesh_cavity(path, form)?;
-    let Shape::Compound { parts, mouth_part, mouth, how } = &mc.shape else { return Ok(None) };
+    // A convex cavity is a compound vessel of one part when a handle counts for its v⁺ (the
+    // convex vessel's outer solid is one hull).
+    let one;
+    let (parts, mouth_part, mouth, how) = match &mc.shape {
+        Shape::Compound { parts, mouth_part, mouth, how } => (parts, mouth_part, mouth, how.as_str()),
+        Shape::Convex { points, mouth, .. } if !mc.handles.is_empty() => {
+            one = vec![points.clone()];
+            (&one, &0, mouth, "one")
+        }
+        Shape::Convex { .. } => return Ok(None),
+    };
     let shape = |e: super::ShapeError| InputError::new(Some(path), e.field, e.problem, e.fix);
     let compound = super::compound::Compound::build(parts, *mouth_part, mouth).map_err(shape)?;
+    let mut warnings = mc.warnings.clone();
     let compound = match &mc.outer {
         Some(outer) => {
-            let outer = outer.clone();
-            let thickness = mc.wall.map_or_else(|| least_wall(&outer, parts), |w| w[0]);
-            super::compound::Compound {
-                walls: Some(super::compound::Walls {
-                    thickness,
-                    volume: outer.volume,
-                    grown: vec![outer],
-                    overlaps: Vec::new(),
-                    bound: 0.0,
-                }),
-                ..compound
+            let thickness = mc.wall.map_or_else(|| least_wall(outer, parts), |w| w[0]);
+            let mut grown = vec![outer.clone()];
+            grown.extend(mc.handles.iter().flat_map(|h| h.parts.iter().cloned()));
+            let walls = super::compound::Walls::union(thickness, grown);
+            if !mc.handles.is_empty() {
+                // What the parts add beyond the wall's hull, against what the handles enclose
+                // closed at their ends: how far the decomposition is from the mesh.
+                let enclosed: f64 = mc.handles.iter().map(|h| h.volume).sum();
+                warnings.push(format!(
+                    "{} {} no cavity (a handle): {} convex parts from parry's (approximate) decomposition count for v⁺ beside the outer wall's hull, adding {:.6} cc where {} {:.6} cc closed at {} ends",
+                    mc.handles.len(),
+                    if mc.handles.len() == 1 { "piece bounds" } else { "pieces bound" },
+                    mc.handles.iter().map(|h| h.parts.len()).sum::<usize>(),
+                    walls.volume - outer.volume,
+                    if mc.handles.len() == 1 { "it encloses" } else { "they enclose" },
+                    enclosed,
+                    if mc.handles.len() == 1 { "its" } else { "their" },
+                ));
             }
+            super::compound::Compound { walls: Some(walls), ..compound }
         }
         None => compound.with_walls(form.spec.thickness).map_err(shape)?,
     };
     let vessel = Vessel::from_compound(&form.name, parts, *mouth_part, mouth, &compound).map_err(shape)?;
     let hull_volume =
         super::hull::convex_hull(&parts.iter().flatten().copied().collect::<Vec<_>>()).map_or(0.0, |(h, _)| h.volume);
-    let mut warnings = mc.warnings.clone();
-    warnings.push(match how.as_str() {
-        "slabs" => format!(
+    warnings.extend(match how {
+        "one" => None,
+        "slabs" => Some(format!(
             "the mesh is not convex: cut into {} exact convex slabs along its mouth's axis (they hold {:.6} cc, the mesh {:.6} cc; its hull would hold {:.6} cc)",
             parts.len(),
             compound.volume,
             mc.mesh_volume,
             hull_volume
-        ),
-        "cut" => format!(
+        )),
+        "cut" => Some(format!(
             "the mesh is not convex: cut exactly into {} convex parts by its own faces' planes (they hold {:.6} cc, the mesh {:.6} cc; its hull would hold {:.6} cc)",
             parts.len(),
             compound.volume,
             mc.mesh_volume,
             hull_volume
-        ),
-        _ => format!(
+        )),
+        _ => Some(format!(
             "the cavity the solids enclose is not convex: {} exact convex parts (they hold {:.6} cc; its hull would hold {:.6} cc)",
             parts.len(),
             compound.volume,
             hull_volume
-        ),
+        )),
     });
     Ok(Some(LoadedCompound {
         name: form.name.clone(),

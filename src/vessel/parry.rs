@@ -36,3 +36,23 @@ pub fn project(mesh: &TriMesh, p: DVec3, solid: bool) -> (DVec3, bool) {
     let q = mesh.project_local_point(to_vector(p), solid);
     (from_vector(q.point), q.is_inside)
 }
+
+/// parry's approximate convex decomposition (V-HACD) of a closed mesh: each part's points,
+/// the convex hull of the mesh's own pieces in a cluster of voxels (so every part hugs the
+/// surface rather than the voxels). At most `max_parts` parts, voxels `resolution` to the
+/// longest side.
+pub fn convex_decomposition(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    resolution: u32,
+    max_parts: u32,
+) -> Vec<Vec<DVec3>> {
+    use parry3d_f64::transformation::vhacd::{VHACD, VHACDParameters};
+    let v: Vec<Vector> = positions.iter().map(|p| to_vector(*p)).collect();
+    let params = VHACDParameters { resolution, max_convex_hulls: max_parts, ..VHACDParameters::default() };
+    let d = VHACD::decompose(&params, &v, triangles, true);
+    d.compute_exact_convex_hulls(&v, triangles)
+        .into_iter()
+        .map(|(pts, _)| pts.into_iter().map(from_vector).collect())
+        .collect()
+}

@@ -204,7 +204,102 @@ fn the_real_mug_loads_with_its_walls_and_holds_what_its_inner_wall_encloses() {
     );
     assert!(i["outer_volume"].as_f64().unwrap() > volume * 1.1, "{i}");
     assert!((i["volume"].as_f64().unwrap() - want).abs() <= tolerance);
+    // The handle: the piece of triangles sharing vertices that reaches farthest from the axis,
+    // closed by a fan over each of its open loops; what it encloses by the divergence theorem.
+    let mut piece = vec![usize::MAX; t.len()];
+    let mut n_pieces = 0;
+    for s in 0..t.len() {
+        if piece[s] != usize::MAX {
+            continue;
+        }
+        let mut stack = vec![s];
+        piece[s] = n_pieces;
+        while let Some(k) = stack.pop() {
+            for e in 0..3 {
+                let (a, b) = (t[k][e], t[k][(e + 1) % 3]);
+                for &u in &by_edge[&(a.min(b), a.max(b))] {
+                    if piece[u] == usize::MAX {
+                        piece[u] = n_pieces;
+                        stack.push(u);
+                    }
+                }
+            }
+        }
+        n_pieces += 1;
+    }
+    let reach = |k: usize| t[k].iter().map(|&i| v[i].x.hypot(v[i].z)).fold(0.0, f64::max);
+    let far = (0..t.len()).max_by(|&a, &b| reach(a).total_cmp(&reach(b))).unwrap();
+    let handle: Vec<usize> = (0..t.len()).filter(|&k| piece[k] == piece[far]).collect();
+    assert!(handle.iter().all(|&k| t[k].iter().all(|&i| v[i].y < c)), "the handle is below the cut");
+    let mut six = 0.0;
+    let mut open: std::collections::HashMap<(usize, usize), i32> = Default::default();
+    for &k in &handle {
+        let [a, b, cc] = t[k].map(|i| v[i]);
+        six += a.dot(b.cross(cc));
+        for e in 0..3 {
+            let (a, b) = (t[k][e], t[k][(e + 1) % 3]);
+            *open.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
+        }
+    }
+    // Each open edge, run backwards against its triangle, closes the surface with a fan about
+    // the mean of its loop; the loops are told apart by flood over open edges.
+    let open: Vec<(usize, usize)> =
+        open.into_iter().filter(|(_, n)| *n != 0).map(|((a, b), n)| if n > 0 { (b, a) } else { (a, b) }).collect();
+    let mut loop_of: std::collections::HashMap<usize, usize> = Default::default();
+    let mut loops = 0;
+    for &(a, _) in &open {
+        if loop_of.contains_key(&a) {
+            continue;
+        }
+        let mut stack = vec![a];
+        loop_of.insert(a, loops);
+        while let Some(p) = stack.pop() {
+            for &(x, y) in &open {
+                for (q, r) in [(x, y), (y, x)] {
+                    if q == p && !loop_of.contains_key(&r) {
+                        loop_of.insert(r, loops);
+                        stack.push(r);
+                    }
+                }
+            }
+        }
+        loops += 1;
+    }
+    for l in 0..loops {
+        let ring: Vec<usize> = loop_of.iter().filter(|(_, k)| **k == l).map(|(i, _)| *i).collect();
+        let m = ring.iter().map(|&i| v[i]).sum::<DVec3>() / ring.len() as f64;
+        for &(a, b) in open.iter().filter(|(a, _)| loop_of[a] == l) {
+            six += v[a].dot(v[b].cross(m));
+        }
+    }
+    let encloses = (six / 6.0).abs();
+    let got = i["handles"][0]["encloses"].as_f64().unwrap();
+    assert!((got - encloses).abs() <= 1e-9 * encloses, "the handle encloses {got} cc against {encloses} cc");
+    // It counts for v⁺ through its convex parts, which approximate it: within 5% of it here.
+    let outer_tris: Vec<[DVec3; 3]> = (0..t.len())
+        .filter(|&k| !inner[k] && piece[k] != piece[far])
+        .flat_map(|k| {
+            let poly = clip(t[k].map(|i| v[i]), DVec3::Y, c);
+            (1..poly.len().saturating_sub(1)).map(move |j| [poly[0], poly[j], poly[j + 1]]).collect::<Vec<_>>()
+        })
+        .collect();
+    let pts: Vec<parry3d_f64::math::Vector> =
+        outer_tris.iter().flatten().map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z)).collect();
+    let (hv, hi) = parry3d_f64::transformation::try_convex_hull(&pts).unwrap();
+    let wall_hull: f64 = hi
+        .iter()
+        .map(|f| {
+            let [a, b, cc] = f.map(|k| DVec3::new(hv[k as usize].x, hv[k as usize].y, hv[k as usize].z));
+            a.dot(b.cross(cc)) / 6.0
+        })
+        .sum::<f64>()
+        .abs();
+    let added = i["outer_volume"].as_f64().unwrap() - wall_hull;
+    assert!((added - encloses).abs() <= 0.05 * encloses, "the handle adds {added} cc to v⁺; it encloses {encloses} cc");
     eprintln!("mug: cavity {volume:.9} cc, inner wall {want:.9} cc (the quads' warp {warp:.3e} cc), wall {wall}");
+    eprintln!(
+        "mug: the handle encloses {encloses:.9} cc and adds {added:.6} cc to v⁺ (the outer wall's hull {wall_hull:.6} cc)"
+    );
 }
 
 /// The convex polytope `{x : nᵢ·x ≤ dᵢ}` (bounded): its volume, from its vertices (every three
@@ -686,6 +781,48 @@ fn a_walled_box_holds_its_inner_wall_and_displaces_its_outer_one() {
     let v = decant::vessel::file::load(&form).unwrap().vessel;
     let got = v.at_up(DVec3::Y).outer_volume(2.0 - v.center.y);
     assert!((got - 72.0).abs() < 1e-9, "v⁺ {got}");
+}
+
+#[test]
+fn a_handle_bounds_no_cavity_and_counts_for_what_the_vessel_displaces() {
+    // The walled box with a handle: a box [6,8]×[1,3]×[2,4], open where it meets the outer wall
+    // at x = 6, its own piece. The cavity is the pocket's 56 cc; v⁺ is the outer solid's 162 cc
+    // and the handle's 8 (convex, so its decomposition is the box itself).
+    let handle: Vec<[[f64; 3]; 4]> =
+        box_quads([6.0, 1.0, 2.0], [8.0, 3.0, 4.0]).into_iter().filter(|q| !q.iter().all(|c| c[0] == 6.0)).collect();
+    let path = scratch("handled.obj", &objects_obj(&[("mug", walled_box()), ("handle", handle)]));
+    let form = scratch("handled.json", &format!(r#"{{"mesh": "{}", "mouth": {{"cut": 4.5}}}}"#, path.display()));
+    let i = info(&form);
+    assert!((i["volume"].as_f64().unwrap() - 56.0).abs() < 1e-9, "{i}");
+    assert!((i["handles"][0]["encloses"].as_f64().unwrap() - 8.0).abs() < 1e-9, "{i}");
+    assert!((i["outer_volume"].as_f64().unwrap() - 170.0).abs() < 1e-9, "{i}");
+    let roles: Vec<&str> = i["pieces"].as_array().unwrap().iter().map(|p| p["role"].as_str().unwrap()).collect();
+    assert!(roles.contains(&"outside"), "{roles:?}");
+    // Dipped to y = 2 upright, it displaces 6 × 2 × 6 of its body and 2 × 1 × 2 of its handle:
+    // the outer solids' signed volumes below the plane, each clipped independently.
+    let c = decant::vessel::file::load_compound(&form).unwrap().expect("a compound vessel").compound;
+    let below: f64 = c
+        .outer_solids()
+        .iter()
+        .map(|(h, negative)| {
+            let mut planes: Vec<(DVec3, f64)> = h.planes().iter().map(|p| (p.normal, p.offset)).collect();
+            planes.push((DVec3::Y, 2.0));
+            let [lo, hi] = h.bounds();
+            let v = if hi.y <= 2.0 + 1e-12 {
+                h.volume
+            } else if lo.y < 2.0 {
+                polytope_volume(&planes)
+            } else {
+                0.0
+            };
+            if *negative { -v } else { v }
+        })
+        .sum();
+    assert!((below - 76.0).abs() < 1e-9, "v⁺ below y = 2: {below}");
+    // Taken as one convex vessel, it says the handle is left out of v⁺.
+    let convex = decant::vessel::file::load(&form).unwrap();
+    assert!((convex.vessel.outer.volume - 162.0).abs() < 1e-9);
+    assert!(convex.warnings.iter().any(|w| w.contains("handle") && w.contains("without it")), "{:?}", convex.warnings);
 }
 
 #[test]

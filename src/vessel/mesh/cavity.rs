@@ -53,6 +53,22 @@ pub struct Piece {
     pub role: String,
 }
 
+/// A piece that bounds no cavity (a handle), closed at its open ends, as parry's convex
+/// decomposition gives it: approximate, its error stated where it is counted.
+#[derive(Clone, Debug)]
+pub struct Handle {
+    /// Its convex parts (they overlap one another and the outer wall's hull).
+    pub parts: Vec<crate::vessel::Hull>,
+    /// The volume the closed piece encloses, cc.
+    pub volume: f64,
+    /// Its triangles, closed.
+    pub triangles: usize,
+}
+
+/// Voxels along a handle's longest side in its decomposition, and the most parts it gives.
+const HANDLE_VOXELS: u32 = 64;
+const HANDLE_PARTS: u32 = 12;
+
 /// What a mesh gives: the cavity, the outer wall if the mesh has one, and the report.
 #[derive(Clone, Debug)]
 pub struct MeshCavity {
@@ -61,6 +77,9 @@ pub struct MeshCavity {
     /// The outer solid (v⁺): the convex hull of the outer wall, or of the solids enclosing the
     /// cavity, when the mesh has walls.
     pub outer: Option<crate::vessel::Hull>,
+    /// The pieces beside the outer wall that bound no cavity (a handle), as convex parts that
+    /// count for v⁺ with the outer wall's hull.
+    pub handles: Vec<Handle>,
     /// The least and largest wall thickness measured between the inner and the outer wall, cm.
     pub wall: Option<[f64; 2]>,
     /// Repairs made, in order.
@@ -251,23 +270,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
         }
         chosen.sort_unstable();
         // Each solid closed: its triangles and the caps of its loops on the cut.
-        let mut closed_solids = Vec::new();
-        for &p in &chosen {
-            let mut m = piece_mesh(&mesh, &piece_of, p);
-            for (l, t) in &loops {
-                if piece_of[*t as usize] as usize == p {
-                    let pts: Vec<DVec3> = l.iter().map(|&i| mesh.positions[i as usize]).collect();
-                    let c = m.positions.len() as u32;
-                    m.positions.push(pts.iter().copied().sum::<DVec3>() / pts.len() as f64);
-                    for j in 0..l.len() {
-                        m.triangles.push([l[(j + 1) % l.len()], l[j], c]);
-                    }
-                }
-            }
-            repair::drop_unused(&mut m);
-            m.object_of = vec![0; m.triangles.len()];
-            closed_solids.push(m);
-        }
+        let closed_solids: Vec<Mesh> = chosen.iter().map(|&p| closed_piece(&mesh, &piece_of, p, &loops)).collect();
         let enclosed = super::solids::enclosed(&closed_solids, y, tol).map_err(|e| {
             InputError::new(
                 Some(file),
@@ -291,6 +294,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
         return Ok(MeshCavity {
             shape,
             outer: Some(outer),
+            handles: Vec::new(),
             wall: None,
             repairs,
             pieces: piece_info(&role),
@@ -531,16 +535,41 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
         }
         None => (None, None),
     };
-    let others = role.iter().filter(|r| **r == "outside").count();
-    if others > 0 && outer.is_some() {
-        warnings.push(format!(
-            "{others} {} no cavity (a handle): drawn, but not counted in v⁺, which is the outer wall's hull",
-            if others == 1 { "piece bounds" } else { "pieces bound" }
-        ));
+    // Pieces that bound no cavity (a handle) beside an outer wall: each closed at its open ends
+    // and cut into convex parts by parry's decomposition, which count for v⁺ with the wall's hull.
+    let mut handles = Vec::new();
+    if outer.is_some() {
+        for p in (0..n_pieces).filter(|&p| role[p] == "outside") {
+            let closed = closed_piece(&mesh, &piece_of, p, &loops);
+            let centre = closed.positions.iter().copied().sum::<DVec3>() / closed.positions.len().max(1) as f64;
+            let volume = super::signed_volume(&closed.positions, &closed.triangles, centre).abs();
+            let [lo, hi] = closed.bounds();
+            if volume <= CONVEX * (hi - lo).max_element().powi(3) {
+                warnings.push(format!(
+                    "a piece of {} triangles near {} bounds no cavity and no solid (a sheet): drawn, not counted in v⁺",
+                    closed.triangles.len(),
+                    frame.show(closed.positions[0])
+                ));
+                continue;
+            }
+            let parts: Vec<crate::vessel::Hull> = crate::vessel::parry::convex_decomposition(
+                &closed.positions,
+                &closed.triangles,
+                HANDLE_VOXELS,
+                HANDLE_PARTS,
+            )
+            .iter()
+            .filter_map(|pts| convex_hull(pts).ok().map(|(h, _)| h))
+            .collect();
+            if !parts.is_empty() {
+                handles.push(Handle { parts, volume, triangles: closed.triangles.len() });
+            }
+        }
     }
     Ok(MeshCavity {
         shape,
         outer,
+        handles,
         wall,
         repairs,
         pieces: piece_info(&role),
@@ -653,6 +682,25 @@ fn piece_points(mesh: &Mesh, piece_of: &[u32], p: usize) -> Vec<DVec3> {
 }
 
 /// The volume a piece encloses with its open loops capped (about each loop's mean), cc.
+/// Piece `p` closed: its triangles and a fan about the mean of each of its open loops, with only
+/// the points it uses.
+fn closed_piece(mesh: &Mesh, piece_of: &[u32], p: usize, loops: &[(Vec<u32>, u32)]) -> Mesh {
+    let mut m = piece_mesh(mesh, piece_of, p);
+    for (l, t) in loops {
+        if piece_of[*t as usize] as usize == p {
+            let pts: Vec<DVec3> = l.iter().map(|&i| mesh.positions[i as usize]).collect();
+            let c = m.positions.len() as u32;
+            m.positions.push(pts.iter().copied().sum::<DVec3>() / pts.len() as f64);
+            for j in 0..l.len() {
+                m.triangles.push([l[(j + 1) % l.len()], l[j], c]);
+            }
+        }
+    }
+    repair::drop_unused(&mut m);
+    m.object_of = vec![0; m.triangles.len()];
+    m
+}
+
 fn capped_volume(mesh: &Mesh, piece_of: &[u32], p: usize, loops: &[(Vec<u32>, u32)]) -> f64 {
     let piece = piece_mesh(mesh, piece_of, p);
     let mut v = super::signed_volume(&piece.positions, &piece.triangles, DVec3::ZERO);
