@@ -165,6 +165,14 @@ impl TiltGrid {
         (tilt, self.cell(tilt))
     }
 
+    /// The tilt at fractions (`s`, `t`) of cell `n` along θ and φ (½, ½ is its centre), and the
+    /// cell.
+    pub fn cell_point(&self, n: usize, s: f64, t: f64) -> (Tilt, Cell) {
+        let per_row = self.cells_per_row();
+        let tilt = self.tilt_at((n / per_row) as f64 + s, (n % per_row) as f64 + t);
+        (tilt, self.cell(tilt))
+    }
+
     /// The cosine of a cell's diagonal: a face whose normal is within it of ±up is level
     /// somewhere in the cell (a kink in v that no check at nodes resolves).
     pub fn level_cos(&self) -> f64 {
@@ -235,8 +243,10 @@ impl TiltGrid {
                 range: self.range(),
             });
         }
-        // Just below φ0 (within rounding) counts as φ0.
-        let p = if p > (self.nphi - 1) as f64 + 1e-9 { 0.0 } else { p };
+        // Just below φ0 (within rounding) counts as φ0 in a range that does not wrap; in one that
+        // does, past the last node is the seam's cell (it once snapped to φ0's: queries between
+        // the last φ node and 180° read the wrong cell, by up to 1.1 cc on generated bottles).
+        let p = if !self.wrap && p > (self.nphi - 1) as f64 + 1e-9 { 0.0 } else { p };
         Ok(self.cell_at(t, p))
     }
 }

@@ -262,6 +262,24 @@ mod hull {
         }
         assert!(t.try_volume(Tilt::from_degrees(11.0, 0.0), 0.0).is_err());
     }
+
+    #[test]
+    fn a_table_over_every_tilt_answers_between_its_last_phi_node_and_180_degrees_from_that_cell() {
+        // The cell from φ = 175° to 180° wraps to the first column: a query there through the
+        // range-checked lookup (as runs ask) must read that cell, as the plain one does, and
+        // stay within the bound against exact (it once read the cell at φ0 instead).
+        for (file, v) in common::all_shipped() {
+            let t = HullLut::build(&v, HULL, TiltRange::ALL).unwrap();
+            for phi in [175.5, 177.5, 179.9] {
+                let tilt = Tilt::from_degrees(25.0, phi);
+                let at = v.at(tilt);
+                let h = 0.5 * (at.bottom() + at.overflow_height());
+                let (checked, plain) = (t.try_volume(tilt, h).unwrap(), t.volume(tilt, h));
+                assert_eq!(checked.to_bits(), plain.to_bits(), "{file} φ {phi}: {checked} against {plain}");
+                assert!((checked - at.volume(h)).abs() <= t.error_bound(), "{file} φ {phi}");
+            }
+        }
+    }
 }
 
 /// Compound vessels' tables, one per part (issue 13), against the exact hulls.
