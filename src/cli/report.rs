@@ -32,6 +32,33 @@ pub enum ReportCommand {
         #[arg(long, value_name = "FILE.svg")]
         plot: Option<PathBuf>,
     },
+    /// The hull table's stated bound held against exact on generated convex vessels (random
+    /// hulls cut by slanted mouths, prisms, troughs, wedges, thin plates, needles, scaled and
+    /// walled ones): exits 1 when any sample exceeds the bound its table states.
+    Bounds {
+        /// Vessels to generate (they cycle through the families).
+        #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        vessels: u64,
+        /// Random (tilt, level) samples per vessel.
+        #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+        samples: u64,
+        /// Seed of the vessels and the samples.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Tilt steps Δθ = Δφ, degrees (the runs' default 5).
+        #[arg(long, default_value_t = 5.0)]
+        step: f64,
+        /// Height step, r/100 (the runs' default 2).
+        #[arg(long, default_value_t = 2.0)]
+        dh: f64,
+        /// Cells whose error could exceed this many cc answer exactly (the runs' default: one
+        /// particle, 0.1 cc at 10 particles per cc); 0 for a pure table.
+        #[arg(long, default_value_t = 0.1)]
+        tolerance: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// A session run with each vessel-function method: ms per frame against the worst deviation of
     /// every vessel's volume and level, and of particle counts, from the exact run.
     Session {
@@ -55,6 +82,11 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         ReportCommand::Accuracy { vessels, json, full, quick, save, plot } => (vessels, json, full, quick, save, plot),
         ReportCommand::Session { session, json, repeats, save } => {
             return session_report(session, *json, *repeats as usize, save);
+        }
+        ReportCommand::Bounds { vessels, samples, seed, step, dh, tolerance, json } => {
+            let tolerance = (*tolerance > 0.0).then_some(*tolerance);
+            let spec = HullLutSpec { dtheta: *step, dphi: *step, dh: *dh, tolerance };
+            return bounds_report(*vessels as usize, *samples as usize, *seed, spec, *json);
         }
     };
     let mut specs = vec![
@@ -135,9 +167,19 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         })?;
         eprintln!("plot: {}", path.display());
     }
+    // The audit: a table whose samples exceed the bound it states fails the report.
+    let exceeded: Vec<&bench::AccuracyRow> =
+        rows.iter().filter(|r| r.stated_bound.is_finite() && r.worst_dv > r.stated_bound).collect();
+    for r in &exceeded {
+        eprintln!(
+            "error: {} {}: a sample errs by {:.3e} cc, above the bound the table states, {:.3e} cc",
+            r.vessel, r.method, r.worst_dv, r.stated_bound
+        );
+    }
+    let code = if exceeded.is_empty() { 0 } else { 1 };
     if *json {
-        println!("{}", serde_json::json!({ "samples": effort.calls, "rows": rows }));
-        return Ok(0);
+        println!("{}", serde_json::json!({ "samples": effort.calls, "rows": rows, "exceeded": exceeded.len() }));
+        return Ok(code);
     }
     println!(
         "Error against exact over {} fixed-seed (tilt, level) and (tilt, volume) samples, all tilts; ns are medians \
@@ -167,7 +209,7 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
             100.0 * r.exact_cells
         );
     }
-    Ok(0)
+    Ok(code)
 }
 
 /// A median in ns, or a dash where it was not measured.
@@ -289,4 +331,88 @@ fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Opt
         );
     }
     Ok(0)
+}
+
+/// One generated vessel's audit.
+#[derive(Clone, Debug, serde::Serialize)]
+struct BoundRow {
+    vessel: String,
+    family: &'static str,
+    volume: f64,
+    radius: f64,
+    #[serde(flatten)]
+    audit: crate::tables::audit::Audit,
+}
+
+/// `decant report bounds`: the hull table of each generated vessel against exact.
+fn bounds_report(count: usize, samples: usize, seed: u64, spec: HullLutSpec, json: bool) -> Result<i32, Error> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let done = AtomicUsize::new(0);
+    let start = std::time::Instant::now();
+    let rows: Vec<Result<BoundRow, crate::tables::TableError>> = (0..count)
+        .into_par_iter()
+        .map(|k| {
+            let (v, family) = crate::vessel::random::vessel(k, seed);
+            let table = crate::tables::HullLut::build(&v, spec, crate::tables::TiltRange::ALL)?;
+            let audit = crate::tables::audit::audit(&v, &table, samples, seed.wrapping_add(k as u64));
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if n.is_multiple_of(20) || n == count {
+                eprint!("\r{n}/{count} vessels, {:.1} s", start.elapsed().as_secs_f64());
+            }
+            Ok(BoundRow { vessel: v.name.clone(), family, volume: v.cavity.volume, radius: v.radius, audit })
+        })
+        .collect();
+    eprintln!();
+    let rows: Vec<BoundRow> = rows.into_iter().collect::<Result<_, _>>()?;
+    let exceeded: Vec<&BoundRow> = rows.iter().filter(|r| r.audit.exceeded()).collect();
+    let code = if exceeded.is_empty() { 0 } else { 1 };
+    let ratio = |rs: &[&BoundRow]| rs.iter().map(|r| r.audit.ratio()).fold(0.0, f64::max);
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({ "spec": spec, "seed": seed, "samples": samples, "rows": rows,
+                                "exceeded": exceeded.len(), "worst_ratio": ratio(&rows.iter().collect::<Vec<_>>()) })
+        );
+        return Ok(code);
+    }
+    println!(
+        "hull-lut {}°×{}°×{}r/100{} on {count} generated vessels, {samples} samples each (tilts over the sphere, levels over the height), seed {seed}\n",
+        spec.dtheta,
+        spec.dphi,
+        spec.dh,
+        spec.tolerance.map_or(String::new(), |t| format!(" ≤{t}cc"))
+    );
+    println!(
+        "| family | vessels | worst sample / stated bound | exceeded | largest stated bound cc | exact cells (mean) |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|");
+    for family in crate::vessel::random::FAMILIES {
+        let of: Vec<&BoundRow> = rows.iter().filter(|r| r.family == family).collect();
+        if of.is_empty() {
+            continue;
+        }
+        println!(
+            "| {family} | {} | {:.3} | {} | {:.3e} | {:.1}% |",
+            of.len(),
+            ratio(&of),
+            of.iter().filter(|r| r.audit.exceeded()).count(),
+            of.iter().map(|r| r.audit.bound).fold(0.0, f64::max),
+            100.0 * of.iter().map(|r| r.audit.exact_cells).sum::<f64>() / of.len() as f64
+        );
+    }
+    for r in exceeded.iter().take(20) {
+        eprintln!(
+            "error: {} ({:.4} cc, r {:.4} cm): a sample at θ {:.3}° φ {:.3}° H {:.6} cm errs by {:.3e} cc, above the stated bound {:.3e} cc",
+            r.vessel,
+            r.volume,
+            r.radius,
+            r.audit.worst_at[0],
+            r.audit.worst_at[1],
+            r.audit.worst_at[2],
+            r.audit.worst,
+            r.audit.bound
+        );
+    }
+    Ok(code)
 }

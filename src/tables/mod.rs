@@ -4,6 +4,7 @@
 //! interpolant so that v(h(V)) = V. The exact f64 functions stay the reference every table is
 //! measured against (`decant report accuracy`).
 
+pub mod audit;
 pub mod grid;
 pub mod paper;
 

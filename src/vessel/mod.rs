@@ -12,6 +12,7 @@ pub mod hull;
 pub mod mesh;
 pub mod parry;
 pub mod pockets;
+pub mod random;
 pub mod shapes;
 pub mod slabs;
 pub mod sphere;

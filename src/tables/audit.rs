@@ -1,0 +1,68 @@
+//! A table's stated bound held against exact evaluation at random samples: what `report
+//! accuracy` and `report bounds` print and the property tests assert.
+
+use super::Table;
+use crate::pose::Tilt;
+use crate::rng::SplitMix64;
+use crate::vessel::Vessel;
+
+/// The worst error of a table over random samples against the bound it states.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Audit {
+    /// Samples taken.
+    pub samples: usize,
+    /// The worst |v_table − v_exact| seen, cc.
+    pub worst: f64,
+    /// Where: θ, φ (degrees) and H (cm from C).
+    pub worst_at: [f64; 3],
+    /// The table's stated bound, cc (NaN when it states none).
+    pub bound: f64,
+    /// The share of tilt cells answered exactly.
+    pub exact_cells: f64,
+}
+
+impl Audit {
+    /// Whether a sample exceeded the stated bound.
+    pub fn exceeded(&self) -> bool {
+        self.worst > self.bound
+    }
+
+    /// worst / bound.
+    pub fn ratio(&self) -> f64 {
+        self.worst / self.bound
+    }
+}
+
+/// A random tilt over the whole sphere of up vectors (uniform on it, not in θ and φ).
+pub fn random_tilt(rng: &mut SplitMix64) -> Tilt {
+    let (z, a) = (rng.range(-1.0, 1.0), rng.range(0.0, std::f64::consts::TAU));
+    let s = (1.0 - z * z).sqrt();
+    Tilt::from_up_in_vessel(glam::DVec3::new(s * a.cos(), z, s * a.sin()))
+}
+
+/// `samples` fixed-seed (tilt, level) samples of `table` for `vessel`'s cavity: tilts over the
+/// whole sphere, levels uniform over the cavity's whole height at that tilt (a little past both
+/// ends, where the clamps act).
+pub fn audit(vessel: &Vessel, table: &dyn Table, samples: usize, seed: u64) -> Audit {
+    let mut rng = SplitMix64::new(seed);
+    let (mut worst, mut worst_at) = (0.0f64, [0.0; 3]);
+    for _ in 0..samples {
+        let tilt = random_tilt(&mut rng);
+        let at = vessel.at(tilt);
+        let (lo, hi) = (at.bottom(), at.top());
+        let margin = 0.02 * (hi - lo);
+        let h = rng.range(lo - margin, hi + margin);
+        let e = (table.volume(tilt, h) - at.volume(h)).abs();
+        if e > worst || e.is_nan() {
+            worst = if e.is_nan() { f64::INFINITY } else { e };
+            worst_at = [tilt.theta.to_degrees(), tilt.phi.to_degrees(), h];
+        }
+    }
+    Audit {
+        samples,
+        worst,
+        worst_at,
+        bound: table.error_bound().unwrap_or(f64::NAN),
+        exact_cells: table.exact_fraction(),
+    }
+}
