@@ -150,6 +150,30 @@ pub(super) fn certify(
     (stiff, bound)
 }
 
+/// Each face of `hull` (its outward normal) with the most v's slope in tilt can jump by where
+/// the face turns level, cc per radian: its area times its extent (∫ over the face of the
+/// distance from the line it turns about).
+fn kinks(hull: &Hull) -> Vec<(DVec3, f64)> {
+    hull.faces()
+        .into_iter()
+        .map(|(p, tris)| {
+            let area: f64 = tris.iter().map(|&t| hull.areas[t].length() / 2.0).sum();
+            let mut corners: Vec<DVec3> =
+                tris.iter().flat_map(|&t| hull.triangles[t]).map(|i| hull.vertices[i as usize]).collect();
+            corners.dedup();
+            let extent =
+                corners.iter().flat_map(|a| corners.iter().map(move |b| (*a - *b).length())).fold(0.0, f64::max);
+            (p.normal, area * extent)
+        })
+        .collect()
+}
+
+/// Where in a cell (fractions along θ and φ) the build checks the blend against exact: its
+/// centre, where a smooth v makes the blend err most, and halfway from it to each corner, where
+/// a vertex or edge crossing the level off the centre does (checked at the centre alone, samples
+/// inside cells erred by up to 1.9× the stated bound on generated vessels).
+pub(super) const CHECKS: &[(f64, f64)] = &[(0.5, 0.5), (0.25, 0.25), (0.25, 0.75), (0.75, 0.25), (0.75, 0.75)];
+
 /// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
 fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f64) {
     if outer { at.outer_volume_and_area_unclamped(height) } else { at.volume_and_area_unclamped(height) }
@@ -281,27 +305,37 @@ impl HullLut {
         // Where the mouth face is level (within the cell's diagonal) the closed hull's volume has a
         // kink just below F that no check at nodes resolves: those cells answer exactly.
         let level = g.level_cos();
+        let kinks = kinks(if self.outer { &vessel.outer } else { &vessel.cavity });
+        let across = (g.dtheta + g.dphi).to_radians() / 4.0;
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
                 let (tilt, cell) = g.cell_centre(n);
-                if vessel.mouth_normal.dot(tilt.up_in_vessel()).abs() >= level {
+                let up = tilt.up_in_vessel();
+                if vessel.mouth_normal.dot(up).abs() >= level {
                     return (cell.cols[0], f64::INFINITY);
                 }
-                let at = vessel.at(tilt);
-                let top = at.overflow_height();
-                let error = |h: f64| (self.blend(&cell, h) - unclamped(&at, self.outer, h).0).abs();
-                let mut worst = error(top);
-                for f in [1e-3, 3e-3, 1e-2, 3e-2] {
-                    worst = worst.max(error(top - f * self.radius));
+                // A face that can be level in the cell puts a kink in v that checks at points
+                // can miss: the blend errs by at most the kink's size times a quarter step.
+                let kink: f64 = kinks.iter().filter(|(m, _)| m.dot(up).abs() >= level).map(|(_, j)| j * across).sum();
+                let mut worst: f64 = 0.0;
+                for &(s, t) in CHECKS {
+                    let (tilt, cell) = g.cell_point(n, s, t);
+                    let at = vessel.at(tilt);
+                    let top = at.overflow_height();
+                    let error = |h: f64| (self.blend(&cell, h) - unclamped(&at, self.outer, h).0).abs();
+                    worst = worst.max(error(top));
+                    for f in [1e-3, 3e-3, 1e-2, 3e-2] {
+                        worst = worst.max(error(top - f * self.radius));
+                    }
+                    let lo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0);
+                    let mut k = lo as f64;
+                    while -self.radius + k * self.step < top {
+                        worst = worst.max(error(-self.radius + k * self.step));
+                        k += 0.5;
+                    }
                 }
-                let lo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0);
-                let mut k = lo as f64;
-                while -self.radius + k * self.step < top {
-                    worst = worst.max(error(-self.radius + k * self.step));
-                    k += 0.5;
-                }
-                (cell.cols[0], worst)
+                (cell.cols[0], worst + kink / 2.0)
             })
             .collect();
         let (stiff, bound) = certify(errors, self.columns.len(), self.spec.tolerance, self.total);

@@ -113,7 +113,7 @@ impl PartsLut {
                 if planes.iter().any(|p| p.dot(up).abs() >= level) {
                     return (cell.cols[0], f64::INFINITY);
                 }
-                let worst = |solids: &[Solid], hulls: &[&Hull]| -> f64 {
+                let worst = |solids: &[Solid], hulls: &[&Hull], up: DVec3, cell: &super::grid::Cell| -> f64 {
                     let ats: Vec<HullAt> = hulls.iter().map(|h| HullAt::new(h, up)).collect();
                     let extents: Vec<(f64, f64)> = ats.iter().map(HullAt::extent).collect();
                     let (lo, hi) =
@@ -134,14 +134,25 @@ impl PartsLut {
                         .map(|x| {
                             (solids.iter().zip(&ats).zip(&extents))
                                 .filter(|(_, e)| x > e.0 - step && x < e.1 + step)
-                                .map(|((s, at), _)| (s.table.blend(&cell, x - up.dot(s.center)) - at.below(x).0).abs())
+                                .map(|((s, at), _)| (s.table.blend(cell, x - up.dot(s.center)) - at.below(x).0).abs())
                                 .sum::<f64>()
                         })
                         .fold(0.0, f64::max)
                 };
                 let parts: Vec<&Hull> = c.parts.iter().collect();
                 let outer_hulls: Vec<&Hull> = outer.iter().map(|o| o.0).collect();
-                (cell.cols[0], worst(&self.parts, &parts).max(worst(&self.outer, &outer_hulls)))
+                let mut most: f64 = 0.0;
+                for &(s, t) in super::hull::CHECKS {
+                    let (tilt, cell) = g.cell_point(n, s, t);
+                    let up = tilt.up_in_vessel();
+                    most = most.max(worst(&self.parts, &parts, up, &cell).max(worst(
+                        &self.outer,
+                        &outer_hulls,
+                        up,
+                        &cell,
+                    )));
+                }
+                (cell.cols[0], most)
             })
             .collect();
         let total: f64 = c.volume + outer.iter().map(|(h, _)| h.volume).sum::<f64>();

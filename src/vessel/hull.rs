@@ -446,6 +446,12 @@ impl Hull {
     /// A face of a convex polytope is connected, so each plane is grown from a seed triangle
     /// across shared edges to its coplanar neighbours: O(triangles).
     pub fn planes(&self) -> Vec<Plane> {
+        self.faces().into_iter().map(|(p, _)| p).collect()
+    }
+
+    /// The distinct faces: each one's plane (outward) and its triangles (indices into
+    /// `triangles`), in the order of [`Hull::planes`].
+    pub fn faces(&self) -> Vec<(Plane, Vec<usize>)> {
         let scale = self.vertices.iter().map(|v| v.length()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
         let twin = self.edge_owners();
         let on = |p: &Plane, k: usize| {
@@ -454,7 +460,7 @@ impl Hull {
                 .all(|&i| (p.normal.dot(self.vertices[i as usize]) - p.offset).abs() <= 1e-9 * scale)
         };
         let mut seen = vec![false; self.triangles.len()];
-        let mut planes: Vec<Plane> = Vec::new();
+        let mut faces: Vec<(Plane, Vec<usize>)> = Vec::new();
         let mut stack = Vec::new();
         for (k, t) in self.triangles.iter().enumerate() {
             let [a, b, c] = t.map(|i| self.vertices[i as usize]);
@@ -466,7 +472,9 @@ impl Hull {
             let plane = Plane { normal, offset: normal.dot(a) };
             seen[k] = true;
             stack.push(k);
+            let mut tris = Vec::new();
             while let Some(f) = stack.pop() {
+                tris.push(f);
                 let tf = self.triangles[f];
                 for e in 0..3 {
                     if let Some(&g) = twin.get(&(tf[(e + 1) % 3], tf[e]))
@@ -478,9 +486,9 @@ impl Hull {
                     }
                 }
             }
-            planes.push(plane);
+            faces.push((plane, tris));
         }
-        planes
+        faces
     }
 
     /// Edges where the surface bends by more than 15° (the outline worth drawing: a box's edges, a

@@ -1,6 +1,7 @@
 //! decant's integration tests in one binary (as parry keeps them): every test binary links the
 //! Rerun SDK, and on two cores one link instead of eight is most of a warm CI run.
 
+mod bounds;
 mod capture;
 mod cli;
 mod closed_forms;
