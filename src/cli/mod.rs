@@ -7,6 +7,7 @@ pub mod plot;
 pub mod report;
 pub mod reproduce;
 pub mod run;
+mod test;
 mod vessel;
 
 use std::ffi::OsString;
@@ -42,6 +43,10 @@ enum Command {
     },
     /// Run the session embedded in a recording again and report the first logged difference.
     Reproduce(reproduce::ReproduceArgs),
+    /// Run each session that states expectations ("expect") and check them against its recording
+    /// read back (or check a recording against the session it embeds): one line per check, exit 1
+    /// when one fails.
+    Test(test::TestArgs),
     /// Measure speed: medians, with a baseline measured in the same run.
     Bench(bench::BenchArgs),
     /// Import real captures: pose recordings in the units and axes robots and trackers write.
@@ -115,6 +120,7 @@ where
         Command::Vessel { command: VesselCommand::Show(args) } => vessel::show(&args),
         Command::Run(args) => run::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Test(args) => test::run(&args),
         Command::Report { command } => report::run(&command),
         Command::Bench(args) => bench::run(&args),
         Command::Check { command } => check::run(&command),

@@ -37,6 +37,9 @@ struct RawSession {
     vessels: Vec<RawVessel>,
     #[serde(default)]
     faucets: Vec<RawFaucet>,
+    /// The session's own checks (`decant test`).
+    #[serde(default)]
+    expect: Vec<super::expect::RawExpect>,
 }
 
 fn default_exchange_rate() -> f64 {
@@ -455,9 +458,12 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             ));
         }
     }
+    let ids: Vec<String> = vessels.iter().map(|v| v.id.clone()).collect();
+    let expect = super::expect::validate(raw.expect, &ids, path)?;
     Ok(Session {
         name,
         path: path.to_path_buf(),
+        expect,
         frame_rate,
         frames: raw.frames as u64,
         exchange_rate,

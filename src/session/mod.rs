@@ -3,6 +3,7 @@
 //! A session file is validated into these types by [`file::load`]; the simulation only reads them.
 
 pub mod bundle;
+pub mod expect;
 pub mod file;
 pub mod spline;
 
@@ -138,6 +139,8 @@ pub struct Session {
     pub vessels: Vec<SessionVessel>,
     /// The faucets.
     pub faucets: Vec<Faucet>,
+    /// Its own checks on what its recording shows (`"expect"`, run by `decant test`).
+    pub expect: Vec<expect::Expectation>,
     /// What loading its vessel files found (a concave mesh cut into slabs or replaced by its
     /// hull), each line naming the vessel.
     pub warnings: Vec<String>,

@@ -7,6 +7,7 @@ mod cli;
 mod closed_forms;
 mod common;
 mod compound;
+mod expect;
 mod fuzz;
 mod hull;
 mod inspector;

@@ -1,0 +1,98 @@
+//! The user's own checks: `"expect"` in a session, `decant test` on sessions and recordings.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use crate::common::{self, decant, temp_dir};
+
+/// The paper's scene with its shape path made absolute and `expect` replaced, in `dir`.
+fn scene_with(dir: &Path, expect: Value) -> PathBuf {
+    let text = std::fs::read_to_string(common::recordings_dir().join("catch_hold_spill.json")).unwrap();
+    let mut s: Value = serde_json::from_str(&text).unwrap();
+    s["vessels"][0]["shape"] = common::vessels_dir().join("hemisphere_r5.json").to_str().unwrap().into();
+    s["expect"] = expect;
+    let path = dir.join("catch_hold_spill.json");
+    std::fs::write(&path, s.to_string()).unwrap();
+    path
+}
+
+#[test]
+fn the_shipped_sessions_hold_their_own_expectations_read_back_from_their_recordings() {
+    let out = temp_dir("expect_shipped");
+    let r = decant(&["test", "recordings", "--json", "--out", out.to_str().unwrap()], "");
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let tested = v["tested"].as_array().unwrap();
+    assert!(tested.len() >= 5, "{} sessions state expectations", tested.len());
+    assert!(v["passed"].as_u64().unwrap() >= 20 && v["failed"] == 0, "{v}");
+    // Each was checked on the recording it wrote, which exists.
+    for t in tested {
+        assert!(Path::new(t["recording"].as_str().unwrap()).is_file(), "{t}");
+    }
+}
+
+#[test]
+fn a_wrong_expectation_fails_with_exit_1_naming_it_and_the_value_seen() {
+    let dir = temp_dir("expect_wrong");
+    let path = scene_with(
+        &dir,
+        serde_json::json!([
+            { "name": "holds what it caught", "path": "plots/vessels/cup/volume", "at": 7.5, "near": 144.0, "within": 0.1 },
+            { "name": "holds a litre", "path": "plots/vessels/cup/volume", "at": 7.5, "near": 1000.0, "within": 1.0 },
+            { "name": "never spills", "event": "cup: spill start", "never": true }
+        ]),
+    );
+    let junit = dir.join("junit.xml");
+    let r = decant(
+        &["test", path.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--junit", junit.to_str().unwrap()],
+        "",
+    );
+    assert_eq!(r.code, 1, "{}\n{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains("test catch_hold_spill::holds what it caught ... ok"), "{}", r.stdout);
+    assert!(r.stdout.contains("test catch_hold_spill::holds a litre ... FAILED"), "{}", r.stdout);
+    assert!(r.stdout.contains("not within 1 of 1000"), "{}", r.stdout);
+    assert!(r.stdout.contains("test catch_hold_spill::never spills ... FAILED"), "{}", r.stdout);
+    assert!(r.stdout.trim_end().ends_with("1 passed, 2 failed (1 sessions)"), "{}", r.stdout);
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(xml.matches("<testcase ").count(), 3, "{xml}");
+    assert_eq!(xml.matches("<failure ").count(), 2, "{xml}");
+    // The recording it wrote, checked again on its own: the session it embeds states the same.
+    let rrd = dir.join("catch_hold_spill.rrd");
+    let again = decant(&["test", rrd.to_str().unwrap(), "--json"], "");
+    assert_eq!(again.code, 1, "{}", again.stderr);
+    let v: Value = serde_json::from_str(&again.stdout).unwrap();
+    assert_eq!((v["passed"].as_u64(), v["failed"].as_u64()), (Some(1), Some(2)), "{v}");
+    // And against another session's expectations, with --expect.
+    let right = temp_dir("expect_right");
+    let other = scene_with(
+        &right,
+        serde_json::json!([{ "name": "nothing lost", "path": "plots/liquid/conservation_error", "always": true, "min": -1e-9, "max": 1e-9 }]),
+    );
+    let r = decant(&["test", rrd.to_str().unwrap(), "--expect", other.to_str().unwrap()], "");
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains("test catch_hold_spill::nothing lost ... ok"), "{}", r.stdout);
+}
+
+#[test]
+fn an_expectation_on_a_path_the_session_does_not_log_is_bad_input_naming_the_paths_it_does() {
+    let dir = temp_dir("expect_bad");
+    let path = scene_with(
+        &dir,
+        serde_json::json!([{ "name": "x", "path": "plots/vessels/mug/volume", "at": 1.0, "min": 0.0 }]),
+    );
+    let r = decant(&["test", path.to_str().unwrap(), "--out", dir.to_str().unwrap()], "");
+    assert_eq!(r.code, 2, "{}\n{}", r.stdout, r.stderr);
+    for needle in ["expect[0].path", "plots/vessels/mug/volume", "plots/vessels/cup/volume", path.to_str().unwrap()] {
+        assert!(r.stderr.contains(needle), "{needle}: {}", r.stderr);
+    }
+    assert!(!dir.join("catch_hold_spill.rrd").exists(), "nothing is run");
+    // A session without expectations named directly is refused the same way.
+    let plain = dir.join("plain.json");
+    let mut s: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    s.as_object_mut().unwrap().remove("expect");
+    std::fs::write(&plain, s.to_string()).unwrap();
+    let r = decant(&["test", plain.to_str().unwrap()], "");
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("states no expectations"), "{}", r.stderr);
+}
