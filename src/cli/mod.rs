@@ -2,6 +2,7 @@
 
 mod bench;
 mod check;
+mod diff;
 pub mod import;
 pub mod plot;
 pub mod report;
@@ -47,6 +48,9 @@ enum Command {
     /// read back (or check a recording against the session it embeds): one line per check, exit 1
     /// when one fails.
     Test(test::TestArgs),
+    /// Compare two recordings: every logged scalar, point-cloud size and mesh volume per entity
+    /// and frame, and the sessions they embed; exit 1 when they differ.
+    Diff(diff::DiffArgs),
     /// Measure speed: medians, with a baseline measured in the same run.
     Bench(bench::BenchArgs),
     /// Import real captures: pose recordings in the units and axes robots and trackers write.
@@ -121,6 +125,7 @@ where
         Command::Run(args) => run::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Test(args) => test::run(&args),
+        Command::Diff(args) => diff::run(&args),
         Command::Report { command } => report::run(&command),
         Command::Bench(args) => bench::run(&args),
         Command::Check { command } => check::run(&command),

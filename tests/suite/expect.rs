@@ -96,3 +96,54 @@ fn an_expectation_on_a_path_the_session_does_not_log_is_bad_input_naming_the_pat
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("states no expectations"), "{}", r.stderr);
 }
+
+#[test]
+fn diff_finds_two_runs_of_a_session_the_same_and_names_what_one_changed_number_moves() {
+    let dir = temp_dir("diff");
+    let run = |session: &Path, rrd: &str| {
+        let r = decant(&["run", session.to_str().unwrap(), "--save", dir.join(rrd).to_str().unwrap()], "");
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        dir.join(rrd)
+    };
+    let base = scene_with(&dir, serde_json::json!([]));
+    let (a, b) = (run(&base, "a.rrd"), run(&base, "b.rrd"));
+    let same = decant(&["diff", a.to_str().unwrap(), b.to_str().unwrap()], "");
+    assert_eq!(same.code, 0, "{}\n{}", same.stdout, same.stderr);
+    assert!(same.stdout.starts_with("same: "), "{}", same.stdout);
+    // The tap at 25 cc/s instead of 24, in whole particles of 0.1 cc: what it has supplied by
+    // frame k is ⌊10·k·rate/24⌋/10, which first differs at the k where ⌊10.41…·k⌋ ≠ 10·k.
+    let other = temp_dir("diff_other");
+    let changed = scene_with(&other, serde_json::json!([]));
+    let mut s: Value = serde_json::from_str(&std::fs::read_to_string(&changed).unwrap()).unwrap();
+    s["faucets"][0]["rate_cc_per_s"] = 25.0.into();
+    std::fs::write(&changed, s.to_string()).unwrap();
+    let c = run(&changed, "c.rrd");
+    let first = (1..).find(|k: &i64| (10 * k * 25) / 24 != 10 * k).unwrap();
+    let r = decant(&["diff", a.to_str().unwrap(), c.to_str().unwrap(), "--json"], "");
+    assert_eq!(r.code, 1, "{}\n{}", r.stdout, r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let supplied = v["differs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["entity"] == "plots/liquid/supplied")
+        .expect("supplied differs");
+    assert_eq!(supplied["first_frame"].as_i64(), Some(first), "{supplied}");
+    assert!((supplied["first_time"].as_f64().unwrap() - first as f64 / 24.0).abs() < 1e-12);
+    assert!(!v["inputs_differ"].as_array().unwrap().is_empty(), "the embedded sessions differ: {v}");
+    // Restricted to one family of paths, and with a tolerance wide enough, they agree.
+    let only = decant(
+        &["diff", a.to_str().unwrap(), c.to_str().unwrap(), "--json", "--path", "plots/vessels/*/max_volume"],
+        "",
+    );
+    let v: Value = serde_json::from_str(&only.stdout).unwrap();
+    assert_eq!((only.code, v["differs"].as_array().unwrap().len()), (0, 0), "{v}");
+    // (The plots are logged every frame; what is drawn, such as the particles, only when there is
+    // some, so there one run logs frames the other does not, which no tolerance makes the same.)
+    let wide =
+        decant(&["diff", a.to_str().unwrap(), c.to_str().unwrap(), "--path", "plots/*", "--absolute", "1e6"], "");
+    assert_eq!(wide.code, 0, "{}", wide.stdout);
+    // Bad input: exit 2.
+    assert_eq!(decant(&["diff", a.to_str().unwrap(), "no_such.rrd"], "").code, 2);
+    assert_eq!(decant(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--relative", "-1"], "").code, 2);
+}
