@@ -1,4 +1,22 @@
-//! Reading recordings back with the Rerun SDK's own decoder: what tests and `decant reproduce` see.
+//! Reading recordings back with the Rerun SDK's own decoder: what tests, `decant test`,
+//! `decant diff` and `decant reproduce` see, and the way to assert on logged quantities from
+//! Rust. Series are keyed by entity path (the README's entity contract, without the leading
+//! slash) and `frame`; a frame's `sim_time` is frame / the session's frame rate.
+//!
+//! ```no_run
+//! use decant::logging::readback::Logged;
+//!
+//! let logged = Logged::from_file("recordings/out/catch_hold_spill.rrd".as_ref())?;
+//! // The bowl's volume on the last frame, and the accounting identity on every frame.
+//! let volume = logged.series("plots/vessels/cup/volume").expect("logged");
+//! let (_, last) = volume.iter().next_back().expect("a frame");
+//! assert!((last - 6.734).abs() <= 0.1);
+//! let error = logged.series("plots/liquid/conservation_error").expect("logged");
+//! assert!(error.values().all(|e| e.abs() <= 1e-9));
+//! // Events: (frame, entity, text).
+//! assert!(logged.texts.iter().any(|(_, entity, text)| entity == "events" && text == "cup: spill start"));
+//! # Ok::<(), decant::Error>(())
+//! ```
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -147,3 +147,57 @@ fn diff_finds_two_runs_of_a_session_the_same_and_names_what_one_changed_number_m
     assert_eq!(decant(&["diff", a.to_str().unwrap(), "no_such.rrd"], "").code, 2);
     assert_eq!(decant(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--relative", "-1"], "").code, 2);
 }
+
+#[test]
+fn the_python_example_checks_a_recording_with_the_rerun_sdks_reader() {
+    let python = std::process::Command::new("python3").args(["-c", "import rerun.experimental"]).output();
+    if !python.is_ok_and(|o| o.status.success()) {
+        eprintln!("skipped: python3 with rerun-sdk 0.36.3 is not installed");
+        return;
+    }
+    let dir = temp_dir("python");
+    let check = |session: &Path, rrd: &str| {
+        let rrd = dir.join(rrd);
+        let r = decant(&["run", session.to_str().unwrap(), "--save", rrd.to_str().unwrap()], "");
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/check_recording.py");
+        std::process::Command::new("python3").arg(example).arg(&rrd).output().unwrap()
+    };
+    let ok = check(&scene_with(&dir, serde_json::json!([])), "scene.rrd");
+    assert!(ok.status.success(), "{}{}", String::from_utf8_lossy(&ok.stdout), String::from_utf8_lossy(&ok.stderr));
+    // Tilted to 30° instead of 60°, the bowl keeps a larger cap: the example's check fails.
+    let other = temp_dir("python_30");
+    let path = scene_with(&other, serde_json::json!([]));
+    let mut s: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    for k in [2, 3] {
+        s["vessels"][0]["pose"][k]["theta"] = 30.0.into();
+    }
+    std::fs::write(&path, s.to_string()).unwrap();
+    let failed = check(&path, "thirty.rrd");
+    assert!(!failed.status.success(), "a 30° tilt passed the 60° check");
+    assert!(
+        String::from_utf8_lossy(&failed.stderr).contains("AssertionError"),
+        "{}",
+        String::from_utf8_lossy(&failed.stderr)
+    );
+}
+
+#[test]
+fn the_recording_readers_documented_example_holds_on_the_papers_scene() {
+    // The example in `logging::readback`'s docs (which are not compiled as doctests), run.
+    use decant::logging::readback::Logged;
+    let dir = temp_dir("readback_example");
+    let rrd = dir.join("catch_hold_spill.rrd");
+    let r = decant(
+        &["run", scene_with(&dir, serde_json::json!([])).to_str().unwrap(), "--save", rrd.to_str().unwrap()],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let logged = Logged::from_file(&rrd).unwrap();
+    let volume = logged.series("plots/vessels/cup/volume").expect("logged");
+    let (_, last) = volume.iter().next_back().expect("a frame");
+    assert!((last - 6.734).abs() <= 0.1, "{last}");
+    let error = logged.series("plots/liquid/conservation_error").expect("logged");
+    assert!(error.values().all(|e| e.abs() <= 1e-9));
+    assert!(logged.texts.iter().any(|(_, entity, text)| entity == "events" && text == "cup: spill start"));
+}
