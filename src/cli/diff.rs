@@ -145,15 +145,25 @@ pub fn run(args: &DiffArgs) -> Result<i32, Error> {
         }
         differs.extend(d);
     }
-    // What changed in the input: the embedded files that differ.
+    // What changed in the input: the sessions' fields that differ (wherever each file was),
+    // then the other embedded files that differ.
     let inputs: Vec<String> = match (&ba, &bb) {
         (Some(x), Some(y)) => {
+            let parse =
+                |b: &Bundle| b.files.get(&b.session).and_then(|t| serde_json::from_str::<serde_json::Value>(t).ok());
+            let mut out = Vec::new();
+            if let (Some(p), Some(q)) = (parse(x), parse(y)) {
+                json_differences("session", &p, &q, &mut out);
+            }
             let keys: BTreeSet<&String> =
                 x.files.keys().chain(y.files.keys()).chain(x.binary.keys()).chain(y.binary.keys()).collect();
-            keys.into_iter()
-                .filter(|k| x.files.get(*k) != y.files.get(*k) || x.binary.get(*k) != y.binary.get(*k))
-                .cloned()
-                .collect()
+            out.extend(
+                keys.into_iter()
+                    .filter(|k| **k != x.session && **k != y.session)
+                    .filter(|k| x.files.get(*k) != y.files.get(*k) || x.binary.get(*k) != y.binary.get(*k))
+                    .map(|k| format!("{k}: differs")),
+            );
+            out
         }
         _ => Vec::new(),
     };
@@ -166,7 +176,7 @@ pub fn run(args: &DiffArgs) -> Result<i32, Error> {
         );
     } else {
         for f in &inputs {
-            println!("input {f}: differs between the embedded sessions");
+            println!("input {f}");
         }
         for d in &differs {
             let show = |v: Option<f64>| v.map_or("nothing".to_string(), |v| v.to_string());
@@ -188,4 +198,33 @@ pub fn run(args: &DiffArgs) -> Result<i32, Error> {
         }
     }
     Ok(if same { 0 } else { 1 })
+}
+
+/// The fields where two JSON values differ, as `path: a against b` (at most 50).
+fn json_differences(at: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+    use serde_json::Value;
+    if out.len() >= 50 || a == b {
+        return;
+    }
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys: BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            for k in keys {
+                match (x.get(k), y.get(k)) {
+                    (Some(p), Some(q)) => json_differences(&format!("{at}.{k}"), p, q, out),
+                    (p, q) => out.push(format!(
+                        "{at}.{k}: {} against {}",
+                        p.map_or("nothing".into(), |v| v.to_string()),
+                        q.map_or("nothing".into(), |v| v.to_string())
+                    )),
+                }
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (k, (p, q)) in x.iter().zip(y).enumerate() {
+                json_differences(&format!("{at}[{k}]"), p, q, out);
+            }
+        }
+        _ => out.push(format!("{at}: {a} against {b}")),
+    }
 }

@@ -130,7 +130,10 @@ fn diff_finds_two_runs_of_a_session_the_same_and_names_what_one_changed_number_m
         .expect("supplied differs");
     assert_eq!(supplied["first_frame"].as_i64(), Some(first), "{supplied}");
     assert!((supplied["first_time"].as_f64().unwrap() - first as f64 / 24.0).abs() < 1e-12);
-    assert!(!v["inputs_differ"].as_array().unwrap().is_empty(), "the embedded sessions differ: {v}");
+    // What changed in the input, by field: the tap's rate, and only that (the two sessions sit
+    // in different folders, with the same absolute shape path).
+    let inputs: Vec<&str> = v["inputs_differ"].as_array().unwrap().iter().map(|x| x.as_str().unwrap()).collect();
+    assert_eq!(inputs, ["session.faucets[0].rate_cc_per_s: 24 against 25.0"], "{v}");
     // Restricted to one family of paths, and with a tolerance wide enough, they agree.
     let only = decant(
         &["diff", a.to_str().unwrap(), c.to_str().unwrap(), "--json", "--path", "plots/vessels/*/max_volume"],
