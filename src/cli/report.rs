@@ -55,6 +55,10 @@ pub enum ReportCommand {
         /// particle, 0.1 cc at 10 particles per cc); 0 for a pure table.
         #[arg(long, default_value_t = 0.1)]
         tolerance: f64,
+        /// Generated bottles (stacked frusta, half of them walled) and their part tables, for any
+        /// body and the outer solid, instead of convex vessels.
+        #[arg(long)]
+        compound: bool,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -83,10 +87,10 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         ReportCommand::Session { session, json, repeats, save } => {
             return session_report(session, *json, *repeats as usize, save);
         }
-        ReportCommand::Bounds { vessels, samples, seed, step, dh, tolerance, json } => {
+        ReportCommand::Bounds { vessels, samples, seed, step, dh, tolerance, compound, json } => {
             let tolerance = (*tolerance > 0.0).then_some(*tolerance);
             let spec = HullLutSpec { dtheta: *step, dphi: *step, dh: *dh, tolerance };
-            return bounds_report(*vessels as usize, *samples as usize, *seed, spec, *json);
+            return bounds_report(*vessels as usize, *samples as usize, *seed, spec, *compound, *json);
         }
     };
     let mut specs = vec![
@@ -345,7 +349,14 @@ struct BoundRow {
 }
 
 /// `decant report bounds`: the hull table of each generated vessel against exact.
-fn bounds_report(count: usize, samples: usize, seed: u64, spec: HullLutSpec, json: bool) -> Result<i32, Error> {
+fn bounds_report(
+    count: usize,
+    samples: usize,
+    seed: u64,
+    spec: HullLutSpec,
+    compound: bool,
+    json: bool,
+) -> Result<i32, Error> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let done = AtomicUsize::new(0);
@@ -353,9 +364,17 @@ fn bounds_report(count: usize, samples: usize, seed: u64, spec: HullLutSpec, jso
     let rows: Vec<Result<BoundRow, crate::tables::TableError>> = (0..count)
         .into_par_iter()
         .map(|k| {
-            let (v, family) = crate::vessel::random::vessel(k, seed);
-            let table = crate::tables::HullLut::build(&v, spec, crate::tables::TiltRange::ALL)?;
-            let audit = crate::tables::audit::audit(&v, &table, samples, seed.wrapping_add(k as u64));
+            let (v, family, audit) = if compound {
+                let v = crate::vessel::random::compound(k, seed);
+                let table = crate::tables::PartsLut::build(&v, spec, crate::tables::TiltRange::ALL, true)?;
+                let audit = crate::tables::audit::audit_parts(&v, &table, samples, seed.wrapping_add(k as u64));
+                (v, crate::vessel::random::COMPOUND, audit)
+            } else {
+                let (v, family) = crate::vessel::random::vessel(k, seed);
+                let table = crate::tables::HullLut::build(&v, spec, crate::tables::TiltRange::ALL)?;
+                let audit = crate::tables::audit::audit(&v, &table, samples, seed.wrapping_add(k as u64));
+                (v, family, audit)
+            };
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if n.is_multiple_of(20) || n == count {
                 eprint!("\r{n}/{count} vessels, {:.1} s", start.elapsed().as_secs_f64());
@@ -377,7 +396,8 @@ fn bounds_report(count: usize, samples: usize, seed: u64, spec: HullLutSpec, jso
         return Ok(code);
     }
     println!(
-        "hull-lut {}°×{}°×{}r/100{} on {count} generated vessels, {samples} samples each (tilts over the sphere, levels over the height), seed {seed}\n",
+        "{} {}°×{}°×{}r/100{} on {count} generated vessels, {samples} samples each (tilts over the sphere, levels over the height), seed {seed}\n",
+        if compound { "part tables" } else { "hull-lut" },
         spec.dtheta,
         spec.dphi,
         spec.dh,
@@ -387,8 +407,8 @@ fn bounds_report(count: usize, samples: usize, seed: u64, spec: HullLutSpec, jso
         "| family | vessels | worst sample / stated bound | exceeded | largest stated bound cc | exact cells (mean) |"
     );
     println!("|---|---:|---:|---:|---:|---:|");
-    for family in crate::vessel::random::FAMILIES {
-        let of: Vec<&BoundRow> = rows.iter().filter(|r| r.family == family).collect();
+    for family in crate::vessel::random::FAMILIES.iter().chain(&[crate::vessel::random::COMPOUND]) {
+        let of: Vec<&BoundRow> = rows.iter().filter(|r| r.family == *family).collect();
         if of.is_empty() {
             continue;
         }

@@ -66,3 +66,43 @@ pub fn audit(vessel: &Vessel, table: &dyn Table, samples: usize, seed: u64) -> A
         exact_cells: table.exact_fraction(),
     }
 }
+
+/// `samples` fixed-seed samples of a compound vessel's part tables: at tilts over the whole
+/// sphere that the tables answer (not stiff), any set of parts (each in with probability 0.6: a
+/// body is one) at a level over the cavity's height, against the exact parts' volumes below it;
+/// and the outer solid's, when tabulated. `exact_cells` is the share of sampled tilts answered
+/// exactly.
+pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, seed: u64) -> Audit {
+    use crate::vessel::functions::hull_below;
+    use crate::vessel::pockets::PartsBelow;
+    let c = vessel.parts.as_deref().expect("a compound vessel");
+    let mut rng = SplitMix64::new(seed);
+    let (mut worst, mut worst_at, mut stiff) = (0.0f64, [0.0; 3], 0usize);
+    for _ in 0..samples {
+        let tilt = random_tilt(&mut rng);
+        let up = tilt.up_in_vessel();
+        let Some(at) = table.locate(tilt) else {
+            stiff += 1;
+            continue;
+        };
+        let mask: Vec<bool> = (0..c.parts.len()).map(|_| rng.unit() < 0.6).collect();
+        let heights = c.parts.iter().flat_map(|h| &h.vertices).map(|x| up.dot(*x));
+        let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+        let level = rng.range(lo - 0.02 * (hi - lo), hi + 0.02 * (hi - lo));
+        let exact: f64 = c.parts.iter().zip(&mask).filter(|(_, m)| **m).map(|(h, _)| hull_below(h, up, level).0).sum();
+        let mut e = (at.below(&|k| mask[k], level).0 - exact).abs();
+        if let Some((v, _)) = at.outer(level) {
+            let outer: f64 = c
+                .outer_solids()
+                .into_iter()
+                .map(|(h, less)| if less { -hull_below(h, up, level).0 } else { hull_below(h, up, level).0 })
+                .sum();
+            e = e.max((v - outer).abs());
+        }
+        if e > worst || e.is_nan() {
+            worst = if e.is_nan() { f64::INFINITY } else { e };
+            worst_at = [tilt.theta.to_degrees(), tilt.phi.to_degrees(), level];
+        }
+    }
+    Audit { samples, worst, worst_at, bound: table.error_bound(), exact_cells: stiff as f64 / samples.max(1) as f64 }
+}

@@ -18,6 +18,9 @@ use crate::rng::SplitMix64;
 /// troughs, wedges, thin plates, needles, hulls scaled from 1/30 to 100 times, and walled hulls.
 pub const FAMILIES: [&str; 8] = ["hull", "prism", "trough", "wedge", "plate", "needle", "scaled", "walled"];
 
+/// The family name of [`compound`]'s bottles.
+pub const COMPOUND: &str = "bottle";
+
 /// Vessel `k` of `seed` and its family.
 pub fn vessel(k: usize, seed: u64) -> (Vessel, &'static str) {
     let family = FAMILIES[k % FAMILIES.len()];
