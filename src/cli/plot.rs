@@ -3,64 +3,7 @@
 
 use std::fmt::Write;
 
-/// One labelled point of a series: (x, y, label).
-pub type Point = (f64, f64, String);
-
-/// A series: its legend entry, its colour (an index) and marker (0 circle, 1 square, 2 diamond).
-pub struct Series {
-    /// Legend entry.
-    pub name: String,
-    /// Colour index.
-    pub colour: usize,
-    /// Marker index.
-    pub marker: usize,
-    /// The points.
-    pub points: Vec<Point>,
-}
-
-/// Log–log axes fitted to some series: whole decades around the data, one decade below the
-/// smallest y for the floor where exact (0) answers sit, mapped onto a plot area of a page whose
-/// y runs downward (SVG, and Rerun's 2-D views).
-#[derive(Clone, Copy, Debug)]
-pub struct Axes {
-    /// Decades of x shown: 10^x0 … 10^x1.
-    pub x0: f64,
-    /// See `x0`.
-    pub x1: f64,
-    /// Decades of y shown (y0 is the floor).
-    pub y0: f64,
-    /// See `y0`.
-    pub y1: f64,
-    /// The plot area: left, top, width, height (page units).
-    pub area: [f64; 4],
-}
-
-impl Axes {
-    /// Axes for `series` in the plot area `area` (left, top, width, height).
-    pub fn fit(series: &[Series], area: [f64; 4]) -> Axes {
-        let all = || series.iter().flat_map(|s| s.points.iter());
-        let decades = |v: &mut dyn Iterator<Item = f64>| -> (f64, f64) {
-            let (lo, hi) = v
-                .filter(|x| *x > 0.0 && x.is_finite())
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.log10()), b.max(x.log10())));
-            if lo.is_finite() { (lo.floor(), hi.ceil().max(lo.floor() + 1.0)) } else { (0.0, 1.0) }
-        };
-        let (x0, x1) = decades(&mut all().map(|p| p.0));
-        let (y0, y1) = decades(&mut all().map(|p| p.1));
-        Axes { x0, x1, y0: y0 - 1.0, y1, area }
-    }
-
-    /// Page x of the value x.
-    pub fn sx(&self, x: f64) -> f64 {
-        self.area[0] + (x.log10() - self.x0) / (self.x1 - self.x0) * self.area[2]
-    }
-
-    /// Page y of the value y (≤ 0 on the floor).
-    pub fn sy(&self, y: f64) -> f64 {
-        let l = if y > 0.0 { y.log10().max(self.y0) } else { self.y0 };
-        self.area[1] + (self.y1 - l) / (self.y1 - self.y0) * self.area[3]
-    }
-}
+pub use crate::logging::plots::{Axes, Point, Series};
 
 /// The plot of `series` on log–log axes, as an SVG document. Values ≤ 0 on the y axis (exact
 /// answers) are drawn on a floor line at the bottom, labelled `0`.

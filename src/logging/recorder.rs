@@ -1,0 +1,1081 @@
+//! The recorder: a read-only pass over the world and each step's report, turned into Rerun calls (entity paths are a contract, see README.md).
+
+use super::*;
+use crate::error::Error;
+use crate::plan::{Plan, Streams};
+use crate::session::Session;
+use crate::session::bundle::Bundle;
+use crate::simulation::{Event, Observer, StepReport, World};
+use glam::DVec3;
+use rerun::RecordingStream;
+use std::cell::RefCell;
+use std::path::PathBuf;
+
+/// Where a recording goes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Sink {
+    /// A `.rrd` file.
+    File(PathBuf),
+    /// A viewer spawned from PATH (`rerun`).
+    Spawn,
+    /// A running viewer at a gRPC proxy URL (`rerun+http://127.0.0.1:9876/proxy`).
+    Connect(String),
+    /// In memory (tests): read back with [`Recorder::take`].
+    Memory,
+}
+
+/// Level of an event line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Level {
+    /// Normal events.
+    Info,
+    /// Something a user should look at.
+    Warn,
+    /// A failure.
+    Error,
+}
+
+/// A pose as logged: centre and quaternion components (for change detection).
+pub(super) type PoseKey = ([f64; 3], [f64; 4]);
+
+pub(super) fn pose_key(p: crate::session::Pose) -> PoseKey {
+    (p.center.to_array(), p.rotation.to_array())
+}
+
+/// What a vessel's logged surface was computed from.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct SurfaceKey {
+    pose: PoseKey,
+    height: u64,
+    holds: bool,
+    dips: Vec<(usize, PoseKey)>,
+}
+
+/// What was last logged for a vessel, to log only what changed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(super) struct Last {
+    pose: Option<PoseKey>,
+    surface: Option<SurfaceKey>,
+}
+
+/// A vessel's entity paths, parsed once.
+pub(super) struct Paths {
+    transform: rerun::EntityPath,
+    overflow: rerun::EntityPath,
+    surface: rerun::EntityPath,
+    liquid: rerun::EntityPath,
+    volume: rerun::EntityPath,
+    height: rerun::EntityPath,
+    max_volume: rerun::EntityPath,
+    displaced: rerun::EntityPath,
+    iterations: rerun::EntityPath,
+    residual: rerun::EntityPath,
+    convergence: rerun::EntityPath,
+    lut_slice: rerun::EntityPath,
+    lut_level: rerun::EntityPath,
+    lut_error: rerun::EntityPath,
+}
+
+impl Paths {
+    fn new(id: &str) -> Paths {
+        let p = |s: String| rerun::EntityPath::from(s);
+        Paths {
+            transform: p(format!("world/vessels/{id}")),
+            overflow: p(format!("world/vessels/{id}/overflow")),
+            surface: p(format!("world/vessels/{id}/surface")),
+            liquid: p(format!("world/vessels/{id}/liquid")),
+            volume: p(format!("plots/vessels/{id}/volume")),
+            height: p(format!("plots/vessels/{id}/height")),
+            max_volume: p(format!("plots/vessels/{id}/max_volume")),
+            displaced: p(format!("plots/vessels/{id}/displaced")),
+            iterations: p(format!("solver/uphold/{id}/iterations")),
+            residual: p(format!("solver/uphold/{id}/residual")),
+            convergence: p(format!("solver/uphold/{id}/convergence")),
+            lut_slice: p(format!("lut/{id}/slice")),
+            lut_level: p(format!("lut/{id}/level")),
+            lut_error: p(format!("lut/{id}/error")),
+        }
+    }
+}
+
+/// A Rerun recording of one run.
+pub struct Recorder {
+    rec: RecordingStream,
+    memory: Option<rerun::sink::MemorySinkStorage>,
+    ids: Vec<String>,
+    streams: Streams,
+    last: Vec<Last>,
+    surface_shown: Vec<bool>,
+    /// Per vessel, the body series the layout names (a compound vessel's bodies at the start;
+    /// the layout is sent again at the end if more were logged).
+    parts: Vec<usize>,
+    /// Per compound vessel, the body surfaces drawn at the last change, and the body series
+    /// styled so far.
+    bodies_shown: Vec<usize>,
+    bodies_styled: Vec<usize>,
+    /// Per vessel, whether its surface swings or follows g − a (its streams are logged).
+    swinging: Vec<bool>,
+    paths: Vec<Paths>,
+    liquid: [rerun::EntityPath; 4],
+    particles_logged: bool,
+    /// Per vessel, the orientation its table slice was last logged at.
+    lut_turn: RefCell<Vec<Option<[f64; 4]>>>,
+    /// Most particles drawn per frame; beyond it every k-th is (the true count is still logged).
+    particle_budget: usize,
+    sampling_said: bool,
+    particle_count: rerun::EntityPath,
+    particles_path: rerun::EntityPath,
+    /// Scalars waiting to be sent: per entity, (frame, sim_time s, value) rows.
+    pending: RefCell<Vec<(rerun::EntityPath, Vec<ScalarRow>)>>,
+    /// The current (frame, sim_time s).
+    now: (i64, f64),
+    /// Where the recording is saved, if it is a file.
+    pub path: Option<PathBuf>,
+    /// The 3-D view's eye (kept for a layout sent again at the end).
+    eye: rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
+    /// Some uphold solve was logged.
+    solver_logged: std::cell::Cell<bool>,
+    /// How many faucets the session has (vessel j's colour follows theirs).
+    faucets: usize,
+    /// Whether the held liquid is drawn as a solid (`world/vessels/{id}/liquid`).
+    liquid_body: bool,
+    /// The thread drawing the liquid solids (`None`: not drawn).
+    drawer: RefCell<Option<liquid::Drawer>>,
+    /// Per vessel, what its liquid solids were drawn at.
+    liquid_mark: Vec<Option<LiquidMark>>,
+}
+
+/// What a vessel's liquid solids were last drawn at: they are drawn again when the change since
+/// is visible ([`LiquidMark::due`]).
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct LiquidMark {
+    /// sim_time, s.
+    time: f64,
+    /// The (highest) level, cm, and the volume held, cc.
+    height: f64,
+    volume: f64,
+    /// Up (the surface normal) in the vessel frame.
+    up: DVec3,
+    /// A compound vessel's bodies: their parts and volumes.
+    bodies: Vec<(Vec<usize>, f64)>,
+    /// The vessels dipped in, with their centres (world, cm).
+    dips: Vec<(usize, DVec3)>,
+}
+
+/// The liquid solids are drawn again once the level has moved by this much of the vessel's
+/// radius, the volume by this much of its capacity, or a dipped vessel by this much of the radius…
+pub(super) const LIQUID_STEP: f64 = 0.04;
+/// …or the vessel has turned by this many degrees…
+pub(super) const LIQUID_TURN_DEG: f64 = 4.0;
+/// …or this long (sim_time, s) has passed with any change.
+pub(super) const LIQUID_WAIT_S: f64 = 2.0;
+
+impl LiquidMark {
+    fn of(world: &World, j: usize) -> LiquidMark {
+        let st = &world.vessels[j];
+        let height = match st.upheld {
+            Some((_, h)) => h.max(st.height),
+            None => st.height,
+        };
+        LiquidMark {
+            time: world.time(),
+            height,
+            volume: st.volume,
+            up: world.view(j).up(),
+            bodies: st.bodies.iter().map(|b| (b.parts.clone(), b.volume)).collect(),
+            dips: world.dipped_into(j).map(|(k, o)| (k, o.pose.center)).collect(),
+        }
+    }
+
+    /// Whether solids drawn at `self` should be drawn again at `now`, for a vessel of radius `r`
+    /// and capacity `capacity`: at once when the number of bodies or the set of dipped vessels
+    /// changes, otherwise when the change is visible or has waited long enough.
+    fn due(&self, now: &LiquidMark, r: f64, capacity: f64) -> bool {
+        let same_dips = self.dips.len() == now.dips.len() && self.dips.iter().zip(&now.dips).all(|(a, b)| a.0 == b.0);
+        let same_parts =
+            self.bodies.len() == now.bodies.len() && self.bodies.iter().zip(&now.bodies).all(|(a, b)| a.0 == b.0);
+        if !same_parts || !same_dips {
+            return true;
+        }
+        let body_change = self.bodies.iter().zip(&now.bodies).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
+        let moved = self.dips.iter().zip(&now.dips).map(|(a, b)| (a.1 - b.1).length()).fold(0.0, f64::max);
+        let changed = self.height != now.height
+            || self.volume != now.volume
+            || self.up != now.up
+            || moved > 0.0
+            || body_change > 0.0;
+        changed
+            && ((self.height - now.height).abs() >= LIQUID_STEP * r
+                || (self.volume - now.volume).abs() >= LIQUID_STEP * capacity
+                || body_change >= LIQUID_STEP * capacity
+                || moved >= LIQUID_STEP * r
+                || self.up.angle_between(now.up).to_degrees() >= LIQUID_TURN_DEG
+                || now.time - self.time >= LIQUID_WAIT_S)
+    }
+}
+
+/// What a recording draws beyond what the plan decides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Drawing {
+    /// Most particles drawn per frame ([`PARTICLE_BUDGET`] by default).
+    pub particle_budget: usize,
+    /// Draw the held liquid as a solid (on by default).
+    pub liquid_body: bool,
+}
+
+impl Default for Drawing {
+    fn default() -> Drawing {
+        Drawing { particle_budget: PARTICLE_BUDGET, liquid_body: true }
+    }
+}
+
+/// A queued scalar: frame, sim_time (s), value.
+pub(super) type ScalarRow = (i64, f64, f64);
+
+/// Most particles drawn in `world/particles` per frame by default (about 1.2 MB a frame).
+pub const PARTICLE_BUDGET: usize = 100_000;
+
+/// Frames of scalars queued before they are sent as columns.
+pub const SCALAR_BATCH: u64 = 64;
+
+pub(super) const LIQUID: [&str; 4] = ["supplied", "airborne", "drained", "conservation_error"];
+
+pub(super) const PALETTE: [[u8; 3]; 8] = [
+    [60, 140, 255],
+    [255, 140, 40],
+    [80, 200, 120],
+    [230, 80, 160],
+    [250, 210, 60],
+    [150, 110, 230],
+    [90, 210, 220],
+    [200, 200, 200],
+];
+
+/// A colour three quarters as bright (a surface's outline against its fill).
+pub(super) fn darker(c: [u8; 3]) -> [u8; 3] {
+    c.map(|x| (x as u16 * 3 / 4) as u8)
+}
+
+/// One key for a list of numbers' bit patterns (a compound vessel's body levels and volumes).
+pub(super) fn levels_key(bits: &[u64]) -> u64 {
+    bits.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+pub(super) fn v3(p: DVec3) -> [f32; 3] {
+    p.as_vec3().to_array()
+}
+
+/// A translucent mesh of `vertices` (f64, cm) and `triangles` in `colour` with opacity `alpha`:
+/// a `Mesh3D`'s vertex positions, triangle indices and albedo factor. The two large columns are
+/// built as Arrow arrays straight from flat buffers (the archetype's builder serialises element
+/// by element: 140 µs for a liquid solid of 4 900 triangles, against 10–11 µs this way).
+pub(super) fn mesh(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    colour: [u8; 3],
+    alpha: u8,
+) -> Vec<rerun::SerializedComponentBatch> {
+    use rerun::external::arrow::array::{ArrayRef, FixedSizeListArray, Float32Array, UInt32Array};
+    use rerun::external::arrow::datatypes::DataType;
+    use rerun::{AsComponents, Loggable};
+    // Triples as the component's own list type (so the recording holds what the builder makes).
+    let triples = |datatype: DataType, values: ArrayRef| -> ArrayRef {
+        match datatype {
+            DataType::FixedSizeList(field, 3) => std::sync::Arc::new(FixedSizeListArray::new(field, 3, values, None)),
+            other => unreachable!("a 3-vector component is a list of 3, not {other:?}"),
+        }
+    };
+    let flat: Vec<f32> = vertices.iter().flat_map(|p| v3(*p)).collect();
+    let indices: Vec<u32> = triangles.iter().flatten().copied().collect();
+    let mut batches = vec![
+        rerun::SerializedComponentBatch::new(
+            triples(rerun::components::Position3D::arrow_datatype(), std::sync::Arc::new(Float32Array::from(flat))),
+            rerun::Mesh3D::descriptor_vertex_positions(),
+        ),
+        rerun::SerializedComponentBatch::new(
+            triples(
+                rerun::components::TriangleIndices::arrow_datatype(),
+                std::sync::Arc::new(UInt32Array::from(indices)),
+            ),
+            rerun::Mesh3D::descriptor_triangle_indices(),
+        ),
+    ];
+    batches.extend(
+        rerun::Mesh3D::update_fields()
+            .with_albedo_factor([colour[0], colour[1], colour[2], alpha])
+            .as_serialized_batches(),
+    );
+    batches
+}
+
+impl Recorder {
+    /// Open a recording of `session` (named `name` in the viewer) into `sink`: the static
+    /// scene, the blueprint, the bundle that reproduces the run, the plan's lines in the event
+    /// log at frame 0, and the initial state; it logs the streams of `plan`, drawn as `drawing`
+    /// says.
+    pub fn open(
+        sink: &Sink,
+        session: &Session,
+        name: &str,
+        world: &World,
+        bundle: &Bundle,
+        plan: &Plan,
+        drawing: Drawing,
+    ) -> Result<Recorder, Error> {
+        let streams = plan.streams.clone();
+        let builder = rerun::RecordingStreamBuilder::new("decant").recording_name(name.to_string());
+        let (rec, memory, path) = match sink {
+            Sink::File(path) => {
+                create_parent(path)?;
+                (builder.save(path).map_err(rr)?, None, Some(path.clone()))
+            }
+            Sink::Spawn => (builder.spawn().map_err(rr)?, None, None),
+            Sink::Connect(url) => (builder.connect_grpc_opts(url.clone()).map_err(rr)?, None, None),
+            Sink::Memory => {
+                let (rec, storage) = builder.memory().map_err(rr)?;
+                (rec, Some(storage), None)
+            }
+        };
+        rec.set_log_time_enabled(false);
+        let ids: Vec<String> = session.vessels.iter().map(|v| v.id.clone()).collect();
+        let parts: Vec<usize> = world.vessels.iter().map(|v| v.bodies.len()).collect();
+        let swinging = streams.swinging.clone();
+        let (layout, world_view) = blueprint(&streams, &ids, &parts);
+        let eye = eye(&scene_bounds(session, bundle.frames));
+        send_blueprint(&rec, "decant", &layout, &[(world_view, "EyeControls3D", &eye)])?;
+        let mut r = Recorder {
+            rec,
+            memory,
+            ids: session.vessels.iter().map(|v| v.id.clone()).collect(),
+            streams,
+            last: vec![Last::default(); session.vessels.len()],
+            surface_shown: vec![false; session.vessels.len()],
+            bodies_shown: vec![0; session.vessels.len()],
+            bodies_styled: vec![0; session.vessels.len()],
+            swinging: swinging.clone(),
+            parts,
+            paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
+            liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
+            particles_logged: false,
+            lut_turn: RefCell::new(vec![None; session.vessels.len()]),
+            particle_budget: drawing.particle_budget.max(1),
+            sampling_said: false,
+            particle_count: rerun::EntityPath::from("plots/particles/airborne"),
+            particles_path: rerun::EntityPath::from("world/particles"),
+            pending: RefCell::new(Vec::new()),
+            now: (0, 0.0),
+            path,
+            eye,
+            solver_logged: std::cell::Cell::new(false),
+            faucets: session.faucets.len(),
+            liquid_body: drawing.liquid_body,
+            drawer: RefCell::new(None),
+            liquid_mark: vec![None; session.vessels.len()],
+        };
+        if drawing.liquid_body {
+            let drawn = (session.vessels.iter().enumerate())
+                .map(|(j, sv)| liquid::Drawn {
+                    vessel: sv.vessel.clone(),
+                    path: r.paths[j].liquid.clone(),
+                    colour: r.vessel_colour(j),
+                })
+                .collect();
+            *r.drawer.borrow_mut() = Some(liquid::Drawer::start(r.rec.clone(), drawn)?);
+        }
+        r.statics(session, name, bundle)?;
+        r.table_statics(world)?;
+        r.rec.set_time_sequence("frame", world.frame as i64);
+        r.rec.set_duration_secs("sim_time", world.time());
+        for note in plan.lines(session) {
+            r.event(Level::Info, &note)?;
+        }
+        r.frame(world, None)?;
+        Ok(r)
+    }
+
+    fn statics(&self, session: &Session, name: &str, bundle: &Bundle) -> Result<(), Error> {
+        let rec = &self.rec;
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP()).map_err(rr)?;
+        for (k, sv) in session.vessels.iter().enumerate() {
+            let base = format!("world/vessels/{}", sv.id);
+            let outer = &sv.vessel.outer;
+            let colour = self.vessel_colour(k);
+            if let Some(c) = sv.vessel.parts.as_deref() {
+                self.compound_statics(&base, c, colour)?;
+            } else {
+                rec.log_static(format!("{base}/hull"), &mesh(&outer.vertices, &outer.triangles, colour, 24))
+                    .map_err(rr)?;
+                let edges: Vec<[[f32; 3]; 2]> = outer
+                    .feature_edges()
+                    .into_iter()
+                    .map(|[a, b]| [v3(outer.vertices[a]), v3(outer.vertices[b])])
+                    .collect();
+                rec.log_static(
+                    format!("{base}/edges"),
+                    &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.02f32]),
+                )
+                .map_err(rr)?;
+            }
+            let mut rim: Vec<[f32; 3]> = sv.vessel.mouth_points().into_iter().map(v3).collect();
+            rim.push(rim[0]);
+            rec.log_static(
+                format!("{base}/mouth"),
+                &rerun::LineStrips3D::new([rim]).with_colors([colour]).with_radii([0.05f32]),
+            )
+            .map_err(rr)?;
+            for (name, unit) in [("volume", "cc"), ("height", "cm"), ("max_volume", "cc"), ("displaced", "cc")] {
+                if name == "displaced" && !self.streams.displaced[k] {
+                    continue;
+                }
+                rec.log_static(
+                    format!("plots/vessels/{}/{name}", sv.id),
+                    &rerun::SeriesLines::new().with_names([format!("{} {name} ({unit})", sv.id)]).with_colors([colour]),
+                )
+                .map_err(rr)?;
+            }
+        }
+        for (k, f) in session.faucets.iter().enumerate() {
+            let dir = if f.velocity.length() > 0.0 { f.velocity.normalize() } else { -DVec3::Y };
+            let colour = PALETTE[k % PALETTE.len()];
+            let base = format!("world/faucets/{}", f.id);
+            rec.log_static(
+                base.clone(),
+                &rerun::Points3D::new([v3(f.position)]).with_colors([colour]).with_radii([0.4f32]),
+            )
+            .map_err(rr)?;
+            rec.log_static(
+                format!("{base}/stream"),
+                &rerun::Arrows3D::from_vectors([v3(dir * 3.0)]).with_origins([v3(f.position)]).with_colors([colour]),
+            )
+            .map_err(rr)?;
+        }
+        for (name, colour) in [
+            ("supplied", [200, 200, 200]),
+            ("airborne", [60, 140, 255]),
+            ("drained", [255, 140, 40]),
+            ("conservation_error", [230, 60, 60]),
+        ] {
+            rec.log_static(
+                format!("plots/liquid/{name}"),
+                &rerun::SeriesLines::new().with_names([format!("{name} (cc)")]).with_colors([colour]),
+            )
+            .map_err(rr)?;
+        }
+        let json = serde_json::to_string_pretty(bundle).map_err(LogError::from)?;
+        rec.log_static("meta/bundle", &rerun::TextDocument::new(json).with_media_type(rerun::MediaType::TEXT))
+            .map_err(rr)?;
+        let about = format!(
+            "# {}\n\nRecorded by decant {} with `{}`.\n\nThe session and every file it reads are embedded at `meta/bundle`; \
+             `decant reproduce FILE.rrd` runs it again and compares.\n",
+            name,
+            bundle.version,
+            bundle.command.join(" ")
+        );
+        rec.log_static("meta/about", &rerun::TextDocument::from_markdown(about)).map_err(rr)?;
+        Ok(())
+    }
+
+    /// Each table in use as a static `Tensor` at `lut/{vessel}` with named dimensions, and a
+    /// note of what its axes mean. Tables over 2²² values are described but not logged.
+    fn table_statics(&self, world: &World) -> Result<(), Error> {
+        for (j, id) in self.ids.iter().enumerate() {
+            let Some(t) = world.tables(j) else { continue };
+            let Some(d) = t.cavity.dense() else { continue };
+            let note = format!(
+                "{id}: {} over θ from {}° by {}°, φ from {}° by {}°, H from {:.4} cm by {:.4} cm (relative to C);                  {} values, stated bound {:.3e} cc, built in {:.0} ms",
+                t.cavity.name(),
+                d.tilt0[0],
+                d.tilt_step[0],
+                d.tilt0[1],
+                d.tilt_step[1],
+                d.height[0],
+                d.height[1],
+                d.values.len(),
+                t.cavity.error_bound().unwrap_or(f64::NAN),
+                t.build_ms
+            );
+            if d.values.len() <= 1 << 22 {
+                let shape: Vec<u64> = d.shape.iter().map(|&n| n as u64).collect();
+                let data =
+                    rerun::datatypes::TensorData::new(shape, rerun::datatypes::TensorBuffer::F32(d.values.into()));
+                self.rec
+                    .log_static(
+                        format!("lut/{id}"),
+                        &rerun::Tensor::new(data).with_dim_names(["theta", "phi", "height"]),
+                    )
+                    .map_err(rr)?;
+            }
+            self.rec
+                .log_static(
+                    format!("lut/{id}/about"),
+                    &rerun::TextDocument::new(note).with_media_type(rerun::MediaType::TEXT),
+                )
+                .map_err(rr)?;
+            self.rec
+                .log_static(
+                    format!("lut/{id}/error"),
+                    &rerun::SeriesLines::new().with_names([format!("{id} table − exact at the level (cc)")]),
+                )
+                .map_err(rr)?;
+        }
+        Ok(())
+    }
+
+    /// The table's slice v(H) at the vessel's tilt (re-logged only when it turns), the current
+    /// level on it, and its error against exact there. Asked through the run's own view, so a
+    /// stiff cell the view answers exactly shows as exact (error 0), as the run used it. For a
+    /// compound vessel's part tables the slice is v(H) of the liquid filling from the lowest
+    /// point, the point the highest body's level and what the bodies hold by the tables at their
+    /// levels, and the error that less the exact parts' volumes at the same levels.
+    fn log_table(&self, world: &World, j: usize) -> Result<(), Error> {
+        use crate::vessel::pockets::{PartTable, fill_below, volume_and_area};
+        let Some(tables) = world.tables(j) else { return Ok(()) };
+        let (view, st) = (world.view(j), &world.vessels[j]);
+        let compound = world.session.vessels[j].vessel.parts.as_deref();
+        let lut = tables.parts.as_deref().map(|l| l as &dyn PartTable);
+        let up = view.up();
+        let turn = st.pose.rotation.to_array();
+        if self.lut_turn.borrow()[j] != Some(turn) {
+            self.lut_turn.borrow_mut()[j] = Some(turn);
+            let (lo, hi) = match compound {
+                Some(c) => c.extent(up),
+                None => (view.exact().bottom(), view.overflow_height()),
+            };
+            let slice = |h: f64| match compound {
+                Some(c) => fill_below(c, up, h, lut).0,
+                None => view.volume(h),
+            };
+            let curve: Vec<[f32; 2]> = (0..=96)
+                .map(|i| {
+                    let h = lo + (hi - lo) * i as f64 / 96.0;
+                    [h as f32, slice(h) as f32]
+                })
+                .collect();
+            self.rec
+                .log(self.paths[j].lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32]))
+                .map_err(rr)?;
+        }
+        let (table, exact) = match compound {
+            Some(c) => st.bodies.iter().fold((0.0, 0.0), |(t, e), b| {
+                let mask = c.mask(&b.parts);
+                (t + volume_and_area(c, up, &mask, b.level, lut).0, e + volume_and_area(c, up, &mask, b.level, None).0)
+            }),
+            None => (view.volume(st.height), view.exact().volume(st.height)),
+        };
+        self.rec
+            .log(
+                self.paths[j].lut_level.clone(),
+                &rerun::Points2D::new([[st.height as f32, table as f32]])
+                    .with_radii([0.08f32])
+                    .with_colors([[255, 60, 60]]),
+            )
+            .map_err(rr)?;
+        self.scalar(self.paths[j].lut_error.clone(), table - exact);
+        Ok(())
+    }
+
+    /// Log the state after a step (or the initial state with `report = None`): each vessel, the
+    /// liquid accounting, the particles, and the step's solver figures and events.
+    pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), Error> {
+        self.rec.set_time_sequence("frame", world.frame as i64);
+        self.rec.set_duration_secs("sim_time", world.time());
+        self.now = (world.frame as i64, world.time());
+        if world.frame.is_multiple_of(SCALAR_BATCH) {
+            self.flush_scalars()?;
+        }
+        for j in 0..world.vessels.len() {
+            if self.streams.tables {
+                self.log_table(world, j)?;
+            }
+            self.log_pose(world, j)?;
+            self.log_surface(world, j)?;
+            self.log_liquid_body(world, j)?;
+            self.log_plots(j, &world.vessels[j]);
+            if self.swinging[j] {
+                self.log_swing(world, j)?;
+            }
+        }
+        self.log_liquid(world);
+        self.log_particles(world)?;
+        if let Some(report) = report {
+            self.log_solver(report)?;
+            for e in &report.events {
+                self.event(Level::Info, &describe(e, &self.ids))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Vessel `j`'s transform and overflow point, when its pose changed.
+    fn log_pose(&mut self, world: &World, j: usize) -> Result<(), Error> {
+        let st = &world.vessels[j];
+        let key = pose_key(st.pose);
+        if self.last[j].pose == Some(key) {
+            return Ok(());
+        }
+        let paths = &self.paths[j];
+        let q = st.pose.rotation;
+        self.rec
+            .log(
+                paths.transform.clone(),
+                &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
+            )
+            .map_err(rr)?;
+        self.rec
+            .log(
+                paths.overflow.clone(),
+                &rerun::Points3D::new([v3(match world.session.vessels[j].vessel.parts.as_deref() {
+                    Some(c) => c.overflow_point(world.view(j).up()),
+                    None => world.view(j).exact().overflow_local(),
+                })])
+                .with_radii([0.15f32])
+                .with_colors([[255, 60, 60]]),
+            )
+            .map_err(rr)?;
+        self.last[j].pose = Some(key);
+        Ok(())
+    }
+
+    /// A compound vessel's parts (faint, with their edges) and portals, static.
+    fn compound_statics(
+        &self,
+        base: &str,
+        c: &crate::vessel::compound::Compound,
+        colour: [u8; 3],
+    ) -> Result<(), Error> {
+        for (k, h) in c.parts.iter().enumerate() {
+            self.rec
+                .log_static(format!("{base}/parts/{k}"), &mesh(&h.vertices, &h.triangles, colour, 20))
+                .map_err(rr)?;
+        }
+        let edges: Vec<[[f32; 3]; 2]> = c
+            .parts
+            .iter()
+            .flat_map(|h| h.feature_edges().into_iter().map(|[a, b]| [v3(h.vertices[a]), v3(h.vertices[b])]))
+            .collect();
+        self.rec
+            .log_static(
+                format!("{base}/edges"),
+                &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.015f32]),
+            )
+            .map_err(rr)?;
+        let rings: Vec<Vec<[f32; 3]>> =
+            c.portals.iter().map(|p| p.polygon.iter().chain(p.polygon.first()).map(|v| v3(*v)).collect()).collect();
+        self.rec
+            .log_static(
+                format!("{base}/portals"),
+                &rerun::LineStrips3D::new(rings).with_colors([[250, 210, 60]]).with_radii([0.02f32]),
+            )
+            .map_err(rr)?;
+        Ok(())
+    }
+
+    /// A compound vessel's bodies: one surface each (`surface/{k}`: each part's section at the
+    /// body's level, outline and fill), when the pose or the bodies changed; surfaces of bodies
+    /// that are gone are cleared.
+    fn log_bodies(&mut self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), Error> {
+        let st = &world.vessels[j];
+        let mut levels: Vec<u64> = st.bodies.iter().flat_map(|b| [b.level.to_bits(), b.volume.to_bits()]).collect();
+        if let Some((k, h)) = st.upheld {
+            levels.extend([k as u64, h.to_bits()]);
+        }
+        let key = SurfaceKey {
+            pose: pose_key(st.pose),
+            height: levels_key(&levels),
+            holds: st.has_surface(),
+            dips: world.dipped_into(j).map(|(k, o)| (k, pose_key(o.pose))).collect(),
+        };
+        if self.last[j].surface.as_ref() == Some(&key) {
+            return Ok(());
+        }
+        let up = world.view(j).up();
+        let base = &self.paths[j].surface;
+        let (colour, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
+        for (k, b) in st.bodies.iter().enumerate() {
+            let sections: Vec<Vec<DVec3>> = b
+                .parts
+                .iter()
+                .map(|&p| {
+                    // An upheld body's surface stands at the upheld level.
+                    let level = st.upheld.filter(|u| u.0 == k).map_or(b.level, |u| u.1);
+                    crate::vessel::functions::hull_section(&c.parts[p], up, level)
+                })
+                .filter(|s| s.len() >= 3)
+                .collect();
+            let path = rerun::EntityPath::from(format!("{base}/{k}"));
+            if sections.is_empty() {
+                self.rec.log(path, &rerun::Clear::flat()).map_err(rr)?;
+                continue;
+            }
+            // The upheld body's surface has the vessels dipped into it cut out, part by part.
+            let upheld = st.upheld.filter(|u| u.0 == k).map(|u| u.1);
+            let holes: Vec<Vec<Vec<DVec3>>> = sections
+                .iter()
+                .map(|ring| upheld.map_or_else(Vec::new, |level| crate::surface::holes_in(world, j, level, ring)))
+                .collect();
+            let strips: Vec<Vec<[f32; 3]>> = sections
+                .iter()
+                .chain(holes.iter().flatten())
+                .map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect())
+                .collect();
+            let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+            for (ring, holes) in sections.iter().zip(&holes) {
+                let first = positions.len() as u32;
+                let (p, t) = crate::surface::triangulate(ring, holes, up);
+                positions.extend(p.iter().map(|p| v3(*p)));
+                triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
+            }
+            let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
+            let fill = rerun::Mesh3D::new(positions)
+                .with_triangle_indices(triangles)
+                .with_albedo_factor([colour[0], colour[1], colour[2], 150]);
+            self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
+        }
+        for k in st.bodies.len()..self.bodies_shown[j] {
+            self.rec.log(format!("{base}/{k}"), &rerun::Clear::flat()).map_err(rr)?;
+        }
+        self.bodies_shown[j] = st.bodies.len();
+        let colour = self.vessel_colour(j);
+        for k in self.bodies_styled[j]..st.bodies.len() {
+            let id = &self.ids[j];
+            for (name, unit) in [("volume", "cc"), ("height", "cm")] {
+                self.rec
+                    .log_static(
+                        format!("plots/vessels/{id}/bodies/{k}/{name}"),
+                        &rerun::SeriesLines::new()
+                            .with_names([format!("{id} body {k} {name} ({unit})")])
+                            .with_colors([colour])
+                            .with_widths([1.0f32]),
+                    )
+                    .map_err(rr)?;
+            }
+        }
+        self.bodies_styled[j] = self.bodies_styled[j].max(st.bodies.len());
+        self.last[j].surface = Some(key);
+        Ok(())
+    }
+
+    /// Vessel `j`'s free surface ([`crate::surface::free`]: outline and fill, the vessels dipped
+    /// into it cut out), when what it depends on changed: the pose, the level, whether it holds
+    /// liquid, and the poses of the vessels dipped in.
+    fn log_surface(&mut self, world: &World, j: usize) -> Result<(), Error> {
+        if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
+            return self.log_bodies(world, j, c);
+        }
+        let st = &world.vessels[j];
+        let dips: Vec<(usize, PoseKey)> = world.dipped_into(j).map(|(k, o)| (k, pose_key(o.pose))).collect();
+        let key = SurfaceKey { pose: pose_key(st.pose), height: st.height.to_bits(), holds: st.has_surface(), dips };
+        if self.last[j].surface.as_ref() == Some(&key) {
+            return Ok(());
+        }
+        let path = self.paths[j].surface.clone();
+        let (c, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
+        match crate::surface::free(world, j) {
+            Some(surface) => {
+                let strips: Vec<Vec<[f32; 3]>> = std::iter::once(&surface.outline)
+                    .chain(surface.holes.iter())
+                    .map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect())
+                    .collect();
+                // Outline and fill in one row.
+                let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
+                let fill = mesh(&surface.positions, &surface.triangles, c, 150);
+                self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
+                self.surface_shown[j] = true;
+            }
+            None if self.surface_shown[j] => {
+                self.rec.log(path, &rerun::Clear::flat()).map_err(rr)?;
+                self.surface_shown[j] = false;
+            }
+            None => {}
+        }
+        self.last[j].surface = Some(key);
+        Ok(())
+    }
+
+    /// The liquid accounting: supplied, airborne, drained and the conservation error.
+    fn log_liquid(&self, world: &World) {
+        for (name, value) in [
+            ("supplied", world.supplied()),
+            ("airborne", world.airborne()),
+            ("drained", world.drained()),
+            ("conservation_error", world.conservation_error()),
+        ] {
+            self.scalar(self.liquid_path(name), value);
+        }
+    }
+
+    /// The particles in flight (within the budget) and their count.
+    fn log_particles(&mut self, world: &World) -> Result<(), Error> {
+        let p = &world.particles;
+        if self.streams.particles {
+            self.scalar(self.particle_count.clone(), p.len() as f64);
+        }
+        if p.is_empty() && !self.particles_logged {
+            return Ok(());
+        }
+        let colour = |s: u32| PALETTE[s as usize % PALETTE.len()];
+        // Over the budget, every k-th particle by index is drawn (deterministic, and a stream
+        // keeps its look); the true count stays in plots/particles/airborne.
+        let stride = p.len().div_ceil(self.particle_budget.max(1)).max(1);
+        if stride > 1 {
+            let shown = p.len().div_ceil(stride);
+            self.scalar(rerun::EntityPath::from("plots/particles/logged"), shown as f64);
+            if !self.sampling_said {
+                self.sampling_said = true;
+                self.event(
+                    Level::Warn,
+                    &format!(
+                        "world/particles shows every {stride}th of {} particles in flight (budget {} per frame); the true count is plots/particles/airborne",
+                        p.len(),
+                        self.particle_budget
+                    ),
+                )?;
+            }
+        }
+        let points = (0..p.len()).step_by(stride).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
+        let batch = rerun::Points3D::new(points).with_radii([0.12f32]);
+        // One colour for the batch when every particle has the same source (a quarter less data).
+        let batch = match p.source.first() {
+            Some(&first) if p.source.iter().all(|&s| s == first) => batch.with_colors([colour(first)]),
+            _ => batch.with_colors(p.source.iter().step_by(stride).map(|&s| colour(s))),
+        };
+        self.rec.log(self.particles_path.clone(), &batch).map_err(rr)?;
+        self.particles_logged = !p.is_empty();
+        Ok(())
+    }
+
+    /// Each uphold solve of the step: iterations, last residual and the convergence curve.
+    fn log_solver(&self, report: &StepReport) -> Result<(), Error> {
+        if !report.upholds.is_empty() {
+            self.solver_logged.set(true);
+        }
+        for u in &report.upholds {
+            let paths = &self.paths[u.container];
+            let its = &u.solve.iterates;
+            self.scalar(paths.iterations.clone(), its.len() as f64);
+            let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
+            self.scalar(paths.residual.clone(), last);
+            let curve: Vec<[f32; 2]> = its
+                .iter()
+                .enumerate()
+                .map(|(i, it)| [i as f32, (it.residual.abs().max(1e-300)).log10() as f32])
+                .collect();
+            self.rec
+                .log(paths.convergence.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]))
+                .map_err(rr)?;
+        }
+        Ok(())
+    }
+
+    fn liquid_path(&self, name: &str) -> rerun::EntityPath {
+        self.liquid[LIQUID.iter().position(|n| *n == name).unwrap_or(0)].clone()
+    }
+
+    /// Vessel `j`'s volume, level, Vm and (when it can be dipped) displaced volume.
+    fn log_plots(&self, j: usize, st: &crate::simulation::VesselState) {
+        let paths = &self.paths[j];
+        self.scalar(paths.volume.clone(), st.volume);
+        self.scalar(paths.height.clone(), st.height);
+        self.scalar(paths.max_volume.clone(), st.max_volume);
+        if self.streams.displaced[j] {
+            self.scalar(paths.displaced.clone(), st.displaced);
+        }
+        for (k, b) in st.bodies.iter().enumerate() {
+            let base = format!("plots/vessels/{}/bodies/{k}", self.ids[j]);
+            self.scalar(format!("{base}/volume").into(), b.volume);
+            self.scalar(format!("{base}/height").into(), b.level);
+        }
+    }
+
+    /// A swinging vessel's acceleration (three components, cm/s²), its surface's tilt from world
+    /// up (degrees), and an arrow for g − a at C (1 cm per 100 cm/s², in the vessel frame).
+    fn log_swing(&self, world: &World, j: usize) -> Result<(), Error> {
+        let st = &world.vessels[j];
+        let id = &self.ids[j];
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            self.scalar(format!("plots/vessels/{id}/acceleration/{axis}").into(), st.acceleration[k]);
+        }
+        let n = DVec3::from(st.normal);
+        self.scalar(format!("plots/vessels/{id}/surface_tilt").into(), n.angle_between(DVec3::Y).to_degrees());
+        let g_eff = DVec3::new(0.0, -world.session.gravity, 0.0) - DVec3::from(st.acceleration);
+        let local = st.pose.rotation.inverse() * g_eff * 0.01;
+        self.rec
+            .log(
+                format!("world/vessels/{id}/g_eff"),
+                &rerun::Arrows3D::from_vectors([v3(local)]).with_colors([[250, 120, 40]]).with_radii([0.06f32]),
+            )
+            .map_err(rr)?;
+        Ok(())
+    }
+
+    /// Queue one scalar at the current frame; queued series go out as columns (`send_columns`),
+    /// one call per series every [`SCALAR_BATCH`] frames instead of one per value.
+    fn scalar(&self, path: rerun::EntityPath, value: f64) {
+        let mut pending = self.pending.borrow_mut();
+        let (frame, secs) = self.now;
+        match pending.iter_mut().find(|s| s.0 == path) {
+            Some(series) => series.1.push((frame, secs, value)),
+            None => pending.push((path, vec![(frame, secs, value)])),
+        }
+    }
+
+    /// Send every queued scalar.
+    fn flush_scalars(&self) -> Result<(), Error> {
+        let mut pending = self.pending.borrow_mut();
+        for (path, rows) in pending.iter_mut() {
+            if rows.is_empty() {
+                continue;
+            }
+            let frames = rerun::log::TimeColumn::new_sequence("frame", rows.iter().map(|r| r.0));
+            let secs = rerun::log::TimeColumn::new_duration_secs("sim_time", rows.iter().map(|r| r.1));
+            let values = rerun::Scalars::new(rows.iter().map(|r| r.2)).columns_of_unit_batches().map_err(rr)?;
+            self.rec.send_columns(path.clone(), [frames, secs], values).map_err(rr)?;
+            rows.clear();
+        }
+        Ok(())
+    }
+
+    /// Log one line to `events` at the current time.
+    pub fn event(&self, level: Level, text: &str) -> Result<(), Error> {
+        self.rec.log("events", &rerun::TextLog::new(text).with_level(text_level(level))).map_err(rr)
+    }
+
+    /// Flush and close: for a file, this writes the footer.
+    pub fn finish(&self) -> Result<(), Error> {
+        if let Some(d) = self.drawer.borrow_mut().as_mut() {
+            d.finish()?;
+        }
+        self.flush_scalars()?;
+        let no_solves = self.streams.uphold && !self.solver_logged.get();
+        if no_solves || self.bodies_styled != self.parts {
+            // No vessel was ever dipped: the layout again without the solver's (empty) views;
+            // compound vessels' bodies as many as were logged.
+            let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
+            let (layout, world_view) = blueprint(&streams, &self.ids, &self.bodies_styled);
+            send_blueprint(&self.rec, "decant", &layout, &[(world_view, "EyeControls3D", &self.eye)])?;
+        }
+        self.rec.flush_blocking().map_err(rr)?;
+        if self.memory.is_none() {
+            self.rec.disconnect();
+        }
+        Ok(())
+    }
+
+    /// Vessel `j`'s colour: of its hull, its liquid and the particles it spills (a source's
+    /// colour: faucet k is `PALETTE[k]`, vessel j comes after the faucets).
+    fn vessel_colour(&self, j: usize) -> [u8; 3] {
+        PALETTE[(self.faucets + j) % PALETTE.len()]
+    }
+
+    /// Vessel `j`'s liquid as solids (`world/vessels/{id}/liquid`, and `…/liquid/{k}` per body
+    /// of a compound vessel), translucent in its colour; solids no longer there are cleared. They
+    /// are drawn when liquid appears and again when the change is visible ([`LiquidMark::due`]),
+    /// and on the last frame; cleared at once when the vessel empties.
+    fn log_liquid_body(&mut self, world: &World, j: usize) -> Result<(), Error> {
+        if !self.liquid_body {
+            return Ok(());
+        }
+        let holds = world.vessels[j].volume > 0.0;
+        if holds {
+            let now = LiquidMark::of(world, j);
+            let vessel = &world.session.vessels[j].vessel;
+            let last_frame = world.frame >= world.session.frames;
+            let due = match &self.liquid_mark[j] {
+                None => true,
+                Some(m) => {
+                    (last_frame && *m != LiquidMark { time: m.time, ..now.clone() })
+                        || m.due(&now, vessel.radius, vessel.capacity())
+                }
+            };
+            if !due {
+                return Ok(());
+            }
+            self.liquid_mark[j] = Some(now);
+        } else if self.liquid_mark[j].take().is_none() {
+            return Ok(());
+        }
+        match self.drawer.borrow().as_ref() {
+            Some(d) => d.draw(world.frame as i64, world.time(), j, crate::surface::cut(world, j)),
+            None => Ok(()),
+        }
+    }
+
+    /// For a memory sink: the recording, to be saved with others by [`save_recordings`].
+    pub fn into_memory(self) -> Option<MemoryRecording> {
+        if let Some(d) = self.drawer.borrow_mut().as_mut() {
+            let _ = d.finish();
+        }
+        self.memory.map(MemoryRecording)
+    }
+
+    /// For a memory sink: every message logged so far (the liquid solids queued included).
+    pub fn take(&self) -> Vec<rerun::log::LogMsg> {
+        if let Some(d) = self.drawer.borrow().as_ref() {
+            let _ = d.sync();
+        }
+        self.memory.as_ref().map(|m| m.take()).unwrap_or_default()
+    }
+}
+
+impl Observer for Recorder {
+    /// Log the step, and an error line when the accounting identity fails by more than 1e-9 of
+    /// the supply.
+    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), Error> {
+        self.frame(world, Some(report))?;
+        let err = world.conservation_error();
+        if err.abs() > 1e-9 * world.supplied().max(1.0) {
+            self.event(Level::Error, &format!("conservation error {err:.3e} cc exceeds 1e-9 of the supply"))?;
+        }
+        Ok(())
+    }
+}
+
+pub(super) fn text_level(level: Level) -> &'static str {
+    match level {
+        Level::Info => rerun::TextLogLevel::INFO,
+        Level::Warn => rerun::TextLogLevel::WARN,
+        Level::Error => rerun::TextLogLevel::ERROR,
+    }
+}
+
+/// An event as a line of text, with vessel ids.
+pub fn describe(e: &Event, ids: &[String]) -> String {
+    match *e {
+        Event::CatchStart { vessel } => format!("{}: catch start", ids[vessel]),
+        Event::CatchStop { vessel } => format!("{}: catch stop", ids[vessel]),
+        Event::SpillStart { vessel } => format!("{}: spill start", ids[vessel]),
+        Event::SpillStop { vessel } => format!("{}: spill stop", ids[vessel]),
+        Event::FlowIn { vessel, container, volume } => {
+            format!("{}: flow-in of {volume:.3} cc from {}", ids[vessel], ids[container])
+        }
+        Event::UpholdBegin { vessel, container } => format!("{}: uphold begin in {}", ids[vessel], ids[container]),
+        Event::UpholdEnd { vessel, container } => format!("{}: uphold end in {}", ids[vessel], ids[container]),
+        Event::CutsThrough { vessel, container } => format!(
+            "{}: cuts through the walls of {} (larger than it, or pushed through it): not dipped",
+            ids[vessel], ids[container]
+        ),
+        Event::BodyForms { vessel, part } => format!("{}: a body of liquid forms in part {part}", ids[vessel]),
+        Event::BodiesMerge { vessel, part } => format!("{}: bodies merge (from part {part} up)", ids[vessel]),
+        Event::BodySplits { vessel, part } => format!("{}: the body from part {part} splits", ids[vessel]),
+        Event::BodyEmpties { vessel, part } => format!("{}: the body in part {part} is gone", ids[vessel]),
+        Event::PoseGlitch { vessel, time, jump_cm } => format!(
+            "{}: its pose recording jumps {jump_cm:.2} cm off the trend at t = {time:.3} s (a glitch): left out of the acceleration",
+            ids[vessel]
+        ),
+        Event::FreeFall { vessel } => {
+            format!("{}: its liquid is in free fall (g − a ≈ 0): the surface keeps its last tilt", ids[vessel])
+        }
+        Event::SpillBySwing { vessel } => {
+            format!(
+                "{}: the spill is caused by the swinging surface (a level one would not spill at this tilt)",
+                ids[vessel]
+            )
+        }
+        Event::DoesNotFit { vessel, container } => {
+            format!(
+                "{}: does not fit in {} (its cross-section is larger than the free surface)",
+                ids[vessel], ids[container]
+            )
+        }
+    }
+}
