@@ -69,10 +69,6 @@ fn series(l: &Logged) -> BTreeMap<String, BTreeMap<i64, f64>> {
     out
 }
 
-fn bundle(l: &Logged) -> Option<Bundle> {
-    l.documents.get("meta/bundle").and_then(|t| serde_json::from_str(t).ok())
-}
-
 /// Run the command: 0 when the recordings log the same, 1 when they differ, 2 on bad input.
 pub fn run(args: &DiffArgs) -> Result<i32, Error> {
     for (field, x) in [("--relative", args.relative), ("--absolute", args.absolute)] {
@@ -91,7 +87,7 @@ pub fn run(args: &DiffArgs) -> Result<i32, Error> {
         .transpose()?;
     let (a, b) = (Logged::from_file(&args.a)?, Logged::from_file(&args.b)?);
     let (sa, sb) = (series(&a), series(&b));
-    let (ba, bb) = (bundle(&a), bundle(&b));
+    let (ba, bb) = (a.bundle(&args.a, "").ok(), b.bundle(&args.b, "").ok());
     let rate = ba.as_ref().and_then(|x| {
         serde_json::from_str::<serde_json::Value>(x.files.get(&x.session)?).ok()?.get("frame_rate")?.as_f64()
     });

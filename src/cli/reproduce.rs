@@ -3,7 +3,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
 use crate::logging::Sink;
 use crate::logging::readback::Logged;
 use crate::run::{Prepared, Record, Setup};
@@ -77,29 +77,8 @@ pub fn compare(a: &Logged, b: &Logged) -> (Option<Difference>, usize) {
 pub fn run(args: &ReproduceArgs) -> Result<i32, Error> {
     let path = &args.recording;
     let old = Logged::from_file(path)?;
-    let text = old.documents.get("meta/bundle").ok_or_else(|| {
-        InputError::new(
-            Some(path),
-            "meta/bundle",
-            "the recording has no embedded session",
-            "give a recording written by `decant run`",
-        )
-    })?;
-    let bundle: Bundle = serde_json::from_str(text).map_err(|e| {
-        InputError::new(
-            Some(path),
-            "meta/bundle",
-            format!("the embedded session is unreadable: {e}"),
-            "re-record it with `decant run`",
-        )
-    })?;
-    let dir = std::env::temp_dir().join(format!("decant-reproduce-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let session_path =
-        bundle.unpack(&dir).map_err(|e| Error::Other(format!("cannot unpack into {}: {e}", dir.display())))?;
-    let result = reproduce(&bundle, &session_path);
-    let _ = std::fs::remove_dir_all(&dir);
-    let new = result?;
+    let bundle = old.bundle(path, "give a recording written by `decant run` (re-record it if it is older)")?;
+    let new = bundle.in_temp_dir("reproduce", |session_path| reproduce(&bundle, session_path))?;
     let (diff, compared) = compare(&old, &new);
     let frames = old.series("plots/liquid/supplied").map_or(0, |s| s.len());
     if args.json {

@@ -8,7 +8,6 @@ use crate::error::{Error, InputError};
 use crate::logging::Sink;
 use crate::logging::readback::Logged;
 use crate::run::{Prepared, Record, Setup};
-use crate::session::bundle::Bundle;
 use crate::session::expect::{Outcome, Recorded, evaluate};
 use crate::session::{self, Session};
 
@@ -174,28 +173,9 @@ fn check_recording(path: &Path, given: Option<&Session>) -> Result<Tested, Error
     let session = match given {
         Some(s) => s,
         None => {
-            let text = logged.documents.get("meta/bundle").ok_or_else(|| {
-                InputError::new(
-                    Some(path),
-                    "meta/bundle",
-                    "the recording has no embedded session",
-                    "give a recording written by `decant run`, or the session with --expect",
-                )
-            })?;
-            let bundle: Bundle = serde_json::from_str(text).map_err(|e| {
-                InputError::new(
-                    Some(path),
-                    "meta/bundle",
-                    format!("the embedded session is unreadable: {e}"),
-                    "give the session with --expect",
-                )
-            })?;
-            let dir = std::env::temp_dir().join(format!("decant-test-{}", std::process::id()));
-            let _ = std::fs::remove_dir_all(&dir);
-            let unpacked =
-                bundle.unpack(&dir).map_err(|e| Error::Other(format!("cannot unpack into {}: {e}", dir.display())));
-            let loaded = unpacked.and_then(|p| session::file::load(&p).map_err(Error::from));
-            let _ = std::fs::remove_dir_all(&dir);
+            let bundle =
+                logged.bundle(path, "give a recording written by `decant run`, or the session with --expect")?;
+            let loaded = bundle.in_temp_dir("test", |p| session::file::load(p).map_err(Error::from));
             embedded = loaded?;
             &embedded
         }

@@ -102,6 +102,18 @@ fn meshes_on(chunk: &Chunk, timeline: rerun::TimelineName) -> Vec<(i64, Mesh)> {
 }
 
 impl Logged {
+    /// The session and files the recording at `path` embeds (`meta/bundle`), or an input error
+    /// naming it, with `fix` as what to give instead.
+    pub fn bundle(&self, path: &Path, fix: &str) -> Result<crate::session::bundle::Bundle, InputError> {
+        let text = self
+            .documents
+            .get("meta/bundle")
+            .ok_or_else(|| InputError::new(Some(path), "meta/bundle", "the recording has no embedded session", fix))?;
+        serde_json::from_str(text).map_err(|e| {
+            InputError::new(Some(path), "meta/bundle", format!("the embedded session is unreadable: {e}"), fix)
+        })
+    }
+
     /// Decode messages (e.g. from a memory sink).
     pub fn from_messages(msgs: impl IntoIterator<Item = LogMsg>) -> Result<Logged, Error> {
         let mut out = Logged::default();

@@ -114,6 +114,23 @@ impl Bundle {
         })
     }
 
+    /// Unpack into a fresh temporary folder named after `purpose`, hand the session file's path
+    /// there to `f`, and remove the folder again whatever `f` returns.
+    pub fn in_temp_dir<T>(
+        &self,
+        purpose: &str,
+        f: impl FnOnce(&Path) -> Result<T, crate::error::Error>,
+    ) -> Result<T, crate::error::Error> {
+        let dir = std::env::temp_dir().join(format!("decant-{purpose}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let result = self
+            .unpack(&dir)
+            .map_err(|e| crate::error::Error::Other(format!("cannot unpack into {}: {e}", dir.display())))
+            .and_then(|session| f(&session));
+        let _ = std::fs::remove_dir_all(&dir);
+        result
+    }
+
     /// Write the files under `dir` and return the session file's path there.
     pub fn unpack(&self, dir: &Path) -> std::io::Result<PathBuf> {
         for (rel, text) in &self.files {

@@ -158,9 +158,11 @@ fn kinks(hull: &Hull) -> Vec<(DVec3, f64)> {
         .into_iter()
         .map(|(p, tris)| {
             let area: f64 = tris.iter().map(|&t| hull.areas[t].length() / 2.0).sum();
-            let mut corners: Vec<DVec3> =
-                tris.iter().flat_map(|&t| hull.triangles[t]).map(|i| hull.vertices[i as usize]).collect();
-            corners.dedup();
+            // Each corner once (a face's triangles share them: a fan over n corners lists 3n − 6).
+            let mut ids: Vec<u32> = tris.iter().flat_map(|&t| hull.triangles[t]).collect();
+            ids.sort_unstable();
+            ids.dedup();
+            let corners: Vec<DVec3> = ids.iter().map(|&i| hull.vertices[i as usize]).collect();
             let extent =
                 corners.iter().flat_map(|a| corners.iter().map(move |b| (*a - *b).length())).fold(0.0, f64::max);
             (p.normal, area * extent)

@@ -90,57 +90,34 @@ fn the_generated_vessels_span_the_shapes_they_are_named_for() {
 #[test]
 fn the_part_tables_bound_holds_for_any_body_and_the_outer_solid_of_generated_bottles() {
     use decant::tables::PartsLut;
-    use decant::vessel::functions::hull_below;
-    use decant::vessel::pockets::PartsBelow;
+    use decant::tables::audit::audit_parts;
     let mut walled = 0;
+    // At tilts the tables answer, any set of parts (a body is one) at any level over the
+    // cavity's height, and the outer solid, each against the exact parts below the level.
     let over: Vec<String> = (0..32)
         .into_par_iter()
-        .flat_map_iter(|k| {
+        .filter_map(|k| {
             let v = random::compound(k, 3);
-            let c = v.parts.clone().expect("a compound vessel");
             let lut = PartsLut::build(&v, DEFAULT, TiltRange::ALL, true).unwrap();
-            let bound = lut.error_bound();
-            let mut rng = decant::rng::SplitMix64::new(100 + k as u64);
-            let mut out = Vec::new();
-            let (mut worst, mut seen) = (0.0f64, 0usize);
-            for _ in 0..1000 {
-                let tilt = decant::tables::audit::random_tilt(&mut rng);
-                let up = tilt.up_in_vessel();
-                let Some(at) = lut.locate(tilt) else { continue };
-                seen += 1;
-                // Any set of parts (a body is one), at any level over the cavity's height.
-                let mask: Vec<bool> = (0..c.parts.len()).map(|_| rng.unit() < 0.6).collect();
-                let heights: Vec<f64> = c.parts.iter().flat_map(|h| &h.vertices).map(|x| up.dot(*x)).collect();
-                let (lo, hi) =
-                    heights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-                let level = rng.range(lo - 0.02 * (hi - lo), hi + 0.02 * (hi - lo));
-                let exact: f64 =
-                    c.parts.iter().zip(&mask).filter(|(_, m)| **m).map(|(h, _)| hull_below(h, up, level).0).sum();
-                let mut e = (at.below(&|k| mask[k], level).0 - exact).abs();
-                if let Some((table, _)) = at.outer(level) {
-                    let exact: f64 = c
-                        .outer_solids()
-                        .into_iter()
-                        .map(|(h, less)| if less { -hull_below(h, up, level).0 } else { hull_below(h, up, level).0 })
-                        .sum();
-                    e = e.max((table - exact).abs());
-                }
-                worst = worst.max(e);
-                if e > bound {
-                    out.push(format!("{}: {e:.3e} cc at {tilt:?} level {level:.4}, stated {bound:.3e}", v.name));
-                }
-            }
+            let a = audit_parts(&v, &lut, 1000, 100 + k as u64);
             eprintln!(
-                "{}: {} parts, {seen} of 1000 tilts answered by the tables, worst {worst:.2e} of {bound:.2e} cc",
+                "{}: {:.3} of 1000 tilts answered by the tables, worst {:.2e} of {:.2e} cc",
                 v.name,
-                c.parts.len()
+                1.0 - a.exact_cells,
+                a.worst,
+                a.bound
             );
-            out
+            a.exceeded().then(|| {
+                format!(
+                    "{}: {:.3e} cc at θ {:.2}° φ {:.2}° level {:.4}, stated {:.3e}",
+                    v.name, a.worst, a.worst_at[0], a.worst_at[1], a.worst_at[2], a.bound
+                )
+            })
         })
         .collect();
     for k in 0..32 {
         walled += usize::from(random::compound(k, 3).parts.as_ref().unwrap().walls.is_some());
     }
     assert!(walled >= 12, "walled bottles: {walled} of 32");
-    assert!(over.is_empty(), "{} samples err above their table's stated bound:\n{}", over.len(), over.join("\n"));
+    assert!(over.is_empty(), "{} bottles err above their table's stated bound:\n{}", over.len(), over.join("\n"));
 }
