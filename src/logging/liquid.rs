@@ -2,16 +2,22 @@
 //! are due and what they are cut from ([`crate::surface::Cut`], no clipping), and a drawing
 //! thread cuts them and logs the meshes (and the clears) at that frame's times, in the order they
 //! were asked for. The meshes are the same as cut in place; only the wall time moves to the
-//! other core. `finish` (and every read of a memory recording) waits for the queue to drain.
+//! other core. The rows leave as columns ([`super::columns`]), and the queue holds at most
+//! [`QUEUE`] jobs (the stepping thread waits beyond). `finish` (and every read of a memory
+//! recording) waits for the queue to drain and sends what is held.
 
 use std::sync::Arc;
 use std::sync::mpsc;
 
 use rerun::RecordingStream;
 
+use super::columns::Columns;
 use super::{Error, mesh, rr};
 use crate::surface::Cut;
 use crate::vessel::Vessel;
+
+/// Jobs queued at most before the stepping thread waits for the drawing one.
+pub const QUEUE: usize = 256;
 
 /// One vessel's solids to draw at one frame.
 struct Job {
@@ -39,18 +45,18 @@ pub(super) struct Drawn {
 
 /// The drawing thread and its queue.
 pub(super) struct Drawer {
-    tx: Option<mpsc::Sender<Message>>,
+    tx: Option<mpsc::SyncSender<Message>>,
     handle: Option<std::thread::JoinHandle<Result<(), String>>>,
 }
 
 impl Drawer {
-    /// Start the thread, logging into `rec`.
-    pub fn start(rec: RecordingStream, vessels: Vec<Drawn>) -> Result<Drawer, Error> {
-        let (tx, rx) = mpsc::channel::<Message>();
+    /// Start the thread, logging into `rec` (`live`: a viewer is attached).
+    pub fn start(rec: RecordingStream, vessels: Vec<Drawn>, live: bool) -> Result<Drawer, Error> {
+        let (tx, rx) = mpsc::sync_channel::<Message>(QUEUE);
         let vessels = Arc::new(vessels);
         let handle = std::thread::Builder::new()
             .name("decant-liquid".into())
-            .spawn(move || draw(&rec, &vessels, rx))
+            .spawn(move || draw(&rec, &vessels, rx, live))
             .map_err(|e| Error::Other(format!("cannot start the thread drawing the liquid: {e}")))?;
         Ok(Drawer { tx: Some(tx), handle: Some(handle) })
     }
@@ -97,41 +103,45 @@ impl Drop for Drawer {
 
 /// The drawing thread: each job's solids, cut and logged at the job's frame (meshes, and clears
 /// of the solids no longer there), as `Recorder::log_liquid_body` describes.
-fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>) -> Result<(), String> {
+fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, live: bool) -> Result<(), String> {
     let mut shown = vec![0usize; vessels.len()];
+    let mut cols = Columns::new(live);
     for message in rx {
         let job = match message {
             Message::Draw(job) => job,
             Message::Sync(done) => {
+                cols.flush(rec).map_err(|e| e.to_string())?;
                 let _ = done.send(());
                 continue;
             }
         };
-        rec.set_time_sequence("frame", job.frame);
-        rec.set_duration_secs("sim_time", job.time);
+        cols.begin(rec, job.frame, job.time).map_err(|e| e.to_string())?;
         let v = &vessels[job.vessel];
         let bodies = job.cut.bodies(|k| &vessels[k].vessel);
         let compound = v.vessel.parts.is_some();
         let path =
             |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
-        let log =
-            |path: rerun::EntityPath, what: &dyn rerun::AsComponents| rec.log(path, what).map_err(|e| e.to_string());
+        let mut row = |path: rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>| {
+            let slot = cols.slot(&path, false);
+            cols.row(slot, batches);
+        };
+        let clear = || rerun::AsComponents::as_serialized_batches(&rerun::Clear::flat());
         let mut drawn = 0;
         for (k, b) in bodies.iter().enumerate() {
             if b.triangles.is_empty() {
-                log(path(k), &rerun::Clear::flat())?;
+                row(path(k), clear());
                 continue;
             }
-            log(path(k), &mesh(&b.positions, &b.triangles, v.colour, 90))?;
+            row(path(k), mesh(&b.positions, &b.triangles, v.colour, 90));
             drawn = k + 1;
         }
         for k in bodies.len().max(drawn)..shown[job.vessel] {
-            log(path(k), &rerun::Clear::flat())?;
+            row(path(k), clear());
         }
         if bodies.is_empty() && shown[job.vessel] > 0 && !compound {
-            log(v.path.clone(), &rerun::Clear::flat())?;
+            row(v.path.clone(), clear());
         }
         shown[job.vessel] = bodies.len();
     }
-    Ok(())
+    cols.flush(rec).map_err(|e| e.to_string())
 }

@@ -7,6 +7,7 @@
 
 mod blueprint;
 mod cases;
+mod columns;
 pub mod inspector;
 mod liquid;
 pub mod plots;

@@ -42,20 +42,85 @@ pub(super) fn pose_key(p: crate::session::Pose) -> PoseKey {
     (p.center.to_array(), p.rotation.to_array())
 }
 
-/// What a vessel's logged surface was computed from.
+/// What a vessel's logged surface was drawn at: it is drawn again when the change since is
+/// visible ([`SurfaceMark::due`]).
 #[derive(Clone, Debug, PartialEq)]
-pub(super) struct SurfaceKey {
-    pose: PoseKey,
-    height: u64,
+pub(super) struct SurfaceMark {
+    /// sim_time, s.
+    time: f64,
+    /// Whether it has a free surface.
     holds: bool,
-    dips: Vec<(usize, PoseKey)>,
+    /// Up (the surface normal) in the vessel frame.
+    up: DVec3,
+    /// Per body (a convex vessel: one, with no parts): its parts and level, cm.
+    levels: Vec<(Vec<usize>, f64)>,
+    /// The upheld body and its level.
+    upheld: Option<(usize, f64)>,
+    /// The vessels dipped in: index, centre and rotation in the vessel's frame.
+    dips: Vec<(usize, DVec3, glam::DQuat)>,
+}
+
+impl SurfaceMark {
+    fn of(world: &World, j: usize) -> SurfaceMark {
+        let st = &world.vessels[j];
+        let levels = match world.session.vessels[j].vessel.parts {
+            Some(_) => st.bodies.iter().map(|b| (b.parts.clone(), b.level)).collect(),
+            None => vec![(Vec::new(), st.height)],
+        };
+        let inv = st.pose.rotation.inverse();
+        SurfaceMark {
+            time: world.time(),
+            holds: st.has_surface(),
+            up: world.view(j).up(),
+            levels,
+            upheld: st.upheld,
+            dips: world
+                .dipped_into(j)
+                .map(|(k, o)| (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation))
+                .collect(),
+        }
+    }
+
+    /// Whether a surface drawn at `self` should be drawn again at `now`, for a vessel of radius
+    /// `r`, when a change of `visible` cm shows: at once when it gains or loses its surface, its
+    /// bodies or the vessels dipped in change, and on the last frame (`last`) if anything
+    /// changed; otherwise when a level, the surface's rim (a turn × r) or a dipped vessel has
+    /// moved by `visible`, or [`LIQUID_WAIT_S`] has passed with any change.
+    fn due(&self, now: &SurfaceMark, r: f64, visible: f64, last: bool) -> bool {
+        if *self == (SurfaceMark { time: self.time, ..now.clone() }) {
+            return false;
+        }
+        let same = self.holds == now.holds
+            && self.levels.len() == now.levels.len()
+            && self.levels.iter().zip(&now.levels).all(|(a, b)| a.0 == b.0)
+            && self.upheld.map(|u| u.0) == now.upheld.map(|u| u.0)
+            && self.dips.len() == now.dips.len()
+            && self.dips.iter().zip(&now.dips).all(|(a, b)| a.0 == b.0);
+        if !same || last {
+            return true;
+        }
+        let level = self.levels.iter().zip(&now.levels).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
+        let upheld = match (self.upheld, now.upheld) {
+            (Some(a), Some(b)) => (a.1 - b.1).abs(),
+            _ => 0.0,
+        };
+        let dips = self
+            .dips
+            .iter()
+            .zip(&now.dips)
+            .map(|(a, b)| (a.1 - b.1).length() + a.2.angle_between(b.2) * r)
+            .fold(0.0, f64::max);
+        level.max(upheld).max(dips).max(self.up.angle_between(now.up) * r) >= visible
+            || now.time - self.time >= LIQUID_WAIT_S
+    }
 }
 
 /// What was last logged for a vessel, to log only what changed.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(super) struct Last {
     pose: Option<PoseKey>,
-    surface: Option<SurfaceKey>,
+    overflow: Option<[f32; 3]>,
+    surface: Option<SurfaceMark>,
 }
 
 /// A vessel's entity paths, parsed once.
@@ -125,10 +190,8 @@ pub struct Recorder {
     sampling_said: bool,
     particle_count: rerun::EntityPath,
     particles_path: rerun::EntityPath,
-    /// Scalars waiting to be sent: per entity, (frame, sim_time s, value) rows.
-    pending: RefCell<Vec<(rerun::EntityPath, Vec<ScalarRow>)>>,
-    /// The current (frame, sim_time s).
-    now: (i64, f64),
+    /// The per-frame rows held back, sent as columns ([`super::columns`]).
+    cols: RefCell<super::columns::Columns>,
     /// Where the recording is saved, if it is a file.
     pub path: Option<PathBuf>,
     /// The 3-D view's eye (kept for a layout sent again at the end).
@@ -143,6 +206,9 @@ pub struct Recorder {
     drawer: RefCell<Option<liquid::Drawer>>,
     /// Per vessel, what its liquid solids were drawn at.
     liquid_mark: Vec<Option<LiquidMark>>,
+    /// A change this large (cm) is visible in the default view: a four-hundredth of the scene's
+    /// half diagonal (a pixel or two across a 3-D view of the whole scene).
+    visible: f64,
 }
 
 /// What a vessel's liquid solids were last drawn at: they are drawn again when the change since
@@ -190,7 +256,11 @@ impl LiquidMark {
     /// Whether solids drawn at `self` should be drawn again at `now`, for a vessel of radius `r`
     /// and capacity `capacity`: at once when the number of bodies or the set of dipped vessels
     /// changes, otherwise when the change is visible or has waited long enough.
-    fn due(&self, now: &LiquidMark, r: f64, capacity: f64) -> bool {
+    ///
+    /// In a scene so large that [`Recorder::visible`] exceeds [`LIQUID_STEP`] × r, every step
+    /// is that many times larger (`scale`).
+    fn due(&self, now: &LiquidMark, r: f64, capacity: f64, scale: f64) -> bool {
+        let (r, capacity) = (r * scale, capacity * scale);
         let same_dips = self.dips.len() == now.dips.len() && self.dips.iter().zip(&now.dips).all(|(a, b)| a.0 == b.0);
         let same_parts =
             self.bodies.len() == now.bodies.len() && self.bodies.iter().zip(&now.bodies).all(|(a, b)| a.0 == b.0);
@@ -209,7 +279,7 @@ impl LiquidMark {
                 || (self.volume - now.volume).abs() >= LIQUID_STEP * capacity
                 || body_change >= LIQUID_STEP * capacity
                 || moved >= LIQUID_STEP * r
-                || self.up.angle_between(now.up).to_degrees() >= LIQUID_TURN_DEG
+                || self.up.angle_between(now.up).to_degrees() >= LIQUID_TURN_DEG * scale
                 || now.time - self.time >= LIQUID_WAIT_S)
     }
 }
@@ -229,14 +299,8 @@ impl Default for Drawing {
     }
 }
 
-/// A queued scalar: frame, sim_time (s), value.
-pub(super) type ScalarRow = (i64, f64, f64);
-
 /// Most particles drawn in `world/particles` per frame by default (about 1.2 MB a frame).
 pub const PARTICLE_BUDGET: usize = 100_000;
-
-/// Frames of scalars queued before they are sent as columns.
-pub const SCALAR_BATCH: u64 = 64;
 
 pub(super) const LIQUID: [&str; 4] = ["supplied", "airborne", "drained", "conservation_error"];
 
@@ -254,11 +318,6 @@ pub(super) const PALETTE: [[u8; 3]; 8] = [
 /// A colour three quarters as bright (a surface's outline against its fill).
 pub(super) fn darker(c: [u8; 3]) -> [u8; 3] {
     c.map(|x| (x as u16 * 3 / 4) as u8)
-}
-
-/// One key for a list of numbers' bit patterns (a compound vessel's body levels and volumes).
-pub(super) fn levels_key(bits: &[u64]) -> u64 {
-    bits.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 pub(super) fn v3(p: DVec3) -> [f32; 3] {
@@ -308,6 +367,17 @@ pub(super) fn mesh(
     batches
 }
 
+/// The smallest change (cm) a recording draws again in the scene `bounds`: a four-hundredth of
+/// its half diagonal, a pixel or two across a 3-D view of the whole scene (the default eye).
+pub fn visible_change(bounds: &[DVec3; 2]) -> f64 {
+    (0.5 * (bounds[1] - bounds[0]).length()).max(1.0) / 400.0
+}
+
+/// [`visible_change`] of a session's scene over its frames.
+pub fn session_visible_change(session: &Session) -> f64 {
+    visible_change(&scene_bounds(session, session.frames))
+}
+
 impl Recorder {
     /// Open a recording of `session` (named `name` in the viewer) into `sink`: the static
     /// scene, the blueprint, the bundle that reproduces the run, the plan's lines in the event
@@ -323,7 +393,10 @@ impl Recorder {
         drawing: Drawing,
     ) -> Result<Recorder, Error> {
         let streams = plan.streams.clone();
-        let builder = rerun::RecordingStreamBuilder::new("decant").recording_name(name.to_string());
+        let live = !matches!(sink, Sink::File(_) | Sink::Memory);
+        let builder = rerun::RecordingStreamBuilder::new("decant")
+            .recording_name(name.to_string())
+            .batcher_config(super::columns::batcher(live));
         let (rec, memory, path) = match sink {
             Sink::File(path) => {
                 create_parent(path)?;
@@ -341,7 +414,8 @@ impl Recorder {
         let parts: Vec<usize> = world.vessels.iter().map(|v| v.bodies.len()).collect();
         let swinging = streams.swinging.clone();
         let (layout, world_view) = blueprint(&streams, &ids, &parts);
-        let eye = eye(&scene_bounds(session, bundle.frames));
+        let bounds = scene_bounds(session, bundle.frames);
+        let eye = eye(&bounds);
         send_blueprint(&rec, "decant", &layout, &[(world_view, "EyeControls3D", &eye)])?;
         let mut r = Recorder {
             rec,
@@ -362,8 +436,7 @@ impl Recorder {
             sampling_said: false,
             particle_count: rerun::EntityPath::from("plots/particles/airborne"),
             particles_path: rerun::EntityPath::from("world/particles"),
-            pending: RefCell::new(Vec::new()),
-            now: (0, 0.0),
+            cols: RefCell::new(super::columns::Columns::new(live)),
             path,
             eye,
             solver_logged: std::cell::Cell::new(false),
@@ -371,6 +444,7 @@ impl Recorder {
             liquid_body: drawing.liquid_body,
             drawer: RefCell::new(None),
             liquid_mark: vec![None; session.vessels.len()],
+            visible: visible_change(&bounds),
         };
         if drawing.liquid_body {
             let drawn = (session.vessels.iter().enumerate())
@@ -380,7 +454,7 @@ impl Recorder {
                     colour: r.vessel_colour(j),
                 })
                 .collect();
-            *r.drawer.borrow_mut() = Some(liquid::Drawer::start(r.rec.clone(), drawn)?);
+            *r.drawer.borrow_mut() = Some(liquid::Drawer::start(r.rec.clone(), drawn, live)?);
         }
         r.statics(session, name, bundle)?;
         r.table_statics(world)?;
@@ -551,9 +625,7 @@ impl Recorder {
                     [h as f32, slice(h) as f32]
                 })
                 .collect();
-            self.rec
-                .log(self.paths[j].lut_slice.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.02f32]))
-                .map_err(rr)?;
+            self.row(&self.paths[j].lut_slice, &rerun::LineStrips2D::new([curve]).with_radii([0.02f32]));
         }
         let (table, exact) = match compound {
             Some(c) => st.bodies.iter().fold((0.0, 0.0), |(t, e), b| {
@@ -562,14 +634,12 @@ impl Recorder {
             }),
             None => (view.volume(st.height), view.exact().volume(st.height)),
         };
-        self.rec
-            .log(
-                self.paths[j].lut_level.clone(),
-                &rerun::Points2D::new([[st.height as f32, table as f32]])
-                    .with_radii([0.08f32])
-                    .with_colors([[255, 60, 60]]),
-            )
-            .map_err(rr)?;
+        self.row(
+            &self.paths[j].lut_level,
+            &rerun::Points2D::new([[st.height as f32, table as f32]])
+                .with_radii([0.08f32])
+                .with_colors([[255, 60, 60]]),
+        );
         self.scalar(self.paths[j].lut_error.clone(), table - exact);
         Ok(())
     }
@@ -579,10 +649,7 @@ impl Recorder {
     pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), Error> {
         self.rec.set_time_sequence("frame", world.frame as i64);
         self.rec.set_duration_secs("sim_time", world.time());
-        self.now = (world.frame as i64, world.time());
-        if world.frame.is_multiple_of(SCALAR_BATCH) {
-            self.flush_scalars()?;
-        }
+        self.cols.borrow_mut().begin(&self.rec, world.frame as i64, world.time())?;
         for j in 0..world.vessels.len() {
             if self.streams.tables {
                 self.log_table(world, j)?;
@@ -615,23 +682,22 @@ impl Recorder {
         }
         let paths = &self.paths[j];
         let q = st.pose.rotation;
-        self.rec
-            .log(
-                paths.transform.clone(),
-                &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
-            )
-            .map_err(rr)?;
-        self.rec
-            .log(
-                paths.overflow.clone(),
-                &rerun::Points3D::new([v3(match world.session.vessels[j].vessel.parts.as_deref() {
-                    Some(c) => c.overflow_point(world.view(j).up()),
-                    None => world.view(j).exact().overflow_local(),
-                })])
-                .with_radii([0.15f32])
-                .with_colors([[255, 60, 60]]),
-            )
-            .map_err(rr)?;
+        self.row(
+            &paths.transform,
+            &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
+        );
+        // The overflow point is a rim vertex (or a part's): logged when it moves.
+        let overflow = v3(match world.session.vessels[j].vessel.parts.as_deref() {
+            Some(c) => c.overflow_point(world.view(j).up()),
+            None => world.view(j).exact().overflow_local(),
+        });
+        if self.last[j].overflow != Some(overflow) {
+            self.row(
+                &paths.overflow,
+                &rerun::Points3D::new([overflow]).with_radii([0.15f32]).with_colors([[255, 60, 60]]),
+            );
+            self.last[j].overflow = Some(overflow);
+        }
         self.last[j].pose = Some(key);
         Ok(())
     }
@@ -675,19 +741,7 @@ impl Recorder {
     /// that are gone are cleared.
     fn log_bodies(&mut self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), Error> {
         let st = &world.vessels[j];
-        let mut levels: Vec<u64> = st.bodies.iter().flat_map(|b| [b.level.to_bits(), b.volume.to_bits()]).collect();
-        if let Some((k, h)) = st.upheld {
-            levels.extend([k as u64, h.to_bits()]);
-        }
-        let key = SurfaceKey {
-            pose: pose_key(st.pose),
-            height: levels_key(&levels),
-            holds: st.has_surface(),
-            dips: world.dipped_into(j).map(|(k, o)| (k, pose_key(o.pose))).collect(),
-        };
-        if self.last[j].surface.as_ref() == Some(&key) {
-            return Ok(());
-        }
+        let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
         let up = world.view(j).up();
         let base = &self.paths[j].surface;
         let (colour, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
@@ -704,7 +758,7 @@ impl Recorder {
                 .collect();
             let path = rerun::EntityPath::from(format!("{base}/{k}"));
             if sections.is_empty() {
-                self.rec.log(path, &rerun::Clear::flat()).map_err(rr)?;
+                self.row(&path, &rerun::Clear::flat());
                 continue;
             }
             // The upheld body's surface has the vessels dipped into it cut out, part by part.
@@ -729,10 +783,10 @@ impl Recorder {
             let fill = rerun::Mesh3D::new(positions)
                 .with_triangle_indices(triangles)
                 .with_albedo_factor([colour[0], colour[1], colour[2], 150]);
-            self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
+            self.row(&path, &[&outline as &dyn rerun::AsComponents, &fill]);
         }
         for k in st.bodies.len()..self.bodies_shown[j] {
-            self.rec.log(format!("{base}/{k}"), &rerun::Clear::flat()).map_err(rr)?;
+            self.row(&format!("{base}/{k}").into(), &rerun::Clear::flat());
         }
         self.bodies_shown[j] = st.bodies.len();
         let colour = self.vessel_colour(j);
@@ -751,7 +805,7 @@ impl Recorder {
             }
         }
         self.bodies_styled[j] = self.bodies_styled[j].max(st.bodies.len());
-        self.last[j].surface = Some(key);
+        self.last[j].surface = Some(mark);
         Ok(())
     }
 
@@ -762,12 +816,7 @@ impl Recorder {
         if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
             return self.log_bodies(world, j, c);
         }
-        let st = &world.vessels[j];
-        let dips: Vec<(usize, PoseKey)> = world.dipped_into(j).map(|(k, o)| (k, pose_key(o.pose))).collect();
-        let key = SurfaceKey { pose: pose_key(st.pose), height: st.height.to_bits(), holds: st.has_surface(), dips };
-        if self.last[j].surface.as_ref() == Some(&key) {
-            return Ok(());
-        }
+        let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
         let path = self.paths[j].surface.clone();
         let (c, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
         match crate::surface::free(world, j) {
@@ -778,18 +827,31 @@ impl Recorder {
                     .collect();
                 // Outline and fill in one row.
                 let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
-                let fill = mesh(&surface.positions, &surface.triangles, c, 150);
-                self.rec.log(path, &[&outline as &dyn rerun::AsComponents, &fill]).map_err(rr)?;
+                let mut row = rerun::AsComponents::as_serialized_batches(&outline);
+                row.extend(mesh(&surface.positions, &surface.triangles, c, 150));
+                self.row_batches(&path, row);
                 self.surface_shown[j] = true;
             }
             None if self.surface_shown[j] => {
-                self.rec.log(path, &rerun::Clear::flat()).map_err(rr)?;
+                self.row(&path, &rerun::Clear::flat());
                 self.surface_shown[j] = false;
             }
             None => {}
         }
-        self.last[j].surface = Some(key);
+        self.last[j].surface = Some(mark);
         Ok(())
+    }
+
+    /// Vessel `j`'s surface as it is now, if it is due to be drawn ([`SurfaceMark::due`], a
+    /// change of [`Recorder::visible`] cm).
+    fn surface_due(&self, world: &World, j: usize) -> Option<SurfaceMark> {
+        let now = SurfaceMark::of(world, j);
+        let r = world.session.vessels[j].vessel.radius;
+        let last = world.frame >= world.session.frames;
+        match &self.last[j].surface {
+            Some(m) if !m.due(&now, r, self.visible, last) => None,
+            _ => Some(now),
+        }
     }
 
     /// The liquid accounting: supplied, airborne, drained and the conservation error.
@@ -839,7 +901,7 @@ impl Recorder {
             Some(&first) if p.source.iter().all(|&s| s == first) => batch.with_colors([colour(first)]),
             _ => batch.with_colors(p.source.iter().step_by(stride).map(|&s| colour(s))),
         };
-        self.rec.log(self.particles_path.clone(), &batch).map_err(rr)?;
+        self.row(&self.particles_path, &batch);
         self.particles_logged = !p.is_empty();
         Ok(())
     }
@@ -860,9 +922,7 @@ impl Recorder {
                 .enumerate()
                 .map(|(i, it)| [i as f32, (it.residual.abs().max(1e-300)).log10() as f32])
                 .collect();
-            self.rec
-                .log(paths.convergence.clone(), &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]))
-                .map_err(rr)?;
+            self.row(&paths.convergence, &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]));
         }
         Ok(())
     }
@@ -899,40 +959,30 @@ impl Recorder {
         self.scalar(format!("plots/vessels/{id}/surface_tilt").into(), n.angle_between(DVec3::Y).to_degrees());
         let g_eff = DVec3::new(0.0, -world.session.gravity, 0.0) - DVec3::from(st.acceleration);
         let local = st.pose.rotation.inverse() * g_eff * 0.01;
-        self.rec
-            .log(
-                format!("world/vessels/{id}/g_eff"),
-                &rerun::Arrows3D::from_vectors([v3(local)]).with_colors([[250, 120, 40]]).with_radii([0.06f32]),
-            )
-            .map_err(rr)?;
+        self.row(
+            &format!("world/vessels/{id}/g_eff").into(),
+            &rerun::Arrows3D::from_vectors([v3(local)]).with_colors([[250, 120, 40]]).with_radii([0.06f32]),
+        );
         Ok(())
     }
 
-    /// Queue one scalar at the current frame; queued series go out as columns (`send_columns`),
-    /// one call per series every [`SCALAR_BATCH`] frames instead of one per value.
+    /// One scalar at the current frame, held back and sent with its series as a column.
     fn scalar(&self, path: rerun::EntityPath, value: f64) {
-        let mut pending = self.pending.borrow_mut();
-        let (frame, secs) = self.now;
-        match pending.iter_mut().find(|s| s.0 == path) {
-            Some(series) => series.1.push((frame, secs, value)),
-            None => pending.push((path, vec![(frame, secs, value)])),
-        }
+        let mut cols = self.cols.borrow_mut();
+        let slot = cols.slot(&path, true);
+        cols.scalar(slot, value);
     }
 
-    /// Send every queued scalar.
-    fn flush_scalars(&self) -> Result<(), Error> {
-        let mut pending = self.pending.borrow_mut();
-        for (path, rows) in pending.iter_mut() {
-            if rows.is_empty() {
-                continue;
-            }
-            let frames = rerun::log::TimeColumn::new_sequence("frame", rows.iter().map(|r| r.0));
-            let secs = rerun::log::TimeColumn::new_duration_secs("sim_time", rows.iter().map(|r| r.1));
-            let values = rerun::Scalars::new(rows.iter().map(|r| r.2)).columns_of_unit_batches().map_err(rr)?;
-            self.rec.send_columns(path.clone(), [frames, secs], values).map_err(rr)?;
-            rows.clear();
-        }
-        Ok(())
+    /// One row of `what` at `path` at the current frame, held back and sent as columns.
+    fn row(&self, path: &rerun::EntityPath, what: &dyn rerun::AsComponents) {
+        self.row_batches(path, what.as_serialized_batches());
+    }
+
+    /// One row of component batches at `path` at the current frame.
+    fn row_batches(&self, path: &rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>) {
+        let mut cols = self.cols.borrow_mut();
+        let slot = cols.slot(path, false);
+        cols.row(slot, batches);
     }
 
     /// Log one line to `events` at the current time.
@@ -945,7 +995,7 @@ impl Recorder {
         if let Some(d) = self.drawer.borrow_mut().as_mut() {
             d.finish()?;
         }
-        self.flush_scalars()?;
+        self.cols.borrow_mut().flush(&self.rec)?;
         let no_solves = self.streams.uphold && !self.solver_logged.get();
         if no_solves || self.bodies_styled != self.parts {
             // No vessel was ever dipped: the layout again without the solver's (empty) views;
@@ -984,7 +1034,12 @@ impl Recorder {
                 None => true,
                 Some(m) => {
                     (last_frame && *m != LiquidMark { time: m.time, ..now.clone() })
-                        || m.due(&now, vessel.radius, vessel.capacity())
+                        || m.due(
+                            &now,
+                            vessel.radius,
+                            vessel.capacity(),
+                            (self.visible / (LIQUID_STEP * vessel.radius)).max(1.0),
+                        )
                 }
             };
             if !due {

@@ -77,7 +77,43 @@ fn the_logged_surface_has_the_area_a_at_the_logged_height() {
         assert!((pa - a).abs() <= 1e-4 * a.max(1.0), "frame {frame}: polygon {pa} cm² vs A {a} cm²");
         checked += 1;
     }
-    assert!(checked > 100, "{checked} surfaces");
+    assert!(checked > 20, "{checked} surfaces");
+}
+
+/// The surface is drawn again when the change is visible: on every frame, the surface shown (the
+/// last one drawn) stands within the visible change of the true level, and its rim within it of
+/// the true tilt's — and it is drawn far fewer times than there are frames.
+#[test]
+fn the_surface_shown_is_never_a_visible_change_off() {
+    let s =
+        session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/catch_hold_spill.json")).unwrap();
+    let visible = decant::logging::session_visible_change(&s);
+    let log = record(&s);
+    let strips = log.strips.get("world/vessels/cup/surface").expect("a surface is logged");
+    let heights = log.series("plots/vessels/cup/height").unwrap();
+    let cup = &s.vessels[0];
+    let up = |f: i64| cup.vessel.oriented(cup.track.at(f as f64 * s.dt()).rotation).up();
+    let mut shown: Option<i64> = None;
+    let (mut frames, mut worst) = (0, 0.0f64);
+    for (&f, &h) in heights {
+        if strips.contains_key(&f) {
+            shown = Some(f);
+        }
+        if log.clears.get("world/vessels/cup/surface").is_some_and(|c| c.contains(&f)) {
+            shown = None;
+        }
+        let Some(g) = shown else { continue };
+        let (dh, rim) = ((heights[&g] - h).abs(), up(g).angle_between(up(f)) * cup.vessel.radius);
+        // A surface waits at most LIQUID_WAIT_S with a smaller change.
+        assert!(
+            dh < visible && rim < visible,
+            "frame {f}: the surface drawn at frame {g} is {dh} cm and {rim} cm off (visible {visible})"
+        );
+        worst = worst.max(dh);
+        frames += 1;
+    }
+    assert!(frames > 300 && strips.len() * 3 < frames, "{} surfaces over {frames} frames", strips.len());
+    assert!(worst > 0.0, "the level moves between drawn surfaces");
 }
 
 #[test]

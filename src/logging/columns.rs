@@ -1,0 +1,201 @@
+//! Per-frame rows held back and sent as columns: every scalar, transform and drawn row of a run
+//! goes into [`Columns`] at its (frame, sim_time), and leaves as one `send_columns` call per
+//! entity per batch instead of one `log` call per row. Every series goes out after
+//! [`BATCH_FRAMES`] frames, every [`LIVE_LAG_S`] of wall time when a viewer is attached, and at
+//! finish (which the run reaches on Ctrl-C and on failure too); when the rows held reach
+//! [`BATCH_BYTES`], the heavy series (drawn rows: surfaces, particles) go out first, so light
+//! ones (scalars, transforms) make few, long chunks. Every row keeps its own frame and time: what
+//! is read back is what was put, row for row. What the SDK holds beyond is bounded by
+//! [`IN_FLIGHT`].
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+use rerun::external::arrow::array::{Array, ArrayRef, ListArray};
+use rerun::external::arrow::buffer::{NullBuffer, OffsetBuffer};
+use rerun::external::arrow::datatypes::Field;
+use rerun::{EntityPath, RecordingStream, SerializedComponentBatch, SerializedComponentColumn};
+
+use super::rr;
+use crate::error::Error;
+
+/// Bytes of rows held before a batch is sent (the rows' own arrays, about what the batch costs).
+pub const BATCH_BYTES: usize = 24 << 20;
+/// Frames held before a batch is sent.
+pub const BATCH_FRAMES: u64 = 512;
+/// With a viewer attached, a batch goes out at least this often (s of wall time).
+pub const LIVE_LAG_S: f64 = 0.1;
+/// A series holding this many bytes is heavy: it goes out first when [`BATCH_BYTES`] is reached.
+pub const HEAVY_BYTES: usize = 64 << 10;
+/// Bytes the SDK may hold between its batcher and the sink before the logging thread waits (its
+/// own default is 100 MiB).
+pub const IN_FLIGHT: u64 = 32 << 20;
+
+/// The SDK's batcher settings for a recording: its defaults (or its low-latency ones with a
+/// viewer attached), with [`IN_FLIGHT`] bytes in flight.
+pub fn batcher(live: bool) -> rerun::log::ChunkBatcherConfig {
+    use rerun::log::ChunkBatcherConfig;
+    let base = if live { ChunkBatcherConfig::LOW_LATENCY } else { ChunkBatcherConfig::DEFAULT };
+    ChunkBatcherConfig { max_bytes_in_flight: IN_FLIGHT, ..base }
+}
+
+/// A series of one entity: its rows' times and data.
+struct Series {
+    path: EntityPath,
+    frames: Vec<i64>,
+    secs: Vec<f64>,
+    data: Data,
+    bytes: usize,
+}
+
+enum Data {
+    /// One `Scalars` value a row.
+    Scalars(Vec<f64>),
+    /// Each row's component batches (an archetype's, serialised), components by descriptor.
+    Rows(Vec<Vec<SerializedComponentBatch>>),
+}
+
+/// The rows held back, by entity.
+pub(super) struct Columns {
+    series: Vec<Series>,
+    index: HashMap<EntityPath, usize>,
+    bytes: usize,
+    frames: u64,
+    flushed: Instant,
+    live: bool,
+    /// The current (frame, sim_time s).
+    now: (i64, f64),
+}
+
+/// A series' handle (stable for the run).
+pub(super) type Slot = usize;
+
+impl Columns {
+    /// An empty set; `live`: a viewer is attached (batches go out every [`LIVE_LAG_S`]).
+    pub fn new(live: bool) -> Columns {
+        Columns {
+            series: Vec::new(),
+            index: HashMap::new(),
+            bytes: 0,
+            frames: 0,
+            flushed: Instant::now(),
+            live,
+            now: (0, 0.0),
+        }
+    }
+
+    /// The slot of `path`'s series (made on first use).
+    pub fn slot(&mut self, path: &EntityPath, scalar: bool) -> Slot {
+        if let Some(&k) = self.index.get(path) {
+            return k;
+        }
+        let data = if scalar { Data::Scalars(Vec::new()) } else { Data::Rows(Vec::new()) };
+        self.series.push(Series { path: path.clone(), frames: Vec::new(), secs: Vec::new(), data, bytes: 0 });
+        self.index.insert(path.clone(), self.series.len() - 1);
+        self.series.len() - 1
+    }
+
+    /// Rows from now on are at (`frame`, `secs`) (a new frame, or more rows of this one); a
+    /// batch that is due goes out first.
+    pub fn begin(&mut self, rec: &RecordingStream, frame: i64, secs: f64) -> Result<(), Error> {
+        if self.frames >= BATCH_FRAMES || (self.live && self.flushed.elapsed().as_secs_f64() >= LIVE_LAG_S) {
+            self.flush(rec)?;
+        } else if self.bytes >= BATCH_BYTES {
+            self.send(rec, HEAVY_BYTES)?;
+            if self.bytes >= BATCH_BYTES / 2 {
+                self.flush(rec)?;
+            }
+        }
+        if self.now.0 != frame || self.frames == 0 {
+            self.frames += 1;
+        }
+        self.now = (frame, secs);
+        Ok(())
+    }
+
+    /// One scalar at the current frame.
+    pub fn scalar(&mut self, slot: Slot, value: f64) {
+        let s = &mut self.series[slot];
+        if let Data::Scalars(v) = &mut s.data {
+            s.frames.push(self.now.0);
+            s.secs.push(self.now.1);
+            v.push(value);
+            s.bytes += 24;
+            self.bytes += 24;
+        }
+    }
+
+    /// One row of component batches at the current frame.
+    pub fn row(&mut self, slot: Slot, batches: Vec<SerializedComponentBatch>) {
+        let s = &mut self.series[slot];
+        if let Data::Rows(rows) = &mut s.data {
+            s.frames.push(self.now.0);
+            s.secs.push(self.now.1);
+            let bytes = 16 + batches.iter().map(|b| b.array.get_buffer_memory_size()).sum::<usize>();
+            s.bytes += bytes;
+            self.bytes += bytes;
+            rows.push(batches);
+        }
+    }
+
+    /// Send every row held, one `send_columns` per entity.
+    pub fn flush(&mut self, rec: &RecordingStream) -> Result<(), Error> {
+        self.send(rec, 0)?;
+        self.frames = 0;
+        self.flushed = Instant::now();
+        Ok(())
+    }
+
+    /// Send the series holding at least `min_bytes` (at least one row).
+    fn send(&mut self, rec: &RecordingStream, min_bytes: usize) -> Result<(), Error> {
+        for s in &mut self.series {
+            if s.frames.is_empty() || s.bytes < min_bytes {
+                continue;
+            }
+            let frames = rerun::log::TimeColumn::new_sequence("frame", s.frames.drain(..));
+            let secs = rerun::log::TimeColumn::new_duration_secs("sim_time", s.secs.drain(..));
+            match &mut s.data {
+                Data::Scalars(v) => {
+                    let values = rerun::Scalars::new(v.drain(..)).columns_of_unit_batches().map_err(rr)?;
+                    rec.send_columns(s.path.clone(), [frames, secs], values).map_err(rr)?;
+                }
+                Data::Rows(rows) => {
+                    let columns = columns(std::mem::take(rows))?;
+                    rec.send_columns(s.path.clone(), [frames, secs], columns).map_err(rr)?;
+                }
+            }
+            self.bytes -= s.bytes;
+            s.bytes = 0;
+        }
+        Ok(())
+    }
+}
+
+/// Rows of component batches as one list column per component: a row without a component is
+/// null in its column (it leaves the component as it was), one with it holds its batch.
+fn columns(rows: Vec<Vec<SerializedComponentBatch>>) -> Result<Vec<SerializedComponentColumn>, Error> {
+    let mut descriptors: Vec<rerun::ComponentDescriptor> = Vec::new();
+    for row in &rows {
+        for b in row {
+            if !descriptors.contains(&b.descriptor) {
+                descriptors.push(b.descriptor.clone());
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(descriptors.len());
+    for d in descriptors {
+        let cells: Vec<Option<&ArrayRef>> =
+            rows.iter().map(|row| row.iter().find(|b| b.descriptor == d).map(|b| &b.array)).collect();
+        let Some(first) = cells.iter().flatten().next() else { continue };
+        let datatype = first.data_type().clone();
+        let parts: Vec<&dyn Array> = cells.iter().flatten().map(|a| a.as_ref() as &dyn Array).collect();
+        let values = rerun::external::arrow::compute::concat(&parts).map_err(rr)?;
+        let offsets = OffsetBuffer::from_lengths(cells.iter().map(|c| c.map_or(0, |a| a.len())));
+        let nulls = cells.iter().any(|c| c.is_none()).then(|| NullBuffer::from_iter(cells.iter().map(|c| c.is_some())));
+        let list =
+            ListArray::try_new(Arc::new(Field::new_list_field(datatype, true)), offsets, values, nulls).map_err(rr)?;
+        out.push(SerializedComponentColumn::new(list, d));
+    }
+    Ok(out)
+}
