@@ -55,6 +55,13 @@ pub struct GeometryBench {
     pub h_cold_evaluations: f64,
 }
 
+/// This process's peak resident memory so far, MB (`VmHWM`; `None` where /proc is not there).
+pub fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb: f64 = status.lines().find(|l| l.starts_with("VmHWM:"))?.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
 fn median(mut xs: Vec<f64>) -> f64 {
     xs.sort_by(f64::total_cmp);
     xs[xs.len() / 2]
@@ -835,8 +842,8 @@ pub struct ScalingRow {
     pub vs_smallest: f64,
 }
 
-/// The generated grid scene of `n` cups (`cup`: the vessel file), as a session.
-pub fn grid_scene(cup: &std::path::Path, n: usize) -> Result<Session, crate::Error> {
+/// The generated grid scene of `n` cups (`cup`: the vessel file), as a session file's JSON.
+pub fn grid_json(cup: &std::path::Path, n: usize) -> Result<serde_json::Value, crate::Error> {
     let cup = std::path::absolute(cup).map_err(|e| crate::Error::Other(e.to_string()))?;
     let side = (n as f64).sqrt().ceil() as usize;
     let (mut vessels, mut faucets) = (Vec::new(), Vec::new());
@@ -846,12 +853,106 @@ pub fn grid_scene(cup: &std::path::Path, n: usize) -> Result<Session, crate::Err
             "pose": [ { "t": 0, "center": [x, 10, z] }, { "t": 4, "center": [x, 10, z] }, { "t": 8, "center": [x, 10, z], "theta": 70 } ] }));
         faucets.push(serde_json::json!({ "id": format!("tap{k}"), "position": [x, 30, z], "velocity": [0, 0, 0], "rate_cc_per_s": 20 }));
     }
-    let scene = serde_json::json!({ "name": format!("grid_{n}"), "frame_rate": 24, "frames": 192, "vessels": vessels, "faucets": faucets });
+    Ok(
+        serde_json::json!({ "name": format!("grid_{n}"), "frame_rate": 24, "frames": 192, "vessels": vessels, "faucets": faucets }),
+    )
+}
+
+/// [`grid_json`] written to a file in the temporary folder (the caller removes it).
+fn grid_file(cup: &std::path::Path, n: usize) -> Result<std::path::PathBuf, crate::Error> {
     let path = std::env::temp_dir().join(format!("decant-bench-grid-{}-{n}.json", std::process::id()));
-    std::fs::write(&path, scene.to_string()).map_err(|e| crate::Error::Other(e.to_string()))?;
+    std::fs::write(&path, grid_json(cup, n)?.to_string()).map_err(|e| crate::Error::Other(e.to_string()))?;
+    Ok(path)
+}
+
+/// The generated grid scene of `n` cups (`cup`: the vessel file), as a session.
+pub fn grid_scene(cup: &std::path::Path, n: usize) -> Result<Session, crate::Error> {
+    let path = grid_file(cup, n)?;
     let session = crate::session::file::load(&path);
     let _ = std::fs::remove_file(&path);
     Ok(session?)
+}
+
+/// One row of the logging benchmark: the grid scene of n cups ([`grid_json`]) run by `decant
+/// run` in its own process, bare (`--no-log`) and logged to a file as a user gets it (the
+/// default drawing, particles within 1 000 a frame as the reference run), medians.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LoggingRow {
+    /// Cups.
+    pub cups: usize,
+    /// ms per frame of the whole process, bare.
+    pub bare_ms_per_frame: f64,
+    /// ms per frame of the whole process, logged (the recording finished).
+    pub logged_ms_per_frame: f64,
+    /// `logged / bare`.
+    pub ratio: f64,
+    /// The recording's bytes over cups × frames (the frames logged: the steps and frame 0).
+    pub bytes_per_vessel_frame: f64,
+    /// Peak resident memory of the logged process, MB (its own VmHWM).
+    pub peak_mb: f64,
+    /// The same, bare.
+    pub bare_peak_mb: f64,
+}
+
+/// `decant run` on `session` in a child process with `args`: (wall s, peak MB from the JSON
+/// summary).
+fn child_run(session: &std::path::Path, args: &[&str]) -> Result<(f64, f64), crate::Error> {
+    let exe = std::env::current_exe().map_err(|e| crate::Error::Other(e.to_string()))?;
+    let start = std::time::Instant::now();
+    let out = std::process::Command::new(exe)
+        .arg("run")
+        .arg(session)
+        .args(args)
+        .arg("--json")
+        .output()
+        .map_err(|e| crate::Error::Other(format!("cannot run decant: {e}")))?;
+    let wall = start.elapsed().as_secs_f64();
+    if !out.status.success() {
+        return Err(crate::Error::Other(format!("decant run failed: {}", String::from_utf8_lossy(&out.stderr))));
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&out.stdout).map_err(|e| crate::Error::Other(format!("decant run's summary: {e}")))?;
+    Ok((wall, summary["timing"]["peak_memory_mb"].as_f64().unwrap_or(f64::NAN)))
+}
+
+/// The logging benchmark over `ns` cups ([`LoggingRow`]), medians of `reps`.
+pub fn logging_scaling(cup: &std::path::Path, ns: &[usize], reps: usize) -> Result<Vec<LoggingRow>, crate::Error> {
+    let mut rows = Vec::new();
+    for &n in ns {
+        eprintln!("logging_scaling: {n} cups ...");
+        let session = grid_file(cup, n)?;
+        let rrd = session.with_extension("rrd");
+        let rrd_arg = rrd.to_string_lossy().to_string();
+        let (mut bare, mut logged, mut peak, mut bare_peak) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut bytes = 0.0;
+        let result = (|| -> Result<(), crate::Error> {
+            for _ in 0..reps.max(1) {
+                let (t, m) = child_run(&session, &["--no-log"])?;
+                bare.push(t);
+                bare_peak.push(m);
+                let (t, m) = child_run(&session, &["--save", &rrd_arg, "--particle-budget", "1000"])?;
+                logged.push(t);
+                peak.push(m);
+                bytes = std::fs::metadata(&rrd).map(|m| m.len() as f64).unwrap_or(f64::NAN);
+            }
+            Ok(())
+        })();
+        let _ = std::fs::remove_file(&session);
+        let _ = std::fs::remove_file(&rrd);
+        result?;
+        let frames = 192.0;
+        let (b, l) = (median(bare) * 1e3 / frames, median(logged) * 1e3 / frames);
+        rows.push(LoggingRow {
+            cups: n,
+            bare_ms_per_frame: b,
+            logged_ms_per_frame: l,
+            ratio: l / b,
+            bytes_per_vessel_frame: bytes / (n as f64 * (frames + 1.0)),
+            peak_mb: median(peak),
+            bare_peak_mb: median(bare_peak),
+        });
+    }
+    Ok(rows)
 }
 
 /// The scaling benchmark over `ns` cups ([`ScalingRow`]).

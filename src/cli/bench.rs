@@ -15,6 +15,9 @@ pub struct BenchArgs {
     /// Fewer, shorter batches (a smoke test, not a measurement).
     #[arg(long)]
     quick: bool,
+    /// Run only the logging benchmark (`logging_scaling`), e.g. after a change to the recorder.
+    #[arg(long)]
+    logging_only: bool,
     /// Vessel files to measure.
     #[arg(long, num_args = 1.., default_values = ["vessels/hemisphere_r5.json", "vessels/cube_30.json", "vessels/cylinder_cup.json"])]
     vessels: Vec<PathBuf>,
@@ -33,6 +36,9 @@ pub struct BenchArgs {
     /// Cup counts of the scaling benchmark (a generated grid of tilting cups under faucets).
     #[arg(long, value_delimiter = ',', default_values_t = [10usize, 30, 100, 300, 1000])]
     scaling: Vec<usize>,
+    /// Cup counts of the logging benchmark (the same grid, bare and logged, each in its own process).
+    #[arg(long, value_delimiter = ',', default_values_t = [10usize, 100, 300, 1000])]
+    logging_scaling: Vec<usize>,
     /// The cup of the scaling benchmark.
     #[arg(long, default_value = "vessels/cylinder_cup.json")]
     scaling_cup: PathBuf,
@@ -56,6 +62,15 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             format!("give 1..={:e} particles", crate::session::file::MAX_PARTICLES),
         )
         .into());
+    }
+    if args.logging_only {
+        let rows = bench::logging_scaling(&args.scaling_cup, &args.logging_scaling, if args.quick { 1 } else { 3 })?;
+        if args.json {
+            println!("{}", serde_json::json!({ "logging_scaling": rows }));
+        } else {
+            print_logging(&rows);
+        }
+        return Ok(0);
     }
     let effort = if args.quick { Effort::QUICK } else { Effort::FULL };
     let mut rows = Vec::new();
@@ -102,6 +117,12 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     let ns: Vec<usize> =
         if args.quick { args.scaling.iter().copied().filter(|&n| n <= 30).collect() } else { args.scaling.clone() };
     let scaling = bench::scaling(&args.scaling_cup, &ns, if args.quick { 1 } else { 3 })?;
+    let logging_ns: Vec<usize> = if args.quick {
+        args.logging_scaling.iter().copied().filter(|&n| n <= 100).collect()
+    } else {
+        args.logging_scaling.clone()
+    };
+    let logging_scaling = bench::logging_scaling(&args.scaling_cup, &logging_ns, if args.quick { 1 } else { 3 })?;
     let mut frames = Vec::new();
     for p in &args.compound_sessions {
         let s = crate::session::file::load(p)?;
@@ -148,6 +169,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "compound": compounds,
             "compound_frames": frames,
             "scaling": scaling,
+            "logging_scaling": logging_scaling,
             "mesh_load": mesh_load,
         });
         println!("{value}");
@@ -320,6 +342,10 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         );
     }
     println!(
+        "\nLogging scaling: the grid above run by `decant run` in its own process, bare and logged to a file (particles within 1 000 a frame), medians; aims: logged within 2× bare, at most 300 bytes per vessel-frame at 300 cups, at most 300 MB at 1 000 cups\n"
+    );
+    print_logging(&logging_scaling);
+    println!(
         "\nLoading a mesh vessel: a walled cup as an OBJ in metres, z up, cut below its rim (medians; aim: under 1 s)\n"
     );
     println!("| triangles | read ms | whole load ms | cavity cc |\n|---:|---:|---:|---:|");
@@ -364,4 +390,23 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         );
     }
     Ok(0)
+}
+
+/// The logging benchmark's table.
+fn print_logging(rows: &[bench::LoggingRow]) {
+    println!(
+        "| cups | bare ms/frame | logged ms/frame | logged / bare | bytes per vessel-frame | peak MB (bare) |\n|---:|---:|---:|---:|---:|---:|"
+    );
+    for r in rows {
+        println!(
+            "| {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.0} ({:.0}) |",
+            r.cups,
+            r.bare_ms_per_frame,
+            r.logged_ms_per_frame,
+            r.ratio,
+            r.bytes_per_vessel_frame,
+            r.peak_mb,
+            r.bare_peak_mb
+        );
+    }
 }

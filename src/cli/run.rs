@@ -127,6 +127,7 @@ fn summary_json(
         "state_hash": format!("{:016x}", world.state_hash()),
         "timing": {
             "ms_per_frame": per_frame,
+            "peak_memory_mb": crate::bench::peak_memory_mb(),
             "stages_ms": { "poses": ms(t.poses), "particles": ms(t.particles), "catch": ms(t.catch),
                            "interaction": ms(t.interaction), "spill": ms(t.spill), "emit": ms(t.emit), "finish": ms(t.finish) },
         },

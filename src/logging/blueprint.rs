@@ -80,25 +80,112 @@ pub(crate) fn send_blueprint(
     Ok(())
 }
 
-/// The default layout: the 3-D world large, plots beside it, events below; and the 3-D view's
-/// blueprint path.
-pub(super) fn blueprint(streams: &Streams, ids: &[String], parts: &[usize]) -> (Blueprint, rerun::EntityPath) {
+use rerun::external::re_sdk_types::blueprint::archetypes::{PlotLegend, ScalarAxis};
+
+/// A plot's height in the default layout at a 1400 × 900 window, px (three rows beside the 3-D
+/// view).
+pub const PLOT_HEIGHT: f64 = 190.0;
+
+/// Vessels up to this many are all in the default plots; beyond, the [`ACTIVE`] most active.
+pub const HANDFUL: usize = 6;
+/// The vessels the default plots show in a larger scene (every vessel is still logged).
+pub const ACTIVE: usize = 5;
+
+/// Samples of a plot's series, (time, value), for placing its legend: `None` before any.
+pub(super) type Samples<'a> = &'a dyn Fn(&str) -> Option<Vec<(f64, f64)>>;
+
+/// A plot's legend and value axis: a legend of `entries` lines (about 22 px each) in a plot about
+/// `height` px tall is shown when it takes at most half of it, in the top corner over the side
+/// whose top the series `points` (time, value) leave emptier, and the value axis gets that much
+/// headroom above the data so the legend covers none of it; otherwise the legend is hidden (a
+/// series' name is on hover) and the axis is left to the viewer.
+pub(super) fn legend(points: &[(f64, f64)], entries: usize, height: f64) -> (PlotLegend, Option<ScalarAxis>) {
+    use rerun::external::re_sdk_types::blueprint::components::Corner2D;
+    let share = (22.0 * entries as f64 + 14.0) / height;
+    let range = |f: fn(&(f64, f64)) -> f64| {
+        points.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+    };
+    let ((t0, t1), (v0, v1)) = (range(|p| p.0), range(|p| p.1));
+    if share > 0.5 || points.is_empty() {
+        return (PlotLegend::new().with_corner(Corner2D::LeftTop).with_visible(share <= 0.5), None);
+    }
+    // The side whose top third (in time) has fewer points in the top third (in value).
+    let (dt, dv) = ((t1 - t0).max(1e-12) / 3.0, (v1 - v0).max(1e-12) / 3.0);
+    let top = |left: bool| {
+        points.iter().filter(|p| p.1 >= v1 - dv && if left { p.0 <= t0 + dt } else { p.0 >= t1 - dt }).count()
+    };
+    let corner = if top(false) < top(true) { Corner2D::RightTop } else { Corner2D::LeftTop };
+    let span = (v1 - v0).max(v1.abs().max(1.0) * 1e-3);
+    let pad = 0.03 * span;
+    let axis = ScalarAxis::new().with_range([v0 - pad, v0 + span / (1.0 - share) + pad]);
+    (PlotLegend::new().with_corner(corner).with_visible(true), Some(axis))
+}
+
+/// What the layout shows: the vessels in the plots, and how many there are.
+pub(super) struct Shown<'a> {
+    /// Vessel ids.
+    pub ids: &'a [String],
+    /// Per vessel, its parts (a convex vessel: 0).
+    pub parts: &'a [usize],
+    /// The vessels in the plots, most active first.
+    pub vessels: &'a [usize],
+}
+
+/// The event line of a scene whose plots show only some vessels: how to open any other.
+pub(super) fn shown_line(total: usize) -> Option<String> {
+    (total > HANDFUL).then(|| {
+        format!(
+            "the plots show the {ACTIVE} most active of {total} vessels (chosen at the end of the run); every vessel is logged at plots/vessels/<id>: open the streams panel (top right) and drag one into a plot"
+        )
+    })
+}
+
+/// The vessels the plots show: every one up to [`HANDFUL`], else the [`ACTIVE`] with the most
+/// `activity` (cc moved in and out), the first ones on a tie.
+pub(super) fn most_active(activity: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..activity.len()).collect();
+    if activity.len() <= HANDFUL {
+        // Most active first: the viewer colours and lists the series in this order.
+        order.sort_by(|&a, &b| activity[b].total_cmp(&activity[a]).then(a.cmp(&b)));
+        return order;
+    }
+    order.sort_by(|&a, &b| activity[b].total_cmp(&activity[a]).then(a.cmp(&b)));
+    order.truncate(ACTIVE);
+    order
+}
+
+/// The default layout: the 3-D world large, plots beside it (the fill of each shown vessel, their
+/// volumes below, the levels and the rest as tabs), events below; the 3-D view's blueprint path;
+/// and each plot's legend and value axis from the series `samples` ([`legend`]).
+pub(super) fn blueprint(
+    streams: &Streams,
+    shown: &Shown,
+    samples: Samples,
+) -> (Blueprint, rerun::EntityPath, Vec<(rerun::EntityPath, (PlotLegend, Option<ScalarAxis>))>) {
+    let (ids, total) = (shown.ids, shown.ids.len());
+    let which = |name: &str| {
+        if total <= HANDFUL {
+            name.to_string()
+        } else {
+            format!("{name}, {} most active of {total}", shown.vessels.len())
+        }
+    };
     // Entity filters take `**` only at the end: name each vessel's series.
-    // Displaced volumes only for the vessels whose stream the plan keeps.
-    let volumes: Vec<String> = ids
-        .iter()
-        .zip(&streams.displaced)
-        .flat_map(|(id, &displaced)| {
-            let quantities: &[&str] =
-                if displaced { &["volume", "max_volume", "displaced"] } else { &["volume", "max_volume"] };
-            quantities.iter().map(move |q| format!("+ /plots/vessels/{id}/{q}"))
-        })
-        .chain(bodies(ids, parts, "volume"))
-        .collect();
-    let levels: Vec<String> =
-        ids.iter().map(|id| format!("+ /plots/vessels/{id}/height")).chain(bodies(ids, parts, "height")).collect();
-    // Volumes and levels always in sight; the other families as tabs below them, so that each
-    // plot keeps a third of the column (at 1400 × 900, about 250 px) and its legend fits.
+    let fill: Vec<String> = shown.vessels.iter().map(|&j| format!("+ /plots/vessels/{}/fill", ids[j])).collect();
+    // Volumes of the shown vessels (displaced only where the plan keeps it), a compound vessel's
+    // per part.
+    let volumes_of = |j: usize| -> Vec<String> {
+        let id = &ids[j];
+        let quantities: &[&str] =
+            if streams.displaced[j] { &["volume", "max_volume", "displaced"] } else { &["volume", "max_volume"] };
+        quantities
+            .iter()
+            .map(move |q| format!("+ /plots/vessels/{id}/{q}"))
+            .chain((0..shown.parts[j]).map(move |k| format!("+ /plots/vessels/{id}/parts/{k}/volume")))
+            .collect()
+    };
+    let levels: Vec<String> = shown.vessels.iter().map(|&j| format!("+ /plots/vessels/{}/height", ids[j])).collect();
+    // Fill, volumes and levels always in sight; the other families as tabs below them.
     let mut more: Vec<rerun::blueprint::ContainerLike> =
         vec![TimeSeriesView::new("Liquid accounting (cc)").with_origin("/plots/liquid").into()];
     if streams.tables {
@@ -125,11 +212,45 @@ pub(super) fn blueprint(streams: &Streams, ids: &[String], parts: &[usize]) -> (
         more.push(TimeSeriesView::new("Uphold solver (iterations, residual cc)").with_origin("/solver").into());
         more.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());
     }
-    let side: Vec<rerun::blueprint::ContainerLike> = vec![
-        TimeSeriesView::new("Volumes (cc)").with_origin("/plots/vessels").with_contents(volumes).into(),
-        TimeSeriesView::new("Levels (cm above C)").with_origin("/plots/vessels").with_contents(levels).into(),
-        if more.len() == 1 { more.remove(0) } else { rerun::blueprint::Tabs::new(more).into() },
-    ];
+    // Each plot's legend and value axis from its series' samples ([`legend`]); the plot
+    // heights are those at a 1400 × 900 window.
+    let place = |filters: &[String], height: f64| {
+        let points: Vec<(f64, f64)> =
+            filters.iter().filter_map(|f| samples(f.trim_start_matches("+ /"))).flatten().collect();
+        legend(&points, filters.len(), height)
+    };
+    let accounting: Vec<String> = super::recorder::LIQUID.iter().map(|n| format!("+ /plots/liquid/{n}")).collect();
+    let mut legends = Vec::new();
+    if let Some(rerun::blueprint::ContainerLike::View(v)) = more.first() {
+        legends.push((v.blueprint_path(), place(&accounting, PLOT_HEIGHT)));
+    }
+    let level_view = TimeSeriesView::new(which("Levels (cm above C)")).with_origin("/plots/vessels");
+    let level_view = rerun::blueprint::ContainerLike::from(level_view.with_contents(levels.clone()));
+    if let rerun::blueprint::ContainerLike::View(v) = &level_view {
+        legends.push((v.blueprint_path(), place(&levels, PLOT_HEIGHT)));
+    }
+    more.insert(0, level_view);
+    // Two or three vessels: a volume plot each, side by side (each on its own axis, so a
+    // bottle beside a tank reads); otherwise one plot of the shown vessels.
+    let volumes: Vec<(String, Vec<String>)> = if (2..=3).contains(&shown.vessels.len()) {
+        shown.vessels.iter().map(|&j| (format!("{} volumes (cc)", ids[j]), volumes_of(j))).collect()
+    } else {
+        vec![(which("Volumes (cc)"), shown.vessels.iter().flat_map(|&j| volumes_of(j)).collect())]
+    };
+    let mut view = |name: String, contents: Vec<String>| {
+        let legend = place(&contents, PLOT_HEIGHT);
+        let view = rerun::blueprint::ContainerLike::from(
+            TimeSeriesView::new(name).with_origin("/plots/vessels").with_contents(contents),
+        );
+        if let rerun::blueprint::ContainerLike::View(v) = &view {
+            legends.push((v.blueprint_path(), legend));
+        }
+        view
+    };
+    let mut side: Vec<rerun::blueprint::ContainerLike> = vec![view(which("Fill (held ÷ capacity)"), fill)];
+    let mut row: Vec<rerun::blueprint::ContainerLike> = volumes.into_iter().map(|(n, c)| view(n, c)).collect();
+    side.push(if row.len() == 1 { row.remove(0) } else { Horizontal::new(row).into() });
+    side.push(rerun::blueprint::Tabs::new(more).into());
     let n = side.len();
     let world = rerun::blueprint::ContainerLike::from(Spatial3DView::new("World").with_origin("/world"));
     let path = match &world {
@@ -150,16 +271,5 @@ pub(super) fn blueprint(streams: &Streams, ids: &[String], parts: &[usize]) -> (
     .with_blueprint_panel(rerun::blueprint::BlueprintPanel::from_state(PanelState::Collapsed))
     .with_selection_panel(rerun::blueprint::SelectionPanel::from_state(PanelState::Collapsed))
     .with_time_panel(rerun::blueprint::TimePanel::new().with_state(PanelState::Collapsed));
-    (layout, path)
-}
-
-/// The filters of compound vessels' body series `quantity` (`plots/vessels/{id}/bodies/{k}/…`).
-pub(super) fn bodies<'a>(
-    ids: &'a [String],
-    parts: &'a [usize],
-    quantity: &'a str,
-) -> impl Iterator<Item = String> + 'a {
-    ids.iter()
-        .zip(parts)
-        .flat_map(move |(id, &n)| (0..n).map(move |k| format!("+ /plots/vessels/{id}/bodies/{k}/{quantity}")))
+    (layout, path, legends)
 }

@@ -21,9 +21,9 @@ use super::rr;
 use crate::error::Error;
 
 /// Bytes of rows held before a batch is sent (the rows' own arrays, about what the batch costs).
-pub const BATCH_BYTES: usize = 24 << 20;
+pub const BATCH_BYTES: usize = 32 << 20;
 /// Frames held before a batch is sent.
-pub const BATCH_FRAMES: u64 = 512;
+pub const BATCH_FRAMES: u64 = 128;
 /// With a viewer attached, a batch goes out at least this often (s of wall time).
 pub const LIVE_LAG_S: f64 = 0.1;
 /// A series holding this many bytes is heavy: it goes out first when [`BATCH_BYTES`] is reached.
@@ -52,6 +52,8 @@ struct Series {
 enum Data {
     /// One `Scalars` value a row.
     Scalars(Vec<f64>),
+    /// One `Transform3D` a row: translation and quaternion (x, y, z, w).
+    Transforms(Vec<([f32; 3], [f32; 4])>),
     /// Each row's component batches (an archetype's, serialised), components by descriptor.
     Rows(Vec<Vec<SerializedComponentBatch>>),
 }
@@ -66,6 +68,17 @@ pub(super) struct Columns {
     live: bool,
     /// The current (frame, sim_time s).
     now: (i64, f64),
+}
+
+/// What a series holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Kind {
+    /// `Scalars`.
+    Scalars,
+    /// `Transform3D` translations and rotations.
+    Transforms,
+    /// Any archetype's rows.
+    Rows,
 }
 
 /// A series' handle (stable for the run).
@@ -85,12 +98,16 @@ impl Columns {
         }
     }
 
-    /// The slot of `path`'s series (made on first use).
-    pub fn slot(&mut self, path: &EntityPath, scalar: bool) -> Slot {
+    /// The slot of `path`'s series of `kind` (made on first use).
+    pub fn slot(&mut self, path: &EntityPath, kind: Kind) -> Slot {
         if let Some(&k) = self.index.get(path) {
             return k;
         }
-        let data = if scalar { Data::Scalars(Vec::new()) } else { Data::Rows(Vec::new()) };
+        let data = match kind {
+            Kind::Scalars => Data::Scalars(Vec::new()),
+            Kind::Transforms => Data::Transforms(Vec::new()),
+            Kind::Rows => Data::Rows(Vec::new()),
+        };
         self.series.push(Series { path: path.clone(), frames: Vec::new(), secs: Vec::new(), data, bytes: 0 });
         self.index.insert(path.clone(), self.series.len() - 1);
         self.series.len() - 1
@@ -103,7 +120,7 @@ impl Columns {
             self.flush(rec)?;
         } else if self.bytes >= BATCH_BYTES {
             self.send(rec, HEAVY_BYTES)?;
-            if self.bytes >= BATCH_BYTES / 2 {
+            if self.bytes >= BATCH_BYTES {
                 self.flush(rec)?;
             }
         }
@@ -112,6 +129,11 @@ impl Columns {
         }
         self.now = (frame, secs);
         Ok(())
+    }
+
+    /// The current (frame, sim_time s).
+    pub fn now(&self) -> (i64, f64) {
+        self.now
     }
 
     /// One scalar at the current frame.
@@ -123,6 +145,18 @@ impl Columns {
             v.push(value);
             s.bytes += 24;
             self.bytes += 24;
+        }
+    }
+
+    /// One transform at the current frame: `translation` and quaternion `rotation` (x, y, z, w).
+    pub fn transform(&mut self, slot: Slot, translation: [f32; 3], rotation: [f32; 4]) {
+        let s = &mut self.series[slot];
+        if let Data::Transforms(v) = &mut s.data {
+            s.frames.push(self.now.0);
+            s.secs.push(self.now.1);
+            v.push((translation, rotation));
+            s.bytes += 44;
+            self.bytes += 44;
         }
     }
 
@@ -159,6 +193,15 @@ impl Columns {
                 Data::Scalars(v) => {
                     let values = rerun::Scalars::new(v.drain(..)).columns_of_unit_batches().map_err(rr)?;
                     rec.send_columns(s.path.clone(), [frames, secs], values).map_err(rr)?;
+                }
+                Data::Transforms(v) => {
+                    let columns = rerun::Transform3D::update_fields()
+                        .with_many_translation(v.iter().map(|t| t.0))
+                        .with_many_quaternion(v.iter().map(|t| rerun::Quaternion::from_xyzw(t.1)))
+                        .columns_of_unit_batches()
+                        .map_err(rr)?;
+                    rec.send_columns(s.path.clone(), [frames, secs], columns).map_err(rr)?;
+                    v.clear();
                 }
                 Data::Rows(rows) => {
                     let columns = columns(std::mem::take(rows))?;

@@ -11,7 +11,7 @@ use std::sync::mpsc;
 
 use rerun::RecordingStream;
 
-use super::columns::Columns;
+use super::columns::{Columns, Kind};
 use super::{Error, mesh, rr};
 use crate::surface::Cut;
 use crate::vessel::Vessel;
@@ -122,7 +122,7 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
         let path =
             |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
         let mut row = |path: rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>| {
-            let slot = cols.slot(&path, false);
+            let slot = cols.slot(&path, Kind::Rows);
             cols.row(slot, batches);
         };
         let clear = || rerun::AsComponents::as_serialized_batches(&rerun::Clear::flat());

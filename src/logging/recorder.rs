@@ -130,6 +130,8 @@ pub(super) struct Paths {
     surface: rerun::EntityPath,
     liquid: rerun::EntityPath,
     volume: rerun::EntityPath,
+    fill: rerun::EntityPath,
+    parts: Vec<rerun::EntityPath>,
     height: rerun::EntityPath,
     max_volume: rerun::EntityPath,
     displaced: rerun::EntityPath,
@@ -142,9 +144,11 @@ pub(super) struct Paths {
 }
 
 impl Paths {
-    fn new(id: &str) -> Paths {
+    fn new(id: &str, parts: usize) -> Paths {
         let p = |s: String| rerun::EntityPath::from(s);
         Paths {
+            fill: p(format!("plots/vessels/{id}/fill")),
+            parts: (0..parts).map(|k| p(format!("plots/vessels/{id}/parts/{k}/volume"))).collect(),
             transform: p(format!("world/vessels/{id}")),
             overflow: p(format!("world/vessels/{id}/overflow")),
             surface: p(format!("world/vessels/{id}/surface")),
@@ -171,9 +175,16 @@ pub struct Recorder {
     streams: Streams,
     last: Vec<Last>,
     surface_shown: Vec<bool>,
-    /// Per vessel, the body series the layout names (a compound vessel's bodies at the start;
-    /// the layout is sent again at the end if more were logged).
+    /// Per vessel, its parts (a convex vessel: 0): `plots/vessels/{id}/parts/{k}/volume`.
     parts: Vec<usize>,
+    /// Per vessel, the cc that moved in and out of it (what picks the vessels a large scene's
+    /// plots show), and its volume at the last frame.
+    activity: RefCell<Vec<(f64, f64)>>,
+    /// Every scalar series' value at [`LEGEND_SAMPLES`] times over the run, by entity path (what
+    /// places the plots' legends).
+    samples: RefCell<std::collections::HashMap<String, Vec<(f64, f64)>>>,
+    /// Frames between those samples.
+    sample_every: u64,
     /// Per compound vessel, the body surfaces drawn at the last change, and the body series
     /// styled so far.
     bodies_shown: Vec<usize>,
@@ -181,7 +192,7 @@ pub struct Recorder {
     /// Per vessel, whether its surface swings or follows g − a (its streams are logged).
     swinging: Vec<bool>,
     paths: Vec<Paths>,
-    liquid: [rerun::EntityPath; 4],
+    liquid: [rerun::EntityPath; 5],
     particles_logged: bool,
     /// Per vessel, the orientation its table slice was last logged at.
     lut_turn: RefCell<Vec<Option<[f64; 4]>>>,
@@ -227,6 +238,9 @@ pub(super) struct LiquidMark {
     /// The vessels dipped in, with their centres (world, cm).
     dips: Vec<(usize, DVec3)>,
 }
+
+/// Samples of each scalar series over a run, for placing the plots' legends.
+pub const LEGEND_SAMPLES: u64 = 48;
 
 /// The liquid solids are drawn again once the level has moved by this much of the vessel's
 /// radius, the volume by this much of its capacity, or a dipped vessel by this much of the radius…
@@ -302,7 +316,7 @@ impl Default for Drawing {
 /// Most particles drawn in `world/particles` per frame by default (about 1.2 MB a frame).
 pub const PARTICLE_BUDGET: usize = 100_000;
 
-pub(super) const LIQUID: [&str; 4] = ["supplied", "airborne", "drained", "conservation_error"];
+pub(super) const LIQUID: [&str; 5] = ["supplied", "held", "airborne", "drained", "conservation_error"];
 
 pub(super) const PALETTE: [[u8; 3]; 8] = [
     [60, 140, 255],
@@ -318,6 +332,37 @@ pub(super) const PALETTE: [[u8; 3]; 8] = [
 /// A colour three quarters as bright (a surface's outline against its fill).
 pub(super) fn darker(c: [u8; 3]) -> [u8; 3] {
     c.map(|x| (x as u16 * 3 / 4) as u8)
+}
+
+/// Part `k` of `n`'s shade of a vessel's colour `c`: from three fifths as bright (the first part)
+/// to halfway to white (the last).
+pub(super) fn shade(c: [u8; 3], k: usize, n: usize) -> [u8; 3] {
+    let t = if n > 1 { k as f64 / (n - 1) as f64 } else { 0.5 };
+    c.map(|x| {
+        let (dark, light) = (x as f64 * 0.6, x as f64 + (255.0 - x as f64) * 0.5);
+        (dark + (light - dark) * t).round() as u8
+    })
+}
+
+/// Send the default layout of `streams` showing `shown`, with the 3-D view's `eye` and the
+/// plots' legends.
+fn send_layout(
+    rec: &RecordingStream,
+    streams: &Streams,
+    shown: &Shown,
+    samples: Samples,
+    eye: &rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
+) -> Result<(), Error> {
+    let (layout, world_view, legends) = blueprint(streams, shown, samples);
+    let mut properties: Vec<(rerun::EntityPath, &'static str, &dyn rerun::AsComponents)> =
+        vec![(world_view, "EyeControls3D", eye)];
+    for (view, (legend, axis)) in &legends {
+        properties.push((view.clone(), "PlotLegend", legend));
+        if let Some(axis) = axis {
+            properties.push((view.clone(), "ScalarAxis", axis));
+        }
+    }
+    send_blueprint(rec, "decant", &layout, &properties)
 }
 
 pub(super) fn v3(p: DVec3) -> [f32; 3] {
@@ -411,12 +456,13 @@ impl Recorder {
         };
         rec.set_log_time_enabled(false);
         let ids: Vec<String> = session.vessels.iter().map(|v| v.id.clone()).collect();
-        let parts: Vec<usize> = world.vessels.iter().map(|v| v.bodies.len()).collect();
+        let parts: Vec<usize> =
+            session.vessels.iter().map(|v| v.vessel.parts.as_deref().map_or(0, |c| c.parts.len())).collect();
         let swinging = streams.swinging.clone();
-        let (layout, world_view) = blueprint(&streams, &ids, &parts);
+        let shown = most_active(&vec![0.0; ids.len()]);
         let bounds = scene_bounds(session, bundle.frames);
         let eye = eye(&bounds);
-        send_blueprint(&rec, "decant", &layout, &[(world_view, "EyeControls3D", &eye)])?;
+        send_layout(&rec, &streams, &Shown { ids: &ids, parts: &parts, vessels: &shown }, &|_| None, &eye)?;
         let mut r = Recorder {
             rec,
             memory,
@@ -428,7 +474,14 @@ impl Recorder {
             bodies_styled: vec![0; session.vessels.len()],
             swinging: swinging.clone(),
             parts,
-            paths: session.vessels.iter().map(|v| Paths::new(&v.id)).collect(),
+            activity: RefCell::new(world.vessels.iter().map(|v| (0.0, v.volume)).collect()),
+            samples: RefCell::new(std::collections::HashMap::new()),
+            sample_every: (bundle.frames / LEGEND_SAMPLES).max(1),
+            paths: session
+                .vessels
+                .iter()
+                .map(|v| Paths::new(&v.id, v.vessel.parts.as_deref().map_or(0, |c| c.parts.len())))
+                .collect(),
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
             lut_turn: RefCell::new(vec![None; session.vessels.len()]),
@@ -460,7 +513,7 @@ impl Recorder {
         r.table_statics(world)?;
         r.rec.set_time_sequence("frame", world.frame as i64);
         r.rec.set_duration_secs("sim_time", world.time());
-        for note in plan.lines(session) {
+        for note in plan.lines(session).into_iter().chain(shown_line(session.vessels.len())) {
             r.event(Level::Info, &note)?;
         }
         r.frame(world, None)?;
@@ -497,7 +550,24 @@ impl Recorder {
                 &rerun::LineStrips3D::new([rim]).with_colors([colour]).with_radii([0.05f32]),
             )
             .map_err(rr)?;
-            for (name, unit) in [("volume", "cc"), ("height", "cm"), ("max_volume", "cc"), ("displaced", "cc")] {
+            if let Some(c) = sv.vessel.parts.as_deref() {
+                for k in 0..c.parts.len() {
+                    rec.log_static(
+                        format!("plots/vessels/{}/parts/{k}/volume", sv.id),
+                        &rerun::SeriesLines::new()
+                            .with_names([format!("{} part {k} (cc)", sv.id)])
+                            .with_colors([shade(colour, k, c.parts.len())]),
+                    )
+                    .map_err(rr)?;
+                }
+            }
+            for (name, unit) in [
+                ("volume", "cc"),
+                ("fill", "held ÷ capacity"),
+                ("height", "cm"),
+                ("max_volume", "cc"),
+                ("displaced", "cc"),
+            ] {
                 if name == "displaced" && !self.streams.displaced[k] {
                     continue;
                 }
@@ -525,6 +595,7 @@ impl Recorder {
         }
         for (name, colour) in [
             ("supplied", [200, 200, 200]),
+            ("held", [80, 200, 120]),
             ("airborne", [60, 140, 255]),
             ("drained", [255, 140, 40]),
             ("conservation_error", [230, 60, 60]),
@@ -657,7 +728,7 @@ impl Recorder {
             self.log_pose(world, j)?;
             self.log_surface(world, j)?;
             self.log_liquid_body(world, j)?;
-            self.log_plots(j, &world.vessels[j]);
+            self.log_plots(world, j);
             if self.swinging[j] {
                 self.log_swing(world, j)?;
             }
@@ -682,10 +753,11 @@ impl Recorder {
         }
         let paths = &self.paths[j];
         let q = st.pose.rotation;
-        self.row(
-            &paths.transform,
-            &rerun::Transform3D::from_translation_rotation(st.pose.center.as_vec3(), q.as_quat()),
-        );
+        {
+            let mut cols = self.cols.borrow_mut();
+            let slot = cols.slot(&paths.transform, super::columns::Kind::Transforms);
+            cols.transform(slot, v3(st.pose.center), q.as_quat().to_array());
+        }
         // The overflow point is a rim vertex (or a part's): logged when it moves.
         let overflow = v3(match world.session.vessels[j].vessel.parts.as_deref() {
             Some(c) => c.overflow_point(world.view(j).up()),
@@ -858,6 +930,7 @@ impl Recorder {
     fn log_liquid(&self, world: &World) {
         for (name, value) in [
             ("supplied", world.supplied()),
+            ("held", world.vessels.iter().map(|v| v.volume).sum()),
             ("airborne", world.airborne()),
             ("drained", world.drained()),
             ("conservation_error", world.conservation_error()),
@@ -931,10 +1004,33 @@ impl Recorder {
         self.liquid[LIQUID.iter().position(|n| *n == name).unwrap_or(0)].clone()
     }
 
-    /// Vessel `j`'s volume, level, Vm and (when it can be dipped) displaced volume.
-    fn log_plots(&self, j: usize, st: &crate::simulation::VesselState) {
+    /// Vessel `j`'s volume, fill, level, Vm and (when it can be dipped) displaced volume; a
+    /// compound vessel's bodies, and what each part holds (exact, at its body's level).
+    fn log_plots(&self, world: &World, j: usize) {
+        let st = &world.vessels[j];
         let paths = &self.paths[j];
         self.scalar(paths.volume.clone(), st.volume);
+        self.scalar(paths.fill.clone(), st.volume / world.session.vessels[j].vessel.capacity());
+        {
+            let mut a = self.activity.borrow_mut();
+            a[j].0 += (st.volume - a[j].1).abs();
+            a[j].1 = st.volume;
+        }
+        if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
+            use crate::vessel::pockets::volume_and_area;
+            let up = world.view(j).up();
+            let mut held = vec![0.0; c.parts.len()];
+            for b in &st.bodies {
+                for &k in &b.parts {
+                    let mut mask = vec![false; c.parts.len()];
+                    mask[k] = true;
+                    held[k] = volume_and_area(c, up, &mask, b.level, None).0;
+                }
+            }
+            for (k, v) in held.into_iter().enumerate() {
+                self.scalar(paths.parts[k].clone(), v);
+            }
+        }
         self.scalar(paths.height.clone(), st.height);
         self.scalar(paths.max_volume.clone(), st.max_volume);
         if self.streams.displaced[j] {
@@ -968,8 +1064,16 @@ impl Recorder {
 
     /// One scalar at the current frame, held back and sent with its series as a column.
     fn scalar(&self, path: rerun::EntityPath, value: f64) {
+        let (frame, time) = self.cols.borrow().now();
+        if (frame as u64).is_multiple_of(self.sample_every) && value.is_finite() {
+            self.samples
+                .borrow_mut()
+                .entry(path.to_string().trim_start_matches('/').to_string())
+                .or_default()
+                .push((time, value));
+        }
         let mut cols = self.cols.borrow_mut();
-        let slot = cols.slot(&path, true);
+        let slot = cols.slot(&path, super::columns::Kind::Scalars);
         cols.scalar(slot, value);
     }
 
@@ -981,7 +1085,7 @@ impl Recorder {
     /// One row of component batches at `path` at the current frame.
     fn row_batches(&self, path: &rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>) {
         let mut cols = self.cols.borrow_mut();
-        let slot = cols.slot(path, false);
+        let slot = cols.slot(path, super::columns::Kind::Rows);
         cols.row(slot, batches);
     }
 
@@ -997,13 +1101,15 @@ impl Recorder {
         }
         self.cols.borrow_mut().flush(&self.rec)?;
         let no_solves = self.streams.uphold && !self.solver_logged.get();
-        if no_solves || self.bodies_styled != self.parts {
-            // No vessel was ever dipped: the layout again without the solver's (empty) views;
-            // compound vessels' bodies as many as were logged.
-            let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
-            let (layout, world_view) = blueprint(&streams, &self.ids, &self.bodies_styled);
-            send_blueprint(&self.rec, "decant", &layout, &[(world_view, "EyeControls3D", &self.eye)])?;
-        }
+        let activity: Vec<f64> = self.activity.borrow().iter().map(|a| a.0).collect();
+        let shown = most_active(&activity);
+        // The layout again, from what was logged: without the solver's views if no vessel was
+        // ever dipped, in a large scene the vessels that were most active, and each legend in
+        // the corner its plot's series leave emptiest.
+        let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
+        let what = Shown { ids: &self.ids, parts: &self.parts, vessels: &shown };
+        let samples = self.samples.borrow();
+        send_layout(&self.rec, &streams, &what, &|path| samples.get(path).cloned(), &self.eye)?;
         self.rec.flush_blocking().map_err(rr)?;
         if self.memory.is_none() {
             self.rec.disconnect();
