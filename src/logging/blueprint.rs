@@ -82,6 +82,9 @@ pub(crate) fn send_blueprint(
 
 use rerun::external::re_sdk_types::blueprint::archetypes::{PlotLegend, ScalarAxis};
 
+/// A plot's legend and, when the legend shows, its value axis.
+pub(super) type Legend = (PlotLegend, Option<ScalarAxis>);
+
 /// A plot's height in the default layout at a 1400 × 900 window, px (three rows beside the 3-D
 /// view).
 pub const PLOT_HEIGHT: f64 = 190.0;
@@ -99,7 +102,7 @@ pub(super) type Samples<'a> = &'a dyn Fn(&str) -> Option<Vec<(f64, f64)>>;
 /// whose top the series `points` (time, value) leave emptier, and the value axis gets that much
 /// headroom above the data so the legend covers none of it; otherwise the legend is hidden (a
 /// series' name is on hover) and the axis is left to the viewer.
-pub(super) fn legend(points: &[(f64, f64)], entries: usize, height: f64) -> (PlotLegend, Option<ScalarAxis>) {
+pub(super) fn legend(points: &[(f64, f64)], entries: usize, height: f64) -> Legend {
     use rerun::external::re_sdk_types::blueprint::components::Corner2D;
     let share = (22.0 * entries as f64 + 14.0) / height;
     let range = |f: fn(&(f64, f64)) -> f64| {
@@ -161,7 +164,7 @@ pub(super) fn blueprint(
     streams: &Streams,
     shown: &Shown,
     samples: Samples,
-) -> (Blueprint, rerun::EntityPath, Vec<(rerun::EntityPath, (PlotLegend, Option<ScalarAxis>))>) {
+) -> (Blueprint, rerun::EntityPath, Vec<(rerun::EntityPath, Legend)>) {
     let (ids, total) = (shown.ids, shown.ids.len());
     let which = |name: &str| {
         if total <= HANDFUL {
@@ -272,4 +275,51 @@ pub(super) fn blueprint(
     .with_selection_panel(rerun::blueprint::SelectionPanel::from_state(PanelState::Collapsed))
     .with_time_panel(rerun::blueprint::TimePanel::new().with_state(PanelState::Collapsed));
     (layout, path, legends)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rerun::external::re_sdk_types::blueprint::components::Corner2D;
+    use rerun::external::re_sdk_types::components::Range1D;
+    use rerun::external::re_sdk_types::components::Visible;
+
+    fn corner_and_range(points: &[(f64, f64)], entries: usize) -> (Option<Corner2D>, Option<[f64; 2]>) {
+        use rerun::external::re_sdk_types::Loggable;
+        let (legend, axis) = super::legend(points, entries, PLOT_HEIGHT);
+        let corner = legend.corner.and_then(|b| Corner2D::from_arrow(&b.array).ok()?.first().copied());
+        let visible = legend.visible.and_then(|b| Visible::from_arrow(&b.array).ok()?.first().copied());
+        assert_eq!(visible.map(|v| v.0.0), Some(axis.is_some()), "a legend shows exactly when it gets headroom");
+        let range = axis.and_then(|a| a.range).and_then(|b| Range1D::from_arrow(&b.array).ok()?.first().map(|r| r.0.0));
+        (corner, range)
+    }
+
+    /// A filling curve (low at the left, high at the right) puts the legend at the left top; a
+    /// draining one at the right top; either way the axis reaches so far above the data that
+    /// the legend's share of the plot stays clear of it.
+    #[test]
+    fn the_legend_sits_over_the_quieter_side_with_headroom_above_the_data() {
+        let filling: Vec<(f64, f64)> = (0..=40).map(|k| (k as f64, 10.0 * k as f64)).collect();
+        let draining: Vec<(f64, f64)> = (0..=40).map(|k| (k as f64, 400.0 - 10.0 * k as f64)).collect();
+        for (points, expected) in [(&filling, Corner2D::LeftTop), (&draining, Corner2D::RightTop)] {
+            let (corner, range) = corner_and_range(points, 2);
+            assert_eq!(corner, Some(expected));
+            let [lo, hi] = range.expect("an axis range");
+            let share = (22.0 * 2.0 + 14.0) / PLOT_HEIGHT;
+            // The top `share` of the axis is above every point.
+            assert!(lo <= 0.0 && hi - share * (hi - lo) >= 400.0, "[{lo}, {hi}]");
+        }
+        // Too many series for the plot: no legend, the axis left alone.
+        assert_eq!(corner_and_range(&filling, 12).1, None);
+    }
+
+    #[test]
+    fn a_large_scene_shows_the_most_active_vessels_a_small_one_all() {
+        assert_eq!(most_active(&[0.0, 5.0, 1.0]), vec![1, 2, 0]);
+        let many: Vec<f64> = (0..40).map(|k| ((k * 7) % 40) as f64).collect();
+        let shown = most_active(&many);
+        assert_eq!(shown.len(), ACTIVE);
+        assert!(shown.iter().all(|&j| many[j] >= 35.0), "{shown:?}");
+        assert!(shown_line(40).is_some() && shown_line(HANDFUL).is_none());
+    }
 }

@@ -40,6 +40,9 @@ pub struct Logged {
     pub scalars: Series<f64>,
     /// `Points3D` positions: entity → frame → points.
     pub points: Series<Vec<[f32; 3]>>,
+    /// `Transform3D` translation and quaternion (x, y, z, w), logged together: entity → frame →
+    /// transform.
+    pub transforms: Series<([f32; 3], [f32; 4])>,
     /// `LineStrips3D`: entity → frame → strips.
     pub strips: Series<Vec<Vec<[f32; 3]>>>,
     /// `LineStrips2D`: entity → frame → strips.
@@ -220,6 +223,19 @@ impl Logged {
             for (f, vals) in at.into_iter().zip(chunk.iter_slices::<f64>(scalar)) {
                 if let Some(v) = vals.first() {
                     self.scalars.entry(entity.clone()).or_default().insert(f, *v);
+                }
+            }
+        }
+        let (translation, rotation) = (
+            rerun::Transform3D::descriptor_translation().component,
+            rerun::Transform3D::descriptor_quaternion().component,
+        );
+        if has(translation) && has(rotation) {
+            let at = frames(translation);
+            let rows = chunk.iter_slices::<[f32; 3]>(translation).zip(chunk.iter_slices::<[f32; 4]>(rotation));
+            for (f, (t, q)) in at.into_iter().zip(rows) {
+                if let (Some(t), Some(q)) = (t.first(), q.first()) {
+                    self.transforms.entry(entity.clone()).or_default().insert(f, (*t, *q));
                 }
             }
         }

@@ -1005,7 +1005,8 @@ impl Recorder {
     }
 
     /// Vessel `j`'s volume, fill, level, Vm and (when it can be dipped) displaced volume; a
-    /// compound vessel's bodies, and what each part holds (exact, at its body's level).
+    /// compound vessel's bodies, and what each part holds at its body's level (from the run's
+    /// part tables where it uses them, so the parts add up to the bodies).
     fn log_plots(&self, world: &World, j: usize) {
         let st = &world.vessels[j];
         let paths = &self.paths[j];
@@ -1017,14 +1018,16 @@ impl Recorder {
             a[j].1 = st.volume;
         }
         if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
-            use crate::vessel::pockets::volume_and_area;
+            use crate::vessel::pockets::{PartTable, volume_and_area};
             let up = world.view(j).up();
+            // The parts' volumes as the run has them: its part tables where it uses them.
+            let lut = world.tables(j).and_then(|t| t.parts.as_deref()).map(|l| l as &dyn PartTable);
             let mut held = vec![0.0; c.parts.len()];
             for b in &st.bodies {
                 for &k in &b.parts {
                     let mut mask = vec![false; c.parts.len()];
                     mask[k] = true;
-                    held[k] = volume_and_area(c, up, &mask, b.level, None).0;
+                    held[k] = volume_and_area(c, up, &mask, b.level, lut).0;
                 }
             }
             for (k, v) in held.into_iter().enumerate() {

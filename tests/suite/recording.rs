@@ -458,3 +458,101 @@ fn the_active_layout_has_no_view_without_content() {
         }
     }
 }
+
+/// What the world holds after each step, taken by an observer beside the recorder: per frame,
+/// per vessel, (volume, height, Vm, centre, rotation).
+#[derive(Default)]
+struct Truth(std::collections::BTreeMap<i64, Vec<State>>);
+
+/// A vessel's (volume, height, Vm, centre, rotation) at one frame.
+type State = (f64, f64, f64, [f32; 3], [f32; 4]);
+
+impl Truth {
+    fn take(&mut self, world: &World) {
+        let row = world
+            .vessels
+            .iter()
+            .map(|v| {
+                (
+                    v.volume,
+                    v.height,
+                    v.max_volume,
+                    v.pose.center.as_vec3().to_array(),
+                    v.pose.rotation.as_quat().to_array(),
+                )
+            })
+            .collect();
+        self.0.insert(world.frame as i64, row);
+    }
+}
+
+impl Observer for Truth {
+    fn after_step(&mut self, world: &World, _: &decant::simulation::StepReport) -> Result<(), decant::Error> {
+        self.take(world);
+        Ok(())
+    }
+}
+
+/// The recording sends its scalars and transforms as columns in batches; read back, every
+/// scalar is the world's value at every frame, and the transform in force at every frame (the
+/// last one logged, as the viewer shows it) is the vessel's pose then, logged on every frame the
+/// pose changed — on a tilting pour, a compound tray and a carried, swinging cup.
+#[test]
+fn every_scalar_and_transform_read_back_is_the_worlds_at_every_frame() {
+    for name in ["pour_between", "tray_fill", "swinging_carry"] {
+        let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("recordings/{name}.json")))
+            .unwrap();
+        let record = Record::to(Sink::Memory, vec!["test".into()]);
+        let mut run = Prepared::new(&s, &Setup::frames(s.frames), Some(&record)).unwrap();
+        let mut truth = Truth::default();
+        truth.take(&run.world);
+        run.run(&mut [&mut truth]).unwrap();
+        let log = Logged::from_messages(run.recorder.unwrap().take()).unwrap();
+        assert_eq!(truth.0.len() as u64, s.frames + 1, "{name}");
+        for (j, sv) in s.vessels.iter().enumerate() {
+            let series = |q: &str| log.series(&format!("plots/vessels/{}/{q}", sv.id)).unwrap().clone();
+            let (volume, height, vm) = (series("volume"), series("height"), series("max_volume"));
+            let transforms = log.transforms.get(&format!("world/vessels/{}", sv.id)).expect("transforms");
+            let mut changes = 0;
+            for (&f, row) in &truth.0 {
+                let (v, h, m, c, q) = row[j];
+                assert_eq!((volume[&f], height[&f], vm[&f]), (v, h, m), "{name} {} frame {f}", sv.id);
+                let shown = transforms.range(..=f).next_back().map(|(_, t)| *t);
+                assert_eq!(shown, Some((c, q)), "{name} {} frame {f}: the transform in force", sv.id);
+                if f > 0 && (truth.0[&(f - 1)][j].3 != c || truth.0[&(f - 1)][j].4 != q) {
+                    assert!(transforms.contains_key(&f), "{name} {} frame {f}: the pose changed", sv.id);
+                    changes += 1;
+                }
+            }
+            assert!(changes > 0 || transforms.len() == 1, "{name} {}", sv.id);
+        }
+    }
+}
+
+/// A compound vessel's liquid per part adds up to what it holds, on every frame (a full tray
+/// may hold up to one particle over what its bodies' levels bound: the model spills whole
+/// particles), and its fill is what it holds over its capacity.
+#[test]
+fn a_compound_vessels_parts_add_up_to_what_it_holds_on_every_frame() {
+    let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tray_fill.json")).unwrap();
+    let log = record(&s);
+    let tray = &s.vessels[0];
+    let parts = tray.vessel.parts.as_deref().expect("a compound vessel").parts.len();
+    let volume = log.series(&format!("plots/vessels/{}/volume", tray.id)).unwrap();
+    let fill = log.series(&format!("plots/vessels/{}/fill", tray.id)).unwrap();
+    let per_part: Vec<_> =
+        (0..parts).map(|k| log.series(&format!("plots/vessels/{}/parts/{k}/volume", tray.id)).unwrap()).collect();
+    let capacity = tray.vessel.capacity();
+    let mut held_in_two = 0;
+    for (f, v) in volume {
+        let sum: f64 = per_part.iter().map(|p| p[f]).sum();
+        let over = v - sum;
+        assert!(
+            over >= -1e-6 * capacity && over <= 1.0 / s.exchange_rate + 1e-6 * capacity,
+            "frame {f}: parts hold {sum} cc, the tray {v} cc"
+        );
+        assert_eq!(fill[f], v / capacity, "frame {f}");
+        held_in_two += (per_part.iter().filter(|p| p[f] > 0.0).count() >= 2) as usize;
+    }
+    assert!(held_in_two > 0, "liquid stands in two parts at once on some frame");
+}
