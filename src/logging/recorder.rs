@@ -182,7 +182,7 @@ pub struct Recorder {
     activity: RefCell<Vec<(f64, f64)>>,
     /// Every scalar series' value at [`LEGEND_SAMPLES`] times over the run, by entity path (what
     /// places the plots' legends).
-    samples: RefCell<std::collections::HashMap<String, Vec<(f64, f64)>>>,
+    samples: RefCell<std::collections::HashMap<rerun::EntityPath, Vec<(f64, f64)>>>,
     /// Frames between those samples.
     sample_every: u64,
     /// Per compound vessel, the body surfaces drawn at the last change, and the body series
@@ -1069,11 +1069,7 @@ impl Recorder {
     fn scalar(&self, path: rerun::EntityPath, value: f64) {
         let (frame, time) = self.cols.borrow().now();
         if (frame as u64).is_multiple_of(self.sample_every) && value.is_finite() {
-            self.samples
-                .borrow_mut()
-                .entry(path.to_string().trim_start_matches('/').to_string())
-                .or_default()
-                .push((time, value));
+            self.samples.borrow_mut().entry(path.clone()).or_default().push((time, value));
         }
         let mut cols = self.cols.borrow_mut();
         let slot = cols.slot(&path, super::columns::Kind::Scalars);
@@ -1112,7 +1108,13 @@ impl Recorder {
         let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
         let what = Shown { ids: &self.ids, parts: &self.parts, vessels: &shown };
         let samples = self.samples.borrow();
-        send_layout(&self.rec, &streams, &what, &|path| samples.get(path).cloned(), &self.eye)?;
+        send_layout(
+            &self.rec,
+            &streams,
+            &what,
+            &|path| samples.get(&rerun::EntityPath::from(path)).cloned(),
+            &self.eye,
+        )?;
         self.rec.flush_blocking().map_err(rr)?;
         if self.memory.is_none() {
             self.rec.disconnect();
