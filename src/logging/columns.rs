@@ -23,7 +23,7 @@ use crate::error::Error;
 /// Bytes of rows held before a batch is sent (the rows' own arrays, about what the batch costs).
 pub const BATCH_BYTES: usize = 32 << 20;
 /// Frames held before a batch is sent.
-pub const BATCH_FRAMES: u64 = 128;
+pub const BATCH_FRAMES: u64 = 256;
 /// With a viewer attached, a batch goes out at least this often (s of wall time).
 pub const LIVE_LAG_S: f64 = 0.1;
 /// A series holding this many bytes is heavy: it goes out first when [`BATCH_BYTES`] is reached.
@@ -178,6 +178,7 @@ impl Columns {
         self.send(rec, 0)?;
         self.frames = 0;
         self.flushed = Instant::now();
+        trim();
         Ok(())
     }
 
@@ -241,4 +242,15 @@ fn columns(rows: Vec<Vec<SerializedComponentBatch>>) -> Result<Vec<SerializedCom
         out.push(SerializedComponentColumn::new(list, d));
     }
     Ok(out)
+}
+
+/// Give the memory the rows just sent held back to the system (glibc keeps freed blocks in each
+/// thread's arena; the batches are large and come every few frames).
+fn trim() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: `malloc_trim` only releases free memory at the top of glibc's heaps; it takes no
+    // pointers and is safe to call at any time.
+    unsafe {
+        libc::malloc_trim(0);
+    }
 }
