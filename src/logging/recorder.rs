@@ -1174,11 +1174,14 @@ impl Recorder {
         self.memory.map(MemoryRecording)
     }
 
-    /// For a memory sink: every message logged so far (the liquid solids queued included).
+    /// For a memory sink: every message logged so far (the rows held as columns and the liquid
+    /// solids queued included: they are sent first).
     pub fn take(&self) -> Vec<rerun::log::LogMsg> {
+        let _ = self.cols.borrow_mut().flush(&self.rec);
         if let Some(d) = self.drawer.borrow().as_ref() {
             let _ = d.sync();
         }
+        let _ = self.rec.flush_blocking();
         self.memory.as_ref().map(|m| m.take()).unwrap_or_default()
     }
 }
