@@ -316,7 +316,7 @@ impl Default for Drawing {
 /// Most particles drawn in `world/particles` per frame by default (about 1.2 MB a frame).
 pub const PARTICLE_BUDGET: usize = 100_000;
 
-pub(super) const LIQUID: [&str; 5] = ["supplied", "held", "airborne", "drained", "conservation_error"];
+pub(super) use crate::session::expect::LIQUID_SERIES as LIQUID;
 
 pub(super) const PALETTE: [[u8; 3]; 8] = [
     [60, 140, 255],
@@ -561,13 +561,7 @@ impl Recorder {
                     .map_err(rr)?;
                 }
             }
-            for (name, unit) in [
-                ("volume", "cc"),
-                ("fill", "held ÷ capacity"),
-                ("height", "cm"),
-                ("max_volume", "cc"),
-                ("displaced", "cc"),
-            ] {
+            for (name, unit) in crate::session::expect::VESSEL_SERIES {
                 if name == "displaced" && !self.streams.displaced[k] {
                     continue;
                 }
@@ -593,13 +587,9 @@ impl Recorder {
             )
             .map_err(rr)?;
         }
-        for (name, colour) in [
-            ("supplied", [200, 200, 200]),
-            ("held", [80, 200, 120]),
-            ("airborne", [60, 140, 255]),
-            ("drained", [255, 140, 40]),
-            ("conservation_error", [230, 60, 60]),
-        ] {
+        // The colours of LIQUID's series, in its order.
+        let colours = [[200, 200, 200], [80, 200, 120], [60, 140, 255], [255, 140, 40], [230, 60, 60]];
+        for (name, colour) in LIQUID.into_iter().zip(colours) {
             rec.log_static(
                 format!("plots/liquid/{name}"),
                 &rerun::SeriesLines::new().with_names([format!("{name} (cc)")]).with_colors([colour]),
@@ -926,16 +916,18 @@ impl Recorder {
         }
     }
 
-    /// The liquid accounting: supplied, airborne, drained and the conservation error.
+    /// The liquid accounting ([`LIQUID`]): supplied, held, airborne, drained and the conservation error.
     fn log_liquid(&self, world: &World) {
-        for (name, value) in [
-            ("supplied", world.supplied()),
-            ("held", world.vessels.iter().map(|v| v.volume).sum()),
-            ("airborne", world.airborne()),
-            ("drained", world.drained()),
-            ("conservation_error", world.conservation_error()),
-        ] {
-            self.scalar(self.liquid_path(name), value);
+        // In the order of LIQUID: supplied, held, airborne, drained, the conservation error.
+        let values = [
+            world.supplied(),
+            world.vessels.iter().map(|v| v.volume).sum(),
+            world.airborne(),
+            world.drained(),
+            world.conservation_error(),
+        ];
+        for (path, value) in self.liquid.iter().zip(values) {
+            self.scalar(path.clone(), value);
         }
     }
 
@@ -998,10 +990,6 @@ impl Recorder {
             self.row(&paths.convergence, &rerun::LineStrips2D::new([curve]).with_radii([0.05f32]));
         }
         Ok(())
-    }
-
-    fn liquid_path(&self, name: &str) -> rerun::EntityPath {
-        self.liquid[LIQUID.iter().position(|n| *n == name).unwrap_or(0)].clone()
     }
 
     /// Vessel `j`'s volume, fill, level, Vm and (when it can be dipped) displaced volume; a

@@ -113,15 +113,24 @@ pub struct Outcome {
     pub detail: String,
 }
 
+/// The liquid accounting's series, `plots/liquid/{name}`, logged every frame (the entity
+/// contract in README.md; the recorder logs these and checks are held to them).
+pub const LIQUID_SERIES: [&str; 5] = ["supplied", "held", "airborne", "drained", "conservation_error"];
+
+/// Each vessel's own series, `plots/vessels/{id}/{name}`, with their units (`displaced` only
+/// where a vessel can be dipped).
+pub const VESSEL_SERIES: [(&str, &str); 5] =
+    [("volume", "cc"), ("fill", "held ÷ capacity"), ("height", "cm"), ("max_volume", "cc"), ("displaced", "cc")];
+
 /// The scalar entity paths a session's recording can hold, for checking paths against.
 pub fn loggable_paths(vessel_ids: &[String]) -> Vec<String> {
-    let mut paths: Vec<String> = ["supplied", "airborne", "drained", "conservation_error"]
+    let mut paths: Vec<String> = LIQUID_SERIES
         .iter()
         .map(|s| format!("plots/liquid/{s}"))
         .chain(["plots/particles/airborne".to_string(), "plots/particles/logged".to_string()])
         .collect();
     for id in vessel_ids {
-        for q in ["volume", "height", "max_volume", "displaced"] {
+        for (q, _) in VESSEL_SERIES {
             paths.push(format!("plots/vessels/{id}/{q}"));
         }
     }

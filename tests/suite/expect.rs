@@ -74,6 +74,29 @@ fn a_wrong_expectation_fails_with_exit_1_naming_it_and_the_value_seen() {
     assert!(r.stdout.contains("test catch_hold_spill::nothing lost ... ok"), "{}", r.stdout);
 }
 
+/// The accounting's and the fill's series can be checked like any other: the bowl, alone in the
+/// scene, holds all of the 144 cc supplied by 7.5 s, a 144 / (2π·5³/3) = 0.550 share of it.
+#[test]
+fn the_held_sum_and_a_vessels_fill_are_series_a_check_can_name() {
+    let dir = temp_dir("expect_fill");
+    let fill = 144.0 / (2.0 * std::f64::consts::PI * 125.0 / 3.0);
+    let path = scene_with(
+        &dir,
+        serde_json::json!([
+            { "name": "holds all of it", "path": "plots/liquid/held", "at": 7.5, "near": 144.0, "within": 0.1 },
+            { "name": "half full", "path": "plots/vessels/cup/fill", "at": 7.5, "near": fill, "within": 0.001 }
+        ]),
+    );
+    let r = decant(&["test", path.to_str().unwrap(), "--out", dir.to_str().unwrap()], "");
+    assert_eq!(
+        r.code, 0,
+        "{}
+{}",
+        r.stdout, r.stderr
+    );
+    assert!(r.stdout.trim_end().ends_with("2 passed, 0 failed (1 sessions)"), "{}", r.stdout);
+}
+
 #[test]
 fn an_expectation_on_a_path_the_session_does_not_log_is_bad_input_naming_the_paths_it_does() {
     let dir = temp_dir("expect_bad");
