@@ -73,8 +73,7 @@ pub fn audit(vessel: &Vessel, table: &dyn Table, samples: usize, seed: u64) -> A
 /// and the outer solid's, when tabulated. `exact_cells` is the share of sampled tilts answered
 /// exactly.
 pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, seed: u64) -> Audit {
-    use crate::vessel::functions::hull_below;
-    use crate::vessel::pockets::PartsBelow;
+    use crate::vessel::pockets::{PartsBelow, volume_and_area};
     let c = vessel.parts.as_deref().expect("a compound vessel");
     let mut rng = SplitMix64::new(seed);
     let (mut worst, mut worst_at, mut stiff) = (0.0f64, [0.0; 3], 0usize);
@@ -86,18 +85,12 @@ pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, see
             continue;
         };
         let mask: Vec<bool> = (0..c.parts.len()).map(|_| rng.unit() < 0.6).collect();
-        let heights = c.parts.iter().flat_map(|h| &h.vertices).map(|x| up.dot(*x));
-        let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+        let (lo, hi) = c.extent(up);
         let level = rng.range(lo - 0.02 * (hi - lo), hi + 0.02 * (hi - lo));
-        let exact: f64 = c.parts.iter().zip(&mask).filter(|(_, m)| **m).map(|(h, _)| hull_below(h, up, level).0).sum();
+        let exact = volume_and_area(c, up, &mask, level, None).0;
         let mut e = (at.below(&|k| mask[k], level).0 - exact).abs();
         if let Some((v, _)) = at.outer(level) {
-            let outer: f64 = c
-                .outer_solids()
-                .into_iter()
-                .map(|(h, less)| if less { -hull_below(h, up, level).0 } else { hull_below(h, up, level).0 })
-                .sum();
-            e = e.max((v - outer).abs());
+            e = e.max((v - c.outer_below(up, level).0).abs());
         }
         if e > worst || e.is_nan() {
             worst = if e.is_nan() { f64::INFINITY } else { e };

@@ -339,12 +339,7 @@ impl<'a> View<'a> {
                 Some(_) => p.outer(h),
                 None => Some(p.below(&|_| true, h)),
             });
-            let (v, a) = table.unwrap_or_else(|| {
-                c.outer_solids().into_iter().fold((0.0, 0.0), |(v, a), (p, less)| {
-                    let (dv, da) = crate::vessel::functions::hull_below(p, self.up, h);
-                    if less { (v - dv, a - da) } else { (v + dv, a + da) }
-                })
-            });
+            let (v, a) = table.unwrap_or_else(|| c.outer_below(self.up, h));
             return (v, if clamped { 0.0 } else { a });
         }
         match (&self.tables, &self.located) {

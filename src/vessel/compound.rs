@@ -266,6 +266,15 @@ impl Compound {
         }
     }
 
+    /// (volume, cross-section area) of the outer solid below `level` along `up`, exact: the signed
+    /// sum over [`Compound::outer_solids`].
+    pub fn outer_below(&self, up: DVec3, level: f64) -> (f64, f64) {
+        self.outer_solids().into_iter().fold((0.0, 0.0), |(v, a), (h, less)| {
+            let (dv, da) = hull_below(h, up, level);
+            if less { (v - dv, a - da) } else { (v + dv, a + da) }
+        })
+    }
+
     /// The same cavity with `origin` moved to 0 (e.g. into a vessel frame centred on C).
     pub fn relative_to(&self, origin: DVec3) -> Compound {
         let parts: Vec<Hull> = self.parts.iter().map(|h| h.relative_to(origin)).collect();

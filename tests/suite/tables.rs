@@ -287,7 +287,7 @@ mod parts {
     use super::*;
     use decant::tables::{HullLutSpec, PartsLut, TiltRange};
     use decant::vessel::functions::hull_below;
-    use decant::vessel::pockets::PartTable;
+    use decant::vessel::pockets::{PartTable, volume_and_area};
 
     const fn spec(d: f64) -> HullLutSpec {
         HullLutSpec { dtheta: d, dphi: d, dh: 1.0, tolerance: Some(0.1) }
@@ -334,22 +334,14 @@ mod parts {
                 answered += 1;
                 // Any set of parts (a body is one), at any level over the cavity's heights.
                 let mask: Vec<bool> = (0..c.parts.len()).map(|_| rng.range(0.0, 1.0) < 0.6).collect();
-                let heights: Vec<f64> = c.parts.iter().flat_map(|h| &h.vertices).map(|x| up.dot(*x)).collect();
-                let (lo, hi) =
-                    heights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                let (lo, hi) = c.extent(up);
                 let level = rng.range(lo - 0.05 * v.radius, hi + 0.05 * v.radius);
-                let exact: f64 =
-                    c.parts.iter().zip(&mask).filter(|(_, m)| **m).map(|(h, _)| hull_below(h, up, level).0).sum();
+                let exact = volume_and_area(&c, up, &mask, level, None).0;
                 worst = worst.max((at.below(&|k| mask[k], level).0 - exact).abs());
                 if thickness > 0.0 {
                     let located = lut.locate(tilt).unwrap();
                     let (table, _) = located.outer(level).expect("outer solids tabulated");
-                    let exact: f64 = c
-                        .outer_solids()
-                        .into_iter()
-                        .map(|(h, less)| if less { -hull_below(h, up, level).0 } else { hull_below(h, up, level).0 })
-                        .sum();
-                    worst_outer = worst_outer.max((table - exact).abs());
+                    worst_outer = worst_outer.max((table - c.outer_below(up, level).0).abs());
                 }
             }
             let fraction = answered as f64 / 1500.0;
