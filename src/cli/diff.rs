@@ -45,15 +45,10 @@ struct Differs {
     frames: usize,
 }
 
-/// The signed volume a logged triangle mesh encloses, cc (the divergence theorem about 0).
+/// The signed volume a logged triangle mesh encloses, cc (about 0).
 fn mesh_volume((v, t): &Mesh) -> f64 {
-    t.iter()
-        .map(|tri| {
-            let [a, b, c] = tri.map(|i| glam::DVec3::from_array(v[i as usize].map(f64::from)));
-            a.dot(b.cross(c))
-        })
-        .sum::<f64>()
-        / 6.0
+    let positions: Vec<glam::DVec3> = v.iter().map(|p| glam::DVec3::from_array(p.map(f64::from))).collect();
+    crate::vessel::mesh::signed_volume(&positions, t, glam::DVec3::ZERO)
 }
 
 /// Every compared series of a recording: its scalars, each point cloud's size (`… (points)`)

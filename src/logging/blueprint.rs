@@ -97,14 +97,14 @@ pub const ACTIVE: usize = 5;
 /// Samples of a plot's series, (time, value), for placing its legend: `None` before any.
 pub(super) type Samples<'a> = &'a dyn Fn(&str) -> Option<Vec<(f64, f64)>>;
 
-/// A plot's legend and value axis: a legend of `entries` lines (about 22 px each) in a plot about
-/// `height` px tall is shown when it takes at most half of it, in the top corner over the side
+/// A plot's legend and value axis: a legend of `entries` lines (about 22 px each) in a plot
+/// [`PLOT_HEIGHT`] tall is shown when it takes at most half of it, in the top corner over the side
 /// whose top the series `points` (time, value) leave emptier, and the value axis gets that much
 /// headroom above the data so the legend covers none of it; otherwise the legend is hidden (a
 /// series' name is on hover) and the axis is left to the viewer.
-pub(super) fn legend(points: &[(f64, f64)], entries: usize, height: f64) -> Legend {
+pub(super) fn legend(points: &[(f64, f64)], entries: usize) -> Legend {
     use rerun::external::re_sdk_types::blueprint::components::Corner2D;
-    let share = (22.0 * entries as f64 + 14.0) / height;
+    let share = (22.0 * entries as f64 + 14.0) / PLOT_HEIGHT;
     let range = |f: fn(&(f64, f64)) -> f64| {
         points.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
     };
@@ -143,17 +143,15 @@ pub(super) fn shown_line(total: usize) -> Option<String> {
     })
 }
 
-/// The vessels the plots show: every one up to [`HANDFUL`], else the [`ACTIVE`] with the most
-/// `activity` (cc moved in and out), the first ones on a tie.
+/// The vessels the plots show, most `activity` (cc moved in and out) first and the first ones on
+/// a tie: every one up to [`HANDFUL`], else the [`ACTIVE`] most active.
 pub(super) fn most_active(activity: &[f64]) -> Vec<usize> {
+    // Most active first: the views list the series in this order.
     let mut order: Vec<usize> = (0..activity.len()).collect();
-    if activity.len() <= HANDFUL {
-        // Most active first: the viewer colours and lists the series in this order.
-        order.sort_by(|&a, &b| activity[b].total_cmp(&activity[a]).then(a.cmp(&b)));
-        return order;
-    }
     order.sort_by(|&a, &b| activity[b].total_cmp(&activity[a]).then(a.cmp(&b)));
-    order.truncate(ACTIVE);
+    if order.len() > HANDFUL {
+        order.truncate(ACTIVE);
+    }
     order
 }
 
@@ -188,9 +186,9 @@ pub(super) fn blueprint(
             .collect()
     };
     let levels: Vec<String> = shown.vessels.iter().map(|&j| format!("+ /plots/vessels/{}/height", ids[j])).collect();
-    // Fill, volumes and levels always in sight; the other families as tabs below them.
-    let mut more: Vec<rerun::blueprint::ContainerLike> =
-        vec![TimeSeriesView::new("Liquid accounting (cc)").with_origin("/plots/liquid").into()];
+    // Fill and volumes always in sight; the levels, the accounting and the other families as
+    // tabs below them.
+    let mut more: Vec<rerun::blueprint::ContainerLike> = Vec::new();
     if streams.tables {
         more.push(TimeSeriesView::new("Table error against exact (cc)").with_origin("/lut").into());
         more.push(Spatial2DView::new("Table v(H) at the current tilt (H cm, V cc)").with_origin("/lut").into());
@@ -215,24 +213,22 @@ pub(super) fn blueprint(
         more.push(TimeSeriesView::new("Uphold solver (iterations, residual cc)").with_origin("/solver").into());
         more.push(Spatial2DView::new("Convergence (iteration, log10 |residual|)").with_origin("/solver").into());
     }
-    // Each plot's legend and value axis from its series' samples ([`legend`]); the plot
-    // heights are those at a 1400 × 900 window.
-    let place = |filters: &[String], height: f64| {
+    // Each time-series view with its legend and value axis from its series' samples ([`legend`]).
+    let mut legends = Vec::new();
+    let mut plot = |name: String, origin: &str, contents: Vec<String>| {
         let points: Vec<(f64, f64)> =
-            filters.iter().filter_map(|f| samples(f.trim_start_matches("+ /"))).flatten().collect();
-        legend(&points, filters.len(), height)
+            contents.iter().filter_map(|f| samples(f.trim_start_matches("+ /"))).flatten().collect();
+        let legend = legend(&points, contents.len());
+        let view = TimeSeriesView::new(name).with_origin(origin).with_contents(contents);
+        let view = rerun::blueprint::ContainerLike::from(view);
+        if let rerun::blueprint::ContainerLike::View(v) = &view {
+            legends.push((v.blueprint_path(), legend));
+        }
+        view
     };
     let accounting: Vec<String> = super::recorder::LIQUID.iter().map(|n| format!("+ /plots/liquid/{n}")).collect();
-    let mut legends = Vec::new();
-    if let Some(rerun::blueprint::ContainerLike::View(v)) = more.first() {
-        legends.push((v.blueprint_path(), place(&accounting, PLOT_HEIGHT)));
-    }
-    let level_view = TimeSeriesView::new(which("Levels (cm above C)")).with_origin("/plots/vessels");
-    let level_view = rerun::blueprint::ContainerLike::from(level_view.with_contents(levels.clone()));
-    if let rerun::blueprint::ContainerLike::View(v) = &level_view {
-        legends.push((v.blueprint_path(), place(&levels, PLOT_HEIGHT)));
-    }
-    more.insert(0, level_view);
+    more.insert(0, plot("Liquid accounting (cc)".into(), "/plots/liquid", accounting));
+    more.insert(0, plot(which("Levels (cm above C)"), "/plots/vessels", levels));
     // Two or three vessels: a volume plot each, side by side (each on its own axis, so a
     // bottle beside a tank reads); otherwise one plot of the shown vessels.
     let volumes: Vec<(String, Vec<String>)> = if (2..=3).contains(&shown.vessels.len()) {
@@ -240,18 +236,10 @@ pub(super) fn blueprint(
     } else {
         vec![(which("Volumes (cc)"), shown.vessels.iter().flat_map(|&j| volumes_of(j)).collect())]
     };
-    let mut view = |name: String, contents: Vec<String>| {
-        let legend = place(&contents, PLOT_HEIGHT);
-        let view = rerun::blueprint::ContainerLike::from(
-            TimeSeriesView::new(name).with_origin("/plots/vessels").with_contents(contents),
-        );
-        if let rerun::blueprint::ContainerLike::View(v) = &view {
-            legends.push((v.blueprint_path(), legend));
-        }
-        view
-    };
-    let mut side: Vec<rerun::blueprint::ContainerLike> = vec![view(which("Fill (held ÷ capacity)"), fill)];
-    let mut row: Vec<rerun::blueprint::ContainerLike> = volumes.into_iter().map(|(n, c)| view(n, c)).collect();
+    let mut side: Vec<rerun::blueprint::ContainerLike> =
+        vec![plot(which("Fill (held ÷ capacity)"), "/plots/vessels", fill)];
+    let mut row: Vec<rerun::blueprint::ContainerLike> =
+        volumes.into_iter().map(|(n, c)| plot(n, "/plots/vessels", c)).collect();
     side.push(if row.len() == 1 { row.remove(0) } else { Horizontal::new(row).into() });
     side.push(rerun::blueprint::Tabs::new(more).into());
     let n = side.len();
@@ -286,7 +274,7 @@ mod tests {
 
     fn corner_and_range(points: &[(f64, f64)], entries: usize) -> (Option<Corner2D>, Option<[f64; 2]>) {
         use rerun::external::re_sdk_types::Loggable;
-        let (legend, axis) = super::legend(points, entries, PLOT_HEIGHT);
+        let (legend, axis) = super::legend(points, entries);
         let corner = legend.corner.and_then(|b| Corner2D::from_arrow(&b.array).ok()?.first().copied());
         let visible = legend.visible.and_then(|b| Visible::from_arrow(&b.array).ok()?.first().copied());
         assert_eq!(visible.map(|v| v.0.0), Some(axis.is_some()), "a legend shows exactly when it gets headroom");

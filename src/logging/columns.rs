@@ -136,40 +136,38 @@ impl Columns {
         self.now
     }
 
-    /// One scalar at the current frame.
+    /// The time of the row just added to series `slot`, and its `bytes`.
+    fn stamp(&mut self, slot: Slot, bytes: usize) {
+        let s = &mut self.series[slot];
+        s.frames.push(self.now.0);
+        s.secs.push(self.now.1);
+        s.bytes += bytes;
+        self.bytes += bytes;
+    }
+
+    /// One scalar at the current frame (into a series of [`Kind::Scalars`]).
     pub fn scalar(&mut self, slot: Slot, value: f64) {
-        let s = &mut self.series[slot];
-        if let Data::Scalars(v) = &mut s.data {
-            s.frames.push(self.now.0);
-            s.secs.push(self.now.1);
+        if let Data::Scalars(v) = &mut self.series[slot].data {
             v.push(value);
-            s.bytes += 24;
-            self.bytes += 24;
+            self.stamp(slot, 24);
         }
     }
 
-    /// One transform at the current frame: `translation` and quaternion `rotation` (x, y, z, w).
+    /// One transform at the current frame: `translation` and quaternion `rotation` (x, y, z, w)
+    /// (into a series of [`Kind::Transforms`]).
     pub fn transform(&mut self, slot: Slot, translation: [f32; 3], rotation: [f32; 4]) {
-        let s = &mut self.series[slot];
-        if let Data::Transforms(v) = &mut s.data {
-            s.frames.push(self.now.0);
-            s.secs.push(self.now.1);
+        if let Data::Transforms(v) = &mut self.series[slot].data {
             v.push((translation, rotation));
-            s.bytes += 44;
-            self.bytes += 44;
+            self.stamp(slot, 44);
         }
     }
 
-    /// One row of component batches at the current frame.
+    /// One row of component batches at the current frame (into a series of [`Kind::Rows`]).
     pub fn row(&mut self, slot: Slot, batches: Vec<SerializedComponentBatch>) {
-        let s = &mut self.series[slot];
-        if let Data::Rows(rows) = &mut s.data {
-            s.frames.push(self.now.0);
-            s.secs.push(self.now.1);
-            let bytes = 16 + batches.iter().map(|b| b.array.get_buffer_memory_size()).sum::<usize>();
-            s.bytes += bytes;
-            self.bytes += bytes;
+        let bytes = 16 + batches.iter().map(|b| b.array.get_buffer_memory_size()).sum::<usize>();
+        if let Data::Rows(rows) = &mut self.series[slot].data {
             rows.push(batches);
+            self.stamp(slot, bytes);
         }
     }
 

@@ -463,10 +463,11 @@ impl Recorder {
         let bounds = scene_bounds(session, bundle.frames);
         let eye = eye(&bounds);
         send_layout(&rec, &streams, &Shown { ids: &ids, parts: &parts, vessels: &shown }, &|_| None, &eye)?;
+        let paths = ids.iter().zip(&parts).map(|(id, &n)| Paths::new(id, n)).collect();
         let mut r = Recorder {
             rec,
             memory,
-            ids: session.vessels.iter().map(|v| v.id.clone()).collect(),
+            ids,
             streams,
             last: vec![Last::default(); session.vessels.len()],
             surface_shown: vec![false; session.vessels.len()],
@@ -477,11 +478,7 @@ impl Recorder {
             activity: RefCell::new(world.vessels.iter().map(|v| (0.0, v.volume)).collect()),
             samples: RefCell::new(std::collections::HashMap::new()),
             sample_every: (bundle.frames / LEGEND_SAMPLES).max(1),
-            paths: session
-                .vessels
-                .iter()
-                .map(|v| Paths::new(&v.id, v.vessel.parts.as_deref().map_or(0, |c| c.parts.len())))
-                .collect(),
+            paths,
             liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
             particles_logged: false,
             lut_turn: RefCell::new(vec![None; session.vessels.len()]),
@@ -1013,9 +1010,7 @@ impl Recorder {
             let mut held = vec![0.0; c.parts.len()];
             for b in &st.bodies {
                 for &k in &b.parts {
-                    let mut mask = vec![false; c.parts.len()];
-                    mask[k] = true;
-                    held[k] = volume_and_area(c, up, &mask, b.level, lut).0;
+                    held[k] = volume_and_area(c, up, &c.mask(&[k]), b.level, lut).0;
                 }
             }
             for (k, v) in held.into_iter().enumerate() {
