@@ -21,7 +21,11 @@ use super::rr;
 use crate::error::Error;
 
 /// Bytes of rows held before a batch is sent (the rows' own arrays, about what the batch costs).
-pub const BATCH_BYTES: usize = 32 << 20;
+/// A batch sent early costs a chunk per series, and the file's footer keeps an index entry for
+/// each chunk until the end (about 3 kB, twice that while it is written): at 1 000 cups, 32 MiB
+/// split every series of a 192-frame run in two, 7 000 more chunks, 10% more bytes and no lower
+/// peak; 64 MiB holds that run's 192 frames in one batch at the same peak.
+pub const BATCH_BYTES: usize = 64 << 20;
 /// Frames held before a batch is sent.
 pub const BATCH_FRAMES: u64 = 256;
 /// With a viewer attached, a batch goes out at least this often (s of wall time).

@@ -215,6 +215,8 @@ pub struct Recorder {
     liquid_body: bool,
     /// The thread drawing the liquid solids (`None`: not drawn).
     drawer: RefCell<Option<liquid::Drawer>>,
+    /// Per vessel, whether its series' names and colours are logged ([`Recorder::style_series`]).
+    styled: RefCell<Vec<bool>>,
     /// Per vessel, what its liquid solids were drawn at.
     liquid_mark: Vec<Option<LiquidMark>>,
     /// A change this large (cm) is visible in the default view: a four-hundredth of the scene's
@@ -493,6 +495,7 @@ impl Recorder {
             faucets: session.faucets.len(),
             liquid_body: drawing.liquid_body,
             drawer: RefCell::new(None),
+            styled: RefCell::new(vec![false; session.vessels.len()]),
             liquid_mark: vec![None; session.vessels.len()],
             visible: visible_change(&bounds),
         };
@@ -507,6 +510,7 @@ impl Recorder {
             *r.drawer.borrow_mut() = Some(liquid::Drawer::start(r.rec.clone(), drawn, live)?);
         }
         r.statics(session, name, bundle)?;
+        r.style_series(&shown)?;
         r.table_statics(world)?;
         r.rec.set_time_sequence("frame", world.frame as i64);
         r.rec.set_duration_secs("sim_time", world.time());
@@ -547,42 +551,17 @@ impl Recorder {
                 &rerun::LineStrips3D::new([rim]).with_colors([colour]).with_radii([0.05f32]),
             )
             .map_err(rr)?;
-            if let Some(c) = sv.vessel.parts.as_deref() {
-                for k in 0..c.parts.len() {
-                    rec.log_static(
-                        format!("plots/vessels/{}/parts/{k}/volume", sv.id),
-                        &rerun::SeriesLines::new()
-                            .with_names([format!("{} part {k} (cc)", sv.id)])
-                            .with_colors([shade(colour, k, c.parts.len())]),
-                    )
-                    .map_err(rr)?;
-                }
-            }
-            for (name, unit) in crate::session::expect::VESSEL_SERIES {
-                if name == "displaced" && !self.streams.displaced[k] {
-                    continue;
-                }
-                rec.log_static(
-                    format!("plots/vessels/{}/{name}", sv.id),
-                    &rerun::SeriesLines::new().with_names([format!("{} {name} ({unit})", sv.id)]).with_colors([colour]),
-                )
-                .map_err(rr)?;
-            }
         }
         for (k, f) in session.faucets.iter().enumerate() {
             let dir = if f.velocity.length() > 0.0 { f.velocity.normalize() } else { -DVec3::Y };
             let colour = PALETTE[k % PALETTE.len()];
             let base = format!("world/faucets/{}", f.id);
-            rec.log_static(
-                base.clone(),
-                &rerun::Points3D::new([v3(f.position)]).with_colors([colour]).with_radii([0.4f32]),
-            )
-            .map_err(rr)?;
-            rec.log_static(
-                format!("{base}/stream"),
-                &rerun::Arrows3D::from_vectors([v3(dir * 3.0)]).with_origins([v3(f.position)]).with_colors([colour]),
-            )
-            .map_err(rr)?;
+            // Its position and stream in one entity (one chunk a faucet: a scene of many pays
+            // per entity).
+            let point = rerun::Points3D::new([v3(f.position)]).with_colors([colour]).with_radii([0.4f32]);
+            let stream =
+                rerun::Arrows3D::from_vectors([v3(dir * 3.0)]).with_origins([v3(f.position)]).with_colors([colour]);
+            rec.log_static(base, &[&point as &dyn rerun::AsComponents, &stream]).map_err(rr)?;
         }
         // The colours of LIQUID's series, in its order.
         let colours = [[200, 200, 200], [80, 200, 120], [60, 140, 255], [255, 140, 40], [230, 60, 60]];
@@ -758,6 +737,44 @@ impl Recorder {
             self.last[j].overflow = Some(overflow);
         }
         self.last[j].pose = Some(key);
+        Ok(())
+    }
+
+    /// The names and colours of vessel `j`'s series (its quantities, and its parts' volumes in
+    /// shades of its colour), logged once, when the layout first shows the vessel: at the start
+    /// for every vessel of a small scene, at the end for the most active of a large one (each
+    /// series is a chunk of its own, and a thousand vessels' styling cost more than their
+    /// values). A series dragged into a plot from the streams panel has the viewer's own.
+    fn style_series(&self, shown: &[usize]) -> Result<(), Error> {
+        for &j in shown {
+            if std::mem::replace(&mut self.styled.borrow_mut()[j], true) {
+                continue;
+            }
+            let (id, colour) = (&self.ids[j], self.vessel_colour(j));
+            for k in 0..self.parts[j] {
+                self.rec
+                    .log_static(
+                        format!("plots/vessels/{id}/parts/{k}/volume"),
+                        &rerun::SeriesLines::new().with_names([format!("{id} part {k} (cc)")]).with_colors([shade(
+                            colour,
+                            k,
+                            self.parts[j],
+                        )]),
+                    )
+                    .map_err(rr)?;
+            }
+            for (name, unit) in crate::session::expect::VESSEL_SERIES {
+                if name == "displaced" && !self.streams.displaced[j] {
+                    continue;
+                }
+                self.rec
+                    .log_static(
+                        format!("plots/vessels/{id}/{name}"),
+                        &rerun::SeriesLines::new().with_names([format!("{id} {name} ({unit})")]).with_colors([colour]),
+                    )
+                    .map_err(rr)?;
+            }
+        }
         Ok(())
     }
 
@@ -1085,6 +1102,7 @@ impl Recorder {
         let no_solves = self.streams.uphold && !self.solver_logged.get();
         let activity: Vec<f64> = self.activity.borrow().iter().map(|a| a.0).collect();
         let shown = most_active(&activity);
+        self.style_series(&shown)?;
         // The layout again, from what was logged: without the solver's views if no vessel was
         // ever dipped, in a large scene the vessels that were most active, and each legend in
         // the corner its plot's series leave emptiest.
