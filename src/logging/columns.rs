@@ -184,6 +184,17 @@ impl Columns {
         Ok(())
     }
 
+    /// Send every row held and let go of the series' storage (the end of a run: the file's
+    /// footer is written next, and the buffers the batches reused would stay allocated through
+    /// it: a 1 000-cup run's 36 MB).
+    pub fn close(&mut self, rec: &RecordingStream) -> Result<(), Error> {
+        self.flush(rec)?;
+        self.series = Vec::new();
+        self.index = HashMap::new();
+        trim();
+        Ok(())
+    }
+
     /// Send the series holding at least `min_bytes` (at least one row).
     fn send(&mut self, rec: &RecordingStream, min_bytes: usize) -> Result<(), Error> {
         for s in &mut self.series {

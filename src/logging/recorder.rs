@@ -1098,7 +1098,7 @@ impl Recorder {
         if let Some(d) = self.drawer.borrow_mut().as_mut() {
             d.finish()?;
         }
-        self.cols.borrow_mut().flush(&self.rec)?;
+        self.cols.borrow_mut().close(&self.rec)?;
         let no_solves = self.streams.uphold && !self.solver_logged.get();
         let activity: Vec<f64> = self.activity.borrow().iter().map(|a| a.0).collect();
         let shown = most_active(&activity);
