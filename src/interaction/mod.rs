@@ -6,6 +6,7 @@ pub mod broad;
 pub mod dip;
 pub mod flow_in;
 pub mod uphold;
+pub mod weir;
 
 use glam::DVec3;
 

@@ -70,6 +70,44 @@ struct RawVessel {
     /// A recorded pose stream's smoothing window for its acceleration, s.
     #[serde(default)]
     smoothing_s: Option<f64>,
+    /// `"instant"` (default) or `{"weir": {"discharge_coefficient": Cd}}`.
+    #[serde(default)]
+    outflow: Option<Value>,
+}
+
+/// A vessel's `outflow` field.
+fn outflow(file: &Path, at: &str, v: Option<&Value>) -> Result<crate::interaction::weir::Outflow, InputError> {
+    use crate::interaction::weir::{DEFAULT_DISCHARGE_COEFFICIENT, Outflow};
+    let fix = "give \"instant\" (the paper's) or {\"weir\": {\"discharge_coefficient\": Cd}} with 0 < Cd ≤ 10⁶ (a sharp crest: 0.60–0.62, the default 0.6; the larger, the nearer the instant spill)";
+    match v {
+        None => Ok(Outflow::Instant),
+        Some(Value::String(s)) if s == "instant" => Ok(Outflow::Instant),
+        Some(Value::Object(o)) if o.len() == 1 && o.contains_key("weir") => {
+            let w = &o["weir"];
+            let Some(fields) = w.as_object() else {
+                return Err(err(file, format!("{at}.weir"), format!("{w} is not an object"), fix));
+            };
+            if let Some(k) = fields.keys().find(|k| *k != "discharge_coefficient") {
+                return Err(err(file, format!("{at}.weir.{k}"), "is not a field of weir", fix));
+            }
+            let cd = match fields.get("discharge_coefficient") {
+                None => DEFAULT_DISCHARGE_COEFFICIENT,
+                Some(Value::Number(x)) if x.as_f64().is_some_and(|c| c > 0.0 && c <= 1e6) => {
+                    x.as_f64().unwrap_or(DEFAULT_DISCHARGE_COEFFICIENT)
+                }
+                Some(other) => {
+                    return Err(err(
+                        file,
+                        format!("{at}.weir.discharge_coefficient"),
+                        format!("{other} is not a discharge coefficient"),
+                        fix,
+                    ));
+                }
+            };
+            Ok(Outflow::Weir { discharge_coefficient: cd })
+        }
+        Some(other) => Err(err(file, at, format!("{other} is not an outflow"), fix)),
+    }
 }
 
 /// A vessel's `surface` field.
@@ -310,6 +348,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
         };
         let mut track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
         let surface = surface_mode(path, &format!("{at}.surface"), rv.surface.as_ref())?;
+        let outflow = outflow(path, &format!("{at}.outflow"), rv.outflow.as_ref())?;
         match rv.interpolation.as_deref() {
             None | Some("linear") => {}
             Some("cubic") if track.source == PoseSource::Scripted => {
@@ -376,6 +415,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             track,
             surface,
             smoothing_s,
+            outflow,
         });
     }
     let mut faucets = Vec::new();

@@ -99,6 +99,8 @@ pub struct SessionVessel {
     pub surface: crate::swing::SurfaceMode,
     /// The smoothing window for the acceleration of a recorded pose stream, s.
     pub smoothing_s: f64,
+    /// How liquid above its overflow point leaves (the paper's instant spill by default).
+    pub outflow: crate::interaction::weir::Outflow,
 }
 
 /// A faucet: emits liquid as particles at a fixed point.

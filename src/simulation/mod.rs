@@ -91,6 +91,12 @@ pub struct VesselState {
     /// The free surface's normal (world, unit): world up for a level surface; then `height` is
     /// along it.
     pub normal: [f64; 3],
+    /// A weir vessel's head over its overflow point after the step, cm (along the normal; 0 for
+    /// the instant spill, which holds none).
+    pub head: f64,
+    /// What left over the lip this step, cc/s (a weir's before it is rounded to whole
+    /// particles; the instant spill's particles).
+    pub outflow_rate: f64,
 }
 
 impl VesselState {
@@ -320,6 +326,11 @@ pub struct World<'s> {
     free_fall: Vec<bool>,
     /// Per vessel, where along its tied rim the next spilled particle leaves (a level mouth).
     spill_cursor: Vec<usize>,
+    /// Per vessel with a weir, where along its wetted rim's flow the next frame's particles start
+    /// (a share in [0, 1), turned a golden step each frame).
+    weir_phase: Vec<f64>,
+    /// Per vessel with a weir, the fraction of a particle its outflow is owed (carried).
+    weir_carry: Vec<f64>,
     /// Per vessel with a swinging surface and a recorded pose stream, its glitches (sample, cm):
     /// left out of the acceleration, and reported when passed.
     glitches: Vec<Vec<(usize, f64)>>,
@@ -394,6 +405,8 @@ impl<'s> World<'s> {
                         upheld: None,
                         acceleration,
                         normal: normals[j].to_array(),
+                        head: 0.0,
+                        outflow_rate: 0.0,
                     };
                 }
                 VesselState {
@@ -415,6 +428,8 @@ impl<'s> World<'s> {
                     upheld: None,
                     acceleration,
                     normal: normals[j].to_array(),
+                    head: 0.0,
+                    outflow_rate: 0.0,
                 }
             })
             .collect();
@@ -437,6 +452,8 @@ impl<'s> World<'s> {
             normal_rates: vec![glam::DVec3::ZERO; session.vessels.len()],
             free_fall: vec![false; session.vessels.len()],
             spill_cursor: vec![0; session.vessels.len()],
+            weir_phase: vec![0.0; session.vessels.len()],
+            weir_carry: vec![0.0; session.vessels.len()],
             glitches: session
                 .vessels
                 .iter()

@@ -383,11 +383,55 @@ impl<'s> World<'s> {
             let compound = self.compound(j).map(|c| c.overflow_point(views[j].up()));
             let excess =
                 if compound.is_some() { self.due[j] } else { st.volume + st.displaced - views[j].max_volume() };
+            // A weir holds a head over F and lets out what its rim passes this step (None: the
+            // paper's instant spill, also where no weir can stand: see weir_step).
+            let weir = if compound.is_none() { self.weir_step(views, j, excess) } else { None };
             // Whole particles only (the fraction stays for the next frame); the 1e-9 absorbs the
-            // rounding of volumes that are whole numbers of particles.
-            let count = if excess > 0.0 { (excess * n + 1e-9).floor() as u64 } else { 0 };
+            // rounding of volumes that are whole numbers of particles. The instant spill's
+            // fraction stays in the excess, which the next frame spills; a weir's outflow is
+            // solved afresh each frame from the head, so its fraction is carried as a faucet's
+            // (left in the head it would be floored away frame after frame: 0.27 cc a frame let
+            // out as 0.2).
+            let count = match &weir {
+                None if excess > 0.0 => (excess * n + 1e-9).floor() as u64,
+                None => 0,
+                Some(w) => {
+                    let due = w.out * n + self.weir_carry[j];
+                    let count = (due + 1e-9).floor().max(0.0);
+                    self.weir_carry[j] = if w.out > 0.0 { (due - count).max(0.0) } else { 0.0 };
+                    count as u64
+                }
+            };
             let spilling = count > 0;
-            if spilling {
+            let (head, rate) =
+                (weir.as_ref().map_or(0.0, |w| w.head), weir.as_ref().map_or(count as f64 / n / dt, |w| w.out / dt));
+            if let (true, Some(w)) = (spilling, &weir) {
+                let source = (s.faucets.len() + j) as u32;
+                let st = &self.vessels[j];
+                let phase = self.weir_phase[j];
+                for k in 0..count {
+                    // Stratified over the flow along the wetted rim, turned a golden step a frame.
+                    let u = ((k as f64 + 0.5) / count as f64 + phase).fract();
+                    let Some((local, z, normal)) = crate::interaction::weir::point_at(&w.crest, w.head, u) else {
+                        continue;
+                    };
+                    let f = st.pose.to_world(local);
+                    let speed = (2.0 * w.g * (w.head - z).max(0.0)).sqrt();
+                    let vel = DVec3::from(st.velocity)
+                        + DVec3::from(st.omega).cross(f - st.pose.center)
+                        + st.pose.rotation * normal * speed;
+                    let tau = (k as f64 + 0.5) / count as f64 * dt;
+                    let (p, v) = advance(f, vel, tau, s.gravity);
+                    match catcher(sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32, grid) {
+                        Some(c) => fresh.push(c),
+                        None => self.particles.push(p, v, source, j as u32),
+                    }
+                }
+                self.weir_phase[j] = (phase + 0.618_033_988_749_894_9).fract();
+                self.vessels[j].volume -= count as f64 / n;
+                report.spilled[j] = count;
+                self.totals.spilled += count;
+            } else if spilling {
                 let f_local = compound.unwrap_or_else(|| views[j].overflow_local());
                 // A level mouth (every vertex of a stretch of rim tied for F) spills around the
                 // whole tied rim: particle k from the next tied vertex, in mouth order, the
@@ -421,6 +465,7 @@ impl<'s> World<'s> {
                 report.spilled[j] = count;
                 self.totals.spilled += count;
             }
+            (self.vessels[j].head, self.vessels[j].outflow_rate) = (head, rate);
             if spilling != self.vessels[j].spilling {
                 report.events.push(if spilling {
                     Event::SpillStart { vessel: j }
@@ -438,6 +483,43 @@ impl<'s> World<'s> {
                 self.vessels[j].spilling = spilling;
             }
         }
+    }
+
+    /// Vessel `j`'s weir this step, for an `excess` (cc) over its overflow volume: the head
+    /// after the step and the volume let out ([`crate::interaction::weir::solve_head`]). `None`
+    /// where the paper's instant spill holds: an instant vessel; a dipped one (its lip is under
+    /// the container's surface: no free overfall); one whose mouth faces down, whose free surface
+    /// at F has no area or whose rim has no horizontal length (no head can stand). In free fall
+    /// nothing drives the flow: the head stays.
+    fn weir_step(&self, views: &[View], j: usize, excess: f64) -> Option<WeirStep> {
+        use crate::interaction::weir;
+        let s = self.session;
+        let crate::interaction::weir::Outflow::Weir { discharge_coefficient: cd } = s.vessels[j].outflow else {
+            return None;
+        };
+        let st = &self.vessels[j];
+        let v = &s.vessels[j].vessel;
+        let view = &views[j];
+        let up = view.up();
+        if st.dipped_into.is_some() || v.mouth_normal.dot(up) <= 0.0 {
+            return None;
+        }
+        let fh = view.overflow_height();
+        let area = view.area(fh);
+        let crest = weir::crest(&v.mouth_points(), up, fh);
+        if area <= 1e-9 * v.radius * v.radius || crest.iter().map(|c| c.length).sum::<f64>() <= 1e-9 * v.radius {
+            return None;
+        }
+        let g = if s.vessels[j].surface == crate::swing::SurfaceMode::Level {
+            s.gravity
+        } else {
+            (DVec3::new(0.0, -s.gravity, 0.0) - DVec3::from(st.acceleration)).length()
+        };
+        if self.free_fall[j] || g <= 0.0 {
+            return Some(WeirStep { head: excess.max(0.0) / area, out: 0.0, crest, g: 0.0 });
+        }
+        let head = weir::solve_head(&crest, excess, area, s.dt(), cd, g);
+        Some(WeirStep { head, out: (excess - area * head).max(0.0), crest, g })
     }
 
     /// Stage 6: Faucets, spread along the step; emitted particles are tested for a catch on their
@@ -575,4 +657,16 @@ impl<'s> World<'s> {
             self.vessels[c].displaced = solve.displaced;
         }
     }
+}
+
+/// A weir's step ([`World::weir_step`]).
+struct WeirStep {
+    /// The head over F after the step, cm.
+    head: f64,
+    /// The volume let out this step, cc.
+    out: f64,
+    /// The mouth as crest edges.
+    crest: Vec<crate::interaction::weir::Crest>,
+    /// The gravity driving it, cm/s².
+    g: f64,
 }

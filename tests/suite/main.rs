@@ -19,3 +19,4 @@ mod simulation;
 mod stability;
 mod swing;
 mod tables;
+mod weir;

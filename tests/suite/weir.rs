@@ -1,0 +1,185 @@
+//! The weir outflow (issue 28) against its closed forms, on a box whose low rim edge is level:
+//! width w along that edge, tilted θ about it, so the free surface at F is the rectangle
+//! w × d / cos θ (while d tan θ < H) and the flow over the edge is `k h^{3/2}`, `k = (2/3) Cd √(2g) w` (the two
+//! rising side edges add `(8/15) Cd √(2g) h^{5/2} / tan θ`, under 1% here).
+
+use crate::common::scratch;
+use decant::simulation::{Options, World};
+use glam::DVec3;
+
+const W: f64 = 10.0;
+const D: f64 = 10.0;
+const H: f64 = 20.0;
+const THETA: f64 = 60.0;
+const CD: f64 = 0.6;
+const G: f64 = 980.665;
+
+/// The box (C at its floor's centre) as a vessel file, and its path.
+fn box_file() -> std::path::PathBuf {
+    let (x, z) = (W / 2.0, D / 2.0);
+    let json = serde_json::json!({
+        "name": "weir_box",
+        "vertices": [[-x, 0, -z], [x, 0, -z], [-x, 0, z], [x, 0, z], [-x, H, -z], [x, H, -z], [-x, H, z], [x, H, z]],
+        "mouth": [4, 5, 7, 6],
+        "thickness": 0.0
+    });
+    scratch("weir_box.json", &json.to_string())
+}
+
+/// A session of the box tilted θ (its low rim edge level), weir or `outflow`, with `volume` cc,
+/// a faucet of `rate` cc/s into the mouth, at `frame_rate`, for `seconds`.
+fn session(
+    outflow: serde_json::Value,
+    volume: f64,
+    rate: f64,
+    frame_rate: f64,
+    seconds: f64,
+) -> decant::session::Session {
+    let json = serde_json::json!({
+        "name": "weir",
+        "frame_rate": frame_rate,
+        "frames": (seconds * frame_rate).round() as u64,
+        "drain_height": -200,
+        "vessels": [{ "id": "box", "shape": box_file(), "volume": volume, "outflow": outflow,
+                      "pose": { "center": [0, 0, 0], "theta": THETA } }],
+        "faucets": if rate > 0.0 {
+            serde_json::json!([{ "id": "tap", "position": [0, 40, 0], "velocity": [0, 0, 0], "rate_cc_per_s": rate }])
+        } else {
+            serde_json::json!([])
+        }
+    });
+    let path = scratch(&format!("weir_{}_{rate}_{frame_rate}.json", volume.round()), &json.to_string());
+    decant::session::file::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn weir() -> serde_json::Value {
+    serde_json::json!({ "weir": { "discharge_coefficient": CD } })
+}
+
+fn k() -> f64 {
+    2.0 / 3.0 * CD * (2.0 * G).sqrt() * W
+}
+
+/// The overflow volume at θ: the box less the wedge above the plane through the low edge,
+/// w·d·H − w · d² tan θ / 2 (the plane meets the far wall d tan θ below the rim).
+fn vm() -> f64 {
+    W * D * H - W * D * D * THETA.to_radians().tan() / 2.0
+}
+
+fn area() -> f64 {
+    W * D / THETA.to_radians().cos()
+}
+
+#[test]
+fn the_box_is_what_the_closed_forms_assume() {
+    let s = session(weir(), 0.0, 0.0, 24.0, 0.1);
+    let w = World::new(&s, Options::default());
+    let view = w.view(0);
+    assert!((view.max_volume() - vm()).abs() < 1e-9 * vm(), "Vm {} vs {}", view.max_volume(), vm());
+    let a = view.area(view.overflow_height());
+    assert!((a - area()).abs() < 1e-9 * area(), "A_F {a} vs {}", area());
+}
+
+#[test]
+fn under_a_steady_inflow_the_head_is_q_over_k_to_the_two_thirds() {
+    let q = 10.0;
+    let s = session(weir(), vm(), q, 48.0, 30.0);
+    let mut w = World::new(&s, Options::default());
+    let mut heads = Vec::new();
+    for f in 0..s.frames {
+        w.step();
+        if f as f64 / 48.0 > 20.0 {
+            heads.push(w.vessels[0].head);
+        }
+        assert!(w.conservation_error().abs() <= 1e-9 * w.supplied().max(1.0));
+    }
+    let mean = heads.iter().sum::<f64>() / heads.len() as f64;
+    let want = (q / k()).powf(2.0 / 3.0);
+    assert!((mean - want).abs() <= 0.02 * want, "steady head {mean} cm, closed form {want} cm");
+    eprintln!("steady head {mean:.5} cm against (Q/k)^(2/3) = {want:.5} cm");
+}
+
+#[test]
+fn after_the_inflow_stops_the_head_drains_as_the_closed_form() {
+    let h0 = 0.5;
+    let s = session(weir(), vm() + area() * h0, 0.0, 240.0, 4.0);
+    let mut w = World::new(&s, Options::default());
+    let want = |t: f64| (h0.powf(-0.5) + k() * t / (2.0 * area())).powf(-2.0);
+    for f in 1..=s.frames {
+        w.step();
+        let t = f as f64 / 240.0;
+        if [0.25, 0.5, 1.0, 2.0, 4.0].iter().any(|&x| (t - x).abs() < 1e-9) {
+            let h = w.vessels[0].head;
+            assert!((h - want(t)).abs() <= 0.02 * want(t), "t = {t} s: head {h} cm, closed form {} cm", want(t));
+            eprintln!("draining, t = {t} s: head {h:.5} cm against {:.5} cm", want(t));
+        }
+    }
+}
+
+#[test]
+fn the_stream_reaches_out_as_a_jet_of_speed_root_two_g_h() {
+    // At steady state the edge lets the stream out horizontally at √(2 g h*): a depth δ below
+    // the lip it is 2 √(h* δ) out from it. Every particle 2–40 cm below the lip over the last
+    // 4 s, its reach over √δ, against 2 √h*.
+    let q = 10.0;
+    let s = session(weir(), vm(), q, 48.0, 16.0);
+    let mut w = World::new(&s, Options::default());
+    let v = &s.vessels[0].vessel;
+    let mouth: DVec3 = v.mouth_points().iter().copied().sum::<DVec3>() / v.mouth_points().len() as f64;
+    let mut ratios = Vec::new();
+    for f in 0..s.frames {
+        w.step();
+        if (f as f64) < 12.0 * 48.0 {
+            continue;
+        }
+        let st = &w.vessels[0];
+        let lip = DVec3::from(st.overflow);
+        // The low edge runs along z (the tilt's axis): out is ±x, away from the mouth's centre.
+        let out = DVec3::new((lip - st.pose.to_world(mouth)).x.signum(), 0.0, 0.0);
+        let p = &w.particles;
+        for i in 0..p.len() {
+            let depth = lip.y - p.y[i];
+            // The box's own stream (source 1: after the faucet), not the faucet's.
+            if p.source[i] == 1 && (2.0..40.0).contains(&depth) {
+                ratios.push((DVec3::new(p.x[i], p.y[i], p.z[i]) - lip).dot(out) / depth.sqrt());
+            }
+        }
+    }
+    assert!(ratios.len() > 1000, "{} particle positions", ratios.len());
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    let want = 2.0 * (q / k()).powf(1.0 / 3.0);
+    assert!((mean - want).abs() <= 0.2 * want, "mean reach / √depth {mean} cm^½, closed form {want}");
+    eprintln!("reach / √depth: {mean:.4} cm^½ against 2 √h* = {want:.4} ({} positions)", ratios.len());
+}
+
+#[test]
+fn a_very_large_discharge_coefficient_is_the_instant_spill() {
+    // A cylinder cup tilted while a faucet fills it: the weir with Cd = 10 holds back only a thin
+    // head, and the held volume follows the instant model's to within that head's volume.
+    let cup = crate::common::vessels_dir().join("cylinder_cup.json");
+    let run = |outflow: serde_json::Value| {
+        let json = serde_json::json!({
+            "name": "limit", "frame_rate": 24, "frames": 192,
+            "vessels": [{ "id": "cup", "shape": cup, "volume": "full", "outflow": outflow,
+                "pose": [{ "t": 0, "center": [0, 10, 0] }, { "t": 8, "center": [0, 10, 0], "theta": 80 }] }],
+            "faucets": [{ "id": "tap", "position": [0, 30, 0], "velocity": [0, 0, 0], "rate_cc_per_s": 20 }]
+        });
+        let path = scratch(&format!("limit_{}.json", outflow.to_string().len()), &json.to_string());
+        let s = decant::session::file::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let mut w = World::new(&s, Options::default());
+        (0..s.frames)
+            .map(|_| {
+                w.step();
+                (w.vessels[0].volume, w.vessels[0].head * w.view(0).area(w.view(0).overflow_height()))
+            })
+            .collect::<Vec<_>>()
+    };
+    let instant = run(serde_json::json!("instant"));
+    let gap = |a: &[(f64, f64)]| a.iter().zip(&instant).map(|(x, y)| (x.0 - y.0).abs()).fold(0.0, f64::max);
+    let gaps: Vec<f64> = [0.6, 60.0, 6e3, 6e5]
+        .iter()
+        .map(|&cd| gap(&run(serde_json::json!({ "weir": { "discharge_coefficient": cd } }))))
+        .collect();
+    assert!(gaps.windows(2).all(|g| g[1] < 0.5 * g[0]), "off the instant spill at Cd 0.6, 60, 6e3, 6e5: {gaps:?} cc");
+    assert!(gaps[3] < 1.0, "{gaps:?}");
+}
