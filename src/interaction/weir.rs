@@ -13,11 +13,14 @@
 //! is zero where the rim stands above the surface. A box's low rim edge of width w, level at F,
 //! gives the textbook `q = k h^{3/2}`, `k = (2/3) Cd √(2g) w`.
 //!
-//! The step is implicit in h ([`solve_head`]): with the excess `e = V − Vm` before this step's
-//! outflow and A the free surface's area at F, `A h + dt q(h) = e`, whose left side increases
-//! with h from 0, so it has one root in `[0, e/A]`: the outflow `e − A h` is never more than the
-//! excess (no overshoot) and the head never turns negative (no oscillation), however stiff
-//! (`dt q′ ≫ A`). As Cd grows the root goes to 0 and all of e leaves: the paper's instant spill.
+//! The liquid above F stands as a head h with `V − Vm = u(h)`, u the cavity's volume between F
+//! and F + h: `A_F h` to first order (the slab the issue describes), and finite where `A_F` → 0
+//! (a cup lying on its side, whose section at F is a line). The step is implicit in h
+//! ([`solve_head`]): with the excess `e = V − Vm` before this step's outflow, `u(h) + dt q(h) =
+//! e`, whose left side increases with h from 0, so it has one root: the outflow `e − u(h)` is
+//! never more than the excess (no overshoot) and the head never turns negative (no
+//! oscillation), however stiff (`dt q′ ≫ A`). As Cd grows the root goes to 0 and all of e
+//! leaves: the paper's instant spill.
 
 use glam::DVec3;
 
@@ -52,16 +55,25 @@ pub struct Crest {
     pub length: f64,
     /// Its outward horizontal normal (unit; zero for an edge along `up`).
     pub normal: DVec3,
+    /// +1 for a lip; −1 for an edge that bounds the flow from above (a mouth turned past
+    /// vertical is a window: its edges above its centre are the window's top).
+    pub sign: f64,
 }
 
-/// The mouth polygon `mouth` (vessel frame, in order) as crest edges for a surface normal `up`
-/// (unit) and an overflow height `f` (`up · F`).
-pub fn crest(mouth: &[DVec3], up: DVec3, f: f64) -> Vec<Crest> {
+/// The mouth polygon `mouth` (vessel frame, in order, outward normal `facing`) as crest edges
+/// for a surface normal `up` (unit) and an overflow height `f` (`up · F`). While the mouth faces
+/// up every edge is a lip; once it is vertical or faces down, it is a window in a wall and the
+/// edges above its centre bound the flow from above.
+pub fn crest(mouth: &[DVec3], facing: DVec3, up: DVec3, f: f64) -> Vec<Crest> {
     let n = mouth.len();
     if n < 2 {
         return Vec::new();
     }
     let centre = mouth.iter().copied().sum::<DVec3>() / n as f64;
+    let window = facing.dot(up) <= 1e-9;
+    // Where the edge's own offset from the centre has no horizontal part (a vertical mouth's
+    // edges): out through the mouth.
+    let ahead = facing - up * facing.dot(up);
     (0..n)
         .map(|i| {
             let (a, b) = (mouth[i], mouth[(i + 1) % n]);
@@ -69,11 +81,14 @@ pub fn crest(mouth: &[DVec3], up: DVec3, f: f64) -> Vec<Crest> {
             let th = t - up * t.dot(up);
             let length = th.length();
             let mut normal = if length > 0.0 { up.cross(th / length) } else { DVec3::ZERO };
-            let out = (a + b) * 0.5 - centre;
-            if normal.dot(out - up * out.dot(up)) < 0.0 {
+            let mid = (a + b) * 0.5 - centre;
+            let out = mid - up * mid.dot(up);
+            let side = normal.dot(out);
+            if side < 0.0 || (side.abs() <= 1e-9 * out.length().max(1e-300) && normal.dot(ahead) < 0.0) {
                 normal = -normal;
             }
-            Crest { a, b, za: up.dot(a) - f, zb: up.dot(b) - f, length, normal }
+            let sign = if window && up.dot(mid) > 0.0 { -1.0 } else { 1.0 };
+            Crest { a, b, za: up.dot(a) - f, zb: up.dot(b) - f, length, normal, sign }
         })
         .collect()
 }
@@ -96,12 +111,12 @@ fn edge_power(za: f64, zb: f64, l: f64, h: f64, p: f64) -> f64 {
 
 /// `Σ ∫ (2/3)(h − z)₊^{3/2} ds` over the crest: the rate per `Cd √(2g)`, cm³ / cm^{1/2}.
 pub fn flow_integral(crest: &[Crest], h: f64) -> f64 {
-    crest.iter().map(|c| edge_power(c.za, c.zb, c.length, h, 1.5)).sum::<f64>() * (2.0 / 3.0)
+    (crest.iter().map(|c| c.sign * edge_power(c.za, c.zb, c.length, h, 1.5)).sum::<f64>() * (2.0 / 3.0)).max(0.0)
 }
 
 /// Its derivative in h: `Σ ∫ (h − z)₊^{1/2} ds`.
 fn flow_integral_dh(crest: &[Crest], h: f64) -> f64 {
-    crest.iter().map(|c| edge_power(c.za, c.zb, c.length, h, 0.5)).sum()
+    crest.iter().map(|c| c.sign * edge_power(c.za, c.zb, c.length, h, 0.5)).sum::<f64>().max(0.0)
 }
 
 /// The outflow rate under a head `h`, cc/s: `Cd √(2g) ·` [`flow_integral`].
@@ -109,22 +124,31 @@ pub fn rate(crest: &[Crest], h: f64, cd: f64, g: f64) -> f64 {
     cd * (2.0 * g).sqrt() * flow_integral(crest, h)
 }
 
-/// The head after a step of `dt` s that starts `excess` cc above the overflow volume, over a free
-/// surface of `area` cm² at F: the root of `A h + dt q(h) = e` in `[0, e/A]` (backward Euler in
-/// h; bracketed Newton, bisection where Newton leaves the bracket). 0 when nothing is above F.
-pub fn solve_head(crest: &[Crest], excess: f64, area: f64, dt: f64, cd: f64, g: f64) -> f64 {
+/// The head after a step of `dt` s that starts `excess` cc above the overflow volume: the root
+/// of `u(h) + dt q(h) = e` (backward Euler in h; bracketed Newton, bisection where Newton leaves
+/// the bracket), where `above(h)` gives u(h), the cavity's volume between F and F + h, and its
+/// area at F + h (the issue's slab `A_F h` to first order; it stays finite where `A_F` → 0, a cup
+/// lying on its side). Both terms grow with h from 0, so the root is unique and in
+/// `[0, h_e]`, `u(h_e) ≥ e`: the outflow `e − u(h)` is in `[0, e]`. 0 when nothing is above F.
+pub fn solve_head(crest: &[Crest], excess: f64, above: impl Fn(f64) -> (f64, f64), dt: f64, cd: f64, g: f64) -> f64 {
     if excess <= 0.0 {
         return 0.0;
     }
     let c = cd * (2.0 * g).sqrt() * dt;
-    let f = |h: f64| area * h + c * flow_integral(crest, h) - excess;
-    let (mut lo, mut hi) = (0.0, excess / area);
-    if f(hi) <= 0.0 {
-        return hi;
-    }
-    // Start where the outflow alone would take all of it at the rim's lowest point, if lower.
+    let f = |h: f64| above(h).0 + c * flow_integral(crest, h) - excess;
+    // The bracket: the slab's head at F's own area, doubled until the equation is met.
+    let a0 = above(0.0).1;
     let rim: f64 = crest.iter().map(|e| e.length).sum();
-    let mut h = hi.min((1.5 * excess / (c * rim).max(1e-300)).powf(2.0 / 3.0));
+    let mut hi = if a0 > 0.0 { excess / a0 } else { (1.5 * excess / (c * rim).max(1e-300)).powf(2.0 / 3.0) };
+    let mut lo = 0.0;
+    let mut grown = 0;
+    while f(hi) < 0.0 && grown < 200 {
+        lo = hi;
+        hi *= 2.0;
+        grown += 1;
+    }
+    // Start where the outflow alone would take all of it, if lower.
+    let mut h = (0.5 * (lo + hi)).min(hi.min(lo.max((1.5 * excess / (c * rim).max(1e-300)).powf(2.0 / 3.0))));
     for _ in 0..100 {
         let v = f(h);
         if v.abs() <= 1e-14 * excess {
@@ -135,7 +159,7 @@ pub fn solve_head(crest: &[Crest], excess: f64, area: f64, dt: f64, cd: f64, g: 
         } else {
             lo = h;
         }
-        let d = area + c * flow_integral_dh(crest, h);
+        let d = above(h).1 + c * flow_integral_dh(crest, h);
         let next = h - v / d;
         h = if d > 0.0 && next > lo && next < hi { next } else { 0.5 * (lo + hi) };
         if hi - lo <= 1e-15 * hi.max(1e-300) {
@@ -147,9 +171,11 @@ pub fn solve_head(crest: &[Crest], excess: f64, area: f64, dt: f64, cd: f64, g: 
 
 /// Where along the crest a share `u ∈ [0, 1)` of the flow under head `h` leaves: the point with
 /// that share of [`flow_integral`] before it along the rim (each edge inverted in closed form),
-/// its height above F and its edge's outward normal. `None` when nothing flows.
+/// its height above F and its edge's outward normal (over the lips: a window's top is left
+/// out). `None` when nothing flows.
 pub fn point_at(crest: &[Crest], h: f64, u: f64) -> Option<(DVec3, f64, DVec3)> {
-    let per: Vec<f64> = crest.iter().map(|c| edge_power(c.za, c.zb, c.length, h, 1.5)).collect();
+    let per: Vec<f64> =
+        crest.iter().map(|c| if c.sign > 0.0 { edge_power(c.za, c.zb, c.length, h, 1.5) } else { 0.0 }).collect();
     let total: f64 = per.iter().sum();
     if total <= 0.0 {
         return None;
@@ -197,7 +223,7 @@ mod tests {
             (DVec3::new(1.0, 0.0, 0.0), DVec3::new(3.0, 0.0, 0.0), 0.25),
         ] {
             let mouth = [a, b, DVec3::new(0.0, 5.0, -9.0)];
-            let c = &crest(&mouth, up, 0.0)[0..1];
+            let c = &crest(&mouth, DVec3::Y, up, 0.0)[0..1];
             let n = 200_000;
             let mut q = 0.0;
             for i in 0..n {
@@ -217,14 +243,14 @@ mod tests {
         let w = 10.0;
         let mouth =
             [DVec3::new(0.0, 0.0, 0.0), DVec3::new(w, 0.0, 0.0), DVec3::new(w, 3.0, -5.0), DVec3::new(0.0, 3.0, -5.0)];
-        let c = crest(&mouth, DVec3::Y, 0.0);
+        let c = crest(&mouth, DVec3::Y, DVec3::Y, 0.0);
         let (cd, g, h): (f64, f64, f64) = (0.6, 980.665, 0.4);
         let k = 2.0 / 3.0 * cd * (2.0 * g).sqrt() * w;
         let q = rate(&c[0..1], h, cd, g);
         assert!((q - k * h.powf(1.5)).abs() < 1e-9 * q);
         assert!(c[0].normal.dot(DVec3::Z) > 0.99, "{:?}", c[0].normal);
         let (e, area, dt) = (30.0, 80.0, 0.05);
-        let hh = solve_head(&c[0..1], e, area, dt, cd, g);
+        let hh = solve_head(&c[0..1], e, |h| (area * h, area), dt, cd, g);
         assert!((area * hh + dt * k * hh.powf(1.5) - e).abs() < 1e-10 * e);
         let (p, z, _) = point_at(&c[0..1], h, 0.25).unwrap();
         assert!((p.x - 2.5).abs() < 1e-9 && z.abs() < 1e-12, "{p:?} {z}");
@@ -240,12 +266,12 @@ mod tests {
             (DVec3::new(0.0, 0.8, 0.0), DVec3::new(3.0, -0.3, 1.0)),
         ] {
             let mouth = [a, b, DVec3::new(1.0, 2.0, -6.0)];
-            let c = &crest(&mouth, DVec3::Y, 0.0)[0..1];
+            let c = &crest(&mouth, DVec3::Y, DVec3::Y, 0.0)[0..1];
             let total = flow_integral(c, h);
             for u in [0.1, 0.5, 0.9] {
                 let (p, z, _) = point_at(c, h, u).unwrap();
                 assert!(z < h);
-                let part = crest(&[a, p, DVec3::new(1.0, 2.0, -6.0)], DVec3::Y, 0.0);
+                let part = crest(&[a, p, DVec3::new(1.0, 2.0, -6.0)], DVec3::Y, DVec3::Y, 0.0);
                 let before = flow_integral(&part[0..1], h);
                 assert!((before - u * total).abs() < 1e-9 * total, "{u}: {before} of {total}");
             }
@@ -267,11 +293,11 @@ mod tests {
             .collect();
         let up = DVec3::Y;
         let f = mouth.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
-        let c = crest(&mouth, up, f);
+        let c = crest(&mouth, up, up, f);
         for (e, area, dt, cd) in
             [(1e-6, 40.0, 1.0, 0.6), (100.0, 1e-3, 10.0, 0.6), (5.0, 40.0, 1e-4, 0.6), (5.0, 40.0, 1.0 / 24.0, 1e9)]
         {
-            let h = solve_head(&c, e, area, dt, cd, 980.0);
+            let h = solve_head(&c, e, |h| (area * h, area), dt, cd, 980.0);
             let out = e - area * h;
             assert!(h >= 0.0 && h <= e / area * (1.0 + 1e-12) && out >= -1e-12 * e, "{e} {area} {dt} {cd}: {h}");
             if cd > 1e6 {
@@ -279,8 +305,10 @@ mod tests {
             }
         }
         // What stays back falls as Cd grows (the instant spill is the limit).
-        let back: Vec<f64> =
-            [1.0, 1e3, 1e6, 1e9].iter().map(|&cd| 40.0 * solve_head(&c, 5.0, 40.0, 1.0 / 24.0, cd, 980.0)).collect();
+        let back: Vec<f64> = [1.0, 1e3, 1e6, 1e9]
+            .iter()
+            .map(|&cd| 40.0 * solve_head(&c, 5.0, |h| (40.0 * h, 40.0), 1.0 / 24.0, cd, 980.0))
+            .collect();
         assert!(back.windows(2).all(|w| w[1] < 0.5 * w[0]), "{back:?}");
     }
 }

@@ -488,9 +488,9 @@ impl<'s> World<'s> {
     /// Vessel `j`'s weir this step, for an `excess` (cc) over its overflow volume: the head
     /// after the step and the volume let out ([`crate::interaction::weir::solve_head`]). `None`
     /// where the paper's instant spill holds: an instant vessel; a dipped one (its lip is under
-    /// the container's surface: no free overfall); one whose mouth faces down, whose free surface
-    /// at F has no area or whose rim has no horizontal length (no head can stand). In free fall
-    /// nothing drives the flow: the head stays.
+    /// the container's surface: no free overfall); one whose rim has no horizontal length (no
+    /// head can stand). In free fall nothing drives the
+    /// flow: the head stays. A mouth turned past vertical is a window ([`weir::crest`]).
     fn weir_step(&self, views: &[View], j: usize, excess: f64) -> Option<WeirStep> {
         use crate::interaction::weir;
         let s = self.session;
@@ -501,25 +501,33 @@ impl<'s> World<'s> {
         let v = &s.vessels[j].vessel;
         let view = &views[j];
         let up = view.up();
-        if st.dipped_into.is_some() || v.mouth_normal.dot(up) <= 0.0 {
+        if st.dipped_into.is_some() {
             return None;
         }
         let fh = view.overflow_height();
-        let area = view.area(fh);
-        let crest = weir::crest(&v.mouth_points(), up, fh);
-        if area <= 1e-9 * v.radius * v.radius || crest.iter().map(|c| c.length).sum::<f64>() <= 1e-9 * v.radius {
+        let crest = weir::crest(&v.mouth_points(), v.mouth_normal, up, fh);
+        if crest.iter().map(|c| c.length).sum::<f64>() <= 1e-9 * v.radius {
             return None;
         }
+        // The cavity's volume above F: the exact closed hull, unclamped.
+        let exact = view.exact();
+        let base = exact.volume_and_area_unclamped(fh).0;
+        let above = |h: f64| {
+            let (vol, area) = exact.volume_and_area_unclamped(fh + h);
+            (vol - base, area)
+        };
         let g = if s.vessels[j].surface == crate::swing::SurfaceMode::Level {
             s.gravity
         } else {
             (DVec3::new(0.0, -s.gravity, 0.0) - DVec3::from(st.acceleration)).length()
         };
         if self.free_fall[j] || g <= 0.0 {
-            return Some(WeirStep { head: excess.max(0.0) / area, out: 0.0, crest, g: 0.0 });
+            let head = weir::solve_head(&crest, excess, above, 1.0, 1e-300, 1.0);
+            return Some(WeirStep { head, out: 0.0, crest, g: 0.0 });
         }
-        let head = weir::solve_head(&crest, excess, area, s.dt(), cd, g);
-        Some(WeirStep { head, out: (excess - area * head).max(0.0), crest, g })
+        let head = weir::solve_head(&crest, excess, above, s.dt(), cd, g);
+        let out = (excess - above(head).0).max(0.0);
+        Some(WeirStep { head, out, crest, g })
     }
 
     /// Stage 6: Faucets, spread along the step; emitted particles are tested for a catch on their

@@ -7,9 +7,9 @@ use crate::common::scratch;
 use decant::simulation::{Options, World};
 use glam::DVec3;
 
-const W: f64 = 10.0;
-const D: f64 = 10.0;
-const H: f64 = 20.0;
+const W: f64 = 20.0;
+const D: f64 = 20.0;
+const H: f64 = 40.0;
 const THETA: f64 = 60.0;
 const CD: f64 = 0.6;
 const G: f64 = 980.665;
@@ -101,17 +101,36 @@ fn under_a_steady_inflow_the_head_is_q_over_k_to_the_two_thirds() {
 
 #[test]
 fn after_the_inflow_stops_the_head_drains_as_the_closed_form() {
-    let h0 = 0.5;
-    let s = session(weir(), vm() + area() * h0, 0.0, 240.0, 4.0);
+    // The closed form takes the free surface's area as A_F at every head; the box's section
+    // shrinks above F as its tilted lid cuts in, w (ℓ − κ h), κ = tan θ + cot θ, so a small head
+    // (0.3 cm) keeps the two within 2%, and an independent integration of
+    // w (ℓ − κ h) dh/dt = −(k h^{3/2} + k_s h^{5/2}) (k_s: the two rising side edges) matches to 0.3%.
+    let h0 = 0.3;
+    let th = THETA.to_radians();
+    let (ell, kappa) = (D / th.cos(), th.tan() + 1.0 / th.tan());
+    let u0 = W * (ell * h0 - kappa * h0 * h0 / 2.0);
+    let s = session(weir(), vm() + u0, 0.0, 240.0, 4.0);
     let mut w = World::new(&s, Options::default());
     let want = |t: f64| (h0.powf(-0.5) + k() * t / (2.0 * area())).powf(-2.0);
+    let ks = 8.0 / 15.0 * CD * (2.0 * G).sqrt() / th.tan();
+    let rhs = |h: f64| -(k() * h.powf(1.5) + ks * h.powf(2.5)) / (W * (ell - kappa * h));
+    let (mut h_ode, mut t_ode) = (h0, 0.0);
+    let step = 1e-4;
     for f in 1..=s.frames {
         w.step();
         let t = f as f64 / 240.0;
+        while t_ode < t - 1e-12 {
+            let (a1, a2) = (rhs(h_ode), rhs(h_ode + 0.5 * step * rhs(h_ode)));
+            let a3 = rhs(h_ode + 0.5 * step * a2);
+            let a4 = rhs(h_ode + step * a3);
+            h_ode += step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+            t_ode += step;
+        }
         if [0.25, 0.5, 1.0, 2.0, 4.0].iter().any(|&x| (t - x).abs() < 1e-9) {
             let h = w.vessels[0].head;
             assert!((h - want(t)).abs() <= 0.02 * want(t), "t = {t} s: head {h} cm, closed form {} cm", want(t));
-            eprintln!("draining, t = {t} s: head {h:.5} cm against {:.5} cm", want(t));
+            assert!((h - h_ode).abs() <= 0.003 * h_ode, "t = {t} s: head {h} cm, the box's own ODE {h_ode} cm");
+            eprintln!("draining, t = {t} s: head {h:.5} cm; closed form {:.5}, the box's ODE {h_ode:.5}", want(t));
         }
     }
 }
@@ -182,4 +201,60 @@ fn a_very_large_discharge_coefficient_is_the_instant_spill() {
         .collect();
     assert!(gaps.windows(2).all(|g| g[1] < 0.5 * g[0]), "off the instant spill at Cd 0.6, 60, 6e3, 6e5: {gaps:?} cc");
     assert!(gaps[3] < 1.0, "{gaps:?}");
+}
+
+/// The side-by-side run: a cylinder cup (radius 3.5 cm, 10 cm tall) holding 250 cc,
+/// tilted from 0° to 90° over 2 s about its low rim point, then held. `outflow` its outflow;
+/// the held volume at 40°, 68°, 90° and a second later.
+fn tilted_cup(outflow: serde_json::Value) -> [f64; 4] {
+    let cup = serde_json::json!({ "name": "sph_cup", "generate": { "cylinder": { "radius": 3.5, "height": 10.0, "segments": 48 } }, "thickness": 0.0 });
+    let cup = scratch("sph_cup.json", &cup.to_string());
+    // C is the enclosing sphere's centre, 5 cm up the axis; the low rim point P = (−3.5, 5, 0)
+    // from it stays put: C(θ) = P − R_z(θ) p.
+    let (pivot, p) = (DVec3::new(-3.5, 15.0, 0.0), DVec3::new(-3.5, 5.0, 0.0));
+    let mut keys = Vec::new();
+    for k in 0..=72 {
+        let th = (k as f64 * 1.25).to_radians();
+        let rp = DVec3::new(p.x * th.cos() - p.y * th.sin(), p.x * th.sin() + p.y * th.cos(), 0.0);
+        let c = pivot - rp;
+        keys.push(
+            serde_json::json!({ "t": k as f64 * 2.0 / 72.0, "center": [c.x, c.y, c.z], "theta": th.to_degrees() }),
+        );
+    }
+    let last = keys.last().unwrap().clone();
+    let mut held = last.clone();
+    held["t"] = serde_json::json!(3.5);
+    keys.push(held);
+    let json = serde_json::json!({
+        "name": "sph_cup", "frame_rate": 120, "frames": 420, "drain_height": -100,
+        "vessels": [{ "id": "cup", "shape": cup, "volume": 250, "outflow": outflow.clone(), "pose": keys }]
+    });
+    let path = scratch(&format!("sph_cup_{}.json", outflow.to_string().len()), &json.to_string());
+    let s = decant::session::file::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let mut w = World::new(&s, Options::default());
+    let mut out = [0.0; 4];
+    for f in 1..=s.frames {
+        w.step();
+        let t = f as f64 / 120.0;
+        for (k, at) in [40.0 / 45.0, 68.0 / 45.0, 2.0, 3.0].iter().enumerate() {
+            if (t - at).abs() < 0.5 / 120.0 {
+                out[k] = w.vessels[0].volume;
+            }
+        }
+        assert!(w.conservation_error().abs() < 1e-9 * 250.0);
+    }
+    out
+}
+
+#[test]
+fn the_weir_lags_the_tilt_and_runs_on_after_it_as_liquid_does() {
+    // SPH (DFSPH, 0.1 cc particles) held 199 cc at 68° and 91 cc at 90°, and drained within
+    // the next second; the instant spill 102 cc and nothing.
+    let instant = tilted_cup(serde_json::json!("instant"));
+    let weir = tilted_cup(weir());
+    eprintln!("held at 40°, 68°, 90°, 1 s later: instant {instant:.1?} cc, weir {weir:.1?} cc");
+    assert!(instant[2] < 1.0 && instant[3] < 1.0, "{instant:?}");
+    // The pour lags the tilt: more is held at 68° and at 90°, and it runs on after the hand stops.
+    assert!(weir[1] > instant[1] + 20.0 && weir[2] > 20.0, "{weir:?} vs {instant:?}");
+    assert!(weir[3] < 0.25 * weir[2], "the after-flow: {weir:?}");
 }
