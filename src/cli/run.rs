@@ -92,7 +92,7 @@ fn summary_json(
         .zip(&world.vessels)
         .map(|(sv, st)| {
             let mut v = json!({ "volume": st.volume, "height": st.height, "max_volume": st.max_volume,
-                                "displaced": st.displaced, "flooded": st.flooded });
+                                "displaced": st.displaced, "flooded": st.flooded, "head": st.head });
             if sv.vessel.parts.is_some() {
                 // A compound vessel's bodies: parts, level (relative to C) and volume each.
                 v["bodies"] = json!(st.bodies);

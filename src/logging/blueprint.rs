@@ -132,6 +132,8 @@ pub(super) struct Shown<'a> {
     pub parts: &'a [usize],
     /// The vessels in the plots, most active first.
     pub vessels: &'a [usize],
+    /// Per vessel, whether its outflow is a weir (it has a head).
+    pub weir: &'a [bool],
 }
 
 /// The event line of a scene whose plots show only some vessels: how to open any other.
@@ -185,7 +187,15 @@ pub(super) fn blueprint(
             .chain((0..shown.parts[j]).map(move |k| format!("+ /plots/vessels/{id}/parts/{k}/volume")))
             .collect()
     };
-    let levels: Vec<String> = shown.vessels.iter().map(|&j| format!("+ /plots/vessels/{}/height", ids[j])).collect();
+    // A weir's head (cm, like the level) beside it.
+    let levels: Vec<String> = shown
+        .vessels
+        .iter()
+        .flat_map(|&j| {
+            let head = shown.weir[j].then(|| format!("+ /plots/vessels/{}/head", ids[j]));
+            std::iter::once(format!("+ /plots/vessels/{}/height", ids[j])).chain(head)
+        })
+        .collect();
     // Fill and volumes always in sight; the levels, the accounting and the other families as
     // tabs below them.
     let mut more: Vec<rerun::blueprint::ContainerLike> = Vec::new();

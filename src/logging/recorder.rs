@@ -65,7 +65,7 @@ impl SurfaceMark {
         let st = &world.vessels[j];
         let levels = match world.session.vessels[j].vessel.parts {
             Some(_) => st.bodies.iter().map(|b| (b.parts.clone(), b.level)).collect(),
-            None => vec![(Vec::new(), st.height)],
+            None => vec![(Vec::new(), st.height + st.head)],
         };
         let inv = st.pose.rotation.inverse();
         SurfaceMark {
@@ -135,6 +135,9 @@ pub(super) struct Paths {
     height: rerun::EntityPath,
     max_volume: rerun::EntityPath,
     displaced: rerun::EntityPath,
+    head: rerun::EntityPath,
+    outflow_rate: rerun::EntityPath,
+    wetted: rerun::EntityPath,
     iterations: rerun::EntityPath,
     residual: rerun::EntityPath,
     convergence: rerun::EntityPath,
@@ -157,6 +160,9 @@ impl Paths {
             height: p(format!("plots/vessels/{id}/height")),
             max_volume: p(format!("plots/vessels/{id}/max_volume")),
             displaced: p(format!("plots/vessels/{id}/displaced")),
+            head: p(format!("plots/vessels/{id}/head")),
+            outflow_rate: p(format!("plots/vessels/{id}/outflow_rate")),
+            wetted: p(format!("world/vessels/{id}/wetted")),
             iterations: p(format!("solver/uphold/{id}/iterations")),
             residual: p(format!("solver/uphold/{id}/residual")),
             convergence: p(format!("solver/uphold/{id}/convergence")),
@@ -217,6 +223,10 @@ pub struct Recorder {
     drawer: RefCell<Option<liquid::Drawer>>,
     /// Per vessel, whether its series' names and colours are logged ([`Recorder::style_series`]).
     styled: RefCell<Vec<bool>>,
+    /// Per vessel, whether its outflow is a weir (its head, rate and wetted rim are logged).
+    weir: Vec<bool>,
+    /// Per vessel, whether its wetted rim is drawn.
+    wetted_shown: Vec<bool>,
     /// Per vessel, what its liquid solids were drawn at.
     liquid_mark: Vec<Option<LiquidMark>>,
     /// A change this large (cm) is visible in the default view: a four-hundredth of the scene's
@@ -257,7 +267,7 @@ impl LiquidMark {
         let st = &world.vessels[j];
         let height = match st.upheld {
             Some((_, h)) => h.max(st.height),
-            None => st.height,
+            None => st.height + st.head,
         };
         LiquidMark {
             time: world.time(),
@@ -464,7 +474,15 @@ impl Recorder {
         let shown = most_active(&vec![0.0; ids.len()]);
         let bounds = scene_bounds(session, bundle.frames);
         let eye = eye(&bounds);
-        send_layout(&rec, &streams, &Shown { ids: &ids, parts: &parts, vessels: &shown }, &|_| None, &eye)?;
+        let weir: Vec<bool> =
+            session.vessels.iter().map(|v| v.outflow != crate::interaction::weir::Outflow::Instant).collect();
+        send_layout(
+            &rec,
+            &streams,
+            &Shown { ids: &ids, parts: &parts, vessels: &shown, weir: &weir },
+            &|_| None,
+            &eye,
+        )?;
         let paths = ids.iter().zip(&parts).map(|(id, &n)| Paths::new(id, n)).collect();
         let mut r = Recorder {
             rec,
@@ -496,6 +514,8 @@ impl Recorder {
             liquid_body: drawing.liquid_body,
             drawer: RefCell::new(None),
             styled: RefCell::new(vec![false; session.vessels.len()]),
+            weir,
+            wetted_shown: vec![false; session.vessels.len()],
             liquid_mark: vec![None; session.vessels.len()],
             visible: visible_change(&bounds),
         };
@@ -764,7 +784,9 @@ impl Recorder {
                     .map_err(rr)?;
             }
             for (name, unit) in crate::session::expect::VESSEL_SERIES {
-                if name == "displaced" && !self.streams.displaced[j] {
+                if (name == "displaced" && !self.streams.displaced[j])
+                    || (matches!(name, "head" | "outflow_rate") && !self.weir[j])
+                {
                     continue;
                 }
                 self.rec
@@ -882,7 +904,49 @@ impl Recorder {
         }
         self.bodies_styled[j] = self.bodies_styled[j].max(st.bodies.len());
         self.last[j].surface = Some(mark);
+        if self.weir[j] {
+            self.log_wetted(world, j);
+        }
         Ok(())
+    }
+
+    /// A weir vessel's wetted rim (`world/vessels/{id}/wetted`, vessel frame): the stretches of
+    /// its mouth below the surface standing at the head, drawn with its surface; cleared when no
+    /// head stands.
+    fn log_wetted(&mut self, world: &World, j: usize) {
+        use crate::interaction::weir;
+        let (st, v, view) = (&world.vessels[j], &world.session.vessels[j].vessel, world.view(j));
+        let up = view.up();
+        let (fh, h) = (view.overflow_height(), st.head);
+        let strips: Vec<Vec<[f32; 3]>> = if h > 0.0 {
+            weir::crest(&v.mouth_points(), v.mouth_normal, up, fh)
+                .iter()
+                .filter(|c| c.sign > 0.0 && c.za.min(c.zb) < h)
+                .map(|c| {
+                    // The part of the edge below the surface: z linear along it.
+                    let at = |z: f64| {
+                        if (c.zb - c.za).abs() > 0.0 { ((z - c.za) / (c.zb - c.za)).clamp(0.0, 1.0) } else { 0.0 }
+                    };
+                    let (t0, t1) = match (c.za < h, c.zb < h) {
+                        (true, true) => (0.0, 1.0),
+                        (true, false) => (0.0, at(h)),
+                        _ => (at(h), 1.0),
+                    };
+                    vec![v3(c.a + (c.b - c.a) * t0), v3(c.a + (c.b - c.a) * t1)]
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let path = self.paths[j].wetted.clone();
+        if !strips.is_empty() {
+            let rim = rerun::LineStrips3D::new(strips).with_colors([[90, 200, 255]]).with_radii([0.09f32]);
+            self.row(&path, &rim);
+            self.wetted_shown[j] = true;
+        } else if self.wetted_shown[j] {
+            self.row(&path, &rerun::Clear::flat());
+            self.wetted_shown[j] = false;
+        }
     }
 
     /// Vessel `j`'s free surface ([`crate::surface::free`]: outline and fill, the vessels dipped
@@ -1039,6 +1103,10 @@ impl Recorder {
         if self.streams.displaced[j] {
             self.scalar(paths.displaced.clone(), st.displaced);
         }
+        if self.weir[j] {
+            self.scalar(paths.head.clone(), st.head);
+            self.scalar(paths.outflow_rate.clone(), st.outflow_rate);
+        }
         for (k, b) in st.bodies.iter().enumerate() {
             let base = format!("plots/vessels/{}/bodies/{k}", self.ids[j]);
             self.scalar(format!("{base}/volume").into(), b.volume);
@@ -1107,7 +1175,7 @@ impl Recorder {
         // ever dipped, in a large scene the vessels that were most active, and each legend in
         // the corner its plot's series leave emptiest.
         let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
-        let what = Shown { ids: &self.ids, parts: &self.parts, vessels: &shown };
+        let what = Shown { ids: &self.ids, parts: &self.parts, vessels: &shown, weir: &self.weir };
         let samples = self.samples.borrow();
         send_layout(
             &self.rec,

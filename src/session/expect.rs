@@ -118,9 +118,16 @@ pub struct Outcome {
 pub const LIQUID_SERIES: [&str; 5] = ["supplied", "held", "airborne", "drained", "conservation_error"];
 
 /// Each vessel's own series, `plots/vessels/{id}/{name}`, with their units (`displaced` only
-/// where a vessel can be dipped).
-pub const VESSEL_SERIES: [(&str, &str); 5] =
-    [("volume", "cc"), ("fill", "held ÷ capacity"), ("height", "cm"), ("max_volume", "cc"), ("displaced", "cc")];
+/// where a vessel can be dipped, `head` and `outflow_rate` only for a weir's outflow).
+pub const VESSEL_SERIES: [(&str, &str); 7] = [
+    ("volume", "cc"),
+    ("fill", "held ÷ capacity"),
+    ("height", "cm"),
+    ("max_volume", "cc"),
+    ("displaced", "cc"),
+    ("head", "cm"),
+    ("outflow_rate", "cc/s"),
+];
 
 /// The scalar entity paths a session's recording can hold, for checking paths against.
 pub fn loggable_paths(vessel_ids: &[String]) -> Vec<String> {

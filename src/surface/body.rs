@@ -27,7 +27,8 @@ fn displacing(vessel: &crate::Vessel) -> Vec<(&Hull, bool)> {
 /// overflow point as the uphold solve takes it), so its volume is the liquid held: to the level
 /// solve's tolerance in an exact run; in a table run, off by the table's error at that level.
 /// Above Vm by less than a particle (what waits to spill as whole particles), it is the cavity up
-/// to F: Vm.
+/// to F: Vm. A weir's is the cavity up to its head above F: Vm + u(h), the held volume to the
+/// fraction of a particle its outflow carries.
 pub fn liquid(world: &World, j: usize) -> Vec<Body> {
     cut(world, j).bodies(|k| &world.session.vessels[k].vessel)
 }
@@ -93,8 +94,10 @@ pub fn cut(world: &World, j: usize) -> Cut {
     match vessel.parts.as_deref() {
         None => {
             cut.bodies = 1;
-            cut.pieces.push(own(0, Solid::Cavity, st.height));
-            take_dipped(world, j, 0, st.height, &mut cut.pieces);
+            // A weir's liquid stands its head above F, inside the closed cavity.
+            let level = st.height + st.head;
+            cut.pieces.push(own(0, Solid::Cavity, level));
+            take_dipped(world, j, 0, level, &mut cut.pieces);
         }
         Some(_) => {
             cut.bodies = st.bodies.len();

@@ -32,12 +32,14 @@ pub fn free(world: &World, j: usize) -> Option<Surface> {
         return None;
     }
     let at = world.view(j).exact();
-    let outline = at.section(st.height);
+    // A weir's surface stands its head above F.
+    let level = st.height + st.head;
+    let outline = at.section(level);
     if outline.len() < 3 {
         return None;
     }
     let up = at.up();
-    let holes = holes_in(world, j, st.height, &outline);
+    let holes = holes_in(world, j, level, &outline);
     let (positions, triangles) = triangulate(&outline, &holes, up);
     Some(Surface { outline, holes, positions, triangles })
 }

@@ -35,6 +35,20 @@ fn the_liquid_solid_holds_the_held_volume_on_every_frame_of_every_session() {
                     let dipped = w.vessels.iter().any(|o| o.dipped_into == Some(j));
                     match w.view(j).table() {
                         Some(_) => vec![w.view(j).exact().volume(st.height) - st.displaced],
+                        // A weir's head: the cavity up to it, the held volume to the fraction of
+                        // a particle its outflow carries.
+                        None if st.head > 0.0 => {
+                            let at = w.view(j).exact();
+                            let solid = at.volume_and_area_unclamped(st.height + st.head).0 - st.displaced;
+                            assert!(
+                                (st.volume - solid).abs() < 1.0 / s.exchange_rate,
+                                "{} frame {}: the head holds {solid} cc, the vessel {} cc",
+                                s.name,
+                                w.frame,
+                                st.volume
+                            );
+                            vec![solid]
+                        }
                         None if !dipped && st.volume > vm => {
                             assert!(
                                 st.volume - vm < 1.0 / s.exchange_rate,
