@@ -25,16 +25,31 @@ pub enum CheckCommand {
         /// The folder holding recordings/ and vessels/ (default: the current one).
         #[arg(long, default_value = ".")]
         root: PathBuf,
+        /// Every vessel's outflow a weir with this discharge coefficient (default 0.6) instead of
+        /// its own: conservation and finiteness must still hold; the cases' other checks assume
+        /// the paper's instant spill.
+        #[arg(long, value_name = "CD", num_args = 0..=1, default_missing_value = "0.6")]
+        weir: Option<f64>,
     },
 }
 
 /// Run the command.
 pub fn run(cmd: &CheckCommand) -> Result<i32, Error> {
-    let CheckCommand::Stability { json, save, quick, cases, root } = cmd;
+    let CheckCommand::Stability { json, save, quick, cases, root, weir } = cmd;
     if let Some(path) = save {
         crate::cli::run::check_writable(path, "--save")?;
     }
-    let settings = Settings { quick: *quick, record: save.is_some(), root: root.clone() };
+    if let Some(cd) = weir.filter(|c| !(*c > 0.0 && *c <= 1e6)) {
+        return Err(crate::error::InputError {
+            file: None,
+            location: "--weir".into(),
+            problem: format!("{cd} is not a discharge coefficient"),
+            fix: "give 0 < Cd ≤ 10⁶ (a sharp crest: 0.60–0.62)".into(),
+        }
+        .into());
+    }
+    let outflow = weir.map(|cd| crate::interaction::weir::Outflow::Weir { discharge_coefficient: cd });
+    let settings = Settings { quick: *quick, record: save.is_some(), root: root.clone(), outflow };
     let mut outcomes = stability::run(&settings, cases)?;
     if let Some(path) = save {
         stability::save(path, &mut outcomes)?;

@@ -25,6 +25,9 @@ pub struct Settings {
     pub record: bool,
     /// The repository root: cases read `recordings/stability/` and `vessels/` under it.
     pub root: PathBuf,
+    /// Every vessel of every case with this outflow instead of its own (`--weir`: the weir
+    /// model on every spilling vessel; the cases' own checks assume the instant spill).
+    pub outflow: Option<crate::interaction::weir::Outflow>,
 }
 
 /// One invariant of a case and whether it held.
@@ -175,12 +178,22 @@ impl Ctx {
 
     /// Load `recordings/stability/{name}.json`.
     pub fn session(&self, name: &str) -> Result<Session, Error> {
-        Ok(crate::session::file::load(&self.dir.join(format!("{name}.json")))?)
+        Ok(self.with_outflow(crate::session::file::load(&self.dir.join(format!("{name}.json")))?))
+    }
+
+    /// `s` with [`Settings::outflow`] on every vessel, if set.
+    fn with_outflow(&self, mut s: Session) -> Session {
+        if let Some(o) = self.settings.outflow {
+            s.vessels.iter_mut().for_each(|v| v.outflow = o);
+        }
+        s
     }
 
     /// Load a shipped session, `recordings/{name}.json`.
     pub fn shipped_session(&self, name: &str) -> Result<Session, Error> {
-        Ok(crate::session::file::load(&self.settings.root.join("recordings").join(format!("{name}.json")))?)
+        Ok(self.with_outflow(crate::session::file::load(
+            &self.settings.root.join("recordings").join(format!("{name}.json")),
+        )?))
     }
 
     /// Load a vessel file under `vessels/`.

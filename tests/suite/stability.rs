@@ -7,7 +7,7 @@ use decant::stability::{self, Settings};
 
 #[test]
 fn every_stability_case_keeps_its_invariants() {
-    let settings = Settings { quick: true, record: false, root: ".".into() };
+    let settings = Settings { quick: true, record: false, root: ".".into(), outflow: None };
     let outcomes = stability::run(&settings, &[]).expect("the suite runs");
     assert_eq!(outcomes.len(), stability::suite().len());
     assert!(outcomes.len() >= 16, "the issue asks for at least 16 cases");
@@ -87,4 +87,21 @@ fn a_failing_case_exits_1_and_an_unknown_case_exits_2() {
     let r = common::decant(&["check", "stability", "--case", "no_such_case"], "");
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("--case") && r.stderr.contains("inverted"), "{}", r.stderr);
+}
+
+/// The weir outflow (issue 28) on every vessel of every case: the cases' own checks assume the
+/// paper's instant spill (the inverted cup no longer empties in one frame), but every cc stays
+/// accounted for on every frame and nothing turns non-finite.
+#[test]
+fn every_stability_case_conserves_with_the_weir_on_every_vessel() {
+    let outflow = Some(decant::interaction::weir::Outflow::Weir { discharge_coefficient: 0.6 });
+    let settings = Settings { quick: true, record: false, root: ".".into(), outflow };
+    let outcomes = stability::run(&settings, &[]).expect("the suite runs");
+    for o in &outcomes {
+        for c in o.checks.iter().filter(|c| c.what.starts_with("volume conserved")) {
+            assert!(c.pass, "{}: {} ({})", o.name, c.what, c.detail);
+        }
+        assert!(o.worst_conservation_error <= 1e-6, "{}: {} cc", o.name, o.worst_conservation_error);
+        assert_eq!(o.non_finite, 0, "{}", o.name);
+    }
 }
