@@ -385,7 +385,7 @@ impl<'s> World<'s> {
                 if compound.is_some() { self.due[j] } else { st.volume + st.displaced - views[j].max_volume() };
             // A weir holds a head over F and lets out what its rim passes this step (None: the
             // paper's instant spill, also where no weir can stand: see weir_step).
-            let weir = if compound.is_none() { self.weir_step(views, j, excess) } else { None };
+            let weir = self.weir_step(views, j, excess, compound);
             // Whole particles only (the fraction stays for the next frame); the 1e-9 absorbs the
             // rounding of volumes that are whole numbers of particles. The instant spill's
             // fraction stays in the excess, which the next frame spills; a weir's outflow is
@@ -429,6 +429,9 @@ impl<'s> World<'s> {
                 }
                 self.weir_phase[j] = (phase + 0.618_033_988_749_894_9).fract();
                 self.vessels[j].volume -= count as f64 / n;
+                if compound.is_some() {
+                    self.due[j] -= count as f64 / n;
+                }
                 report.spilled[j] = count;
                 self.totals.spilled += count;
             } else if spilling {
@@ -489,9 +492,10 @@ impl<'s> World<'s> {
     /// after the step and the volume let out ([`crate::interaction::weir::solve_head`]). `None`
     /// where the paper's instant spill holds: an instant vessel; a dipped one (its lip is under
     /// the container's surface: no free overfall); one whose rim has no horizontal length (no
-    /// head can stand). In free fall nothing drives the
+    /// head can stand). A compound vessel's (`compound`: its overflow point) head is what
+    /// reached its mouth, as a slab over its parts' section at F. In free fall nothing drives the
     /// flow: the head stays. A mouth turned past vertical is a window ([`weir::crest`]).
-    fn weir_step(&self, views: &[View], j: usize, excess: f64) -> Option<WeirStep> {
+    fn weir_step(&self, views: &[View], j: usize, excess: f64, compound: Option<DVec3>) -> Option<WeirStep> {
         use crate::interaction::weir;
         let s = self.session;
         let crate::interaction::weir::Outflow::Weir { discharge_coefficient: cd } = s.vessels[j].outflow else {
@@ -504,17 +508,31 @@ impl<'s> World<'s> {
         if st.dipped_into.is_some() {
             return None;
         }
-        let fh = view.overflow_height();
+        let fh = compound.map_or_else(|| view.overflow_height(), |f| up.dot(f));
         let crest = weir::crest(&v.mouth_points(), v.mouth_normal, up, fh);
         if crest.iter().map(|c| c.length).sum::<f64>() <= 1e-9 * v.radius {
             return None;
         }
-        // The cavity's volume above F: the exact closed hull, unclamped.
+        // The volume above F: a convex vessel's exact closed cavity, unclamped; a compound
+        // vessel's what reached its mouth, standing as the slab A_F h over its parts' section at F.
         let exact = view.exact();
-        let base = exact.volume_and_area_unclamped(fh).0;
-        let above = |h: f64| {
-            let (vol, area) = exact.volume_and_area_unclamped(fh + h);
-            (vol - base, area)
+        let slab = match self.compound(j) {
+            Some(c) => {
+                let area = crate::vessel::pockets::volume_and_area(c, up, &vec![true; c.parts.len()], fh, None).1;
+                if area <= 1e-9 * v.radius * v.radius {
+                    return None;
+                }
+                Some(area)
+            }
+            None => None,
+        };
+        let base = if slab.is_none() { exact.volume_and_area_unclamped(fh).0 } else { 0.0 };
+        let above = |h: f64| match slab {
+            Some(a) => (a * h, a),
+            None => {
+                let (vol, area) = exact.volume_and_area_unclamped(fh + h);
+                (vol - base, area)
+            }
         };
         let g = if s.vessels[j].surface == crate::swing::SurfaceMode::Level {
             s.gravity
