@@ -1104,3 +1104,63 @@ pub fn mesh_loading(triangles: usize, reps: usize) -> Result<MeshLoadBench, crat
     let _ = std::fs::remove_dir_all(&dir);
     Ok(MeshLoadBench { triangles: faces, read_ms: median(read), load_ms: median(load), volume })
 }
+
+/// The weir outflow's cost (issue 28): `session` (a pour with a weir vessel) run as given and with
+/// every vessel's outflow instant, the frames where a vessel spills in both; medians over `reps`
+/// runs of their step and of their spill stage.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct WeirBench {
+    /// The session.
+    pub session: String,
+    /// Frames where a vessel spills in both runs.
+    pub frames: usize,
+    /// ms per such frame, the whole step: weir.
+    pub weir_step_ms: f64,
+    /// The same, instant.
+    pub instant_step_ms: f64,
+    /// µs per such frame in the spill stage: weir.
+    pub weir_spill_us: f64,
+    /// The same, instant.
+    pub instant_spill_us: f64,
+    /// `weir_step_ms / instant_step_ms`.
+    pub step_ratio: f64,
+}
+
+/// [`WeirBench`] of `session`.
+pub fn weir_frames(session: &Session, reps: usize) -> Result<WeirBench, crate::Error> {
+    use crate::interaction::weir::Outflow;
+    let mut instant = session.clone();
+    instant.vessels.iter_mut().for_each(|v| v.outflow = Outflow::Instant);
+    // Per frame: (spilling, step s, spill stage s), the fastest of the reps.
+    let run = |s: &Session| -> Vec<(bool, f64, f64)> {
+        let mut best: Vec<(bool, f64, f64)> = Vec::new();
+        for _ in 0..reps.max(1) {
+            let mut w = crate::simulation::World::new(s, crate::simulation::Options::default());
+            for f in 0..s.frames as usize {
+                let t = std::time::Instant::now();
+                let r = w.step();
+                let step = t.elapsed().as_secs_f64();
+                let row = (r.spilled.iter().any(|&c| c > 0), step, r.timings.spill);
+                match best.get_mut(f) {
+                    Some(b) => *b = (row.0, b.1.min(row.1), b.2.min(row.2)),
+                    None => best.push(row),
+                }
+            }
+        }
+        best
+    };
+    let (a, b) = (run(session), run(&instant));
+    let both: Vec<usize> = (0..a.len().min(b.len())).filter(|&f| a[f].0 && b[f].0).collect();
+    let pick =
+        |x: &[(bool, f64, f64)], k: usize| median(both.iter().map(|&f| if k == 1 { x[f].1 } else { x[f].2 }).collect());
+    let (ws, is) = (pick(&a, 1) * 1e3, pick(&b, 1) * 1e3);
+    Ok(WeirBench {
+        session: session.name.clone(),
+        frames: both.len(),
+        weir_step_ms: ws,
+        instant_step_ms: is,
+        weir_spill_us: pick(&a, 2) * 1e6,
+        instant_spill_us: pick(&b, 2) * 1e6,
+        step_ratio: ws / is,
+    })
+}

@@ -33,6 +33,9 @@ pub struct BenchArgs {
     /// Sessions with compound vessels timed per whole frame, next to a convex pour (the last).
     #[arg(long, num_args = 1.., default_values = ["recordings/bottle_pour.json", "recordings/tray_fill.json", "recordings/bottle_dip.json", "recordings/pour_between.json"])]
     compound_sessions: Vec<PathBuf>,
+    /// A pour with a weir vessel, run with its weir and with the instant spill.
+    #[arg(long, default_value = "recordings/weir_pour.json")]
+    weir_session: PathBuf,
     /// Cup counts of the scaling benchmark (a generated grid of tilting cups under faucets).
     #[arg(long, value_delimiter = ',', default_values_t = [10usize, 30, 100, 300, 1000])]
     scaling: Vec<usize>,
@@ -144,6 +147,9 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     let parts = bench::particles(&session, args.particles as usize, if args.quick { 3 } else { 11 })?;
     eprintln!("logging {} particles ...", args.particles);
     let part_log = bench::particle_logging(&session, args.particles as usize, if args.quick { 2 } else { 5 })?;
+    let weir_session = crate::session::file::load(&args.weir_session)?;
+    eprintln!("running {} with its weir and with the instant spill ...", weir_session.name);
+    let weir = bench::weir_frames(&weir_session, if args.quick { 1 } else { 5 })?;
     eprintln!("loading a mesh vessel of 100 000 triangles ...");
     let mesh_load = bench::mesh_loading(100_000, if args.quick { 1 } else { 5 })?;
     if args.json {
@@ -171,6 +177,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             "scaling": scaling,
             "logging_scaling": logging_scaling,
             "mesh_load": mesh_load,
+            "weir": weir,
         });
         println!("{value}");
         return Ok(0);
@@ -345,6 +352,16 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         "\nLogging scaling: the grid above run by `decant run` in its own process, bare and logged to a file (particles within 1 000 a frame), medians; aims: logged within 2× bare, at most 300 bytes per vessel-frame at 300 cups, at most 300 MB at 1 000 cups\n"
     );
     print_logging(&logging_scaling);
+    println!(
+        "\nThe weir outflow ({}, the {} frames where a vessel spills with it and with the instant spill; fastest of the runs, median over the frames): step {:.3} ms against {:.3} ms instant ({:.2}×), spill stage {:.1} µs against {:.1} µs",
+        weir.session,
+        weir.frames,
+        weir.weir_step_ms,
+        weir.instant_step_ms,
+        weir.step_ratio,
+        weir.weir_spill_us,
+        weir.instant_spill_us
+    );
     println!(
         "\nLoading a mesh vessel: a walled cup as an OBJ in metres, z up, cut below its rim (medians; aim: under 1 s)\n"
     );
