@@ -114,21 +114,28 @@ impl Bundle {
         })
     }
 
-    /// Unpack into a fresh temporary folder named after `purpose`, hand the session file's path
-    /// there to `f`, and remove the folder again whatever `f` returns.
+    /// Unpack into a fresh private temporary folder (its name starts `decant-{purpose}-`, the rest
+    /// random), hand the session file's path there to `f`, and remove the folder again whatever
+    /// `f` returns.
     pub fn in_temp_dir<T>(
         &self,
         purpose: &str,
         f: impl FnOnce(&Path) -> Result<T, crate::error::Error>,
     ) -> Result<T, crate::error::Error> {
-        let dir = std::env::temp_dir().join(format!("decant-{purpose}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let result = self
-            .unpack(&dir)
-            .map_err(|e| crate::error::Error::Other(format!("cannot unpack into {}: {e}", dir.display())))
-            .and_then(|session| f(&session));
-        let _ = std::fs::remove_dir_all(&dir);
-        result
+        // A private folder (0700, a random name: no other local user can make it first or read
+        // it), removed when `dir` drops: on every way out, an error or a panic unwinding included.
+        let prefix = format!("decant-{purpose}-");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix);
+        // Its default is the umask's (0755 here): say 0700.
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o700));
+        let dir = builder
+            .tempdir()
+            .map_err(|e| crate::error::Error::Other(format!("cannot make a temporary folder: {e}")))?;
+        self.unpack(dir.path())
+            .map_err(|e| crate::error::Error::Other(format!("cannot unpack into {}: {e}", dir.path().display())))
+            .and_then(|session| f(&session))
     }
 
     /// Write the files under `dir` and return the session file's path there.

@@ -556,3 +556,38 @@ fn a_compound_vessels_parts_add_up_to_what_it_holds_on_every_frame() {
     }
     assert!(held_in_two > 0, "liquid stands in two parts at once on some frame");
 }
+
+/// `decant reproduce` unpacks a recording's files into a private folder of a random name, which is
+/// gone afterwards whatever the work inside returns (issue 29: the folder was predictable, and
+/// removed and re-created by name).
+#[test]
+fn a_bundle_unpacks_into_a_private_random_folder_that_is_removed_on_every_way_out() {
+    let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/skim.json")).unwrap();
+    let bundle = Bundle::of(&s, vec!["decant".into(), "run".into()], s.frames, uphold::Method::Newton).unwrap();
+    let seen = |fail: bool| {
+        bundle
+            .in_temp_dir("reproduce", |session| {
+                // The folder made for it (the session sits below, under its own relative path).
+                let dir = session
+                    .ancestors()
+                    .find(|d| d.file_name().is_some_and(|n| n.to_string_lossy().starts_with("decant-reproduce-")))
+                    .unwrap()
+                    .to_path_buf();
+                assert!(session.is_file(), "{session:?}");
+                #[cfg(unix)]
+                {
+                    use std::os::unix::fs::PermissionsExt;
+                    let mode = std::fs::metadata(&dir).unwrap().permissions().mode() & 0o777;
+                    assert_eq!(mode, 0o700, "{dir:?} is {mode:o}");
+                }
+                if fail { Err(decant::Error::Other(dir.display().to_string())) } else { Ok(dir) }
+            })
+            .map_or_else(|e| std::path::PathBuf::from(e.to_string()), |d| d)
+    };
+    let (a, b, failed) = (seen(false), seen(false), seen(true));
+    assert_ne!(a, b, "two unpackings share a folder name");
+    for d in [&a, &b, &failed] {
+        assert!(d.to_string_lossy().contains("decant-reproduce-"), "{d:?}");
+        assert!(!d.exists(), "{d:?} is left behind");
+    }
+}
