@@ -9,7 +9,7 @@
 //! observers), [`plan`] (what a run needs and logs), [`logging`] (the one module that talks to
 //! Rerun), [`run`] (a run set up and stepped, as every command makes one).
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 // `!(x > 0.0)` is used on purpose: it is true for NaN, which must take the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

@@ -42,7 +42,7 @@ pub struct RunArgs {
     /// Print one JSON object instead of the human summary.
     #[arg(long)]
     json: bool,
-    /// Save the recording to this .rrd file (default: out/<session name>.rrd beside the session).
+    /// Save the recording to this .rrd file (default: out/{session name}.rrd beside the session).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["spawn", "connect", "no_log"])]
     save: Option<PathBuf>,
     /// Stream to a Rerun viewer started from PATH (falls back to saving the file if there is none).

@@ -385,7 +385,7 @@ fn answer_lines(answer: impl Fn(&str) -> Result<serde_json::Value, QueryError>) 
 pub struct ShowArgs {
     /// Vessel file (.json or .obj; a compound vessel too).
     file: PathBuf,
-    /// Save the recording to this .rrd file (default: recordings/out/vessel_<name>.rrd).
+    /// Save the recording to this .rrd file (default: recordings/out/vessel_{name}.rrd).
     #[arg(long, value_name = "FILE.rrd", conflicts_with = "spawn")]
     save: Option<PathBuf>,
     /// Stream to a Rerun viewer started from PATH (falls back to saving the file if there is none).

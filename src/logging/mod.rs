@@ -1,8 +1,8 @@
 //! The one place that talks to Rerun: a read-only pass over the world and each step's report,
 //! turned into Rerun calls (entity paths are a contract, see README.md), and reading them back.
 //!
-//! In files that say what they hold: [`recorder`] (the run's recording), [`blueprint`] (the
-//! viewer layout), [`plots`] (the report plots), [`cases`] (the stability cases' log),
+//! In files that say what they hold: `recorder` (the run's recording, [`Recorder`]), `blueprint`
+//! (the viewer layout), [`plots`] (the report plots), `cases` (the stability cases' log),
 //! [`inspector`] (`decant vessel show`) and [`readback`] (reading recordings back).
 
 mod blueprint;

@@ -582,7 +582,7 @@ fn a_bundle_unpacks_into_a_private_random_folder_that_is_removed_on_every_way_ou
                 }
                 if fail { Err(decant::Error::Other(dir.display().to_string())) } else { Ok(dir) }
             })
-            .map_or_else(|e| std::path::PathBuf::from(e.to_string()), |d| d)
+            .unwrap_or_else(|e| std::path::PathBuf::from(e.to_string()))
     };
     let (a, b, failed) = (seen(false), seen(false), seen(true));
     assert_ne!(a, b, "two unpackings share a folder name");
