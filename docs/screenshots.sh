@@ -79,6 +79,18 @@ PY
 "$decant" run "$out/tower.json" --save "$out/tower.rrd" >/dev/null
 shot "$out/tower.rrd" docs/champagne_tower.png
 
+# The weir pour, 3.4 times faster and with gravity 3.4² times stronger (the same motion: the flow,
+# driven by √g, keeps pace): the stream arcing into the glass as the hand stops, about 1 s in.
+compressed recordings/weir_pour.json 3.4 "$out/weir_pour.json"
+python3 - "$out/weir_pour.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["gravity"] = d.get("gravity", 980.665) * 3.4 ** 2
+json.dump(d, open(sys.argv[1], "w"))
+PY
+"$decant" run "$out/weir_pour.json" --save "$out/weir_pour.rrd" >/dev/null
+shot "$out/weir_pour.rrd" docs/weir_pour.png
+
 # The vessel inspector on the cube: the tilt timeline plays from upright, about 30° in.
 "$decant" vessel show vessels/cube_30.json --save "$out/inspector.rrd" 2>/dev/null
 shot "$out/inspector.rrd" docs/inspector.png
