@@ -1151,16 +1151,18 @@ pub fn weir_frames(session: &Session, reps: usize) -> Result<WeirBench, crate::E
     };
     let (a, b) = (run(session), run(&instant));
     let both: Vec<usize> = (0..a.len().min(b.len())).filter(|&f| a[f].0 && b[f].0).collect();
-    let pick =
-        |x: &[(bool, f64, f64)], k: usize| median(both.iter().map(|&f| if k == 1 { x[f].1 } else { x[f].2 }).collect());
-    let (ws, is) = (pick(&a, 1) * 1e3, pick(&b, 1) * 1e3);
+    // The medians over those frames of the step and of the spill stage, s.
+    let over_both = |x: &[(bool, f64, f64)]| {
+        (median(both.iter().map(|&f| x[f].1).collect()), median(both.iter().map(|&f| x[f].2).collect()))
+    };
+    let ((weir_step, weir_spill), (instant_step, instant_spill)) = (over_both(&a), over_both(&b));
     Ok(WeirBench {
         session: session.name.clone(),
         frames: both.len(),
-        weir_step_ms: ws,
-        instant_step_ms: is,
-        weir_spill_us: pick(&a, 2) * 1e6,
-        instant_spill_us: pick(&b, 2) * 1e6,
-        step_ratio: ws / is,
+        weir_step_ms: weir_step * 1e3,
+        instant_step_ms: instant_step * 1e3,
+        weir_spill_us: weir_spill * 1e6,
+        instant_spill_us: instant_spill * 1e6,
+        step_ratio: weir_step / instant_step,
     })
 }

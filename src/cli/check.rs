@@ -39,7 +39,7 @@ pub fn run(cmd: &CheckCommand) -> Result<i32, Error> {
     if let Some(path) = save {
         crate::cli::run::check_writable(path, "--save")?;
     }
-    if let Some(cd) = weir.filter(|c| !(*c > 0.0 && *c <= 1e6)) {
+    if let Some(cd) = weir.filter(|&c| !crate::interaction::weir::takes_discharge_coefficient(c)) {
         return Err(crate::error::InputError {
             file: None,
             location: "--weir".into(),

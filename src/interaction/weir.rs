@@ -40,6 +40,14 @@ pub enum Outflow {
 /// Cd when a session gives `{"weir": {}}`.
 pub const DEFAULT_DISCHARGE_COEFFICIENT: f64 = 0.6;
 
+/// The largest Cd taken (the limit tests run a weir up to it: the nearer the instant spill).
+pub const MAX_DISCHARGE_COEFFICIENT: f64 = 1e6;
+
+/// Whether `cd` is a discharge coefficient decant takes: in (0, [`MAX_DISCHARGE_COEFFICIENT`]].
+pub fn takes_discharge_coefficient(cd: f64) -> bool {
+    cd > 0.0 && cd <= MAX_DISCHARGE_COEFFICIENT
+}
+
 /// One edge of the mouth polygon as the weir sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct Crest {
@@ -169,44 +177,76 @@ pub fn solve_head(crest: &[Crest], excess: f64, above: impl Fn(f64) -> (f64, f64
     h
 }
 
-/// Where along the crest a share `u ∈ [0, 1)` of the flow under head `h` leaves: the point with
-/// that share of [`flow_integral`] before it along the rim (each edge inverted in closed form),
-/// its height above F and its edge's outward normal (over the lips: a window's top is left
-/// out). `None` when nothing flows.
-pub fn point_at(crest: &[Crest], h: f64, u: f64) -> Option<(DVec3, f64, DVec3)> {
-    let per: Vec<f64> =
-        crest.iter().map(|c| if c.sign > 0.0 { edge_power(c.za, c.zb, c.length, h, 1.5) } else { 0.0 }).collect();
-    let total: f64 = per.iter().sum();
-    if total <= 0.0 {
-        return None;
+/// The stretches of the crest's lips under a head `h` (each edge's part below the surface, z
+/// linear along it): where the liquid runs over the rim.
+pub fn wetted(crest: &[Crest], h: f64) -> Vec<[DVec3; 2]> {
+    crest
+        .iter()
+        .filter(|c| c.sign > 0.0 && c.za.min(c.zb) < h)
+        .map(|c| {
+            let at = |z: f64| if c.zb != c.za { ((z - c.za) / (c.zb - c.za)).clamp(0.0, 1.0) } else { 0.0 };
+            let (t0, t1) = match (c.za < h, c.zb < h) {
+                (true, true) => (0.0, 1.0),
+                (true, false) => (0.0, at(h)),
+                _ => (at(h), 1.0),
+            };
+            [c.a + (c.b - c.a) * t0, c.a + (c.b - c.a) * t1]
+        })
+        .collect()
+}
+
+/// The flow under a head `h` along a crest, edge by edge (over the lips: a window's top is left
+/// out), for placing the particles of a frame: made once, asked once per particle.
+pub struct Spread<'c> {
+    crest: &'c [Crest],
+    h: f64,
+    /// Each edge's share of the flow, `∫ (h − z)₊^{3/2} ds`.
+    per: Vec<f64>,
+    total: f64,
+}
+
+impl<'c> Spread<'c> {
+    /// The flow along `crest` under `h`; `None` when nothing flows.
+    pub fn over(crest: &'c [Crest], h: f64) -> Option<Spread<'c>> {
+        let per: Vec<f64> =
+            crest.iter().map(|c| if c.sign > 0.0 { edge_power(c.za, c.zb, c.length, h, 1.5) } else { 0.0 }).collect();
+        let total: f64 = per.iter().sum();
+        (total > 0.0).then_some(Spread { crest, h, per, total })
     }
-    let mut left = u.clamp(0.0, 1.0) * total;
-    let k = per.iter().position(|&w| {
-        if left < w {
-            true
+
+    /// Where a share `u ∈ [0, 1)` of the flow leaves: the point with that share of the flow
+    /// before it along the rim (each edge inverted in closed form), its height above F and its
+    /// edge's outward normal.
+    pub fn at(&self, u: f64) -> (DVec3, f64, DVec3) {
+        let (crest, h, per) = (self.crest, self.h, &self.per);
+        let mut left = u.clamp(0.0, 1.0) * self.total;
+        let k = per.iter().position(|&w| {
+            if left < w {
+                true
+            } else {
+                left -= w;
+                false
+            }
+        });
+        let k = k.unwrap_or_else(|| per.iter().rposition(|&w| w > 0.0).unwrap_or(0));
+        let c = &crest[k];
+        let w = per[k];
+        let left = left.min(w);
+        // ∫₀^s (h − z)^{3/2} ds = left along edge k, z = za + (zb − za) s/ℓ.
+        let (a, d) = ((h - c.za).max(0.0), c.zb - c.za);
+        let t = if d.abs() <= 1e-7 * a.max((h - c.zb).max(0.0)) || c.length <= 0.0 {
+            if w > 0.0 { left / w } else { 0.5 }
         } else {
-            left -= w;
-            false
-        }
-    });
-    let k = k.unwrap_or_else(|| per.iter().rposition(|&w| w > 0.0).unwrap_or(0));
-    let c = &crest[k];
-    let w = per[k];
-    let left = left.min(w);
-    // ∫₀^s (h − z)^{3/2} ds = left along edge k, z = za + (zb − za) s/ℓ.
-    let (a, d) = ((h - c.za).max(0.0), c.zb - c.za);
-    let t = if d.abs() <= 1e-7 * a.max((h - c.zb).max(0.0)) || c.length <= 0.0 {
-        if w > 0.0 { left / w } else { 0.5 }
-    } else {
-        // u = h − z(t) where the share is reached; from the edge's start, unclipped (an edge that
-        // starts above the surface and falls is wetted from where it meets it).
-        let x = (a.powf(2.5) - left * 2.5 * d / c.length).max(0.0).powf(0.4);
-        (((h - c.za) - x) / d).clamp(0.0, 1.0)
-    };
-    // Rising edges end where the surface meets them; the share never lands above it.
-    let p = c.a + (c.b - c.a) * t;
-    let z = (c.za + d * t).min(h);
-    Some((p, z, c.normal))
+            // u = h − z(t) where the share is reached; from the edge's start, unclipped (an edge
+            // that starts above the surface and falls is wetted from where it meets it).
+            let x = (a.powf(2.5) - left * 2.5 * d / c.length).max(0.0).powf(0.4);
+            (((h - c.za) - x) / d).clamp(0.0, 1.0)
+        };
+        // Rising edges end where the surface meets them; the share never lands above it.
+        let p = c.a + (c.b - c.a) * t;
+        let z = (c.za + d * t).min(h);
+        (p, z, c.normal)
+    }
 }
 
 #[cfg(test)]
@@ -252,7 +292,7 @@ mod tests {
         let (e, area, dt) = (30.0, 80.0, 0.05);
         let hh = solve_head(&c[0..1], e, |h| (area * h, area), dt, cd, g);
         assert!((area * hh + dt * k * hh.powf(1.5) - e).abs() < 1e-10 * e);
-        let (p, z, _) = point_at(&c[0..1], h, 0.25).unwrap();
+        let (p, z, _) = Spread::over(&c[0..1], h).unwrap().at(0.25);
         assert!((p.x - 2.5).abs() < 1e-9 && z.abs() < 1e-12, "{p:?} {z}");
     }
 
@@ -269,13 +309,34 @@ mod tests {
             let c = &crest(&mouth, DVec3::Y, DVec3::Y, 0.0)[0..1];
             let total = flow_integral(c, h);
             for u in [0.1, 0.5, 0.9] {
-                let (p, z, _) = point_at(c, h, u).unwrap();
+                let (p, z, _) = Spread::over(c, h).unwrap().at(u);
                 assert!(z < h);
                 let part = crest(&[a, p, DVec3::new(1.0, 2.0, -6.0)], DVec3::Y, DVec3::Y, 0.0);
                 let before = flow_integral(&part[0..1], h);
                 assert!((before - u * total).abs() < 1e-9 * total, "{u}: {before} of {total}");
             }
         }
+    }
+
+    /// The wetted rim: a level edge whole, a rising edge up to where it meets the surface
+    /// (height h, a fraction h / Δz along it), an edge above the surface not at all.
+    #[test]
+    fn the_wetted_rim_is_the_rim_below_the_surface() {
+        let mouth = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(4.0, 0.0, 0.0),
+            DVec3::new(4.0, 2.0, -4.0),
+            DVec3::new(0.0, 2.0, -4.0),
+        ];
+        let c = crest(&mouth, DVec3::Y, DVec3::Y, 0.0);
+        let h = 0.5;
+        let w = wetted(&c, h);
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert_eq!(w[0], [mouth[0], mouth[1]]);
+        // Edge 1 rises 2 cm over its length: wetted for its first quarter.
+        assert!((w[1][1] - (mouth[1] + (mouth[2] - mouth[1]) * 0.25)).length() < 1e-12, "{w:?}");
+        // Edge 3 falls from 2 cm to 0: wetted for its last quarter.
+        assert!((w[2][0] - (mouth[3] + (mouth[0] - mouth[3]) * 0.75)).length() < 1e-12 && w[2][1] == mouth[0], "{w:?}");
     }
 
     /// Stiff steps: the head stays in [0, e/A], the outflow never exceeds the excess, and a huge

@@ -65,7 +65,7 @@ impl SurfaceMark {
         let st = &world.vessels[j];
         let levels = match world.session.vessels[j].vessel.parts {
             Some(_) => st.bodies.iter().map(|b| (b.parts.clone(), b.level)).collect(),
-            None => vec![(Vec::new(), st.height + st.head)],
+            None => vec![(Vec::new(), st.surface_level())],
         };
         let inv = st.pose.rotation.inverse();
         SurfaceMark {
@@ -267,7 +267,7 @@ impl LiquidMark {
         let st = &world.vessels[j];
         let height = match st.upheld {
             Some((_, h)) => h.max(st.height),
-            None => st.height + st.head,
+            None => st.surface_level(),
         };
         LiquidMark {
             time: world.time(),
@@ -784,9 +784,7 @@ impl Recorder {
                     .map_err(rr)?;
             }
             for (name, unit) in crate::session::expect::VESSEL_SERIES {
-                if (name == "displaced" && !self.streams.displaced[j])
-                    || (matches!(name, "head" | "outflow_rate") && !self.weir[j])
-                {
+                if !self.logs(j, name) {
                     continue;
                 }
                 self.rec
@@ -798,6 +796,16 @@ impl Recorder {
             }
         }
         Ok(())
+    }
+
+    /// Whether vessel `j` logs its series `name` (of [`crate::session::expect::VESSEL_SERIES`]):
+    /// `displaced` where it can be dipped, `head` and `outflow_rate` for a weir, the rest always.
+    fn logs(&self, j: usize, name: &str) -> bool {
+        match name {
+            "displaced" => self.streams.displaced[j],
+            "head" | "outflow_rate" => self.weir[j],
+            _ => true,
+        }
     }
 
     /// A compound vessel's parts (faint, with their edges) and portals, static.
@@ -918,22 +926,10 @@ impl Recorder {
         let (st, v, view) = (&world.vessels[j], &world.session.vessels[j].vessel, world.view(j));
         let up = view.up();
         let (fh, h) = (view.overflow_height(), st.head);
-        let strips: Vec<Vec<[f32; 3]>> = if h > 0.0 {
-            weir::crest(&v.mouth_points(), v.mouth_normal, up, fh)
-                .iter()
-                .filter(|c| c.sign > 0.0 && c.za.min(c.zb) < h)
-                .map(|c| {
-                    // The part of the edge below the surface: z linear along it.
-                    let at = |z: f64| {
-                        if (c.zb - c.za).abs() > 0.0 { ((z - c.za) / (c.zb - c.za)).clamp(0.0, 1.0) } else { 0.0 }
-                    };
-                    let (t0, t1) = match (c.za < h, c.zb < h) {
-                        (true, true) => (0.0, 1.0),
-                        (true, false) => (0.0, at(h)),
-                        _ => (at(h), 1.0),
-                    };
-                    vec![v3(c.a + (c.b - c.a) * t0), v3(c.a + (c.b - c.a) * t1)]
-                })
+        let strips: Vec<[[f32; 3]; 2]> = if h > 0.0 {
+            weir::wetted(&weir::crest(&v.mouth_points(), v.mouth_normal, up, fh), h)
+                .into_iter()
+                .map(|[a, b]| [v3(a), v3(b)])
                 .collect()
         } else {
             Vec::new()
@@ -1100,10 +1096,10 @@ impl Recorder {
         }
         self.scalar(paths.height.clone(), st.height);
         self.scalar(paths.max_volume.clone(), st.max_volume);
-        if self.streams.displaced[j] {
+        if self.logs(j, "displaced") {
             self.scalar(paths.displaced.clone(), st.displaced);
         }
-        if self.weir[j] {
+        if self.logs(j, "head") {
             self.scalar(paths.head.clone(), st.head);
             self.scalar(paths.outflow_rate.clone(), st.outflow_rate);
         }

@@ -92,7 +92,9 @@ fn outflow(file: &Path, at: &str, v: Option<&Value>) -> Result<crate::interactio
             }
             let cd = match fields.get("discharge_coefficient") {
                 None => DEFAULT_DISCHARGE_COEFFICIENT,
-                Some(Value::Number(x)) if x.as_f64().is_some_and(|c| c > 0.0 && c <= 1e6) => {
+                Some(Value::Number(x))
+                    if x.as_f64().is_some_and(crate::interaction::weir::takes_discharge_coefficient) =>
+                {
                     x.as_f64().unwrap_or(DEFAULT_DISCHARGE_COEFFICIENT)
                 }
                 Some(other) => {

@@ -100,6 +100,12 @@ pub struct VesselState {
 }
 
 impl VesselState {
+    /// The level its free surface stands at (relative to C, along the normal): the level, and a
+    /// weir's head above F.
+    pub fn surface_level(&self) -> f64 {
+        self.height + self.head
+    }
+
     /// Whether it has a free surface: it holds liquid and is not flooded.
     pub fn has_surface(&self) -> bool {
         self.volume > 0.0 && !self.flooded

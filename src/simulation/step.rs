@@ -405,43 +405,15 @@ impl<'s> World<'s> {
             let spilling = count > 0;
             let (head, rate) =
                 (weir.as_ref().map_or(0.0, |w| w.head), weir.as_ref().map_or(count as f64 / n / dt, |w| w.out / dt));
-            if let (true, Some(w)) = (spilling, &weir) {
-                let source = (s.faucets.len() + j) as u32;
+            if spilling {
                 let st = &self.vessels[j];
-                let phase = self.weir_phase[j];
-                for k in 0..count {
-                    // Stratified over the flow along the wetted rim, turned a golden step a frame.
-                    let u = ((k as f64 + 0.5) / count as f64 + phase).fract();
-                    let Some((local, z, normal)) = crate::interaction::weir::point_at(&w.crest, w.head, u) else {
-                        continue;
-                    };
-                    let f = st.pose.to_world(local);
-                    let speed = (2.0 * w.g * (w.head - z).max(0.0)).sqrt();
-                    let vel = DVec3::from(st.velocity)
-                        + DVec3::from(st.omega).cross(f - st.pose.center)
-                        + st.pose.rotation * normal * speed;
-                    let tau = (k as f64 + 0.5) / count as f64 * dt;
-                    let (p, v) = advance(f, vel, tau, s.gravity);
-                    match catcher(sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32, grid) {
-                        Some(c) => fresh.push(c),
-                        None => self.particles.push(p, v, source, j as u32),
-                    }
-                }
-                self.weir_phase[j] = (phase + 0.618_033_988_749_894_9).fract();
-                self.vessels[j].volume -= count as f64 / n;
-                if compound.is_some() {
-                    self.due[j] -= count as f64 / n;
-                }
-                report.spilled[j] = count;
-                self.totals.spilled += count;
-            } else if spilling {
                 let f_local = compound.unwrap_or_else(|| views[j].overflow_local());
-                // A level mouth (every vertex of a stretch of rim tied for F) spills around the
-                // whole tied rim: particle k from the next tied vertex, in mouth order, the
-                // turn carried over between steps.
-                let tied: Vec<DVec3> = match compound {
-                    Some(_) => vec![f_local],
-                    None => {
+                // The instant spill: a level mouth (every vertex of a stretch of rim tied for F)
+                // spills around the whole tied rim: particle k from the next tied vertex, in
+                // mouth order, the turn carried over between steps.
+                let tied: Vec<DVec3> = match (&weir, compound) {
+                    (Some(_), _) | (None, Some(_)) => vec![f_local],
+                    (None, None) => {
                         let v = &s.vessels[j].vessel;
                         let (up, top) = (views[j].up(), views[j].overflow_height() + 1e-9 * v.radius);
                         let rim: Vec<DVec3> = v.mouth_points().into_iter().filter(|p| up.dot(*p) <= top).collect();
@@ -449,10 +421,25 @@ impl<'s> World<'s> {
                     }
                 };
                 let source = (s.faucets.len() + j) as u32;
-                let first = self.spill_cursor[j];
+                let (first, phase) = (self.spill_cursor[j], self.weir_phase[j]);
+                let spread = weir.as_ref().and_then(|w| crate::interaction::weir::Spread::over(&w.crest, w.head));
                 for k in 0..count {
-                    let f = st.pose.to_world(tied[(first + k as usize) % tied.len()]);
-                    let vel = DVec3::from(st.velocity) + DVec3::from(st.omega).cross(f - st.pose.center);
+                    // Where particle k leaves (vessel frame), and a weir's jet across its rim.
+                    let (local, jet) = match &weir {
+                        None => (tied[(first + k as usize) % tied.len()], None),
+                        Some(w) => {
+                            // Stratified over the flow along the wetted rim, turned a golden step
+                            // a frame; something flows whenever a particle is due, else from F.
+                            let u = ((k as f64 + 0.5) / count as f64 + phase).fract();
+                            let (p, z, normal) = spread.as_ref().map_or((f_local, w.head, DVec3::ZERO), |sp| sp.at(u));
+                            (p, Some(normal * (2.0 * w.g * (w.head - z).max(0.0)).sqrt()))
+                        }
+                    };
+                    let f = st.pose.to_world(local);
+                    let mut vel = DVec3::from(st.velocity) + DVec3::from(st.omega).cross(f - st.pose.center);
+                    if let Some(jet) = jet {
+                        vel += st.pose.rotation * jet;
+                    }
                     let tau = (k as f64 + 0.5) / count as f64 * dt;
                     let (p, v) = advance(f, vel, tau, s.gravity);
                     match catcher(sweeps, &self.catch_order, s, (f, vel, p), 1.0 - tau / dt, j as u32, grid) {
@@ -460,7 +447,10 @@ impl<'s> World<'s> {
                         None => self.particles.push(p, v, source, j as u32),
                     }
                 }
-                self.spill_cursor[j] = (first + count as usize) % tied.len();
+                match weir {
+                    Some(_) => self.weir_phase[j] = (phase + 0.618_033_988_749_894_9).fract(),
+                    None => self.spill_cursor[j] = (first + count as usize) % tied.len(),
+                }
                 self.vessels[j].volume -= count as f64 / n;
                 if compound.is_some() {
                     self.due[j] -= count as f64 / n;
@@ -501,6 +491,11 @@ impl<'s> World<'s> {
         let crate::interaction::weir::Outflow::Weir { discharge_coefficient: cd } = s.vessels[j].outflow else {
             return None;
         };
+        // Nothing above F: no head, nothing out, as the instant spill would say (and no crest
+        // built for the vessels that are not overflowing, most of them most frames).
+        if excess <= 0.0 {
+            return None;
+        }
         let st = &self.vessels[j];
         let v = &s.vessels[j].vessel;
         let view = &views[j];
@@ -539,12 +534,10 @@ impl<'s> World<'s> {
         } else {
             (DVec3::new(0.0, -s.gravity, 0.0) - DVec3::from(st.acceleration)).length()
         };
-        if self.free_fall[j] || g <= 0.0 {
-            let head = weir::solve_head(&crest, excess, above, 1.0, 1e-300, 1.0);
-            return Some(WeirStep { head, out: 0.0, crest, g: 0.0 });
-        }
-        let head = weir::solve_head(&crest, excess, above, s.dt(), cd, g);
-        let out = (excess - above(head).0).max(0.0);
+        // In free fall nothing drives the flow: the head is the excess standing (a step of 0 s).
+        let driven = !self.free_fall[j] && g > 0.0;
+        let head = weir::solve_head(&crest, excess, above, if driven { s.dt() } else { 0.0 }, cd, g);
+        let out = if driven { (excess - above(head).0).max(0.0) } else { 0.0 };
         Some(WeirStep { head, out, crest, g })
     }
 

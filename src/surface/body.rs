@@ -95,7 +95,7 @@ pub fn cut(world: &World, j: usize) -> Cut {
         None => {
             cut.bodies = 1;
             // A weir's liquid stands its head above F, inside the closed cavity.
-            let level = st.height + st.head;
+            let level = st.surface_level();
             cut.pieces.push(own(0, Solid::Cavity, level));
             take_dipped(world, j, 0, level, &mut cut.pieces);
         }

@@ -32,8 +32,7 @@ pub fn free(world: &World, j: usize) -> Option<Surface> {
         return None;
     }
     let at = world.view(j).exact();
-    // A weir's surface stands its head above F.
-    let level = st.height + st.head;
+    let level = st.surface_level();
     let outline = at.section(level);
     if outline.len() < 3 {
         return None;
