@@ -14,8 +14,9 @@ const THETA: f64 = 60.0;
 const CD: f64 = 0.6;
 const G: f64 = 980.665;
 
-/// The box (C at its floor's centre) as a vessel file, and its path.
-fn box_file() -> std::path::PathBuf {
+/// The box as a vessel file of its own for test `tag` (tests run at once: none rewrites a file
+/// another is reading), and its path.
+fn box_file(tag: &str) -> std::path::PathBuf {
     let (x, z) = (W / 2.0, D / 2.0);
     let json = serde_json::json!({
         "name": "weir_box",
@@ -23,12 +24,13 @@ fn box_file() -> std::path::PathBuf {
         "mouth": [4, 5, 7, 6],
         "thickness": 0.0
     });
-    scratch("weir_box.json", &json.to_string())
+    scratch(&format!("weir_box_{tag}.json"), &json.to_string())
 }
 
-/// A session of the box tilted θ (its low rim edge level), weir or `outflow`, with `volume` cc,
-/// a faucet of `rate` cc/s into the mouth, at `frame_rate`, for `seconds`.
+/// Test `tag`'s session of the box tilted θ (its low rim edge level) with `outflow`, `volume`
+/// cc, a faucet of `rate` cc/s into the mouth, at `frame_rate`, for `seconds`.
 fn session(
+    tag: &str,
     outflow: serde_json::Value,
     volume: f64,
     rate: f64,
@@ -40,7 +42,7 @@ fn session(
         "frame_rate": frame_rate,
         "frames": (seconds * frame_rate).round() as u64,
         "drain_height": -200,
-        "vessels": [{ "id": "box", "shape": box_file(), "volume": volume, "outflow": outflow,
+        "vessels": [{ "id": "box", "shape": box_file(tag), "volume": volume, "outflow": outflow,
                       "pose": { "center": [0, 0, 0], "theta": THETA } }],
         "faucets": if rate > 0.0 {
             serde_json::json!([{ "id": "tap", "position": [0, 40, 0], "velocity": [0, 0, 0], "rate_cc_per_s": rate }])
@@ -48,8 +50,13 @@ fn session(
             serde_json::json!([])
         }
     });
-    let path = scratch(&format!("weir_{}_{rate}_{frame_rate}.json", volume.round()), &json.to_string());
+    let path = scratch(&format!("weir_{tag}.json"), &json.to_string());
     decant::session::file::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A file-name tag for an outflow (`instant`, `weirdischargecoefficient06`, ...).
+fn file_tag(outflow: &serde_json::Value) -> String {
+    outflow.to_string().chars().filter(|c| c.is_ascii_alphanumeric()).collect()
 }
 
 fn weir() -> serde_json::Value {
@@ -72,7 +79,7 @@ fn area() -> f64 {
 
 #[test]
 fn the_box_is_what_the_closed_forms_assume() {
-    let s = session(weir(), 0.0, 0.0, 24.0, 0.1);
+    let s = session("shape", weir(), 0.0, 0.0, 24.0, 0.1);
     let w = World::new(&s, Options::default());
     let view = w.view(0);
     assert!((view.max_volume() - vm()).abs() < 1e-9 * vm(), "Vm {} vs {}", view.max_volume(), vm());
@@ -83,7 +90,7 @@ fn the_box_is_what_the_closed_forms_assume() {
 #[test]
 fn under_a_steady_inflow_the_head_is_q_over_k_to_the_two_thirds() {
     let q = 10.0;
-    let s = session(weir(), vm(), q, 48.0, 30.0);
+    let s = session("steady", weir(), vm(), q, 48.0, 30.0);
     let mut w = World::new(&s, Options::default());
     let mut heads = Vec::new();
     for f in 0..s.frames {
@@ -109,7 +116,7 @@ fn after_the_inflow_stops_the_head_drains_as_the_closed_form() {
     let th = THETA.to_radians();
     let (ell, kappa) = (D / th.cos(), th.tan() + 1.0 / th.tan());
     let u0 = W * (ell * h0 - kappa * h0 * h0 / 2.0);
-    let s = session(weir(), vm() + u0, 0.0, 240.0, 4.0);
+    let s = session("draining", weir(), vm() + u0, 0.0, 240.0, 4.0);
     let mut w = World::new(&s, Options::default());
     let want = |t: f64| (h0.powf(-0.5) + k() * t / (2.0 * area())).powf(-2.0);
     let ks = 8.0 / 15.0 * CD * (2.0 * G).sqrt() / th.tan();
@@ -141,7 +148,7 @@ fn the_stream_reaches_out_as_a_jet_of_speed_root_two_g_h() {
     // the lip it is 2 √(h* δ) out from it. Every particle 2–40 cm below the lip over the last
     // 4 s, its reach over √δ, against 2 √h*.
     let q = 10.0;
-    let s = session(weir(), vm(), q, 48.0, 16.0);
+    let s = session("reach", weir(), vm(), q, 48.0, 16.0);
     let mut w = World::new(&s, Options::default());
     let v = &s.vessels[0].vessel;
     let mouth: DVec3 = v.mouth_points().iter().copied().sum::<DVec3>() / v.mouth_points().len() as f64;
@@ -183,7 +190,7 @@ fn a_very_large_discharge_coefficient_is_the_instant_spill() {
                 "pose": [{ "t": 0, "center": [0, 10, 0] }, { "t": 8, "center": [0, 10, 0], "theta": 80 }] }],
             "faucets": [{ "id": "tap", "position": [0, 30, 0], "velocity": [0, 0, 0], "rate_cc_per_s": 20 }]
         });
-        let path = scratch(&format!("limit_{}.json", outflow.to_string().len()), &json.to_string());
+        let path = scratch(&format!("limit_{}.json", file_tag(&outflow)), &json.to_string());
         let s = decant::session::file::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let mut w = World::new(&s, Options::default());
         (0..s.frames)
@@ -229,7 +236,7 @@ fn tilted_cup(outflow: serde_json::Value) -> [f64; 4] {
         "name": "sph_cup", "frame_rate": 120, "frames": 420, "drain_height": -100,
         "vessels": [{ "id": "cup", "shape": cup, "volume": 250, "outflow": outflow.clone(), "pose": keys }]
     });
-    let path = scratch(&format!("sph_cup_{}.json", outflow.to_string().len()), &json.to_string());
+    let path = scratch(&format!("sph_cup_{}.json", file_tag(&outflow)), &json.to_string());
     let s = decant::session::file::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let mut w = World::new(&s, Options::default());
     let mut out = [0.0; 4];
