@@ -925,7 +925,12 @@ impl Recorder {
         use crate::interaction::weir;
         let (st, v, view) = (&world.vessels[j], &world.session.vessels[j].vessel, world.view(j));
         let up = view.up();
-        let (fh, h) = (view.overflow_height(), st.head);
+        // Heights from F: a compound vessel's own overflow point, a convex one's.
+        let fh = match v.parts.as_deref() {
+            Some(c) => up.dot(c.overflow_point(up)),
+            None => view.overflow_height(),
+        };
+        let h = st.head;
         let strips: Vec<[[f32; 3]; 2]> = if h > 0.0 {
             weir::wetted(&weir::crest(&v.mouth_points(), v.mouth_normal, up, fh), h)
                 .into_iter()
@@ -975,6 +980,9 @@ impl Recorder {
             None => {}
         }
         self.last[j].surface = Some(mark);
+        if self.weir[j] {
+            self.log_wetted(world, j);
+        }
         Ok(())
     }
 

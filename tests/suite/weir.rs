@@ -265,3 +265,33 @@ fn the_weir_lags_the_tilt_and_runs_on_after_it_as_liquid_does() {
     assert!(weir[1] > instant[1] + 20.0 && weir[2] > 20.0, "{weir:?} vs {instant:?}");
     assert!(weir[3] < 0.25 * weir[2], "the after-flow: {weir:?}");
 }
+
+/// The recording draws the wetted rim (`world/vessels/{id}/wetted`) while a head stands, on the
+/// mouth: every point on the mouth's plane (it was drawn only for compound vessels, never for a
+/// convex one).
+#[test]
+fn the_recording_draws_the_wetted_rim_on_the_mouth_while_a_head_stands() {
+    use decant::logging::{Sink, readback::Logged};
+    let s = decant::session::file::load(&crate::common::recordings_dir().join("weir_pour.json")).unwrap();
+    let record = decant::Record::to(Sink::Memory, vec!["test".into()]);
+    let mut run = decant::Prepared::new(&s, &decant::Setup::frames(s.frames), Some(&record)).unwrap();
+    run.run(&mut []).unwrap();
+    let log = Logged::from_messages(run.recorder.unwrap().take()).unwrap();
+    let head = log.series("plots/vessels/jug/head").unwrap();
+    let wetted = log.strips.get("world/vessels/jug/wetted").expect("the wetted rim is logged");
+    let v = &s.vessels[0].vessel;
+    let (n, offset) = (v.mouth_normal, v.mouth_offset());
+    for (frame, strips) in wetted {
+        assert!(head[frame] > 0.0, "frame {frame}: a wetted rim without a head");
+        for p in strips.iter().flatten() {
+            let d = n.dot(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)) - offset;
+            assert!(d.abs() < 1e-4, "frame {frame}: {p:?} is {d} cm off the mouth's plane");
+        }
+    }
+    let standing = head.values().filter(|&&h| h > 0.0).count();
+    assert!(
+        wetted.len() > 3 && wetted.len() <= standing,
+        "{} rims drawn over {standing} frames with a head",
+        wetted.len()
+    );
+}
