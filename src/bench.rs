@@ -6,12 +6,12 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use crate::pose::Tilt;
+use crate::plan::choice::Choice;
 use crate::rng::SplitMix64;
 use crate::run::{Prepared, Record, Setup, prepare};
 use crate::session::Session;
 use crate::simulation::{Observer, StepReport, World};
-use crate::tables::choice::Choice;
+use crate::tilt::Tilt;
 use crate::vessel::Vessel;
 
 /// How long to measure: batches × calls per batch.
@@ -177,17 +177,17 @@ pub fn method_frames(session: &Session, reps: usize) -> Result<MethodFrames, cra
 /// The most particles in flight after any step.
 struct Peak(usize);
 
-impl Observer for Peak {
-    fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), crate::Error> {
+impl<E> Observer<E> for Peak {
+    fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), E> {
         self.0 = self.0.max(world.particles.len());
         Ok(())
     }
 }
 
 /// An observer timed: the wall time of each of its `after_step` calls, s.
-struct Timed<'a>(&'a mut dyn Observer, Vec<f64>);
+struct Timed<'a>(&'a mut dyn Observer<crate::Error>, Vec<f64>);
 
-impl Observer for Timed<'_> {
+impl Observer<crate::Error> for Timed<'_> {
     fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), crate::Error> {
         let t = Instant::now();
         self.0.after_step(world, report)?;
@@ -212,7 +212,7 @@ pub fn session_fps_method(
     reps: usize,
     method: crate::tables::Method,
 ) -> Result<SessionBench, crate::Error> {
-    let choice = crate::tables::choice::Choice::Forced(method, None);
+    let choice = crate::plan::choice::Choice::Forced(method, None);
     session_fps_by(session, reps, &Setup { choice, ..Setup::frames(session.frames) })
 }
 
@@ -260,7 +260,7 @@ fn crowded<'s>(session: &'s Session, count: usize, frames: u64) -> Result<Prepar
     for _ in 0..count {
         let p = base + DVec3::new(rng.range(-30.0, 30.0), rng.range(5.0, 65.0), rng.range(-30.0, 30.0));
         let v = DVec3::new(rng.range(-10.0, 10.0), rng.range(-50.0, 50.0), rng.range(-10.0, 10.0));
-        run.world.particles.push(p, v, 0, crate::liquid::NO_SKIP);
+        run.world.particles.push(p, v, 0, crate::particles::NO_SKIP);
     }
     Ok(run)
 }
@@ -341,7 +341,7 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> Result<Particl
             w.particles.copy_from(&world.particles);
             w.frame = world.frame;
             let start = Instant::now();
-            let ran = w.run(1, &mut []);
+            let ran = w.run::<std::convert::Infallible>(1, &mut []);
             black_box((&w.particles, ran.is_ok()));
             start.elapsed().as_secs_f64()
         })
@@ -516,7 +516,7 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
     let samples = accuracy_samples(vessel, effort.calls);
     let n = samples.len();
     let total = vessel.cavity.volume;
-    let rotations: Vec<_> = samples.iter().map(|s| crate::pose::rotation(s.0, 0.0)).collect();
+    let rotations: Vec<_> = samples.iter().map(|s| crate::tilt::rotation(s.0, 0.0)).collect();
     let view_ns = |tables: Option<&std::sync::Arc<crate::tables::VesselTables>>| {
         let views: Vec<_> = rotations.iter().map(|&q| crate::tables::View::new(vessel, q, tables)).collect();
         (
@@ -722,9 +722,8 @@ pub struct CompoundTables {
 
 /// Measure compound vessel `v` (its parts in the vessel frame) against its convex hull, and its
 /// per-part tables against its exact parts.
-pub fn compound(name: &str, v: &crate::Vessel, effort: Effort) -> CompoundBench {
+pub fn compound(name: &str, v: &crate::Vessel, c: &crate::vessel::compound::Compound, effort: Effort) -> CompoundBench {
     use crate::vessel::pockets::{self, PartTable, Pockets};
-    let c = v.parts.as_deref().expect("a compound vessel");
     let all: Vec<DVec3> = c.parts.iter().flat_map(|h| h.vertices.iter().copied()).collect();
     let (hull, _) = crate::vessel::hull::convex_hull(&all).expect("the parts' points span a solid");
     let mut rng = SplitMix64::new(5);

@@ -10,12 +10,12 @@ use std::time::Instant;
 
 use crate::error::Error;
 use crate::interaction::uphold;
+use crate::logging::bundle::Bundle;
 use crate::logging::{Level, Recorder, Sink};
 use crate::plan::Plan;
+use crate::plan::choice::{self, Choice};
 use crate::session::Session;
-use crate::session::bundle::Bundle;
 use crate::simulation::{Each, Flow, Observer, Options, Ran, StageTimes, StepReport, Trace, World};
-use crate::tables::choice::{self, Choice};
 
 /// How a run is set up.
 #[derive(Clone, Debug)]
@@ -130,7 +130,7 @@ impl<'s> Prepared<'s> {
 
     /// [`Prepared::run`] keeping the [`Trace`] (what reports and checks read), with `others`
     /// watching too.
-    pub fn trace(&mut self, others: &mut [&mut dyn Observer]) -> Result<Trace, Error> {
+    pub fn trace(&mut self, others: &mut [&mut dyn Observer<Error>]) -> Result<Trace, Error> {
         let mut trace = Trace::new(&self.world);
         let ran = self.run(&mut [&mut trace, &mut Each(others)])?;
         trace.finish(&self.world, &ran);
@@ -141,7 +141,7 @@ impl<'s> Prepared<'s> {
     /// recording is finished however the run ends: interrupted (a warning line says at which
     /// frame), failed, or panicked mid-way (an error line says where and why), so it stays
     /// readable up to the failure.
-    pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> Result<Ran, Error> {
+    pub fn run(&mut self, observers: &mut [&mut dyn Observer<Error>]) -> Result<Ran, Error> {
         let frames = self.setup.frames;
         let (world, recorder) = (&mut self.world, &mut self.recorder);
         let outcome = catch_unwind(AssertUnwindSafe(|| {
@@ -222,8 +222,8 @@ impl Summary {
     }
 }
 
-impl Observer for Summary {
-    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), Error> {
+impl<E> Observer<E> for Summary {
+    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), E> {
         self.worst_conservation_error = self.worst_conservation_error.max(world.conservation_error().abs());
         if !report.upholds.is_empty() {
             self.uphold_frames += 1;
@@ -264,8 +264,8 @@ impl Progress {
     }
 }
 
-impl Observer for Progress {
-    fn after_step(&mut self, _: &World, _: &StepReport) -> Result<(), Error> {
+impl<E> Observer<E> for Progress {
+    fn after_step(&mut self, _: &World, _: &StepReport) -> Result<(), E> {
         if let Some(bar) = &self.0 {
             bar.inc(1);
         }
@@ -297,7 +297,7 @@ impl Interrupt {
     }
 }
 
-impl Observer for Interrupt {
+impl<E> Observer<E> for Interrupt {
     fn before_step(&mut self, _: &World) -> Flow {
         if INTERRUPTED.load(Ordering::SeqCst) { Flow::Stop } else { Flow::Go }
     }

@@ -8,13 +8,13 @@ use std::path::Path;
 
 use glam::{DMat3, DQuat, DVec3};
 
-use crate::error::{InputError, num};
-use crate::session::Pose;
+use crate::input::{InputError, num};
+use crate::pose::Pose;
 
 pub use euler::Order;
 
 /// Lengths in the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Units {
     /// Metres.
     M,
@@ -36,7 +36,7 @@ impl Units {
 }
 
 /// Which axis is up in the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Up {
     /// y up (decant's own, VR runtimes).
     Y,
@@ -55,7 +55,7 @@ impl Up {
 }
 
 /// Angles in the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Angles {
     /// Radians.
     Rad,
@@ -64,7 +64,7 @@ pub enum Angles {
 }
 
 /// Quaternion component order in the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum QuaternionOrder {
     /// w first.
     Wxyz,
@@ -327,11 +327,11 @@ impl Capture {
     }
 
     /// As a pose track.
-    pub fn track(&self) -> crate::session::PoseTrack {
-        crate::session::PoseTrack {
+    pub fn track(&self) -> crate::pose::PoseTrack {
+        crate::pose::PoseTrack {
             times: self.times.clone(),
             poses: self.poses.clone(),
-            source: crate::session::PoseSource::Scripted,
+            source: crate::pose::PoseSource::Scripted,
             spline: None,
         }
     }

@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use crate::bench::{self, Effort};
-use crate::error::{Error, InputError};
+use crate::error::Error;
+use crate::input::InputError;
 use crate::vessel::file;
 
 /// Options of `decant bench`.
@@ -52,6 +53,21 @@ pub struct BenchArgs {
 
 /// Run the benchmarks and print them.
 pub fn run(args: &BenchArgs) -> Result<i32, Error> {
+    check_particles(args)?;
+    if args.logging_only {
+        return logging_only(args);
+    }
+    let m = measure(args)?;
+    if args.json {
+        println!("{}", json(&m));
+    } else {
+        print(&m);
+    }
+    Ok(0)
+}
+
+/// `--particles` within what decant holds.
+fn check_particles(args: &BenchArgs) -> Result<(), Error> {
     // Two copies of the arrays (the stepped ones and the copy baseline) at 56 bytes a particle.
     if args.particles == 0 || args.particles as f64 > crate::session::file::MAX_PARTICLES {
         return Err(InputError::new(
@@ -66,15 +82,41 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         )
         .into());
     }
-    if args.logging_only {
-        let rows = bench::logging_scaling(&args.scaling_cup, &args.logging_scaling, if args.quick { 1 } else { 3 })?;
-        if args.json {
-            println!("{}", serde_json::json!({ "logging_scaling": rows }));
-        } else {
-            print_logging(&rows);
-        }
-        return Ok(0);
+    Ok(())
+}
+
+/// `--logging-only`: the logging benchmark alone.
+fn logging_only(args: &BenchArgs) -> Result<i32, Error> {
+    let rows = bench::logging_scaling(&args.scaling_cup, &args.logging_scaling, if args.quick { 1 } else { 3 })?;
+    if args.json {
+        println!("{}", serde_json::json!({ "logging_scaling": rows }));
+    } else {
+        print_logging(&rows);
     }
+    Ok(0)
+}
+
+/// Every measurement of a full `decant bench`.
+struct Measured {
+    effort: Effort,
+    reps: usize,
+    rows: Vec<bench::GeometryBench>,
+    tables: Vec<bench::AccuracyRow>,
+    compounds: Vec<bench::CompoundBench>,
+    scaling: Vec<bench::ScalingRow>,
+    logging_scaling: Vec<bench::LoggingRow>,
+    frames: Vec<bench::MethodFrames>,
+    scene: bench::SessionBench,
+    logged: bench::LoggedBench,
+    savings: Vec<bench::PlanSaving>,
+    parts: bench::ParticleBench,
+    part_log: bench::ParticleLogBench,
+    weir: bench::WeirBench,
+    mesh_load: bench::MeshLoadBench,
+}
+
+/// Run every benchmark, saying on stderr what runs.
+fn measure(args: &BenchArgs) -> Result<Measured, Error> {
     let effort = if args.quick { Effort::QUICK } else { Effort::FULL };
     let mut rows = Vec::new();
     for path in &args.vessels {
@@ -99,10 +141,6 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         eprintln!("building and timing tables of {} ...", vessel.name);
         tables.extend(bench::accuracy(&vessel, &specs, effort));
     }
-    // The simulation's query: v through a view set up once per tilt; worst over the vessels.
-    let worst_view = |pick: &dyn Fn(&str) -> bool| {
-        tables.iter().filter(|r| pick(&r.method)).map(|r| r.v_ns_view).fold(0.0, f64::max)
-    };
     let mut compounds = Vec::new();
     for path in &args.compound {
         let Some(c) = crate::vessel::file::load_compound(path)? else {
@@ -114,7 +152,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             )
             .into());
         };
-        compounds.push(bench::compound(&c.name, &c.vessel, effort));
+        compounds.push(bench::compound(&c.name, &c.vessel, c.centred(), effort));
     }
     let reps = if args.quick { 1 } else { 5 };
     let ns: Vec<usize> =
@@ -152,36 +190,92 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     let weir = bench::weir_frames(&weir_session, if args.quick { 1 } else { 5 })?;
     eprintln!("loading a mesh vessel of 100 000 triangles ...");
     let mesh_load = bench::mesh_loading(100_000, if args.quick { 1 } else { 5 })?;
-    if args.json {
-        let ratio = rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
-        let value = serde_json::json!({
-            "effort": { "batches": effort.batches, "calls": effort.calls },
-            "geometry": rows,
-            "tables": tables,
-            // The pure hull table (no tolerance: only level-mouth cells answer exactly).
-            "table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && !m.contains('≤')),
-            "particle_table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && m.contains('≤')),
-            "paper_table_ns_per_query": worst_view(&|m| m.starts_with("paper-lut")),
-            "exact_ns_per_query": worst_view(&|m| m == "exact"),
-            "exact_vs_baseline": ratio,
-            "paper_scene": scene,
-            "paper_fps_bare": logged.fps_bare,
-            "paper_fps_logged": logged.fps_logged,
-            "logging": logged,
-            "particles": parts,
-            "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
-            "particle_logging": part_log,
-            "plan": savings,
-            "compound": compounds,
-            "compound_frames": frames,
-            "scaling": scaling,
-            "logging_scaling": logging_scaling,
-            "mesh_load": mesh_load,
-            "weir": weir,
-        });
-        println!("{value}");
-        return Ok(0);
-    }
+    Ok(Measured {
+        effort,
+        reps,
+        rows,
+        tables,
+        compounds,
+        scaling,
+        logging_scaling,
+        frames,
+        scene,
+        logged,
+        savings,
+        parts,
+        part_log,
+        weir,
+        mesh_load,
+    })
+}
+
+/// The measurements as one JSON object.
+fn json(m: &Measured) -> serde_json::Value {
+    let Measured {
+        effort,
+        rows,
+        tables,
+        compounds,
+        scaling,
+        logging_scaling,
+        frames,
+        scene,
+        logged,
+        savings,
+        parts,
+        part_log,
+        weir,
+        mesh_load,
+        ..
+    } = m;
+    // The simulation's query: v through a view set up once per tilt; worst over the vessels.
+    let worst_view = |pick: &dyn Fn(&str) -> bool| {
+        tables.iter().filter(|r| pick(&r.method)).map(|r| r.v_ns_view).fold(0.0, f64::max)
+    };
+    let ratio = rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
+    serde_json::json!({
+        "effort": { "batches": effort.batches, "calls": effort.calls },
+        "geometry": rows,
+        "tables": tables,
+        // The pure hull table (no tolerance: only level-mouth cells answer exactly).
+        "table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && !m.contains('≤')),
+        "particle_table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && m.contains('≤')),
+        "paper_table_ns_per_query": worst_view(&|m| m.starts_with("paper-lut")),
+        "exact_ns_per_query": worst_view(&|m| m == "exact"),
+        "exact_vs_baseline": ratio,
+        "paper_scene": scene,
+        "paper_fps_bare": logged.fps_bare,
+        "paper_fps_logged": logged.fps_logged,
+        "logging": logged,
+        "particles": parts,
+        "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
+        "particle_logging": part_log,
+        "plan": savings,
+        "compound": compounds,
+        "compound_frames": frames,
+        "scaling": scaling,
+        "logging_scaling": logging_scaling,
+        "mesh_load": mesh_load,
+        "weir": weir,
+    })
+}
+
+/// The measurements as markdown tables, section by section.
+fn print(m: &Measured) {
+    print_geometry(m);
+    print_tables(m);
+    print_scene(m);
+    print_plan(m);
+    print_particles(m);
+    print_compounds(m);
+    print_scaling(m);
+    print_weir_and_mesh(m);
+    print_compound_frames(m);
+}
+
+/// The exact vessel functions against their baseline.
+fn print_geometry(m: &Measured) {
+    let Measured { effort, rows, .. } = m;
     println!(
         "Exact vessel functions (median of {} batches × {} calls; baseline: one unclipped pass over the same triangles)\n",
         effort.batches, effort.calls
@@ -190,7 +284,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         "| vessel | triangles | faces | v ns (new tilt) | v ns (same tilt) | baseline ns | v / baseline | h ns (warm) | v evals per h (warm) | v evals per h (cold) |"
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for r in &rows {
+    for r in rows {
         println!(
             "| {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.0} | {:.2} | {:.2} |",
             r.vessel,
@@ -205,6 +299,11 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             r.h_cold_evaluations
         );
     }
+}
+
+/// The tables next to exact.
+fn print_tables(m: &Measured) {
+    let Measured { effort, tables, .. } = m;
     println!(
         "\nTables next to exact (median ns per query; new tilt: the tilt's set-up included; view: set up once per tilt, \
          as a simulation frame asks; ΔV: worst over {} fixed-seed samples)\n",
@@ -214,7 +313,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         "| vessel | method | memory | build ms | v ns (new tilt) | h ns (new tilt) | v ns (view) | h ns (view) | v view / exact view | worst ΔV cc |"
     );
     println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for r in &tables {
+    for r in tables {
         let exact =
             tables.iter().find(|e| e.vessel == r.vessel && e.method == "exact").map_or(f64::NAN, |e| e.v_ns_view);
         println!(
@@ -231,6 +330,11 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             r.worst_dv
         );
     }
+}
+
+/// The paper scene bare, logged, and with the liquid drawn as a solid.
+fn print_scene(m: &Measured) {
+    let Measured { reps, scene, logged, .. } = m;
     println!("\nPaper scene without logging (median of {reps} runs)\n");
     println!("| session | frames | peak particles | frames/s | ms/frame |\n|---|---:|---:|---:|---:|");
     println!(
@@ -264,13 +368,18 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         logged.liquid_body_us_per_frame,
         logged.liquid_body_bytes_per_frame
     );
+}
+
+/// What the plan saves.
+fn print_plan(m: &Measured) {
+    let Measured { reps, savings, .. } = m;
     println!(
         "\nWhat the plan saves: each session logged to a file with its plan and with it off (--no-plan), medians of {reps} runs\n"
     );
     println!(
         "| session | plan ms | ms with plan | ms, everything on | time saved | .rrd with plan | .rrd, everything on | size saved |\n|---|---:|---:|---:|---:|---:|---:|---:|"
     );
-    for p in &savings {
+    for p in savings {
         println!(
             "| {} | {:.2} | {:.1} | {:.1} | {:.0}% | {} | {} | {:.1}% |",
             p.session,
@@ -283,6 +392,11 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             100.0 * (1.0 - p.bytes_planned as f64 / p.bytes_everything.max(1) as f64)
         );
     }
+}
+
+/// Stepping and logging many particles.
+fn print_particles(m: &Measured) {
+    let Measured { parts, part_log, .. } = m;
     println!(
         "\nParticle stepping at {} particles (ns per particle per step, medians; baseline: copying the same arrays)\n",
         parts.particles
@@ -306,13 +420,18 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         part_log.ms_per_frame_all,
         part_log.bytes_per_frame_all
     );
+}
+
+/// Compound vessels next to their convex hulls.
+fn print_compounds(m: &Measured) {
+    let Measured { compounds, .. } = m;
     println!(
         "\nCompound vessels next to the convex hull of their points (exact v at a new tilt, medians; settle: where a volume poured in comes to rest; turn: what a frame of a turning vessel adds, re-settling its bodies and Vm)\n"
     );
     println!(
         "| vessel | parts | triangles | hull triangles | fill v ns | parts alone ns | fill / parts | hull v ns | fill / hull | settle µs | turn µs | turn in part v's |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
-    for c in &compounds {
+    for c in compounds {
         println!(
             "| {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.2} | {:.1} | {:.1} | {:.0} |",
             c.vessel,
@@ -329,6 +448,11 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             c.turn_in_parts
         );
     }
+}
+
+/// The scaling and logging-scaling grids.
+fn print_scaling(m: &Measured) {
+    let Measured { scaling, logging_scaling, .. } = m;
     println!(
         "\nScaling: a grid of n cups, each tilting under its own faucet (192 frames, bare, medians); without the broad phase up to 100 cups; every cup with its own copy of the shape at the largest n\n"
     );
@@ -336,7 +460,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         "| cups | ms per frame | without broad phase | own shapes | most airborne | ms per cup | per cup / at the smallest n |\n|---:|---:|---:|---:|---:|---:|---:|"
     );
     let opt = |m: Option<f64>| m.map_or("—".to_string(), |m| format!("{m:.3}"));
-    for r in &scaling {
+    for r in scaling {
         println!(
             "| {} | {:.3} | {} | {} | {} | {:.4} | {:.2} |",
             r.cups,
@@ -351,7 +475,12 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     println!(
         "\nLogging scaling: the grid above run by `decant run` in its own process, bare and logged to a file (particles within 1 000 a frame), medians; aims: logged within 2× bare, at most 300 bytes per vessel-frame at 300 cups, at most 300 MB at 1 000 cups\n"
     );
-    print_logging(&logging_scaling);
+    print_logging(logging_scaling);
+}
+
+/// The weir outflow and a mesh vessel's load.
+fn print_weir_and_mesh(m: &Measured) {
+    let Measured { weir, mesh_load, .. } = m;
     println!(
         "\nThe weir outflow ({}, the {} frames where a vessel spills with it and with the instant spill; fastest of the runs, median over the frames): step {:.3} ms against {:.3} ms instant ({:.2}×), spill stage {:.1} µs against {:.1} µs",
         weir.session,
@@ -370,11 +499,16 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
         "| {} | {:.1} | {:.1} | {:.3} |",
         mesh_load.triangles, mesh_load.read_ms, mesh_load.load_ms, mesh_load.volume
     );
+}
+
+/// Whole frames with compound vessels, and their per-part tables.
+fn print_compound_frames(m: &Measured) {
+    let Measured { reps, compounds, frames, .. } = m;
     println!("\nWhole frames of sessions with compound vessels, next to a convex pour (bare, medians of {reps})\n");
     println!(
         "| session | frames | ms per frame (chosen) | exact | hull-lut (per part) | most particles |\n|---|---:|---:|---:|---:|---:|"
     );
-    for f in &frames {
+    for f in frames {
         println!(
             "| {} | {} | {:.4} | {:.4} | {:.4} | {} |",
             f.session, f.frames, f.ms_per_frame, f.ms_per_frame_exact, f.ms_per_frame_hull_lut, f.peak_particles
@@ -387,7 +521,7 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
     println!(
         "| vessel | build ms | KiB | stated bound cc | exact cells | answered | all parts v ns (exact) | fill v ns | level ns (exact) | turn µs | turn speed-up |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
-    for c in &compounds {
+    for c in compounds {
         let t = &c.tables;
         println!(
             "| {} | {:.0} | {:.0} | {:.2e} | {:.1}% | {:.0}% | {:.0} ({:.0}) | {:.0} | {:.0} ({:.0}) | {:.1} | {:.2} |",
@@ -406,7 +540,6 @@ pub fn run(args: &BenchArgs) -> Result<i32, Error> {
             t.turn_speedup
         );
     }
-    Ok(0)
 }
 
 /// The logging benchmark's table.

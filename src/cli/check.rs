@@ -40,7 +40,7 @@ pub fn run(cmd: &CheckCommand) -> Result<i32, Error> {
         crate::cli::run::check_writable(path, "--save")?;
     }
     if let Some(cd) = weir.filter(|&c| !crate::interaction::weir::takes_discharge_coefficient(c)) {
-        return Err(crate::error::InputError {
+        return Err(crate::input::InputError {
             file: None,
             location: "--weir".into(),
             problem: format!("{cd} is not a discharge coefficient"),

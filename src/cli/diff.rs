@@ -4,9 +4,10 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
+use crate::input::InputError;
+use crate::logging::bundle::Bundle;
 use crate::logging::readback::{Logged, Mesh};
-use crate::session::bundle::Bundle;
 
 /// Options of `decant diff`.
 #[derive(Debug, clap::Args)]

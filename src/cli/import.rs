@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 use glam::DVec3;
 
-use crate::capture::{self, Angles, Column, Layout, Order, Orientation, QuaternionOrder, Units, Up};
-use crate::error::{Error, InputError};
+use super::choices::{Angles, QuaternionOrder, Units, Up};
+use crate::capture::{self, Column, Layout, Order, Orientation};
+use crate::error::Error;
+use crate::input::InputError;
 
 /// `decant import ...`.
 #[derive(Debug, Subcommand)]
@@ -141,11 +143,11 @@ fn layout(a: &PosesArgs) -> Result<Layout, Error> {
                     ),
                 )
             })?;
-            Orientation::Euler { columns: [col(&e[0]), col(&e[1]), col(&e[2])], order, angles: a.angles }
+            Orientation::Euler { columns: [col(&e[0]), col(&e[1]), col(&e[2])], order, angles: a.angles.into() }
         }
         (None, Some(q)) => Orientation::Quaternion {
             columns: [col(&q[0]), col(&q[1]), col(&q[2]), col(&q[3])],
-            order: a.quaternion_order,
+            order: a.quaternion_order.into(),
         },
         _ => {
             return Err(option_error(
@@ -176,8 +178,8 @@ fn layout(a: &PosesArgs) -> Result<Layout, Error> {
         time: a.time.as_ref().map(col),
         rate: a.rate,
         position: [col(&a.position[0]), col(&a.position[1]), col(&a.position[2])],
-        units: a.units,
-        up: a.up,
+        units: a.units.into(),
+        up: a.up.into(),
         orientation,
         relative: a.relative,
         offset,
@@ -286,7 +288,7 @@ pub fn run(command: &ImportCommand) -> Result<i32, Error> {
             })];
             if let (Some(path), Some(v)) = (&s.receiver, &receiver) {
                 // Standing on y = 0 under the held vessel where it tilts most (where it pours).
-                let tilt = |p: &crate::session::Pose| (p.rotation * DVec3::Y).angle_between(DVec3::Y);
+                let tilt = |p: &crate::pose::Pose| (p.rotation * DVec3::Y).angle_between(DVec3::Y);
                 let most = c.poses.iter().max_by(|a, b| tilt(a).total_cmp(&tilt(b))).unwrap_or(&c.poses[0]);
                 let p0 = c.poses[0].center;
                 let centre = [most.center.x, -v.bounds[0].y, most.center.z];

@@ -2,6 +2,7 @@
 
 mod bench;
 mod check;
+pub mod choices;
 mod diff;
 pub mod import;
 pub mod plot;
@@ -16,7 +17,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use crate::tables::Method;
+use choices::Method;
 
 use crate::error::Error;
 
@@ -113,7 +114,8 @@ where
     match cli.command {
         Command::Vessel { command: VesselCommand::Info { file } } => vessel::info(&file),
         Command::Vessel { command: VesselCommand::Query { file, method, dtheta, dphi, dh } } => {
-            let hull = method == Method::HullLut;
+            let method = crate::tables::Method::from(method);
+            let hull = method == crate::tables::Method::HullLut;
             let steps = crate::tables::Steps {
                 dtheta: dtheta.unwrap_or(if hull { 5.0 } else { 2.5 }),
                 dphi: dphi.unwrap_or(if hull { 5.0 } else { 2.5 }),

@@ -248,9 +248,9 @@ struct SessionRow {
 type States = Vec<Vec<(f64, f64)>>;
 
 fn session_report(path: &std::path::Path, json: bool, repeats: usize, save: &Option<PathBuf>) -> Result<i32, Error> {
+    use crate::plan::choice::Choice;
     use crate::run::{Setup, prepare};
     use crate::tables::Method;
-    use crate::tables::choice::Choice;
     let session = crate::session::file::load(path)?;
     let frames = session.frames;
     let n = session.vessels.len();
@@ -367,7 +367,7 @@ fn bounds_report(
             let (v, family, audit) = if compound {
                 let v = crate::vessel::random::compound(k, seed);
                 let table = crate::tables::PartsLut::build(&v, spec, crate::tables::TiltRange::ALL, true)?;
-                let audit = crate::tables::audit::audit_parts(&v, &table, samples, seed.wrapping_add(k as u64));
+                let audit = crate::tables::audit::audit_parts(&v, &table, samples, seed.wrapping_add(k as u64))?;
                 (v, crate::vessel::random::COMPOUND, audit)
             } else {
                 let (v, family) = crate::vessel::random::vessel(k, seed);

@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 use crate::logging::Sink;
+use crate::logging::bundle::Bundle;
 use crate::logging::readback::Logged;
+use crate::plan::choice::Choice;
 use crate::run::{Prepared, Record, Setup};
-use crate::session::bundle::Bundle;
-use crate::tables::choice::Choice;
 
 /// Options of `decant reproduce`.
 #[derive(Debug, clap::Args)]
@@ -120,5 +120,5 @@ fn reproduce(bundle: &Bundle, session_path: &Path) -> Result<Logged, Error> {
     let mut run = Prepared::new(&session, &setup, Some(&Record::to(Sink::Memory, bundle.command.clone())))?;
     run.run(&mut [])?;
     let messages = run.recorder.as_ref().map(|r| r.take()).unwrap_or_default();
-    Logged::from_messages(messages)
+    Ok(Logged::from_messages(messages)?)
 }

@@ -5,14 +5,15 @@ use std::path::PathBuf;
 
 use serde_json::json;
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
+use crate::input::InputError;
 use crate::interaction::uphold;
 use crate::logging::{self, Sink};
+use crate::plan::choice::{Choice, VesselFunctions};
 use crate::run::{Interrupt, Prepared, Progress, Record, Setup, Summary, grouped};
 use crate::session::{self, Session};
 use crate::simulation::{Ran, World};
-use crate::tables::choice::{Choice, VesselFunctions};
-use crate::tables::{Method, Steps};
+use crate::tables::Steps;
 
 /// Options of `decant run`.
 #[derive(Debug, clap::Args)]
@@ -23,12 +24,12 @@ pub struct RunArgs {
     #[arg(long)]
     frames: Option<u64>,
     /// Uphold solver: bracketed Newton (default) or the paper's fixed-point iteration (Eq. 18).
-    #[arg(long, value_enum, default_value_t = uphold::Method::Newton)]
-    uphold: uphold::Method,
+    #[arg(long, value_enum, default_value_t = super::choices::Uphold::Newton)]
+    uphold: super::choices::Uphold,
     /// How the vessel functions are evaluated (default: per vessel, whichever the cost model says
     /// is cheaper over the whole run without erring by more than a particle; the summary says why).
     #[arg(long, value_enum, value_name = "METHOD")]
-    vessel_functions: Option<Method>,
+    vessel_functions: Option<super::choices::Method>,
     /// Table step Δθ, degrees (divides 180; with --dphi and --dh; default: the finest of 0.5°,
     /// 1°, 2.5°, 5° keeping the table within 20 000 tilt cells over the session's tilts).
     #[arg(long, requires_all = ["dphi", "dh"])]
@@ -93,7 +94,7 @@ fn summary_json(
         .map(|(sv, st)| {
             let mut v = json!({ "volume": st.volume, "height": st.height, "max_volume": st.max_volume,
                                 "displaced": st.displaced, "flooded": st.flooded, "head": st.head });
-            if sv.vessel.parts.is_some() {
+            if sv.vessel.is_compound() {
                 // A compound vessel's bodies: parts, level (relative to C) and volume each.
                 v["bodies"] = json!(st.bodies);
             }
@@ -140,6 +141,43 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     for w in &session.warnings {
         eprintln!("warning: {}: {w}", args.session.display());
     }
+    let frames = frames_and_outputs(args, &session)?;
+    let setup = setup(args, frames)?;
+    if args.plan {
+        print_plan(args, &session, frames, &setup);
+        return Ok(0);
+    }
+    let record = sink(args, &session).map(|sink| Record {
+        sink,
+        command: std::env::args().collect(),
+        name: None,
+        particle_budget: args.particle_budget as usize,
+        liquid_body: !args.no_liquid_body,
+    });
+    let mut run = Prepared::new(&session, &setup, record.as_ref())?;
+    let mut sum = Summary::new(&run.world);
+    let mut progress = Progress::new(frames);
+    let mut interrupt = Interrupt::catch();
+    let ran = run.run(&mut [&mut interrupt, &mut sum, &mut progress])?;
+    drop(progress);
+    if let Some(path) = run.recorder.as_ref().and_then(|r| r.path.as_ref()) {
+        eprintln!("recording: {}", path.display());
+    }
+    let plan_lines = run.plan.lines(&session);
+    let mut value = summary_json(&session, &run.world, &sum, &ran, setup.uphold);
+    value["functions"] = functions_json(&run.world, &run.plan.functions, run.build_ms);
+    value["plan"] = plan_json(&run.plan, &plan_lines);
+    let code = if ran.interrupted { 130 } else { 0 };
+    if args.json {
+        println!("{value}");
+    } else {
+        print_summary(&session, &run, &sum, &ran, &value, &plan_lines);
+    }
+    Ok(code)
+}
+
+/// The frames to step (`--frames` or the session's), with `--save` and `--connect` checked.
+fn frames_and_outputs(args: &RunArgs, session: &Session) -> Result<u64, Error> {
     let frames = args.frames.unwrap_or(session.frames);
     if frames > session::file::MAX_FRAMES {
         return Err(InputError::new(
@@ -164,7 +202,13 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         )
         .into());
     }
-    let method = args.uphold;
+    Ok(frames)
+}
+
+/// The run's set-up: the uphold solver, and each vessel's functions (forced or by the cost model,
+/// with the table steps given).
+fn setup(args: &RunArgs, frames: u64) -> Result<Setup, Error> {
+    let method = uphold::Method::from(args.uphold);
     let steps = match (args.dtheta, args.dphi, args.dh) {
         (Some(dtheta), Some(dphi), Some(dh)) => Some(Steps { dtheta, dphi, dh }),
         _ => None,
@@ -173,25 +217,31 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         check_steps(s)?;
     }
     let choice = match args.vessel_functions {
-        Some(m) => Choice::Forced(m, steps),
+        Some(m) => Choice::Forced(m.into(), steps),
         None => Choice::Auto(steps),
     };
-    let setup = Setup { frames, uphold: method, choice, everything: args.no_plan, broad_phase: !args.no_broad_phase };
-    if args.plan {
-        let plan = crate::plan::Plan::make(&session, frames, &setup.choice, setup.everything);
-        let lines = plan.lines(&session);
-        if args.json {
-            println!("{}", json!({ "session": session.name, "frames": frames, "plan": plan_json(&plan, &lines) }));
-        } else {
-            println!("plan for session {} ({frames} frames)", session.name);
-            for l in &lines {
-                println!("  {l}");
-            }
+    Ok(Setup { frames, uphold: method, choice, everything: args.no_plan, broad_phase: !args.no_broad_phase })
+}
+
+/// `--plan`: what the run would need and log, without running it.
+fn print_plan(args: &RunArgs, session: &Session, frames: u64, setup: &Setup) {
+    let plan = crate::plan::Plan::make(session, frames, &setup.choice, setup.everything);
+    let lines = plan.lines(session);
+    if args.json {
+        println!("{}", json!({ "session": session.name, "frames": frames, "plan": plan_json(&plan, &lines) }));
+    } else {
+        println!("plan for session {} ({frames} frames)", session.name);
+        for l in &lines {
+            println!("  {l}");
         }
-        return Ok(0);
     }
+}
+
+/// Where the recording goes: `--save`, `--connect`, `--spawn` (a file when the viewer is not
+/// installed), none with `--no-log`, else the session's default file.
+fn sink(args: &RunArgs, session: &Session) -> Option<Sink> {
     let default_file = || logging::default_path(&session.path, &session.name);
-    let sink = if args.no_log {
+    if args.no_log {
         None
     } else if let Some(path) = &args.save {
         Some(Sink::File(path.clone()))
@@ -209,35 +259,21 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         }
     } else {
         Some(Sink::File(default_file()))
-    };
-    let record = sink.map(|sink| Record {
-        sink,
-        command: std::env::args().collect(),
-        name: None,
-        particle_budget: args.particle_budget as usize,
-        liquid_body: !args.no_liquid_body,
-    });
-    let mut run = Prepared::new(&session, &setup, record.as_ref())?;
-    let mut sum = Summary::new(&run.world);
-    let mut progress = Progress::new(frames);
-    let mut interrupt = Interrupt::catch();
-    let ran = run.run(&mut [&mut interrupt, &mut sum, &mut progress])?;
-    drop(progress);
-    if let Some(path) = run.recorder.as_ref().and_then(|r| r.path.as_ref()) {
-        eprintln!("recording: {}", path.display());
     }
-    let (world, functions) = (&run.world, &run.plan.functions);
-    let plan_lines = run.plan.lines(&session);
-    let mut value = summary_json(&session, world, &sum, &ran, method);
-    value["functions"] = functions_json(world, functions, run.build_ms);
-    value["plan"] = plan_json(&run.plan, &plan_lines);
-    let code = if ran.interrupted { 130 } else { 0 };
-    if args.json {
-        println!("{value}");
-        return Ok(code);
-    }
+}
+
+/// The summary a person reads after the run (`--json` prints `value` instead).
+fn print_summary(
+    session: &Session,
+    run: &Prepared,
+    sum: &Summary,
+    ran: &Ran,
+    value: &serde_json::Value,
+    plan_lines: &[String],
+) {
+    let (world, functions, method) = (&run.world, &run.plan.functions, run.setup.uphold);
     let stepped =
-        if ran.interrupted { crate::run::interrupted(&ran) } else { format!("{} frames", grouped(ran.stepped)) };
+        if ran.interrupted { crate::run::interrupted(ran) } else { format!("{} frames", grouped(ran.stepped)) };
     println!(
         "session {} — {stepped} ({:.2} s simulated) in {:.1} ms ({:.4} ms/frame)",
         session.name,
@@ -245,6 +281,40 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         ran.seconds * 1e3,
         value["timing"]["ms_per_frame"].as_f64().unwrap_or(0.0)
     );
+    print_states(session, world);
+    let t = world.totals;
+    println!(
+        "  particles: {} emitted, {} caught, {} spilled, {} drained, {} airborne",
+        t.emitted,
+        t.caught,
+        t.spilled,
+        t.drained,
+        world.particles.len()
+    );
+    println!(
+        "  supplied {:.3} cc; conservation error {:.3e} cc (worst {:.3e})",
+        world.supplied(),
+        world.conservation_error(),
+        sum.worst_conservation_error
+    );
+    if sum.uphold_frames > 0 {
+        println!(
+            "  uphold ({:?}): {} frames, {} iterations at most, {:.2} on average",
+            method,
+            sum.uphold_frames,
+            sum.uphold_iterations_max,
+            sum.uphold_iterations_total as f64 / sum.uphold_frames as f64
+        );
+    }
+    for line in plan_lines.iter().filter(|l| !l.starts_with("functions of")) {
+        println!("  plan: {line}");
+    }
+    print_functions(world, functions);
+    println!("  {} events", sum.events.len());
+}
+
+/// One line per vessel (runs of identical ones folded): what it holds, its level, Vm, bodies.
+fn print_states(session: &Session, world: &World) {
     let states = session.vessels.iter().zip(&world.vessels).map(|(sv, st)| {
         let mut line = format!(
             "{:>10.3} cc  level {:>8.3} cm  (Vm {:.3} cc{}{})",
@@ -273,33 +343,10 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
             println!("  {:<width$} {more}", "");
         }
     }
-    let t = world.totals;
-    println!(
-        "  particles: {} emitted, {} caught, {} spilled, {} drained, {} airborne",
-        t.emitted,
-        t.caught,
-        t.spilled,
-        t.drained,
-        world.particles.len()
-    );
-    println!(
-        "  supplied {:.3} cc; conservation error {:.3e} cc (worst {:.3e})",
-        world.supplied(),
-        world.conservation_error(),
-        sum.worst_conservation_error
-    );
-    if sum.uphold_frames > 0 {
-        println!(
-            "  uphold ({:?}): {} frames, {} iterations at most, {:.2} on average",
-            method,
-            sum.uphold_frames,
-            sum.uphold_iterations_max,
-            sum.uphold_iterations_total as f64 / sum.uphold_frames as f64
-        );
-    }
-    for line in plan_lines.iter().filter(|l| !l.starts_with("functions of")) {
-        println!("  plan: {line}");
-    }
+}
+
+/// One line per vessel's functions (folded likewise): the method, its table and why.
+fn print_functions(world: &World, functions: &[VesselFunctions]) {
     let lines = functions.iter().enumerate().map(|(j, f)| {
         let table = world.tables(j).map_or(String::new(), |t| {
             let exact = t.cavity.exact_fraction();
@@ -312,8 +359,8 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
                 100.0 * exact
             )
         });
-        let fell = if world.fallbacks[j] > 0 {
-            format!("; {} frames outside the table's tilt range answered exactly", world.fallbacks[j])
+        let fell = if world.fallbacks(j) > 0 {
+            format!("; {} frames outside the table's tilt range answered exactly", world.fallbacks(j))
         } else {
             String::new()
         };
@@ -322,8 +369,6 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
     for (ids, line) in folded(lines) {
         println!("  functions of {ids}: {line}");
     }
-    println!("  {} events", sum.events.len());
-    Ok(code)
 }
 
 /// Rows of (id, text) with each run of consecutive rows of the same text folded into one, named
@@ -361,7 +406,7 @@ fn check_steps(steps: Steps) -> Result<(), Error> {
             return Err(InputError::new(
                 None,
                 name,
-                format!("{} does not divide {range} into whole steps (of at least 0.01)", crate::error::num(v)),
+                format!("{} does not divide {range} into whole steps (of at least 0.01)", crate::input::num(v)),
                 format!("give a step that divides {range}, e.g. 1, 2.5 or 5"),
             )
             .into());
@@ -382,7 +427,7 @@ fn functions_json(world: &World, functions: &[VesselFunctions], build_ms: f64) -
                 v["table"] = json!({ "name": t.cavity.name(), "bytes": t.bytes(), "build_ms": t.build_ms,
                                      "stated_bound": t.cavity.error_bound(), "exact_cells": t.cavity.exact_fraction() });
             }
-            v["fallback_frames"] = json!(world.fallbacks[j]);
+            v["fallback_frames"] = json!(world.fallbacks(j));
             v
         })
         .collect();

@@ -4,7 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
+use crate::input::InputError;
 use crate::logging::Sink;
 use crate::logging::readback::Logged;
 use crate::run::{Prepared, Record, Setup};

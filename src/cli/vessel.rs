@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
+use crate::input::InputError;
 use crate::logging::{self, Sink};
-use crate::pose::Tilt;
 use crate::tables::{Method, Steps, TiltRange, VesselTables};
+use crate::tilt::Tilt;
 use crate::vessel::file::{self, LoadedVessel};
 
 fn load(path: &Path) -> Result<LoadedVessel, Error> {
@@ -126,7 +127,7 @@ fn compound_answer(
     let lut = tables.and_then(|t| t.parts.as_deref()).map(|l| l as &dyn crate::vessel::pockets::PartTable);
     // Exact: in file coordinates; the part tables: in the vessel frame centred on C, as built.
     let (k, base) = match lut {
-        Some(_) => (c.vessel.parts.as_deref().expect("a compound vessel"), 0.0),
+        Some(_) => (c.centred(), 0.0),
         None => (&c.compound, up.dot(c.center)),
     };
     let max_volume = k.max_volume_by(up, lut);
@@ -213,9 +214,9 @@ impl Query {
             (Some(h), None) if h.abs() <= 1e9 => Ok(Asks::Height(h)),
             (None, Some(v)) if (0.0..=1e30).contains(&v) => Ok(Asks::Volume(v)),
             (Some(h), None) => {
-                field(format!("`height` is {}: give a height within ±1e9 cm of C", crate::error::num(h)))
+                field(format!("`height` is {}: give a height within ±1e9 cm of C", crate::input::num(h)))
             }
-            (None, Some(v)) => field(format!("`volume` is {}: give a volume in 0..=1e30 cc", crate::error::num(v))),
+            (None, Some(v)) => field(format!("`volume` is {}: give a volume in 0..=1e30 cc", crate::input::num(v))),
             (Some(_), Some(_)) => field("give either `height` or `volume`, not both".into()),
             (None, None) => field("missing `height` or `volume`: give one of them".into()),
         }
@@ -228,7 +229,7 @@ impl Query {
             if !x.is_finite() || x.abs() > 1e6 {
                 return Err(QueryError::Field(format!(
                     "`{name}` is {}: give an angle in degrees within ±1e6",
-                    crate::error::num(x)
+                    crate::input::num(x)
                 )));
             }
         }
@@ -474,11 +475,11 @@ fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<log
             let up = tilt.up_in_vessel();
             // A compound vessel: the liquid filling from the lowest point, over all its parts'
             // heights (its per-part tables sum what every body holds).
-            let (lo, hi) = match vessel.parts.as_deref() {
+            let (lo, hi) = match vessel.compound() {
                 Some(c) => c.extent(up),
                 None => (exact.bottom(), exact.overflow_height()),
             };
-            let exact_volume = |h: f64| match vessel.parts.as_deref() {
+            let exact_volume = |h: f64| match vessel.compound() {
                 Some(c) => c.fill_volume(up, h),
                 None => exact.volume(h),
             };
@@ -503,7 +504,7 @@ fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<log
             "the table `vessel query --method {method}` uses ({name}, built over every tilt), its largest |v_table(H) − v_exact(H)| \
              over {} levels H from the bottom to F_y, at the centre of each of its {rows} × {cols} tilt cells{}",
             ERROR_LEVELS + 1,
-            match (method, vessel.parts.is_some()) {
+            match (method, vessel.is_compound()) {
                 (Method::HullLut, false) => "; cells it answers exactly (stiff) are 0",
                 (_, true) =>
                     "; for a compound vessel from its lowest point over all its parts' heights, stiff cells (a face level) 0",
@@ -537,7 +538,7 @@ fn sample(shown: &Shown, radius: f64, theta: i64, phi: f64) -> logging::inspecto
             (vec![at.section(fy)], at.overflow_local(), at.max_volume(), heights, f)
         }
         Shown::Compound(c) => {
-            let k = c.vessel.parts.as_deref().expect("a compound vessel has parts");
+            let k = c.centred();
             let settled = k.settle(up, f64::MAX);
             for b in &settled.bodies {
                 for &p in &b.parts {
@@ -559,7 +560,7 @@ fn sample(shown: &Shown, radius: f64, theta: i64, phi: f64) -> logging::inspecto
         theta,
         phi,
         on_map: on_map(tilt),
-        rotation: crate::pose::rotation(tilt, 0.0),
+        rotation: crate::tilt::rotation(tilt, 0.0),
         surface,
         liquid,
         overflow,
@@ -587,7 +588,7 @@ pub fn show(args: &ShowArgs) -> Result<i32, Error> {
         return Err(InputError::new(
             None,
             "--step",
-            format!("{} does not divide 180° into whole steps (of at least 0.25°)", crate::error::num(args.step)),
+            format!("{} does not divide 180° into whole steps (of at least 0.25°)", crate::input::num(args.step)),
             "give a step that divides 180, e.g. 1, 2.5 or 5",
         )
         .into());
@@ -596,7 +597,7 @@ pub fn show(args: &ShowArgs) -> Result<i32, Error> {
         return Err(InputError::new(
             None,
             "--phi",
-            format!("{} is not an angle", crate::error::num(args.phi)),
+            format!("{} is not an angle", crate::input::num(args.phi)),
             "give φ in degrees, e.g. 0 or 45",
         )
         .into());
@@ -641,7 +642,7 @@ pub fn show(args: &ShowArgs) -> Result<i32, Error> {
             )
         }
     };
-    let (meshes, portals) = match vessel.parts.as_deref() {
+    let (meshes, portals) = match vessel.compound() {
         Some(k) => (k.parts.iter().map(mesh).collect(), k.portals.iter().map(|p| p.polygon.clone()).collect()),
         None => (vec![mesh(&vessel.outer)], Vec::new()),
     };

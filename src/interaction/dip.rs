@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use crate::session::Pose;
+use crate::pose::Pose;
 use crate::tables::View;
 use crate::vessel::Vessel;
 use crate::vessel::pockets::{self, Body, Pockets};
@@ -59,7 +59,7 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
         *surfaces[c].get_or_init(|| {
             let c = &placed[c];
             // A compound container's: its highest body's (upheld) level.
-            if c.volume > 0.0 && c.vessel.parts.is_none() {
+            if c.volume > 0.0 && !c.vessel.is_compound() {
                 c.pose.center.y + c.height.max(c.view.height(c.volume))
             } else if c.volume > 0.0 {
                 c.pose.center.y + c.height
@@ -76,7 +76,7 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
         let mut low = || {
             *lowest.get_or_insert_with(|| {
                 // World up (not its surface's normal: Eq. 7 is about world heights).
-                let up = crate::pose::up_in_vessel(pj.pose.rotation);
+                let up = crate::tilt::up_in_vessel(pj.pose.rotation);
                 let x = vj.outer.vertices.iter().copied().min_by(|a, b| up.dot(*a).total_cmp(&up.dot(*b)));
                 pj.pose.to_world(x.unwrap_or_default())
             })
@@ -108,7 +108,7 @@ pub fn find(placed: &[Placed], may_interfere: impl Fn(usize, usize) -> bool, par
                 }
                 continue;
             }
-            let (top, in_body) = match vc.parts.as_deref() {
+            let (top, in_body) = match vc.compound() {
                 Some(cc) => {
                     let part = cc.part_at(local);
                     let Some(b) = pockets::holding(pc.bodies, part) else { continue };

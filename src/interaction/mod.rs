@@ -10,7 +10,7 @@ pub mod weir;
 
 use glam::DVec3;
 
-use crate::session::Pose;
+use crate::pose::Pose;
 use crate::vessel::Vessel;
 
 /// A vessel's motion over one step, for catch tests: poses at both ends and a cheap cull.

@@ -7,7 +7,7 @@
 use crate::tables::View;
 
 /// Which uphold solver runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Bracketed Newton on F(s): cannot diverge, a few iterations even when stiff.

@@ -1,7 +1,6 @@
 //! The viewer layout a recording comes with: the blueprint, its 3-D view's eye, the plots' filters.
 
 use super::*;
-use crate::error::Error;
 use crate::plan::Streams;
 use crate::session::Session;
 use glam::DVec3;
@@ -50,7 +49,7 @@ pub(crate) fn send_blueprint(
     app: &'static str,
     layout: &Blueprint,
     properties: &[(rerun::EntityPath, &'static str, &dyn rerun::AsComponents)],
-) -> Result<(), Error> {
+) -> Result<(), LogError> {
     use rerun::log::LogMsg;
     let (staging, storage) = rerun::RecordingStreamBuilder::new(app).memory().map_err(rr)?;
     layout

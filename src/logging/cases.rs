@@ -1,7 +1,6 @@
 //! The stability cases' log: in-memory recordings and one line of events per check.
 
 use super::*;
-use crate::error::Error;
 use rerun::RecordingStream;
 use std::path::Path;
 
@@ -15,12 +14,11 @@ impl std::fmt::Debug for MemoryRecording {
 }
 
 /// Write `recordings` one after another into one `.rrd` file (the viewer lists each by name).
-pub fn save_recordings(path: &Path, recordings: &[MemoryRecording]) -> Result<(), Error> {
+pub fn save_recordings(path: &Path, recordings: &[MemoryRecording]) -> Result<(), LogError> {
     let sinks: Vec<&rerun::sink::MemorySinkStorage> = recordings.iter().map(|r| &r.0).collect();
     let bytes = rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&sinks).map_err(rr)?;
     create_parent(path)?;
-    std::fs::write(path, bytes)
-        .map_err(|source| LogError::Io { what: "write", path: path.to_path_buf(), source }.into())
+    std::fs::write(path, bytes).map_err(|source| LogError::Io { what: "write", path: path.to_path_buf(), source })
 }
 
 /// A recording of a check that is not a session run: named series along a `sample` timeline
@@ -32,7 +30,7 @@ pub struct CaseLog {
 
 impl CaseLog {
     /// A new in-memory recording named `name`, with `about` (markdown) as its description.
-    pub fn new(name: &str, about: &str) -> Result<CaseLog, Error> {
+    pub fn new(name: &str, about: &str) -> Result<CaseLog, LogError> {
         // Its own application id, so the viewer lays it out by itself rather than with the
         // session blueprint of decant's runs.
         let (rec, storage) =
@@ -43,21 +41,21 @@ impl CaseLog {
     }
 
     /// Log the series `path` (e.g. `check/v`) as `values[i]` at sample i.
-    pub fn series(&self, path: &str, values: &[f64]) -> Result<(), Error> {
+    pub fn series(&self, path: &str, values: &[f64]) -> Result<(), LogError> {
         let samples = rerun::log::TimeColumn::new_sequence("sample", 0..values.len() as i64);
         let column = rerun::Scalars::new(values.iter().copied()).columns_of_unit_batches().map_err(rr)?;
         self.rec.send_columns(path, [samples], column).map_err(rr)
     }
 
     /// One line in the `events` log (at sample and frame 0: it belongs to the whole check).
-    pub fn text(&self, level: Level, line: &str) -> Result<(), Error> {
+    pub fn text(&self, level: Level, line: &str) -> Result<(), LogError> {
         self.rec.set_time_sequence("sample", 0);
         self.rec.set_time_sequence("frame", 0);
         self.rec.log("events", &rerun::TextLog::new(line.to_string()).with_level(text_level(level))).map_err(rr)
     }
 
     /// Flush and hand the recording over for [`save_recordings`].
-    pub fn finish(self) -> Result<MemoryRecording, Error> {
+    pub fn finish(self) -> Result<MemoryRecording, LogError> {
         self.rec.flush_blocking().map_err(rr)?;
         Ok(MemoryRecording(self.storage))
     }

@@ -17,8 +17,7 @@ use rerun::external::arrow::buffer::{NullBuffer, OffsetBuffer};
 use rerun::external::arrow::datatypes::Field;
 use rerun::{EntityPath, RecordingStream, SerializedComponentBatch, SerializedComponentColumn};
 
-use super::rr;
-use crate::error::Error;
+use super::{LogError, rr};
 
 /// Bytes of rows held before a batch is sent (the rows' own arrays, about what the batch costs).
 /// A batch sent early costs a chunk per series, and the file's footer keeps an index entry for
@@ -119,7 +118,7 @@ impl Columns {
 
     /// Rows from now on are at (`frame`, `secs`) (a new frame, or more rows of this one); a
     /// batch that is due goes out first.
-    pub fn begin(&mut self, rec: &RecordingStream, frame: i64, secs: f64) -> Result<(), Error> {
+    pub fn begin(&mut self, rec: &RecordingStream, frame: i64, secs: f64) -> Result<(), LogError> {
         if self.frames >= BATCH_FRAMES || (self.live && self.flushed.elapsed().as_secs_f64() >= LIVE_LAG_S) {
             self.flush(rec)?;
         } else if self.bytes >= BATCH_BYTES {
@@ -176,7 +175,7 @@ impl Columns {
     }
 
     /// Send every row held, one `send_columns` per entity.
-    pub fn flush(&mut self, rec: &RecordingStream) -> Result<(), Error> {
+    pub fn flush(&mut self, rec: &RecordingStream) -> Result<(), LogError> {
         self.send(rec, 0)?;
         self.frames = 0;
         self.flushed = Instant::now();
@@ -187,7 +186,7 @@ impl Columns {
     /// Send every row held and let go of the series' storage (the end of a run: the file's
     /// footer is written next, and the buffers the batches reused would stay allocated through
     /// it: a 1 000-cup run's 36 MB).
-    pub fn close(&mut self, rec: &RecordingStream) -> Result<(), Error> {
+    pub fn close(&mut self, rec: &RecordingStream) -> Result<(), LogError> {
         self.flush(rec)?;
         self.series = Vec::new();
         self.index = HashMap::new();
@@ -196,7 +195,7 @@ impl Columns {
     }
 
     /// Send the series holding at least `min_bytes` (at least one row).
-    fn send(&mut self, rec: &RecordingStream, min_bytes: usize) -> Result<(), Error> {
+    fn send(&mut self, rec: &RecordingStream, min_bytes: usize) -> Result<(), LogError> {
         for s in &mut self.series {
             if s.frames.is_empty() || s.bytes < min_bytes {
                 continue;
@@ -231,7 +230,7 @@ impl Columns {
 
 /// Rows of component batches as one list column per component: a row without a component is
 /// null in its column (it leaves the component as it was), one with it holds its batch.
-fn columns(rows: Vec<Vec<SerializedComponentBatch>>) -> Result<Vec<SerializedComponentColumn>, Error> {
+fn columns(rows: Vec<Vec<SerializedComponentBatch>>) -> Result<Vec<SerializedComponentColumn>, LogError> {
     let mut descriptors: Vec<rerun::ComponentDescriptor> = Vec::new();
     for row in &rows {
         for b in row {

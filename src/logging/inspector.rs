@@ -23,8 +23,7 @@ use rerun::RecordingStream;
 use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, Spatial3DView, Tabs, Vertical};
 use rerun::external::re_sdk_types::blueprint::components::PanelState;
 
-use super::{Sink, create_parent, rr, v3};
-use crate::error::Error;
+use super::{LogError, Sink, create_parent, rr, v3};
 
 /// A triangle mesh to draw (vessel frame, cm) with its feature edges.
 #[derive(Clone, Debug)]
@@ -138,7 +137,7 @@ const MOUTH: [u8; 3] = [240, 240, 240];
 const SOURCE: [u8; 3] = [235, 170, 100];
 
 /// Record `ins` into `sink` (a file, or a spawned viewer); returns the file written, if any.
-pub fn record(sink: &Sink, ins: &Inspection) -> Result<Option<PathBuf>, Error> {
+pub fn record(sink: &Sink, ins: &Inspection) -> Result<Option<PathBuf>, LogError> {
     let builder = rerun::RecordingStreamBuilder::new("decant-vessel").recording_name(format!("vessel {}", ins.name));
     let (rec, path) = match sink {
         Sink::File(path) => {
@@ -168,7 +167,7 @@ pub fn record(sink: &Sink, ins: &Inspection) -> Result<Option<PathBuf>, Error> {
 }
 
 /// The hull (or parts), edges, portals, mouth, C, the sphere of radius r and the plots' frames.
-fn statics(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
+fn statics(rec: &RecordingStream, ins: &Inspection) -> Result<(), LogError> {
     let colour = HULL;
     rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP()).map_err(rr)?;
     let base = "world/vessel";
@@ -249,7 +248,7 @@ fn tick(v: f64, step: f64) -> String {
 
 /// A plot's frame at `base` (axes, ticks, grid and labels in scene units: H from −r to r across,
 /// 0 to `y_max` up) and the transform that maps `base/data` (H cm, value) onto it.
-fn plot_frame(rec: &RecordingStream, base: &str, r: f64, y_max: f64, y_title: &str) -> Result<(), Error> {
+fn plot_frame(rec: &RecordingStream, base: &str, r: f64, y_max: f64, y_title: &str) -> Result<(), LogError> {
     let (sx, sy) = (PW as f64 / (2.0 * r), PH as f64 / y_max);
     rec.log_static(
         format!("{base}/data"),
@@ -329,7 +328,7 @@ fn colormap(p: Palette) -> rerun::components::Colormap {
 }
 
 /// The image, its legend (a strip of the same colours with labelled values), θ and φ ticks.
-fn log_map(rec: &RecordingStream, map: &TiltMap) -> Result<(), Error> {
+fn log_map(rec: &RecordingStream, map: &TiltMap) -> Result<(), LogError> {
     let (w, h) = (map.phi.len() as u32, map.theta.len() as u32);
     let base = format!("maps/{}", map.name);
     let [lo, hi] = range(map);
@@ -432,7 +431,7 @@ const COMPOUND_FUNCTIONS: &str = "**v(H)**: the volume (cc) below the level H (c
      **A(H)**: the area (cm²) of that liquid's surface at level H, the slope of v(H); grey beyond F_y.\n\n";
 
 /// `meta/about` (what each view shows) and `meta/maps` (the maps' rows and columns, JSON).
-fn log_docs(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
+fn log_docs(rec: &RecordingStream, ins: &Inspection) -> Result<(), LogError> {
     let sweep_phi = ins.samples.first().map_or(0.0, |s| s.phi);
     let mut about = format!(
         "# Vessel {name}\n\nFrom `{file}` by `{cmd}`. Lengths in cm, volumes in cc; heights H are relative to C along \
@@ -497,7 +496,7 @@ fn log_docs(rec: &RecordingStream, ins: &Inspection) -> Result<(), Error> {
 }
 
 /// One tilt: the vessel's transform, the fullest surface, F, v(H), A(H) and the maps' markers.
-fn log_sample(rec: &RecordingStream, ins: &Inspection, s: &TiltSample) -> Result<(), Error> {
+fn log_sample(rec: &RecordingStream, ins: &Inspection, s: &TiltSample) -> Result<(), LogError> {
     rec.set_time_sequence("tilt", s.theta);
     rec.log("world/vessel", &rerun::Transform3D::from_rotation(s.rotation.as_quat())).map_err(rr)?;
     let r = ins.radius as f32;

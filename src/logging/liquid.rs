@@ -12,7 +12,7 @@ use std::sync::mpsc;
 use rerun::RecordingStream;
 
 use super::columns::{Columns, Kind};
-use super::{Error, mesh, rr};
+use super::{LogError, mesh, rr};
 use crate::surface::Cut;
 use crate::vessel::Vessel;
 
@@ -51,19 +51,19 @@ pub(super) struct Drawer {
 
 impl Drawer {
     /// Start the thread, logging into `rec` (`live`: a viewer is attached).
-    pub fn start(rec: RecordingStream, vessels: Vec<Drawn>, live: bool) -> Result<Drawer, Error> {
+    pub fn start(rec: RecordingStream, vessels: Vec<Drawn>, live: bool) -> Result<Drawer, LogError> {
         let (tx, rx) = mpsc::sync_channel::<Message>(QUEUE);
         let vessels = Arc::new(vessels);
         let handle = std::thread::Builder::new()
             .name("decant-liquid".into())
             .spawn(move || draw(&rec, &vessels, rx, live))
-            .map_err(|e| Error::Other(format!("cannot start the thread drawing the liquid: {e}")))?;
+            .map_err(|e| LogError::Drawing(format!("cannot start the thread drawing the liquid: {e}")))?;
         Ok(Drawer { tx: Some(tx), handle: Some(handle) })
     }
 
     /// Queue vessel `vessel`'s solids `cut` at this frame (`frame`, `time` s).
-    pub fn draw(&self, frame: i64, time: f64, vessel: usize, cut: Cut) -> Result<(), Error> {
-        let tx = self.tx.as_ref().ok_or_else(|| Error::Other("the liquid drawing has finished".into()))?;
+    pub fn draw(&self, frame: i64, time: f64, vessel: usize, cut: Cut) -> Result<(), LogError> {
+        let tx = self.tx.as_ref().ok_or_else(|| LogError::Drawing("the liquid drawing has finished".into()))?;
         if tx.send(Message::Draw(Job { frame, time, vessel, cut })).is_err() {
             return Err(self.failure());
         }
@@ -71,7 +71,7 @@ impl Drawer {
     }
 
     /// Wait until everything queued is logged.
-    pub fn sync(&self) -> Result<(), Error> {
+    pub fn sync(&self) -> Result<(), LogError> {
         let Some(tx) = self.tx.as_ref() else { return Ok(()) };
         let (done, wait) = mpsc::channel();
         if tx.send(Message::Sync(done)).is_err() || wait.recv().is_err() {
@@ -81,17 +81,17 @@ impl Drawer {
     }
 
     /// Drain the queue and stop the thread (again: nothing).
-    pub fn finish(&mut self) -> Result<(), Error> {
+    pub fn finish(&mut self) -> Result<(), LogError> {
         self.tx = None;
         match self.handle.take().map(|h| h.join()) {
             None | Some(Ok(Ok(()))) => Ok(()),
             Some(Ok(Err(e))) => Err(rr(e)),
-            Some(Err(_)) => Err(Error::Other("the thread drawing the liquid panicked".into())),
+            Some(Err(_)) => Err(LogError::Drawing("the thread drawing the liquid panicked".into())),
         }
     }
 
-    fn failure(&self) -> Error {
-        Error::Other("the thread drawing the liquid stopped".into())
+    fn failure(&self) -> LogError {
+        LogError::Drawing("the thread drawing the liquid stopped".into())
     }
 }
 
@@ -118,7 +118,7 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
         cols.begin(rec, job.frame, job.time).map_err(|e| e.to_string())?;
         let v = &vessels[job.vessel];
         let bodies = job.cut.bodies(|k| &vessels[k].vessel);
-        let compound = v.vessel.parts.is_some();
+        let compound = v.vessel.is_compound();
         let path =
             |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
         let mut row = |path: rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>| {

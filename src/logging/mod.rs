@@ -6,6 +6,7 @@
 //! [`inspector`] (`decant vessel show`) and [`readback`] (reading recordings back).
 
 mod blueprint;
+pub mod bundle;
 mod cases;
 mod columns;
 pub mod inspector;
@@ -16,7 +17,7 @@ mod recorder;
 
 use std::path::{Path, PathBuf};
 
-use crate::error::Error;
+use crate::input::InputError;
 
 #[allow(unused_imports)]
 use blueprint::*;
@@ -43,17 +44,26 @@ pub enum LogError {
     /// The bundle could not be serialised.
     #[error("the bundle: {0}")]
     Bundle(#[from] serde_json::Error),
+    /// A recording or a file it names is not what it should be (exit code 2, as any bad input).
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// The thread drawing the liquid failed.
+    #[error("{0}")]
+    Drawing(String),
 }
 
-fn rr(e: impl std::fmt::Display) -> Error {
-    LogError::Rerun(e.to_string()).into()
+fn rr(e: impl std::fmt::Display) -> LogError {
+    LogError::Rerun(e.to_string())
 }
 
 /// Create the folder `path` is in, if it has one.
-fn create_parent(path: &Path) -> Result<(), Error> {
+fn create_parent(path: &Path) -> Result<(), LogError> {
     match path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        Some(dir) => std::fs::create_dir_all(dir)
-            .map_err(|source| LogError::Io { what: "create", path: dir.to_path_buf(), source }.into()),
+        Some(dir) => std::fs::create_dir_all(dir).map_err(|source| LogError::Io {
+            what: "create",
+            path: dir.to_path_buf(),
+            source,
+        }),
         None => Ok(()),
     }
 }

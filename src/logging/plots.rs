@@ -1,7 +1,6 @@
 //! The report plots as recordings: a log–log scatter drawn as a page (`decant report accuracy --save`).
 
 use super::*;
-use crate::error::Error;
 use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView};
 use rerun::external::re_sdk_types::blueprint::components::PanelState;
 use std::path::Path;
@@ -69,7 +68,7 @@ impl Axes {
 /// down (the plot area 1000 × 600, decades on both axes with their grid and labels, the floor
 /// for exact answers, the axis titles), one entity per series (`report/series/{k}`: its points,
 /// joined in order, in its colour) and a legend (`report/legend`) naming each series.
-pub fn save_plot(path: &Path, title: &str, x: &str, y: &str, series: &[Series]) -> Result<(), Error> {
+pub fn save_plot(path: &Path, title: &str, x: &str, y: &str, series: &[Series]) -> Result<(), LogError> {
     let rec =
         rerun::RecordingStreamBuilder::new("decant-report").recording_name(title.to_string()).save(path).map_err(rr)?;
     let (left, top, pw, ph) = (0.0, 0.0, 1000.0, 600.0);

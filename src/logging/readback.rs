@@ -25,7 +25,7 @@ use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 
 use super::LogError;
-use crate::error::{Error, InputError};
+use crate::input::InputError;
 
 /// Frame value of static data.
 pub const STATIC: i64 = i64::MIN;
@@ -107,7 +107,7 @@ fn meshes_on(chunk: &Chunk, timeline: rerun::TimelineName) -> Vec<(i64, Mesh)> {
 impl Logged {
     /// The session and files the recording at `path` embeds (`meta/bundle`), or an input error
     /// naming it, with `fix` as what to give instead.
-    pub fn bundle(&self, path: &Path, fix: &str) -> Result<crate::session::bundle::Bundle, InputError> {
+    pub fn bundle(&self, path: &Path, fix: &str) -> Result<crate::logging::bundle::Bundle, InputError> {
         let text = self
             .documents
             .get("meta/bundle")
@@ -118,7 +118,7 @@ impl Logged {
     }
 
     /// Decode messages (e.g. from a memory sink).
-    pub fn from_messages(msgs: impl IntoIterator<Item = LogMsg>) -> Result<Logged, Error> {
+    pub fn from_messages(msgs: impl IntoIterator<Item = LogMsg>) -> Result<Logged, LogError> {
         let mut out = Logged::default();
         for msg in msgs {
             match msg {
@@ -143,7 +143,7 @@ impl Logged {
     }
 
     /// Decode a `.rrd` file.
-    pub fn from_file(path: &Path) -> Result<Logged, Error> {
+    pub fn from_file(path: &Path) -> Result<Logged, LogError> {
         let file = std::fs::File::open(path).map_err(|e| {
             InputError::new(Some(path), "", format!("cannot open the recording: {e}"), "give the path of a .rrd file")
         })?;
@@ -162,7 +162,7 @@ impl Logged {
     }
 
     /// How many recordings (not blueprints) a `.rrd` file holds data for.
-    pub fn recordings_in(path: &Path) -> Result<usize, Error> {
+    pub fn recordings_in(path: &Path) -> Result<usize, LogError> {
         let file = std::fs::File::open(path).map_err(|e| {
             InputError::new(Some(path), "", format!("cannot open the recording: {e}"), "give the path of a .rrd file")
         })?;

@@ -1,10 +1,9 @@
 //! The recorder: a read-only pass over the world and each step's report, turned into Rerun calls (entity paths are a contract, see README.md).
 
 use super::*;
-use crate::error::Error;
+use crate::logging::bundle::Bundle;
 use crate::plan::{Plan, Streams};
 use crate::session::Session;
-use crate::session::bundle::Bundle;
 use crate::simulation::{Event, Observer, StepReport, World};
 use glam::DVec3;
 use rerun::RecordingStream;
@@ -38,7 +37,7 @@ pub enum Level {
 /// A pose as logged: centre and quaternion components (for change detection).
 pub(super) type PoseKey = ([f64; 3], [f64; 4]);
 
-pub(super) fn pose_key(p: crate::session::Pose) -> PoseKey {
+pub(super) fn pose_key(p: crate::pose::Pose) -> PoseKey {
     (p.center.to_array(), p.rotation.to_array())
 }
 
@@ -63,9 +62,9 @@ pub(super) struct SurfaceMark {
 impl SurfaceMark {
     fn of(world: &World, j: usize) -> SurfaceMark {
         let st = &world.vessels[j];
-        let levels = match world.session.vessels[j].vessel.parts {
-            Some(_) => st.bodies.iter().map(|b| (b.parts.clone(), b.level)).collect(),
-            None => vec![(Vec::new(), st.surface_level())],
+        let levels = match world.session.vessels[j].vessel.kind {
+            crate::vessel::Kind::Compound(_) => st.bodies.iter().map(|b| (b.parts.clone(), b.level)).collect(),
+            crate::vessel::Kind::Convex => vec![(Vec::new(), st.surface_level())],
         };
         let inv = st.pose.rotation.inverse();
         SurfaceMark {
@@ -364,7 +363,7 @@ fn send_layout(
     shown: &Shown,
     samples: Samples,
     eye: &rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
-) -> Result<(), Error> {
+) -> Result<(), LogError> {
     let (layout, world_view, legends) = blueprint(streams, shown, samples);
     let mut properties: Vec<(rerun::EntityPath, &'static str, &dyn rerun::AsComponents)> =
         vec![(world_view, "EyeControls3D", eye)];
@@ -448,7 +447,7 @@ impl Recorder {
         bundle: &Bundle,
         plan: &Plan,
         drawing: Drawing,
-    ) -> Result<Recorder, Error> {
+    ) -> Result<Recorder, LogError> {
         let streams = plan.streams.clone();
         let live = !matches!(sink, Sink::File(_) | Sink::Memory);
         let builder = rerun::RecordingStreamBuilder::new("decant")
@@ -469,7 +468,7 @@ impl Recorder {
         rec.set_log_time_enabled(false);
         let ids: Vec<String> = session.vessels.iter().map(|v| v.id.clone()).collect();
         let parts: Vec<usize> =
-            session.vessels.iter().map(|v| v.vessel.parts.as_deref().map_or(0, |c| c.parts.len())).collect();
+            session.vessels.iter().map(|v| v.vessel.compound().map_or(0, |c| c.parts.len())).collect();
         let swinging = streams.swinging.clone();
         let shown = most_active(&vec![0.0; ids.len()]);
         let bounds = scene_bounds(session, bundle.frames);
@@ -541,14 +540,14 @@ impl Recorder {
         Ok(r)
     }
 
-    fn statics(&self, session: &Session, name: &str, bundle: &Bundle) -> Result<(), Error> {
+    fn statics(&self, session: &Session, name: &str, bundle: &Bundle) -> Result<(), LogError> {
         let rec = &self.rec;
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP()).map_err(rr)?;
         for (k, sv) in session.vessels.iter().enumerate() {
             let base = format!("world/vessels/{}", sv.id);
             let outer = &sv.vessel.outer;
             let colour = self.vessel_colour(k);
-            if let Some(c) = sv.vessel.parts.as_deref() {
+            if let Some(c) = sv.vessel.compound() {
                 self.compound_statics(&base, c, colour)?;
             } else {
                 rec.log_static(format!("{base}/hull"), &mesh(&outer.vertices, &outer.triangles, colour, 24))
@@ -608,7 +607,7 @@ impl Recorder {
 
     /// Each table in use as a static `Tensor` at `lut/{vessel}` with named dimensions, and a
     /// note of what its axes mean. Tables over 2²² values are described but not logged.
-    fn table_statics(&self, world: &World) -> Result<(), Error> {
+    fn table_statics(&self, world: &World) -> Result<(), LogError> {
         for (j, id) in self.ids.iter().enumerate() {
             let Some(t) = world.tables(j) else { continue };
             let Some(d) = t.cavity.dense() else { continue };
@@ -658,11 +657,11 @@ impl Recorder {
     /// compound vessel's part tables the slice is v(H) of the liquid filling from the lowest
     /// point, the point the highest body's level and what the bodies hold by the tables at their
     /// levels, and the error that less the exact parts' volumes at the same levels.
-    fn log_table(&self, world: &World, j: usize) -> Result<(), Error> {
+    fn log_table(&self, world: &World, j: usize) -> Result<(), LogError> {
         use crate::vessel::pockets::{PartTable, fill_below, volume_and_area};
         let Some(tables) = world.tables(j) else { return Ok(()) };
         let (view, st) = (world.view(j), &world.vessels[j]);
-        let compound = world.session.vessels[j].vessel.parts.as_deref();
+        let compound = world.session.vessels[j].vessel.compound();
         let lut = tables.parts.as_deref().map(|l| l as &dyn PartTable);
         let up = view.up();
         let turn = st.pose.rotation.to_array();
@@ -703,7 +702,7 @@ impl Recorder {
 
     /// Log the state after a step (or the initial state with `report = None`): each vessel, the
     /// liquid accounting, the particles, and the step's solver figures and events.
-    pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), Error> {
+    pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), LogError> {
         self.rec.set_time_sequence("frame", world.frame as i64);
         self.rec.set_duration_secs("sim_time", world.time());
         self.cols.borrow_mut().begin(&self.rec, world.frame as i64, world.time())?;
@@ -731,7 +730,7 @@ impl Recorder {
     }
 
     /// Vessel `j`'s transform and overflow point, when its pose changed.
-    fn log_pose(&mut self, world: &World, j: usize) -> Result<(), Error> {
+    fn log_pose(&mut self, world: &World, j: usize) -> Result<(), LogError> {
         let st = &world.vessels[j];
         let key = pose_key(st.pose);
         if self.last[j].pose == Some(key) {
@@ -745,7 +744,7 @@ impl Recorder {
             cols.transform(slot, v3(st.pose.center), q.as_quat().to_array());
         }
         // The overflow point is a rim vertex (or a part's): logged when it moves.
-        let overflow = v3(match world.session.vessels[j].vessel.parts.as_deref() {
+        let overflow = v3(match world.session.vessels[j].vessel.compound() {
             Some(c) => c.overflow_point(world.view(j).up()),
             None => world.view(j).exact().overflow_local(),
         });
@@ -765,7 +764,7 @@ impl Recorder {
     /// for every vessel of a small scene, at the end for the most active of a large one (each
     /// series is a chunk of its own, and a thousand vessels' styling cost more than their
     /// values). A series dragged into a plot from the streams panel has the viewer's own.
-    fn style_series(&self, shown: &[usize]) -> Result<(), Error> {
+    fn style_series(&self, shown: &[usize]) -> Result<(), LogError> {
         for &j in shown {
             if std::mem::replace(&mut self.styled.borrow_mut()[j], true) {
                 continue;
@@ -814,7 +813,7 @@ impl Recorder {
         base: &str,
         c: &crate::vessel::compound::Compound,
         colour: [u8; 3],
-    ) -> Result<(), Error> {
+    ) -> Result<(), LogError> {
         for (k, h) in c.parts.iter().enumerate() {
             self.rec
                 .log_static(format!("{base}/parts/{k}"), &mesh(&h.vertices, &h.triangles, colour, 20))
@@ -845,7 +844,7 @@ impl Recorder {
     /// A compound vessel's bodies: one surface each (`surface/{k}`: each part's section at the
     /// body's level, outline and fill), when the pose or the bodies changed; surfaces of bodies
     /// that are gone are cleared.
-    fn log_bodies(&mut self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), Error> {
+    fn log_bodies(&mut self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), LogError> {
         let st = &world.vessels[j];
         let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
         let up = world.view(j).up();
@@ -881,7 +880,7 @@ impl Recorder {
             let (mut positions, mut triangles) = (Vec::new(), Vec::new());
             for (ring, holes) in sections.iter().zip(&holes) {
                 let first = positions.len() as u32;
-                let (p, t) = crate::surface::triangulate(ring, holes, up);
+                let (p, t) = crate::vessel::polygon::triangulate(ring, holes, up);
                 positions.extend(p.iter().map(|p| v3(*p)));
                 triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
             }
@@ -926,7 +925,7 @@ impl Recorder {
         let (st, v, view) = (&world.vessels[j], &world.session.vessels[j].vessel, world.view(j));
         let up = view.up();
         // Heights from F: a compound vessel's own overflow point, a convex one's.
-        let fh = match v.parts.as_deref() {
+        let fh = match v.compound() {
             Some(c) => up.dot(c.overflow_point(up)),
             None => view.overflow_height(),
         };
@@ -953,8 +952,8 @@ impl Recorder {
     /// Vessel `j`'s free surface ([`crate::surface::free`]: outline and fill, the vessels dipped
     /// into it cut out), when what it depends on changed: the pose, the level, whether it holds
     /// liquid, and the poses of the vessels dipped in.
-    fn log_surface(&mut self, world: &World, j: usize) -> Result<(), Error> {
-        if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
+    fn log_surface(&mut self, world: &World, j: usize) -> Result<(), LogError> {
+        if let Some(c) = world.session.vessels[j].vessel.compound() {
             return self.log_bodies(world, j, c);
         }
         let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
@@ -1014,7 +1013,7 @@ impl Recorder {
     }
 
     /// The particles in flight (within the budget) and their count.
-    fn log_particles(&mut self, world: &World) -> Result<(), Error> {
+    fn log_particles(&mut self, world: &World) -> Result<(), LogError> {
         let p = &world.particles;
         if self.streams.particles {
             self.scalar(self.particle_count.clone(), p.len() as f64);
@@ -1054,7 +1053,7 @@ impl Recorder {
     }
 
     /// Each uphold solve of the step: iterations, last residual and the convergence curve.
-    fn log_solver(&self, report: &StepReport) -> Result<(), Error> {
+    fn log_solver(&self, report: &StepReport) -> Result<(), LogError> {
         if !report.upholds.is_empty() {
             self.solver_logged.set(true);
         }
@@ -1087,7 +1086,7 @@ impl Recorder {
             a[j].0 += (st.volume - a[j].1).abs();
             a[j].1 = st.volume;
         }
-        if let Some(c) = world.session.vessels[j].vessel.parts.as_deref() {
+        if let Some(c) = world.session.vessels[j].vessel.compound() {
             use crate::vessel::pockets::{PartTable, volume_and_area};
             let up = world.view(j).up();
             // The parts' volumes as the run has them: its part tables where it uses them.
@@ -1120,7 +1119,7 @@ impl Recorder {
 
     /// A swinging vessel's acceleration (three components, cm/s²), its surface's tilt from world
     /// up (degrees), and an arrow for g − a at C (1 cm per 100 cm/s², in the vessel frame).
-    fn log_swing(&self, world: &World, j: usize) -> Result<(), Error> {
+    fn log_swing(&self, world: &World, j: usize) -> Result<(), LogError> {
         let st = &world.vessels[j];
         let id = &self.ids[j];
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
@@ -1161,12 +1160,12 @@ impl Recorder {
     }
 
     /// Log one line to `events` at the current time.
-    pub fn event(&self, level: Level, text: &str) -> Result<(), Error> {
+    pub fn event(&self, level: Level, text: &str) -> Result<(), LogError> {
         self.rec.log("events", &rerun::TextLog::new(text).with_level(text_level(level))).map_err(rr)
     }
 
     /// Flush and close: for a file, this writes the footer.
-    pub fn finish(&self) -> Result<(), Error> {
+    pub fn finish(&self) -> Result<(), LogError> {
         if let Some(d) = self.drawer.borrow_mut().as_mut() {
             d.finish()?;
         }
@@ -1205,7 +1204,7 @@ impl Recorder {
     /// of a compound vessel), translucent in its colour; solids no longer there are cleared. They
     /// are drawn when liquid appears and again when the change is visible ([`LiquidMark::due`]),
     /// and on the last frame; cleared at once when the vessel empties.
-    fn log_liquid_body(&mut self, world: &World, j: usize) -> Result<(), Error> {
+    fn log_liquid_body(&mut self, world: &World, j: usize) -> Result<(), LogError> {
         if !self.liquid_body {
             return Ok(());
         }
@@ -1259,10 +1258,10 @@ impl Recorder {
     }
 }
 
-impl Observer for Recorder {
+impl<E: From<LogError>> Observer<E> for Recorder {
     /// Log the step, and an error line when the accounting identity fails by more than 1e-9 of
     /// the supply.
-    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), Error> {
+    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), E> {
         self.frame(world, Some(report))?;
         let err = world.conservation_error();
         if err.abs() > 1e-9 * world.supplied().max(1.0) {

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use crate::error::{InputError, num};
+use crate::input::{InputError, num};
 
 /// One check as written in the session file.
 #[derive(Clone, Debug, Deserialize)]

@@ -6,9 +6,10 @@ use glam::{DQuat, DVec3};
 use serde::Deserialize;
 use serde_json::Value;
 
-use super::{Faucet, Pose, PoseSource, PoseTrack, Session, SessionVessel};
-use crate::error::{InputError, num};
-use crate::pose::{self, Tilt};
+use super::{Faucet, Session, SessionVessel};
+use crate::input::{InputError, num};
+use crate::pose::{Pose, PoseSource, PoseTrack};
+use crate::tilt::{self, Tilt};
 
 /// Most frames a session may ask for (about 11 hours at 24 fps): keeps memory and time bounded.
 pub const MAX_FRAMES: u64 = 1_000_000;
@@ -219,7 +220,7 @@ fn pose_of(file: &Path, at: &str, raw: &RawPose) -> Result<Pose, InputError> {
     let angle = |name: &str, x: f64| finite(file, &format!("{at}.{name}"), x, 1e6).map(f64::to_radians);
     let tilt = Tilt { theta: angle("theta", raw.theta)?, phi: angle("phi", raw.phi)? };
     let psi = angle("psi", raw.psi)?;
-    Ok(Pose { center, rotation: pose::rotation(tilt, psi) })
+    Ok(Pose { center, rotation: tilt::rotation(tilt, psi) })
 }
 
 /// The fix for a frame count out of range, with what it would cost.
@@ -255,6 +256,54 @@ fn flight_time(y: f64, vy: f64, g: f64, drain: f64, limit: f64) -> f64 {
 
 /// Load and validate a session file; vessel shapes and CSVs are read relative to its folder.
 pub fn load(path: &Path) -> Result<Session, InputError> {
+    let raw = read(path)?;
+    let _ = raw.description;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let c = constants(path, &raw)?;
+    let name = raw.name.unwrap_or_else(|| path.file_stem().and_then(|s| s.to_str()).unwrap_or("session").to_string());
+    if raw.vessels.is_empty() && raw.faucets.is_empty() {
+        return Err(err(path, "vessels", "the session has no vessels and no faucets", "add at least one vessel"));
+    }
+    let mut vessels: Vec<SessionVessel> = Vec::new();
+    let mut warnings = Vec::new();
+    let mut shapes = Vec::new();
+    for (i, rv) in raw.vessels.iter().enumerate() {
+        let at = format!("vessels[{i}]");
+        if rv.id.is_empty() || vessels.iter().any(|v| v.id == rv.id) {
+            return Err(err(
+                path,
+                format!("{at}.id"),
+                format!("id `{}` is empty or used twice", rv.id),
+                "give every vessel its own id",
+            ));
+        }
+        let (v, shape_warnings) = vessel(path, dir, &at, rv, &mut shapes)?;
+        warnings.extend(shape_warnings.iter().map(|w| format!("{}: {w}", rv.id)));
+        vessels.push(v);
+    }
+    let faucets: Vec<Faucet> =
+        raw.faucets.iter().enumerate().map(|(i, rf)| faucet(path, i, rf, c.exchange_rate)).collect::<Result<_, _>>()?;
+    let frames = raw.frames as u64;
+    within_particle_budget(path, &c, frames, &faucets, &vessels)?;
+    let ids: Vec<String> = vessels.iter().map(|v| v.id.clone()).collect();
+    let expect = super::expect::validate(raw.expect, &ids, path)?;
+    Ok(Session {
+        name,
+        path: path.to_path_buf(),
+        expect,
+        frame_rate: c.frame_rate,
+        frames,
+        exchange_rate: c.exchange_rate,
+        gravity: c.gravity,
+        drain_height: c.drain_height,
+        vessels,
+        faucets,
+        warnings,
+    })
+}
+
+/// The file read and parsed (its fields typed, not yet validated).
+fn read(path: &Path) -> Result<RawSession, InputError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         err(
             path,
@@ -267,14 +316,23 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
         return Err(err(path, "", "the file is empty", "write a session JSON object (see README.md)"));
     }
     let de = &mut serde_json::Deserializer::from_str(&text);
-    let raw: RawSession = serde_path_to_error::deserialize(de).map_err(|e| {
+    serde_path_to_error::deserialize(de).map_err(|e| {
         let at = e.path().to_string();
         let at = if at == "." { String::new() } else { at };
         err(path, at, e.into_inner().to_string(), "see the session file format in README.md")
-    })?;
-    let _ = raw.description;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = raw.name.unwrap_or_else(|| path.file_stem().and_then(|s| s.to_str()).unwrap_or("session").to_string());
+    })
+}
+
+/// A session's constants, validated.
+struct Constants {
+    frame_rate: f64,
+    exchange_rate: f64,
+    gravity: f64,
+    drain_height: f64,
+}
+
+/// The frame rate, frame count, exchange rate, gravity and drain height, each in its range.
+fn constants(path: &Path, raw: &RawSession) -> Result<Constants, InputError> {
     let frame_rate = raw.frame_rate;
     if !(frame_rate > 0.0 && frame_rate <= 1e6) {
         return Err(err(
@@ -303,168 +361,198 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
     }
     let gravity = finite(path, "gravity", raw.gravity, 1e7)?;
     let drain_height = finite(path, "drain_height", raw.drain_height, 1e9)?;
-    if raw.vessels.is_empty() && raw.faucets.is_empty() {
-        return Err(err(path, "vessels", "the session has no vessels and no faucets", "add at least one vessel"));
+    Ok(Constants { frame_rate, exchange_rate, gravity, drain_height })
+}
+
+/// Shape files read so far: the vessels loaded from one share its geometry (and its warnings).
+type Shapes = Vec<(PathBuf, std::sync::Arc<crate::vessel::Vessel>, Vec<String>)>;
+
+/// Vessel `at` of the file: its shape, pose stream, surface, outflow and initial volume.
+fn vessel(
+    path: &Path,
+    dir: &Path,
+    at: &str,
+    rv: &RawVessel,
+    shapes: &mut Shapes,
+) -> Result<(SessionVessel, Vec<String>), InputError> {
+    let shape_path = dir.join(&rv.shape);
+    let (vessel, shape_warnings) = shape(path, at, &shape_path, shapes)?;
+    let mut track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
+    let surface = surface_mode(path, &format!("{at}.surface"), rv.surface.as_ref())?;
+    let outflow = outflow(path, &format!("{at}.outflow"), rv.outflow.as_ref())?;
+    interpolation(path, at, rv.interpolation.as_deref(), &mut track)?;
+    let smoothing_s = smoothing(path, at, rv.smoothing_s)?;
+    let volume = initial_volume(path, at, rv.volume.as_ref(), &vessel, &track)?;
+    let v =
+        SessionVessel { id: rv.id.clone(), shape: shape_path, vessel, volume, track, surface, smoothing_s, outflow };
+    Ok((v, shape_warnings))
+}
+
+/// The shape at `shape_path`, read once: a compound vessel, or else a convex one.
+fn shape(
+    path: &Path,
+    at: &str,
+    shape_path: &Path,
+    shapes: &mut Shapes,
+) -> Result<(std::sync::Arc<crate::vessel::Vessel>, Vec<String>), InputError> {
+    if let Some((_, v, w)) = shapes.iter().find(|(p, ..)| p == shape_path) {
+        return Ok((std::sync::Arc::clone(v), w.clone()));
     }
-    let mut vessels = Vec::new();
-    let mut warnings = Vec::new();
-    let mut shapes: Vec<(PathBuf, std::sync::Arc<crate::vessel::Vessel>, Vec<String>)> = Vec::new();
-    for (i, rv) in raw.vessels.iter().enumerate() {
-        let at = format!("vessels[{i}]");
-        if rv.id.is_empty() || vessels.iter().any(|v: &SessionVessel| v.id == rv.id) {
+    let l = crate::vessel::file::load_compound(shape_path)
+        .map(|c| {
+            c.map(|c| crate::vessel::file::LoadedVessel {
+                vessel: c.vessel,
+                path: shape_path.to_path_buf(),
+                warnings: c.warnings,
+                mesh: c.mesh,
+            })
+        })
+        .and_then(|c| c.map_or_else(|| crate::vessel::file::load(shape_path), Ok))
+        .map_err(|e| InputError {
+            location: format!(
+                "{at}.shape → {}{}",
+                e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
+                if e.location.is_empty() { String::new() } else { format!(": {}", e.location) }
+            ),
+            file: Some(path.to_path_buf()),
+            ..e
+        })?;
+    let v = std::sync::Arc::new(l.vessel);
+    shapes.push((shape_path.to_path_buf(), std::sync::Arc::clone(&v), l.warnings.clone()));
+    Ok((v, l.warnings))
+}
+
+/// `interpolation`: linear (the default) or, for scripted keyframes, a cubic spline through the centres.
+fn interpolation(path: &Path, at: &str, interpolation: Option<&str>, track: &mut PoseTrack) -> Result<(), InputError> {
+    match interpolation {
+        None | Some("linear") => {}
+        Some("cubic") if track.source == PoseSource::Scripted => {
+            let centres: Vec<DVec3> = track.poses.iter().map(|p| p.center).collect();
+            track.spline = Some(std::sync::Arc::new(crate::pose::spline::Spline::new(&track.times, &centres)));
+        }
+        Some("cubic") => {
             return Err(err(
                 path,
-                format!("{at}.id"),
-                format!("id `{}` is empty or used twice", rv.id),
-                "give every vessel its own id",
+                format!("{at}.interpolation"),
+                "cubic interpolation is for scripted keyframes",
+                "drop it: a recorded stream is smoothed (smoothing_s), a fixed pose does not move",
             ));
         }
-        let shape_path = dir.join(&rv.shape);
-        // A shape file is read once: the vessels loaded from it share its geometry.
-        let (vessel, shape_warnings) = match shapes.iter().find(|(p, ..)| *p == shape_path) {
-            Some((_, v, w)) => (std::sync::Arc::clone(v), w.clone()),
-            None => {
-                let l = crate::vessel::file::load_compound(&shape_path)
-                    .map(|c| {
-                        c.map(|c| crate::vessel::file::LoadedVessel {
-                            vessel: c.vessel,
-                            path: shape_path.clone(),
-                            warnings: c.warnings,
-                            mesh: c.mesh,
-                        })
-                    })
-                    .and_then(|c| c.map_or_else(|| crate::vessel::file::load(&shape_path), Ok))
-                    .map_err(|e| InputError {
-                        location: format!(
-                            "{at}.shape → {}{}",
-                            e.file.as_ref().map(|f| f.display().to_string()).unwrap_or_default(),
-                            if e.location.is_empty() { String::new() } else { format!(": {}", e.location) }
-                        ),
-                        file: Some(path.to_path_buf()),
-                        ..e
-                    })?;
-                let v = std::sync::Arc::new(l.vessel);
-                shapes.push((shape_path.clone(), std::sync::Arc::clone(&v), l.warnings.clone()));
-                (v, l.warnings)
-            }
-        };
-        let mut track = track(path, dir, &format!("{at}.pose"), &rv.pose)?;
-        let surface = surface_mode(path, &format!("{at}.surface"), rv.surface.as_ref())?;
-        let outflow = outflow(path, &format!("{at}.outflow"), rv.outflow.as_ref())?;
-        match rv.interpolation.as_deref() {
-            None | Some("linear") => {}
-            Some("cubic") if track.source == PoseSource::Scripted => {
-                let centres: Vec<DVec3> = track.poses.iter().map(|p| p.center).collect();
-                track.spline = Some(std::sync::Arc::new(crate::session::spline::Spline::new(&track.times, &centres)));
-            }
-            Some("cubic") => {
-                return Err(err(
-                    path,
-                    format!("{at}.interpolation"),
-                    "cubic interpolation is for scripted keyframes",
-                    "drop it: a recorded stream is smoothed (smoothing_s), a fixed pose does not move",
-                ));
-            }
-            Some(other) => {
-                return Err(err(
-                    path,
-                    format!("{at}.interpolation"),
-                    format!("`{other}` is not an interpolation"),
-                    "give \"linear\" or \"cubic\"",
-                ));
-            }
-        }
-        let smoothing_s = match rv.smoothing_s {
-            None => crate::swing::DEFAULT_SMOOTHING_S,
-            Some(w) if w > 0.0 && w.is_finite() && w <= 60.0 => w,
-            Some(w) => {
-                return Err(err(
-                    path,
-                    format!("{at}.smoothing_s"),
-                    format!("{} s is not a window", num(w)),
-                    "give a window in (0, 60] s",
-                ));
-            }
-        };
-        let vat = format!("{at}.volume");
-        let volume = match &rv.volume {
-            None => 0.0,
-            Some(Value::String(w)) if w == "full" => vessel.max_volume_at(track.at(0.0).rotation),
-            Some(Value::Number(x)) => finite(path, &vat, x.as_f64().unwrap_or(f64::NAN), 1e30)?,
-            Some(other) => {
-                return Err(err(
-                    path,
-                    vat,
-                    format!("{other} is not a volume"),
-                    "give the initial liquid volume in cc (≥ 0), or \"full\" for Vm at the first pose",
-                ));
-            }
-        };
-        if volume < 0.0 {
+        Some(other) => {
             return Err(err(
                 path,
-                format!("{at}.volume"),
-                format!("{} cc is negative", num(volume)),
-                "give the initial liquid volume ≥ 0 cc",
+                format!("{at}.interpolation"),
+                format!("`{other}` is not an interpolation"),
+                "give \"linear\" or \"cubic\"",
             ));
         }
-        warnings.extend(shape_warnings.iter().map(|w| format!("{}: {w}", rv.id)));
-        vessels.push(SessionVessel {
-            id: rv.id.clone(),
-            shape: shape_path,
-            vessel,
-            volume,
-            track,
-            surface,
-            smoothing_s,
-            outflow,
-        });
     }
-    let mut faucets = Vec::new();
-    for (i, rf) in raw.faucets.iter().enumerate() {
-        let at = format!("faucets[{i}]");
-        let rate = finite(path, &format!("{at}.rate_cc_per_s"), rf.rate_cc_per_s, 1e12)?;
-        if rate < 0.0 {
+    Ok(())
+}
+
+/// `smoothing_s`: the window for a recorded stream's acceleration, s.
+fn smoothing(path: &Path, at: &str, smoothing_s: Option<f64>) -> Result<f64, InputError> {
+    Ok(match smoothing_s {
+        None => crate::swing::DEFAULT_SMOOTHING_S,
+        Some(w) if w > 0.0 && w.is_finite() && w <= 60.0 => w,
+        Some(w) => {
             return Err(err(
                 path,
-                format!("{at}.rate_cc_per_s"),
-                format!("{} is negative", num(rate)),
-                "give a flow ≥ 0 cc/s",
+                format!("{at}.smoothing_s"),
+                format!("{} s is not a window", num(w)),
+                "give a window in (0, 60] s",
             ));
         }
-        if rate * exchange_rate > MAX_PARTICLE_RATE {
+    })
+}
+
+/// `volume`: cc at t = 0 (≥ 0), or "full" for Vm at the first pose.
+fn initial_volume(
+    path: &Path,
+    at: &str,
+    value: Option<&Value>,
+    vessel: &crate::vessel::Vessel,
+    track: &PoseTrack,
+) -> Result<f64, InputError> {
+    let vat = format!("{at}.volume");
+    let volume = match value {
+        None => 0.0,
+        Some(Value::String(w)) if w == "full" => vessel.max_volume_at(track.at(0.0).rotation),
+        Some(Value::Number(x)) => finite(path, &vat, x.as_f64().unwrap_or(f64::NAN), 1e30)?,
+        Some(other) => {
             return Err(err(
                 path,
-                format!("{at}.rate_cc_per_s"),
-                format!(
-                    "{rate} cc/s × {exchange_rate} particles/cc = {:.3e} particles/s is more than decant steps ({MAX_PARTICLE_RATE:e}/s; each particle takes 56 bytes)",
-                    rate * exchange_rate
-                ),
-                "lower the rate or the exchange_rate",
+                vat,
+                format!("{other} is not a volume"),
+                "give the initial liquid volume in cc (≥ 0), or \"full\" for Vm at the first pose",
             ));
         }
-        let start = finite(path, &format!("{at}.start"), rf.start, 1e9)?;
-        let stop =
-            if rf.stop.is_infinite() { f64::INFINITY } else { finite(path, &format!("{at}.stop"), rf.stop, 1e9)? };
-        if stop < start {
-            return Err(err(
-                path,
-                format!("{at}.stop"),
-                format!("stop {stop} s is before start {start} s"),
-                "give stop ≥ start",
-            ));
-        }
-        faucets.push(Faucet {
-            id: rf.id.clone(),
-            position: vec3(path, &format!("{at}.position"), rf.position)?,
-            velocity: vec3(path, &format!("{at}.velocity"), rf.velocity)?,
-            rate,
-            start,
-            stop,
-        });
+    };
+    if volume < 0.0 {
+        return Err(err(
+            path,
+            format!("{at}.volume"),
+            format!("{} cc is negative", num(volume)),
+            "give the initial liquid volume ≥ 0 cc",
+        ));
     }
-    // Refuse up front what could not be held: the particles in flight at once.
-    let duration = raw.frames as f64 / frame_rate;
+    Ok(volume)
+}
+
+/// Faucet `i`: its rate (within the particles decant steps), times, position and velocity.
+fn faucet(path: &Path, i: usize, rf: &RawFaucet, exchange_rate: f64) -> Result<Faucet, InputError> {
+    let at = format!("faucets[{i}]");
+    let rate = finite(path, &format!("{at}.rate_cc_per_s"), rf.rate_cc_per_s, 1e12)?;
+    if rate < 0.0 {
+        return Err(err(
+            path,
+            format!("{at}.rate_cc_per_s"),
+            format!("{} is negative", num(rate)),
+            "give a flow ≥ 0 cc/s",
+        ));
+    }
+    if rate * exchange_rate > MAX_PARTICLE_RATE {
+        return Err(err(
+            path,
+            format!("{at}.rate_cc_per_s"),
+            format!(
+                "{rate} cc/s × {exchange_rate} particles/cc = {:.3e} particles/s is more than decant steps ({MAX_PARTICLE_RATE:e}/s; each particle takes 56 bytes)",
+                rate * exchange_rate
+            ),
+            "lower the rate or the exchange_rate",
+        ));
+    }
+    let start = finite(path, &format!("{at}.start"), rf.start, 1e9)?;
+    let stop = if rf.stop.is_infinite() { f64::INFINITY } else { finite(path, &format!("{at}.stop"), rf.stop, 1e9)? };
+    if stop < start {
+        return Err(err(
+            path,
+            format!("{at}.stop"),
+            format!("stop {stop} s is before start {start} s"),
+            "give stop ≥ start",
+        ));
+    }
+    Ok(Faucet {
+        id: rf.id.clone(),
+        position: vec3(path, &format!("{at}.position"), rf.position)?,
+        velocity: vec3(path, &format!("{at}.velocity"), rf.velocity)?,
+        rate,
+        start,
+        stop,
+    })
+}
+
+/// Refuse up front what could not be held: the particles the faucets keep in flight at once,
+/// and an initial volume so far above Vm that spilling it at once would exceed them.
+fn within_particle_budget(
+    path: &Path,
+    c: &Constants,
+    frames: u64,
+    faucets: &[Faucet],
+    vessels: &[SessionVessel],
+) -> Result<(), InputError> {
+    let Constants { frame_rate, exchange_rate, gravity, drain_height } = *c;
+    let duration = frames as f64 / frame_rate;
     let mut peak = 0.0;
     for (i, f) in faucets.iter().enumerate() {
         let emitting = (f.stop.min(duration) - f.start).max(0.0);
@@ -500,21 +588,7 @@ pub fn load(path: &Path) -> Result<Session, InputError> {
             ));
         }
     }
-    let ids: Vec<String> = vessels.iter().map(|v| v.id.clone()).collect();
-    let expect = super::expect::validate(raw.expect, &ids, path)?;
-    Ok(Session {
-        name,
-        path: path.to_path_buf(),
-        expect,
-        frame_rate,
-        frames: raw.frames as u64,
-        exchange_rate,
-        gravity,
-        drain_height,
-        vessels,
-        faucets,
-        warnings,
-    })
+    Ok(())
 }
 
 /// A `pose` value: one object (fixed), an array of keyframes (scripted), or a CSV path (recorded).
@@ -638,7 +712,7 @@ pub fn recorded(path: &Path) -> Result<PoseTrack, InputError> {
         }
         let center = DVec3::new(x[1], x[2], x[3]);
         let rotation = if euler {
-            pose::rotation(Tilt::from_degrees(x[4], x[5]), x[6].to_radians())
+            tilt::rotation(Tilt::from_degrees(x[4], x[5]), x[6].to_radians())
         } else {
             let q = DQuat::from_xyzw(x[5], x[6], x[7], x[4]);
             if q.length() < 1e-6 {

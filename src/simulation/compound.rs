@@ -7,7 +7,7 @@ use glam::DVec3;
 
 use super::{Event, UpholdReport, World};
 use crate::interaction::{dip, flow_in, uphold};
-use crate::pose;
+use crate::tilt;
 use std::sync::Arc;
 
 use crate::tables::{VesselTables, View};
@@ -62,13 +62,13 @@ pub(super) fn body_events(vessel: usize, before: &[Body], after: &[Body], out: &
 impl<'s> World<'s> {
     /// Vessel `j`'s compound cavity, if it is compound.
     pub(super) fn compound(&self, j: usize) -> Option<&Compound> {
-        self.session.vessels[j].vessel.parts.as_deref()
+        self.session.vessels[j].vessel.compound()
     }
 
     /// Vessel `j`'s volume: its bodies and what is due to spill.
     pub(super) fn sync_volume(&mut self, j: usize) {
         let st = &mut self.vessels[j];
-        st.volume = st.bodies.iter().map(|b| b.volume).sum::<f64>() + self.due[j];
+        st.volume = st.bodies.iter().map(|b| b.volume).sum::<f64>() + self.kept[j].due;
     }
 
     /// Up along vessel `j`'s surface normal in its frame (world up for a level surface): the
@@ -82,13 +82,13 @@ impl<'s> World<'s> {
     /// changed from `old_up` ([`Pockets::turned`]); what reaches the mouth is due to spill.
     pub(super) fn turn_bodies(&mut self, j: usize, old_up: DVec3) {
         let s = self.session;
-        let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let Some(c) = s.vessels[j].vessel.compound() else { return };
         let up = self.up_of(j);
-        let tables = self.tables[j].clone();
+        let tables = self.kept[j].tables.clone();
         let st = &self.vessels[j];
         let (p, spilled) = Pockets::turned(c, &st.bodies, old_up, up, part_table(&tables));
         self.vessels[j].bodies = p.into_bodies();
-        self.due[j] += spilled;
+        self.kept[j].due += spilled;
         self.sync_volume(j);
     }
 
@@ -96,16 +96,16 @@ impl<'s> World<'s> {
     /// lands where it falls ([`Pockets::catch`]), in order; what reaches the mouth is due to spill.
     pub(super) fn catch_into_bodies(&mut self, j: usize, entries: impl Iterator<Item = DVec3>, volume: f64) {
         let s = self.session;
-        let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let Some(c) = s.vessels[j].vessel.compound() else { return };
         let up = self.up_of(j);
-        let tables = self.tables[j].clone();
+        let tables = self.kept[j].tables.clone();
         let mut p = Pockets::with_by(c, up, std::mem::take(&mut self.vessels[j].bodies), part_table(&tables));
         let mut spilled = 0.0;
         for x in entries {
             spilled += p.catch(x, volume);
         }
         self.vessels[j].bodies = p.into_bodies();
-        self.due[j] += spilled;
+        self.kept[j].due += spilled;
         self.sync_volume(j);
     }
 
@@ -113,10 +113,10 @@ impl<'s> World<'s> {
     /// end of the step.
     pub(super) fn compound_levels(&mut self, j: usize) {
         let s = self.session;
-        let Some(c) = s.vessels[j].vessel.parts.as_deref() else { return };
+        let Some(c) = s.vessels[j].vessel.compound() else { return };
         let up = self.up_of(j);
         let moving = s.vessels[j].surface != crate::swing::SurfaceMode::Level;
-        let tables = self.tables[j].clone();
+        let tables = self.kept[j].tables.clone();
         let st = &mut self.vessels[j];
         let height = level_of_bodies(c, up, &st.bodies);
         st.height = st.upheld.map_or(height, |u| height.max(u.1));
@@ -137,12 +137,12 @@ impl<'s> World<'s> {
     /// settle lets the excess go).
     pub(super) fn resettle_body(&mut self, views: &[View<'s>], u: &UpholdReport) {
         let (c, s) = (u.container, self.session);
-        let Some(cc) = s.vessels[c].vessel.parts.as_deref() else { return };
-        let (Some(kept), Some((_, last))) = (self.kept[c], self.vessels[c].upheld) else { return };
+        let Some(cc) = s.vessels[c].vessel.compound() else { return };
+        let (Some(kept), Some((_, last))) = (self.kept[c].dip_part, self.vessels[c].upheld) else { return };
         let st = &self.vessels[c];
         let Some(b) = pockets::holding(&st.bodies, kept) else { return };
         let body = &st.bodies[b];
-        let (view, top, _) = self.body_view(c, body, pose::UP);
+        let (view, top, _) = self.body_view(c, cc, body, tilt::UP);
         let cy = st.pose.center.y;
         let solve = self.solve_again(views, c, &view, body.volume, &u.dipped, cy + last);
         let height = level_of_bodies(cc, self.up_of(c), &st.bodies);
@@ -159,11 +159,10 @@ impl<'s> World<'s> {
     /// (world): its functions ([`View::body`]: its parts up to its top, from the part tables
     /// where they answer), that top (its lowest saddle out, or the mouth) and the part beyond the
     /// saddle.
-    fn body_view(&self, c: usize, body: &Body, normal: DVec3) -> (View<'s>, f64, Option<usize>) {
+    fn body_view(&self, c: usize, cc: &Compound, body: &Body, normal: DVec3) -> (View<'s>, f64, Option<usize>) {
         let vessel = &self.session.vessels[c].vessel;
-        let cc = vessel.parts.as_deref().expect("a compound container");
         let (top, beyond) = Pockets::empty(cc, self.up_of(c)).top_of(body);
-        let tables = self.tables[c].as_ref();
+        let tables = self.kept[c].tables.as_ref();
         (View::body(vessel, self.vessels[c].pose.rotation, normal, cc.mask(&body.parts), top, tables), top, beyond)
     }
 
@@ -173,11 +172,11 @@ impl<'s> World<'s> {
     /// ([`Pockets::separate`]): what flowed out went from `kept`'s pocket.
     pub(super) fn release_body(&mut self, c: usize, kept: usize) {
         let s = self.session;
-        let Some(cc) = s.vessels[c].vessel.parts.as_deref() else { return };
+        let Some(cc) = s.vessels[c].vessel.compound() else { return };
         let bodies = &self.vessels[c].bodies;
         let Some(b) = pockets::holding(bodies, kept) else { return };
         let level = bodies[b].level;
-        let tables = self.tables[c].clone();
+        let tables = self.kept[c].tables.clone();
         let mut p = Pockets::with_by(cc, self.up_of(c), bodies.clone(), part_table(&tables));
         if p.separate(b, level, kept) {
             self.vessels[c].bodies = p.into_bodies();
@@ -196,6 +195,7 @@ impl<'s> World<'s> {
     pub(super) fn settle_body(
         &mut self,
         c: usize,
+        cc: &Compound,
         (b, kept): (usize, usize),
         last: Option<f64>,
         dipped: Vec<usize>,
@@ -204,26 +204,24 @@ impl<'s> World<'s> {
         flooded: &mut [bool],
     ) -> flow_in::Settled {
         let s = self.session;
-        let cc = s.vessels[c].vessel.parts.as_deref().expect("a compound container");
         let bodies = self.vessels[c].bodies.clone();
         let up = self.up_of(c);
         let nc = DVec3::from(self.vessels[c].normal);
         let body = &bodies[b];
-        let (view, top, beyond) = self.body_view(c, body, nc);
+        let (view, top, beyond) = self.body_view(c, cc, body, nc);
         let mask = cc.mask(&body.parts);
-        let tables = self.tables[c].clone();
+        let tables = self.kept[c].tables.clone();
         let mut local: Vec<dip::Placed<'_, 's>> = placed.to_vec();
         // A surface that is not level: heights along its normal n_c, every vessel taking part
         // seen along it and turned with it (as a convex container's tilted solve).
-        let along: Vec<View<'s>> = if nc == pose::UP {
+        let along: Vec<View<'s>> = if nc == tilt::UP {
             Vec::new()
         } else {
             dipped.iter().map(|&k| View::along(&s.vessels[k].vessel, self.vessels[k].pose.rotation, nc, None)).collect()
         };
-        if nc != pose::UP {
+        if nc != tilt::UP {
             let to = glam::DQuat::from_rotation_arc(nc, DVec3::Y);
-            let turn =
-                |p: crate::session::Pose| crate::session::Pose { center: to * p.center, rotation: to * p.rotation };
+            let turn = |p: crate::pose::Pose| crate::pose::Pose { center: to * p.center, rotation: to * p.rotation };
             local[c].pose = turn(placed[c].pose);
             for (&k, v) in dipped.iter().zip(&along) {
                 local[k] = dip::Placed { pose: turn(placed[k].pose), view: v, ..placed[k] };
@@ -250,9 +248,9 @@ impl<'s> World<'s> {
             Some(q) => p.pour_away(q, excess, body.parts[0]),
             None => excess,
         };
-        self.due[c] += spilled;
+        self.kept[c].due += spilled;
         let split = excess == 0.0 && p.separate(b, settled.height, kept);
-        self.kept[c] = Some(kept);
+        self.kept[c].dip_part = Some(kept);
         let first = if split { kept } else { body.parts[0] };
         let out = p.into_bodies();
         self.vessels[c].upheld = pockets::holding(&out, first).map(|k| (k, settled.height));

@@ -11,7 +11,7 @@ mod compound;
 mod observer;
 mod particles;
 mod step;
-mod swing;
+mod surface_normal;
 mod trace;
 
 use std::sync::Arc;
@@ -23,8 +23,9 @@ pub use particles::PARALLEL_CHUNK;
 pub use trace::{SolveFacts, Trace};
 
 use crate::interaction::uphold;
-use crate::liquid::Particles;
-use crate::session::{Pose, Session};
+use crate::particles::Particles;
+use crate::pose::Pose;
+use crate::session::Session;
 use crate::tables::{VesselTables, View};
 
 /// Options of a run.
@@ -298,6 +299,39 @@ pub struct Totals {
     pub drained: u64,
 }
 
+/// What the step keeps of one vessel from frame to frame, besides its observed [`VesselState`].
+#[derive(Clone, Debug)]
+struct Kept {
+    /// The tables that answer its functions (`None`: exact).
+    tables: Option<Arc<VesselTables>>,
+    /// Frames where its tilt was outside its table's range (exact answered).
+    fallbacks: u64,
+    /// The orientation and surface normal its view is for.
+    view_key: (glam::DQuat, glam::DVec3),
+    /// The rate of its swinging surface normal (world, 1/s).
+    normal_rate: glam::DVec3,
+    /// Whether its liquid is in free fall.
+    free_fall: bool,
+    /// Where along its tied rim the next spilled particle leaves (a level mouth).
+    spill_cursor: usize,
+    /// With a weir, where along its wetted rim's flow the next frame's particles start (a share
+    /// in [0, 1), turned a golden step each frame).
+    weir_phase: f64,
+    /// With a weir, the fraction of a particle its outflow is owed (carried).
+    weir_carry: f64,
+    /// With a swinging surface and a recorded pose stream, its glitches (sample, cm): left out of
+    /// the acceleration, and reported when passed.
+    glitches: Vec<(usize, f64)>,
+    /// (volume, A) at its last solved level: the slope for the next warm start.
+    level: (f64, f64),
+    /// A compound vessel's liquid that reached its mouth and is to leave as whole particles
+    /// (counted in its volume until it does), cc.
+    due: f64,
+    /// A compound container's part the first vessel dipped into it stood in at its last uphold
+    /// (where a pocket the surface leaves behind lets go of the rest when the dip ends).
+    dip_part: Option<usize>,
+}
+
 /// The whole simulated world of one session.
 #[derive(Clone, Debug)]
 pub struct World<'s> {
@@ -318,42 +352,17 @@ pub struct World<'s> {
     faucet_carry: Vec<f64>,
     /// Largest squared particle speed, (cm/s)², for the catch cull of the next step.
     max_speed_sq: f64,
-    /// Per vessel, the functions at its current orientation (kept while it does not turn) ...
+    /// Per vessel, the functions at its current orientation (kept while it does not turn): every
+    /// stage reads them while the world changes, so the step holds them apart from the rest.
     views: Vec<View<'s>>,
-    /// Per vessel, the tables that answer its functions (`None`: exact).
-    tables: Vec<Option<Arc<VesselTables>>>,
-    /// Per vessel, frames where its tilt was outside its table's range (exact answered).
-    pub fallbacks: Vec<u64>,
-    /// ... and that orientation and surface normal.
-    view_keys: Vec<(glam::DQuat, glam::DVec3)>,
-    /// Per vessel, the rate of its swinging surface normal (world, 1/s).
-    normal_rates: Vec<glam::DVec3>,
-    /// Per vessel, whether its liquid is in free fall.
-    free_fall: Vec<bool>,
-    /// Per vessel, where along its tied rim the next spilled particle leaves (a level mouth).
-    spill_cursor: Vec<usize>,
-    /// Per vessel with a weir, where along its wetted rim's flow the next frame's particles start
-    /// (a share in [0, 1), turned a golden step each frame).
-    weir_phase: Vec<f64>,
-    /// Per vessel with a weir, the fraction of a particle its outflow is owed (carried).
-    weir_carry: Vec<f64>,
-    /// Per vessel with a swinging surface and a recorded pose stream, its glitches (sample, cm):
-    /// left out of the acceleration, and reported when passed.
-    glitches: Vec<Vec<(usize, f64)>>,
-    /// Per vessel, (volume, A) at its last solved level: the slope for the next warm start.
-    levels: Vec<(f64, f64)>,
+    /// Per vessel, what the step keeps of it from frame to frame besides its observed state.
+    kept: Vec<Kept>,
     /// Vessels in catch priority order (smallest cavity first: the innermost of nested vessels).
     catch_order: Vec<usize>,
     /// Which vessel pairs are tested for interference (`None`: all), from the run's plan.
     pairs: Option<Vec<Vec<bool>>>,
     /// The same as lists: per vessel, its partners (ascending).
     partners: Option<Vec<Vec<usize>>>,
-    /// Per vessel, liquid of a compound vessel that reached its mouth and is to leave as whole
-    /// particles (counted in its volume until it does), cc.
-    due: Vec<f64>,
-    /// Per compound container, the part the first vessel dipped into it stood in at its last
-    /// uphold (where a pocket the surface leaves behind lets go of the rest when the dip ends).
-    kept: Vec<Option<usize>>,
 }
 
 impl<'s> World<'s> {
@@ -385,7 +394,7 @@ impl<'s> World<'s> {
                     crate::swing::SurfaceMode::Level => [0.0; 3],
                     _ => crate::swing::acceleration(&sv.track, 0.0, session.dt(), sv.smoothing_s).to_array(),
                 };
-                if let Some(c) = sv.vessel.parts.as_deref() {
+                if let Some(c) = sv.vessel.compound() {
                     // Along the surface normal (world up for a level surface).
                     let up = pose.rotation.inverse() * normals[j];
                     let lut = compound::part_table(&tables[j]);
@@ -439,6 +448,25 @@ impl<'s> World<'s> {
                 }
             })
             .collect();
+        let kept = (session.vessels.iter().zip(tables).zip(&normals).zip(due))
+            .map(|(((sv, tables), n), due)| Kept {
+                tables,
+                fallbacks: 0,
+                view_key: (sv.track.at(0.0).rotation, *n),
+                normal_rate: glam::DVec3::ZERO,
+                free_fall: false,
+                spill_cursor: 0,
+                weir_phase: 0.0,
+                weir_carry: 0.0,
+                glitches: match sv.surface {
+                    crate::swing::SurfaceMode::Level => Vec::new(),
+                    _ => crate::swing::glitches(&sv.track, sv.smoothing_s),
+                },
+                level: (sv.volume, 0.0),
+                due,
+                dip_part: None,
+            })
+            .collect();
         World {
             session,
             options,
@@ -450,34 +478,17 @@ impl<'s> World<'s> {
             faucet_carry: vec![0.0; session.faucets.len()],
             max_speed_sq: 0.0,
             views,
-            fallbacks: vec![0; session.vessels.len()],
             pairs: None,
             partners: None,
-            tables,
-            view_keys: session.vessels.iter().zip(&normals).map(|(sv, n)| (sv.track.at(0.0).rotation, *n)).collect(),
-            normal_rates: vec![glam::DVec3::ZERO; session.vessels.len()],
-            free_fall: vec![false; session.vessels.len()],
-            spill_cursor: vec![0; session.vessels.len()],
-            weir_phase: vec![0.0; session.vessels.len()],
-            weir_carry: vec![0.0; session.vessels.len()],
-            glitches: session
-                .vessels
-                .iter()
-                .map(|sv| match sv.surface {
-                    crate::swing::SurfaceMode::Level => Vec::new(),
-                    _ => crate::swing::glitches(&sv.track, sv.smoothing_s),
-                })
-                .collect(),
-            levels: session.vessels.iter().map(|sv| (sv.volume, 0.0)).collect(),
+            kept,
             catch_order,
-            due,
-            kept: vec![None; session.vessels.len()],
         }
     }
 
     /// The same world back at t = 0: the same session, options, tables and pairs.
     pub fn restart(&self) -> World<'s> {
-        let mut w = World::with_tables(self.session, self.options, self.tables.clone());
+        let mut w =
+            World::with_tables(self.session, self.options, self.kept.iter().map(|k| k.tables.clone()).collect());
         w.pairs = self.pairs.clone();
         w.partners = self.partners.clone();
         w
@@ -501,7 +512,12 @@ impl<'s> World<'s> {
 
     /// The tables answering vessel `j`'s functions, if any.
     pub fn tables(&self, j: usize) -> Option<&Arc<VesselTables>> {
-        self.tables[j].as_ref()
+        self.kept[j].tables.as_ref()
+    }
+
+    /// Frames where vessel `j`'s tilt was outside its table's range (answered exactly).
+    pub fn fallbacks(&self, j: usize) -> u64 {
+        self.kept[j].fallbacks
     }
 
     /// The vessels dipped into vessel `c`, with their indices.
@@ -605,10 +621,10 @@ impl<'s> World<'s> {
 /// perpendicular to g − a at the first pose (a swinging surface starts at rest there).
 fn initial_normal(session: &Session, sv: &crate::session::SessionVessel) -> glam::DVec3 {
     match sv.surface {
-        crate::swing::SurfaceMode::Level => crate::pose::UP,
+        crate::swing::SurfaceMode::Level => crate::tilt::UP,
         _ => {
             let a = crate::swing::acceleration(&sv.track, 0.0, session.dt(), sv.smoothing_s);
-            crate::swing::target(a, session.gravity).unwrap_or(crate::pose::UP)
+            crate::swing::target(a, session.gravity).unwrap_or(crate::tilt::UP)
         }
     }
 }

@@ -4,7 +4,6 @@
 use std::time::Instant;
 
 use super::{StepReport, World};
-use crate::error::Error;
 
 /// What an observer says before a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -16,15 +15,17 @@ pub enum Flow {
 }
 
 /// Something that watches a run: the recorder, the trace, the summary, the progress bar,
-/// Ctrl-C, a test's hook. Every method has a no-op default.
-pub trait Observer {
+/// Ctrl-C, a test's hook. Every method has a no-op default. `E` is what ends a run early: each
+/// observer's own error converts into it (the recorder's, a `LogError`, into the program's
+/// `decant::Error`); an observer that cannot fail takes any `E`.
+pub trait Observer<E = std::convert::Infallible> {
     /// Before each step: [`Flow::Stop`] ends the run there.
     fn before_step(&mut self, _world: &World) -> Flow {
         Flow::Go
     }
 
     /// After each step, with what it did; an error ends the run.
-    fn after_step(&mut self, _world: &World, _report: &StepReport) -> Result<(), Error> {
+    fn after_step(&mut self, _world: &World, _report: &StepReport) -> Result<(), E> {
         Ok(())
     }
 }
@@ -43,21 +44,21 @@ pub struct Ran {
 }
 
 /// Several observers as one, in order (to add observers to a caller's list).
-pub struct Each<'a, 'b>(pub &'a mut [&'b mut dyn Observer]);
+pub struct Each<'a, 'b, E>(pub &'a mut [&'b mut dyn Observer<E>]);
 
-impl Observer for Each<'_, '_> {
+impl<E> Observer<E> for Each<'_, '_, E> {
     fn before_step(&mut self, world: &World) -> Flow {
         if self.0.iter_mut().any(|o| o.before_step(world) == Flow::Stop) { Flow::Stop } else { Flow::Go }
     }
 
-    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), Error> {
+    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), E> {
         self.0.iter_mut().try_for_each(|o| o.after_step(world, report))
     }
 }
 
 impl World<'_> {
     /// Step `frames` frames, handing each step to `observers` in order.
-    pub fn run(&mut self, frames: u64, observers: &mut [&mut dyn Observer]) -> Result<Ran, Error> {
+    pub fn run<E>(&mut self, frames: u64, observers: &mut [&mut dyn Observer<E>]) -> Result<Ran, E> {
         let start = Instant::now();
         let mut ran = Ran { requested: frames, ..Ran::default() };
         for _ in 0..frames {

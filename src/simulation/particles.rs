@@ -7,7 +7,7 @@
 use glam::DVec3;
 
 use crate::interaction;
-use crate::liquid::Particles;
+use crate::particles::Particles;
 use crate::session::Session;
 
 /// Particles per chunk of the parallel particle pass (fixed, so results never depend on threads).

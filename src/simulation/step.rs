@@ -15,7 +15,7 @@ use crate::interaction::{self, Catch, Sweep, dip, flow_in, uphold};
 /// Vessels beyond which the catch tests go through the broad phase (below, testing every
 /// vessel's cull box is as cheap).
 pub const BROAD_PHASE_MIN: usize = 4;
-use crate::liquid::{self, NO_SKIP};
+use crate::particles::{self, NO_SKIP};
 use crate::tables::View;
 use crate::vessel::pockets::Body;
 
@@ -103,15 +103,15 @@ impl<'s> World<'s> {
         let mut turned = Vec::new();
         for (j, (sv, st)) in s.vessels.iter().zip(&self.vessels).enumerate() {
             let key = (st.pose.rotation, DVec3::from(st.normal));
-            let old = self.view_keys[j];
+            let old = self.kept[j].view_key;
             if old != key {
-                self.view_keys[j] = key;
-                views[j] = View::along(&sv.vessel, st.pose.rotation, key.1, self.tables[j].as_ref());
+                self.kept[j].view_key = key;
+                views[j] = View::along(&sv.vessel, st.pose.rotation, key.1, self.kept[j].tables.as_ref());
                 // Up along the surface normal before the turn, in the vessel frame.
                 turned.push((j, old.0.inverse() * old.1));
             }
             if views[j].fell_back() {
-                self.fallbacks[j] += 1;
+                self.kept[j].fallbacks += 1;
             }
         }
         for (j, old_up) in turned {
@@ -155,7 +155,7 @@ impl<'s> World<'s> {
         let s = self.session;
         let nv = s.vessels.len();
         let dt = s.dt();
-        let compound: Vec<bool> = s.vessels.iter().map(|v| v.vessel.parts.is_some()).collect();
+        let compound: Vec<bool> = s.vessels.iter().map(|v| v.vessel.is_compound()).collect();
         let pass = ParticlePass {
             dt,
             drop: 0.5 * s.gravity * dt * dt,
@@ -286,7 +286,7 @@ impl<'s> World<'s> {
             self.vessels[c].displaced = 0.0;
             let dipped = std::mem::take(&mut dipped_into[c]);
             if dipped.is_empty() {
-                if let Some(kept) = self.kept[c].take()
+                if let Some(kept) = self.kept[c].dip_part.take()
                     && was_upheld[c].is_some()
                 {
                     self.release_body(c, kept);
@@ -296,12 +296,12 @@ impl<'s> World<'s> {
             let nc = DVec3::from(self.vessels[c].normal);
             let tilted =
                 std::iter::once(c).chain(dipped.iter().copied()).any(|k| self.vessels[k].normal != [0.0, 1.0, 0.0]);
-            let settled = match upheld_body[c] {
-                Some((b, kept)) => {
+            let settled = match (upheld_body[c], self.session.vessels[c].vessel.compound()) {
+                (Some((b, kept)), Some(cc)) => {
                     let last = was_upheld[c].filter(|u| u.0 == b).map(|u| u.1);
-                    self.settle_body(c, (b, kept), last, dipped, &placed, &mut volume, &mut flooded)
+                    self.settle_body(c, cc, (b, kept), last, dipped, &placed, &mut volume, &mut flooded)
                 }
-                None if tilted => {
+                _ if tilted => {
                     // Along the container's surface normal: heights are n_c·x, and every vessel's
                     // functions (the dipped ones' displacement and mouths) are seen along n_c.
                     // Only the container and the vessels dipped into it take part in the solve.
@@ -313,7 +313,7 @@ impl<'s> World<'s> {
                                 &s.vessels[k].vessel,
                                 self.vessels[k].pose.rotation,
                                 nc,
-                                self.tables[k].as_ref(),
+                                self.kept[k].tables.as_ref(),
                             )
                         })
                         .collect();
@@ -322,14 +322,14 @@ impl<'s> World<'s> {
                     for (&k, view) in involved.iter().zip(&local_views) {
                         let pose = placed[k].pose;
                         local[k] = dip::Placed {
-                            pose: crate::session::Pose { center: to * pose.center, rotation: to * pose.rotation },
+                            pose: crate::pose::Pose { center: to * pose.center, rotation: to * pose.rotation },
                             view,
                             ..placed[k]
                         };
                     }
                     flow_in::settle(self.options.uphold, c, dipped, &local, &mut volume, &mut flooded)
                 }
-                None => flow_in::settle(self.options.uphold, c, dipped, &placed, &mut volume, &mut flooded),
+                _ => flow_in::settle(self.options.uphold, c, dipped, &placed, &mut volume, &mut flooded),
             };
             for h in &settled.happened {
                 report.events.push(match *h {
@@ -382,7 +382,7 @@ impl<'s> World<'s> {
             // A compound vessel spills what reached its mouth; a convex one what exceeds Vm.
             let compound = self.compound(j).map(|c| c.overflow_point(views[j].up()));
             let excess =
-                if compound.is_some() { self.due[j] } else { st.volume + st.displaced - views[j].max_volume() };
+                if compound.is_some() { self.kept[j].due } else { st.volume + st.displaced - views[j].max_volume() };
             // A weir holds a head over F and lets out what its rim passes this step (None: the
             // paper's instant spill, also where no weir can stand: see weir_step).
             let weir = self.weir_step(views, j, excess, compound);
@@ -396,9 +396,9 @@ impl<'s> World<'s> {
                 None if excess > 0.0 => (excess * n + 1e-9).floor() as u64,
                 None => 0,
                 Some(w) => {
-                    let due = w.out * n + self.weir_carry[j];
+                    let due = w.out * n + self.kept[j].weir_carry;
                     let count = (due + 1e-9).floor().max(0.0);
-                    self.weir_carry[j] = if w.out > 0.0 { (due - count).max(0.0) } else { 0.0 };
+                    self.kept[j].weir_carry = if w.out > 0.0 { (due - count).max(0.0) } else { 0.0 };
                     count as u64
                 }
             };
@@ -421,7 +421,7 @@ impl<'s> World<'s> {
                     }
                 };
                 let source = (s.faucets.len() + j) as u32;
-                let (first, phase) = (self.spill_cursor[j], self.weir_phase[j]);
+                let (first, phase) = (self.kept[j].spill_cursor, self.kept[j].weir_phase);
                 let spread = weir.as_ref().and_then(|w| crate::interaction::weir::Spread::over(&w.crest, w.head));
                 for k in 0..count {
                     // Where particle k leaves (vessel frame), and a weir's jet across its rim.
@@ -448,12 +448,12 @@ impl<'s> World<'s> {
                     }
                 }
                 match weir {
-                    Some(_) => self.weir_phase[j] = (phase + 0.618_033_988_749_894_9).fract(),
-                    None => self.spill_cursor[j] = (first + count as usize) % tied.len(),
+                    Some(_) => self.kept[j].weir_phase = (phase + 0.618_033_988_749_894_9).fract(),
+                    None => self.kept[j].spill_cursor = (first + count as usize) % tied.len(),
                 }
                 self.vessels[j].volume -= count as f64 / n;
                 if compound.is_some() {
-                    self.due[j] -= count as f64 / n;
+                    self.kept[j].due -= count as f64 / n;
                 }
                 report.spilled[j] = count;
                 self.totals.spilled += count;
@@ -535,7 +535,7 @@ impl<'s> World<'s> {
             (DVec3::new(0.0, -s.gravity, 0.0) - DVec3::from(st.acceleration)).length()
         };
         // In free fall nothing drives the flow: the head is the excess standing (a step of 0 s).
-        let driven = !self.free_fall[j] && g > 0.0;
+        let driven = !self.kept[j].free_fall && g > 0.0;
         let head = weir::solve_head(&crest, excess, above, if driven { s.dt() } else { 0.0 }, cd, g);
         let out = if driven { (excess - above(head).0).max(0.0) } else { 0.0 };
         Some(WeirStep { head, out, crest, g })
@@ -552,7 +552,7 @@ impl<'s> World<'s> {
             if b <= a || f.rate == 0.0 {
                 continue;
             }
-            let count = liquid::whole_particles(f.rate * (b - a), n, &mut self.faucet_carry[k]);
+            let count = particles::whole_particles(f.rate * (b - a), n, &mut self.faucet_carry[k]);
             for m in 0..count {
                 let emitted_at = a + (m as f64 + 0.5) / count as f64 * (b - a);
                 let (p, v) = advance(f.position, f.velocity, t1 - emitted_at, s.gravity);
@@ -619,11 +619,11 @@ impl<'s> World<'s> {
                 st.height = at.overflow_height();
             } else if !containers.contains(&j) {
                 // Warm start one Newton step ahead of the last level, along its slope.
-                let (v0, a0) = self.levels[j];
+                let (v0, a0) = self.kept[j].level;
                 let guess = if a0 > 0.0 { st.height + (st.volume - v0) / a0 } else { st.height };
                 let solve = at.height_near(st.volume, Some(guess));
                 st.height = solve.height;
-                self.levels[j] = (st.volume, solve.area);
+                self.kept[j].level = (st.volume, solve.area);
             }
         }
         for u in &report.upholds {

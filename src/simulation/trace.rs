@@ -1,7 +1,6 @@
 //! [`Trace`]: a whole run kept frame by frame, the observer reports and checks read.
 
 use super::{Event, Observer, Ran, StepReport, Totals, World};
-use crate::error::Error;
 use crate::interaction::uphold;
 
 /// One uphold solve: (container, iterations, ending, surface world cm, last residual cc).
@@ -61,8 +60,8 @@ impl Trace {
     }
 }
 
-impl Observer for Trace {
-    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), Error> {
+impl<E> Observer<E> for Trace {
+    fn after_step(&mut self, world: &World, report: &StepReport) -> Result<(), E> {
         self.worst_conservation = self.worst_conservation.max(world.conservation_error().abs());
         self.non_finite += world.non_finite();
         self.states.push(world.vessels.iter().map(|v| (v.volume, v.height)).collect());

@@ -9,10 +9,10 @@ use super::{Case, Ctx, Outcome, SessionRun};
 use crate::error::Error;
 use crate::interaction::uphold::{self, Ending};
 use crate::logging::CaseLog;
-use crate::pose::{self, Tilt};
 use crate::session::Session;
 use crate::simulation::{Event, Options};
 use crate::tables::{Method, VesselTables, View};
+use crate::tilt::{self, Tilt};
 use crate::vessel::Vessel;
 
 pub(super) fn all() -> Vec<Case> {
@@ -210,7 +210,10 @@ fn pocket_left_behind(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         let s = ctx.session(name)?;
         let (tray, dipper) = (index(&s, "tray")?, index(&s, "dipper")?);
         let run = ctx.run(o, &s, s.frames, Options::default(), "exact")?;
-        let c = s.vessels[tray].vessel.parts.clone().expect("a compound tray");
+        let c = s.vessels[tray]
+            .vessel
+            .compound()
+            .ok_or_else(|| Error::Other(format!("{name}: the tray is not a compound vessel")))?;
         let cy = s.vessels[tray].vessel.center.y;
         let flowed = run.events.iter().flatten().any(|e| matches!(e, Event::FlowIn { .. }));
         let (held, caught) = run.states.last().map_or((0.0, 0.0), |f| (f[tray].0, f[dipper].0));
@@ -246,7 +249,7 @@ fn pocket_left_behind(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
 }
 
 fn compound_tables(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
-    use crate::tables::choice::{self, Choice};
+    use crate::plan::choice::{self, Choice};
     use crate::vessel::pockets::PartTable;
     let s = ctx.session("split_merge")?;
     let steps = crate::tables::Steps { dtheta: 1.0, dphi: 1.0, dh: 1.0 };
@@ -259,10 +262,13 @@ fn compound_tables(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
     let run = super::run_session(&s, &setup, ctx.settings.record.then_some("hull-lut per part"), o)?;
     o.absorb(&run);
     o.figure("stated_bound", bound);
-    let c = s.vessels[0].vessel.parts.clone().expect("a compound tray");
+    let c = s.vessels[0]
+        .vessel
+        .compound()
+        .ok_or_else(|| Error::Other("compound_tables: the tray is not a compound vessel".into()))?;
     let (mut worst, mut answered): (f64, usize) = (0.0, 0);
     for (i, bodies) in bodies_of(&run, 0).enumerate() {
-        let up = pose::up_in_vessel(s.vessels[0].track.at((i + 1) as f64 * s.dt()).rotation);
+        let up = tilt::up_in_vessel(s.vessels[0].track.at((i + 1) as f64 * s.dt()).rotation);
         answered += usize::from(lut.at(up).is_some());
         for b in bodies {
             let exact: f64 =
@@ -474,7 +480,7 @@ fn poles_and_seam(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         for (pi, (label, q_of, seam)) in paths.iter().enumerate() {
             let span = 5f64.to_radians();
             let qs: Vec<DQuat> = (0..=k).map(|i| q_of(seam - span + 2.0 * span * i as f64 / k as f64)).collect();
-            let ups: Vec<DVec3> = qs.iter().map(|&q| pose::up_in_vessel(q)).collect();
+            let ups: Vec<DVec3> = qs.iter().map(|&q| tilt::up_in_vessel(q)).collect();
             for (name, t) in &tables {
                 let view = |q: DQuat| View::new(&v, q, t.as_ref());
                 let half = |w: &View| 0.5 * w.max_volume();
@@ -607,7 +613,7 @@ fn flat_bottom_and_rim(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         for m in [Method::PaperLut, Method::HullLut] {
             let t = Arc::new(VesselTables::build(&v, m, steps, crate::tables::TiltRange::ALL, false, 0.1)?);
             // Slightly off upright, so the hull table answers (upright, its mouth is level: exact).
-            let q = pose::rotation(Tilt::from_degrees(0.3, 0.2), 0.0);
+            let q = tilt::rotation(Tilt::from_degrees(0.3, 0.2), 0.0);
             let view = View::new(&v, q, Some(&t));
             ends_consistent(o, &format!("{} {}", v.name, m.name()), &view, &v);
         }
@@ -888,7 +894,7 @@ fn nothing_to_do(ctx: &Ctx, o: &mut Outcome) -> Result<(), Error> {
         run.totals.emitted == 0 && run.states.iter().all(|f| f[0].0 == 0.0),
         format!("{} emitted", run.totals.emitted),
     );
-    let plan = crate::plan::Plan::make(&s, s.frames, &crate::tables::choice::Choice::Auto(None), false);
+    let plan = crate::plan::Plan::make(&s, s.frames, &crate::plan::choice::Choice::Auto(None), false);
     o.check("rate 0: no particle stream is logged", !plan.streams.particles, plan.lines(&s).join("; "));
     let none = ctx.run(o, &s, 0, Options::default(), "0 frames")?;
     o.check(

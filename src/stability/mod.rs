@@ -10,10 +10,10 @@ use std::time::Instant;
 
 use crate::error::Error;
 use crate::logging::{self, Level, MemoryRecording, Sink};
+use crate::plan::choice::Choice;
 use crate::run::{Prepared, Record, Setup};
 use crate::session::Session;
 use crate::simulation::Options;
-use crate::tables::choice::Choice;
 use crate::tables::{Method, Steps};
 
 /// How the suite runs.
@@ -283,5 +283,5 @@ pub fn save(path: &Path, outcomes: &mut [Outcome]) -> Result<(), Error> {
         finish_recordings(o)?;
         all.append(&mut o.recordings);
     }
-    logging::save_recordings(path, &all)
+    Ok(logging::save_recordings(path, &all)?)
 }

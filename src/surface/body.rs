@@ -3,7 +3,7 @@
 
 use glam::{DQuat, DVec3};
 
-use crate::session::Pose;
+use crate::pose::Pose;
 use crate::simulation::World;
 use crate::tables::View;
 use crate::vessel::hull::Hull;
@@ -14,7 +14,7 @@ pub use crate::vessel::clip::Body;
 /// negatively): its outer hull, its cavity when its walls are thin, or a compound vessel's outer
 /// solids ([`crate::vessel::compound::Compound::outer_solids`]).
 fn displacing(vessel: &crate::Vessel) -> Vec<(&Hull, bool)> {
-    match vessel.parts.as_deref() {
+    match vessel.compound() {
         Some(c) => c.outer_solids(),
         None if vessel.thickness == 0.0 => vec![(&vessel.cavity, false)],
         None => vec![(&vessel.outer, false)],
@@ -91,7 +91,7 @@ pub fn cut(world: &World, j: usize) -> Cut {
         hollow: false,
     };
     let mut cut = Cut::default();
-    match vessel.parts.as_deref() {
+    match vessel.compound() {
         None => {
             cut.bodies = 1;
             // A weir's liquid stands its head above F, inside the closed cavity.
@@ -122,7 +122,7 @@ impl Cut {
             let v = vessel(p.vessel);
             let hull = match p.solid {
                 Solid::Cavity => &v.cavity,
-                Solid::Part(k) => &v.parts.as_deref().expect("a compound vessel").parts[k],
+                Solid::Part(k) => &v.parts()[k],
                 Solid::Displacing(k) => displacing(v)[k].0,
             };
             let body = &mut out[p.body];

@@ -2,12 +2,11 @@
 //! the outer sections of the vessels dipped into it cut out, triangulated (vessel frame, cm).
 
 mod body;
-mod polygon;
 
 use glam::DVec3;
 
+pub use crate::vessel::polygon::{clip_convex, fan, triangulate};
 pub use body::{Body, Cut, cut, liquid};
-pub use polygon::{clip_convex, fan, triangulate};
 
 use crate::simulation::World;
 
@@ -60,7 +59,7 @@ pub fn holes_in(world: &World, j: usize, height: f64, outline: &[DVec3]) -> Vec<
         // The plane in vessel k's frame: along `up_k`, at `level` above its C.
         let up_k = other.pose.rotation.inverse() * normal;
         let level = normal.dot(on - other.pose.center);
-        let sections: Vec<Vec<DVec3>> = match vessel.parts.as_deref() {
+        let sections: Vec<Vec<DVec3>> = match vessel.compound() {
             Some(c) => c
                 .outer_solids()
                 .into_iter()

@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 
-use crate::session::{PoseSource, PoseTrack};
+use crate::pose::{PoseSource, PoseTrack};
 
 /// How a vessel's free surface is oriented.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -52,7 +52,7 @@ pub fn acceleration_without(track: &PoseTrack, t: f64, dt: f64, smoothing: f64, 
         }
         let (a, b) = window(&track.times, t, smoothing, 3);
         if skip.iter().any(|&k| k >= a && k < b) {
-            let (times, poses): (Vec<f64>, Vec<crate::session::Pose>) =
+            let (times, poses): (Vec<f64>, Vec<crate::pose::Pose>) =
                 (a..b).filter(|k| skip.binary_search(k).is_err()).map(|k| (track.times[k], track.poses[k])).unzip();
             if times.len() >= 3 {
                 return quadratic_fit(&times, &poses, t);
@@ -81,7 +81,7 @@ pub fn glitches(track: &PoseTrack, smoothing: f64) -> Vec<(usize, f64)> {
     for i in 0..n {
         let t = track.times[i];
         let (a, b) = window(&track.times, t, smoothing, 4);
-        let (times, poses): (Vec<f64>, Vec<crate::session::Pose>) =
+        let (times, poses): (Vec<f64>, Vec<crate::pose::Pose>) =
             (a..b).filter(|&k| k != i).map(|k| (track.times[k], track.poses[k])).unzip();
         let off = track.poses[i].center.distance(quadratic_value(&times, &poses, t));
         if off > GLITCH_CM {
@@ -92,7 +92,7 @@ pub fn glitches(track: &PoseTrack, smoothing: f64) -> Vec<(usize, f64)> {
 }
 
 /// The value at `t` of the least-squares quadratic through the centres at `times`.
-fn quadratic_value(times: &[f64], poses: &[crate::session::Pose], t: f64) -> DVec3 {
+fn quadratic_value(times: &[f64], poses: &[crate::pose::Pose], t: f64) -> DVec3 {
     let (m, r) = moments(times, poses, t);
     let d = det3(m);
     if d.abs() < 1e-300 {
@@ -107,7 +107,7 @@ fn quadratic_value(times: &[f64], poses: &[crate::session::Pose], t: f64) -> DVe
 
 /// The normal equations of a least-squares quadratic in τ = tᵢ − t: the matrix of Σ τ^(j+k) and
 /// the right-hand sides Σ τ^k p.
-fn moments(times: &[f64], poses: &[crate::session::Pose], t: f64) -> ([[f64; 3]; 3], [DVec3; 3]) {
+fn moments(times: &[f64], poses: &[crate::pose::Pose], t: f64) -> ([[f64; 3]; 3], [DVec3; 3]) {
     let mut s = [0.0f64; 5];
     let mut r = [DVec3::ZERO; 3];
     for (ti, p) in times.iter().zip(poses) {
@@ -148,7 +148,7 @@ fn window(times: &[f64], t: f64, smoothing: f64, least: usize) -> (usize, usize)
 
 /// Twice the quadratic coefficient of the least-squares quadratic through the centres at `times`
 /// (about `t`): the acceleration.
-fn quadratic_fit(times: &[f64], poses: &[crate::session::Pose], t: f64) -> DVec3 {
+fn quadratic_fit(times: &[f64], poses: &[crate::pose::Pose], t: f64) -> DVec3 {
     // Solve the normal equations for c₂ (Cramer's rule).
     let (m, r) = moments(times, poses, t);
     let d = det3(m);

@@ -1,9 +1,9 @@
 //! A table's stated bound held against exact evaluation at random samples: what `report
 //! accuracy` and `report bounds` print and the property tests assert.
 
-use super::Table;
-use crate::pose::Tilt;
+use super::{Table, TableError};
 use crate::rng::SplitMix64;
+use crate::tilt::Tilt;
 use crate::vessel::Vessel;
 
 /// The worst error of a table over random samples against the bound it states.
@@ -72,9 +72,9 @@ pub fn audit(vessel: &Vessel, table: &dyn Table, samples: usize, seed: u64) -> A
 /// body is one) at a level over the cavity's height, against the exact parts' volumes below it;
 /// and the outer solid's, when tabulated. `exact_cells` is the share of sampled tilts answered
 /// exactly.
-pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, seed: u64) -> Audit {
+pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, seed: u64) -> Result<Audit, TableError> {
     use crate::vessel::pockets::{PartsBelow, volume_and_area};
-    let c = vessel.parts.as_deref().expect("a compound vessel");
+    let Some(c) = vessel.compound() else { return Err(TableError::NotCompound { name: vessel.name.clone() }) };
     let mut rng = SplitMix64::new(seed);
     let (mut worst, mut worst_at, mut stiff) = (0.0f64, [0.0; 3], 0usize);
     for _ in 0..samples {
@@ -97,5 +97,11 @@ pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, see
             worst_at = [tilt.theta.to_degrees(), tilt.phi.to_degrees(), level];
         }
     }
-    Audit { samples, worst, worst_at, bound: table.error_bound(), exact_cells: stiff as f64 / samples.max(1) as f64 }
+    Ok(Audit {
+        samples,
+        worst,
+        worst_at,
+        bound: table.error_bound(),
+        exact_cells: stiff as f64 / samples.max(1) as f64,
+    })
 }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::TableError;
 use super::grid::{Cell, TiltGrid};
 use super::hull::{hermite, horner, limit_slopes};
-use crate::pose::Tilt;
+use crate::tilt::Tilt;
 use crate::vessel::Vessel;
 
 /// Grid steps of a depth table.

@@ -2,7 +2,7 @@
 //! or only the part of it a session's poses reach ([`TiltRange`]).
 
 use super::TableError;
-use crate::pose::Tilt;
+use crate::tilt::Tilt;
 
 /// A range of tilts, degrees: θ from `theta[0]` to `theta[1]`, and φ from `phi_start` going up by
 /// `phi_span` (≥ 360 means all around; the range may cross ±180°).

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::Located;
 use super::TableError;
 use super::grid::{Cell, TiltGrid, TiltRange, divides};
-use crate::pose::Tilt;
+use crate::tilt::Tilt;
 use crate::vessel::functions::HullAt;
 use crate::vessel::{Hull, Vessel};
 use glam::DVec3;

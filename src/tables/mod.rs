@@ -16,14 +16,13 @@ pub mod hull;
 
 pub use grid::TiltRange;
 pub use hull::{HullLut, HullLutSpec};
-pub mod choice;
 pub mod parts;
 pub mod view;
 
 pub use parts::PartsLut;
 pub use view::{Method, Steps, VesselTables, View};
 
-use crate::pose::Tilt;
+use crate::tilt::Tilt;
 
 /// Why a table cannot be built, or cannot answer.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -69,6 +68,12 @@ pub enum TableError {
     CompoundNeedsHullLut {
         /// The kind asked for.
         method: &'static str,
+    },
+    /// Per-part tables asked of a convex vessel (it has one part: its hull table covers it).
+    #[error("vessel {name} is convex: per-part tables are for compound vessels (use its hull table)")]
+    NotCompound {
+        /// The vessel's name.
+        name: String,
     },
     /// A table of one of a session's vessels.
     #[error("vessel {id}: {source}")]

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use super::Located;
 use super::TableError;
 use super::grid::{Cell, TiltGrid, divides};
-use crate::pose::Tilt;
+use crate::tilt::Tilt;
 use crate::vessel::Vessel;
 
 /// Grid steps of a paper table.

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use super::grid::{Cell, TiltGrid, TiltRange};
 use super::{HullLut, HullLutSpec, TableError};
-use crate::pose::Tilt;
+use crate::tilt::Tilt;
 use crate::vessel::compound::Compound;
 use crate::vessel::functions::HullAt;
 use crate::vessel::pockets::{PartTable, PartsBelow};
@@ -72,7 +72,7 @@ impl PartsLut {
         if !super::grid::divides(spec.dh, 200.0) {
             return Err(TableError::HeightStep { what: "height", step: spec.dh, rule: "divide 200" });
         }
-        let c = vessel.parts.as_deref().expect("a compound vessel");
+        let Some(c) = vessel.compound() else { return Err(TableError::NotCompound { name: vessel.name.clone() }) };
         let step = spec.dh * vessel.radius / 100.0;
         let parts = c.parts.iter().map(|h| solid(h, 1.0, step, spec, range)).collect::<Result<Vec<_>, _>>()?;
         let outer = match (&c.walls, outer) {

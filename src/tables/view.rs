@@ -14,20 +14,19 @@ use glam::{DQuat, DVec3};
 
 use super::parts::{PartsLut, PartsTable};
 use super::{HullLut, HullLutSpec, Located, PaperLut, PaperLutSpec, Table, TableError, TiltRange};
-use crate::pose::{self, Tilt};
+use crate::tilt::{self, Tilt};
 use crate::vessel::functions::HullAt;
 use crate::vessel::pockets::{PartTable, PartsBelow};
 use crate::vessel::{HeightSolve, Vessel, VesselAt};
 
 /// How the vessel functions are evaluated: one name on every command (`--method`,
 /// `--vessel-functions`), in the plan, the bundle and the recording.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// The exact f64 geometry (the reference).
     Exact,
     /// The paper's trilinear table (`lut` is accepted for it).
-    #[value(alias = "lut")]
     #[serde(alias = "lut")]
     PaperLut,
     /// The closed hull's Hermite table, clamped at the exact overflow point, with stiff cells
@@ -101,7 +100,7 @@ impl VesselTables {
     ) -> Result<VesselTables, TableError> {
         let start = std::time::Instant::now();
         let outer = outer && vessel.thickness > 0.0;
-        if let Some(compound) = &vessel.parts {
+        if let crate::vessel::Kind::Compound(compound) = &vessel.kind {
             // Per part: the paper's table is of a convex cavity's clamped function, so a compound
             // vessel's tables are the hull table's, one per part on one grid.
             if method != Method::HullLut {
@@ -166,7 +165,7 @@ pub struct View<'a> {
 impl<'a> View<'a> {
     /// `vessel` turned by `q` (vessel → world), answered by `tables` where they cover the tilt.
     pub fn new(vessel: &'a Vessel, q: DQuat, tables: Option<&Arc<VesselTables>>) -> View<'a> {
-        Self::along(vessel, q, pose::UP, tables)
+        Self::along(vessel, q, tilt::UP, tables)
     }
 
     /// `vessel` turned by `q` with its free surface perpendicular to `normal` (world, unit)
@@ -176,7 +175,7 @@ impl<'a> View<'a> {
         let tilt = Tilt::from_up_in_vessel(up);
         let (overflow, overflow_height) = vessel.overflow_of(up);
         // A compound vessel's tables answer its bodies (through `parts`), not the convex path.
-        let compound = vessel.parts.is_some();
+        let compound = vessel.is_compound();
         let covers = tables.is_some_and(|t| t.cavity.covers(tilt));
         let covered = tables.filter(|_| !compound && covers);
         // A stiff cell is answered exactly by design: through this view's own exact functions,
@@ -224,7 +223,7 @@ impl<'a> View<'a> {
     fn body_volume_and_area(&self, height: f64) -> Option<(f64, f64)> {
         let (parts, top) = self.body.as_ref()?;
         let vessel: &'a Vessel = self.vessel;
-        let c = vessel.parts.as_deref()?;
+        let c = vessel.compound()?;
         let h = height.min(*top);
         let (v, a) = match self.part_table().and_then(|l| l.at(self.up)) {
             Some(t) => t.below(&|k| parts[k], h),
@@ -242,7 +241,7 @@ impl<'a> View<'a> {
     /// The body's h(V) (body views only): its level for `volume`, at most its top.
     fn body_height(&self, volume: f64) -> Option<HeightSolve> {
         let (parts, top) = self.body.as_ref()?;
-        let c = self.vessel.parts.as_deref()?;
+        let c = self.vessel.compound()?;
         let height = crate::vessel::pockets::level_in(c, self.up, parts, volume, *top, self.part_table());
         Some(HeightSolve { height, evaluations: 0, area: self.body_volume_and_area(height)?.1 })
     }
@@ -292,7 +291,7 @@ impl<'a> View<'a> {
         if let Some(&(_, top)) = self.body.as_ref() {
             return self.volume(top);
         }
-        if let Some(c) = self.vessel.parts.as_deref() {
+        if let Some(c) = self.vessel.compound() {
             return c.max_volume_by(self.up, self.part_table());
         }
         match self.located() {
@@ -332,7 +331,7 @@ impl<'a> View<'a> {
     /// its parts' with thin walls (exact); with walls, the grown parts' less their overlaps'
     /// ([`crate::vessel::compound::Walls`]: exact up to its stated bound).
     pub fn outer_volume_and_area(&self, height: f64) -> (f64, f64) {
-        if let Some(c) = self.vessel.parts.as_deref() {
+        if let Some(c) = self.vessel.compound() {
             let (h, clamped) = (height.min(self.overflow_height), height > self.overflow_height);
             // The part tables' outer solids (with walls, when built) or parts (thin walls).
             let table = self.parts.as_deref().and_then(|l| l.locate(self.tilt)).and_then(|p| match c.walls {

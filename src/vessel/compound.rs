@@ -228,7 +228,7 @@ impl Compound {
         if !thickness.is_finite() || thickness < 0.0 {
             return Err(shape_error(
                 "thickness",
-                format!("{} is not a wall thickness", crate::error::num(thickness)),
+                format!("{} is not a wall thickness", crate::input::num(thickness)),
                 "give a finite thickness ≥ 0 cm (0 for thin walls)",
             ));
         }
@@ -452,7 +452,7 @@ fn shared_faces(
             let fa = face(a, p, tol);
             let mut fb = face(b, q, tol);
             fb.reverse(); // counter-clockwise around p's normal
-            let common = crate::surface::clip_convex(&fa, &fb, p.normal);
+            let common = crate::vessel::polygon::clip_convex(&fa, &fb, p.normal);
             let area = polygon_area(&common, p.normal);
             if common.len() >= 3 && area > tol * extent {
                 out.push((common, p.normal, area));

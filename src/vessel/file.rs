@@ -11,7 +11,7 @@ use super::Vessel;
 use super::mesh::cavity::{MeshCavity, Shape};
 use super::mesh::{MeshSpec, RawMeshForm, formats};
 use super::shapes::Generate;
-use crate::error::InputError;
+use crate::input::InputError;
 
 /// A vessel as loaded from a file, with the warnings loading produced.
 #[derive(Clone, Debug)]
@@ -440,6 +440,17 @@ pub struct LoadedCompound {
     pub warnings: Vec<String>,
     /// What was read from a mesh file: `None` for JSON shapes.
     pub mesh: Option<Arc<MeshInfo>>,
+}
+
+impl LoadedCompound {
+    /// The cavity in the vessel frame (centred on C), as the session's vessel holds it.
+    pub fn centred(&self) -> &super::compound::Compound {
+        match &self.vessel.kind {
+            super::Kind::Compound(c) => c,
+            // Both loaders build `vessel` with `Vessel::from_compound`, whose kind is compound.
+            super::Kind::Convex => unreachable!("a loaded compound's vessel is compound"),
+        }
+    }
 }
 
 /// The `mouth` of a compound vessel: a whole face of one part.

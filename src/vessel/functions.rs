@@ -9,7 +9,7 @@ use glam::DVec3;
 
 use super::Vessel;
 use super::hull::Hull;
-use crate::pose::Tilt;
+use crate::tilt::Tilt;
 
 /// Heights `n·x` of a hull's vertices for one up vector `n`, with their extremes.
 #[derive(Clone, Debug)]
@@ -188,7 +188,7 @@ impl Vessel {
         (overflow, overflow_height)
     }
 
-    /// The vessel with world up `up` (unit vector, vessel frame), e.g. from `pose::up_in_vessel(q)`.
+    /// The vessel with world up `up` (unit vector, vessel frame), e.g. from `tilt::up_in_vessel(q)`.
     pub fn at_up(&self, up: DVec3) -> VesselAt<'_> {
         let cavity = Heights::new(&self.cavity, up);
         let (overflow, overflow_height) = self.overflow_of(up);

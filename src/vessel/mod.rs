@@ -12,6 +12,7 @@ pub mod hull;
 pub mod mesh;
 pub mod parry;
 pub mod pockets;
+pub mod polygon;
 pub mod random;
 pub mod shapes;
 pub mod slabs;
@@ -24,7 +25,7 @@ use glam::{DQuat, DVec3};
 pub use functions::{HeightSolve, VesselAt};
 pub use hull::{Hull, HullProblem};
 
-use crate::pose::{self, Tilt};
+use crate::tilt::{self, Tilt};
 
 /// A validated convex vessel, in its own frame: origin at C, axes as in its file, cm.
 #[derive(Clone, Debug)]
@@ -51,11 +52,20 @@ pub struct Vessel {
     pub cavity_planes: Vec<hull::Plane>,
     /// The outer hull's bounding box in the vessel frame (min, max corners), cm.
     pub bounds: [DVec3; 2],
-    /// A compound vessel's cavity (vessel frame): its parts and portals. Then `cavity` is the
-    /// mouth's part alone (the mouth tests use it), `outer` the convex hull of every part (its
-    /// envelope: bounds, culls, drawing), and liquid is held as bodies
+    /// What kind of cavity it is: one convex hull, or convex parts joined by portals.
+    pub kind: Kind,
+}
+
+/// A vessel's cavity: the paper's convex one, or a compound one (bottles, trays).
+#[derive(Clone, Debug)]
+pub enum Kind {
+    /// One convex hull, [`Vessel::cavity`]; its functions are [`Vessel::at`]'s.
+    Convex,
+    /// Convex parts and the portals between them (vessel frame). Then [`Vessel::cavity`] is the
+    /// mouth's part alone (the mouth tests use it), [`Vessel::outer`] the convex hull of every
+    /// part (its envelope: bounds, culls, drawing), and liquid is held as bodies
     /// ([`pockets::Pockets`]), never through the convex functions of [`Vessel::at`].
-    pub parts: Option<Arc<compound::Compound>>,
+    Compound(Arc<compound::Compound>),
 }
 
 /// What is wrong with a vessel description, naming the field at fault and the fix.
@@ -120,7 +130,7 @@ impl Vessel {
         if !thickness.is_finite() || thickness < 0.0 {
             return Err(shape_error(
                 "thickness",
-                format!("{} is not a wall thickness", crate::error::num(thickness)),
+                format!("{} is not a wall thickness", crate::input::num(thickness)),
                 "give a finite thickness ≥ 0 cm (0 for a thin wall)",
             ));
         }
@@ -296,7 +306,7 @@ impl Vessel {
             mouth: mouth_hull,
             mouth_normal: normal,
             cavity_planes,
-            parts: None,
+            kind: Kind::Convex,
         };
         Ok((vessel, warnings))
     }
@@ -336,30 +346,55 @@ impl Vessel {
             mouth: alone.mouth,
             mouth_normal: alone.mouth_normal,
             bounds,
-            parts: Some(Arc::new(cavity.relative_to(c))),
+            kind: Kind::Compound(Arc::new(cavity.relative_to(c))),
         })
     }
 
     /// Vm at orientation `q`: the most it holds filled from its lowest point (a compound
     /// vessel's bodies, [`compound::Compound::max_volume`]), cc.
     pub fn max_volume_at(&self, q: DQuat) -> f64 {
-        match &self.parts {
-            Some(c) => c.max_volume(pose::up_in_vessel(q)),
-            None => self.oriented(q).max_volume(),
+        match &self.kind {
+            Kind::Compound(c) => c.max_volume(tilt::up_in_vessel(q)),
+            Kind::Convex => self.oriented(q).max_volume(),
         }
+    }
+
+    /// A compound vessel's parts and portals (`None`: a convex vessel).
+    pub fn compound(&self) -> Option<&compound::Compound> {
+        match &self.kind {
+            Kind::Convex => None,
+            Kind::Compound(c) => Some(c),
+        }
+    }
+
+    /// The cavity's convex parts (vessel frame): a compound vessel's, or a convex vessel's one
+    /// hull.
+    pub fn parts(&self) -> &[Hull] {
+        match &self.kind {
+            Kind::Convex => std::slice::from_ref(&self.cavity),
+            Kind::Compound(c) => &c.parts,
+        }
+    }
+
+    /// Whether the cavity is compound (its liquid is held as bodies).
+    pub fn is_compound(&self) -> bool {
+        matches!(self.kind, Kind::Compound(_))
     }
 
     /// The cavity's whole volume, cc (a compound vessel's: every part's).
     pub fn capacity(&self) -> f64 {
-        self.parts.as_ref().map_or(self.cavity.volume, |c| c.volume)
+        match &self.kind {
+            Kind::Convex => self.cavity.volume,
+            Kind::Compound(c) => c.volume,
+        }
     }
 
     /// Whether a vessel-frame point is inside the cavity (within `slack` cm of its faces).
     pub fn cavity_contains(&self, local: DVec3, slack: f64) -> bool {
-        if let Some(c) = &self.parts {
-            return c.contains(local, slack);
+        match &self.kind {
+            Kind::Compound(c) => c.contains(local, slack),
+            Kind::Convex => self.cavity_planes.iter().all(|p| p.normal.dot(local) <= p.offset + slack),
         }
-        self.cavity_planes.iter().all(|p| p.normal.dot(local) <= p.offset + slack)
     }
 
     /// Offset of the mouth plane: `mouth_normal·x` for points on it (vessel frame, cm).
@@ -384,12 +419,12 @@ impl Vessel {
 
     /// F = f(θ, φ, ψ): the overflow point relative to C on world-aligned axes, cm (Eq. 1).
     pub fn overflow_point(&self, tilt: Tilt, psi: f64) -> DVec3 {
-        pose::rotation(tilt, psi) * self.at(tilt).overflow_local()
+        tilt::rotation(tilt, psi) * self.at(tilt).overflow_local()
     }
 
     /// The vessel at an orientation `q` (vessel frame → world-aligned axes).
     pub fn oriented(&self, q: DQuat) -> VesselAt<'_> {
-        self.at_up(pose::up_in_vessel(q))
+        self.at_up(tilt::up_in_vessel(q))
     }
 
     /// A copy scaled by `lambda` about C (lengths × λ, volumes × λ³).
@@ -407,7 +442,10 @@ impl Vessel {
             thickness: self.thickness * lambda,
             cavity: scale(&self.cavity),
             outer: scale(&self.outer),
-            parts: self.parts.as_ref().map(|c| Arc::new(c.scaled(lambda))),
+            kind: match &self.kind {
+                Kind::Convex => Kind::Convex,
+                Kind::Compound(c) => Kind::Compound(Arc::new(c.scaled(lambda))),
+            },
             ..self.clone()
         }
     }

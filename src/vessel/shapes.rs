@@ -83,7 +83,7 @@ impl Generate {
             } else {
                 Err((
                     field.to_string(),
-                    format!("{} is not a length", crate::error::num(x)),
+                    format!("{} is not a length", crate::input::num(x)),
                     "give a finite length > 0 cm (at most 1e12)".to_string(),
                 ))
             }

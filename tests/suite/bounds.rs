@@ -99,7 +99,7 @@ fn the_part_tables_bound_holds_for_any_body_and_the_outer_solid_of_generated_bot
         .filter_map(|k| {
             let v = random::compound(k, 3);
             let lut = PartsLut::build(&v, DEFAULT, TiltRange::ALL, true).unwrap();
-            let a = audit_parts(&v, &lut, 1000, 100 + k as u64);
+            let a = audit_parts(&v, &lut, 1000, 100 + k as u64).unwrap();
             eprintln!(
                 "{}: {:.3} of 1000 tilts answered by the tables, worst {:.2e} of {:.2e} cc",
                 v.name,
@@ -116,7 +116,7 @@ fn the_part_tables_bound_holds_for_any_body_and_the_outer_solid_of_generated_bot
         })
         .collect();
     for k in 0..32 {
-        walled += usize::from(random::compound(k, 3).parts.as_ref().unwrap().walls.is_some());
+        walled += usize::from(random::compound(k, 3).compound().unwrap().walls.is_some());
     }
     assert!(walled >= 12, "walled bottles: {walled} of 32");
     assert!(over.is_empty(), "{} bottles err above their table's stated bound:\n{}", over.len(), over.join("\n"));

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use decant::capture::{self, Angles, Column, Layout, Order, Orientation, QuaternionOrder, Units, Up};
-use decant::session::Pose;
+use decant::pose::Pose;
 use decant::simulation::{Options, World};
 use glam::{DQuat, DVec3};
 

@@ -206,7 +206,7 @@ fn a_cube_filled_from_empty_stands_at_volume_over_area() {
     // From the bottom (where the clipping's A is 0, not the bottom face's area) the first level
     // is V / A of the box, whatever the warm start.
     let cube = crate::common::shipped("cube_30.json");
-    let at = cube.at(decant::pose::Tilt::from_degrees(0.0, 0.0));
+    let at = cube.at(decant::tilt::Tilt::from_degrees(0.0, 0.0));
     let (lo, hi) =
         cube.cavity.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v.x), b.max(v.x)));
     let side = hi - lo;

@@ -1,10 +1,10 @@
 //! Compound vessels in the simulation (issue 13): closed forms for what a tilted tray, a tilted
 //! bottle and communicating vessels hold, cells filling one after another, bodies in the state.
 
-use decant::pose;
 use decant::session::{self, Session};
 use decant::simulation::{Event, Options, World};
 use decant::tables::View;
+use decant::tilt;
 use decant::vessel::pockets::Body;
 use glam::DVec3;
 
@@ -58,7 +58,7 @@ fn a_full_tray_tilted_slowly_keeps_in_each_high_cell_its_box_below_its_own_rim()
     // The tray in file coordinates (vessels/compound/ice_tray.json): a head space
     // [0, 13.5] × [3, 4] × [0, 9] open at the top, six cells 4 × 3 × 4 below it.
     let c = s.vessels[0].vessel.center;
-    let up = pose::up_in_vessel(w.vessels[0].pose.rotation);
+    let up = tilt::up_in_vessel(w.vessels[0].pose.rotation);
     assert!((up.angle_between(DVec3::Y).to_degrees() - deg).abs() < 1e-9 && up.x > 0.0 && up.z.abs() < 1e-12);
     let at = |p: [f64; 3]| up.dot(DVec3::from(p));
     let f = at([0.0, 4.0, 0.0]); // the mouth's lowest corner
@@ -112,12 +112,12 @@ fn a_bottle_tilted_slowly_holds_the_least_vm_it_has_passed_to_one_particle() {
               "shape": "VESSELS/compound/bottle.json", "volume": 600,
               "pose": [ { "t": 0, "center": [0, 0, 0] }, { "t": 9, "center": [0, 0, 0], "theta": 90 } ] } ] }"#,
     );
-    let c = s.vessels[0].vessel.parts.clone().unwrap();
+    let c = s.vessels[0].vessel.compound().unwrap();
     let mut w = World::new(&s, Options::default());
     let mut least = f64::INFINITY;
     let mut spilled_at = None;
     run_conserving(&mut w, |w| {
-        let up = pose::up_in_vessel(w.vessels[0].pose.rotation);
+        let up = tilt::up_in_vessel(w.vessels[0].pose.rotation);
         least = least.min(c.max_volume(up));
         let (held, want) = (w.vessels[0].volume, least.min(600.0));
         assert!(held >= want - 1e-9 && held < want + 0.1, "frame {}: holds {held}, least Vm so far {want}", w.frame);
@@ -392,7 +392,7 @@ fn walls_of_a_compound_vessel_displace_what_the_same_convex_vessel_with_walls_do
     );
     let stack = decant::vessel::file::load_compound(&stack).unwrap().unwrap().vessel;
     let single = decant::vessel::file::load(&single).unwrap().vessel;
-    let walls = stack.parts.as_ref().unwrap().walls.as_ref().expect("walls");
+    let walls = stack.compound().unwrap().walls.as_ref().expect("walls");
     let whole = (10.0 + 2.0 * t) * (20.0 + t) * (10.0 + 2.0 * t);
     assert!((walls.volume - whole).abs() < 1e-9 * whole && walls.bound == 0.0, "{} vs {whole}", walls.volume);
     assert!((single.outer.volume - whole).abs() < 1e-9 * whole);
@@ -426,7 +426,7 @@ fn communicating_vessels_with_walls_count_their_outer_solid_exactly_and_the_tray
     pair["thickness"] = t.into();
     let path = common::scratch("pair_walls.json", &pair.to_string());
     let v = decant::vessel::file::load_compound(&path).unwrap().unwrap().vessel;
-    let w = v.parts.as_ref().unwrap().walls.as_ref().unwrap();
+    let w = v.compound().unwrap().walls.as_ref().unwrap();
     // Box 0 open on top, box 2 closed, the pipe's walls outside both boxes' walls.
     let want = (10.0 + 2.0 * t) * (15.0 + t) * (10.0 + 2.0 * t)
         + (10.0 + 2.0 * t) * (15.0 + 2.0 * t) * (10.0 + 2.0 * t)
@@ -444,7 +444,8 @@ fn communicating_vessels_with_walls_count_their_outer_solid_exactly_and_the_tray
             .unwrap();
     tray["thickness"] = t.into();
     let path = common::scratch("tray_walls.json", &tray.to_string());
-    let w = decant::vessel::file::load_compound(&path).unwrap().unwrap().vessel.parts.unwrap().walls.clone().unwrap();
+    let w =
+        decant::vessel::file::load_compound(&path).unwrap().unwrap().vessel.compound().unwrap().walls.clone().unwrap();
     let s1: f64 = w.grown.iter().map(|h| h.volume).sum();
     assert!(w.bound > 0.0 && w.bound < 0.01 * s1, "bound {}", w.bound);
 }

@@ -198,7 +198,7 @@ fn a_compound_vessels_vm_map_equals_vessel_query_and_its_part_tables_map_their_e
     let pixels: Vec<usize> =
         (0..err.len()).step_by(err.len() / 11).chain(answered.step_by(97).take(6)).chain([worst]).collect();
     let v = decant::vessel::file::load_compound(std::path::Path::new(vessel)).unwrap().unwrap().vessel;
-    let c = v.parts.clone().unwrap();
+    let c = v.compound().unwrap();
     let mut levels = Vec::new();
     for k in &pixels {
         let (th, ph) = (t[k / p.len()], p[k % p.len()]);

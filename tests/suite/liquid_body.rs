@@ -96,7 +96,7 @@ fn the_logged_liquid_exists_exactly_while_a_vessel_holds_liquid_and_holds_its_vo
     for name in ["catch_hold_spill.json", "skim.json", "tray_fill.json", "bottle_dip.json"] {
         let (s, log) = record(name);
         for sv in &s.vessels {
-            let compound = sv.vessel.parts.is_some();
+            let compound = sv.vessel.is_compound();
             let volume = log.series(&format!("plots/vessels/{}/volume", sv.id)).unwrap();
             // (entity, held volume per frame) per body.
             let bodies: Vec<(String, std::collections::BTreeMap<i64, f64>)> = if compound {

@@ -11,6 +11,7 @@ mod expect;
 mod fuzz;
 mod hull;
 mod inspector;
+mod layers;
 mod liquid_body;
 mod meshes;
 mod properties;

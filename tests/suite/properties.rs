@@ -3,8 +3,8 @@
 use crate::common;
 
 use decant::Vessel;
-use decant::pose::{self, Tilt};
 use decant::rng::SplitMix64;
+use decant::tilt::{self, Tilt};
 
 fn random_tilt(rng: &mut SplitMix64) -> Tilt {
     Tilt::from_degrees(rng.range(-90.0, 90.0), rng.range(-180.0, 180.0))
@@ -107,7 +107,7 @@ fn heights_do_not_depend_on_psi() {
             let h = rng.range(at.bottom(), at.overflow_height());
             let f0 = v.overflow_point(tilt, 0.0);
             for psi in [37.0f64, -120.0, 179.0] {
-                let turned = v.oriented(pose::rotation(tilt, psi.to_radians()));
+                let turned = v.oriented(tilt::rotation(tilt, psi.to_radians()));
                 assert!((turned.volume(h) - at.volume(h)).abs() <= 1e-12 * r.powi(3), "{file} ψ {psi}");
                 assert!((turned.max_volume() - at.max_volume()).abs() <= 1e-12 * r.powi(3), "{file} ψ {psi}");
                 // F turns about the vertical with ψ: same height, same distance from the axis.

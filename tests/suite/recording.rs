@@ -5,9 +5,9 @@ use crate::common::{self, shipped_sessions};
 use std::path::Path;
 
 use decant::interaction::uphold;
+use decant::logging::bundle::Bundle;
 use decant::logging::readback::Logged;
 use decant::logging::{Recorder, Sink};
-use decant::session::bundle::Bundle;
 use decant::session::{self, Session};
 use decant::simulation::{Flow, Observer};
 use decant::{Prepared, Record, Setup, World, prepare};
@@ -252,7 +252,7 @@ fn ctrl_c_stops_the_run_and_leaves_a_finished_recording() {
 /// A test's hook: a failure injected before stepping frame `.0`.
 struct FailAt(u64);
 
-impl Observer for FailAt {
+impl Observer<decant::Error> for FailAt {
     fn before_step(&mut self, world: &World) -> Flow {
         if world.frame + 1 == self.0 {
             panic!("a failure injected for tests before frame {}", self.0);
@@ -486,7 +486,7 @@ impl Truth {
     }
 }
 
-impl Observer for Truth {
+impl Observer<decant::Error> for Truth {
     fn after_step(&mut self, world: &World, _: &decant::simulation::StepReport) -> Result<(), decant::Error> {
         self.take(world);
         Ok(())
@@ -537,7 +537,7 @@ fn a_compound_vessels_parts_add_up_to_what_it_holds_on_every_frame() {
     let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tray_fill.json")).unwrap();
     let log = record(&s);
     let tray = &s.vessels[0];
-    let parts = tray.vessel.parts.as_deref().expect("a compound vessel").parts.len();
+    let parts = tray.vessel.compound().expect("a compound vessel").parts.len();
     let volume = log.series(&format!("plots/vessels/{}/volume", tray.id)).unwrap();
     let fill = log.series(&format!("plots/vessels/{}/fill", tray.id)).unwrap();
     let per_part: Vec<_> =

@@ -192,7 +192,7 @@ fn upholding_raises_the_level_without_flooding() {
 fn a_recorded_session_replays_identically_and_matches_its_csv() {
     let s = session::file::load(&recordings().join("recorded_pour.json")).unwrap();
     let track = &s.vessels[1].track;
-    assert!(matches!(track.source, session::PoseSource::Recorded(_)));
+    assert!(matches!(track.source, decant::pose::PoseSource::Recorded(_)));
     // At a sample time the pose is the sample itself.
     let p = track.at(track.times[30]);
     assert!((p.center - track.poses[30].center).length() < 1e-12);
@@ -391,7 +391,7 @@ fn the_drawn_free_surface_has_every_dipped_vessel_cut_out() {
         with_three_holes: usize,
         worst: f64,
     }
-    impl Observer for Check {
+    impl Observer<decant::Error> for Check {
         fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), decant::Error> {
             let Some(surface) = decant::surface::free(world, 0) else { return Ok(()) };
             let (at, st) = (world.view(0).exact(), &world.vessels[0]);
@@ -437,7 +437,7 @@ fn a_dipped_compound_vessel_is_cut_out_of_the_surface_by_every_part_it_crosses()
         below_the_neck: usize,
         worst: f64,
     }
-    impl Observer for Check {
+    impl Observer<decant::Error> for Check {
         fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), decant::Error> {
             let Some(surface) = decant::surface::free(world, 0) else { return Ok(()) };
             let (at, st, bottle) = (world.view(0).exact(), &world.vessels[0], &world.vessels[1]);
@@ -453,7 +453,7 @@ fn a_dipped_compound_vessel_is_cut_out_of_the_surface_by_every_part_it_crosses()
                     0.5 * (b - a).cross(c - a).dot(up)
                 })
                 .sum();
-            let c = world.session.vessels[1].vessel.parts.clone().expect("a compound bottle");
+            let c = world.session.vessels[1].vessel.compound().expect("a compound bottle");
             let (up_b, level) =
                 (bottle.pose.rotation.inverse() * glam::DVec3::Y, st.pose.center.y + st.height - bottle.pose.center.y);
             let cut: Vec<f64> =
@@ -566,7 +566,7 @@ fn the_plans_sort_and_sweep_finds_exactly_the_pairs_that_come_within_reach() {
     sessions.push(decant::bench::grid_scene(&common::vessels_dir().join("cylinder_cup.json"), 40).unwrap());
     for s in &sessions {
         let frames = s.frames;
-        let plan = decant::plan::Plan::make(s, frames, &decant::tables::choice::Choice::Auto(None), false);
+        let plan = decant::plan::Plan::make(s, frames, &decant::plan::choice::Choice::Auto(None), false);
         // Every pair, every frame: the spheres' closest approach against their radii and moves.
         let centres: Vec<Vec<glam::DVec3>> =
             s.vessels.iter().map(|v| (0..=frames).map(|k| v.track.at(k as f64 * s.dt()).center).collect()).collect();

@@ -317,7 +317,7 @@ mod parts {
             ("communicating.json", 0.3, 0.5, 0.5),
         ] {
             let v = compound(file, thickness);
-            let c = v.parts.clone().unwrap();
+            let c = v.compound().unwrap();
             let lut = PartsLut::build(&v, spec(step), RANGE, true).unwrap();
             let bound = lut.error_bound();
             assert!(bound > 0.0 && bound <= 0.1, "{file}: states {bound} cc, not within one particle");
@@ -336,7 +336,7 @@ mod parts {
                 let mask: Vec<bool> = (0..c.parts.len()).map(|_| rng.range(0.0, 1.0) < 0.6).collect();
                 let (lo, hi) = c.extent(up);
                 let level = rng.range(lo - 0.05 * v.radius, hi + 0.05 * v.radius);
-                let exact = volume_and_area(&c, up, &mask, level, None).0;
+                let exact = volume_and_area(c, up, &mask, level, None).0;
                 worst = worst.max((at.below(&|k| mask[k], level).0 - exact).abs());
                 if thickness > 0.0 {
                     let located = lut.locate(tilt).unwrap();
@@ -375,8 +375,8 @@ mod parts {
                   "pose": [ { "t": 0, "center": [0, 0, 0] }, { "t": 9, "center": [0, 0, 0], "theta": 75 } ] } ] }"#,
         );
         let v = &s.vessels[0].vessel;
-        let c = v.parts.clone().unwrap();
-        let range = decant::tables::choice::tilt_range(&s, 0, s.frames, 0.0).widened(0.5);
+        let c = v.compound().unwrap();
+        let range = decant::plan::choice::tilt_range(&s, 0, s.frames, 0.0).widened(0.5);
         let tables = decant::tables::VesselTables::build(
             v,
             decant::tables::Method::HullLut,
@@ -399,7 +399,7 @@ mod parts {
             w.step();
             let err = w.conservation_error();
             assert!(err.abs() <= 1e-9 * w.supplied(), "frame {}: error {err} cc", w.frame);
-            let up = decant::pose::up_in_vessel(w.vessels[0].pose.rotation);
+            let up = decant::tilt::up_in_vessel(w.vessels[0].pose.rotation);
             tabled += usize::from(lut.at(up).is_some());
             // Each body holds, at the level the tables gave it, the exact parts' volume there to
             // within the stated bound.

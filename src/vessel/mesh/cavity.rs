@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::cut::{self, boundary_loops, inside_xz, vector_area};
 use super::repair::{self, Edges, Repair};
 use super::{Mesh, MeshSpec};
-use crate::error::InputError;
+use crate::input::InputError;
 use crate::vessel::hull::convex_hull;
 
 /// Relative tolerance (of the cavity's volume) for a surface to count as convex: its capped

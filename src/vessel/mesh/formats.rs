@@ -46,7 +46,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::io::Cursor;
 use std::path::Path;
 
-use crate::error::InputError;
+use crate::input::InputError;
 
 /// One object of a mesh file (an OBJ `o`/`g` object or group, a glTF mesh node, the whole file for
 /// STL and PLY), in the file's own coordinates and units.

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use crate::error::InputError;
+use crate::input::InputError;
 
 /// Length units of a mesh file.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
@@ -201,7 +201,7 @@ impl RawMeshForm {
             return Err(InputError::new(
                 None,
                 "holes",
-                format!("{} is not a share of the mouth's area", crate::error::num(holes)),
+                format!("{} is not a share of the mouth's area", crate::input::num(holes)),
                 "give a number from 0 (close no holes) to 1",
             ));
         }
@@ -209,7 +209,7 @@ impl RawMeshForm {
             return Err(InputError::new(
                 None,
                 "thickness",
-                format!("{} is not a wall thickness", crate::error::num(self.thickness)),
+                format!("{} is not a wall thickness", crate::input::num(self.thickness)),
                 "give a finite thickness ≥ 0 cm (0 for a thin wall)",
             ));
         }

@@ -7,7 +7,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::{Frame, Mesh};
-use crate::error::InputError;
+use crate::input::InputError;
 
 /// Vertices closer than this share of the mesh's bounds diagonal are welded.
 pub const WELD: f64 = 1e-6;

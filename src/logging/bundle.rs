@@ -6,8 +6,10 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{PoseSource, Session};
-use crate::error::InputError;
+use super::LogError;
+use crate::input::InputError;
+use crate::pose::PoseSource;
+use crate::session::Session;
 
 /// The files of a session, relative to their common folder, with the program that ran them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,7 +32,7 @@ pub struct Bundle {
     pub binary: BTreeMap<String, String>,
     /// Each vessel's functions in the run (absent in older recordings: exact).
     #[serde(default)]
-    pub functions: Vec<crate::tables::choice::VesselFunctions>,
+    pub functions: Vec<crate::plan::choice::VesselFunctions>,
     /// The run's plan was off (`--no-plan`: every pair tested, every stream logged).
     #[serde(default)]
     pub everything: bool,
@@ -117,11 +119,11 @@ impl Bundle {
     /// Unpack into a fresh private temporary folder (its name starts `decant-{purpose}-`, the rest
     /// random), hand the session file's path there to `f`, and remove the folder again whatever
     /// `f` returns.
-    pub fn in_temp_dir<T>(
+    pub fn in_temp_dir<T, E: From<LogError>>(
         &self,
         purpose: &str,
-        f: impl FnOnce(&Path) -> Result<T, crate::error::Error>,
-    ) -> Result<T, crate::error::Error> {
+        f: impl FnOnce(&Path) -> Result<T, E>,
+    ) -> Result<T, E> {
         // A private folder (0700, a random name: no other local user can make it first or read
         // it), removed when `dir` drops: on every way out, an error or a panic unwinding included.
         let prefix = format!("decant-{purpose}-");
@@ -130,12 +132,17 @@ impl Bundle {
         // Its default is the umask's (0755 here): say 0700.
         #[cfg(unix)]
         builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o700));
-        let dir = builder
-            .tempdir()
-            .map_err(|e| crate::error::Error::Other(format!("cannot make a temporary folder: {e}")))?;
-        self.unpack(dir.path())
-            .map_err(|e| crate::error::Error::Other(format!("cannot unpack into {}: {e}", dir.path().display())))
-            .and_then(|session| f(&session))
+        let dir = builder.tempdir().map_err(|source| LogError::Io {
+            what: "make a temporary folder in",
+            path: std::env::temp_dir(),
+            source,
+        })?;
+        let session = self.unpack(dir.path()).map_err(|source| LogError::Io {
+            what: "unpack into",
+            path: dir.path().to_path_buf(),
+            source,
+        })?;
+        f(&session)
     }
 
     /// Write the files under `dir` and return the session file's path there.

@@ -14,9 +14,9 @@ impl World<'_> {
     pub(super) fn swing_surface(&mut self, j: usize, view: &View, t1: f64, events: &mut Vec<Event>) {
         let s = self.session;
         let sv = &s.vessels[j];
-        let skip: Vec<usize> = self.glitches[j].iter().map(|g| g.0).collect();
+        let skip: Vec<usize> = self.kept[j].glitches.iter().map(|g| g.0).collect();
         let t0 = self.time(); // the step runs over (t0, t1]
-        for &(k, off) in &self.glitches[j] {
+        for &(k, off) in &self.kept[j].glitches {
             let t = sv.track.times[k];
             if t > t0 && t <= t1 || (k == 0 && t <= t0 && self.frame == 0) {
                 events.push(Event::PoseGlitch { vessel: j, time: t, jump_cm: off });
@@ -26,14 +26,14 @@ impl World<'_> {
         let st = &mut self.vessels[j];
         st.acceleration = a.to_array();
         let Some(target) = swing::target(a, s.gravity) else {
-            if !self.free_fall[j] {
+            if !self.kept[j].free_fall {
                 events.push(Event::FreeFall { vessel: j });
             }
-            self.free_fall[j] = true;
-            self.normal_rates[j] = DVec3::ZERO;
+            self.kept[j].free_fall = true;
+            self.kept[j].normal_rate = DVec3::ZERO;
             return;
         };
-        self.free_fall[j] = false;
+        self.kept[j].free_fall = false;
         let normal = DVec3::from(st.normal);
         let next = match sv.surface {
             SurfaceMode::Level => return,
@@ -49,13 +49,13 @@ impl World<'_> {
                 };
                 match omega {
                     Some(w) => {
-                        let (n, rate) = swing::swing(normal, self.normal_rates[j], target, w, damping, s.dt());
-                        self.normal_rates[j] = rate;
+                        let (n, rate) = swing::swing(normal, self.kept[j].normal_rate, target, w, damping, s.dt());
+                        self.kept[j].normal_rate = rate;
                         n
                     }
                     // No free surface to swing: it follows g_eff.
                     None => {
-                        self.normal_rates[j] = DVec3::ZERO;
+                        self.kept[j].normal_rate = DVec3::ZERO;
                         target
                     }
                 }

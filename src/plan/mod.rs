@@ -3,11 +3,14 @@
 //! (and so need v⁺), which pairs can ever interfere, whether particles can exist, which streams
 //! are logged — and what was left out, and why. `decant run --plan` prints it without running.
 
+pub mod choice;
+
 use glam::DVec3;
 
-use crate::session::{Pose, Session};
+use crate::pose::Pose;
+use crate::session::Session;
 use crate::tables::Method;
-use crate::tables::choice::{self, Choice, VesselFunctions};
+use choice::{Choice, VesselFunctions};
 
 /// Which streams a recording logs (the plan's: [`Plan::streams`]).
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]

@@ -11,9 +11,9 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Method, Steps, TableError, TiltRange, VesselTables};
-use crate::pose;
 use crate::session::Session;
+use crate::tables::{Method, Steps, TableError, TiltRange, VesselTables};
+use crate::tilt;
 
 /// One vessel's functions in a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -84,7 +84,7 @@ pub fn tilt_range(session: &Session, j: usize, frames: u64, margin: f64) -> Tilt
     let track = &session.vessels[j].track;
     let n = frames.min(crate::session::file::MAX_FRAMES);
     TiltRange::covering(
-        (0..=n).map(|f| pose::Tilt::from_up_in_vessel(pose::up_in_vessel(track.at(f as f64 * dt).rotation))),
+        (0..=n).map(|f| tilt::Tilt::from_up_in_vessel(tilt::up_in_vessel(track.at(f as f64 * dt).rotation))),
         margin,
     )
 }
@@ -113,14 +113,14 @@ pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunc
             let exact_ms = frames as f64 * QUERIES_PER_FRAME * exact_ns(tris) * 1e-6;
             let table_ms = build_ms + frames as f64 * QUERIES_PER_FRAME * TABLE_NS * 1e-6;
             let (method, reason) = match forced {
-                Some(Method::PaperLut) if sv.vessel.parts.is_some() => (
+                Some(Method::PaperLut) if sv.vessel.is_compound() => (
                     Method::Exact,
                     "a compound vessel: the paper's table is of a convex cavity; its parts take the hull table \
                      (--vessel-functions hull-lut)"
                         .to_string(),
                 ),
                 Some(m) => (m, "chosen with --vessel-functions".to_string()),
-                None if sv.vessel.parts.is_some() => (
+                None if sv.vessel.is_compound() => (
                     Method::Exact,
                     "a compound vessel: exact unless asked (--vessel-functions hull-lut builds its per-part tables, \
                      which answer exactly wherever a part's face is level and take more to build than the cost \
