@@ -103,9 +103,239 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     let mut mesh = read.clone();
     let mut repairs = repair::repair(&mut mesh, &spec.frame, file)?;
     let tol = repair::WELD * mesh.diagonal();
-    let frame = spec.frame;
     let [lo, hi] = mesh.bounds();
-    let level = match spec.mouth.cut {
+    let level = cut_at(spec, &mut mesh, &mut repairs, tol)?;
+    let edges = Edges::of(&mesh.triangles);
+    let (piece_of, n_pieces) = cut::pieces(&mesh.triangles, &edges);
+    let (loops, pinches) = boundary_loops(&mesh.triangles, &edges, &piece_of);
+    let loop_points = |l: &[u32]| l.iter().map(|&i| mesh.positions[i as usize]).collect::<Vec<DVec3>>();
+    let piece_info = |role: &[&str]| -> Vec<Piece> {
+        (0..n_pieces)
+            .map(|p| {
+                let tris: Vec<usize> = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == p).collect();
+                let mut objects: Vec<String> =
+                    tris.iter().map(|&t| mesh.objects[mesh.object_of[t] as usize].clone()).collect();
+                objects.sort();
+                objects.dedup();
+                Piece { objects, triangles: tris.len(), role: role[p].to_string() }
+            })
+            .collect()
+    };
+    let mut warnings = Vec::new();
+
+    // The loops that make mouths: on the cut plane, or (no cut) the largest open loop.
+    let t = Topology { mesh: &mesh, edges: &edges, piece_of: &piece_of, loops: &loops };
+    let (cavity_piece, mouth_loop, outer_piece, solids) = mouth_loops(spec, &t, level, [lo, hi])?;
+    if let (None, Some(y)) = (cavity_piece, level) {
+        // Several solids: each piece capped at the cut, or closed below it.
+        let (role, enclosed) = side_by_side(spec, &t, n_pieces, &solids, y, tol, &mut warnings)?;
+        return Ok(MeshCavity { repairs, pieces: piece_info(&role), warnings, read, ..enclosed });
+    }
+
+    let cavity_piece = cavity_piece.expect("a cavity piece") as usize;
+    let mouth_loop = mouth_loop.expect("a mouth loop");
+    let mut role = vec!["outside"; n_pieces];
+    role[cavity_piece] = "cavity";
+    if let Some(op) = outer_piece {
+        role[op as usize] = "outer wall";
+    }
+
+    // The cavity surface: its triangles, with holes and slits closed.
+    let mut surface = piece_mesh(&mesh, &piece_of, cavity_piece);
+    // How much the cavity's volume depends on how its non-planar polygons are cut into
+    // triangles: the tolerance of every "exact" below.
+    let warped: Vec<usize> =
+        (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == cavity_piece && mesh.warp[t] > 0.0).collect();
+    let ambiguity: f64 = warped.iter().map(|&t| mesh.warp[t]).sum();
+    let mouth_pts = loop_points(&loops[mouth_loop].0);
+    let mouth_area = vector_area(&mouth_pts).length();
+    let mouth_idx = loops[mouth_loop].0.clone();
+    if pinches > 0 {
+        repairs.push(Repair::new(
+            "figure_eight",
+            pinches,
+            format!(
+                "{pinches} open boundaries met themselves at a vertex (a figure eight): split there into simple loops"
+            ),
+            0.0,
+        ));
+    }
+    close_holes(spec, &t, cavity_piece, mouth_loop, mouth_area, &mut surface, &mut repairs)?;
+    let Surface { points, faces, mouth_idx, corners, straight, kept, hull_points, volume } =
+        cavity_surface(surface, mouth_idx, tol);
+    // Walls that pass through each other bound no cavity.
+    if let Some(at) = self_crossing(&points, &faces, tol) {
+        return Err(InputError::new(
+            Some(file),
+            "mesh",
+            format!("the cavity's wall passes through itself near {}", spec.frame.show(at)),
+            "repair the mesh so that its walls do not cross (or pick the vessel's own part with `object`)",
+        ));
+    }
+    // The cavity's hull, and the outer wall's beside it (on the other core).
+    let outer_points = outer_piece.map(|op| piece_points(&mesh, &piece_of, op as usize));
+    let (cavity_hull, outer_hull) =
+        rayon::join(|| convex_hull(&hull_points), || outer_points.as_ref().map(|p| convex_hull(p)));
+    let (h, source) =
+        cavity_hull.map_err(|e| InputError::new(Some(file), "mesh", format!("the cavity's surface: {e}"), e.fix()))?;
+    if ambiguity > CONVEX * volume {
+        repairs.push(Repair::new(
+            "warped",
+            warped.len(),
+            format!(
+                "the cavity's polygons are not all planar: how they are cut into triangles changes its volume by at most {ambiguity:.3e} cc ({:.1e} of it); decant's cavity is exact to that",
+                ambiguity / volume
+            ),
+            ambiguity,
+        ));
+    }
+    let slack = if ambiguity > CONVEX * volume { ambiguity } else { 0.0 };
+    if !straight.is_empty() {
+        repairs.push(Repair::new(
+            "rim",
+            straight.len(),
+            format!(
+                "{} rim points on straight runs of the mouth (no corner of it) left out of the mouth polygon",
+                straight.len()
+            ),
+            0.0,
+        ));
+    }
+    let shape = cavity_shape(
+        &points,
+        &faces,
+        &mouth_idx,
+        &corners,
+        &kept,
+        &hull_points,
+        (&h, &source),
+        volume,
+        slack,
+        tol,
+        &mut warnings,
+    );
+
+    // The outer wall: its hull is the outer solid (v⁺); the wall thickness measured from the
+    // inner wall's points to it.
+    let (outer, wall) = match outer_piece.zip(outer_hull) {
+        Some((op, oh)) => {
+            let oh = oh.map_err(|e| InputError::new(Some(file), "mesh", format!("the outer wall: {e}"), e.fix()))?.0;
+            outer_wall(&t, op as usize, oh, &points, &mut warnings)
+        }
+        None => (None, None),
+    };
+    // Pieces that bound no cavity (a handle) beside an outer wall: each closed at its open ends
+    // and cut into convex parts by parry's decomposition, which count for v⁺ with the wall's hull.
+    let handles = if outer.is_some() { handles_of(spec, &t, &role, &mut warnings) } else { Vec::new() };
+    Ok(MeshCavity {
+        shape,
+        outer,
+        handles,
+        wall,
+        repairs,
+        pieces: piece_info(&role),
+        mesh_volume: volume,
+        warnings,
+        read,
+        mouth: mouth_pts,
+    })
+}
+
+/// The mesh, its edges, its connected pieces and their open boundary loops, as the steps of
+/// [`from_spec`] read them.
+struct Topology<'m> {
+    mesh: &'m Mesh,
+    edges: &'m Edges,
+    piece_of: &'m [u32],
+    loops: &'m [(Vec<u32>, u32)],
+}
+
+impl Topology<'_> {
+    fn loop_points(&self, l: &[u32]) -> Vec<DVec3> {
+        l.iter().map(|&i| self.mesh.positions[i as usize]).collect()
+    }
+}
+
+/// The cavity's surface, oriented and renumbered, with its mouth's corners.
+struct Surface {
+    /// The surface's own points.
+    points: Vec<DVec3>,
+    /// Its triangles, into `points`.
+    faces: Vec<Vec<usize>>,
+    /// The mouth loop, into `points`.
+    mouth_idx: Vec<usize>,
+    /// The mouth's corners (of its convex hull in its plane).
+    corners: Vec<usize>,
+    /// Rim points on straight runs: no corner, left out of the hull and the mouth.
+    straight: Vec<usize>,
+    /// The points kept for the hull (all but `straight`), ascending.
+    kept: Vec<usize>,
+    /// Those points.
+    hull_points: Vec<DVec3>,
+    /// The volume the surface encloses capped by its mouth, cc.
+    volume: f64,
+}
+
+/// The surface turned to enclose positive volume capped by its mouth (a walled solid's inner
+/// wall faces into the cavity), only its own points kept, and its mouth's corners found.
+fn cavity_surface(mut surface: Mesh, mut mouth_idx: Vec<u32>, tol: f64) -> Surface {
+    surface.object_of = vec![0; surface.triangles.len()];
+    // Orient the surface so that, capped by its mouth, it encloses positive volume (a walled
+    // solid's inner wall faces into the cavity: turned).
+    let mut volume = capped(&surface, &mouth_idx);
+    if volume < 0.0 {
+        for t in &mut surface.triangles {
+            t.swap(1, 2);
+        }
+        mouth_idx.reverse();
+        volume = -volume;
+    }
+    // Only the surface's own points, renumbered (the mouth with them).
+    let used = used_points(&surface);
+    let mut new_index = vec![u32::MAX; surface.positions.len()];
+    for (n, &i) in used.iter().enumerate() {
+        new_index[i] = n as u32;
+    }
+    let points: Vec<DVec3> = used.iter().map(|&i| surface.positions[i]).collect();
+    let faces: Vec<Vec<usize>> =
+        surface.triangles.iter().map(|t| t.iter().map(|&i| new_index[i as usize] as usize).collect()).collect();
+    let mouth_idx: Vec<usize> = mouth_idx.iter().map(|&i| new_index[i as usize] as usize).collect();
+    // The mouth's corners: the rim points that are corners of its convex hull in its plane.
+    // Points on straight runs (within the weld tolerance of the hull's edges) or dented in by
+    // less than the warp of the faces they come from are no corner of it: left out of the hull
+    // and the mouth.
+    let mut distinct: Vec<usize> = Vec::new();
+    for &i in &mouth_idx {
+        if !distinct.iter().any(|&j| points[j] == points[i]) {
+            distinct.push(i);
+        }
+    }
+    let plane_normal = vector_area(&distinct.iter().map(|&i| points[i]).collect::<Vec<_>>()).normalize_or_zero();
+    let corners = hull_corners(&points, &distinct, plane_normal, tol);
+    let straight: Vec<usize> = distinct.iter().copied().filter(|i| !corners.contains(i)).collect();
+    let kept: Vec<usize> = (0..points.len()).filter(|i| !straight.contains(i)).collect();
+    let hull_points: Vec<DVec3> = kept.iter().map(|&i| points[i]).collect();
+    Surface { points, faces, mouth_idx, corners, straight, kept, hull_points, volume }
+}
+
+/// The hint of an error that asks for a cut: the mesh's range along its up axis.
+fn range_hint(spec: &MeshSpec, [lo, hi]: [DVec3; 2]) -> String {
+    let frame = spec.frame;
+    format!(
+        "open it with `\"mouth\": {{\"cut\": H}}`, H a height along {} from {} to {} {}",
+        frame.up_name(),
+        super::short(frame.height_to_file(lo.y)),
+        super::short(frame.height_to_file(hi.y)),
+        frame.units.symbol()
+    )
+}
+
+/// `mouth.cut`: the mesh cut at that height (everything above removed, a repair says so); the
+/// cut's height in decant's coordinates, or `None` without one.
+fn cut_at(spec: &MeshSpec, mesh: &mut Mesh, repairs: &mut Vec<Repair>, tol: f64) -> Result<Option<f64>, InputError> {
+    let (file, frame) = (spec.mesh.as_path(), spec.frame);
+    let [lo, hi] = mesh.bounds();
+    Ok(match spec.mouth.cut {
         Some(h) => {
             let y = frame.height_to_decant(h);
             if y >= hi.y - tol || y <= lo.y + tol {
@@ -125,7 +355,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
                     "give a cut height between the two, in the file's units along its up axis",
                 ));
             }
-            let clipped = cut::cut(&mut mesh, y, tol);
+            let clipped = cut::cut(mesh, y, tol);
             repairs.push(Repair::new(
                 "cut",
                 clipped,
@@ -140,36 +370,24 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
             Some(y)
         }
         None => None,
-    };
-    let edges = Edges::of(&mesh.triangles);
-    let (piece_of, n_pieces) = cut::pieces(&mesh.triangles, &edges);
-    let (loops, pinches) = boundary_loops(&mesh.triangles, &edges, &piece_of);
-    let loop_points = |l: &[u32]| l.iter().map(|&i| mesh.positions[i as usize]).collect::<Vec<DVec3>>();
-    let piece_info = |role: &[&str]| -> Vec<Piece> {
-        (0..n_pieces)
-            .map(|p| {
-                let tris: Vec<usize> = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == p).collect();
-                let mut objects: Vec<String> =
-                    tris.iter().map(|&t| mesh.objects[mesh.object_of[t] as usize].clone()).collect();
-                objects.sort();
-                objects.dedup();
-                Piece { objects, triangles: tris.len(), role: role[p].to_string() }
-            })
-            .collect()
-    };
-    let mut warnings = Vec::new();
-    let range_hint = || {
-        format!(
-            "open it with `\"mouth\": {{\"cut\": H}}`, H a height along {} from {} to {} {}",
-            frame.up_name(),
-            super::short(frame.height_to_file(lo.y)),
-            super::short(frame.height_to_file(hi.y)),
-            frame.units.symbol()
-        )
-    };
+    })
+}
 
-    // The loops that make mouths: on the cut plane, or (no cut) the largest open loop.
-    let (cavity_piece, mouth_loop, outer_piece, solids) = match level {
+/// The loops that make the mouth: on the cut plane (an inner wall's inside an outer wall's, one
+/// loop, or several solids side by side), or without a cut the largest open loop. Returns the
+/// cavity's piece, its mouth loop, the outer wall's piece, and the loops of solids side by side.
+#[allow(clippy::type_complexity)]
+fn mouth_loops(
+    spec: &MeshSpec,
+    t: &Topology,
+    level: Option<f64>,
+    bounds: [DVec3; 2],
+) -> Result<(Option<u32>, Option<usize>, Option<u32>, Vec<usize>), InputError> {
+    let (file, frame) = (spec.mesh.as_path(), spec.frame);
+    let (mesh, piece_of, loops) = (t.mesh, t.piece_of, t.loops);
+    let loop_points = |l: &[u32]| t.loop_points(l);
+    let range_hint = || range_hint(spec, bounds);
+    Ok(match level {
         Some(y) => {
             let on: Vec<usize> =
                 (0..loops.len()).filter(|&k| loops[k].0.iter().all(|&i| mesh.positions[i as usize].y == y)).collect();
@@ -249,90 +467,90 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
                 .expect("there are loops");
             (Some(piece_of[loops[k].1 as usize]), Some(k), None, Vec::new())
         }
-    };
+    })
+}
 
-    if let (None, Some(y)) = (cavity_piece, level) {
-        // Several solids: each piece capped at the cut, or closed below it.
-        let mut role = vec!["outside"; n_pieces];
-        let mut chosen: Vec<usize> = solids.iter().map(|&k| piece_of[loops[k].1 as usize] as usize).collect();
-        for (p, r) in role.iter_mut().enumerate() {
-            let tris = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == p);
-            let closed = tris.clone().all(|t| {
-                let tri = mesh.triangles[t];
-                (0..3).all(|k| edges.valence(tri[k], tri[(k + 1) % 3]) == 2)
-            });
-            if closed && !chosen.contains(&p) {
-                chosen.push(p);
-            }
-            if chosen.contains(&p) {
-                *r = "solid";
-            }
-        }
-        chosen.sort_unstable();
-        // Each solid closed: its triangles and the caps of its loops on the cut.
-        let closed_solids: Vec<Mesh> = chosen.iter().map(|&p| closed_piece(&mesh, &piece_of, p, &loops)).collect();
-        let enclosed = super::solids::enclosed(&closed_solids, y, tol).map_err(|e| {
-            InputError::new(
-                Some(file),
-                "mouth.cut",
-                e,
-                "cut below the lowest rim of the solids, where they close the cavity all round",
-            )
-        })?;
-        let (shape, mesh_volume, mouth) = (enclosed.shape, enclosed.volume, enclosed.mouth);
-        if enclosed.hull_error > 0.0 {
-            warnings.push(format!(
-                "the space the solids enclose is not convex and its convex parts do not share one mouth: decant takes its hull, which holds {:.6} cc more than the {:.6} cc they enclose ({:.3e} of it)",
-                enclosed.hull_error,
-                mesh_volume,
-                enclosed.hull_error / mesh_volume
-            ));
-        }
-        let outer_points: Vec<DVec3> = closed_solids.iter().flat_map(|m| m.positions.iter().copied()).collect();
-        let (outer, _) = convex_hull(&outer_points)
-            .map_err(|e| InputError::new(Some(file), "mesh", format!("the solids' hull: {e}"), e.fix()))?;
-        return Ok(MeshCavity {
-            shape,
-            outer: Some(outer),
-            handles: Vec::new(),
-            wall: None,
-            repairs,
-            pieces: piece_info(&role),
-            mesh_volume,
-            warnings,
-            read,
-            mouth,
-        });
-    }
-
-    let cavity_piece = cavity_piece.expect("a cavity piece") as usize;
-    let mouth_loop = mouth_loop.expect("a mouth loop");
+/// Several solids side by side at the cut `y` (the loops `solids`), which enclose the cavity
+/// together: each closed, the space they enclose, their hull the outer solid. Returns each
+/// piece's role and the cavity (its repairs, pieces, warnings and read mesh left to the caller).
+fn side_by_side(
+    spec: &MeshSpec,
+    t: &Topology,
+    n_pieces: usize,
+    solids: &[usize],
+    y: f64,
+    tol: f64,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<&'static str>, MeshCavity), InputError> {
+    let file = spec.mesh.as_path();
+    let (mesh, edges, piece_of, loops) = (t.mesh, t.edges, t.piece_of, t.loops);
     let mut role = vec!["outside"; n_pieces];
-    role[cavity_piece] = "cavity";
-    if let Some(op) = outer_piece {
-        role[op as usize] = "outer wall";
+    let mut chosen: Vec<usize> = solids.iter().map(|&k| piece_of[loops[k].1 as usize] as usize).collect();
+    for (p, r) in role.iter_mut().enumerate() {
+        let tris = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == p);
+        let closed = tris.clone().all(|t| {
+            let tri = mesh.triangles[t];
+            (0..3).all(|k| edges.valence(tri[k], tri[(k + 1) % 3]) == 2)
+        });
+        if closed && !chosen.contains(&p) {
+            chosen.push(p);
+        }
+        if chosen.contains(&p) {
+            *r = "solid";
+        }
     }
-
-    // The cavity surface: its triangles, with holes and slits closed.
-    let mut surface = piece_mesh(&mesh, &piece_of, cavity_piece);
-    // How much the cavity's volume depends on how its non-planar polygons are cut into
-    // triangles: the tolerance of every "exact" below.
-    let warped: Vec<usize> =
-        (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == cavity_piece && mesh.warp[t] > 0.0).collect();
-    let ambiguity: f64 = warped.iter().map(|&t| mesh.warp[t]).sum();
-    let mouth_pts = loop_points(&loops[mouth_loop].0);
-    let mouth_area = vector_area(&mouth_pts).length();
-    let mut mouth_idx = loops[mouth_loop].0.clone();
-    if pinches > 0 {
-        repairs.push(Repair::new(
-            "figure_eight",
-            pinches,
-            format!(
-                "{pinches} open boundaries met themselves at a vertex (a figure eight): split there into simple loops"
-            ),
-            0.0,
+    chosen.sort_unstable();
+    // Each solid closed: its triangles and the caps of its loops on the cut.
+    let closed_solids: Vec<Mesh> = chosen.iter().map(|&p| closed_piece(mesh, piece_of, p, loops)).collect();
+    let enclosed = super::solids::enclosed(&closed_solids, y, tol).map_err(|e| {
+        InputError::new(
+            Some(file),
+            "mouth.cut",
+            e,
+            "cut below the lowest rim of the solids, where they close the cavity all round",
+        )
+    })?;
+    let (shape, mesh_volume, mouth) = (enclosed.shape, enclosed.volume, enclosed.mouth);
+    if enclosed.hull_error > 0.0 {
+        warnings.push(format!(
+            "the space the solids enclose is not convex and its convex parts do not share one mouth: decant takes its hull, which holds {:.6} cc more than the {:.6} cc they enclose ({:.3e} of it)",
+            enclosed.hull_error,
+            mesh_volume,
+            enclosed.hull_error / mesh_volume
         ));
     }
+    let outer_points: Vec<DVec3> = closed_solids.iter().flat_map(|m| m.positions.iter().copied()).collect();
+    let (outer, _) = convex_hull(&outer_points)
+        .map_err(|e| InputError::new(Some(file), "mesh", format!("the solids' hull: {e}"), e.fix()))?;
+    let cavity = MeshCavity {
+        shape,
+        outer: Some(outer),
+        handles: Vec::new(),
+        wall: None,
+        repairs: Vec::new(),
+        pieces: Vec::new(),
+        mesh_volume,
+        warnings: Vec::new(),
+        read: Mesh::default(),
+        mouth,
+    };
+    Ok((role, cavity))
+}
+
+/// The cavity surface's holes and slits (its open loops but the mouth) closed by fans, each at
+/// most `spec.holes` of the mouth's area; a repair says how many.
+fn close_holes(
+    spec: &MeshSpec,
+    t: &Topology,
+    cavity_piece: usize,
+    mouth_loop: usize,
+    mouth_area: f64,
+    surface: &mut Mesh,
+    repairs: &mut Vec<Repair>,
+) -> Result<(), InputError> {
+    let (file, frame) = (spec.mesh.as_path(), spec.frame);
+    let (piece_of, loops) = (t.piece_of, t.loops);
+    let loop_points = |l: &[u32]| t.loop_points(l);
     let holes: Vec<usize> = (0..loops.len())
         .filter(|&k| k != mouth_loop && piece_of[loops[k].1 as usize] as usize == cavity_piece)
         .collect();
@@ -381,89 +599,35 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
             0.0,
         ));
     }
-    surface.object_of = vec![0; surface.triangles.len()];
-    // Orient the surface so that, capped by its mouth, it encloses positive volume (a walled
-    // solid's inner wall faces into the cavity: turned).
-    let mut volume = capped(&surface, &mouth_idx);
-    if volume < 0.0 {
-        for t in &mut surface.triangles {
-            t.swap(1, 2);
-        }
-        mouth_idx.reverse();
-        volume = -volume;
-    }
-    // Only the surface's own points, renumbered (the mouth with them).
-    let used = used_points(&surface);
-    let mut new_index = vec![u32::MAX; surface.positions.len()];
-    for (n, &i) in used.iter().enumerate() {
-        new_index[i] = n as u32;
-    }
-    let points: Vec<DVec3> = used.iter().map(|&i| surface.positions[i]).collect();
-    let faces: Vec<Vec<usize>> =
-        surface.triangles.iter().map(|t| t.iter().map(|&i| new_index[i as usize] as usize).collect()).collect();
-    let mouth_idx: Vec<usize> = mouth_idx.iter().map(|&i| new_index[i as usize] as usize).collect();
-    // The mouth's corners: the rim points that are corners of its convex hull in its plane.
-    // Points on straight runs (within the weld tolerance of the hull's edges) or dented in by
-    // less than the warp of the faces they come from are no corner of it: left out of the hull
-    // and the mouth.
-    let mut distinct: Vec<usize> = Vec::new();
-    for &i in &mouth_idx {
-        if !distinct.iter().any(|&j| points[j] == points[i]) {
-            distinct.push(i);
-        }
-    }
-    let plane_normal = vector_area(&distinct.iter().map(|&i| points[i]).collect::<Vec<_>>()).normalize_or_zero();
-    let corners = hull_corners(&points, &distinct, plane_normal, tol);
-    let straight: Vec<usize> = distinct.iter().copied().filter(|i| !corners.contains(i)).collect();
-    let kept: Vec<usize> = (0..points.len()).filter(|i| !straight.contains(i)).collect();
-    let hull_points: Vec<DVec3> = kept.iter().map(|&i| points[i]).collect();
-    // Walls that pass through each other bound no cavity.
-    if let Some(at) = self_crossing(&points, &faces, tol) {
-        return Err(InputError::new(
-            Some(file),
-            "mesh",
-            format!("the cavity's wall passes through itself near {}", spec.frame.show(at)),
-            "repair the mesh so that its walls do not cross (or pick the vessel's own part with `object`)",
-        ));
-    }
-    // The cavity's hull, and the outer wall's beside it (on the other core).
-    let outer_points = outer_piece.map(|op| piece_points(&mesh, &piece_of, op as usize));
-    let (cavity_hull, outer_hull) =
-        rayon::join(|| convex_hull(&hull_points), || outer_points.as_ref().map(|p| convex_hull(p)));
-    let (h, source) =
-        cavity_hull.map_err(|e| InputError::new(Some(file), "mesh", format!("the cavity's surface: {e}"), e.fix()))?;
-    if ambiguity > CONVEX * volume {
-        repairs.push(Repair::new(
-            "warped",
-            warped.len(),
-            format!(
-                "the cavity's polygons are not all planar: how they are cut into triangles changes its volume by at most {ambiguity:.3e} cc ({:.1e} of it); decant's cavity is exact to that",
-                ambiguity / volume
-            ),
-            ambiguity,
-        ));
-    }
-    let slack = if ambiguity > CONVEX * volume { ambiguity } else { 0.0 };
-    if !straight.is_empty() {
-        repairs.push(Repair::new(
-            "rim",
-            straight.len(),
-            format!(
-                "{} rim points on straight runs of the mouth (no corner of it) left out of the mouth polygon",
-                straight.len()
-            ),
-            0.0,
-        ));
-    }
-    let shape = if (h.volume - volume).abs() <= CONVEX * h.volume + slack {
+    Ok(())
+}
+
+/// The cavity's shape: its hull when the surface is convex (to the slack of its warped
+/// polygons); else exact convex slabs, else exact convex cells merged into parts with the mouth
+/// on one; else the hull, with a warning.
+#[allow(clippy::too_many_arguments)]
+fn cavity_shape(
+    points: &[DVec3],
+    faces: &[Vec<usize>],
+    mouth_idx: &[usize],
+    corners: &[usize],
+    kept: &[usize],
+    hull_points: &[DVec3],
+    (h, source): (&crate::vessel::Hull, &Vec<usize>),
+    volume: f64,
+    slack: f64,
+    tol: f64,
+    warnings: &mut Vec<String>,
+) -> Shape {
+    if (h.volume - volume).abs() <= CONVEX * h.volume + slack {
         let mouth = corners.iter().map(|&i| kept.binary_search(&i).expect("a corner is kept")).collect();
         Shape::Convex {
-            points: hull_points.clone(),
+            points: hull_points.to_vec(),
             mouth,
             hull: Some(std::sync::Arc::new((h.clone(), source.clone()))),
         }
     } else {
-        match crate::vessel::slabs::slabs(&points, &faces, &corners, volume, slack) {
+        match crate::vessel::slabs::slabs(points, faces, corners, volume, slack) {
             Ok((parts, mouth)) => {
                 let last = parts.len() - 1;
                 Shape::Compound { parts, mouth_part: last, mouth, how: "slabs".into() }
@@ -471,7 +635,7 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
             Err(why) => {
                 // Not slabs: the cavity, closed by its mouth, cut by its own faces' planes into
                 // convex cells (exact), merged into convex parts with the mouth on one of them.
-                let mut closed = Mesh { positions: points.clone(), ..Mesh::default() };
+                let mut closed = Mesh { positions: points.to_vec(), ..Mesh::default() };
                 closed.triangles = faces.iter().map(|f| [f[0] as u32, f[1] as u32, f[2] as u32]).collect();
                 let c = closed.positions.len() as u32;
                 let ring: Vec<DVec3> = mouth_idx.iter().map(|&i| points[i]).collect();
@@ -494,90 +658,83 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
                     }
                     None => {
                         warnings.push(format!(
-                            "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull (it cannot be cut into exact convex slabs: {why}; nor into exact convex parts with the mouth on one of them)",
-                            h.volume,
-                            volume,
-                            h.volume - volume
-                        ));
+                        "the mesh is not convex: its hull holds {:.6} cc, the mesh {:.6} cc (difference {:.6} cc); decant uses the hull (it cannot be cut into exact convex slabs: {why}; nor into exact convex parts with the mouth on one of them)",
+                        h.volume,
+                        volume,
+                        h.volume - volume
+                    ));
                         let mouth = corners
                             .iter()
                             .filter(|&&i| h.vertices.contains(&points[i]))
                             .map(|&i| kept.binary_search(&i).expect("a corner is kept"))
                             .collect();
-                        Shape::Convex { points: hull_points.clone(), mouth, hull: None }
+                        Shape::Convex { points: hull_points.to_vec(), mouth, hull: None }
                     }
                 }
             }
         }
-    };
+    }
+}
 
-    // The outer wall: its hull is the outer solid (v⁺); the wall thickness measured from the
-    // inner wall's points to it.
-    let (outer, wall) = match outer_piece {
-        Some(op) => {
-            let op = op as usize;
-            let ov = capped_volume(&mesh, &piece_of, op, &loops).abs();
-            let (oh, _) = outer_hull
-                .expect("made with the cavity's")
-                .map_err(|e| InputError::new(Some(file), "mesh", format!("the outer wall: {e}"), e.fix()))?;
-            // The outer wall's own warped polygons leave its volume that uncertain.
-            let warp: f64 =
-                (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == op).map(|t| mesh.warp[t]).sum();
-            if (oh.volume - ov).abs() > CONVEX * oh.volume + warp {
-                warnings.push(format!(
-                    "the outer wall is not convex: v⁺ (what the vessel displaces when dipped) comes from its hull, {:.6} cc against the wall's {:.6} cc",
-                    oh.volume, ov
-                ));
-            }
-            let outer_mesh = piece_mesh(&mesh, &piece_of, op);
-            let wall = wall_thickness(&outer_mesh, &points);
-            (Some(oh), wall)
-        }
-        None => (None, None),
-    };
-    // Pieces that bound no cavity (a handle) beside an outer wall: each closed at its open ends
-    // and cut into convex parts by parry's decomposition, which count for v⁺ with the wall's hull.
+/// The outer wall's hull `oh` as the outer solid, a warning when the wall is not convex, and the
+/// wall's thickness from the cavity's `points` to it.
+fn outer_wall(
+    t: &Topology,
+    op: usize,
+    oh: crate::vessel::Hull,
+    points: &[DVec3],
+    warnings: &mut Vec<String>,
+) -> (Option<crate::vessel::Hull>, Option<[f64; 2]>) {
+    let (mesh, piece_of, loops) = (t.mesh, t.piece_of, t.loops);
+    let ov = capped_volume(mesh, piece_of, op, loops).abs();
+
+    // The outer wall's own warped polygons leave its volume that uncertain.
+    let warp: f64 = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == op).map(|t| mesh.warp[t]).sum();
+    if (oh.volume - ov).abs() > CONVEX * oh.volume + warp {
+        warnings.push(format!(
+            "the outer wall is not convex: v⁺ (what the vessel displaces when dipped) comes from its hull, {:.6} cc against the wall's {:.6} cc",
+            oh.volume, ov
+        ));
+    }
+    let outer_mesh = piece_mesh(mesh, piece_of, op);
+    let wall = wall_thickness(&outer_mesh, points);
+    (Some(oh), wall)
+}
+
+/// Each piece outside the cavity and its wall that bounds a solid (a handle), cut into convex
+/// parts by parry's decomposition; a sheet bounding nothing is drawn and left out of v⁺.
+fn handles_of(spec: &MeshSpec, t: &Topology, role: &[&str], warnings: &mut Vec<String>) -> Vec<Handle> {
+    let frame = spec.frame;
+    let (mesh, piece_of, loops) = (t.mesh, t.piece_of, t.loops);
     let mut handles = Vec::new();
-    if outer.is_some() {
-        for p in (0..n_pieces).filter(|&p| role[p] == "outside") {
-            let closed = closed_piece(&mesh, &piece_of, p, &loops);
-            let centre = closed.positions.iter().copied().sum::<DVec3>() / closed.positions.len().max(1) as f64;
-            let volume = super::signed_volume(&closed.positions, &closed.triangles, centre).abs();
-            let [lo, hi] = closed.bounds();
-            if volume <= CONVEX * (hi - lo).max_element().powi(3) {
-                warnings.push(format!(
-                    "a piece of {} triangles near {} bounds no cavity and no solid (a sheet): drawn, not counted in v⁺",
-                    closed.triangles.len(),
-                    frame.show(closed.positions[0])
-                ));
-                continue;
-            }
-            let parts: Vec<crate::vessel::Hull> = crate::vessel::parry::convex_decomposition(
-                &closed.positions,
-                &closed.triangles,
-                HANDLE_VOXELS,
-                HANDLE_PARTS,
-            )
-            .iter()
-            .filter_map(|pts| convex_hull(pts).ok().map(|(h, _)| h))
-            .collect();
-            if !parts.is_empty() {
-                handles.push(Handle { parts, volume, triangles: closed.triangles.len() });
-            }
+
+    for p in (0..role.len()).filter(|&p| role[p] == "outside") {
+        let closed = closed_piece(mesh, piece_of, p, loops);
+        let centre = closed.positions.iter().copied().sum::<DVec3>() / closed.positions.len().max(1) as f64;
+        let volume = super::signed_volume(&closed.positions, &closed.triangles, centre).abs();
+        let [lo, hi] = closed.bounds();
+        if volume <= CONVEX * (hi - lo).max_element().powi(3) {
+            warnings.push(format!(
+                "a piece of {} triangles near {} bounds no cavity and no solid (a sheet): drawn, not counted in v⁺",
+                closed.triangles.len(),
+                frame.show(closed.positions[0])
+            ));
+            continue;
+        }
+        let parts: Vec<crate::vessel::Hull> = crate::vessel::parry::convex_decomposition(
+            &closed.positions,
+            &closed.triangles,
+            HANDLE_VOXELS,
+            HANDLE_PARTS,
+        )
+        .iter()
+        .filter_map(|pts| convex_hull(pts).ok().map(|(h, _)| h))
+        .collect();
+        if !parts.is_empty() {
+            handles.push(Handle { parts, volume, triangles: closed.triangles.len() });
         }
     }
-    Ok(MeshCavity {
-        shape,
-        outer,
-        handles,
-        wall,
-        repairs,
-        pieces: piece_info(&role),
-        mesh_volume: volume,
-        warnings,
-        read,
-        mouth: mouth_pts,
-    })
+    handles
 }
 
 /// The points of `loop_` (indices into `points`) that are corners of their convex hull in the
