@@ -121,3 +121,56 @@ fn the_part_tables_bound_holds_for_any_body_and_the_outer_solid_of_generated_bot
     assert!(walled >= 12, "walled bottles: {walled} of 32");
     assert!(over.is_empty(), "{} bottles err above their table's stated bound:\n{}", over.len(), over.join("\n"));
 }
+
+/// The curvature in tilt that a derived bound needs (`src/tables/README.md`), in the form a
+/// section at two heights gives: along a great circle of tilts (θ at fixed φ, u = ∂n/∂θ),
+/// ∂²v̂/∂θ² = H·A(H) + ∂/∂H ∫_S (u·x)² dA, S the section at H. Checked against the second
+/// difference of the exact volumes in θ, on generated vessels at random tilts and heights.
+#[test]
+fn the_tilt_curvature_of_the_volume_is_h_times_a_plus_the_height_derivative_of_the_sections_second_moment() {
+    use decant::rng::SplitMix64;
+    use decant::tilt::Tilt;
+    use decant::vessel::functions::{hull_below, hull_section};
+    use glam::DVec3;
+    // ∫ (u·x)² over a planar convex polygon, exact: a fan of triangles, each T/6 Σ f_i f_j (i ≤ j).
+    let moment = |poly: &[DVec3], u: DVec3| -> f64 {
+        (1..poly.len().saturating_sub(1))
+            .map(|k| {
+                let (a, b, c) = (poly[0], poly[k], poly[k + 1]);
+                let t = 0.5 * (b - a).cross(c - a).length();
+                let (fa, fb, fc) = (u.dot(a), u.dot(b), u.dot(c));
+                t / 6.0 * (fa * fa + fb * fb + fc * fc + fa * fb + fb * fc + fc * fa)
+            })
+            .sum()
+    };
+    let mut rng = SplitMix64::new(25);
+    let (mut checked, mut worst) = (0, 0.0_f64);
+    for k in 0..60 {
+        let (v, _) = random::vessel(k, 7);
+        let hull = &v.cavity;
+        for _ in 0..20 {
+            let (theta, phi) = ((rng.unit() - 0.5) * 2.6, (rng.unit() - 0.5) * 6.2);
+            let n = Tilt { theta, phi }.up_in_vessel();
+            let u = DVec3::new(theta.cos(), -theta.sin() * phi.cos(), theta.sin() * phi.sin());
+            let heights: Vec<f64> = hull.vertices.iter().map(|p| n.dot(*p)).collect();
+            let (lo, hi) = heights.iter().fold((f64::MAX, f64::MIN), |(a, b), &h| (a.min(h), b.max(h)));
+            let h = lo + (0.1 + 0.8 * rng.unit()) * (hi - lo);
+            let vol = |t: f64| hull_below(hull, Tilt { theta: t, phi }.up_in_vessel(), h).0;
+            // The second difference at two steps: where they disagree a vertex crosses the plane
+            // within the step (v̂ is only piecewise smooth in tilt) and the sample says nothing.
+            let d2 = |d: f64| (vol(theta + d) - 2.0 * vol(theta) + vol(theta - d)) / (d * d);
+            let (coarse, fine) = (d2(2e-3), d2(1e-3));
+            let e = 1e-4 * v.radius;
+            let di = (moment(&hull_section(hull, n, h + e), u) - moment(&hull_section(hull, n, h - e), u)) / (2.0 * e);
+            let identity = h * hull_below(hull, n, h).1 + di;
+            let scale = hull.volume.max(1e-12);
+            if (coarse - fine).abs() > 1e-3 * scale {
+                continue;
+            }
+            worst = worst.max((fine - identity).abs() / scale);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 600, "only {checked} of 1200 samples were away from a vertex crossing");
+    assert!(worst < 5e-3, "∂²v̂/∂θ² differs from H·A + ∂I/∂H by {worst:.2e} of the volume");
+}
