@@ -122,29 +122,40 @@ fn the_part_tables_bound_holds_for_any_body_and_the_outer_solid_of_generated_bot
     assert!(over.is_empty(), "{} bottles err above their table's stated bound:\n{}", over.len(), over.join("\n"));
 }
 
-/// The curvature in tilt that a derived bound needs (`src/tables/README.md`), in the form a
-/// section at two heights gives: along a great circle of tilts (θ at fixed φ, u = ∂n/∂θ),
-/// ∂²v̂/∂θ² = H·A(H) + ∂/∂H ∫_S (u·x)² dA, S the section at H. Checked against the second
-/// difference of the exact volumes in θ, on generated vessels at random tilts and heights.
+/// The tilt derivatives a derived bound needs (`src/tables/README.md`), in the form sections at
+/// nearby heights give: along a great circle of tilts (θ at fixed φ, u = ∂n/∂θ), with S the
+/// section at H, ∂²v̂/∂θ² = H·A(H) + ∂/∂H ∫_S (u·x)² dA and ∂³v̂/∂θ³ = −2m − 3H ∂m/∂H −
+/// ∂²/∂H² ∫_S (u·x)³ dA, m = ∫_S u·x dA. Checked against second and third differences of the
+/// exact volumes in θ, on generated vessels at random tilts and heights.
 #[test]
-fn the_tilt_curvature_of_the_volume_is_h_times_a_plus_the_height_derivative_of_the_sections_second_moment() {
+fn the_tilt_derivatives_of_the_volume_are_height_derivatives_of_the_sections_moments() {
     use decant::rng::SplitMix64;
     use decant::tilt::Tilt;
     use decant::vessel::functions::{hull_below, hull_section};
     use glam::DVec3;
-    // ∫ (u·x)² over a planar convex polygon, exact: a fan of triangles, each T/6 Σ f_i f_j (i ≤ j).
-    let moment = |poly: &[DVec3], u: DVec3| -> f64 {
+    // ∫ (u·x)^p over a planar convex polygon, exact: a fan of triangles, each of area T giving
+    // T·2·p!/(p+2)!·h_p(f_a, f_b, f_c), h_p the complete symmetric polynomial of degree p.
+    let power = |poly: &[DVec3], u: DVec3, p: u32| -> f64 {
         (1..poly.len().saturating_sub(1))
             .map(|k| {
                 let (a, b, c) = (poly[0], poly[k], poly[k + 1]);
                 let t = 0.5 * (b - a).cross(c - a).length();
                 let (fa, fb, fc) = (u.dot(a), u.dot(b), u.dot(c));
-                t / 6.0 * (fa * fa + fb * fb + fc * fc + fa * fb + fb * fc + fc * fa)
+                let mut h = 0.0;
+                for i in 0..=p {
+                    for j in 0..=p - i {
+                        h += fa.powi(i as i32) * fb.powi(j as i32) * fc.powi((p - i - j) as i32);
+                    }
+                }
+                let fact = |n: u32| (1..=n).product::<u32>() as f64;
+                t * 2.0 * fact(p) / fact(p + 2) * h
             })
             .sum()
     };
+    let moment = |poly: &[DVec3], u: DVec3| power(poly, u, 2);
     let mut rng = SplitMix64::new(25);
     let (mut checked, mut worst) = (0, 0.0_f64);
+    let (mut checked3, mut worst3) = (0, 0.0_f64);
     for k in 0..60 {
         let (v, _) = random::vessel(k, 7);
         let hull = &v.cavity;
@@ -168,9 +179,30 @@ fn the_tilt_curvature_of_the_volume_is_h_times_a_plus_the_height_derivative_of_t
                 continue;
             }
             worst = worst.max((fine - identity).abs() / scale);
+            // One order up, the same way: ∂³v̂/∂θ³ = −2 m − 3H ∂m/∂H − ∂²/∂H² ∫_S (u·x)³ dA, m the
+            // section's first moment ∫_S u·x dA (∂v̂/∂θ = −m).
+            let d3 = |d: f64| {
+                (vol(theta + 2.0 * d) - 2.0 * vol(theta + d) + 2.0 * vol(theta - d) - vol(theta - 2.0 * d))
+                    / (2.0 * d * d * d)
+            };
+            let (coarse3, fine3) = (d3(4e-3), d3(2e-3));
+            let at = |dh: f64, p: u32| power(&hull_section(hull, n, h + dh), u, p);
+            let third = |e: f64| {
+                -2.0 * at(0.0, 1)
+                    - 3.0 * h * (at(e, 1) - at(-e, 1)) / (2.0 * e)
+                    - (at(e, 3) - 2.0 * at(0.0, 3) + at(-e, 3)) / (e * e)
+            };
+            // Smooth in θ and in H alike (a vertex crossing within either step says nothing).
+            let (near, far) = (third(e), third(2.0 * e));
+            if (coarse3 - fine3).abs() <= 1e-2 * scale && (near - far).abs() <= 1e-2 * scale {
+                worst3 = worst3.max((fine3 - near).abs() / scale);
+                checked3 += 1;
+            }
             checked += 1;
         }
     }
     assert!(checked >= 600, "only {checked} of 1200 samples were away from a vertex crossing");
     assert!(worst < 5e-3, "∂²v̂/∂θ² differs from H·A + ∂I/∂H by {worst:.2e} of the volume");
+    assert!(checked3 >= 500, "only {checked3} samples were smooth enough for the third derivative");
+    assert!(worst3 < 1e-2, "∂³v̂/∂θ³ differs from −2m − 3H m′ − T″ by {worst3:.2e} of the volume");
 }
