@@ -128,8 +128,20 @@ pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
     let (cavity_piece, mouth_loop, outer_piece, solids) = mouth_loops(spec, &t, level, [lo, hi])?;
     if let (None, Some(y)) = (cavity_piece, level) {
         // Several solids: each piece capped at the cut, or closed below it.
-        let (role, enclosed) = side_by_side(spec, &t, n_pieces, &solids, y, tol, &mut warnings)?;
-        return Ok(MeshCavity { repairs, pieces: piece_info(&role), warnings, read, ..enclosed });
+        let SideBySide { role, shape, outer, mesh_volume, mouth } =
+            side_by_side(spec, &t, n_pieces, &solids, y, tol, &mut warnings)?;
+        return Ok(MeshCavity {
+            shape,
+            outer: Some(outer),
+            handles: Vec::new(),
+            wall: None,
+            repairs,
+            pieces: piece_info(&role),
+            mesh_volume,
+            warnings,
+            read,
+            mouth,
+        });
     }
 
     let cavity_piece = cavity_piece.expect("a cavity piece") as usize;
@@ -470,9 +482,18 @@ fn mouth_loops(
     })
 }
 
+/// What solids side by side enclose: each piece's role, the cavity's shape, the solids' hull (the
+/// outer solid), the volume they enclose and the mouth.
+struct SideBySide {
+    role: Vec<&'static str>,
+    shape: Shape,
+    outer: crate::vessel::Hull,
+    mesh_volume: f64,
+    mouth: Vec<DVec3>,
+}
+
 /// Several solids side by side at the cut `y` (the loops `solids`), which enclose the cavity
-/// together: each closed, the space they enclose, their hull the outer solid. Returns each
-/// piece's role and the cavity (its repairs, pieces, warnings and read mesh left to the caller).
+/// together: each closed, the space they enclose, their hull the outer solid.
 fn side_by_side(
     spec: &MeshSpec,
     t: &Topology,
@@ -481,7 +502,7 @@ fn side_by_side(
     y: f64,
     tol: f64,
     warnings: &mut Vec<String>,
-) -> Result<(Vec<&'static str>, MeshCavity), InputError> {
+) -> Result<SideBySide, InputError> {
     let file = spec.mesh.as_path();
     let (mesh, edges, piece_of, loops) = (t.mesh, t.edges, t.piece_of, t.loops);
     let mut role = vec!["outside"; n_pieces];
@@ -522,19 +543,7 @@ fn side_by_side(
     let outer_points: Vec<DVec3> = closed_solids.iter().flat_map(|m| m.positions.iter().copied()).collect();
     let (outer, _) = convex_hull(&outer_points)
         .map_err(|e| InputError::new(Some(file), "mesh", format!("the solids' hull: {e}"), e.fix()))?;
-    let cavity = MeshCavity {
-        shape,
-        outer: Some(outer),
-        handles: Vec::new(),
-        wall: None,
-        repairs: Vec::new(),
-        pieces: Vec::new(),
-        mesh_volume,
-        warnings: Vec::new(),
-        read: Mesh::default(),
-        mouth,
-    };
-    Ok((role, cavity))
+    Ok(SideBySide { role, shape, outer, mesh_volume, mouth })
 }
 
 /// The cavity surface's holes and slits (its open loops but the mouth) closed by fans, each at
