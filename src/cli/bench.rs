@@ -211,52 +211,35 @@ fn measure(args: &BenchArgs) -> Result<Measured, Error> {
 
 /// The measurements as one JSON object.
 fn json(m: &Measured) -> serde_json::Value {
-    let Measured {
-        effort,
-        rows,
-        tables,
-        compounds,
-        scaling,
-        logging_scaling,
-        frames,
-        scene,
-        logged,
-        savings,
-        parts,
-        part_log,
-        weir,
-        mesh_load,
-        ..
-    } = m;
     // The simulation's query: v through a view set up once per tilt; worst over the vessels.
     let worst_view = |pick: &dyn Fn(&str) -> bool| {
-        tables.iter().filter(|r| pick(&r.method)).map(|r| r.v_ns_view).fold(0.0, f64::max)
+        m.tables.iter().filter(|r| pick(&r.method)).map(|r| r.v_ns_view).fold(0.0, f64::max)
     };
-    let ratio = rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
+    let ratio = m.rows.iter().map(|r| r.v_vs_baseline).fold(0.0, f64::max);
     serde_json::json!({
-        "effort": { "batches": effort.batches, "calls": effort.calls },
-        "geometry": rows,
-        "tables": tables,
+        "effort": { "batches": m.effort.batches, "calls": m.effort.calls },
+        "geometry": m.rows,
+        "tables": m.tables,
         // The pure hull table (no tolerance: only level-mouth cells answer exactly).
-        "table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && !m.contains('≤')),
-        "particle_table_ns_per_query": worst_view(&|m| m.starts_with("hull-lut") && m.contains('≤')),
-        "paper_table_ns_per_query": worst_view(&|m| m.starts_with("paper-lut")),
-        "exact_ns_per_query": worst_view(&|m| m == "exact"),
+        "table_ns_per_query": worst_view(&|name| name.starts_with("hull-lut") && !name.contains('≤')),
+        "particle_table_ns_per_query": worst_view(&|name| name.starts_with("hull-lut") && name.contains('≤')),
+        "paper_table_ns_per_query": worst_view(&|name| name.starts_with("paper-lut")),
+        "exact_ns_per_query": worst_view(&|name| name == "exact"),
         "exact_vs_baseline": ratio,
-        "paper_scene": scene,
-        "paper_fps_bare": logged.fps_bare,
-        "paper_fps_logged": logged.fps_logged,
-        "logging": logged,
-        "particles": parts,
-        "particle_step_vs_memcpy": parts.world_step_vs_memcpy,
-        "particle_logging": part_log,
-        "plan": savings,
-        "compound": compounds,
-        "compound_frames": frames,
-        "scaling": scaling,
-        "logging_scaling": logging_scaling,
-        "mesh_load": mesh_load,
-        "weir": weir,
+        "paper_scene": m.scene,
+        "paper_fps_bare": m.logged.fps_bare,
+        "paper_fps_logged": m.logged.fps_logged,
+        "logging": m.logged,
+        "particles": m.parts,
+        "particle_step_vs_memcpy": m.parts.world_step_vs_memcpy,
+        "particle_logging": m.part_log,
+        "plan": m.savings,
+        "compound": m.compounds,
+        "compound_frames": m.frames,
+        "scaling": m.scaling,
+        "logging_scaling": m.logging_scaling,
+        "mesh_load": m.mesh_load,
+        "weir": m.weir,
     })
 }
 
