@@ -147,7 +147,9 @@ pub fn solve_head(crest: &[Crest], excess: f64, above: impl Fn(f64) -> (f64, f64
     // The bracket: the slab's head at F's own area, doubled until the equation is met.
     let a0 = above(0.0).1;
     let rim: f64 = crest.iter().map(|e| e.length).sum();
-    let mut hi = if a0 > 0.0 { excess / a0 } else { (1.5 * excess / (c * rim).max(1e-300)).powf(2.0 / 3.0) };
+    // The head at which the step's outflow alone, over the whole rim level at F, takes all of it.
+    let outflow_alone = (1.5 * excess / (c * rim).max(1e-300)).powf(2.0 / 3.0);
+    let mut hi = if a0 > 0.0 { excess / a0 } else { outflow_alone };
     let mut lo = 0.0;
     let mut grown = 0;
     while f(hi) < 0.0 && grown < 200 {
@@ -156,7 +158,7 @@ pub fn solve_head(crest: &[Crest], excess: f64, above: impl Fn(f64) -> (f64, f64
         grown += 1;
     }
     // Start where the outflow alone would take all of it, if lower.
-    let mut h = (0.5 * (lo + hi)).min(hi.min(lo.max((1.5 * excess / (c * rim).max(1e-300)).powf(2.0 / 3.0))));
+    let mut h = (0.5 * (lo + hi)).min(hi.min(lo.max(outflow_alone)));
     for _ in 0..100 {
         let v = f(h);
         if v.abs() <= 1e-14 * excess {
