@@ -755,14 +755,16 @@ def accuracy(acc, b, meta):
     bullets.append(para(f"""- **hull-lut** (the better table) stores the *closed* hull's volume
         below H (no clamp) with its exact slope A, Hermite in H, bilinear over (θ, φ), and clamps
         at the exact F_y from the sequential mouth search. At build time every cell's blend is
-        checked against exact at its centre and halfway from it to each corner (every H node and
-        half-node, and just below F), and a face that can turn level inside the cell adds the most
-        its kink can cost (area × extent × a quarter step); cells that could exceed the tolerance
+        checked against exact at its centre, halfway from it to each corner and at its corners,
+        each bounded over every level up to F_y (from the exact values at the H nodes and √A being
+        concave in H, not sampled between them), and a face that can turn level inside the cell
+        adds the most its kink can cost (area × extent × a quarter step); cells that could exceed
+        the tolerance
         (`≤0.1cc`, one particle at N = 10), and cells where the mouth is level, answer by exact
         evaluation. Its stated bound (twice the largest checked error, plus the kinks and f32
         rounding) is part of its API, `report accuracy` exits 1 when a sample exceeds it, and
-        `decant report bounds` holds it on generated vessels. It is a checked bound, not yet one
-        derived from the geometry: see `src/tables/README.md`. The pure table's stated bound grows
+        `decant report bounds` holds it on generated vessels. Along H it is derived; across tilt
+        it is still checked at those points: see `src/tables/README.md`. The pure table's stated bound grows
         where big faces turn level in a cell (the cube's {f(pure5['stated_bound'], 0)} cc at
         5°×5°×2r/100, against a worst sample of {f(pure5['worst_dv'], 0)} cc): the kink term is
         what such a face can cost, and only the ≤0.1cc table answers those cells exactly."""))

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use super::Located;
 use super::TableError;
+use super::bound::Along;
 use super::grid::{Cell, TiltGrid, TiltRange, divides};
 use crate::tilt::Tilt;
 use crate::vessel::functions::HullAt;
@@ -126,9 +127,10 @@ fn pack(bands: Vec<(i32, u32, Vec<[f64; 2]>)>, step: f64) -> (Vec<Column>, Vec<[
     (columns, nodes)
 }
 
-/// From each cell's error checked at its centre (indexed by its first column; infinite: a level
-/// face), which cells answer exactly and the stated bound: twice the largest error of the others
-/// plus f32 rounding of `total` (cc); a cell whose stated error would pass `tolerance` is stiff.
+/// From each cell's error at its check tilts (indexed by its first column; infinite: answered
+/// exactly), which cells answer exactly and the stated bound: twice the largest error of the
+/// others plus f32 rounding of `total` (cc); a cell whose stated error would pass `tolerance` is
+/// stiff.
 pub(super) fn certify(
     errors: Vec<(usize, f64)>,
     columns: usize,
@@ -300,15 +302,18 @@ impl HullLut {
         Ok(lut)
     }
 
-    /// Compare every cell's blend at its centre tilt with exact, at every H node and half-node up
-    /// to F_y and at F_y; mark the cells that could exceed the tolerance and set the stated bound.
+    /// Bound every cell's error at its check tilts and corners over every level ([`super::bound`]),
+    /// add what a face turning level in it can add, and mark the cells whose stated error could
+    /// exceed the tolerance, or where the mouth is level; set the stated bound.
     fn check(&mut self, vessel: &Vessel) {
         let g = self.grid;
         // Where the mouth face is level (within the cell's diagonal) the closed hull's volume has a
-        // kink just below F that no check at nodes resolves: those cells answer exactly.
+        // kink just below F that no check at points resolves: those cells answer exactly.
         let level = g.level_cos();
-        let kinks = kinks(if self.outer { &vessel.outer } else { &vessel.cavity });
+        let hull = if self.outer && vessel.thickness != 0.0 { &vessel.outer } else { &vessel.cavity };
+        let kinks = kinks(hull);
         let across = (g.dtheta + g.dphi).to_radians() / 4.0;
+        let columns = self.column_errors(vessel, hull);
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
@@ -320,24 +325,7 @@ impl HullLut {
                 // A face that can be level in the cell puts a kink in v that checks at points
                 // can miss: the blend errs by at most the kink's size times a quarter step.
                 let kink: f64 = kinks.iter().filter(|(m, _)| m.dot(up).abs() >= level).map(|(_, j)| j * across).sum();
-                let mut worst: f64 = 0.0;
-                for &(s, t) in CHECKS {
-                    let (tilt, cell) = g.cell_point(n, s, t);
-                    let at = vessel.at(tilt);
-                    let top = at.overflow_height();
-                    let error = |h: f64| (self.blend(&cell, h) - unclamped(&at, self.outer, h).0).abs();
-                    worst = worst.max(error(top));
-                    for f in [1e-3, 3e-3, 1e-2, 3e-2] {
-                        worst = worst.max(error(top - f * self.radius));
-                    }
-                    let lo = cell.cols.iter().map(|&c| self.columns[c].first).min().unwrap_or(0);
-                    let mut k = lo as f64;
-                    while -self.radius + k * self.step < top {
-                        worst = worst.max(error(-self.radius + k * self.step));
-                        k += 0.5;
-                    }
-                }
-                (cell.cols[0], worst + kink / 2.0)
+                (cell.cols[0], self.cell_error(vessel, hull, n, &cell, &columns) + kink / 2.0)
             })
             .collect();
         let (stiff, bound) = certify(errors, self.columns.len(), self.spec.tolerance, self.total);
@@ -346,6 +334,96 @@ impl HullLut {
         }
         self.stiff = stiff;
         self.bound = bound;
+    }
+
+    /// The largest |blend − v̂| at the tilt at grid coordinates (`i`, `j`) in `cell` (its own
+    /// weights), over every level from the cell's lowest node to where a query there is clamped
+    /// (F_y), for the closed `hull` the table holds: bounded over H, not sampled
+    /// ([`Along`]).
+    fn error_at(&self, vessel: &Vessel, hull: &Hull, cell: &Cell, i: f64, j: f64) -> f64 {
+        let (g, step) = (self.grid, self.step);
+        let node_h = |k: i32| -self.radius + k as f64 * step;
+        // Below the lowest band's first node the blend and v̂ are both 0; no band ends below F_y
+        // in the cells around its column.
+        let cols = cell.cols.map(|c| self.columns[c]);
+        let klo = cols.iter().map(|c| c.first).min().unwrap_or(0);
+        let khi = cols.iter().map(|c| c.first + c.len as i32 - 1).min().unwrap_or(0).max(klo + 1);
+        let up = g.tilt_at(i, j).up_in_vessel();
+        let at = HullAt::new(hull, up);
+        let top = vessel.overflow_of(up).1.min(node_h(khi));
+        let kend = (((top + self.radius) / step).ceil() as i32).clamp(klo + 1, khi);
+        let exact: Vec<(f64, f64)> = (klo..=kend).map(|k| at.below(node_h(k))).collect();
+        let along = Along {
+            exact: &exact,
+            start: node_h(klo),
+            step,
+            until: top,
+            extent: at.extent(),
+            total: hull.volume,
+            at: |h| at.below(h),
+            enough: self.enough(),
+        };
+        along.bound(|k| self.piece(cell, klo + k as i32))
+    }
+
+    /// For a closed table ([`HullLut::closed`]) of a solid seen through `at` in another frame
+    /// (its heights `offset` above this table's), its error in `cell` at `at`'s tilt on each node
+    /// interval, bounded over every level in it ([`Along::per_interval`]): the intervals
+    /// as (lowest and highest height in `at`'s frame, bound).
+    pub(super) fn interval_errors(&self, at: &HullAt, offset: f64, cell: &Cell) -> Vec<(f64, f64, f64)> {
+        let step = self.step;
+        let node_h = |k: i32| -self.radius + k as f64 * step;
+        let cols = cell.cols.map(|c| self.columns[c]);
+        // Below the lowest band and above the highest both are exact (0, and the total).
+        let klo = cols.iter().map(|c| c.first).min().unwrap_or(0);
+        let khi = cols.iter().map(|c| c.first + c.len as i32).max().unwrap_or(0).clamp(klo + 1, self.nh - 1);
+        let exact: Vec<(f64, f64)> = (klo..=khi).map(|k| at.below(node_h(k) + offset)).collect();
+        let (lo, hi) = at.extent();
+        let along = Along {
+            exact: &exact,
+            start: node_h(klo),
+            step,
+            until: f64::INFINITY,
+            extent: (lo - offset, hi - offset),
+            total: self.total,
+            at: |h| at.below(h + offset),
+            enough: self.enough(),
+        };
+        // Halved once at least, so that sums over solids at one level stay close to the errors.
+        let spans = along.spans(|k| self.piece(cell, klo + k as i32), 1);
+        spans.into_iter().map(|(lo, hi, b)| (lo + offset, hi + offset, b)).collect()
+    }
+
+    /// An error this small needs no closer bound: a sixteenth of the tolerance (the stated bound
+    /// doubles it), or 10⁻⁴ of the volume for a pure table.
+    fn enough(&self) -> f64 {
+        self.spec.tolerance.map_or(1e-4 * self.total, |t| t / 16.0)
+    }
+
+    /// Each column's own error (its Hermite pieces against exact), as [`HullLut::error_at`].
+    fn column_errors(&self, vessel: &Vessel, hull: &Hull) -> Vec<f64> {
+        let g = self.grid;
+        (0..g.len())
+            .into_par_iter()
+            .map(|c| {
+                let own = Cell { cols: [c; 4], w: [1.0, 0.0, 0.0, 0.0] };
+                self.error_at(vessel, hull, &own, (c / g.nphi) as f64, (c % g.nphi) as f64)
+            })
+            .collect()
+    }
+
+    /// The largest |blend − v̂| of cell `n` (its `cell`) at its check tilts ([`CHECKS`]) over
+    /// every level, and its corners' own errors (`columns`, per column), plus the exact
+    /// functions' rounding.
+    fn cell_error(&self, vessel: &Vessel, hull: &Hull, n: usize, cell: &Cell, columns: &[f64]) -> f64 {
+        let per_row = self.grid.cells_per_row();
+        let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
+        let mut worst = cell.cols.iter().map(|&c| columns[c]).fold(0.0, f64::max);
+        for &(s, t) in CHECKS {
+            let here = Cell { cols: cell.cols, w: [(1.0 - s) * (1.0 - t), (1.0 - s) * t, s * (1.0 - t), s * t] };
+            worst = worst.max(self.error_at(vessel, hull, &here, i + s, j + t));
+        }
+        worst + 1e-11 * self.total
     }
 
     /// The tilt grid (a compound vessel's part tables share one).
@@ -610,10 +688,61 @@ impl HullLut {
     }
 
     /// The table's own bound on |v_table − v_exact|, cc (its API: tests hold it to this): twice
-    /// the largest error found at build time at the centre of a cell the table answers (bilinear
-    /// errs most there), at every H node and half-node up to F_y, plus f32 rounding of the total.
-    /// Stiff cells answer exactly and add nothing; nor does the clamp, which is at the exact F_y.
+    /// the largest error, bounded over every level up to F_y, at the check tilts and corners of a
+    /// cell the table answers, with its kink terms, plus f32 rounding of the total. Stiff cells
+    /// answer exactly and add nothing; nor does the clamp, which is at the exact F_y.
     pub fn error_bound(&self) -> f64 {
         self.bound
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+    use crate::vessel::random;
+
+    /// The error bounded along H ([`HullLut::error_at`]) against the largest of 3 000 levels
+    /// sampled up to F_y, at random tilts inside random cells and at columns of generated
+    /// vessels' tables (every family): never below it, and near it.
+    #[test]
+    fn the_error_bounded_along_h_holds_at_every_sampled_level_and_is_close_to_the_largest() {
+        let spec = HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 4.0, tolerance: None };
+        let mut rng = SplitMix64::new(7);
+        let mut ratios = Vec::new();
+        for k in 0..32 {
+            let (v, family) = random::vessel(k, 11);
+            let lut = HullLut::build(&v, spec, TiltRange::ALL).unwrap();
+            let g = lut.grid;
+            for _ in 0..6 {
+                let n = rng.below(g.cells() as u64) as usize;
+                // Inside the cell, or at its first column.
+                let (s, t) = if rng.unit() < 0.3 { (0.0, 0.0) } else { (rng.unit(), rng.unit()) };
+                let per_row = g.cells_per_row();
+                let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
+                let (_, cell) = g.cell_centre(n);
+                let here = Cell { cols: cell.cols, w: [(1.0 - s) * (1.0 - t), (1.0 - s) * t, s * (1.0 - t), s * t] };
+                let bound = lut.error_at(&v, &v.cavity, &here, i + s, j + t);
+                let up = g.tilt_at(i + s, j + t).up_in_vessel();
+                let at = HullAt::new(&v.cavity, up);
+                let lo = -lut.radius + cell.cols.iter().map(|&c| lut.columns[c].first).min().unwrap() as f64 * lut.step;
+                let top = v.overflow_of(up).1;
+                let sampled = (0..=3000)
+                    .map(|q| lo + (top - lo) * q as f64 / 3000.0)
+                    .map(|h| (lut.blend(&here, h) - at.below(h).0).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    bound >= sampled * (1.0 - 1e-9) - 1e-12 * v.cavity.volume,
+                    "{} ({family}) cell {n} at ({s:.3}, {t:.3}): bounded {bound:.6e} below the sampled {sampled:.6e}",
+                    v.name
+                );
+                if sampled > 1e-6 * v.cavity.volume {
+                    ratios.push(bound / sampled);
+                }
+            }
+        }
+        ratios.sort_by(f64::total_cmp);
+        let median = ratios[ratios.len() / 2];
+        assert!(ratios.len() > 100 && median < 1.2, "median bound / sampled {median:.3} over {}", ratios.len());
     }
 }

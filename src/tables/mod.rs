@@ -5,6 +5,7 @@
 //! measured against (`decant report accuracy`).
 
 pub mod audit;
+mod bound;
 pub mod grid;
 pub mod paper;
 

@@ -35,8 +35,6 @@ struct Solid {
 #[derive(Clone, Debug)]
 pub struct PartsLut {
     spec: HullLutSpec,
-    radius: f64,
-    step: f64,
     grid: TiltGrid,
     parts: Vec<Solid>,
     /// The outer solids (empty: v⁺ from the parts, thin walls, or not asked).
@@ -84,15 +82,15 @@ impl PartsLut {
             _ => Vec::new(),
         };
         let grid = parts[0].table.grid();
-        let mut lut = PartsLut { spec, radius: vessel.radius, step, grid, parts, outer, stiff: Vec::new(), bound: 0.0 };
+        let mut lut = PartsLut { spec, grid, parts, outer, stiff: Vec::new(), bound: 0.0 };
         lut.check(c);
         Ok(lut)
     }
 
-    /// The error of each cell at its centre tilt: at every H half-node over the cavity and just
-    /// inside each solid's lowest and highest points, the sum over the parts of each one's
-    /// |table − exact| (a body holds at most all of them), and the same over the outer solids;
-    /// the largest. Stated: twice that, plus f32 rounding of the totals.
+    /// The error of each cell at its check tilts: at each level, the sum over the parts of each
+    /// one's |table − exact| bounded over the part of its node interval holding that level (a
+    /// body holds at most all of them), and the same over the outer solids; the largest over all
+    /// levels. Stated: twice that, plus f32 rounding of the totals.
     fn check(&mut self, c: &Compound) {
         let g = self.grid;
         let level = g.level_cos();
@@ -104,7 +102,6 @@ impl PartsLut {
             .map(|p| p.normal)
             .chain(outer.iter().flat_map(|(h, _)| h.planes()).map(|p| p.normal))
             .collect();
-        let (r, step) = (self.radius, self.step);
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
@@ -113,31 +110,24 @@ impl PartsLut {
                 if planes.iter().any(|p| p.dot(up).abs() >= level) {
                     return (cell.cols[0], f64::INFINITY);
                 }
+                // At each level a body errs by at most the sum of its parts' errors there: each
+                // part's bounded over each of its node intervals, summed where they overlap.
                 let worst = |solids: &[Solid], hulls: &[&Hull], up: DVec3, cell: &super::grid::Cell| -> f64 {
-                    let ats: Vec<HullAt> = hulls.iter().map(|h| HullAt::new(h, up)).collect();
-                    let extents: Vec<(f64, f64)> = ats.iter().map(HullAt::extent).collect();
-                    let (lo, hi) =
-                        extents.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), e| (a.min(e.0), b.max(e.1)));
-                    let mut heights: Vec<f64> = Vec::new();
-                    let mut k = ((lo + r) / step).floor() * 2.0;
-                    while -r + 0.5 * k * step <= hi + step {
-                        heights.push(-r + 0.5 * k * step);
-                        k += 1.0;
-                    }
-                    for &(a, b) in &extents {
-                        for f in [1e-3, 3e-3, 1e-2, 3e-2] {
-                            heights.extend([a + f * r, b - f * r]);
+                    let mut events: Vec<(f64, f64)> = Vec::new();
+                    for (s, h) in solids.iter().zip(hulls) {
+                        let at = HullAt::new(h, up);
+                        for (lo, hi, b) in s.table.interval_errors(&at, up.dot(s.center), cell) {
+                            events.extend([(lo, b), (hi, -b)]);
                         }
                     }
-                    heights
-                        .into_iter()
-                        .map(|x| {
-                            (solids.iter().zip(&ats).zip(&extents))
-                                .filter(|(_, e)| x > e.0 - step && x < e.1 + step)
-                                .map(|((s, at), _)| (s.table.blend(cell, x - up.dot(s.center)) - at.below(x).0).abs())
-                                .sum::<f64>()
-                        })
-                        .fold(0.0, f64::max)
+                    // An interval's bound holds on it closed: at a shared end one of the two is enough.
+                    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+                    let (mut sum, mut most) = (0.0f64, 0.0f64);
+                    for (_, b) in events {
+                        sum += b;
+                        most = most.max(sum);
+                    }
+                    most
                 };
                 let parts: Vec<&Hull> = c.parts.iter().collect();
                 let outer_hulls: Vec<&Hull> = outer.iter().map(|o| o.0).collect();
@@ -170,8 +160,9 @@ impl PartsLut {
     }
 
     /// The bound on |v_table − v_exact| of any body (any set of parts) and of the outer solid,
-    /// cc: twice the largest sum over the solids of their errors at one level, checked at a
-    /// cell's centre, plus f32 rounding. Stiff cells answer exactly and add nothing.
+    /// cc: twice the largest sum over the solids of their errors at one level (each bounded over
+    /// the part of its node interval holding that level) at a cell's check tilts, plus f32
+    /// rounding. Stiff cells answer exactly and add nothing.
     pub fn error_bound(&self) -> f64 {
         self.bound
     }
