@@ -222,9 +222,11 @@ impl<E: Fn(f64) -> (f64, f64)> Along<'_, E> {
             let slope = (root(&r) - s1) / (r.h - q.h) * h;
             (s1 - slope, slope)
         });
+        // A span already halved is not cut again: its halves would be the next halving's.
+        let pieces = if s.tb - s.ta < 1.0 { 1 } else { PIECES };
         let mut cuts = [0.0f64; PIECES + 4];
         let mut n = 0;
-        for t in (0..=PIECES).map(|k| k as f64 / PIECES as f64).chain([u_lo, u_hi, u_end]) {
+        for t in (0..=pieces).map(|k| k as f64 / pieces as f64).chain([u_lo, u_hi, u_end]) {
             if (0.0..=1.0).contains(&t) {
                 cuts[n] = t;
                 n += 1;
