@@ -2,9 +2,11 @@
 //! exact (v̂, A) at the H nodes alone, since √A is concave in H (Brunn–Minkowski) and v̂ rises.
 //! See `src/tables/README.md` ("Along H: derived").
 
+use super::hull::horner;
+
 /// The largest value of the cubic `c` (power basis in t) on [a, b].
 fn cubic_max(c: [f64; 4], a: f64, b: f64) -> f64 {
-    let at = |t: f64| ((c[3] * t + c[2]) * t + c[1]) * t + c[0];
+    let at = |t: f64| horner(&c, t);
     let mut best = at(a).max(at(b));
     // c′ = 3c₃t² + 2c₂t + c₁.
     let (qa, qb, qc) = (3.0 * c[3], 2.0 * c[2], c[1]);
@@ -68,7 +70,7 @@ impl<const N: usize> Few<N> {
     }
 }
 
-/// One tilt's exact volume function seen from a table: what [`Along::bound`] needs.
+/// One tilt's exact volume function seen from a table: what [`Along::spans`] needs.
 ///
 /// Between two samples v̂ is bracketed by integrating bounds on A: √A is concave where A > 0
 /// (Brunn–Minkowski), so between two samples inside the hull it lies above their chord, and
@@ -111,33 +113,16 @@ const HALVINGS: u32 = 4;
 /// (t = ta + (tb − ta) u).
 fn restrict(c: [f64; 4], ta: f64, tb: f64) -> [f64; 4] {
     let d = tb - ta;
-    let at = |t: f64| ((c[3] * t + c[2]) * t + c[1]) * t + c[0];
     let d1 = (3.0 * c[3] * ta + 2.0 * c[2]) * ta + c[1];
     let d2 = 3.0 * c[3] * ta + c[2];
-    [at(ta), d1 * d, d2 * d * d, c[3] * d * d * d]
+    [horner(&c, ta), d1 * d, d2 * d * d, c[3] * d * d * d]
 }
 
 impl<E: Fn(f64) -> (f64, f64)> Along<'_, E> {
     /// A bound on |blend(H) − v̂(H)| over every H from the first node up to `until`, with `piece(i)`
-    /// the blend's cubic (power basis in t ∈ [0, 1]) between nodes i and i + 1.
-    pub fn bound(&self, piece: impl Fn(usize) -> [f64; 4]) -> f64 {
-        self.per_interval(piece).into_iter().fold(0.0, f64::max)
-    }
-
-    /// [`Along::bound`] for each node interval on its own (0 past `until`).
-    pub fn per_interval(&self, piece: impl Fn(usize) -> [f64; 4]) -> Vec<f64> {
-        let n = self.exact.len();
-        (0..n.saturating_sub(1))
-            .map(|i| {
-                let mut spans = Vec::new();
-                self.interval(i, piece(i), 0, &mut spans);
-                spans.iter().map(|s| s.2).fold(0.0, f64::max)
-            })
-            .collect()
-    }
-
-    /// Every node interval's bound on parts of it, each halved at least `fine` times: (lowest
-    /// and highest height, bound), in order.
+    /// the blend's cubic (power basis in t ∈ [0, 1]) between nodes i and i + 1, on parts of each
+    /// node interval, each halved at least `fine` times: (lowest and highest height, bound), in
+    /// order.
     pub fn spans(&self, piece: impl Fn(usize) -> [f64; 4], fine: u32) -> Vec<(f64, f64, f64)> {
         let mut spans = Vec::new();
         for i in 0..self.exact.len().saturating_sub(1) {
@@ -302,8 +287,7 @@ struct Span {
 impl Span {
     /// The blend at fraction u of the span.
     fn c_at(&self, u: f64) -> f64 {
-        let t = self.ta + (self.tb - self.ta) * u;
-        ((self.c[3] * t + self.c[2]) * t + self.c[1]) * t + self.c[0]
+        horner(&self.c, self.ta + (self.tb - self.ta) * u)
     }
 }
 

@@ -363,12 +363,12 @@ impl HullLut {
             at: |h| at.below(h),
             enough: self.enough(),
         };
-        along.bound(|k| self.piece(cell, klo + k as i32))
+        along.spans(|k| self.piece(cell, klo + k as i32), 0).into_iter().map(|s| s.2).fold(0.0, f64::max)
     }
 
     /// For a closed table ([`HullLut::closed`]) of a solid seen through `at` in another frame
     /// (its heights `offset` above this table's), its error in `cell` at `at`'s tilt on each node
-    /// interval, bounded over every level in it ([`Along::per_interval`]): the intervals
+    /// interval, bounded over every level in it ([`Along::spans`]): the intervals
     /// as (lowest and highest height in `at`'s frame, bound).
     pub(super) fn interval_errors(&self, at: &HullAt, offset: f64, cell: &Cell) -> Vec<(f64, f64, f64)> {
         let step = self.step;
