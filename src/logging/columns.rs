@@ -4,9 +4,11 @@
 //! [`BATCH_FRAMES`] frames, every [`LIVE_LAG_S`] of wall time when a viewer is attached, and at
 //! finish (which the run reaches on Ctrl-C and on failure too); when the rows held reach
 //! [`BATCH_BYTES`], the heavy series (drawn rows: surfaces, particles) go out first, so light
-//! ones (scalars, transforms) make few, long chunks. Every row keeps its own frame and time: what
-//! is read back is what was put, row for row. What the SDK holds beyond is bounded by
-//! [`IN_FLIGHT`].
+//! ones (scalars, transforms) make few, long chunks. Every row keeps its own frame and time.
+//! A series put at every frame ([`held`]) sends a stretch of equal values as its first and last
+//! frames, which the viewer draws and reads (latest-at) as it would every frame, and which
+//! [`super::readback`] fills back in: what is read back is what was put, frame for frame. What
+//! the SDK holds beyond is bounded by [`IN_FLIGHT`].
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -43,6 +45,14 @@ pub fn batcher(live: bool) -> rerun::log::ChunkBatcherConfig {
     ChunkBatcherConfig { max_bytes_in_flight: IN_FLIGHT, ..base }
 }
 
+/// Whether the scalar series at `path` (no leading `/`) is put at every frame of a run, so a
+/// stretch of equal values may be sent as its ends: the `plots/` series, but for a compound
+/// vessel's bodies (they come and go) and the drawn particle count (put only while sampling).
+pub fn held(path: &str) -> bool {
+    let path = path.trim_start_matches('/');
+    path.starts_with("plots/") && !path.contains("/bodies/") && path != "plots/particles/logged"
+}
+
 /// A series of one entity: its rows' times and data.
 struct Series {
     path: EntityPath,
@@ -50,6 +60,8 @@ struct Series {
     secs: Vec<f64>,
     data: Data,
     bytes: usize,
+    /// [`held`]: an equal value replaces the last row's time when the row before is equal too.
+    held: bool,
 }
 
 enum Data {
@@ -111,7 +123,8 @@ impl Columns {
             Kind::Transforms => Data::Transforms(Vec::new()),
             Kind::Rows => Data::Rows(Vec::new()),
         };
-        self.series.push(Series { path: path.clone(), frames: Vec::new(), secs: Vec::new(), data, bytes: 0 });
+        let held = kind == Kind::Scalars && held(&path.to_string());
+        self.series.push(Series { path: path.clone(), frames: Vec::new(), secs: Vec::new(), data, bytes: 0, held });
         self.index.insert(path.clone(), self.series.len() - 1);
         self.series.len() - 1
     }
@@ -148,12 +161,20 @@ impl Columns {
         self.bytes += bytes;
     }
 
-    /// One scalar at the current frame (into a series of [`Kind::Scalars`]).
+    /// One scalar at the current frame (into a series of [`Kind::Scalars`]). In a [`held`]
+    /// series, a value equal (bit for bit) to the last two held moves the last one to now: a
+    /// stretch keeps its first and last frames.
     pub fn scalar(&mut self, slot: Slot, value: f64) {
-        if let Data::Scalars(v) = &mut self.series[slot].data {
-            v.push(value);
-            self.stamp(slot, 24);
+        let now = self.now;
+        let s = &mut self.series[slot];
+        let Data::Scalars(v) = &mut s.data else { return };
+        let n = v.len();
+        if s.held && n >= 2 && [v[n - 2], v[n - 1]].iter().all(|x| x.to_bits() == value.to_bits()) {
+            (s.frames[n - 1], s.secs[n - 1]) = now;
+            return;
         }
+        v.push(value);
+        self.stamp(slot, 24);
     }
 
     /// One transform at the current frame: `translation` and quaternion `rotation` (x, y, z, w)
@@ -264,5 +285,93 @@ fn trim() {
     // pointers and is safe to call at any time.
     unsafe {
         libc::malloc_trim(0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The (frame, value) rows a series holds.
+    fn rows(c: &Columns, slot: Slot) -> Vec<(i64, f64)> {
+        let Data::Scalars(v) = &c.series[slot].data else { panic!("a scalar series") };
+        c.series[slot].frames.iter().copied().zip(v.iter().copied()).collect()
+    }
+
+    fn put(c: &mut Columns, slot: Slot, frame: i64, value: f64) {
+        c.now = (frame, frame as f64 / 24.0);
+        c.scalar(slot, value);
+    }
+
+    #[test]
+    fn a_held_series_keeps_each_stretchs_ends_and_another_keeps_every_row() {
+        let mut c = Columns::new(false);
+        let held = c.slot(&EntityPath::from("plots/vessels/cup/max_volume"), Kind::Scalars);
+        let every = c.slot(&EntityPath::from("solver/uphold/cup/iterations"), Kind::Scalars);
+        let values = [0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 2.0, 2.0, 2.0, 0.0];
+        for (f, v) in values.iter().enumerate() {
+            put(&mut c, held, f as i64, *v);
+            put(&mut c, every, f as i64, *v);
+        }
+        assert_eq!(rows(&c, held), [(0, 0.0), (3, 0.0), (4, 1.0), (5, 1.0), (6, 2.0), (8, 2.0), (9, 0.0)]);
+        assert_eq!(rows(&c, every).len(), values.len());
+        assert!(held_is(&c, held) && !held_is(&c, every));
+    }
+
+    fn held_is(c: &Columns, slot: Slot) -> bool {
+        c.series[slot].held
+    }
+
+    #[test]
+    fn the_plots_series_are_held_but_the_bodies_and_the_drawn_count() {
+        for p in [
+            "plots/vessels/a/volume",
+            "/plots/liquid/held",
+            "plots/vessels/t/parts/2/volume",
+            "plots/particles/airborne",
+        ] {
+            assert!(held(p), "{p}");
+        }
+        for p in
+            ["plots/vessels/t/bodies/0/volume", "plots/particles/logged", "lut/cup/error", "solver/uphold/a/residual"]
+        {
+            assert!(!held(p), "{p}");
+        }
+    }
+
+    /// Random series of few values (runs of every length, NaN, ±0) put frame by frame and read
+    /// back with the stretches filled are what was put, frame for frame, batch after batch.
+    #[test]
+    fn held_rows_filled_back_are_every_frame_put() {
+        let mut rng = crate::rng::SplitMix64::new(27);
+        let alphabet = [0.0, -0.0, 1.5, f64::NAN, 1e-300, 7.0];
+        for _ in 0..200 {
+            let n = 1 + rng.below(60) as usize;
+            let mut put_values = Vec::new();
+            let mut v = alphabet[0];
+            for _ in 0..n {
+                if rng.unit() < 0.3 {
+                    v = alphabet[rng.below(alphabet.len() as u64) as usize];
+                }
+                put_values.push(v);
+            }
+            // In batches of a random length, as flushes cut a run.
+            let batch = 1 + rng.below(20) as usize;
+            let mut sent = std::collections::BTreeMap::new();
+            for (b, chunk) in put_values.chunks(batch).enumerate() {
+                let mut c = Columns::new(false);
+                let slot = c.slot(&EntityPath::from("plots/vessels/cup/volume"), Kind::Scalars);
+                for (i, v) in chunk.iter().enumerate() {
+                    put(&mut c, slot, (b * batch + i) as i64, *v);
+                }
+                sent.extend(rows(&c, slot));
+            }
+            assert!(sent.len() <= n);
+            crate::logging::readback::fill_stretches(&mut sent);
+            let back: Vec<u64> = sent.values().map(|v| v.to_bits()).collect();
+            let want: Vec<u64> = put_values.iter().map(|v| v.to_bits()).collect();
+            assert_eq!(sent.keys().copied().collect::<Vec<_>>(), (0..n as i64).collect::<Vec<_>>());
+            assert_eq!(back, want);
+        }
     }
 }

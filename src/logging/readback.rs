@@ -104,6 +104,20 @@ fn meshes_on(chunk: &Chunk, timeline: rerun::TimelineName) -> Vec<(i64, Mesh)> {
         .collect()
 }
 
+/// A series put at every frame sends a stretch of equal values as its first and last frames:
+/// the frames between hold the value of both (a gap between unequal values is left as it is).
+pub(super) fn fill_stretches(series: &mut BTreeMap<i64, f64>) {
+    let gaps: Vec<(i64, i64, f64)> = series
+        .iter()
+        .zip(series.iter().skip(1))
+        .filter(|((a, x), (b, y))| **b > **a + 1 && x.to_bits() == y.to_bits())
+        .map(|((a, x), (b, _))| (*a, *b, *x))
+        .collect();
+    for (a, b, x) in gaps {
+        series.extend((a + 1..b).map(|f| (f, x)));
+    }
+}
+
 impl Logged {
     /// The session and files the recording at `path` embeds (`meta/bundle`), or an input error
     /// naming it, with `fix` as what to give instead.
@@ -139,7 +153,17 @@ impl Logged {
         }
         out.entities.sort();
         out.entities.dedup();
+        out.fill_held();
         Ok(out)
+    }
+
+    /// Every frame of the series put at every frame ([`super::columns::held`]).
+    fn fill_held(&mut self) {
+        for (path, series) in &mut self.scalars {
+            if super::columns::held(path) {
+                fill_stretches(series);
+            }
+        }
     }
 
     /// Decode a `.rrd` file.
