@@ -874,7 +874,8 @@ pub fn grid_scene(cup: &std::path::Path, n: usize) -> Result<Session, crate::Err
 
 /// One row of the logging benchmark: the grid scene of n cups ([`grid_json`]) run by `decant
 /// run` in its own process, bare (`--no-log`) and logged to a file as a user gets it (the
-/// default drawing, particles within 1 000 a frame as the reference run), medians.
+/// default drawing, particles within 1 000 a frame as the reference run), and logged
+/// without the file's footer (`--no-footer`), the three alternating, medians.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct LoggingRow {
     /// Cups.
@@ -891,6 +892,12 @@ pub struct LoggingRow {
     pub peak_mb: f64,
     /// The same, bare.
     pub bare_peak_mb: f64,
+    /// `decant run --no-footer` (the file without the SDK's footer): its ms per frame over bare.
+    pub no_footer_ratio: f64,
+    /// Its bytes per vessel-frame.
+    pub no_footer_bytes_per_vessel_frame: f64,
+    /// Its peak resident memory, MB.
+    pub no_footer_peak_mb: f64,
 }
 
 /// `decant run` on `session` in a child process with `args`: (wall s, peak MB from the JSON
@@ -923,7 +930,9 @@ pub fn logging_scaling(cup: &std::path::Path, ns: &[usize], reps: usize) -> Resu
         let rrd = session.with_extension("rrd");
         let rrd_arg = rrd.to_string_lossy().to_string();
         let (mut bare, mut logged, mut peak, mut bare_peak) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut bytes = 0.0;
+        let (mut plain, mut plain_peak) = (Vec::new(), Vec::new());
+        let (mut bytes, mut plain_bytes) = (0.0, 0.0);
+        let size = |p: &std::path::Path| std::fs::metadata(p).map(|m| m.len() as f64).unwrap_or(f64::NAN);
         let result = (|| -> Result<(), crate::Error> {
             for _ in 0..reps.max(1) {
                 let (t, m) = child_run(&session, &["--no-log"])?;
@@ -932,7 +941,11 @@ pub fn logging_scaling(cup: &std::path::Path, ns: &[usize], reps: usize) -> Resu
                 let (t, m) = child_run(&session, &["--save", &rrd_arg, "--particle-budget", "1000"])?;
                 logged.push(t);
                 peak.push(m);
-                bytes = std::fs::metadata(&rrd).map(|m| m.len() as f64).unwrap_or(f64::NAN);
+                bytes = size(&rrd);
+                let (t, m) = child_run(&session, &["--save", &rrd_arg, "--particle-budget", "1000", "--no-footer"])?;
+                plain.push(t);
+                plain_peak.push(m);
+                plain_bytes = size(&rrd);
             }
             Ok(())
         })();
@@ -941,14 +954,18 @@ pub fn logging_scaling(cup: &std::path::Path, ns: &[usize], reps: usize) -> Resu
         result?;
         let frames = 192.0;
         let (b, l) = (median(bare) * 1e3 / frames, median(logged) * 1e3 / frames);
+        let per_vessel_frame = |bytes: f64| bytes / (n as f64 * (frames + 1.0));
         rows.push(LoggingRow {
             cups: n,
             bare_ms_per_frame: b,
             logged_ms_per_frame: l,
             ratio: l / b,
-            bytes_per_vessel_frame: bytes / (n as f64 * (frames + 1.0)),
+            bytes_per_vessel_frame: per_vessel_frame(bytes),
             peak_mb: median(peak),
             bare_peak_mb: median(bare_peak),
+            no_footer_ratio: median(plain) * 1e3 / frames / b,
+            no_footer_bytes_per_vessel_frame: per_vessel_frame(plain_bytes),
+            no_footer_peak_mb: median(plain_peak),
         });
     }
     Ok(rows)

@@ -59,13 +59,22 @@ pub struct Record {
     pub particle_budget: usize,
     /// Draw the held liquid as a solid (`world/vessels/{id}/liquid`).
     pub liquid_body: bool,
+    /// End a file with the SDK's footer ([`crate::logging::Drawing::footer`]).
+    pub footer: bool,
 }
 
 impl Record {
     /// A recording into `sink` made by `command`, named after the session, with the default
     /// particle budget.
     pub fn to(sink: Sink, command: Vec<String>) -> Record {
-        Record { sink, command, name: None, particle_budget: crate::logging::PARTICLE_BUDGET, liquid_body: true }
+        Record {
+            sink,
+            command,
+            name: None,
+            particle_budget: crate::logging::PARTICLE_BUDGET,
+            liquid_body: true,
+            footer: true,
+        }
     }
 }
 
@@ -106,8 +115,11 @@ impl<'s> Prepared<'s> {
         bundle.functions = self.plan.functions.clone();
         bundle.everything = self.setup.everything;
         let name = record.name.as_deref().unwrap_or(&self.session.name);
-        let drawing =
-            crate::logging::Drawing { particle_budget: record.particle_budget, liquid_body: record.liquid_body };
+        let drawing = crate::logging::Drawing {
+            particle_budget: record.particle_budget,
+            liquid_body: record.liquid_body,
+            footer: record.footer,
+        };
         let r = Recorder::open(&record.sink, self.session, name, &self.world, &bundle, &self.plan, drawing)?;
         self.recorder = Some(r);
         Ok(())

@@ -528,18 +528,21 @@ fn print_compound_frames(m: &Measured) {
 /// The logging benchmark's table.
 fn print_logging(rows: &[bench::LoggingRow]) {
     println!(
-        "| cups | bare ms/frame | logged ms/frame | logged / bare | bytes per vessel-frame | peak MB (bare) |\n|---:|---:|---:|---:|---:|---:|"
+        "| cups | bare ms/frame | logged ms/frame | logged / bare | bytes per vessel-frame | peak MB (bare) | without the footer: logged / bare, bytes, peak MB |\n|---:|---:|---:|---:|---:|---:|---:|"
     );
     for r in rows {
         println!(
-            "| {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.0} ({:.0}) |",
+            "| {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.0} ({:.0}) | {:.2}, {:.0}, {:.0} |",
             r.cups,
             r.bare_ms_per_frame,
             r.logged_ms_per_frame,
             r.ratio,
             r.bytes_per_vessel_frame,
             r.peak_mb,
-            r.bare_peak_mb
+            r.bare_peak_mb,
+            r.no_footer_ratio,
+            r.no_footer_bytes_per_vessel_frame,
+            r.no_footer_peak_mb
         );
     }
 }

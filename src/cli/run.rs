@@ -59,6 +59,12 @@ pub struct RunArgs {
     /// Do not draw the held liquid as a solid (world/vessels/{id}/liquid): a smaller recording
     #[arg(long)]
     no_liquid_body: bool,
+    /// End the file without the SDK's footer, the manifest of every chunk that gives the viewer
+    /// random access and `rerun rrd verify` checks: it costs about 1.4 kB of file per chunk and
+    /// is held in memory until the run ends (1 000 cups: a fifth of the file, 60 MB of memory).
+    /// `rerun rrd optimize FILE -o OUT` adds one afterwards.
+    #[arg(long, conflicts_with_all = ["spawn", "connect", "no_log"])]
+    no_footer: bool,
     /// Do not record at all.
     #[arg(long)]
     no_log: bool,
@@ -153,6 +159,7 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         name: None,
         particle_budget: args.particle_budget as usize,
         liquid_body: !args.no_liquid_body,
+        footer: !args.no_footer,
     });
     let mut run = Prepared::new(&session, &setup, record.as_ref())?;
     let mut sum = Summary::new(&run.world);

@@ -309,18 +309,21 @@ impl LiquidMark {
     }
 }
 
-/// What a recording draws beyond what the plan decides.
+/// What a recording draws and holds beyond what the plan decides.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Drawing {
     /// Most particles drawn per frame ([`PARTICLE_BUDGET`] by default).
     pub particle_budget: usize,
     /// Draw the held liquid as a solid (on by default).
     pub liquid_body: bool,
+    /// End a file with the SDK's footer, a manifest of every chunk for random access (on by
+    /// default; it costs about 1.4 kB of file per chunk, held in memory until the end).
+    pub footer: bool,
 }
 
 impl Default for Drawing {
     fn default() -> Drawing {
-        Drawing { particle_budget: PARTICLE_BUDGET, liquid_body: true }
+        Drawing { particle_budget: PARTICLE_BUDGET, liquid_body: true, footer: true }
     }
 }
 
@@ -456,7 +459,11 @@ impl Recorder {
         let (rec, memory, path) = match sink {
             Sink::File(path) => {
                 create_parent(path)?;
-                (builder.save(path).map_err(rr)?, None, Some(path.clone()))
+                // The footer (a manifest of every chunk) unless told otherwise: the SDK holds it
+                // in memory until the end.
+                let options = rerun::sink::FileSinkOptions { write_footer: drawing.footer };
+                let sink = rerun::sink::FileSink::with_options(path, options).map_err(rr)?;
+                (builder.set_sinks((sink,)).map_err(rr)?, None, Some(path.clone()))
             }
             Sink::Spawn => (builder.spawn().map_err(rr)?, None, None),
             Sink::Connect(url) => (builder.connect_grpc_opts(url.clone()).map_err(rr)?, None, None),
@@ -547,29 +554,28 @@ impl Recorder {
             let base = format!("world/vessels/{}", sv.id);
             let outer = &sv.vessel.outer;
             let colour = self.vessel_colour(k);
-            if let Some(c) = sv.vessel.compound() {
-                self.compound_statics(&base, c, colour)?;
-            } else {
-                rec.log_static(format!("{base}/hull"), &mesh(&outer.vertices, &outer.triangles, colour, 24))
-                    .map_err(rr)?;
-                let edges: Vec<[[f32; 3]; 2]> = outer
-                    .feature_edges()
-                    .into_iter()
-                    .map(|[a, b]| [v3(outer.vertices[a]), v3(outer.vertices[b])])
-                    .collect();
-                rec.log_static(
-                    format!("{base}/edges"),
-                    &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.02f32]),
-                )
-                .map_err(rr)?;
-            }
+            // The mouth ring goes with the feature edges (one entity, one chunk: a scene of many
+            // vessels pays per entity).
             let mut rim: Vec<[f32; 3]> = sv.vessel.mouth_points().into_iter().map(v3).collect();
             rim.push(rim[0]);
-            rec.log_static(
-                format!("{base}/mouth"),
-                &rerun::LineStrips3D::new([rim]).with_colors([colour]).with_radii([0.05f32]),
-            )
-            .map_err(rr)?;
+            if let Some(c) = sv.vessel.compound() {
+                self.compound_statics(&base, c, colour, rim)?;
+            } else {
+                // The hull's mesh, its feature edges and the mouth in one entity.
+                let mut strips: Vec<Vec<[f32; 3]>> = outer
+                    .feature_edges()
+                    .into_iter()
+                    .map(|[a, b]| vec![v3(outer.vertices[a]), v3(outer.vertices[b])])
+                    .collect();
+                let mut radii = vec![0.02f32; strips.len()];
+                strips.push(rim);
+                radii.push(0.05);
+                let mut row = mesh(&outer.vertices, &outer.triangles, colour, 24);
+                row.extend(rerun::AsComponents::as_serialized_batches(
+                    &rerun::LineStrips3D::new(strips).with_colors([colour]).with_radii(radii),
+                ));
+                rec.log_serialized_batches(format!("{base}/hull"), true, row).map_err(rr)?;
+            }
         }
         for (k, f) in session.faucets.iter().enumerate() {
             let dir = if f.velocity.length() > 0.0 { f.velocity.normalize() } else { -DVec3::Y };
@@ -807,27 +813,32 @@ impl Recorder {
         }
     }
 
-    /// A compound vessel's parts (faint, with their edges) and portals, static.
+    /// A compound vessel's parts (faint), their edges with the mouth ring `rim`, and its
+    /// portals, static.
     fn compound_statics(
         &self,
         base: &str,
         c: &crate::vessel::compound::Compound,
         colour: [u8; 3],
+        rim: Vec<[f32; 3]>,
     ) -> Result<(), LogError> {
         for (k, h) in c.parts.iter().enumerate() {
             self.rec
                 .log_static(format!("{base}/parts/{k}"), &mesh(&h.vertices, &h.triangles, colour, 20))
                 .map_err(rr)?;
         }
-        let edges: Vec<[[f32; 3]; 2]> = c
+        let mut edges: Vec<Vec<[f32; 3]>> = c
             .parts
             .iter()
-            .flat_map(|h| h.feature_edges().into_iter().map(|[a, b]| [v3(h.vertices[a]), v3(h.vertices[b])]))
+            .flat_map(|h| h.feature_edges().into_iter().map(|[a, b]| vec![v3(h.vertices[a]), v3(h.vertices[b])]))
             .collect();
+        let mut radii = vec![0.015f32; edges.len()];
+        edges.push(rim);
+        radii.push(0.05);
         self.rec
             .log_static(
                 format!("{base}/edges"),
-                &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii([0.015f32]),
+                &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii(radii),
             )
             .map_err(rr)?;
         let rings: Vec<Vec<[f32; 3]>> =
