@@ -57,9 +57,11 @@ const TABLE_NS: f64 = 150.0;
 /// about two, Vm is kept while the vessel does not turn).
 const QUERIES_PER_FRAME: f64 = 2.0;
 /// Build cost per table node in units of one exact evaluation, on this machine's two cores
-/// (calibrated on the hull table of `hemisphere_r5` over `catch_hold_spill`'s tilts: 620 cells at
-/// 0.5° in about 270 ms).
-const BUILD_PER_NODE: f64 = 0.35;
+/// (calibrated on the hull table of `hemisphere_r5` over `catch_hold_spill`'s tilts stepped 20 000
+/// frames: 244 cells at 0.5° × 0.5° × r/100 in 0.80 s, `decant run --vessel-functions hull-lut`
+/// against `exact`; the check that bounds each cell's error along H costs most of it. It was
+/// 0.35 while the check sampled.)
+const BUILD_PER_NODE: f64 = 2.7;
 /// Most cells an automatically stepped table may have.
 const MAX_AUTO_CELLS: f64 = 20_000.0;
 

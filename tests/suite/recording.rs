@@ -386,11 +386,16 @@ fn run_plan_prints_the_plan_without_running() {
     assert!(!out.exists(), "--plan must not run or record");
     assert!(r.stdout.contains("particles: none can exist"), "{}", r.stdout);
     assert!(r.stdout.contains("left out: particles"), "{}", r.stdout);
-    let j = common::decant(&["run", "recordings/uphold.json", "--plan", "--json"], "");
-    let v: serde_json::Value = serde_json::from_str(&j.stdout).unwrap();
-    assert_eq!(v["plan"]["pairs"], serde_json::json!([[0, 1]]));
-    let lines = v["plan"]["lines"].as_array().unwrap();
-    assert!(lines.iter().any(|l| l.as_str().unwrap().starts_with("functions of cup: hull-lut")), "{lines:?}");
+    // Its own 168 frames are answered exactly (a table would take longer to build than it saves);
+    // stepped 20 000 frames, the cup takes its hull table.
+    for (frames, method) in [("168", "exact"), ("20000", "hull-lut")] {
+        let j = common::decant(&["run", "recordings/uphold.json", "--frames", frames, "--plan", "--json"], "");
+        let v: serde_json::Value = serde_json::from_str(&j.stdout).unwrap();
+        assert_eq!(v["plan"]["pairs"], serde_json::json!([[0, 1]]));
+        let lines = v["plan"]["lines"].as_array().unwrap();
+        let cup = format!("functions of cup: {method}");
+        assert!(lines.iter().any(|l| l.as_str().unwrap().starts_with(&cup)), "{frames}: {lines:?}");
+    }
 }
 
 #[test]
