@@ -356,9 +356,16 @@ pub fn particles(session: &Session, count: usize, reps: usize) -> Result<Particl
     })
 }
 
+/// Frames the paper scene is stepped for the logging measurement ([`logged_fps`]): its own 336
+/// are a tenth of a second bare, where opening and finishing a file are most of the run; 20 000
+/// are the reference run of the logging aims (1.5× bare).
+pub const LOGGED_FRAMES: u64 = 20_000;
+
 /// The same session with logging to a `.rrd` file, next to the bare run measured in the same call.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct LoggedBench {
+    /// Frames stepped (at least [`LOGGED_FRAMES`]; past its last key a pose holds).
+    pub frames: u64,
     /// Median frames per second without logging.
     pub fps_bare: f64,
     /// Median frames per second logging to a file.
@@ -388,6 +395,8 @@ pub struct LoggedBench {
 /// Run `session` `reps` times bare and `reps` times logged to a temporary file.
 pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::Error> {
     use crate::logging::Sink;
+    let long = Session { frames: session.frames.max(LOGGED_FRAMES), ..session.clone() };
+    let session = &long;
     let bare = session_fps(session, reps)?.fps;
     let path = std::env::temp_dir().join(format!("decant-bench-{}.rrd", std::process::id()));
     let with_body = Record::to(Sink::File(path.clone()), bench_command());
@@ -420,6 +429,7 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
     let logged = session.frames as f64 / t_with;
     let ms = |k: usize| median(parts.iter().map(|p: &(f64, f64, f64)| [p.0, p.1, p.2][k] * 1e3).collect());
     Ok(LoggedBench {
+        frames: session.frames,
         fps_bare: bare,
         fps_logged: logged,
         logging_cost: bare / logged,

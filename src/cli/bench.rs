@@ -324,7 +324,10 @@ fn print_scene(m: &Measured) {
         "| {} | {} | {} | {:.0} | {:.4} |",
         scene.session, scene.frames, scene.peak_particles, scene.fps, scene.ms_per_frame
     );
-    println!("\nLogging to a .rrd file (medians of {reps} runs each, measured in the same call)\n");
+    println!(
+        "\nLogging to a .rrd file, the scene stepped {} frames (medians of {reps} runs each, measured in the same call; aim: at most 1.5×)\n",
+        logged.frames
+    );
     println!(
         "| frames/s bare | frames/s logged | logging cost (bare / logged) | bytes per frame | open ms | in per-frame calls ms | finish ms |\n|---:|---:|---:|---:|---:|---:|---:|"
     );

@@ -33,6 +33,9 @@ pub const BATCH_FRAMES: u64 = 256;
 pub const LIVE_LAG_S: f64 = 0.1;
 /// A series holding this many bytes is heavy: it goes out first when [`BATCH_BYTES`] is reached.
 pub const HEAVY_BYTES: usize = 64 << 10;
+/// A batch of this many bytes hands its memory back to the system once sent ([`trim`], which
+/// walks the heap: a small scene's batches are not worth it).
+pub const TRIM_BYTES: usize = 8 << 20;
 /// Bytes the SDK may hold between its batcher and the sink before the logging thread waits (its
 /// own default is 100 MiB).
 pub const IN_FLIGHT: u64 = 32 << 20;
@@ -195,12 +198,15 @@ impl Columns {
         }
     }
 
-    /// Send every row held, one `send_columns` per entity.
+    /// Send every row held, one `send_columns` per entity (and hand a large batch's memory back).
     pub fn flush(&mut self, rec: &RecordingStream) -> Result<(), LogError> {
+        let large = self.bytes >= TRIM_BYTES;
         self.send(rec, 0)?;
         self.frames = 0;
         self.flushed = Instant::now();
-        trim();
+        if large {
+            trim();
+        }
         Ok(())
     }
 

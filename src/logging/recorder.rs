@@ -538,8 +538,7 @@ impl Recorder {
         r.statics(session, name, bundle)?;
         r.style_series(&shown)?;
         r.table_statics(world)?;
-        r.rec.set_time_sequence("frame", world.frame as i64);
-        r.rec.set_duration_secs("sim_time", world.time());
+        r.cols.borrow_mut().begin(&r.rec, world.frame as i64, world.time())?;
         for note in plan.lines(session).into_iter().chain(shown_line(session.vessels.len())) {
             r.event(Level::Info, &note)?;
         }
@@ -709,8 +708,6 @@ impl Recorder {
     /// Log the state after a step (or the initial state with `report = None`): each vessel, the
     /// liquid accounting, the particles, and the step's solver figures and events.
     pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), LogError> {
-        self.rec.set_time_sequence("frame", world.frame as i64);
-        self.rec.set_duration_secs("sim_time", world.time());
         self.cols.borrow_mut().begin(&self.rec, world.frame as i64, world.time())?;
         for j in 0..world.vessels.len() {
             if self.streams.tables {
@@ -1170,8 +1167,12 @@ impl Recorder {
         cols.row(slot, batches);
     }
 
-    /// Log one line to `events` at the current time.
+    /// Log one line to `events` at the current frame (the only row logged through the SDK's own
+    /// clock, which is set here rather than every frame).
     pub fn event(&self, level: Level, text: &str) -> Result<(), LogError> {
+        let (frame, secs) = self.cols.borrow().now();
+        self.rec.set_time_sequence("frame", frame);
+        self.rec.set_duration_secs("sim_time", secs);
         self.rec.log("events", &rerun::TextLog::new(text).with_level(text_level(level))).map_err(rr)
     }
 
