@@ -27,8 +27,10 @@ use super::{LogError, rr};
 /// split every series of a 192-frame run in two, 7 000 more chunks, 10% more bytes and no lower
 /// peak; 64 MiB holds that run's 192 frames in one batch at the same peak.
 pub const BATCH_BYTES: usize = 64 << 20;
-/// Frames held before a batch is sent.
-pub const BATCH_FRAMES: u64 = 256;
+/// Frames held before a batch is sent (unless [`BATCH_BYTES`] come first). Each batch costs a
+/// chunk per series: the paper scene stepped 20 000 frames wrote 3.1 MB in batches of 256 frames,
+/// 2.4 MB in batches of 1 024, at the same speed.
+pub const BATCH_FRAMES: u64 = 1024;
 /// With a viewer attached, a batch goes out at least this often (s of wall time).
 pub const LIVE_LAG_S: f64 = 0.1;
 /// A series holding this many bytes is heavy: it goes out first when [`BATCH_BYTES`] is reached.

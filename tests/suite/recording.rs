@@ -501,19 +501,22 @@ impl Observer<decant::Error> for Truth {
 /// The recording sends its scalars and transforms as columns in batches; read back, every
 /// scalar is the world's value at every frame, and the transform in force at every frame (the
 /// last one logged, as the viewer shows it) is the vessel's pose then, logged on every frame the
-/// pose changed — on a tilting pour, a compound tray and a carried, swinging cup.
+/// pose changed — on a tilting pour, a compound tray (stepped past a batch of frames, so its
+/// series and their stretches of equal values are cut between batches) and a carried, swinging
+/// cup.
 #[test]
 fn every_scalar_and_transform_read_back_is_the_worlds_at_every_frame() {
     for name in ["pour_between", "tray_fill", "swinging_carry"] {
         let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("recordings/{name}.json")))
             .unwrap();
+        let frames = if name == "tray_fill" { decant::logging::BATCH_FRAMES + 200 } else { s.frames };
         let record = Record::to(Sink::Memory, vec!["test".into()]);
-        let mut run = Prepared::new(&s, &Setup::frames(s.frames), Some(&record)).unwrap();
+        let mut run = Prepared::new(&s, &Setup::frames(frames), Some(&record)).unwrap();
         let mut truth = Truth::default();
         truth.take(&run.world);
         run.run(&mut [&mut truth]).unwrap();
         let log = Logged::from_messages(run.recorder.unwrap().take()).unwrap();
-        assert_eq!(truth.0.len() as u64, s.frames + 1, "{name}");
+        assert_eq!(truth.0.len() as u64, frames + 1, "{name}");
         for (j, sv) in s.vessels.iter().enumerate() {
             let series = |q: &str| log.series(&format!("plots/vessels/{}/{q}", sv.id)).unwrap().clone();
             let (volume, height, vm) = (series("volume"), series("height"), series("max_volume"));
