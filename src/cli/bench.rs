@@ -85,9 +85,15 @@ fn check_particles(args: &BenchArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// Runs of each kind per row of the logging benchmark: whole processes on two cores swing by a
+/// fifth from run to run, so five (one with `--quick`).
+fn logging_reps(args: &BenchArgs) -> usize {
+    if args.quick { 1 } else { 5 }
+}
+
 /// `--logging-only`: the logging benchmark alone.
 fn logging_only(args: &BenchArgs) -> Result<i32, Error> {
-    let rows = bench::logging_scaling(&args.scaling_cup, &args.logging_scaling, if args.quick { 1 } else { 3 })?;
+    let rows = bench::logging_scaling(&args.scaling_cup, &args.logging_scaling, logging_reps(args))?;
     if args.json {
         println!("{}", serde_json::json!({ "logging_scaling": rows }));
     } else {
@@ -163,7 +169,7 @@ fn measure(args: &BenchArgs) -> Result<Measured, Error> {
     } else {
         args.logging_scaling.clone()
     };
-    let logging_scaling = bench::logging_scaling(&args.scaling_cup, &logging_ns, if args.quick { 1 } else { 3 })?;
+    let logging_scaling = bench::logging_scaling(&args.scaling_cup, &logging_ns, logging_reps(args))?;
     let mut frames = Vec::new();
     for p in &args.compound_sessions {
         let s = crate::session::file::load(p)?;
