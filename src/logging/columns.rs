@@ -72,8 +72,9 @@ struct Series {
 enum Data {
     /// One `Scalars` value a row.
     Scalars(Vec<f64>),
-    /// One `Transform3D` a row: translation and quaternion (x, y, z, w).
-    Transforms(Vec<([f32; 3], [f32; 4])>),
+    /// One `Transform3D` a row: translation and quaternion (x, y, z, w), and the row's other
+    /// components of the same entity ([`Columns::with`], mostly none).
+    Transforms(Vec<([f32; 3], [f32; 4])>, Vec<Vec<SerializedComponentBatch>>),
     /// Each row's component batches (an archetype's, serialised), components by descriptor.
     Rows(Vec<Vec<SerializedComponentBatch>>),
 }
@@ -125,7 +126,7 @@ impl Columns {
         }
         let data = match kind {
             Kind::Scalars => Data::Scalars(Vec::new()),
-            Kind::Transforms => Data::Transforms(Vec::new()),
+            Kind::Transforms => Data::Transforms(Vec::new(), Vec::new()),
             Kind::Rows => Data::Rows(Vec::new()),
         };
         let held = kind == Kind::Scalars && held(&path.to_string());
@@ -185,9 +186,24 @@ impl Columns {
     /// One transform at the current frame: `translation` and quaternion `rotation` (x, y, z, w)
     /// (into a series of [`Kind::Transforms`]).
     pub fn transform(&mut self, slot: Slot, translation: [f32; 3], rotation: [f32; 4]) {
-        if let Data::Transforms(v) = &mut self.series[slot].data {
+        if let Data::Transforms(v, more) = &mut self.series[slot].data {
             v.push((translation, rotation));
+            more.push(Vec::new());
             self.stamp(slot, 44);
+        }
+    }
+
+    /// More components in the row just put into series `slot` of [`Kind::Transforms`] (another
+    /// archetype of the same entity: a chunk fewer than an entity of its own).
+    pub fn with(&mut self, slot: Slot, batches: Vec<SerializedComponentBatch>) {
+        let bytes = batches.iter().map(|b| b.array.get_buffer_memory_size()).sum::<usize>();
+        let s = &mut self.series[slot];
+        if let Data::Transforms(_, more) = &mut s.data
+            && let Some(row) = more.last_mut()
+        {
+            row.extend(batches);
+            s.bytes += bytes;
+            self.bytes += bytes;
         }
     }
 
@@ -236,12 +252,17 @@ impl Columns {
                     let values = rerun::Scalars::new(v.drain(..)).columns_of_unit_batches().map_err(rr)?;
                     rec.send_columns(s.path.clone(), [frames, secs], values).map_err(rr)?;
                 }
-                Data::Transforms(v) => {
-                    let columns = rerun::Transform3D::update_fields()
+                Data::Transforms(v, more) => {
+                    let mut columns: Vec<SerializedComponentColumn> = rerun::Transform3D::update_fields()
                         .with_many_translation(v.iter().map(|t| t.0))
                         .with_many_quaternion(v.iter().map(|t| rerun::Quaternion::from_xyzw(t.1)))
                         .columns_of_unit_batches()
-                        .map_err(rr)?;
+                        .map_err(rr)?
+                        .collect();
+                    let more = std::mem::take(more);
+                    if more.iter().any(|row| !row.is_empty()) {
+                        columns.extend(self::columns(more)?);
+                    }
                     rec.send_columns(s.path.clone(), [frames, secs], columns).map_err(rr)?;
                     v.clear();
                 }

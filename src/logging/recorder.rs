@@ -125,7 +125,6 @@ pub(super) struct Last {
 /// A vessel's entity paths, parsed once.
 pub(super) struct Paths {
     transform: rerun::EntityPath,
-    overflow: rerun::EntityPath,
     surface: rerun::EntityPath,
     liquid: rerun::EntityPath,
     volume: rerun::EntityPath,
@@ -152,7 +151,6 @@ impl Paths {
             fill: p(format!("plots/vessels/{id}/fill")),
             parts: (0..parts).map(|k| p(format!("plots/vessels/{id}/parts/{k}/volume"))).collect(),
             transform: p(format!("world/vessels/{id}")),
-            overflow: p(format!("world/vessels/{id}/overflow")),
             surface: p(format!("world/vessels/{id}/surface")),
             liquid: p(format!("world/vessels/{id}/liquid")),
             volume: p(format!("plots/vessels/{id}/volume")),
@@ -732,7 +730,7 @@ impl Recorder {
         Ok(())
     }
 
-    /// Vessel `j`'s transform and overflow point, when its pose changed.
+    /// Vessel `j`'s transform, when its pose changed, and its overflow point, when that moved.
     fn log_pose(&mut self, world: &World, j: usize) -> Result<(), LogError> {
         let st = &world.vessels[j];
         let key = pose_key(st.pose);
@@ -741,21 +739,18 @@ impl Recorder {
         }
         let paths = &self.paths[j];
         let q = st.pose.rotation;
-        {
-            let mut cols = self.cols.borrow_mut();
-            let slot = cols.slot(&paths.transform, super::columns::Kind::Transforms);
-            cols.transform(slot, v3(st.pose.center), q.as_quat().to_array());
-        }
-        // The overflow point is a rim vertex (or a part's): logged when it moves.
+        let mut cols = self.cols.borrow_mut();
+        let slot = cols.slot(&paths.transform, super::columns::Kind::Transforms);
+        cols.transform(slot, v3(st.pose.center), q.as_quat().to_array());
+        // The overflow point is a rim vertex (or a part's): drawn at the vessel's own entity (in
+        // its frame), in the transform's row, when it moves.
         let overflow = v3(match world.session.vessels[j].vessel.compound() {
             Some(c) => c.overflow_point(world.view(j).up()),
             None => world.view(j).exact().overflow_local(),
         });
         if self.last[j].overflow != Some(overflow) {
-            self.row(
-                &paths.overflow,
-                &rerun::Points3D::new([overflow]).with_radii([0.15f32]).with_colors([[255, 60, 60]]),
-            );
+            let point = rerun::Points3D::new([overflow]).with_radii([0.15f32]).with_colors([[255, 60, 60]]);
+            cols.with(slot, rerun::AsComponents::as_serialized_batches(&point));
             self.last[j].overflow = Some(overflow);
         }
         self.last[j].pose = Some(key);

@@ -144,12 +144,20 @@ fn streams_a_scene_lacks_are_not_logged() {
     let s = session::file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/skim.json")).unwrap();
     let log = record(&s);
     assert!(log.documents.contains_key("meta/bundle"));
-    let mut frames_with_tank_transform = 0;
-    // Transform3D isn't decoded; its overflow point is logged with it.
-    if let Some(p) = log.points.get("world/vessels/tank/overflow") {
-        frames_with_tank_transform = p.len();
-    }
-    assert_eq!(frames_with_tank_transform, 1);
+    assert_eq!(log.transforms["world/vessels/tank"].len(), 1);
+    // Its overflow point is drawn at its own entity, in its frame, once: F of the upright tank
+    // is on its rim.
+    let f = &log.points["world/vessels/tank"];
+    assert_eq!(f.len(), 1);
+    let tank = &s.vessels.iter().find(|v| v.id == "tank").unwrap().vessel;
+    let rim = tank.mouth_points();
+    let p = f.values().next().unwrap()[0];
+    assert!(
+        rim.iter()
+            .any(|m| (m.as_vec3().to_array().iter().zip(p).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max)) < 1e-5),
+        "{p:?} is not a rim vertex"
+    );
+    assert!(!log.entities.iter().any(|e| e.ends_with("/overflow")), "{:?}", log.entities);
 }
 
 #[test]
