@@ -395,8 +395,9 @@ fn run_plan_prints_the_plan_without_running() {
     assert!(r.stdout.contains("particles: none can exist"), "{}", r.stdout);
     assert!(r.stdout.contains("left out: particles"), "{}", r.stdout);
     // Its own 168 frames are answered exactly (a table would take longer to build than it saves);
-    // stepped 20 000 frames, the cup takes its hull table.
-    for (frames, method) in [("168", "exact"), ("20000", "hull-lut")] {
+    // stepped 200 000 frames, the cup takes its hull table (measured: 0.57 s against 0.61 exact;
+    // at 20 000 frames the table still lost, 0.11 s against 0.09).
+    for (frames, method) in [("168", "exact"), ("200000", "hull-lut")] {
         let j = common::decant(&["run", "recordings/uphold.json", "--frames", frames, "--plan", "--json"], "");
         let v: serde_json::Value = serde_json::from_str(&j.stdout).unwrap();
         assert_eq!(v["plan"]["pairs"], serde_json::json!([[0, 1]]));
