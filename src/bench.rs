@@ -293,7 +293,8 @@ pub fn particle_logging(session: &Session, count: usize, frames: u64) -> Result<
     let mut out = [(0.0, 0.0); 2];
     for (k, budget) in [PARTICLE_BUDGET, count.max(1)].into_iter().enumerate() {
         let mut run = crowded(session, count, frames)?;
-        let record = Record { particle_budget: budget, ..Record::to(Sink::File(path.clone()), bench_command()) };
+        let mut record = Record::to(Sink::File(path.clone()), bench_command());
+        record.drawing.particle_budget = budget;
         run.record(&record)?;
         let (secs, _) = timed_recorder(&mut run)?;
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64;
@@ -400,7 +401,8 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
     let bare = session_fps(session, reps)?.fps;
     let path = std::env::temp_dir().join(format!("decant-bench-{}.rrd", std::process::id()));
     let with_body = Record::to(Sink::File(path.clone()), bench_command());
-    let without_body = Record { liquid_body: false, ..with_body.clone() };
+    let mut without_body = with_body.clone();
+    without_body.drawing.liquid_body = false;
     let (mut secs, mut secs_without) = (Vec::new(), Vec::new());
     let mut parts = Vec::new();
     let (mut bytes, mut bytes_without) = (0.0, 0.0);

@@ -55,26 +55,16 @@ pub struct Record {
     pub command: Vec<String>,
     /// The recording's name in the viewer (default: the session's).
     pub name: Option<String>,
-    /// Most particles drawn per frame.
-    pub particle_budget: usize,
-    /// Draw the held liquid as a solid (`world/vessels/{id}/liquid`).
-    pub liquid_body: bool,
-    /// End a file with the SDK's footer ([`crate::logging::Drawing::footer`]).
-    pub footer: bool,
+    /// What it draws and holds beyond the plan: the particle budget, the liquid solids, the
+    /// file's footer.
+    pub drawing: crate::logging::Drawing,
 }
 
 impl Record {
-    /// A recording into `sink` made by `command`, named after the session, with the default
-    /// particle budget.
+    /// A recording into `sink` made by `command`, named after the session, drawn as
+    /// [`crate::logging::Drawing::default`] says.
     pub fn to(sink: Sink, command: Vec<String>) -> Record {
-        Record {
-            sink,
-            command,
-            name: None,
-            particle_budget: crate::logging::PARTICLE_BUDGET,
-            liquid_body: true,
-            footer: true,
-        }
+        Record { sink, command, name: None, drawing: crate::logging::Drawing::default() }
     }
 }
 
@@ -115,12 +105,7 @@ impl<'s> Prepared<'s> {
         bundle.functions = self.plan.functions.clone();
         bundle.everything = self.setup.everything;
         let name = record.name.as_deref().unwrap_or(&self.session.name);
-        let drawing = crate::logging::Drawing {
-            particle_budget: record.particle_budget,
-            liquid_body: record.liquid_body,
-            footer: record.footer,
-        };
-        let r = Recorder::open(&record.sink, self.session, name, &self.world, &bundle, &self.plan, drawing)?;
+        let r = Recorder::open(&record.sink, self.session, name, &self.world, &bundle, &self.plan, record.drawing)?;
         self.recorder = Some(r);
         Ok(())
     }

@@ -157,9 +157,11 @@ pub fn run(args: &RunArgs) -> Result<i32, Error> {
         sink,
         command: std::env::args().collect(),
         name: None,
-        particle_budget: args.particle_budget as usize,
-        liquid_body: !args.no_liquid_body,
-        footer: !args.no_footer,
+        drawing: logging::Drawing {
+            particle_budget: args.particle_budget as usize,
+            liquid_body: !args.no_liquid_body,
+            footer: !args.no_footer,
+        },
     });
     let mut run = Prepared::new(&session, &setup, record.as_ref())?;
     let mut sum = Summary::new(&run.world);

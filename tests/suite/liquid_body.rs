@@ -166,7 +166,8 @@ fn the_logged_liquid_exists_exactly_while_a_vessel_holds_liquid_and_holds_its_vo
 #[test]
 fn no_liquid_body_leaves_the_solids_out() {
     let s = file::load(&recordings_dir().join("catch_hold_spill.json")).unwrap();
-    let record = Record { liquid_body: false, ..Record::to(Sink::Memory, vec!["test".into()]) };
+    let mut record = Record::to(Sink::Memory, vec!["test".into()]);
+    record.drawing.liquid_body = false;
     let mut run = Prepared::new(&s, &Setup::frames(s.frames), Some(&record)).unwrap();
     run.run(&mut []).unwrap();
     let log = Logged::from_messages(run.recorder.unwrap().take()).unwrap();
