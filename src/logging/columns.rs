@@ -196,7 +196,7 @@ impl Columns {
     /// More components in the row just put into series `slot` of [`Kind::Transforms`] (another
     /// archetype of the same entity: a chunk fewer than an entity of its own).
     pub fn with(&mut self, slot: Slot, batches: Vec<SerializedComponentBatch>) {
-        let bytes = batches.iter().map(|b| b.array.get_buffer_memory_size()).sum::<usize>();
+        let bytes = bytes_of(&batches);
         let s = &mut self.series[slot];
         if let Data::Transforms(_, more) = &mut s.data
             && let Some(row) = more.last_mut()
@@ -209,7 +209,7 @@ impl Columns {
 
     /// One row of component batches at the current frame (into a series of [`Kind::Rows`]).
     pub fn row(&mut self, slot: Slot, batches: Vec<SerializedComponentBatch>) {
-        let bytes = 16 + batches.iter().map(|b| b.array.get_buffer_memory_size()).sum::<usize>();
+        let bytes = 16 + bytes_of(&batches);
         if let Data::Rows(rows) = &mut self.series[slot].data {
             rows.push(batches);
             self.stamp(slot, bytes);
@@ -278,6 +278,11 @@ impl Columns {
     }
 }
 
+/// The bytes of component batches' arrays (what a row held back costs).
+fn bytes_of(batches: &[SerializedComponentBatch]) -> usize {
+    batches.iter().map(|b| b.array.get_buffer_memory_size()).sum()
+}
+
 /// Rows of component batches as one list column per component: a row without a component is
 /// null in its column (it leaves the component as it was), one with it holds its batch.
 fn columns(rows: Vec<Vec<SerializedComponentBatch>>) -> Result<Vec<SerializedComponentColumn>, LogError> {
@@ -344,11 +349,7 @@ mod tests {
         }
         assert_eq!(rows(&c, held), [(0, 0.0), (3, 0.0), (4, 1.0), (5, 1.0), (6, 2.0), (8, 2.0), (9, 0.0)]);
         assert_eq!(rows(&c, every).len(), values.len());
-        assert!(held_is(&c, held) && !held_is(&c, every));
-    }
-
-    fn held_is(c: &Columns, slot: Slot) -> bool {
-        c.series[slot].held
+        assert!(c.series[held].held && !c.series[every].held);
     }
 
     #[test]

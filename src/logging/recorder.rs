@@ -377,6 +377,21 @@ fn send_layout(
     send_blueprint(rec, "decant", &layout, &properties)
 }
 
+/// A vessel's feature `edges` (radius `radius`) and its closed mouth ring `rim` (thicker), in
+/// `colour`: one batch of strips, so that they are one entity with the hull.
+fn edges_and_rim(
+    edges: impl Iterator<Item = [DVec3; 2]>,
+    radius: f32,
+    rim: Vec<[f32; 3]>,
+    colour: [u8; 3],
+) -> rerun::LineStrips3D {
+    let mut strips: Vec<Vec<[f32; 3]>> = edges.map(|e| e.map(v3).to_vec()).collect();
+    let mut radii = vec![radius; strips.len()];
+    strips.push(rim);
+    radii.push(0.05);
+    rerun::LineStrips3D::new(strips).with_colors([colour]).with_radii(radii)
+}
+
 pub(super) fn v3(p: DVec3) -> [f32; 3] {
     p.as_vec3().to_array()
 }
@@ -559,18 +574,9 @@ impl Recorder {
                 self.compound_statics(&base, c, colour, rim)?;
             } else {
                 // The hull's mesh, its feature edges and the mouth in one entity.
-                let mut strips: Vec<Vec<[f32; 3]>> = outer
-                    .feature_edges()
-                    .into_iter()
-                    .map(|[a, b]| vec![v3(outer.vertices[a]), v3(outer.vertices[b])])
-                    .collect();
-                let mut radii = vec![0.02f32; strips.len()];
-                strips.push(rim);
-                radii.push(0.05);
+                let edges = outer.feature_edges().into_iter().map(|[a, b]| [outer.vertices[a], outer.vertices[b]]);
                 let mut row = mesh(&outer.vertices, &outer.triangles, colour, 24);
-                row.extend(rerun::AsComponents::as_serialized_batches(
-                    &rerun::LineStrips3D::new(strips).with_colors([colour]).with_radii(radii),
-                ));
+                row.extend(rerun::AsComponents::as_serialized_batches(&edges_and_rim(edges, 0.02, rim, colour)));
                 rec.log_serialized_batches(format!("{base}/hull"), true, row).map_err(rr)?;
             }
         }
@@ -819,20 +825,9 @@ impl Recorder {
                 .log_static(format!("{base}/parts/{k}"), &mesh(&h.vertices, &h.triangles, colour, 20))
                 .map_err(rr)?;
         }
-        let mut edges: Vec<Vec<[f32; 3]>> = c
-            .parts
-            .iter()
-            .flat_map(|h| h.feature_edges().into_iter().map(|[a, b]| vec![v3(h.vertices[a]), v3(h.vertices[b])]))
-            .collect();
-        let mut radii = vec![0.015f32; edges.len()];
-        edges.push(rim);
-        radii.push(0.05);
-        self.rec
-            .log_static(
-                format!("{base}/edges"),
-                &rerun::LineStrips3D::new(edges).with_colors([colour]).with_radii(radii),
-            )
-            .map_err(rr)?;
+        let edges =
+            c.parts.iter().flat_map(|h| h.feature_edges().into_iter().map(|[a, b]| [h.vertices[a], h.vertices[b]]));
+        self.rec.log_static(format!("{base}/edges"), &edges_and_rim(edges, 0.015, rim, colour)).map_err(rr)?;
         let rings: Vec<Vec<[f32; 3]>> =
             c.portals.iter().map(|p| p.polygon.iter().chain(p.polygon.first()).map(|v| v3(*v)).collect()).collect();
         self.rec
