@@ -248,6 +248,10 @@ pub(super) struct LiquidMark {
     dips: Vec<(usize, DVec3)>,
 }
 
+/// Faucets up to this many show their ids beside them (more would cover the scene; a faucet's id
+/// is on hover).
+pub const FAUCET_LABELS: usize = 8;
+
 /// Samples of each scalar series over a run, for placing the plots' legends.
 pub const LEGEND_SAMPLES: u64 = 48;
 
@@ -580,16 +584,21 @@ impl Recorder {
                 rec.log_serialized_batches(format!("{base}/hull"), true, row).map_err(rr)?;
             }
         }
-        for (k, f) in session.faucets.iter().enumerate() {
-            let dir = if f.velocity.length() > 0.0 { f.velocity.normalize() } else { -DVec3::Y };
-            let colour = PALETTE[k % PALETTE.len()];
-            let base = format!("world/faucets/{}", f.id);
-            // Its position and stream in one entity (one chunk a faucet: a scene of many pays
-            // per entity).
-            let point = rerun::Points3D::new([v3(f.position)]).with_colors([colour]).with_radii([0.4f32]);
-            let stream =
-                rerun::Arrows3D::from_vectors([v3(dir * 3.0)]).with_origins([v3(f.position)]).with_colors([colour]);
-            rec.log_static(base, &[&point as &dyn rerun::AsComponents, &stream]).map_err(rr)?;
+        if !session.faucets.is_empty() {
+            // Every faucet in one static entity, its id as its point's label: a chunk per faucet
+            // (a scene of many pays per entity, in the file and in its footer) bought nothing.
+            let f = &session.faucets;
+            let colours: Vec<[u8; 3]> = (0..f.len()).map(|k| PALETTE[k % PALETTE.len()]).collect();
+            let dir = |v: DVec3| if v.length() > 0.0 { v.normalize() } else { -DVec3::Y };
+            let points = rerun::Points3D::new(f.iter().map(|f| v3(f.position)))
+                .with_colors(colours.clone())
+                .with_radii([0.4f32])
+                .with_labels(f.iter().map(|f| f.id.clone()))
+                .with_show_labels(f.len() <= FAUCET_LABELS);
+            let streams = rerun::Arrows3D::from_vectors(f.iter().map(|f| v3(dir(f.velocity) * 3.0)))
+                .with_origins(f.iter().map(|f| v3(f.position)))
+                .with_colors(colours);
+            rec.log_static("world/faucets", &[&points as &dyn rerun::AsComponents, &streams]).map_err(rr)?;
         }
         // The colours of LIQUID's series, in its order.
         let colours = [[200, 200, 200], [80, 200, 120], [60, 140, 255], [255, 140, 40], [230, 60, 60]];

@@ -608,3 +608,22 @@ fn a_bundle_unpacks_into_a_private_random_folder_that_is_removed_on_every_way_ou
         assert!(!d.exists(), "{d:?} is left behind");
     }
 }
+
+#[test]
+fn every_faucet_is_a_point_of_one_static_entity_at_its_position() {
+    // Three faucets, one moving sideways: one entity holds them all, in the session's order.
+    let s = common::scratch_session(
+        "faucets.json",
+        r#"{"frame_rate": 24, "frames": 6, "vessels": [], "faucets": [
+            {"id": "a", "position": [0, 20, 0], "velocity": [0, 0, 0], "rate_cc_per_s": 10},
+            {"id": "b", "position": [15, 25, -3], "velocity": [40, 0, 0], "rate_cc_per_s": 10},
+            {"id": "c", "position": [-7, 30, 9], "velocity": [0, 0, 0], "rate_cc_per_s": 10}]}"#,
+    );
+    let log = record(&s);
+    let points = &log.points["world/faucets"];
+    let logged = points.get(&decant::logging::readback::STATIC).expect("the faucets are static");
+    let want: Vec<[f32; 3]> = s.faucets.iter().map(|f| f.position.as_vec3().to_array()).collect();
+    assert_eq!(logged, &want);
+    assert_eq!(points.len(), 1, "logged once");
+    assert!(!log.entities.iter().any(|e| e.starts_with("/world/faucets/")), "no entity per faucet: {:?}", log.entities);
+}
