@@ -10,7 +10,6 @@
 //! [`super::readback`] fills back in: what is read back is what was put, frame for frame. What
 //! the SDK holds beyond is bounded by [`IN_FLIGHT`].
 
-use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -28,13 +27,19 @@ use super::{LogError, rr};
 /// peak; 64 MiB holds that run's 192 frames in one batch at the same peak.
 pub const BATCH_BYTES: usize = 64 << 20;
 /// Frames held before a batch is sent (unless [`BATCH_BYTES`] come first). Each batch costs a
-/// chunk per series: the paper scene stepped 20 000 frames wrote 3.1 MB in batches of 256 frames,
-/// 2.4 MB in batches of 1 024, at the same speed.
-pub const BATCH_FRAMES: u64 = 1024;
+/// chunk per series, and a chunk about 0.2 ms of the writer's: the paper scene stepped 20 000
+/// frames wrote 3.1 MB in batches of 256 frames, 2.4 MB in batches of 1 024 and 2.3 MB in
+/// batches of 4 096 (600 chunks of its 30 series against 150).
+pub const BATCH_FRAMES: u64 = 4096;
 /// With a viewer attached, a batch goes out at least this often (s of wall time).
 pub const LIVE_LAG_S: f64 = 0.1;
 /// A series holding this many bytes is heavy: it goes out first when [`BATCH_BYTES`] is reached.
 pub const HEAVY_BYTES: usize = 64 << 10;
+/// A series holding this many bytes goes out at the next frame on its own, whatever the batch:
+/// a heavy drawn series (the paper scene's bowl: a liquid solid of 8 190 triangles is 210 kB)
+/// is compressed and written while the run goes on, not after its last frame, and a chunk's own
+/// cost (about 3 kB and 0.2 ms of the writer's) is small beside it.
+pub const SEND_BYTES: usize = 256 << 10;
 /// A batch of this many bytes hands its memory back to the system once sent ([`trim`], which
 /// walks the heap: a small scene's batches are not worth it).
 pub const TRIM_BYTES: usize = 8 << 20;
@@ -82,13 +87,17 @@ enum Data {
 /// The rows held back, by entity.
 pub(super) struct Columns {
     series: Vec<Series>,
-    index: HashMap<EntityPath, usize>,
+    /// By the path's own precomputed hash (a lookup a scalar: SipHash over it was a fifth of
+    /// the per-frame calls).
+    index: crate::vessel::hull::IndexMap<EntityPath, usize>,
     bytes: usize,
     frames: u64,
     flushed: Instant,
     live: bool,
     /// The current (frame, sim_time s).
     now: (i64, f64),
+    /// A series holds [`SEND_BYTES`] or more.
+    heavy: bool,
 }
 
 /// What a series holds.
@@ -110,12 +119,13 @@ impl Columns {
     pub fn new(live: bool) -> Columns {
         Columns {
             series: Vec::new(),
-            index: HashMap::new(),
+            index: Default::default(),
             bytes: 0,
             frames: 0,
             flushed: Instant::now(),
             live,
             now: (0, 0.0),
+            heavy: false,
         }
     }
 
@@ -145,7 +155,10 @@ impl Columns {
             if self.bytes >= BATCH_BYTES {
                 self.flush(rec)?;
             }
+        } else if self.heavy {
+            self.send(rec, SEND_BYTES)?;
         }
+        self.heavy = false;
         if self.now.0 != frame || self.frames == 0 {
             self.frames += 1;
         }
@@ -165,6 +178,7 @@ impl Columns {
         s.secs.push(self.now.1);
         s.bytes += bytes;
         self.bytes += bytes;
+        self.heavy |= s.bytes >= SEND_BYTES;
     }
 
     /// One scalar at the current frame (into a series of [`Kind::Scalars`]). In a [`held`]
@@ -234,7 +248,7 @@ impl Columns {
     pub fn close(&mut self, rec: &RecordingStream) -> Result<(), LogError> {
         self.flush(rec)?;
         self.series = Vec::new();
-        self.index = HashMap::new();
+        self.index = Default::default();
         trim();
         Ok(())
     }

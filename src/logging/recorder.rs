@@ -60,7 +60,8 @@ pub(super) struct SurfaceMark {
 }
 
 impl SurfaceMark {
-    fn of(world: &World, j: usize) -> SurfaceMark {
+    /// Vessel `j`'s mark now; `dips` are the run's (host, guest) pairs this frame ([`dips`]).
+    fn of(world: &World, j: usize, dips: &[(usize, usize)]) -> SurfaceMark {
         let st = &world.vessels[j];
         let levels = match world.session.vessels[j].vessel.kind {
             crate::vessel::Kind::Compound(_) => st.bodies.iter().map(|b| (b.parts.clone(), b.level)).collect(),
@@ -73,11 +74,27 @@ impl SurfaceMark {
             up: world.view(j).up(),
             levels,
             upheld: st.upheld,
-            dips: world
-                .dipped_into(j)
-                .map(|(k, o)| (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation))
+            dips: guests(dips, j)
+                .map(|k| {
+                    let o = &world.vessels[k];
+                    (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation)
+                })
                 .collect(),
         }
+    }
+
+    /// Whether vessel `j`, convex with nothing dipped in this frame (`dips`), stands as it did
+    /// at `self` (its mark equal to `self`'s but for the time, so [`SurfaceMark::due`] is false),
+    /// read without building a mark.
+    fn same_at_rest(&self, world: &World, j: usize, dips: &[(usize, usize)]) -> bool {
+        let st = &world.vessels[j];
+        matches!(world.session.vessels[j].vessel.kind, crate::vessel::Kind::Convex)
+            && self.dips.is_empty()
+            && guests(dips, j).next().is_none()
+            && self.holds == st.has_surface()
+            && self.upheld == st.upheld
+            && self.up == world.view(j).up()
+            && matches!(self.levels.as_slice(), [(parts, level)] if parts.is_empty() && *level == st.surface_level())
     }
 
     /// Whether a surface drawn at `self` should be drawn again at `now`, for a vessel of radius
@@ -112,6 +129,18 @@ impl SurfaceMark {
         level.max(upheld).max(dips).max(self.up.angle_between(now.up) * r) >= visible
             || now.time - self.time >= LIQUID_WAIT_S
     }
+}
+
+/// The vessels dipped into others this frame, (host, guest), in guest order: one pass over the
+/// vessels a frame, where asking each vessel for its guests is a pass per vessel (at 1 000 cups,
+/// a million checks a frame).
+fn dips(world: &World) -> Vec<(usize, usize)> {
+    world.vessels.iter().enumerate().filter_map(|(k, o)| o.dipped_into.map(|host| (host, k))).collect()
+}
+
+/// The guests of vessel `host` in `dips`, in index order (as [`World::dipped_into`] gives them).
+fn guests(dips: &[(usize, usize)], host: usize) -> impl Iterator<Item = usize> + '_ {
+    dips.iter().filter(move |d| d.0 == host).map(|d| d.1)
 }
 
 /// What was last logged for a vessel, to log only what changed.
@@ -173,6 +202,8 @@ impl Paths {
 /// A Rerun recording of one run.
 pub struct Recorder {
     rec: RecordingStream,
+    /// This frame's dipped vessels ([`dips`]).
+    dips: Vec<(usize, usize)>,
     memory: Option<rerun::sink::MemorySinkStorage>,
     ids: Vec<String>,
     streams: Streams,
@@ -264,7 +295,8 @@ pub(super) const LIQUID_TURN_DEG: f64 = 4.0;
 pub(super) const LIQUID_WAIT_S: f64 = 2.0;
 
 impl LiquidMark {
-    fn of(world: &World, j: usize) -> LiquidMark {
+    /// Vessel `j`'s mark now; `dips` as [`SurfaceMark::of`]'s.
+    fn of(world: &World, j: usize, dips: &[(usize, usize)]) -> LiquidMark {
         let st = &world.vessels[j];
         let height = match st.upheld {
             Some((_, h)) => h.max(st.height),
@@ -276,7 +308,7 @@ impl LiquidMark {
             volume: st.volume,
             up: world.view(j).up(),
             bodies: st.bodies.iter().map(|b| (b.parts.clone(), b.volume)).collect(),
-            dips: world.dipped_into(j).map(|(k, o)| (k, o.pose.center)).collect(),
+            dips: guests(dips, j).map(|k| (k, world.vessels[k].pose.center)).collect(),
         }
     }
 
@@ -509,6 +541,7 @@ impl Recorder {
         let paths = ids.iter().zip(&parts).map(|(id, &n)| Paths::new(id, n)).collect();
         let mut r = Recorder {
             rec,
+            dips: Vec::new(),
             memory,
             ids,
             streams,
@@ -714,7 +747,7 @@ impl Recorder {
                 .with_radii([0.08f32])
                 .with_colors([[255, 60, 60]]),
         );
-        self.scalar(self.paths[j].lut_error.clone(), table - exact);
+        self.scalar(&self.paths[j].lut_error, table - exact);
         Ok(())
     }
 
@@ -722,6 +755,7 @@ impl Recorder {
     /// liquid accounting, the particles, and the step's solver figures and events.
     pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), LogError> {
         self.cols.borrow_mut().begin(&self.rec, world.frame as i64, world.time())?;
+        self.dips = dips(world);
         for j in 0..world.vessels.len() {
             if self.streams.tables {
                 self.log_table(world, j)?;
@@ -995,7 +1029,14 @@ impl Recorder {
     /// Vessel `j`'s surface as it is now, if it is due to be drawn ([`SurfaceMark::due`], a
     /// change of [`Recorder::visible`] cm).
     fn surface_due(&self, world: &World, j: usize) -> Option<SurfaceMark> {
-        let now = SurfaceMark::of(world, j);
+        // At rest (the common frame of a long run): a convex vessel with nothing dipped in whose
+        // surface stands as it was drawn is not due, without building its mark.
+        if let Some(m) = &self.last[j].surface
+            && m.same_at_rest(world, j, &self.dips)
+        {
+            return None;
+        }
+        let now = SurfaceMark::of(world, j, &self.dips);
         let r = world.session.vessels[j].vessel.radius;
         let last = world.frame >= world.session.frames;
         match &self.last[j].surface {
@@ -1015,7 +1056,7 @@ impl Recorder {
             world.conservation_error(),
         ];
         for (path, value) in self.liquid.iter().zip(values) {
-            self.scalar(path.clone(), value);
+            self.scalar(path, value);
         }
     }
 
@@ -1023,7 +1064,7 @@ impl Recorder {
     fn log_particles(&mut self, world: &World) -> Result<(), LogError> {
         let p = &world.particles;
         if self.streams.particles {
-            self.scalar(self.particle_count.clone(), p.len() as f64);
+            self.scalar(&self.particle_count, p.len() as f64);
         }
         if p.is_empty() && !self.particles_logged {
             return Ok(());
@@ -1034,7 +1075,7 @@ impl Recorder {
         let stride = p.len().div_ceil(self.particle_budget.max(1)).max(1);
         if stride > 1 {
             let shown = p.len().div_ceil(stride);
-            self.scalar(rerun::EntityPath::from("plots/particles/logged"), shown as f64);
+            self.scalar(&rerun::EntityPath::from("plots/particles/logged"), shown as f64);
             if !self.sampling_said {
                 self.sampling_said = true;
                 self.event(
@@ -1067,9 +1108,9 @@ impl Recorder {
         for u in &report.upholds {
             let paths = &self.paths[u.container];
             let its = &u.solve.iterates;
-            self.scalar(paths.iterations.clone(), its.len() as f64);
+            self.scalar(&paths.iterations, its.len() as f64);
             let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
-            self.scalar(paths.residual.clone(), last);
+            self.scalar(&paths.residual, last);
             let curve: Vec<[f32; 2]> = its
                 .iter()
                 .enumerate()
@@ -1086,8 +1127,8 @@ impl Recorder {
     fn log_plots(&self, world: &World, j: usize) {
         let st = &world.vessels[j];
         let paths = &self.paths[j];
-        self.scalar(paths.volume.clone(), st.volume);
-        self.scalar(paths.fill.clone(), st.volume / world.session.vessels[j].vessel.capacity());
+        self.scalar(&paths.volume, st.volume);
+        self.scalar(&paths.fill, st.volume / world.session.vessels[j].vessel.capacity());
         {
             let mut a = self.activity.borrow_mut();
             a[j].0 += (st.volume - a[j].1).abs();
@@ -1105,22 +1146,22 @@ impl Recorder {
                 }
             }
             for (k, v) in held.into_iter().enumerate() {
-                self.scalar(paths.parts[k].clone(), v);
+                self.scalar(&paths.parts[k], v);
             }
         }
-        self.scalar(paths.height.clone(), st.height);
-        self.scalar(paths.max_volume.clone(), st.max_volume);
+        self.scalar(&paths.height, st.height);
+        self.scalar(&paths.max_volume, st.max_volume);
         if self.logs(j, "displaced") {
-            self.scalar(paths.displaced.clone(), st.displaced);
+            self.scalar(&paths.displaced, st.displaced);
         }
         if self.logs(j, "head") {
-            self.scalar(paths.head.clone(), st.head);
-            self.scalar(paths.outflow_rate.clone(), st.outflow_rate);
+            self.scalar(&paths.head, st.head);
+            self.scalar(&paths.outflow_rate, st.outflow_rate);
         }
         for (k, b) in st.bodies.iter().enumerate() {
             let base = format!("plots/vessels/{}/bodies/{k}", self.ids[j]);
-            self.scalar(format!("{base}/volume").into(), b.volume);
-            self.scalar(format!("{base}/height").into(), b.level);
+            self.scalar(&format!("{base}/volume").into(), b.volume);
+            self.scalar(&format!("{base}/height").into(), b.level);
         }
     }
 
@@ -1130,10 +1171,10 @@ impl Recorder {
         let st = &world.vessels[j];
         let id = &self.ids[j];
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            self.scalar(format!("plots/vessels/{id}/acceleration/{axis}").into(), st.acceleration[k]);
+            self.scalar(&format!("plots/vessels/{id}/acceleration/{axis}").into(), st.acceleration[k]);
         }
         let n = DVec3::from(st.normal);
-        self.scalar(format!("plots/vessels/{id}/surface_tilt").into(), n.angle_between(DVec3::Y).to_degrees());
+        self.scalar(&format!("plots/vessels/{id}/surface_tilt").into(), n.angle_between(DVec3::Y).to_degrees());
         let g_eff = DVec3::new(0.0, -world.session.gravity, 0.0) - DVec3::from(st.acceleration);
         let local = st.pose.rotation.inverse() * g_eff * 0.01;
         self.row(
@@ -1144,13 +1185,13 @@ impl Recorder {
     }
 
     /// One scalar at the current frame, held back and sent with its series as a column.
-    fn scalar(&self, path: rerun::EntityPath, value: f64) {
-        let (frame, time) = self.cols.borrow().now();
+    fn scalar(&self, path: &rerun::EntityPath, value: f64) {
+        let mut cols = self.cols.borrow_mut();
+        let (frame, time) = cols.now();
         if (frame as u64).is_multiple_of(self.sample_every) && value.is_finite() {
             self.samples.borrow_mut().entry(path.clone()).or_default().push((time, value));
         }
-        let mut cols = self.cols.borrow_mut();
-        let slot = cols.slot(&path, super::columns::Kind::Scalars);
+        let slot = cols.slot(path, super::columns::Kind::Scalars);
         cols.scalar(slot, value);
     }
 
@@ -1221,7 +1262,7 @@ impl Recorder {
         }
         let holds = world.vessels[j].volume > 0.0;
         if holds {
-            let now = LiquidMark::of(world, j);
+            let now = LiquidMark::of(world, j, &self.dips);
             let vessel = &world.session.vessels[j].vessel;
             let last_frame = world.frame >= world.session.frames;
             let due = match &self.liquid_mark[j] {
