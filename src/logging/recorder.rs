@@ -1218,17 +1218,15 @@ impl Recorder {
 
     /// Flush and close: for a file, this writes the footer.
     pub fn finish(&self) -> Result<(), LogError> {
-        if let Some(d) = self.drawer.borrow_mut().as_mut() {
-            d.finish()?;
-        }
-        self.cols.borrow_mut().close(&self.rec)?;
         let no_solves = self.streams.uphold && !self.solver_logged.get();
         let activity: Vec<f64> = self.activity.borrow().iter().map(|a| a.0).collect();
         let shown = most_active(&activity);
         self.style_series(&shown)?;
         // The layout again, from what was logged: without the solver's views if no vessel was
         // ever dipped, in a large scene the vessels that were most active, and each legend in
-        // the corner its plot's series leave emptiest.
+        // the corner its plot's series leave emptiest. It goes first, while the drawing thread
+        // and the file's writer are still idle or busy with the last frames: after the held
+        // rows, its few small messages wait behind them.
         let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
         let what = Shown { ids: &self.ids, parts: &self.parts, vessels: &shown, weir: &self.weir };
         let samples = self.samples.borrow();
@@ -1239,6 +1237,10 @@ impl Recorder {
             &|path| samples.get(&rerun::EntityPath::from(path)).cloned(),
             &self.eye,
         )?;
+        if let Some(d) = self.drawer.borrow_mut().as_mut() {
+            d.finish()?;
+        }
+        self.cols.borrow_mut().close(&self.rec)?;
         self.rec.flush_blocking().map_err(rr)?;
         if self.memory.is_none() {
             self.rec.disconnect();
