@@ -16,7 +16,8 @@ pub struct BenchArgs {
     /// Fewer, shorter batches (a smoke test, not a measurement).
     #[arg(long)]
     quick: bool,
-    /// Run only the logging benchmark (`logging_scaling`), e.g. after a change to the recorder.
+    /// Run only the logging benchmarks (the paper scene logged, and `logging_scaling`), e.g.
+    /// after a change to the recorder.
     #[arg(long)]
     logging_only: bool,
     /// Vessel files to measure.
@@ -91,12 +92,17 @@ fn logging_reps(args: &BenchArgs) -> usize {
     if args.quick { 1 } else { 5 }
 }
 
-/// `--logging-only`: the logging benchmark alone.
+/// `--logging-only`: the logging benchmarks alone: the paper scene logged to a file against
+/// its bare run ([`bench::logged_fps`]), and the grid of cups ([`bench::logging_scaling`]).
 fn logging_only(args: &BenchArgs) -> Result<i32, Error> {
+    let session = crate::session::file::load(&args.session)?;
+    eprintln!("running {} with logging ...", session.name);
+    let logged = bench::logged_fps(&session, logging_reps(args))?;
     let rows = bench::logging_scaling(&args.scaling_cup, &args.logging_scaling, logging_reps(args))?;
     if args.json {
-        println!("{}", serde_json::json!({ "logging_scaling": rows }));
+        println!("{}", serde_json::json!({ "logged": logged, "logging_scaling": rows }));
     } else {
+        print_logged(&logged, logging_reps(args));
         print_logging(&rows);
     }
     Ok(0)
@@ -330,6 +336,11 @@ fn print_scene(m: &Measured) {
         "| {} | {} | {} | {:.0} | {:.4} |",
         scene.session, scene.frames, scene.peak_particles, scene.fps, scene.ms_per_frame
     );
+    print_logged(logged, *reps);
+}
+
+/// The paper scene logged to a file ([`bench::LoggedBench`], medians of `reps` runs).
+fn print_logged(logged: &bench::LoggedBench, reps: usize) {
     println!(
         "\nLogging to a .rrd file, the scene stepped {} frames (medians of {reps} runs each, measured in the same call; aim: at most 1.5×)\n",
         logged.frames
