@@ -22,7 +22,7 @@ use crate::input::InputError;
 #[allow(unused_imports)]
 use blueprint::*;
 pub use cases::*;
-pub use columns::{BATCH_BYTES, BATCH_FRAMES};
+pub use columns::{BATCH_BYTES, BATCH_FRAMES, SEND_BYTES};
 pub use plots::save_plot;
 pub use recorder::*;
 
