@@ -366,6 +366,45 @@ mod tests {
         assert!(c.series[held].held && !c.series[every].held);
     }
 
+    /// A drawn series that alone reaches [`SEND_BYTES`] leaves at the next frame with its rows'
+    /// frames, while a light series beside it stays held to the batch's end.
+    #[test]
+    fn a_heavy_series_goes_out_at_the_next_frame_and_a_light_one_waits() {
+        use rerun::log::LogMsg;
+        let (rec, storage) = rerun::RecordingStreamBuilder::new("columns_test").memory().unwrap();
+        let mut c = Columns::new(false);
+        let heavy = c.slot(&EntityPath::from("world/vessels/bowl/liquid"), Kind::Rows);
+        let light = c.slot(&EntityPath::from("plots/vessels/bowl/volume"), Kind::Scalars);
+        // 12 000 points (144 kB) a row: the second row takes the series past 256 kB.
+        let cloud = rerun::Points3D::new((0..12_000).map(|k| [k as f32, 0.0, 0.0]));
+        for frame in 0..3 {
+            c.begin(&rec, frame, frame as f64 / 24.0).unwrap();
+            c.row(heavy, rerun::AsComponents::as_serialized_batches(&cloud));
+            c.scalar(light, frame as f64);
+        }
+        rec.flush_blocking().unwrap();
+        // The frames of `path`'s rows in `msgs` (the SDK may cut a large send into chunks).
+        let sent = |msgs: &[LogMsg], path: &str| -> Vec<i64> {
+            msgs.iter()
+                .filter_map(|m| match m {
+                    LogMsg::ArrowMsg(_, a) => Some(rerun::log::Chunk::from_arrow_msg(a).unwrap()),
+                    _ => None,
+                })
+                .filter(|c| c.entity_path() == &EntityPath::from(path))
+                .flat_map(|c| c.timelines()[&"frame".into()].times_raw().to_vec())
+                .collect()
+        };
+        let early = storage.take();
+        // The heavy series' first two rows went out at frame 2's start; the third is held.
+        assert_eq!(sent(&early, "world/vessels/bowl/liquid"), [0, 1]);
+        assert!(sent(&early, "plots/vessels/bowl/volume").is_empty(), "the light series waits for its batch");
+        c.close(&rec).unwrap();
+        rec.flush_blocking().unwrap();
+        let late = storage.take();
+        assert_eq!(sent(&late, "world/vessels/bowl/liquid"), [2]);
+        assert_eq!(sent(&late, "plots/vessels/bowl/volume"), [0, 1, 2]);
+    }
+
     #[test]
     fn the_plots_series_are_held_but_the_bodies_and_the_drawn_count() {
         for p in [
