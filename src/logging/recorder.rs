@@ -83,20 +83,6 @@ impl SurfaceMark {
         }
     }
 
-    /// Whether vessel `j`, convex with nothing dipped in this frame (`dips`), stands as it did
-    /// at `self` (its mark equal to `self`'s but for the time, so [`SurfaceMark::due`] is false),
-    /// read without building a mark.
-    fn same_at_rest(&self, world: &World, j: usize, dips: &[(usize, usize)]) -> bool {
-        let st = &world.vessels[j];
-        matches!(world.session.vessels[j].vessel.kind, crate::vessel::Kind::Convex)
-            && self.dips.is_empty()
-            && guests(dips, j).next().is_none()
-            && self.holds == st.has_surface()
-            && self.upheld == st.upheld
-            && self.up == world.view(j).up()
-            && matches!(self.levels.as_slice(), [(parts, level)] if parts.is_empty() && *level == st.surface_level())
-    }
-
     /// Whether a surface drawn at `self` should be drawn again at `now`, for a vessel of radius
     /// `r`, when a change of `visible` cm shows: at once when it gains or loses its surface, its
     /// bodies or the vessels dipped in change, and on the last frame (`last`) if anything
@@ -1029,13 +1015,6 @@ impl Recorder {
     /// Vessel `j`'s surface as it is now, if it is due to be drawn ([`SurfaceMark::due`], a
     /// change of [`Recorder::visible`] cm).
     fn surface_due(&self, world: &World, j: usize) -> Option<SurfaceMark> {
-        // At rest (the common frame of a long run): a convex vessel with nothing dipped in whose
-        // surface stands as it was drawn is not due, without building its mark.
-        if let Some(m) = &self.last[j].surface
-            && m.same_at_rest(world, j, &self.dips)
-        {
-            return None;
-        }
         let now = SurfaceMark::of(world, j, &self.dips);
         let r = world.session.vessels[j].vessel.radius;
         let last = world.frame >= world.session.frames;
