@@ -41,18 +41,35 @@ pub(super) fn pose_key(p: crate::pose::Pose) -> PoseKey {
     (p.center.to_array(), p.rotation.to_array())
 }
 
+/// When a mark was taken (sim_time, s): not part of what it marks, so two marks are equal when
+/// what they mark is, whenever they were taken (compared in place, where a copy with the time
+/// replaced cost an allocation a vessel a frame).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct At(f64);
+
+impl PartialEq for At {
+    fn eq(&self, _: &At) -> bool {
+        true
+    }
+}
+
 /// What a vessel's logged surface was drawn at: it is drawn again when the change since is
 /// visible ([`SurfaceMark::due`]).
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct SurfaceMark {
-    /// sim_time, s.
-    time: f64,
+    /// When it was taken.
+    time: At,
     /// Whether it has a free surface.
     holds: bool,
     /// Up (the surface normal) in the vessel frame.
     up: DVec3,
-    /// Per body (a convex vessel: one, with no parts): its parts and level, cm.
-    levels: Vec<(Vec<usize>, f64)>,
+    /// Per body (a convex vessel: one): its level, cm.
+    levels: Vec<f64>,
+    /// A compound vessel's bodies' parts, in the order of `levels` (a convex vessel: none). Kept
+    /// apart from the levels so a convex vessel's mark holds no empty part list: comparing an
+    /// empty `Vec<usize>` calls `memcmp` on its dangling pointer, whose masked load there cost
+    /// about 100 ns a call on this machine, a fifth of a frame's logging at rest.
+    parts: Vec<Vec<usize>>,
     /// The upheld body and its level.
     upheld: Option<(usize, f64)>,
     /// The vessels dipped in: index, centre and rotation in the vessel's frame.
@@ -63,16 +80,19 @@ impl SurfaceMark {
     /// Vessel `j`'s mark now; `dips` are the run's (host, guest) pairs this frame ([`dips`]).
     fn of(world: &World, j: usize, dips: &[(usize, usize)]) -> SurfaceMark {
         let st = &world.vessels[j];
-        let levels = match world.session.vessels[j].vessel.kind {
-            crate::vessel::Kind::Compound(_) => st.bodies.iter().map(|b| (b.parts.clone(), b.level)).collect(),
-            crate::vessel::Kind::Convex => vec![(Vec::new(), st.surface_level())],
+        let (levels, parts) = match world.session.vessels[j].vessel.kind {
+            crate::vessel::Kind::Compound(_) => {
+                (st.bodies.iter().map(|b| b.level).collect(), st.bodies.iter().map(|b| b.parts.clone()).collect())
+            }
+            crate::vessel::Kind::Convex => (vec![st.surface_level()], Vec::new()),
         };
         let inv = st.pose.rotation.inverse();
         SurfaceMark {
-            time: world.time(),
+            time: At(world.time()),
             holds: st.has_surface(),
             up: world.view(j).up(),
             levels,
+            parts,
             upheld: st.upheld,
             dips: guests(dips, j)
                 .map(|k| {
@@ -89,19 +109,19 @@ impl SurfaceMark {
     /// changed; otherwise when a level, the surface's rim (a turn × r) or a dipped vessel has
     /// moved by `visible`, or [`LIQUID_WAIT_S`] has passed with any change.
     fn due(&self, now: &SurfaceMark, r: f64, visible: f64, last: bool) -> bool {
-        if *self == (SurfaceMark { time: self.time, ..now.clone() }) {
+        if self == now {
             return false;
         }
         let same = self.holds == now.holds
             && self.levels.len() == now.levels.len()
-            && self.levels.iter().zip(&now.levels).all(|(a, b)| a.0 == b.0)
+            && self.parts == now.parts
             && self.upheld.map(|u| u.0) == now.upheld.map(|u| u.0)
             && self.dips.len() == now.dips.len()
             && self.dips.iter().zip(&now.dips).all(|(a, b)| a.0 == b.0);
         if !same || last {
             return true;
         }
-        let level = self.levels.iter().zip(&now.levels).map(|(a, b)| (a.1 - b.1).abs()).fold(0.0, f64::max);
+        let level = self.levels.iter().zip(&now.levels).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         let upheld = match (self.upheld, now.upheld) {
             (Some(a), Some(b)) => (a.1 - b.1).abs(),
             _ => 0.0,
@@ -113,7 +133,7 @@ impl SurfaceMark {
             .map(|(a, b)| (a.1 - b.1).length() + a.2.angle_between(b.2) * r)
             .fold(0.0, f64::max);
         level.max(upheld).max(dips).max(self.up.angle_between(now.up) * r) >= visible
-            || now.time - self.time >= LIQUID_WAIT_S
+            || now.time.0 - self.time.0 >= LIQUID_WAIT_S
     }
 }
 
@@ -252,8 +272,8 @@ pub struct Recorder {
 /// is visible ([`LiquidMark::due`]).
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct LiquidMark {
-    /// sim_time, s.
-    time: f64,
+    /// When it was taken.
+    time: At,
     /// The (highest) level, cm, and the volume held, cc.
     height: f64,
     volume: f64,
@@ -289,7 +309,7 @@ impl LiquidMark {
             None => st.surface_level(),
         };
         LiquidMark {
-            time: world.time(),
+            time: At(world.time()),
             height,
             volume: st.volume,
             up: world.view(j).up(),
@@ -325,7 +345,7 @@ impl LiquidMark {
                 || body_change >= LIQUID_STEP * capacity
                 || moved >= LIQUID_STEP * r
                 || self.up.angle_between(now.up).to_degrees() >= LIQUID_TURN_DEG * scale
-                || now.time - self.time >= LIQUID_WAIT_S)
+                || now.time.0 - self.time.0 >= LIQUID_WAIT_S)
     }
 }
 
@@ -1249,7 +1269,7 @@ impl Recorder {
             let due = match &self.liquid_mark[j] {
                 None => true,
                 Some(m) => {
-                    (last_frame && *m != LiquidMark { time: m.time, ..now.clone() })
+                    (last_frame && *m != now)
                         || m.due(
                             &now,
                             vessel.radius,
