@@ -537,13 +537,18 @@ impl Recorder {
         let eye = eye(&bounds);
         let weir: Vec<bool> =
             session.vessels.iter().map(|v| v.outflow != crate::interaction::weir::Outflow::Instant).collect();
-        send_layout(
-            &rec,
-            &streams,
-            &Shown { ids: &ids, parts: &parts, vessels: &shown, weir: &weir },
-            &|_| None,
-            &eye,
-        )?;
+        // A viewer attached gets the layout at once; a file (or memory) gets it once, at finish,
+        // which the run reaches however it ends: a first layout there was replaced by the last
+        // and cost the open about 3 ms and the writer some 30 chunks.
+        if live {
+            send_layout(
+                &rec,
+                &streams,
+                &Shown { ids: &ids, parts: &parts, vessels: &shown, weir: &weir },
+                &|_| None,
+                &eye,
+            )?;
+        }
         let paths = ids.iter().zip(&parts).map(|(id, &n)| Paths::new(id, n)).collect();
         let mut r = Recorder {
             rec,
@@ -1221,11 +1226,11 @@ impl Recorder {
         let activity: Vec<f64> = self.activity.borrow().iter().map(|a| a.0).collect();
         let shown = most_active(&activity);
         self.style_series(&shown)?;
-        // The layout again, from what was logged: without the solver's views if no vessel was
-        // ever dipped, in a large scene the vessels that were most active, and each legend in
-        // the corner its plot's series leave emptiest. It goes first, while the drawing thread
-        // and the file's writer are still idle or busy with the last frames: after the held
-        // rows, its few small messages wait behind them.
+        // The layout (again, with a viewer attached), from what was logged: without the
+        // solver's views if no vessel was ever dipped, in a large scene the vessels that were
+        // most active, and each legend in the corner its plot's series leave emptiest. It goes
+        // first, while the drawing thread and the file's writer are still idle or busy with the
+        // last frames: after the held rows, its few small messages wait behind them.
         let streams = Streams { uphold: self.streams.uphold && !no_solves, ..self.streams.clone() };
         let what = Shown { ids: &self.ids, parts: &self.parts, vessels: &shown, weir: &self.weir };
         let samples = self.samples.borrow();
