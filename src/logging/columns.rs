@@ -4,7 +4,9 @@
 //! [`BATCH_FRAMES`] frames, every [`LIVE_LAG_S`] of wall time when a viewer is attached, and at
 //! finish (which the run reaches on Ctrl-C and on failure too); when the rows held reach
 //! [`BATCH_BYTES`], the heavy series (drawn rows: surfaces, particles) go out first, so light
-//! ones (scalars, transforms) make few, long chunks. Every row keeps its own frame and time.
+//! ones (scalars, transforms) make few, long chunks; without a viewer, a held series at rest
+//! waits on through the batches until it changes or the run ends. Every row keeps its own frame
+//! and time.
 //! A series put at every frame ([`held`]) sends a stretch of equal values as its first and last
 //! frames, which the viewer draws and reads (latest-at) as it would every frame, and which
 //! [`super::readback`] fills back in: what is read back is what was put, frame for frame. What
@@ -72,6 +74,8 @@ struct Series {
     bytes: usize,
     /// [`held`]: an equal value replaces the last row's time when the row before is equal too.
     held: bool,
+    /// A held series: the bits of the last value it sent (a stretch at rest waits on, [`Columns::begin`]).
+    sent: Option<u64>,
 }
 
 enum Data {
@@ -140,23 +144,30 @@ impl Columns {
             Kind::Rows => Data::Rows(Vec::new()),
         };
         let held = kind == Kind::Scalars && held(&path.to_string());
-        self.series.push(Series { path: path.clone(), frames: Vec::new(), secs: Vec::new(), data, bytes: 0, held });
+        let series =
+            Series { path: path.clone(), frames: Vec::new(), secs: Vec::new(), data, bytes: 0, held, sent: None };
+        self.series.push(series);
         self.index.insert(path.clone(), self.series.len() - 1);
         self.series.len() - 1
     }
 
     /// Rows from now on are at (`frame`, `secs`) (a new frame, or more rows of this one); a
-    /// batch that is due goes out first.
+    /// batch that is due goes out first. Without a viewer attached, a held series at rest (every
+    /// row it holds equal to the last value it sent) waits on through a batch: a stretch at rest
+    /// goes out once, when it ends or at [`Columns::flush`], not as two rows and a chunk every
+    /// batch (the paper scene stepped 20 000 frames, at rest after its 336th, sent 20-odd such
+    /// chunks a batch).
     pub fn begin(&mut self, rec: &RecordingStream, frame: i64, secs: f64) -> Result<(), LogError> {
+        let rests = !self.live;
         if self.frames >= BATCH_FRAMES || (self.live && self.flushed.elapsed().as_secs_f64() >= LIVE_LAG_S) {
-            self.flush(rec)?;
+            self.batch(rec, rests)?;
         } else if self.bytes >= BATCH_BYTES {
-            self.send(rec, HEAVY_BYTES)?;
+            self.send(rec, HEAVY_BYTES, rests)?;
             if self.bytes >= BATCH_BYTES {
-                self.flush(rec)?;
+                self.batch(rec, rests)?;
             }
         } else if self.heavy {
-            self.send(rec, SEND_BYTES)?;
+            self.send(rec, SEND_BYTES, rests)?;
         }
         self.heavy = false;
         if self.now.0 != frame || self.frames == 0 {
@@ -232,8 +243,13 @@ impl Columns {
 
     /// Send every row held, one `send_columns` per entity (and hand a large batch's memory back).
     pub fn flush(&mut self, rec: &RecordingStream) -> Result<(), LogError> {
+        self.batch(rec, false)
+    }
+
+    /// Send a batch: every row held, but with `rests` the held series at rest ([`Columns::begin`]).
+    fn batch(&mut self, rec: &RecordingStream, rests: bool) -> Result<(), LogError> {
         let large = self.bytes >= TRIM_BYTES;
-        self.send(rec, 0)?;
+        self.send(rec, 0, rests)?;
         self.frames = 0;
         self.flushed = Instant::now();
         if large {
@@ -253,16 +269,23 @@ impl Columns {
         Ok(())
     }
 
-    /// Send the series holding at least `min_bytes` (at least one row).
-    fn send(&mut self, rec: &RecordingStream, min_bytes: usize) -> Result<(), LogError> {
+    /// Send the series holding at least `min_bytes` (at least one row); with `rests`, not the
+    /// held series at rest.
+    fn send(&mut self, rec: &RecordingStream, min_bytes: usize, rests: bool) -> Result<(), LogError> {
         for s in &mut self.series {
             if s.frames.is_empty() || s.bytes < min_bytes {
+                continue;
+            }
+            if let (true, Some(bits), Data::Scalars(v)) = (rests && s.held, s.sent, &s.data)
+                && v.iter().all(|x| x.to_bits() == bits)
+            {
                 continue;
             }
             let frames = rerun::log::TimeColumn::new_sequence("frame", s.frames.drain(..));
             let secs = rerun::log::TimeColumn::new_duration_secs("sim_time", s.secs.drain(..));
             match &mut s.data {
                 Data::Scalars(v) => {
+                    s.sent = v.last().map(|x| x.to_bits());
                     let values = rerun::Scalars::new(v.drain(..)).columns_of_unit_batches().map_err(rr)?;
                     rec.send_columns(s.path.clone(), [frames, secs], values).map_err(rr)?;
                 }
@@ -403,6 +426,57 @@ mod tests {
         let late = storage.take();
         assert_eq!(sent(&late, "world/vessels/bowl/liquid"), [2]);
         assert_eq!(sent(&late, "plots/vessels/bowl/volume"), [0, 1, 2]);
+    }
+
+    /// Without a viewer, a held series at rest sends nothing at the batches after its last
+    /// change, and a series not held sends a chunk every batch; after close both read back
+    /// every frame's value.
+    #[test]
+    fn a_held_series_at_rest_waits_through_the_batches_and_reads_back_whole() {
+        use crate::logging::readback::Logged;
+        let (rec, storage) = rerun::RecordingStreamBuilder::new("columns_test").memory().unwrap();
+        let mut c = Columns::new(false);
+        let (rest, every) = ("plots/vessels/cup/volume", "solver/uphold/cup/iterations");
+        let held = c.slot(&EntityPath::from(rest), Kind::Scalars);
+        let not_held = c.slot(&EntityPath::from(every), Kind::Scalars);
+        let frames = 3 * BATCH_FRAMES as i64 + 100;
+        // Filling for 100 frames, then at rest (a change of 0.5 at the start of the third batch).
+        let value = |f: i64| (f.min(100) as f64) + if f >= 2 * BATCH_FRAMES as i64 + 10 { 0.5 } else { 0.0 };
+        for f in 0..frames {
+            c.begin(&rec, f, f as f64 / 24.0).unwrap();
+            c.scalar(held, value(f));
+            c.scalar(not_held, 3.0);
+        }
+        rec.flush_blocking().unwrap();
+        let mut msgs = storage.take();
+        let chunks = |msgs: &[rerun::log::LogMsg], path: &str| -> Vec<Vec<i64>> {
+            msgs.iter()
+                .filter_map(|m| match m {
+                    rerun::log::LogMsg::ArrowMsg(_, a) => Some(rerun::log::Chunk::from_arrow_msg(a).unwrap()),
+                    _ => None,
+                })
+                .filter(|c| c.entity_path() == &EntityPath::from(path))
+                .map(|c| c.timelines()[&"frame".into()].times_raw().to_vec())
+                .collect()
+        };
+        let b = BATCH_FRAMES as i64;
+        // Batch 1 goes out (it changed); batch 2 is at rest and waits; batch 3 changed at its
+        // frame 10 and goes out with batch 2's stretch.
+        let early = chunks(&msgs, rest);
+        assert_eq!(early.len(), 2, "{early:?}");
+        assert!(early[0].iter().all(|&f| f < b) && early[1].iter().any(|&f| f >= 2 * b), "{early:?}");
+        assert!(early[1].iter().any(|&f| (b..2 * b).contains(&f)), "batch 2's stretch goes with batch 3: {early:?}");
+        assert_eq!(chunks(&msgs, every).len(), 3, "a series not held sends every batch");
+        c.close(&rec).unwrap();
+        rec.flush_blocking().unwrap();
+        msgs.extend(storage.take());
+        let logged = Logged::from_messages(msgs).unwrap();
+        let back = logged.series(rest).unwrap();
+        assert_eq!(back.len(), frames as usize);
+        for (f, v) in back {
+            assert_eq!(v.to_bits(), value(*f).to_bits(), "frame {f}");
+        }
+        assert_eq!(logged.series(every).unwrap().len(), frames as usize);
     }
 
     #[test]
