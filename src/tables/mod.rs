@@ -8,6 +8,7 @@ pub mod audit;
 mod bound;
 pub mod grid;
 pub mod paper;
+pub mod sweep;
 
 pub use paper::{PaperLut, PaperLutSpec};
 pub mod depth;

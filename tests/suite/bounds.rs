@@ -206,3 +206,84 @@ fn the_tilt_derivatives_of_the_volume_are_height_derivatives_of_the_sections_mom
     assert!(checked3 >= 500, "only {checked3} samples were smooth enough for the third derivative");
     assert!(worst3 < 1e-2, "∂³v̂/∂θ³ differs from −2m − 3H m′ − T″ by {worst3:.2e} of the volume");
 }
+
+/// The swept-strip bound on a blend across tilt (`tables::sweep`, README "Across tilt: the
+/// swept-strip bound") holds on generated vessels of every family: along turns of the plane
+/// about random axes through C (great circles and small ones) by 2.5°, 5° and 10°, at random
+/// levels, the exact v̂ never leaves the straight line between the turn's ends by more than
+/// s(1 − s)·δ·M. And it is a usable bound, not a vacuous one: at the median it is within 8× the
+/// largest error along the turn (at a quarter of the bound the test fails).
+#[test]
+fn the_swept_strip_bound_holds_along_random_turns_of_generated_vessels() {
+    use decant::rng::SplitMix64;
+    use decant::tables::sweep::turn_sweep;
+    use decant::vessel::functions::hull_below;
+    use glam::{DQuat, DVec3};
+    let unit = |rng: &mut SplitMix64| loop {
+        let v = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+        if v.length() > 0.1 && v.length() <= 1.0 {
+            break v.normalize();
+        }
+    };
+    // Per turn: (largest error, largest bound, a failure).
+    let rows: Vec<(f64, f64, Option<String>)> = (0..200)
+        .into_par_iter()
+        .flat_map_iter(|k| {
+            let (v, family) = random::vessel(k, 2026);
+            let mut rng = SplitMix64::new(0x5eed ^ k as u64);
+            (0..12)
+                .map(|line| {
+                    let n0 = unit(&mut rng);
+                    let mut axis = unit(&mut rng);
+                    if line % 2 == 0 {
+                        axis = (axis - axis.dot(n0) * n0).normalize();
+                    }
+                    let delta = [2.5f64, 5.0, 10.0][line % 3].to_radians();
+                    let heights = v.cavity.vertices.iter().map(|x| n0.dot(*x - v.center));
+                    let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| (a.min(h), b.max(h)));
+                    let level = rng.range(lo, hi);
+                    let at = |s: f64| {
+                        let n = DQuat::from_axis_angle(axis, s * delta) * n0;
+                        hull_below(&v.cavity, n, level + n.dot(v.center)).0
+                    };
+                    let m = turn_sweep(&v.cavity, v.center, n0, axis, delta, level);
+                    let (e0, e1) = (at(0.0), at(1.0));
+                    let (mut worst, mut fail) = (0.0f64, None);
+                    for j in 1..24 {
+                        let s = j as f64 / 24.0;
+                        let err = (at(s) - ((1.0 - s) * e0 + s * e1)).abs();
+                        let bound = s * (1.0 - s) * delta * m;
+                        worst = worst.max(err);
+                        if err > bound * (1.0 + 1e-9) + 1e-10 * v.cavity.volume {
+                            fail = Some(format!(
+                                "{} ({family}): at s = {s:.3} of a {:.1}° turn the blend errs {err:.4e} cc, above the bound {bound:.4e}",
+                                v.name,
+                                delta.to_degrees()
+                            ));
+                        }
+                    }
+                    (worst, delta * m / 4.0, fail)
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let fails: Vec<&String> = rows.iter().filter_map(|r| r.2.as_ref()).collect();
+    assert!(
+        fails.is_empty(),
+        "{} of {} turns err above the bound:\n{}",
+        fails.len(),
+        rows.len(),
+        fails.iter().take(10).map(|s| s.as_str()).collect::<Vec<_>>().join("\n")
+    );
+    let mut ratios: Vec<f64> = rows.iter().filter(|r| r.0 > 1e-9).map(|r| r.1 / r.0).collect();
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    eprintln!(
+        "{} turns: bound / largest error at the median {median:.2}, at the 10th percentile {:.2}, least {:.2}",
+        ratios.len(),
+        ratios[ratios.len() / 10],
+        ratios[0]
+    );
+    assert!(ratios.len() >= 2000, "only {} turns erred at all", ratios.len());
+    assert!(median <= 8.0, "the bound is {median:.1}× the largest error at the median");
+}
