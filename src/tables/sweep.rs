@@ -74,34 +74,113 @@ fn abs_linear(poly: &[DVec3], g: DVec3) -> f64 {
 /// to the slab |n_mid·x − level| ≤ r δ²/2, r the hull's radius about `center` (there
 /// n_mid·x − level lies in [−ρ(1 − cos δ/2), ρ(1 − cos δ)]).
 pub fn turn_sweep(hull: &Hull, center: DVec3, n0: DVec3, axis: DVec3, delta: f64, level: f64) -> f64 {
+    sweep(hull, center, Turn { n0, axis, delta, level, slack: 0.0, lift: 0.0 })
+}
+
+/// A turn of the plane and how far its cover is widened: every plane moved by up to `slack` cm
+/// either way, and |ν·(w × x)| raised by `lift` cm (a cover of the turns of nearby axes, normals
+/// and levels: [`cell_bound`]).
+#[derive(Clone, Copy, Debug)]
+struct Turn {
+    n0: DVec3,
+    axis: DVec3,
+    delta: f64,
+    level: f64,
+    slack: f64,
+    lift: f64,
+}
+
+/// Σ_f ∫_{f ∩ W} (|ν_f·(w × x)| + lift) dA over the cover W of `turn` ([`turn_sweep`]; widened,
+/// the sliver's sector is dropped and its slab kept, which holds the sliver of every turn within
+/// the slack).
+fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
+    let Turn { n0, axis, delta, level, slack, lift } = turn;
     let w = axis.normalize();
-    let turn = |a: f64| glam::DQuat::from_axis_angle(w, a) * n0;
-    let (n1, mid) = (turn(delta), turn(delta / 2.0));
+    let rotate = |a: f64| glam::DQuat::from_axis_angle(w, a) * n0;
+    let (n1, mid) = (rotate(delta), rotate(delta / 2.0));
     let p0 = n0 - n0.dot(w) * w;
-    if p0.length() <= 1e-12 {
+    if p0.length() <= 1e-12 && slack == 0.0 {
         return 0.0; // turning about its own normal: the plane does not move
     }
     let p1 = n1 - n1.dot(w) * w;
     let (s0, s1) = (w.cross(p0), p1.cross(w));
     let r = hull.vertices.iter().map(|v| (*v - center).length()).fold(0.0, f64::max);
-    let slab = r * delta * delta / 2.0;
+    let slab = r * delta * delta / 2.0 + slack;
+    let widened = slack > 0.0 || lift > 0.0;
+    let integral = |poly: &[DVec3], g: DVec3| {
+        if poly.len() < 3 { 0.0 } else { abs_linear(poly, g) + lift * area_centroid(poly).0 }
+    };
     let mut m = 0.0;
     for (t, area) in hull.triangles.iter().zip(&hull.areas) {
         let nu = area.normalize_or_zero();
         let g = nu.cross(w);
         let f: Polygon = t.iter().map(|&i| hull.vertices[i as usize] - center).collect();
-        // The double wedge: n0·x ≥ H ≥ n1·x, and n0·x ≤ H ≤ n1·x.
-        m += abs_linear(&clip(&clip(&f, -n0, -level), n1, level), g);
-        m += abs_linear(&clip(&clip(&f, n0, level), -n1, -level), g);
-        // The sliver, on both sides of the axis.
-        for side in [1.0, -1.0] {
-            let q = clip(&clip(&f, -side * s0, 0.0), -side * s1, 0.0);
-            if q.len() >= 3 {
-                m += abs_linear(&clip(&clip(&q, mid, level + slab), -mid, -(level - slab)), g);
+        // The double wedge: n0·x ≥ H ≥ n1·x, and n0·x ≤ H ≤ n1·x (each plane moved by the slack).
+        m += integral(&clip(&clip(&f, -n0, -(level - slack)), n1, level + slack), g);
+        m += integral(&clip(&clip(&f, n0, level + slack), -n1, -(level - slack)), g);
+        // The sliver: in the slab, and (for one turn) in the sector on either side of the axis.
+        let slabbed = |q: &[DVec3]| clip(&clip(q, mid, level + slab), -mid, -(level - slab));
+        if widened {
+            m += integral(&slabbed(&f), g);
+        } else {
+            for side in [1.0, -1.0] {
+                let q = clip(&clip(&f, -side * s0, 0.0), -side * s1, 0.0);
+                if q.len() >= 3 {
+                    m += integral(&slabbed(&q), g);
+                }
             }
         }
     }
     m
+}
+
+/// The table's normal at (θ, φ), radians ([`crate::tilt::Tilt::up_in_vessel`]).
+fn normal(theta: f64, phi: f64) -> DVec3 {
+    crate::tilt::Tilt { theta, phi }.up_in_vessel()
+}
+
+/// A bound on the bilinear blend of v̂ over the tilt cell θ ∈ `theta`, φ ∈ `phi` (radians) at
+/// every level in `level` (cm about `center`), against v̂ itself (the blend of the exact corner
+/// values: each column's own error along H is bounded apart, "Along H"), cc.
+///
+/// The blend is I_θ I_φ, and v̂ − I_θ I_φ v̂ = (v̂ − I_θ v̂) + I_θ(v̂ − I_φ v̂): a θ turn at the
+/// query's φ, plus a blend of the φ turns along the cell's two θ edges. A φ turn is one about
+/// −x̂ and is bounded as it is, at each edge. A θ turn at φ is about w(φ) = (0, −sin φ, −cos φ),
+/// so the cell's φ range is cut in `pieces`, and each piece's turns are covered by the turn at
+/// its middle with every plane moved by r·cos θ·δφ/2 (how far n·x moves over the piece) and
+/// |ν·(w × x)| raised by r·δφ/2 (how far w turns); the level interval moves every plane by
+/// half its width more.
+pub fn cell_bound(hull: &Hull, center: DVec3, theta: [f64; 2], phi: [f64; 2], level: [f64; 2], pieces: usize) -> f64 {
+    let r = hull.vertices.iter().map(|v| (*v - center).length()).fold(0.0, f64::max);
+    let (dtheta, dphi) = (theta[1] - theta[0], phi[1] - phi[0]);
+    let (h, dh) = ((level[0] + level[1]) / 2.0, (level[1] - level[0]).abs() / 2.0);
+    // The largest cos θ over the cell (θ ∈ [−90°, 90°]).
+    let cos_max = if theta[0] <= 0.0 && theta[1] >= 0.0 { 1.0 } else { theta[0].cos().max(theta[1].cos()) };
+    let pieces = pieces.max(1);
+    let piece = dphi / pieces as f64;
+    let along_theta = (0..pieces)
+        .map(|k| {
+            let phi_k = phi[0] + (k as f64 + 0.5) * piece;
+            let axis = DVec3::new(0.0, -phi_k.sin(), -phi_k.cos());
+            let turn = Turn {
+                n0: normal(theta[0], phi_k),
+                axis,
+                delta: dtheta,
+                level: h,
+                slack: dh + r * cos_max * piece / 2.0,
+                lift: r * piece / 2.0,
+            };
+            dtheta * sweep(hull, center, turn) / 4.0
+        })
+        .fold(0.0, f64::max);
+    let along_phi = theta
+        .iter()
+        .map(|&t| {
+            let turn = Turn { n0: normal(t, phi[0]), axis: -DVec3::X, delta: dphi, level: h, slack: dh, lift: 0.0 };
+            dphi * sweep(hull, center, turn) / 4.0
+        })
+        .fold(0.0, f64::max);
+    along_theta + along_phi
 }
 
 /// The largest error of the linear blend of v̂ between the ends of the turn [`turn_sweep`]

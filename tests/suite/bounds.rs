@@ -287,3 +287,94 @@ fn the_swept_strip_bound_holds_along_random_turns_of_generated_vessels() {
     assert!(ratios.len() >= 2000, "only {} turns erred at all", ratios.len());
     assert!(median <= 8.0, "the bound is {median:.1}× the largest error at the median");
 }
+
+/// The swept-strip bound of a whole tilt cell over a node interval of levels (`cell_bound`: a θ
+/// turn covered over the cell's φ range in 4 pieces, plus the φ turns of its two θ edges) holds
+/// against the exact v̂ and its bilinear blend of the corners at 7 × 7 tilts and 5 levels of
+/// random 5° × 5° cells of generated vessels; what it costs and how close it is are printed.
+/// It is loose (the least margin is about 2.7×), so this guards against a bound wrong by more
+/// than that, not against a cover term too many (taking the larger of the two terms instead of
+/// their sum still passes).
+#[test]
+fn the_swept_strip_bound_of_a_cell_holds_over_its_tilts_and_levels() {
+    use decant::rng::SplitMix64;
+    use decant::tables::sweep::cell_bound;
+    use decant::tilt::Tilt;
+    use decant::vessel::functions::hull_below;
+    let rows: Vec<(f64, f64, f64, Option<String>)> = (0..64)
+        .into_par_iter()
+        .flat_map_iter(|k| {
+            let (v, family) = random::vessel(k, 2027);
+            let mut rng = SplitMix64::new(0xce11 ^ k as u64);
+            (0..6)
+                .map(|_| {
+                    let step = 5f64.to_radians();
+                    let theta0 = (-18 + rng.below(35) as i64) as f64 * step;
+                    let phi0 = (-36 + rng.below(72) as i64) as f64 * step;
+                    let (theta, phi) = ([theta0, theta0 + step], [phi0, phi0 + step]);
+                    let n = |t: f64, p: f64| Tilt { theta: t, phi: p }.up_in_vessel();
+                    let vol = |t: f64, p: f64, h: f64| {
+                        let n = n(t, p);
+                        hull_below(&v.cavity, n, h + n.dot(v.center)).0
+                    };
+                    let nc = n(theta0 + step / 2.0, phi0 + step / 2.0);
+                    let heights = v.cavity.vertices.iter().map(|x| nc.dot(*x - v.center));
+                    let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| (a.min(h), b.max(h)));
+                    let dh = 2.0 * v.radius / 100.0;
+                    let h0 = rng.range(lo, hi - dh);
+                    let start = std::time::Instant::now();
+                    let bound = cell_bound(&v.cavity, v.center, theta, phi, [h0, h0 + dh], 4);
+                    let secs = start.elapsed().as_secs_f64();
+                    let (mut worst, mut fail) = (0.0f64, None);
+                    for a in 0..5 {
+                        let h = h0 + dh * a as f64 / 4.0;
+                        let c = [
+                            vol(theta[0], phi[0], h),
+                            vol(theta[1], phi[0], h),
+                            vol(theta[0], phi[1], h),
+                            vol(theta[1], phi[1], h),
+                        ];
+                        for i in 0..7 {
+                            for j in 0..7 {
+                                let (s, t) = (i as f64 / 6.0, j as f64 / 6.0);
+                                let blend = (1.0 - s) * (1.0 - t) * c[0]
+                                    + s * (1.0 - t) * c[1]
+                                    + (1.0 - s) * t * c[2]
+                                    + s * t * c[3];
+                                let err = (vol(theta0 + s * step, phi0 + t * step, h) - blend).abs();
+                                worst = worst.max(err);
+                                if err > bound * (1.0 + 1e-9) + 1e-10 * v.cavity.volume {
+                                    fail = Some(format!(
+                                        "{} ({family}): {err:.4e} cc above the cell's bound {bound:.4e}",
+                                        v.name
+                                    ));
+                                }
+                            }
+                        }
+                    }
+                    (worst, bound, secs, fail)
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let fails: Vec<&String> = rows.iter().filter_map(|r| r.3.as_ref()).collect();
+    assert!(
+        fails.is_empty(),
+        "{} of {} cells err above the bound:\n{}",
+        fails.len(),
+        rows.len(),
+        fails.iter().take(10).map(|s| s.as_str()).collect::<Vec<_>>().join("\n")
+    );
+    let mut ratios: Vec<f64> = rows.iter().filter(|r| r.0 > 1e-9).map(|r| r.1 / r.0).collect();
+    ratios.sort_by(f64::total_cmp);
+    let mut secs: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    secs.sort_by(f64::total_cmp);
+    eprintln!(
+        "{} cells: bound / largest error at the median {:.2}, at the 10th percentile {:.2}, least {:.2}; {:.0} µs a cell at the median",
+        ratios.len(),
+        ratios[ratios.len() / 2],
+        ratios[ratios.len() / 10],
+        ratios[0],
+        secs[secs.len() / 2] * 1e6
+    );
+}
