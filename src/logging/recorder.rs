@@ -448,28 +448,13 @@ pub(super) fn mesh(
     colour: [u8; 3],
     alpha: u8,
 ) -> Vec<rerun::SerializedComponentBatch> {
-    use rerun::external::arrow::array::{ArrayRef, FixedSizeListArray, Float32Array, UInt32Array};
-    use rerun::external::arrow::datatypes::DataType;
     use rerun::{AsComponents, Loggable};
-    // Triples as the component's own list type (so the recording holds what the builder makes).
-    let triples = |datatype: DataType, values: ArrayRef| -> ArrayRef {
-        match datatype {
-            DataType::FixedSizeList(field, 3) => std::sync::Arc::new(FixedSizeListArray::new(field, 3, values, None)),
-            other => unreachable!("a 3-vector component is a list of 3, not {other:?}"),
-        }
-    };
     let flat: Vec<f32> = vertices.iter().flat_map(|p| v3(*p)).collect();
     let indices: Vec<u32> = triangles.iter().flatten().copied().collect();
     let mut batches = vec![
+        positions(flat, rerun::Mesh3D::descriptor_vertex_positions()),
         rerun::SerializedComponentBatch::new(
-            triples(rerun::components::Position3D::arrow_datatype(), std::sync::Arc::new(Float32Array::from(flat))),
-            rerun::Mesh3D::descriptor_vertex_positions(),
-        ),
-        rerun::SerializedComponentBatch::new(
-            triples(
-                rerun::components::TriangleIndices::arrow_datatype(),
-                std::sync::Arc::new(UInt32Array::from(indices)),
-            ),
+            triples(rerun::components::TriangleIndices::arrow_datatype(), indices),
             rerun::Mesh3D::descriptor_triangle_indices(),
         ),
     ];
@@ -479,6 +464,38 @@ pub(super) fn mesh(
             .as_serialized_batches(),
     );
     batches
+}
+
+/// Triples of the flat buffer `values` as a 3-vector component's own list type (so the recording
+/// holds what the archetype's builder makes, which serialises element by element): triangle
+/// indices.
+fn triples(
+    datatype: rerun::external::arrow::datatypes::DataType,
+    values: Vec<u32>,
+) -> rerun::external::arrow::array::ArrayRef {
+    use rerun::external::arrow::array::{FixedSizeListArray, UInt32Array};
+    use rerun::external::arrow::datatypes::DataType;
+    match datatype {
+        DataType::FixedSizeList(field, 3) => {
+            std::sync::Arc::new(FixedSizeListArray::new(field, 3, std::sync::Arc::new(UInt32Array::from(values)), None))
+        }
+        other => unreachable!("a 3-vector component is a list of 3, not {other:?}"),
+    }
+}
+
+/// Points (x, y, z flat, f32) as the `Position3D` column of `descriptor` (a mesh's vertices, the
+/// particles), built straight from the buffer.
+pub(super) fn positions(flat: Vec<f32>, descriptor: rerun::ComponentDescriptor) -> rerun::SerializedComponentBatch {
+    use rerun::Loggable;
+    use rerun::external::arrow::array::{FixedSizeListArray, Float32Array};
+    use rerun::external::arrow::datatypes::DataType;
+    let array: rerun::external::arrow::array::ArrayRef = match rerun::components::Position3D::arrow_datatype() {
+        DataType::FixedSizeList(field, 3) => {
+            std::sync::Arc::new(FixedSizeListArray::new(field, 3, std::sync::Arc::new(Float32Array::from(flat)), None))
+        }
+        other => unreachable!("a 3-vector component is a list of 3, not {other:?}"),
+    };
+    rerun::SerializedComponentBatch::new(array, descriptor)
 }
 
 /// The smallest change (cm) a recording draws again in the scene `bounds`: a four-hundredth of
@@ -1092,14 +1109,19 @@ impl Recorder {
                 )?;
             }
         }
-        let points = (0..p.len()).step_by(stride).map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]);
-        let batch = rerun::Points3D::new(points).with_radii([0.12f32]);
+        // The positions built straight from a flat buffer (the archetype's builder serialises
+        // point by point: a sixth of the paper scene's logging while it pours).
+        let flat: Vec<f32> =
+            (0..p.len()).step_by(stride).flat_map(|i| [p.x[i] as f32, p.y[i] as f32, p.z[i] as f32]).collect();
+        let style = rerun::Points3D::update_fields().with_radii([0.12f32]);
         // One colour for the batch when every particle has the same source (a quarter less data).
-        let batch = match p.source.first() {
-            Some(&first) if p.source.iter().all(|&s| s == first) => batch.with_colors([colour(first)]),
-            _ => batch.with_colors(p.source.iter().step_by(stride).map(|&s| colour(s))),
+        let style = match p.source.first() {
+            Some(&first) if p.source.iter().all(|&s| s == first) => style.with_colors([colour(first)]),
+            _ => style.with_colors(p.source.iter().step_by(stride).map(|&s| colour(s))),
         };
-        self.row(&self.particles_path, &batch);
+        let mut row = vec![positions(flat, rerun::Points3D::descriptor_positions())];
+        row.extend(rerun::AsComponents::as_serialized_batches(&style));
+        self.row_batches(&self.particles_path, row);
         self.particles_logged = !p.is_empty();
         Ok(())
     }
