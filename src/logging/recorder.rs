@@ -454,7 +454,10 @@ pub(super) fn mesh(
     let mut batches = vec![
         positions(flat, rerun::Mesh3D::descriptor_vertex_positions()),
         rerun::SerializedComponentBatch::new(
-            triples(rerun::components::TriangleIndices::arrow_datatype(), indices),
+            triples(
+                rerun::components::TriangleIndices::arrow_datatype(),
+                std::sync::Arc::new(rerun::external::arrow::array::UInt32Array::from(indices)),
+            ),
             rerun::Mesh3D::descriptor_triangle_indices(),
         ),
     ];
@@ -466,19 +469,16 @@ pub(super) fn mesh(
     batches
 }
 
-/// Triples of the flat buffer `values` as a 3-vector component's own list type (so the recording
-/// holds what the archetype's builder makes, which serialises element by element): triangle
-/// indices.
+/// A flat buffer `values` as triples of a 3-vector component's own list type `datatype` (so the
+/// recording holds what the archetype's builder makes, which serialises element by element).
 fn triples(
     datatype: rerun::external::arrow::datatypes::DataType,
-    values: Vec<u32>,
+    values: rerun::external::arrow::array::ArrayRef,
 ) -> rerun::external::arrow::array::ArrayRef {
-    use rerun::external::arrow::array::{FixedSizeListArray, UInt32Array};
+    use rerun::external::arrow::array::FixedSizeListArray;
     use rerun::external::arrow::datatypes::DataType;
     match datatype {
-        DataType::FixedSizeList(field, 3) => {
-            std::sync::Arc::new(FixedSizeListArray::new(field, 3, std::sync::Arc::new(UInt32Array::from(values)), None))
-        }
+        DataType::FixedSizeList(field, 3) => std::sync::Arc::new(FixedSizeListArray::new(field, 3, values, None)),
         other => unreachable!("a 3-vector component is a list of 3, not {other:?}"),
     }
 }
@@ -487,15 +487,9 @@ fn triples(
 /// particles), built straight from the buffer.
 pub(super) fn positions(flat: Vec<f32>, descriptor: rerun::ComponentDescriptor) -> rerun::SerializedComponentBatch {
     use rerun::Loggable;
-    use rerun::external::arrow::array::{FixedSizeListArray, Float32Array};
-    use rerun::external::arrow::datatypes::DataType;
-    let array: rerun::external::arrow::array::ArrayRef = match rerun::components::Position3D::arrow_datatype() {
-        DataType::FixedSizeList(field, 3) => {
-            std::sync::Arc::new(FixedSizeListArray::new(field, 3, std::sync::Arc::new(Float32Array::from(flat)), None))
-        }
-        other => unreachable!("a 3-vector component is a list of 3, not {other:?}"),
-    };
-    rerun::SerializedComponentBatch::new(array, descriptor)
+    use rerun::external::arrow::array::Float32Array;
+    let values = std::sync::Arc::new(Float32Array::from(flat));
+    rerun::SerializedComponentBatch::new(triples(rerun::components::Position3D::arrow_datatype(), values), descriptor)
 }
 
 /// The smallest change (cm) a recording draws again in the scene `bounds`: a four-hundredth of

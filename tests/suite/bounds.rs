@@ -267,16 +267,8 @@ fn the_swept_strip_bound_holds_along_random_turns_of_generated_vessels() {
                 .collect::<Vec<_>>()
         })
         .collect();
-    let fails: Vec<&String> = rows.iter().filter_map(|r| r.2.as_ref()).collect();
-    assert!(
-        fails.is_empty(),
-        "{} of {} turns err above the bound:\n{}",
-        fails.len(),
-        rows.len(),
-        fails.iter().take(10).map(|s| s.as_str()).collect::<Vec<_>>().join("\n")
-    );
-    let mut ratios: Vec<f64> = rows.iter().filter(|r| r.0 > 1e-9).map(|r| r.1 / r.0).collect();
-    ratios.sort_by(f64::total_cmp);
+    none_above(rows.iter().map(|r| &r.2), "turns");
+    let ratios = sorted_ratios(rows.iter().map(|r| (r.0, r.1)));
     let median = ratios[ratios.len() / 2];
     eprintln!(
         "{} turns: bound / largest error at the median {median:.2}, at the 10th percentile {:.2}, least {:.2}",
@@ -357,16 +349,8 @@ fn the_swept_strip_bound_of_a_cell_holds_over_its_tilts_and_levels() {
                 .collect::<Vec<_>>()
         })
         .collect();
-    let fails: Vec<&String> = rows.iter().filter_map(|r| r.3.as_ref()).collect();
-    assert!(
-        fails.is_empty(),
-        "{} of {} cells err above the bound:\n{}",
-        fails.len(),
-        rows.len(),
-        fails.iter().take(10).map(|s| s.as_str()).collect::<Vec<_>>().join("\n")
-    );
-    let mut ratios: Vec<f64> = rows.iter().filter(|r| r.0 > 1e-9).map(|r| r.1 / r.0).collect();
-    ratios.sort_by(f64::total_cmp);
+    none_above(rows.iter().map(|r| &r.3), "cells");
+    let ratios = sorted_ratios(rows.iter().map(|r| (r.0, r.1)));
     let mut secs: Vec<f64> = rows.iter().map(|r| r.2).collect();
     secs.sort_by(f64::total_cmp);
     eprintln!(
@@ -377,4 +361,24 @@ fn the_swept_strip_bound_of_a_cell_holds_over_its_tilts_and_levels() {
         ratios[0],
         secs[secs.len() / 2] * 1e6
     );
+}
+
+/// No failure among `fails` (one per turn or cell, `what`), or the first ten of them.
+fn none_above<'a>(fails: impl Iterator<Item = &'a Option<String>>, what: &str) {
+    let all: Vec<&Option<String>> = fails.collect();
+    let over: Vec<&str> = all.iter().filter_map(|f| f.as_deref()).collect();
+    assert!(
+        over.is_empty(),
+        "{} of {} {what} err above the bound:\n{}",
+        over.len(),
+        all.len(),
+        over[..over.len().min(10)].join("\n")
+    );
+}
+
+/// Bound over largest error, (error, bound) pairs with an error at all, in increasing order.
+fn sorted_ratios(pairs: impl Iterator<Item = (f64, f64)>) -> Vec<f64> {
+    let mut ratios: Vec<f64> = pairs.filter(|p| p.0 > 1e-9).map(|p| p.1 / p.0).collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios
 }
