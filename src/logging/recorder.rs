@@ -245,7 +245,7 @@ pub struct Recorder {
     cols: RefCell<super::columns::Columns>,
     /// Where the recording is saved, if it is a file.
     pub path: Option<PathBuf>,
-    /// The 3-D view's eye (kept for a layout sent again at the end).
+    /// The 3-D view's eye (kept for the layout sent at the end).
     eye: rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D,
     /// Some uphold solve was logged.
     solver_logged: std::cell::Cell<bool>,
@@ -550,7 +550,7 @@ impl Recorder {
             session.vessels.iter().map(|v| v.outflow != crate::interaction::weir::Outflow::Instant).collect();
         // A viewer attached gets the layout at once; a file (or memory) gets it once, at finish,
         // which the run reaches however it ends: a first layout there was replaced by the last
-        // and cost the open about 3 ms and the writer some 30 chunks.
+        // and cost the paper scene's open 1–2 ms of its 2.5–3.5 and the writer some 30 chunks.
         if live {
             send_layout(
                 &rec,
