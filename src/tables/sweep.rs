@@ -74,7 +74,13 @@ fn abs_linear(poly: &[DVec3], g: DVec3) -> f64 {
 /// to the slab |n_mid·x − level| ≤ r δ²/2, r the hull's radius about `center` (there
 /// n_mid·x − level lies in [−ρ(1 − cos δ/2), ρ(1 − cos δ)]).
 pub fn turn_sweep(hull: &Hull, center: DVec3, n0: DVec3, axis: DVec3, delta: f64, level: f64) -> f64 {
-    sweep(hull, center, Turn { n0, axis, delta, level, slack: 0.0, lift: 0.0 })
+    let radius = radius_about(hull, center);
+    sweep(hull, center, Turn { n0, axis, delta, level, radius, slack: 0.0, lift: 0.0 })
+}
+
+/// The hull's radius about `center`, cm (what bounds ρ in the sliver's slab).
+fn radius_about(hull: &Hull, center: DVec3) -> f64 {
+    hull.vertices.iter().map(|v| (*v - center).length()).fold(0.0, f64::max)
 }
 
 /// A turn of the plane and how far its cover is widened: every plane moved by up to `slack` cm
@@ -86,6 +92,8 @@ struct Turn {
     axis: DVec3,
     delta: f64,
     level: f64,
+    /// The hull's radius about the centre ([`radius_about`], found once for a cell's turns).
+    radius: f64,
     slack: f64,
     lift: f64,
 }
@@ -94,7 +102,7 @@ struct Turn {
 /// the sliver's sector is dropped and its slab kept, which holds the sliver of every turn within
 /// the slack).
 fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
-    let Turn { n0, axis, delta, level, slack, lift } = turn;
+    let Turn { n0, axis, delta, level, radius: r, slack, lift } = turn;
     let w = axis.normalize();
     let rotate = |a: f64| glam::DQuat::from_axis_angle(w, a) * n0;
     let (n1, mid) = (rotate(delta), rotate(delta / 2.0));
@@ -104,7 +112,6 @@ fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
     }
     let p1 = n1 - n1.dot(w) * w;
     let (s0, s1) = (w.cross(p0), p1.cross(w));
-    let r = hull.vertices.iter().map(|v| (*v - center).length()).fold(0.0, f64::max);
     let slab = r * delta * delta / 2.0 + slack;
     let widened = slack > 0.0 || lift > 0.0;
     let integral = |poly: &[DVec3], g: DVec3| {
@@ -151,7 +158,7 @@ fn normal(theta: f64, phi: f64) -> DVec3 {
 /// |ν·(w × x)| raised by r·δφ/2 (how far w turns); the level interval moves every plane by
 /// half its width more.
 pub fn cell_bound(hull: &Hull, center: DVec3, theta: [f64; 2], phi: [f64; 2], level: [f64; 2], pieces: usize) -> f64 {
-    let r = hull.vertices.iter().map(|v| (*v - center).length()).fold(0.0, f64::max);
+    let r = radius_about(hull, center);
     let (dtheta, dphi) = (theta[1] - theta[0], phi[1] - phi[0]);
     let (h, dh) = ((level[0] + level[1]) / 2.0, (level[1] - level[0]).abs() / 2.0);
     // The largest cos θ over the cell (θ ∈ [−90°, 90°]).
@@ -167,6 +174,7 @@ pub fn cell_bound(hull: &Hull, center: DVec3, theta: [f64; 2], phi: [f64; 2], le
                 axis,
                 delta: dtheta,
                 level: h,
+                radius: r,
                 slack: dh + r * cos_max * piece / 2.0,
                 lift: r * piece / 2.0,
             };
@@ -176,7 +184,8 @@ pub fn cell_bound(hull: &Hull, center: DVec3, theta: [f64; 2], phi: [f64; 2], le
     let along_phi = theta
         .iter()
         .map(|&t| {
-            let turn = Turn { n0: normal(t, phi[0]), axis: -DVec3::X, delta: dphi, level: h, slack: dh, lift: 0.0 };
+            let turn =
+                Turn { n0: normal(t, phi[0]), axis: -DVec3::X, delta: dphi, level: h, radius: r, slack: dh, lift: 0.0 };
             dphi * sweep(hull, center, turn) / 4.0
         })
         .fold(0.0, f64::max);
