@@ -217,7 +217,7 @@ fn the_tilt_derivatives_of_the_volume_are_height_derivatives_of_the_sections_mom
 fn the_swept_strip_bound_holds_along_random_turns_of_generated_vessels() {
     use decant::rng::SplitMix64;
     use decant::tables::sweep::turn_sweep;
-    use decant::vessel::functions::hull_below;
+    use decant::vessel::functions::{HullAt, hull_below};
     use glam::{DQuat, DVec3};
     let unit = |rng: &mut SplitMix64| loop {
         let v = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
@@ -239,9 +239,8 @@ fn the_swept_strip_bound_holds_along_random_turns_of_generated_vessels() {
                         axis = (axis - axis.dot(n0) * n0).normalize();
                     }
                     let delta = [2.5f64, 5.0, 10.0][line % 3].to_radians();
-                    let heights = v.cavity.vertices.iter().map(|x| n0.dot(*x - v.center));
-                    let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| (a.min(h), b.max(h)));
-                    let level = rng.range(lo, hi);
+                    let (lo, hi) = HullAt::new(&v.cavity, n0).extent();
+                    let level = rng.range(lo, hi) - n0.dot(v.center);
                     let at = |s: f64| {
                         let n = DQuat::from_axis_angle(axis, s * delta) * n0;
                         hull_below(&v.cavity, n, level + n.dot(v.center)).0
@@ -292,7 +291,7 @@ fn the_swept_strip_bound_of_a_cell_holds_over_its_tilts_and_levels() {
     use decant::rng::SplitMix64;
     use decant::tables::sweep::cell_bound;
     use decant::tilt::Tilt;
-    use decant::vessel::functions::hull_below;
+    use decant::vessel::functions::{HullAt, hull_below};
     let rows: Vec<(f64, f64, f64, Option<String>)> = (0..64)
         .into_par_iter()
         .flat_map_iter(|k| {
@@ -310,10 +309,9 @@ fn the_swept_strip_bound_of_a_cell_holds_over_its_tilts_and_levels() {
                         hull_below(&v.cavity, n, h + n.dot(v.center)).0
                     };
                     let nc = n(theta0 + step / 2.0, phi0 + step / 2.0);
-                    let heights = v.cavity.vertices.iter().map(|x| nc.dot(*x - v.center));
-                    let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| (a.min(h), b.max(h)));
+                    let (lo, hi) = HullAt::new(&v.cavity, nc).extent();
                     let dh = 2.0 * v.radius / 100.0;
-                    let h0 = rng.range(lo, hi - dh);
+                    let h0 = rng.range(lo, hi - dh) - nc.dot(v.center);
                     let start = std::time::Instant::now();
                     let bound = cell_bound(&v.cavity, v.center, theta, phi, [h0, h0 + dh], 4);
                     let secs = start.elapsed().as_secs_f64();
