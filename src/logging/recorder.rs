@@ -77,8 +77,8 @@ pub(super) struct SurfaceMark {
 }
 
 impl SurfaceMark {
-    /// Vessel `j`'s mark now; `dips` are the run's (host, guest) pairs this frame ([`dips`]).
-    fn of(world: &World, j: usize, dips: &[(usize, usize)]) -> SurfaceMark {
+    /// Vessel `j`'s mark now.
+    fn of(world: &World, j: usize) -> SurfaceMark {
         let st = &world.vessels[j];
         let (levels, parts) = match world.session.vessels[j].vessel.kind {
             crate::vessel::Kind::Compound(_) => {
@@ -94,8 +94,9 @@ impl SurfaceMark {
             levels,
             parts,
             upheld: st.upheld,
-            dips: guests(dips, j)
-                .map(|k| {
+            dips: world
+                .dipped_into(j)
+                .map(|(k, _)| {
                     let o = &world.vessels[k];
                     (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation)
                 })
@@ -135,18 +136,6 @@ impl SurfaceMark {
         level.max(upheld).max(dips).max(self.up.angle_between(now.up) * r) >= visible
             || now.time.0 - self.time.0 >= LIQUID_WAIT_S
     }
-}
-
-/// The vessels dipped into others this frame, (host, guest), in guest order: one pass over the
-/// vessels a frame, where asking each vessel for its guests is a pass per vessel (at 1 000 cups,
-/// a million checks a frame).
-fn dips(world: &World) -> Vec<(usize, usize)> {
-    world.vessels.iter().enumerate().filter_map(|(k, o)| o.dipped_into.map(|host| (host, k))).collect()
-}
-
-/// The guests of vessel `host` in `dips`, in index order (as [`World::dipped_into`] gives them).
-fn guests(dips: &[(usize, usize)], host: usize) -> impl Iterator<Item = usize> + '_ {
-    dips.iter().filter(move |d| d.0 == host).map(|d| d.1)
 }
 
 /// What was last logged for a vessel, to log only what changed.
@@ -208,8 +197,6 @@ impl Paths {
 /// A Rerun recording of one run.
 pub struct Recorder {
     rec: RecordingStream,
-    /// This frame's dipped vessels ([`dips`]).
-    dips: Vec<(usize, usize)>,
     memory: Option<rerun::sink::MemorySinkStorage>,
     ids: Vec<String>,
     streams: Streams,
@@ -301,8 +288,8 @@ pub(super) const LIQUID_TURN_DEG: f64 = 4.0;
 pub(super) const LIQUID_WAIT_S: f64 = 2.0;
 
 impl LiquidMark {
-    /// Vessel `j`'s mark now; `dips` as [`SurfaceMark::of`]'s.
-    fn of(world: &World, j: usize, dips: &[(usize, usize)]) -> LiquidMark {
+    /// Vessel `j`'s mark now.
+    fn of(world: &World, j: usize) -> LiquidMark {
         let st = &world.vessels[j];
         let height = match st.upheld {
             Some((_, h)) => h.max(st.height),
@@ -314,7 +301,7 @@ impl LiquidMark {
             volume: st.volume,
             up: world.view(j).up(),
             bodies: st.bodies.iter().map(|b| (b.parts.clone(), b.volume)).collect(),
-            dips: guests(dips, j).map(|k| (k, world.vessels[k].pose.center)).collect(),
+            dips: world.dipped_into(j).map(|(k, o)| (k, o.pose.center)).collect(),
         }
     }
 
@@ -563,7 +550,6 @@ impl Recorder {
         let paths = ids.iter().zip(&parts).map(|(id, &n)| Paths::new(id, n)).collect();
         let mut r = Recorder {
             rec,
-            dips: Vec::new(),
             memory,
             ids,
             streams,
@@ -777,7 +763,6 @@ impl Recorder {
     /// liquid accounting, the particles, and the step's solver figures and events.
     pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), LogError> {
         self.cols.borrow_mut().begin(&self.rec, world.frame as i64, world.time())?;
-        self.dips = dips(world);
         for j in 0..world.vessels.len() {
             if self.streams.tables {
                 self.log_table(world, j)?;
@@ -1051,7 +1036,7 @@ impl Recorder {
     /// Vessel `j`'s surface as it is now, if it is due to be drawn ([`SurfaceMark::due`], a
     /// change of [`Recorder::visible`] cm).
     fn surface_due(&self, world: &World, j: usize) -> Option<SurfaceMark> {
-        let now = SurfaceMark::of(world, j, &self.dips);
+        let now = SurfaceMark::of(world, j);
         let r = world.session.vessels[j].vessel.radius;
         let last = world.frame >= world.session.frames;
         match &self.last[j].surface {
@@ -1284,7 +1269,7 @@ impl Recorder {
         }
         let holds = world.vessels[j].volume > 0.0;
         if holds {
-            let now = LiquidMark::of(world, j, &self.dips);
+            let now = LiquidMark::of(world, j);
             let vessel = &world.session.vessels[j].vessel;
             let last_frame = world.frame >= world.session.frames;
             let due = match &self.liquid_mark[j] {

@@ -363,6 +363,10 @@ pub struct World<'s> {
     pairs: Option<Vec<Vec<bool>>>,
     /// The same as lists: per vessel, its partners (ascending).
     partners: Option<Vec<Vec<usize>>>,
+    /// Per vessel, the vessels dipped into it (ascending): `vessels[k].dipped_into` turned
+    /// round, set with it by the step, so that asking each vessel for its guests is not a pass
+    /// over every vessel (at 1 000 cups, a million checks a frame).
+    guests: Vec<Vec<usize>>,
 }
 
 impl<'s> World<'s> {
@@ -480,6 +484,7 @@ impl<'s> World<'s> {
             views,
             pairs: None,
             partners: None,
+            guests: vec![Vec::new(); session.vessels.len()],
             kept,
             catch_order,
         }
@@ -520,9 +525,9 @@ impl<'s> World<'s> {
         self.kept[j].fallbacks
     }
 
-    /// The vessels dipped into vessel `c`, with their indices.
+    /// The vessels dipped into vessel `c`, with their indices, in index order.
     pub fn dipped_into(&self, c: usize) -> impl Iterator<Item = (usize, &VesselState)> + '_ {
-        self.vessels.iter().enumerate().filter(move |(_, o)| o.dipped_into == Some(c))
+        self.guests[c].iter().map(|&k| (k, &self.vessels[k]))
     }
 
     /// Vessel `j`'s functions at its current orientation (cached between steps while it does not turn).

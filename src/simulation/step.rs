@@ -276,16 +276,17 @@ impl<'s> World<'s> {
         let mut volume: Vec<f64> = self.vessels.iter().map(|v| v.volume).collect();
         let mut flooded: Vec<bool> = self.vessels.iter().map(|v| v.flooded).collect();
         let was_upheld: Vec<Option<(usize, f64)>> = self.vessels.iter_mut().map(|v| v.upheld.take()).collect();
-        let mut dipped_into: Vec<Vec<usize>> = vec![Vec::new(); nv];
+        for guests in &mut self.guests {
+            guests.clear();
+        }
         for j in 0..nv {
             if let Some(c) = into[j] {
-                dipped_into[c].push(j);
+                self.guests[c].push(j);
             }
         }
         for c in 0..nv {
             self.vessels[c].displaced = 0.0;
-            let dipped = std::mem::take(&mut dipped_into[c]);
-            if dipped.is_empty() {
+            if self.guests[c].is_empty() {
                 if let Some(kept) = self.kept[c].dip_part.take()
                     && was_upheld[c].is_some()
                 {
@@ -293,6 +294,7 @@ impl<'s> World<'s> {
                 }
                 continue;
             }
+            let dipped = self.guests[c].clone();
             let nc = DVec3::from(self.vessels[c].normal);
             let tilted =
                 std::iter::once(c).chain(dipped.iter().copied()).any(|k| self.vessels[k].normal != [0.0, 1.0, 0.0]);
