@@ -10,7 +10,8 @@
 //! most s(1 − s)Δ, and 0 unless the circle crosses the hull's surface where the arc's end sweeps.
 //! Summed over circles (each weighted by its ρ dρ dz) that is s(1 − s)Δ·M, and M is at most the
 //! surface swept, projected along the circles: Σ_f ∫_{f ∩ W} |ν_f·(w × x)| dA over the region W
-//! the plane sweeps. No smoothness of v̂ is assumed (level faces, vertices crossing: all covered),
+//! the plane sweeps; crossings that err one way and the other are counted apart and the larger
+//! part kept (the private `sweep` says how the sign is found). No smoothness of v̂ is assumed (level faces, vertices crossing: all covered),
 //! and a hull turning about an axis it is round about (a ball about C) has M = 0, as its v̂ has no
 //! error to bound.
 
@@ -48,25 +49,24 @@ fn area_centroid(poly: &[DVec3]) -> (f64, DVec3) {
     (area, if area > 0.0 { sum / area } else { DVec3::ZERO })
 }
 
-/// ∫ |g·x| dA over a planar convex polygon (split where g·x changes sign; g·x is linear, so each
-/// side's integral is its area times g·x at its centroid).
-fn abs_linear(poly: &[DVec3], g: DVec3) -> f64 {
+/// ∫ (g·x)⁺ dA and ∫ (g·x)⁻ dA over a planar convex polygon (split where g·x changes sign; g·x
+/// is linear, so each side's integral is its area times |g·x| at its centroid).
+fn split_linear(poly: &[DVec3], g: DVec3) -> (f64, f64) {
     if poly.len() < 3 {
-        return 0.0;
+        return (0.0, 0.0);
     }
-    [1.0, -1.0]
-        .into_iter()
-        .map(|side: f64| {
-            let (area, centroid) = area_centroid(&clip(poly, -side * g, 0.0));
-            area * g.dot(centroid).abs()
-        })
-        .sum()
+    let side = |side: f64| {
+        let (area, centroid) = area_centroid(&clip(poly, -side * g, 0.0));
+        area * g.dot(centroid).abs()
+    };
+    (side(1.0), side(-1.0))
 }
 
 /// M of the turn of the plane n·(x − `center`) = `level` about the axis `axis` through `center`,
 /// from the normal `n0` by the angle `delta` (radians, right-handed about `axis`, 0 < δ < π): the
 /// blend of v̂ between the turn's ends errs at the fraction s of the turn by at most
-/// s(1 − s)·δ·M (cc), so by δ·M/4 anywhere on it ([`turn_error_bound`]).
+/// s(1 − s)·δ·M (cc), so by δ·M/4 anywhere on it ([`turn_error_bound`]). M counts the swept
+/// surface's two signs apart and keeps the larger.
 ///
 /// W, the region the plane sweeps, is covered by the double wedge between the two end planes
 /// (where n·x moves monotonically over the turn) and, where it does not (the circle's nearest or
@@ -98,9 +98,18 @@ struct Turn {
     lift: f64,
 }
 
-/// Σ_f ∫_{f ∩ W} (|ν_f·(w × x)| + lift) dA over the cover W of `turn` ([`turn_sweep`]; widened,
-/// the sliver's sector is dropped and its slab kept, which holds the sliver of every turn within
-/// the slack).
+/// M of `turn` over its cover W ([`turn_sweep`]), with the signs kept: the larger of P and N,
+/// the parts of Σ_f ∫_{f ∩ W} ν_f·(w × x) dA that err one way and the other, each with `lift`
+/// times the area added (widened, the sliver's sector is dropped and its slab kept, which holds
+/// the sliver of every turn within the slack).
+///
+/// The sign of a crossing's error is the sign of ν·(w × x) (which way the circle crosses the
+/// surface), times which end of the arc sweeps it: the plane moves down through x in the wedge
+/// n0·x ≥ H ≥ n1·x (the arc's end there) and up in the other (its start), and the two ends' errors
+/// enter with opposite signs. So the blend's error at s is P(s) − N(s), P(s) ≤ s(1 − s)δ·P and
+/// N(s) ≤ s(1 − s)δ·N, both ≥ 0, and |error| ≤ s(1 − s)δ·max(P, N). The sliver, where n·x does
+/// not move monotonically, goes to both. A lift bounds how far ν·(w × x) moves for the turns
+/// the cover holds, so it moves the positive and the negative part each by at most lift × area.
 fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
     let Turn { n0, axis, delta, level, radius: r, slack, lift } = turn;
     let w = axis.normalize();
@@ -114,31 +123,38 @@ fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
     let (s0, s1) = (w.cross(p0), p1.cross(w));
     let slab = r * delta * delta / 2.0 + slack;
     let widened = slack > 0.0 || lift > 0.0;
-    let integral = |poly: &[DVec3], g: DVec3| {
-        if poly.len() < 3 { 0.0 } else { abs_linear(poly, g) + lift * area_centroid(poly).0 }
-    };
-    let mut m = 0.0;
-    for (t, area) in hull.triangles.iter().zip(&hull.areas) {
-        let nu = area.normalize_or_zero();
+    let area = |poly: &[DVec3]| if poly.len() < 3 { 0.0 } else { area_centroid(poly).0 };
+    let (mut pos, mut neg, mut both) = (0.0, 0.0, 0.0);
+    for (t, a) in hull.triangles.iter().zip(&hull.areas) {
+        let nu = a.normalize_or_zero();
         let g = nu.cross(w);
         let f: Polygon = t.iter().map(|&i| hull.vertices[i as usize] - center).collect();
-        // The double wedge: n0·x ≥ H ≥ n1·x, and n0·x ≤ H ≤ n1·x (each plane moved by the slack).
-        m += integral(&clip(&clip(&f, -n0, -(level - slack)), n1, level + slack), g);
-        m += integral(&clip(&clip(&f, n0, level + slack), -n1, -(level - slack)), g);
+        // The double wedge: n0·x ≥ H ≥ n1·x (the arc's end), and n0·x ≤ H ≤ n1·x (its start),
+        // each plane moved by the slack.
+        let down = clip(&clip(&f, -n0, -(level - slack)), n1, level + slack);
+        let up = clip(&clip(&f, n0, level + slack), -n1, -(level - slack));
+        let ((dp, dn), (up_p, up_n)) = (split_linear(&down, g), split_linear(&up, g));
+        pos += dp + up_n;
+        neg += dn + up_p;
+        both += lift * (area(&down) + area(&up));
         // The sliver: in the slab, and (for one turn) in the sector on either side of the axis.
         let slabbed = |q: &[DVec3]| clip(&clip(q, mid, level + slab), -mid, -(level - slab));
+        let mut sliver = |q: &[DVec3]| {
+            let (p, n) = split_linear(q, g);
+            both += p + n + lift * area(q);
+        };
         if widened {
-            m += integral(&slabbed(&f), g);
+            sliver(&slabbed(&f));
         } else {
             for side in [1.0, -1.0] {
                 let q = clip(&clip(&f, -side * s0, 0.0), -side * s1, 0.0);
                 if q.len() >= 3 {
-                    m += integral(&slabbed(&q), g);
+                    sliver(&slabbed(&q));
                 }
             }
         }
     }
-    m
+    pos.max(neg) + both
 }
 
 /// The table's normal at (θ, φ), radians ([`crate::tilt::Tilt::up_in_vessel`]).
@@ -203,15 +219,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_absolute_integral_of_a_linear_function_over_a_square_is_its_closed_form() {
-        // |x| over [−1, 2] × [0, 1] in the plane z = 0: (1 + 4)/2.
+    fn the_two_parts_of_a_linear_function_over_a_square_are_their_closed_forms() {
+        // x over [−1, 2] × [0, 1] in the plane z = 0: x⁺ integrates to 4/2, x⁻ to 1/2.
         let square = [
             DVec3::new(-1.0, 0.0, 0.0),
             DVec3::new(2.0, 0.0, 0.0),
             DVec3::new(2.0, 1.0, 0.0),
             DVec3::new(-1.0, 1.0, 0.0),
         ];
-        let got = abs_linear(&square, DVec3::X);
-        assert!((got - 2.5).abs() < 1e-12, "{got}");
+        let (pos, neg) = split_linear(&square, DVec3::X);
+        assert!((pos - 2.0).abs() < 1e-12 && (neg - 0.5).abs() < 1e-12, "{pos} {neg}");
     }
 }
