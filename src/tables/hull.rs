@@ -173,10 +173,22 @@ fn kinks(hull: &Hull) -> Vec<(DVec3, f64)> {
 }
 
 /// Where in a cell (fractions along θ and φ) the build checks the blend against exact: its
-/// centre, where a smooth v makes the blend err most, and halfway from it to each corner, where
-/// a vertex or edge crossing the level off the centre does (checked at the centre alone, samples
-/// inside cells erred by up to 1.9× the stated bound on generated vessels).
-pub(super) const CHECKS: &[(f64, f64)] = &[(0.5, 0.5), (0.25, 0.25), (0.25, 0.75), (0.75, 0.25), (0.75, 0.75)];
+/// centre, where a smooth v makes the blend err most; halfway from it to each corner, where a
+/// vertex or edge crossing the level off the centre does (checked at the centre alone, samples
+/// inside cells erred by up to 1.9× the stated bound on generated vessels); and the middle of
+/// each edge, where the blend of two corners alone errs (without them, 12 of 75 fresh seeds of
+/// 200 generated vessels erred by up to 2.10× the stated bound).
+pub(super) const CHECKS: &[(f64, f64)] = &[
+    (0.5, 0.5),
+    (0.25, 0.25),
+    (0.25, 0.75),
+    (0.75, 0.25),
+    (0.75, 0.75),
+    (0.5, 0.0),
+    (0.0, 0.5),
+    (1.0, 0.5),
+    (0.5, 1.0),
+];
 
 /// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
 fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f64) {

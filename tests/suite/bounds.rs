@@ -59,6 +59,16 @@ fn the_default_tables_bound_holds_on_two_hundred_generated_vessels() {
     assert_within(&audits(DEFAULT, 200, 2000, 1), DEFAULT.tolerance);
 }
 
+/// Seeds whose vessels erred above the stated bound while a cell was checked at its centre and
+/// halfway to its corners only (plates and scaled hulls, by up to 2.10×, where the blend errs
+/// most midway along an edge): they pass now that the edges' middles are checked too.
+#[test]
+fn the_default_tables_bound_holds_on_the_seeds_that_found_the_unchecked_edges() {
+    for seed in [115, 216, 221, 227] {
+        assert_within(&audits(DEFAULT, 200, 2000, seed), DEFAULT.tolerance);
+    }
+}
+
 #[test]
 fn a_pure_tables_bound_holds_on_two_hundred_generated_vessels() {
     let pure = HullLutSpec { tolerance: None, ..DEFAULT };

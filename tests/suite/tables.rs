@@ -308,12 +308,14 @@ mod parts {
     fn part_tables_stay_within_the_bound_they_state_for_any_body_and_the_outer_solid() {
         let mut rng = SplitMix64::new(51);
         // The big boxes need finer tilt steps for one particle (their vertices sweep farther, and
-        // most of their cells still answer exactly): the least fraction of tilts answered.
+        // most of their cells still answer exactly): the least fraction of tilts answered. The
+        // L channel's tables answered 3.5% of its tilts while its cells were checked at five
+        // tilts, 2.0% since their edges' middles are checked too.
         for (file, thickness, step, least) in [
             ("bottle.json", 0.0, 1.0, 0.5),
             ("erlenmeyer.json", 0.0, 1.0, 0.5),
             ("ice_tray.json", 0.0, 1.0, 0.5),
-            ("l_channel.json", 0.0, 0.5, 0.03),
+            ("l_channel.json", 0.0, 0.5, 0.015),
             ("communicating.json", 0.3, 0.5, 0.5),
         ] {
             let v = compound(file, thickness);
