@@ -172,22 +172,36 @@ fn kinks(hull: &Hull) -> Vec<(DVec3, f64)> {
         .collect()
 }
 
-/// Where in a cell (fractions along θ and φ) the build checks the blend against exact: its
-/// centre, where a smooth v makes the blend err most; halfway from it to each corner, where a
+/// A cell edge's two columns ([`EDGES`]' places in `cell`), in increasing order.
+fn edge_key(cell: &Cell, ends: [usize; 2]) -> [usize; 2] {
+    let (a, b) = (cell.cols[ends[0]], cell.cols[ends[1]]);
+    [a.min(b), a.max(b)]
+}
+
+/// Where inside a cell (fractions along θ and φ) the build checks the blend against exact: its
+/// centre, where a smooth v makes the blend err most, and halfway from it to each corner, where a
 /// vertex or edge crossing the level off the centre does (checked at the centre alone, samples
-/// inside cells erred by up to 1.9× the stated bound on generated vessels); and the middle of
-/// each edge, where the blend of two corners alone errs (without them, 12 of 75 fresh seeds of
-/// 200 generated vessels erred by up to 2.10× the stated bound).
-pub(super) const CHECKS: &[(f64, f64)] = &[
-    (0.5, 0.5),
-    (0.25, 0.25),
-    (0.25, 0.75),
-    (0.75, 0.25),
-    (0.75, 0.75),
-    (0.5, 0.0),
-    (0.0, 0.5),
-    (1.0, 0.5),
-    (0.5, 1.0),
+/// inside cells erred by up to 1.9× the stated bound on generated vessels).
+pub(super) const INSIDE: [(f64, f64); 5] = [(0.5, 0.5), (0.25, 0.25), (0.25, 0.75), (0.75, 0.25), (0.75, 0.75)];
+
+/// The middle of each edge of a cell, where the blend of two corners alone errs (checked inside
+/// only, 12 of 75 fresh seeds of 200 generated vessels erred by up to 2.10× the stated bound): as
+/// (fraction along θ, along φ, the two corners' places in [`Cell::cols`]). Two cells share an
+/// edge, and its check.
+pub(super) const EDGES: [(f64, f64, [usize; 2]); 4] =
+    [(0.5, 0.0, [0, 2]), (0.0, 0.5, [0, 1]), (1.0, 0.5, [2, 3]), (0.5, 1.0, [1, 3])];
+
+/// Every check tilt of a cell: [`INSIDE`] and [`EDGES`].
+pub(super) const CHECKS: [(f64, f64); 9] = [
+    INSIDE[0],
+    INSIDE[1],
+    INSIDE[2],
+    INSIDE[3],
+    INSIDE[4],
+    (EDGES[0].0, EDGES[0].1),
+    (EDGES[1].0, EDGES[1].1),
+    (EDGES[2].0, EDGES[2].1),
+    (EDGES[3].0, EDGES[3].1),
 ];
 
 /// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
@@ -326,6 +340,7 @@ impl HullLut {
         let kinks = kinks(hull);
         let across = (g.dtheta + g.dphi).to_radians() / 4.0;
         let columns = self.column_errors(vessel, hull);
+        let edges = self.edge_errors(vessel, hull);
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
@@ -337,7 +352,7 @@ impl HullLut {
                 // A face that can be level in the cell puts a kink in v that checks at points
                 // can miss: the blend errs by at most the kink's size times a quarter step.
                 let kink: f64 = kinks.iter().filter(|(m, _)| m.dot(up).abs() >= level).map(|(_, j)| j * across).sum();
-                (cell.cols[0], self.cell_error(vessel, hull, n, &cell, &columns) + kink / 2.0)
+                (cell.cols[0], self.cell_error(vessel, hull, n, &cell, &columns, &edges) + kink / 2.0)
             })
             .collect();
         let (stiff, bound) = certify(errors, self.columns.len(), self.spec.tolerance, self.total);
@@ -424,18 +439,52 @@ impl HullLut {
             .collect()
     }
 
-    /// The largest |blend − v̂| of cell `n` (its `cell`) at its check tilts ([`CHECKS`]) over
-    /// every level, and its corners' own errors (`columns`, per column), plus the exact
-    /// functions' rounding.
-    fn cell_error(&self, vessel: &Vessel, hull: &Hull, n: usize, cell: &Cell, columns: &[f64]) -> f64 {
+    /// The largest |blend − v̂| of cell `n` (its `cell`) at its check tilts ([`INSIDE`], and its
+    /// edges' from `edges`, [`HullLut::edge_errors`]) and corners (`columns`), over every level.
+    fn cell_error(
+        &self,
+        vessel: &Vessel,
+        hull: &Hull,
+        n: usize,
+        cell: &Cell,
+        columns: &[f64],
+        edges: &std::collections::HashMap<[usize; 2], f64>,
+    ) -> f64 {
         let per_row = self.grid.cells_per_row();
         let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
         let mut worst = cell.cols.iter().map(|&c| columns[c]).fold(0.0, f64::max);
-        for &(s, t) in CHECKS {
+        for (_, _, ends) in EDGES {
+            worst = worst.max(edges.get(&edge_key(cell, ends)).copied().unwrap_or(f64::INFINITY));
+        }
+        for (s, t) in INSIDE {
             let here = Cell { cols: cell.cols, w: [(1.0 - s) * (1.0 - t), (1.0 - s) * t, s * (1.0 - t), s * t] };
             worst = worst.max(self.error_at(vessel, hull, &here, i + s, j + t));
         }
         worst + 1e-11 * self.total
+    }
+
+    /// The blend's error at the middle of every cell edge ([`EDGES`]), over every level, by the
+    /// edge's two columns (each edge once, though two cells share it): the blend there weighs
+    /// those two alone, and their bands reach at least as high as a cell's four.
+    fn edge_errors(&self, vessel: &Vessel, hull: &Hull) -> std::collections::HashMap<[usize; 2], f64> {
+        let g = self.grid;
+        let per_row = g.cells_per_row();
+        let mut at: std::collections::HashMap<[usize; 2], (f64, f64)> = std::collections::HashMap::new();
+        for n in 0..g.cells() {
+            let cell = g.cell_centre(n).1;
+            let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
+            for (s, t, ends) in EDGES {
+                at.entry(edge_key(&cell, ends)).or_insert((i + s, j + t));
+            }
+        }
+        let edges: Vec<([usize; 2], (f64, f64))> = at.into_iter().collect();
+        edges
+            .into_par_iter()
+            .map(|([a, b], (i, j))| {
+                let edge = Cell { cols: [a, b, a, b], w: [0.5, 0.5, 0.0, 0.0] };
+                ([a, b], self.error_at(vessel, hull, &edge, i, j))
+            })
+            .collect()
     }
 
     /// The tilt grid (a compound vessel's part tables share one).
