@@ -755,7 +755,8 @@ def accuracy(acc, b, meta):
     bullets.append(para(f"""- **hull-lut** (the better table) stores the *closed* hull's volume
         below H (no clamp) with its exact slope A, Hermite in H, bilinear over (θ, φ), and clamps
         at the exact F_y from the sequential mouth search. At build time every cell's blend is
-        checked against exact at its centre, halfway from it to each corner and at its corners,
+        checked against exact at its centre, halfway from it to each corner, at the middle of
+        each edge and at its corners,
         each bounded over every level up to F_y (from the exact values at the H nodes and √A being
         concave in H, not sampled between them), and a face that can turn level inside the cell
         adds the most its kink can cost (area × extent × a quarter step); cells that could exceed
