@@ -96,10 +96,7 @@ impl SurfaceMark {
             upheld: st.upheld,
             dips: world
                 .dipped_into(j)
-                .map(|(k, _)| {
-                    let o = &world.vessels[k];
-                    (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation)
-                })
+                .map(|(k, o)| (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation))
                 .collect(),
         }
     }

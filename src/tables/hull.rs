@@ -191,18 +191,10 @@ pub(super) const INSIDE: [(f64, f64); 5] = [(0.5, 0.5), (0.25, 0.25), (0.25, 0.7
 pub(super) const EDGES: [(f64, f64, [usize; 2]); 4] =
     [(0.5, 0.0, [0, 2]), (0.0, 0.5, [0, 1]), (1.0, 0.5, [2, 3]), (0.5, 1.0, [1, 3])];
 
-/// Every check tilt of a cell: [`INSIDE`] and [`EDGES`].
-pub(super) const CHECKS: [(f64, f64); 9] = [
-    INSIDE[0],
-    INSIDE[1],
-    INSIDE[2],
-    INSIDE[3],
-    INSIDE[4],
-    (EDGES[0].0, EDGES[0].1),
-    (EDGES[1].0, EDGES[1].1),
-    (EDGES[2].0, EDGES[2].1),
-    (EDGES[3].0, EDGES[3].1),
-];
+/// Every check tilt of a cell: [`INSIDE`], then the middles of its [`EDGES`].
+pub(super) fn checks() -> impl Iterator<Item = (f64, f64)> {
+    INSIDE.into_iter().chain(EDGES.map(|(s, t, _)| (s, t)))
+}
 
 /// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
 fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f64) {

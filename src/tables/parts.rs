@@ -132,7 +132,7 @@ impl PartsLut {
                 let parts: Vec<&Hull> = c.parts.iter().collect();
                 let outer_hulls: Vec<&Hull> = outer.iter().map(|o| o.0).collect();
                 let mut most: f64 = 0.0;
-                for (s, t) in super::hull::CHECKS {
+                for (s, t) in super::hull::checks() {
                     let (tilt, cell) = g.cell_point(n, s, t);
                     let up = tilt.up_in_vessel();
                     most = most.max(worst(&self.parts, &parts, up, &cell).max(worst(

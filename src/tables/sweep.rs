@@ -11,9 +11,9 @@
 //! Summed over circles (each weighted by its ρ dρ dz) that is s(1 − s)Δ·M, and M is at most the
 //! surface swept, projected along the circles: Σ_f ∫_{f ∩ W} |ν_f·(w × x)| dA over the region W
 //! the plane sweeps; crossings that err one way and the other are counted apart and the larger
-//! part kept (the private `sweep` says how the sign is found). No smoothness of v̂ is assumed (level faces, vertices crossing: all covered),
-//! and a hull turning about an axis it is round about (a ball about C) has M = 0, as its v̂ has no
-//! error to bound.
+//! part kept (the private `sweep` says how the sign is found). No smoothness of v̂ is assumed
+//! (level faces, vertices crossing: all covered), and a hull turning about an axis it is round
+//! about (a ball about C) has M = 0, as its v̂ has no error to bound.
 
 use glam::DVec3;
 
@@ -123,7 +123,7 @@ fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
     let (s0, s1) = (w.cross(p0), p1.cross(w));
     let slab = r * delta * delta / 2.0 + slack;
     let widened = slack > 0.0 || lift > 0.0;
-    let area = |poly: &[DVec3]| if poly.len() < 3 { 0.0 } else { area_centroid(poly).0 };
+    let area = |poly: &[DVec3]| area_centroid(poly).0;
     let (mut pos, mut neg, mut both) = (0.0, 0.0, 0.0);
     for (t, a) in hull.triangles.iter().zip(&hull.areas) {
         let nu = a.normalize_or_zero();
