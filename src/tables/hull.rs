@@ -173,9 +173,36 @@ fn kinks(hull: &Hull) -> Vec<(DVec3, f64)> {
 }
 
 /// A cell edge's two columns ([`EDGES`]' places in `cell`), in increasing order.
-fn edge_key(cell: &Cell, ends: [usize; 2]) -> [usize; 2] {
+pub(super) fn edge_key(cell: &Cell, ends: [usize; 2]) -> [usize; 2] {
     let (a, b) = (cell.cols[ends[0]], cell.cols[ends[1]]);
     [a.min(b), a.max(b)]
+}
+
+/// Every edge of the cells of `g` that `open` keeps (by cell index), once ([`edge_key`]), with its
+/// middle's grid coordinates and the blend there (its two columns, half each): two cells share an
+/// edge, and its check.
+pub(super) fn edge_middles(g: &TiltGrid, open: &[bool]) -> Vec<([usize; 2], (f64, f64), Cell)> {
+    let per_row = g.cells_per_row();
+    let mut at: std::collections::HashMap<[usize; 2], (f64, f64)> = std::collections::HashMap::new();
+    for n in (0..g.cells()).filter(|&n| open[n]) {
+        let cell = g.cell_centre(n).1;
+        let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
+        for (s, t, ends) in EDGES {
+            at.entry(edge_key(&cell, ends)).or_insert((i + s, j + t));
+        }
+    }
+    at.into_iter().map(|([a, b], ij)| ([a, b], ij, Cell { cols: [a, b, a, b], w: [0.5, 0.5, 0.0, 0.0] })).collect()
+}
+
+/// Which columns of `g` are a corner of a cell `open` keeps (by cell index).
+pub(super) fn corners_of(g: &TiltGrid, open: &[bool]) -> Vec<bool> {
+    let mut needed = vec![false; g.len()];
+    for n in (0..g.cells()).filter(|&n| open[n]) {
+        for c in g.cell_centre(n).1.cols {
+            needed[c] = true;
+        }
+    }
+    needed
 }
 
 /// Where inside a cell (fractions along θ and φ) the build checks the blend against exact: its
@@ -190,11 +217,6 @@ pub(super) const INSIDE: [(f64, f64); 5] = [(0.5, 0.5), (0.25, 0.25), (0.25, 0.7
 /// edge, and its check.
 pub(super) const EDGES: [(f64, f64, [usize; 2]); 4] =
     [(0.5, 0.0, [0, 2]), (0.0, 0.5, [0, 1]), (1.0, 0.5, [2, 3]), (0.5, 1.0, [1, 3])];
-
-/// Every check tilt of a cell: [`INSIDE`], then the middles of its [`EDGES`].
-pub(super) fn checks() -> impl Iterator<Item = (f64, f64)> {
-    INSIDE.into_iter().chain(EDGES.map(|(s, t, _)| (s, t)))
-}
 
 /// The closed cavity's (or, with `outer`, outer hull's) volume and cross-section below H.
 fn unclamped(at: &crate::vessel::VesselAt, outer: bool, height: f64) -> (f64, f64) {
@@ -331,14 +353,17 @@ impl HullLut {
         let hull = if self.outer && vessel.thickness != 0.0 { &vessel.outer } else { &vessel.cavity };
         let kinks = kinks(hull);
         let across = (g.dtheta + g.dphi).to_radians() / 4.0;
-        let columns = self.column_errors(vessel, hull);
-        let edges = self.edge_errors(vessel, hull);
+        // The cells not answered exactly whatever their error, and the checks they share.
+        let open: Vec<bool> =
+            (0..g.cells()).map(|n| vessel.mouth_normal.dot(g.cell_centre(n).0.up_in_vessel()).abs() < level).collect();
+        let columns = self.column_errors(vessel, hull, &open);
+        let edges = self.edge_errors(vessel, hull, &open);
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
                 let (tilt, cell) = g.cell_centre(n);
                 let up = tilt.up_in_vessel();
-                if vessel.mouth_normal.dot(up).abs() >= level {
+                if !open[n] {
                     return (cell.cols[0], f64::INFINITY);
                 }
                 // A face that can be level in the cell puts a kink in v that checks at points
@@ -419,12 +444,17 @@ impl HullLut {
         self.spec.tolerance.map_or(1e-4 * self.total, |t| t / 16.0)
     }
 
-    /// Each column's own error (its Hermite pieces against exact), as [`HullLut::error_at`].
-    fn column_errors(&self, vessel: &Vessel, hull: &Hull) -> Vec<f64> {
+    /// Each column's own error (its Hermite pieces against exact), as [`HullLut::error_at`], for
+    /// the columns of the cells `open` keeps ([`corners_of`]; infinite for the others).
+    fn column_errors(&self, vessel: &Vessel, hull: &Hull, open: &[bool]) -> Vec<f64> {
         let g = self.grid;
-        (0..g.len())
+        corners_of(&g, open)
             .into_par_iter()
-            .map(|c| {
+            .enumerate()
+            .map(|(c, needed)| {
+                if !needed {
+                    return f64::INFINITY;
+                }
                 let own = Cell { cols: [c; 4], w: [1.0, 0.0, 0.0, 0.0] };
                 self.error_at(vessel, hull, &own, (c / g.nphi) as f64, (c % g.nphi) as f64)
             })
@@ -458,24 +488,10 @@ impl HullLut {
     /// The blend's error at the middle of every cell edge ([`EDGES`]), over every level, by the
     /// edge's two columns (each edge once, though two cells share it): the blend there weighs
     /// those two alone, and their bands reach at least as high as a cell's four.
-    fn edge_errors(&self, vessel: &Vessel, hull: &Hull) -> std::collections::HashMap<[usize; 2], f64> {
-        let g = self.grid;
-        let per_row = g.cells_per_row();
-        let mut at: std::collections::HashMap<[usize; 2], (f64, f64)> = std::collections::HashMap::new();
-        for n in 0..g.cells() {
-            let cell = g.cell_centre(n).1;
-            let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
-            for (s, t, ends) in EDGES {
-                at.entry(edge_key(&cell, ends)).or_insert((i + s, j + t));
-            }
-        }
-        let edges: Vec<([usize; 2], (f64, f64))> = at.into_iter().collect();
-        edges
+    fn edge_errors(&self, vessel: &Vessel, hull: &Hull, open: &[bool]) -> std::collections::HashMap<[usize; 2], f64> {
+        edge_middles(&self.grid, open)
             .into_par_iter()
-            .map(|([a, b], (i, j))| {
-                let edge = Cell { cols: [a, b, a, b], w: [0.5, 0.5, 0.0, 0.0] };
-                ([a, b], self.error_at(vessel, hull, &edge, i, j))
-            })
+            .map(|(key, (i, j), edge)| (key, self.error_at(vessel, hull, &edge, i, j)))
             .collect()
     }
 

@@ -87,7 +87,9 @@ impl PartsLut {
         Ok(lut)
     }
 
-    /// The error of each cell at its check tilts: at each level, the sum over the parts of each
+    /// The error of each cell at its check tilts (inside, the middles of its edges, its
+    /// corners; an edge's and a corner's made once for every cell that shares it): at each
+    /// level, the sum over the parts of each
     /// one's |table − exact| bounded over the part of its node interval holding that level (a
     /// body holds at most all of them), and the same over the outer solids; the largest over all
     /// levels. Stated: twice that, plus f32 rounding of the totals.
@@ -102,45 +104,70 @@ impl PartsLut {
             .map(|p| p.normal)
             .chain(outer.iter().flat_map(|(h, _)| h.planes()).map(|p| p.normal))
             .collect();
+        let parts: Vec<&Hull> = c.parts.iter().collect();
+        let outer_hulls: Vec<&Hull> = outer.iter().map(|o| o.0).collect();
+        // At each level a body errs by at most the sum of its parts' errors there: each part's
+        // bounded over each of its node intervals, summed where they overlap.
+        let worst = |solids: &[Solid], hulls: &[&Hull], up: DVec3, cell: &Cell| -> f64 {
+            let mut events: Vec<(f64, f64)> = Vec::new();
+            for (s, h) in solids.iter().zip(hulls) {
+                let at = HullAt::new(h, up);
+                for (lo, hi, b) in s.table.interval_errors(&at, up.dot(s.center), cell) {
+                    events.extend([(lo, b), (hi, -b)]);
+                }
+            }
+            // An interval's bound holds on it closed: at a shared end one of the two is enough.
+            events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            let (mut sum, mut most) = (0.0f64, 0.0f64);
+            for (_, b) in events {
+                sum += b;
+                most = most.max(sum);
+            }
+            most
+        };
+        let both = |tilt: Tilt, cell: &Cell| -> f64 {
+            let up = tilt.up_in_vessel();
+            worst(&self.parts, &parts, up, cell).max(worst(&self.outer, &outer_hulls, up, cell))
+        };
+        // The cells with no level face, and each column's own error (its corner of every such
+        // cell) and each edge's middle, once for the cells that share it, as the convex table's.
+        let open: Vec<bool> = (0..g.cells())
+            .map(|n| {
+                let up = g.cell_centre(n).0.up_in_vessel();
+                planes.iter().all(|p| p.dot(up).abs() < level)
+            })
+            .collect();
+        let columns: Vec<f64> =
+            super::hull::corners_of(&g, &open)
+                .into_par_iter()
+                .enumerate()
+                .map(|(c, needed)| {
+                    if needed {
+                        both(g.tilt(c), &Cell { cols: [c; 4], w: [1.0, 0.0, 0.0, 0.0] })
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .collect();
+        let edges: std::collections::HashMap<[usize; 2], f64> = super::hull::edge_middles(&g, &open)
+            .into_par_iter()
+            .map(|(key, (i, j), edge)| (key, both(g.tilt_at(i, j), &edge)))
+            .collect();
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
-                let (tilt, cell) = g.cell_centre(n);
-                let up = tilt.up_in_vessel();
-                if planes.iter().any(|p| p.dot(up).abs() >= level) {
+                let cell = g.cell_centre(n).1;
+                if !open[n] {
                     return (cell.cols[0], f64::INFINITY);
                 }
-                // At each level a body errs by at most the sum of its parts' errors there: each
-                // part's bounded over each of its node intervals, summed where they overlap.
-                let worst = |solids: &[Solid], hulls: &[&Hull], up: DVec3, cell: &super::grid::Cell| -> f64 {
-                    let mut events: Vec<(f64, f64)> = Vec::new();
-                    for (s, h) in solids.iter().zip(hulls) {
-                        let at = HullAt::new(h, up);
-                        for (lo, hi, b) in s.table.interval_errors(&at, up.dot(s.center), cell) {
-                            events.extend([(lo, b), (hi, -b)]);
-                        }
-                    }
-                    // An interval's bound holds on it closed: at a shared end one of the two is enough.
-                    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-                    let (mut sum, mut most) = (0.0f64, 0.0f64);
-                    for (_, b) in events {
-                        sum += b;
-                        most = most.max(sum);
-                    }
-                    most
-                };
-                let parts: Vec<&Hull> = c.parts.iter().collect();
-                let outer_hulls: Vec<&Hull> = outer.iter().map(|o| o.0).collect();
-                let mut most: f64 = 0.0;
-                for (s, t) in super::hull::checks() {
+                let mut most = cell.cols.iter().map(|&c| columns[c]).fold(0.0, f64::max);
+                for (_, _, ends) in super::hull::EDGES {
+                    let key = super::hull::edge_key(&cell, ends);
+                    most = most.max(edges.get(&key).copied().unwrap_or(f64::INFINITY));
+                }
+                for (s, t) in super::hull::INSIDE {
                     let (tilt, cell) = g.cell_point(n, s, t);
-                    let up = tilt.up_in_vessel();
-                    most = most.max(worst(&self.parts, &parts, up, &cell).max(worst(
-                        &self.outer,
-                        &outer_hulls,
-                        up,
-                        &cell,
-                    )));
+                    most = most.max(both(tilt, &cell));
                 }
                 (cell.cols[0], most)
             })
