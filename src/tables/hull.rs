@@ -173,36 +173,62 @@ fn kinks(hull: &Hull) -> Vec<(DVec3, f64)> {
 }
 
 /// A cell edge's two columns ([`EDGES`]' places in `cell`), in increasing order.
-pub(super) fn edge_key(cell: &Cell, ends: [usize; 2]) -> [usize; 2] {
+fn edge_key(cell: &Cell, ends: [usize; 2]) -> [usize; 2] {
     let (a, b) = (cell.cols[ends[0]], cell.cols[ends[1]]);
     [a.min(b), a.max(b)]
 }
 
-/// Every edge of the cells of `g` that `open` keeps (by cell index), once ([`edge_key`]), with its
-/// middle's grid coordinates and the blend there (its two columns, half each): two cells share an
-/// edge, and its check.
-pub(super) fn edge_middles(g: &TiltGrid, open: &[bool]) -> Vec<([usize; 2], (f64, f64), Cell)> {
-    let per_row = g.cells_per_row();
-    let mut at: std::collections::HashMap<[usize; 2], (f64, f64)> = std::collections::HashMap::new();
-    for n in (0..g.cells()).filter(|&n| open[n]) {
-        let cell = g.cell_centre(n).1;
-        let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
-        for (s, t, ends) in EDGES {
-            at.entry(edge_key(&cell, ends)).or_insert((i + s, j + t));
-        }
-    }
-    at.into_iter().map(|([a, b], ij)| ([a, b], ij, Cell { cols: [a, b, a, b], w: [0.5, 0.5, 0.0, 0.0] })).collect()
+/// The checks cells share, each made once: every column's own error (the corner of up to four
+/// cells) and the blend's at the middle of every edge (of two), by the edge's two columns alone,
+/// whose bands reach at least as high as a cell's four.
+pub(super) struct Shared {
+    /// By column; infinite where no checked cell has that corner.
+    columns: Vec<f64>,
+    /// By [`edge_key`].
+    edges: std::collections::HashMap<[usize; 2], f64>,
 }
 
-/// Which columns of `g` are a corner of a cell `open` keeps (by cell index).
-pub(super) fn corners_of(g: &TiltGrid, open: &[bool]) -> Vec<bool> {
-    let mut needed = vec![false; g.len()];
-    for n in (0..g.cells()).filter(|&n| open[n]) {
-        for c in g.cell_centre(n).1.cols {
-            needed[c] = true;
+impl Shared {
+    /// The shared checks of the cells of `g` that `open` keeps (by cell index), `check` giving the
+    /// error at grid coordinates (i, j) with that point's blend.
+    pub(super) fn of(g: &TiltGrid, open: &[bool], check: impl Fn(f64, f64, &Cell) -> f64 + Sync) -> Shared {
+        let per_row = g.cells_per_row();
+        let mut corners = vec![false; g.len()];
+        let mut middles: std::collections::HashMap<[usize; 2], (f64, f64)> = std::collections::HashMap::new();
+        for n in (0..g.cells()).filter(|&n| open[n]) {
+            let cell = g.cell_centre(n).1;
+            let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
+            for c in cell.cols {
+                corners[c] = true;
+            }
+            for (s, t, ends) in EDGES {
+                middles.entry(edge_key(&cell, ends)).or_insert((i + s, j + t));
+            }
         }
+        let columns = corners
+            .into_par_iter()
+            .enumerate()
+            .map(|(c, needed)| {
+                let own = Cell { cols: [c; 4], w: [1.0, 0.0, 0.0, 0.0] };
+                if needed { check((c / g.nphi) as f64, (c % g.nphi) as f64, &own) } else { f64::INFINITY }
+            })
+            .collect();
+        let middles: Vec<([usize; 2], (f64, f64))> = middles.into_iter().collect();
+        let edges = middles
+            .into_par_iter()
+            .map(|([a, b], (i, j))| ([a, b], check(i, j, &Cell { cols: [a, b, a, b], w: [0.5, 0.5, 0.0, 0.0] })))
+            .collect();
+        Shared { columns, edges }
     }
-    needed
+
+    /// The largest error of `cell`'s corners and the middles of its edges.
+    pub(super) fn worst(&self, cell: &Cell) -> f64 {
+        let corners = cell.cols.iter().map(|&c| self.columns[c]).fold(0.0, f64::max);
+        EDGES
+            .iter()
+            .map(|e| self.edges.get(&edge_key(cell, e.2)).copied().unwrap_or(f64::INFINITY))
+            .fold(corners, f64::max)
+    }
 }
 
 /// Where inside a cell (fractions along θ and φ) the build checks the blend against exact: its
@@ -356,8 +382,7 @@ impl HullLut {
         // The cells not answered exactly whatever their error, and the checks they share.
         let open: Vec<bool> =
             (0..g.cells()).map(|n| vessel.mouth_normal.dot(g.cell_centre(n).0.up_in_vessel()).abs() < level).collect();
-        let columns = self.column_errors(vessel, hull, &open);
-        let edges = self.edge_errors(vessel, hull, &open);
+        let shared = Shared::of(&g, &open, |i, j, cell| self.error_at(vessel, hull, cell, i, j));
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
@@ -369,7 +394,7 @@ impl HullLut {
                 // A face that can be level in the cell puts a kink in v that checks at points
                 // can miss: the blend errs by at most the kink's size times a quarter step.
                 let kink: f64 = kinks.iter().filter(|(m, _)| m.dot(up).abs() >= level).map(|(_, j)| j * across).sum();
-                (cell.cols[0], self.cell_error(vessel, hull, n, &cell, &columns, &edges) + kink / 2.0)
+                (cell.cols[0], self.cell_error(vessel, hull, n, &cell, &shared) + kink / 2.0)
             })
             .collect();
         let (stiff, bound) = certify(errors, self.columns.len(), self.spec.tolerance, self.total);
@@ -444,55 +469,17 @@ impl HullLut {
         self.spec.tolerance.map_or(1e-4 * self.total, |t| t / 16.0)
     }
 
-    /// Each column's own error (its Hermite pieces against exact), as [`HullLut::error_at`], for
-    /// the columns of the cells `open` keeps ([`corners_of`]; infinite for the others).
-    fn column_errors(&self, vessel: &Vessel, hull: &Hull, open: &[bool]) -> Vec<f64> {
-        let g = self.grid;
-        corners_of(&g, open)
-            .into_par_iter()
-            .enumerate()
-            .map(|(c, needed)| {
-                if !needed {
-                    return f64::INFINITY;
-                }
-                let own = Cell { cols: [c; 4], w: [1.0, 0.0, 0.0, 0.0] };
-                self.error_at(vessel, hull, &own, (c / g.nphi) as f64, (c % g.nphi) as f64)
-            })
-            .collect()
-    }
-
     /// The largest |blend − v̂| of cell `n` (its `cell`) at its check tilts ([`INSIDE`], and its
-    /// edges' from `edges`, [`HullLut::edge_errors`]) and corners (`columns`), over every level.
-    fn cell_error(
-        &self,
-        vessel: &Vessel,
-        hull: &Hull,
-        n: usize,
-        cell: &Cell,
-        columns: &[f64],
-        edges: &std::collections::HashMap<[usize; 2], f64>,
-    ) -> f64 {
+    /// corners and edges' from `shared`), over every level.
+    fn cell_error(&self, vessel: &Vessel, hull: &Hull, n: usize, cell: &Cell, shared: &Shared) -> f64 {
         let per_row = self.grid.cells_per_row();
         let (i, j) = ((n / per_row) as f64, (n % per_row) as f64);
-        let mut worst = cell.cols.iter().map(|&c| columns[c]).fold(0.0, f64::max);
-        for (_, _, ends) in EDGES {
-            worst = worst.max(edges.get(&edge_key(cell, ends)).copied().unwrap_or(f64::INFINITY));
-        }
+        let mut worst = shared.worst(cell);
         for (s, t) in INSIDE {
             let here = Cell { cols: cell.cols, w: [(1.0 - s) * (1.0 - t), (1.0 - s) * t, s * (1.0 - t), s * t] };
             worst = worst.max(self.error_at(vessel, hull, &here, i + s, j + t));
         }
         worst + 1e-11 * self.total
-    }
-
-    /// The blend's error at the middle of every cell edge ([`EDGES`]), over every level, by the
-    /// edge's two columns (each edge once, though two cells share it): the blend there weighs
-    /// those two alone, and their bands reach at least as high as a cell's four.
-    fn edge_errors(&self, vessel: &Vessel, hull: &Hull, open: &[bool]) -> std::collections::HashMap<[usize; 2], f64> {
-        edge_middles(&self.grid, open)
-            .into_par_iter()
-            .map(|(key, (i, j), edge)| (key, self.error_at(vessel, hull, &edge, i, j)))
-            .collect()
     }
 
     /// The tilt grid (a compound vessel's part tables share one).

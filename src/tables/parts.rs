@@ -87,12 +87,11 @@ impl PartsLut {
         Ok(lut)
     }
 
-    /// The error of each cell at its check tilts (inside, the middles of its edges, its
-    /// corners; an edge's and a corner's made once for every cell that shares it): at each
-    /// level, the sum over the parts of each
-    /// one's |table − exact| bounded over the part of its node interval holding that level (a
-    /// body holds at most all of them), and the same over the outer solids; the largest over all
-    /// levels. Stated: twice that, plus f32 rounding of the totals.
+    /// The error of each cell at its check tilts (inside, the middles of its edges, its corners;
+    /// an edge's and a corner's made once for the cells that share it): at each level, the sum
+    /// over the parts of each one's |table − exact| bounded over the part of its node interval
+    /// holding that level (a body holds at most all of them), and the same over the outer solids;
+    /// the largest over all levels. Stated: twice that, plus f32 rounding of the totals.
     fn check(&mut self, c: &Compound) {
         let g = self.grid;
         let level = g.level_cos();
@@ -129,30 +128,14 @@ impl PartsLut {
             let up = tilt.up_in_vessel();
             worst(&self.parts, &parts, up, cell).max(worst(&self.outer, &outer_hulls, up, cell))
         };
-        // The cells with no level face, and each column's own error (its corner of every such
-        // cell) and each edge's middle, once for the cells that share it, as the convex table's.
+        // The cells with no level face, and the checks they share, as the convex table's.
         let open: Vec<bool> = (0..g.cells())
             .map(|n| {
                 let up = g.cell_centre(n).0.up_in_vessel();
                 planes.iter().all(|p| p.dot(up).abs() < level)
             })
             .collect();
-        let columns: Vec<f64> =
-            super::hull::corners_of(&g, &open)
-                .into_par_iter()
-                .enumerate()
-                .map(|(c, needed)| {
-                    if needed {
-                        both(g.tilt(c), &Cell { cols: [c; 4], w: [1.0, 0.0, 0.0, 0.0] })
-                    } else {
-                        f64::INFINITY
-                    }
-                })
-                .collect();
-        let edges: std::collections::HashMap<[usize; 2], f64> = super::hull::edge_middles(&g, &open)
-            .into_par_iter()
-            .map(|(key, (i, j), edge)| (key, both(g.tilt_at(i, j), &edge)))
-            .collect();
+        let shared = super::hull::Shared::of(&g, &open, |i, j, cell| both(g.tilt_at(i, j), cell));
         let errors: Vec<(usize, f64)> = (0..g.cells())
             .into_par_iter()
             .map(|n| {
@@ -160,11 +143,7 @@ impl PartsLut {
                 if !open[n] {
                     return (cell.cols[0], f64::INFINITY);
                 }
-                let mut most = cell.cols.iter().map(|&c| columns[c]).fold(0.0, f64::max);
-                for (_, _, ends) in super::hull::EDGES {
-                    let key = super::hull::edge_key(&cell, ends);
-                    most = most.max(edges.get(&key).copied().unwrap_or(f64::INFINITY));
-                }
+                let mut most = shared.worst(&cell);
                 for (s, t) in super::hull::INSIDE {
                     let (tilt, cell) = g.cell_point(n, s, t);
                     most = most.max(both(tilt, &cell));
