@@ -1,5 +1,6 @@
-//! The liquid solids drawn off the stepping thread: the recorder decides when a vessel's solids
-//! are due and what they are cut from ([`crate::surface::Cut`], no clipping), and a drawing
+//! The liquid solids and the free surfaces of convex vessels drawn off the stepping thread: the
+//! recorder decides when a vessel's solids or surface are due and what they are cut from
+//! ([`crate::surface::Cut`], [`crate::surface::Sheet`]: no clipping, no section), and a drawing
 //! thread cuts them and logs the meshes (and the clears) at that frame's times, in the order they
 //! were asked for. The meshes are the same as cut in place; only the wall time moves to the
 //! other core. The rows leave as columns ([`super::columns`]), and the queue holds at most
@@ -13,18 +14,26 @@ use rerun::RecordingStream;
 
 use super::columns::{Columns, Kind};
 use super::{LogError, mesh, rr};
-use crate::surface::Cut;
+use crate::surface::{Cut, Sheet};
 use crate::vessel::Vessel;
 
 /// Jobs queued at most before the stepping thread waits for the drawing one.
 pub const QUEUE: usize = 256;
 
-/// One vessel's solids to draw at one frame.
+/// One vessel's solids or surface to draw at one frame.
 struct Job {
     frame: i64,
     time: f64,
     vessel: usize,
-    cut: Cut,
+    what: What,
+}
+
+/// What a job draws.
+enum What {
+    /// The liquid solids.
+    Solids(Cut),
+    /// The free surface (`None`: it has none now).
+    Surface(Option<Sheet>),
 }
 
 enum Message {
@@ -33,12 +42,15 @@ enum Message {
     Sync(mpsc::Sender<()>),
 }
 
-/// What the drawing thread needs of each vessel: its geometry, where its solids go, its colour.
+/// What the drawing thread needs of each vessel: its geometry, where its solids and surface go,
+/// its colour.
 pub(super) struct Drawn {
     /// The vessel (shared with the session, so the thread holds what it cuts).
     pub vessel: std::sync::Arc<Vessel>,
     /// `world/vessels/{id}/liquid`.
     pub path: rerun::EntityPath,
+    /// `world/vessels/{id}/surface`.
+    pub surface: rerun::EntityPath,
     /// Its colour.
     pub colour: [u8; 3],
 }
@@ -63,8 +75,17 @@ impl Drawer {
 
     /// Queue vessel `vessel`'s solids `cut` at this frame (`frame`, `time` s).
     pub fn draw(&self, frame: i64, time: f64, vessel: usize, cut: Cut) -> Result<(), LogError> {
+        self.send(Job { frame, time, vessel, what: What::Solids(cut) })
+    }
+
+    /// Queue vessel `vessel`'s free surface `sheet` at this frame (`None`: cleared if shown).
+    pub fn surface(&self, frame: i64, time: f64, vessel: usize, sheet: Option<Sheet>) -> Result<(), LogError> {
+        self.send(Job { frame, time, vessel, what: What::Surface(sheet) })
+    }
+
+    fn send(&self, job: Job) -> Result<(), LogError> {
         let tx = self.tx.as_ref().ok_or_else(|| LogError::Drawing("the liquid drawing has finished".into()))?;
-        if tx.send(Message::Draw(Job { frame, time, vessel, cut })).is_err() {
+        if tx.send(Message::Draw(job)).is_err() {
             return Err(self.failure());
         }
         Ok(())
@@ -102,9 +123,14 @@ impl Drop for Drawer {
 }
 
 /// The drawing thread: each job's solids, cut and logged at the job's frame (meshes, and clears
-/// of the solids no longer there), as `Recorder::log_liquid_body` describes.
+/// of the solids no longer there), as `Recorder::log_liquid_body` describes, and each job's
+/// surface (outline and fill in one row, or a clear), as `Recorder::log_surface` does.
 fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, live: bool) -> Result<(), String> {
     let mut shown = vec![0usize; vessels.len()];
+    let mut surface_shown = vec![false; vessels.len()];
+    // Per vessel, its exact functions at the last surface's up (a section needs the hull's
+    // heights along up: the paper scene's bowl draws its level rising at one tilt).
+    let mut at: Vec<Option<crate::vessel::functions::VesselAt>> = (0..vessels.len()).map(|_| None).collect();
     let mut cols = Columns::new(live);
     for message in rx {
         let job = match message {
@@ -117,31 +143,68 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
         };
         cols.begin(rec, job.frame, job.time).map_err(|e| e.to_string())?;
         let v = &vessels[job.vessel];
-        let bodies = job.cut.bodies(|k| &vessels[k].vessel);
-        let compound = v.vessel.is_compound();
-        let path =
-            |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
-        let mut row = |path: rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>| {
-            let slot = cols.slot(&path, Kind::Rows);
+        let mut row = |path: &rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>| {
+            let slot = cols.slot(path, Kind::Rows);
             cols.row(slot, batches);
         };
         let clear = || rerun::AsComponents::as_serialized_batches(&rerun::Clear::flat());
+        let cut = match job.what {
+            What::Solids(cut) => cut,
+            What::Surface(sheet) => {
+                let shown = &mut surface_shown[job.vessel];
+                let surface = sheet.and_then(|s| {
+                    let at = match &mut at[job.vessel] {
+                        Some(a) if a.up() == s.up() => a,
+                        slot => slot.insert(v.vessel.at_up(s.up())),
+                    };
+                    s.surface(at, |k| &vessels[k].vessel)
+                });
+                match surface {
+                    Some(surface) => {
+                        row(&v.surface, surface_row(&surface, v.colour));
+                        *shown = true;
+                    }
+                    None if *shown => {
+                        row(&v.surface, clear());
+                        *shown = false;
+                    }
+                    None => {}
+                }
+                continue;
+            }
+        };
+        let bodies = cut.bodies(|k| &vessels[k].vessel);
+        let compound = v.vessel.is_compound();
+        let path =
+            |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
         let mut drawn = 0;
         for (k, b) in bodies.iter().enumerate() {
             if b.triangles.is_empty() {
-                row(path(k), clear());
+                row(&path(k), clear());
                 continue;
             }
-            row(path(k), mesh(&b.positions, &b.triangles, v.colour, 90));
+            row(&path(k), mesh(&b.positions, &b.triangles, v.colour, 90));
             drawn = k + 1;
         }
         for k in bodies.len().max(drawn)..shown[job.vessel] {
-            row(path(k), clear());
+            row(&path(k), clear());
         }
         if bodies.is_empty() && shown[job.vessel] > 0 && !compound {
-            row(v.path.clone(), clear());
+            row(&v.path, clear());
         }
         shown[job.vessel] = bodies.len();
     }
     cols.flush(rec).map_err(|e| e.to_string())
+}
+
+/// A free surface's row: its outline and holes (closed strips, darker) and its fill, in `colour`.
+fn surface_row(surface: &crate::surface::Surface, colour: [u8; 3]) -> Vec<rerun::SerializedComponentBatch> {
+    let strips: Vec<Vec<[f32; 3]>> = std::iter::once(&surface.outline)
+        .chain(surface.holes.iter())
+        .map(|ring| ring.iter().chain(ring.first()).map(|p| super::recorder::v3(*p)).collect())
+        .collect();
+    let outline = rerun::LineStrips3D::new(strips).with_colors([super::recorder::darker(colour)]).with_radii([0.04f32]);
+    let mut row = rerun::AsComponents::as_serialized_batches(&outline);
+    row.extend(mesh(&surface.positions, &surface.triangles, colour, 150));
+    row
 }

@@ -198,6 +198,8 @@ pub struct Recorder {
     ids: Vec<String>,
     streams: Streams,
     last: Vec<Last>,
+    /// Per convex vessel, whether the last surface sent to the drawing thread had a sheet (a
+    /// later one without is sent too, to clear it).
     surface_shown: Vec<bool>,
     /// Per vessel, its parts (a convex vessel: 0): `plots/vessels/{id}/parts/{k}/volume`.
     parts: Vec<usize>,
@@ -580,16 +582,16 @@ impl Recorder {
             liquid_mark: vec![None; session.vessels.len()],
             visible: visible_change(&bounds),
         };
-        if drawing.liquid_body {
-            let drawn = (session.vessels.iter().enumerate())
-                .map(|(j, sv)| liquid::Drawn {
-                    vessel: sv.vessel.clone(),
-                    path: r.paths[j].liquid.clone(),
-                    colour: r.vessel_colour(j),
-                })
-                .collect();
-            *r.drawer.borrow_mut() = Some(liquid::Drawer::start(r.rec.clone(), drawn, live)?);
-        }
+        // The drawing thread cuts the liquid solids and the convex vessels' surfaces.
+        let drawn = (session.vessels.iter().enumerate())
+            .map(|(j, sv)| liquid::Drawn {
+                vessel: sv.vessel.clone(),
+                path: r.paths[j].liquid.clone(),
+                surface: r.paths[j].surface.clone(),
+                colour: r.vessel_colour(j),
+            })
+            .collect();
+        *r.drawer.borrow_mut() = Some(liquid::Drawer::start(r.rec.clone(), drawn, live)?);
         r.statics(session, name, bundle)?;
         r.style_series(&shown)?;
         r.table_statics(world)?;
@@ -598,6 +600,7 @@ impl Recorder {
             r.event(Level::Info, &note)?;
         }
         r.frame(world, None)?;
+        r.rec.flush_async().map_err(rr)?;
         Ok(r)
     }
 
@@ -1002,26 +1005,14 @@ impl Recorder {
             return self.log_bodies(world, j, c);
         }
         let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
-        let path = self.paths[j].surface.clone();
-        let (c, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
-        match crate::surface::free(world, j) {
-            Some(surface) => {
-                let strips: Vec<Vec<[f32; 3]>> = std::iter::once(&surface.outline)
-                    .chain(surface.holes.iter())
-                    .map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect())
-                    .collect();
-                // Outline and fill in one row.
-                let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
-                let mut row = rerun::AsComponents::as_serialized_batches(&outline);
-                row.extend(mesh(&surface.positions, &surface.triangles, c, 150));
-                self.row_batches(&path, row);
-                self.surface_shown[j] = true;
+        // Cut and logged by the drawing thread (a section of the cavity's mesh and its fill: the
+        // paper scene's bowl of 8 190 triangles made them 40% of its logging on this thread).
+        let sheet = crate::surface::sheet(world, j);
+        if sheet.is_some() || self.surface_shown[j] {
+            self.surface_shown[j] = sheet.is_some();
+            if let Some(d) = self.drawer.borrow().as_ref() {
+                d.surface(world.frame as i64, world.time(), j, sheet)?;
             }
-            None if self.surface_shown[j] => {
-                self.row(&path, &rerun::Clear::flat());
-                self.surface_shown[j] = false;
-            }
-            None => {}
         }
         self.last[j].surface = Some(mark);
         if self.weir[j] {

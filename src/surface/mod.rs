@@ -8,7 +8,10 @@ use glam::DVec3;
 pub use crate::vessel::polygon::{clip_convex, fan, triangulate};
 pub use body::{Body, Cut, cut, liquid};
 
+use crate::pose::Pose;
 use crate::simulation::World;
+use crate::vessel::Vessel;
+use crate::vessel::functions::VesselAt;
 
 /// A free surface in its vessel's frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,20 +29,62 @@ pub struct Surface {
 /// Vessel `j`'s free surface, or `None` when it holds nothing (or is flooded, or the section is
 /// degenerate). Always from the exact geometry.
 pub fn free(world: &World, j: usize) -> Option<Surface> {
+    sheet(world, j)?.surface(world.view(j).exact(), |k| &world.session.vessels[k].vessel)
+}
+
+/// What vessel `j`'s free surface is cut from at one moment: its up and level, and where each
+/// vessel dipped into it meets the surface plane, the vessels named by index, so that the
+/// cutting ([`Sheet::surface`]) can run later, or on another thread, against the same vessels.
+/// Making it takes no section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sheet {
+    vessel: usize,
+    up: DVec3,
+    level: f64,
+    dips: Vec<Dip>,
+}
+
+/// A vessel dipped into a surface: the plane in its own frame (`up`, `level` above its C), and
+/// its pose and the container's, which place its section in the container's frame.
+#[derive(Clone, Debug, PartialEq)]
+struct Dip {
+    vessel: usize,
+    up: DVec3,
+    level: f64,
+    /// Its view's up is `up`: its outer section is the view's (its cavity's, with thin walls).
+    along: bool,
+    pose: Pose,
+    container: Pose,
+}
+
+/// What vessel `j`'s free surface is cut from ([`Sheet`]), or `None` when it has none.
+pub fn sheet(world: &World, j: usize) -> Option<Sheet> {
     let st = &world.vessels[j];
     if !st.has_surface() {
         return None;
     }
-    let at = world.view(j).exact();
     let level = st.surface_level();
-    let outline = at.section(level);
-    if outline.len() < 3 {
-        return None;
+    Some(Sheet { vessel: j, up: world.view(j).up(), level, dips: dips(world, j, level) })
+}
+
+impl Sheet {
+    /// Its up (the surface normal), vessel frame.
+    pub fn up(&self) -> DVec3 {
+        self.up
     }
-    let up = at.up();
-    let holes = holes_in(world, j, level, &outline);
-    let (positions, triangles) = triangulate(&outline, &holes, up);
-    Some(Surface { outline, holes, positions, triangles })
+
+    /// The surface, cut from `vessel(k)`'s hulls, `at` being the vessel's exact functions at
+    /// [`Sheet::up`] (`vessel.at_up(up)`, or a view's): `None` when the section is degenerate.
+    pub fn surface<'v>(&self, at: &VesselAt, vessel: impl Fn(usize) -> &'v Vessel) -> Option<Surface> {
+        debug_assert_eq!(at.up(), self.up);
+        let outline = at.section(self.level);
+        if outline.len() < 3 {
+            return None;
+        }
+        let holes = cut_holes(&self.dips, vessel, &outline, self.up);
+        let (positions, triangles) = triangulate(&outline, &holes, self.up);
+        Some(Surface { outline, holes, positions, triangles })
+    }
 }
 
 /// The outer sections of the vessels dipped into vessel `j` at its surface (level `height`
@@ -48,29 +93,46 @@ pub fn free(world: &World, j: usize) -> Option<Surface> {
 /// compound vessel gives one section per outer solid (its parts, or its parts grown by its
 /// walls): convex pieces that touch where the parts meet, whose union is its section.
 pub fn holes_in(world: &World, j: usize, height: f64, outline: &[DVec3]) -> Vec<Vec<DVec3>> {
-    let st = &world.vessels[j];
     let up = world.view(j).up();
+    cut_holes(&dips(world, j, height), |k| &world.session.vessels[k].vessel, outline, up)
+}
+
+/// Where each vessel dipped into vessel `j` meets its surface plane (level `height` relative to
+/// its C, along its surface normal).
+fn dips(world: &World, j: usize, height: f64) -> Vec<Dip> {
+    let st = &world.vessels[j];
     // The surface plane (world): its normal and a point on it.
     let normal = DVec3::from(st.normal);
     let on = st.pose.center + normal * height;
+    world
+        .dipped_into(j)
+        .map(|(k, other)| {
+            // The plane in vessel k's frame: along `up_k`, at `level` above its C.
+            let up = other.pose.rotation.inverse() * normal;
+            let level = normal.dot(on - other.pose.center);
+            Dip { vessel: k, up, level, along: world.view(k).up() == up, pose: other.pose, container: st.pose }
+        })
+        .collect()
+}
+
+/// The dipped vessels' sections at `dips`, in the container's frame, clipped to `outline` (up
+/// `up`).
+fn cut_holes<'v>(dips: &[Dip], vessel: impl Fn(usize) -> &'v Vessel, outline: &[DVec3], up: DVec3) -> Vec<Vec<DVec3>> {
     let mut holes: Vec<Vec<DVec3>> = Vec::new();
-    for (k, other) in world.dipped_into(j) {
-        let (vessel, view) = (&world.session.vessels[k].vessel, world.view(k));
-        // The plane in vessel k's frame: along `up_k`, at `level` above its C.
-        let up_k = other.pose.rotation.inverse() * normal;
-        let level = normal.dot(on - other.pose.center);
+    for d in dips {
+        let vessel = vessel(d.vessel);
         let sections: Vec<Vec<DVec3>> = match vessel.compound() {
             Some(c) => c
                 .outer_solids()
                 .into_iter()
                 .filter(|(_, negative)| !negative)
-                .map(|(h, _)| crate::vessel::functions::hull_section(h, up_k, level))
+                .map(|(h, _)| crate::vessel::functions::hull_section(h, d.up, d.level))
                 .collect(),
-            None if view.up() == up_k => vec![view.exact().outer_section(level)],
-            None => vec![crate::vessel::functions::hull_section(&vessel.outer, up_k, level)],
+            None if d.along => vec![vessel.at_up(d.up).outer_section(d.level)],
+            None => vec![crate::vessel::functions::hull_section(&vessel.outer, d.up, d.level)],
         };
         for section in sections {
-            let hole: Vec<DVec3> = section.into_iter().map(|p| st.pose.to_local(other.pose.to_world(p))).collect();
+            let hole: Vec<DVec3> = section.into_iter().map(|p| d.container.to_local(d.pose.to_world(p))).collect();
             let hole = clip_convex(&hole, outline, up);
             if hole.len() >= 3 {
                 holes.push(hole);

@@ -396,6 +396,12 @@ fn the_drawn_free_surface_has_every_dipped_vessel_cut_out() {
             let Some(surface) = decant::surface::free(world, 0) else { return Ok(()) };
             let (at, st) = (world.view(0).exact(), &world.vessels[0]);
             let up = at.up();
+            // The drawing thread's cut: the sheet against the vessel's own functions made afresh
+            // (not the run's view), the dipped vessels' sections from their hulls.
+            let sheet = decant::surface::sheet(world, 0).expect("a surface has a sheet");
+            let fresh = world.session.vessels[0].vessel.at_up(sheet.up());
+            let drawn = sheet.surface(&fresh, |k| &world.session.vessels[k].vessel);
+            assert_eq!(drawn.as_ref(), Some(&surface), "frame {}: the sheet's surface", world.frame);
             let mut fill = 0.0;
             for t in &surface.triangles {
                 let [a, b, c] = t.map(|i| surface.positions[i as usize]);
