@@ -484,7 +484,8 @@ def speed(b, meta):
         recorder decides when a vessel's solids are due and what they are cut from
         (`surface::Cut`, no clipping), and a drawing thread cuts them and logs the meshes at that
         frame's times, in order (`src/logging/liquid.rs`): the meshes are the same, the work moves
-        to the second core, and finishing waits for the queue. What is left is the second core's
+        to the second core, and finishing waits for the queue. The convex vessels' free surfaces
+        are cut there too, from a `surface::Sheet`. What is left is the second core's
         share: cutting the solids of the paper's"""
     solid += f" {grouped(hemi['triangles'])}-triangle hemisphere" if hemi else " hemisphere"
     solid += """ and serialising them (their two large columns built as Arrow arrays from flat
