@@ -177,6 +177,11 @@ impl Columns {
         Ok(())
     }
 
+    /// The entity path of series `slot`.
+    pub fn path(&self, slot: Slot) -> &EntityPath {
+        &self.series[slot].path
+    }
+
     /// The current (frame, sim_time s).
     pub fn now(&self) -> (i64, f64) {
         self.now

@@ -1,5 +1,6 @@
 //! The recorder: a read-only pass over the world and each step's report, turned into Rerun calls (entity paths are a contract, see README.md).
 
+use super::columns::{Columns, Kind, Slot};
 use super::*;
 use crate::logging::bundle::Bundle;
 use crate::plan::{Plan, Streams};
@@ -101,6 +102,34 @@ impl SurfaceMark {
         }
     }
 
+    /// Whether vessel `j`'s mark now ([`SurfaceMark::of`]) would equal `self`, made without
+    /// one (a vessel at rest costs no allocation a frame).
+    fn matches(&self, world: &World, j: usize) -> bool {
+        let st = &world.vessels[j];
+        if self.holds != st.has_surface() || self.up != world.view(j).up() || self.upheld != st.upheld {
+            return false;
+        }
+        let bodies = match world.session.vessels[j].vessel.kind {
+            crate::vessel::Kind::Compound(_) => {
+                self.levels.len() == st.bodies.len()
+                    && self.parts.len() == st.bodies.len()
+                    && st.bodies.iter().zip(&self.levels).all(|(b, &l)| b.level == l)
+                    && st.bodies.iter().zip(&self.parts).all(|(b, p)| &b.parts == p)
+            }
+            crate::vessel::Kind::Convex => {
+                self.levels.len() == 1 && self.levels[0] == st.surface_level() && self.parts.is_empty()
+            }
+        };
+        if !bodies {
+            return false;
+        }
+        let inv = st.pose.rotation.inverse();
+        let mut dips = world.dipped_into(j);
+        self.dips.iter().all(|d| {
+            dips.next().is_some_and(|(k, o)| *d == (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation))
+        }) && dips.next().is_none()
+    }
+
     /// Whether a surface drawn at `self` should be drawn again at `now`, for a vessel of radius
     /// `r`, when a change of `visible` cm shows: at once when it gains or loses its surface, its
     /// bodies or the vessels dipped in change, and on the last frame (`last`) if anything
@@ -143,50 +172,53 @@ pub(super) struct Last {
     surface: Option<SurfaceMark>,
 }
 
-/// A vessel's entity paths, parsed once.
+/// A vessel's entity paths, parsed once, and its scalar series' slots (resolved once: a lookup
+/// a scalar was a fifth of a frame's logging at rest).
 pub(super) struct Paths {
     transform: rerun::EntityPath,
     surface: rerun::EntityPath,
     liquid: rerun::EntityPath,
-    volume: rerun::EntityPath,
-    fill: rerun::EntityPath,
-    parts: Vec<rerun::EntityPath>,
-    height: rerun::EntityPath,
-    max_volume: rerun::EntityPath,
-    displaced: rerun::EntityPath,
-    head: rerun::EntityPath,
-    outflow_rate: rerun::EntityPath,
+    volume: Slot,
+    fill: Slot,
+    parts: Vec<Slot>,
+    height: Slot,
+    max_volume: Slot,
+    displaced: Slot,
+    head: Slot,
+    outflow_rate: Slot,
     wetted: rerun::EntityPath,
-    iterations: rerun::EntityPath,
-    residual: rerun::EntityPath,
+    iterations: Slot,
+    residual: Slot,
     convergence: rerun::EntityPath,
     lut_slice: rerun::EntityPath,
     lut_level: rerun::EntityPath,
-    lut_error: rerun::EntityPath,
+    lut_error: Slot,
 }
 
 impl Paths {
-    fn new(id: &str, parts: usize) -> Paths {
+    /// Vessel `id`'s (with `parts` parts), its scalar series made in `cols`.
+    fn new(id: &str, parts: usize, cols: &mut Columns) -> Paths {
         let p = |s: String| rerun::EntityPath::from(s);
+        let mut slot = |s: String| cols.slot(&rerun::EntityPath::from(s), Kind::Scalars);
         Paths {
-            fill: p(format!("plots/vessels/{id}/fill")),
-            parts: (0..parts).map(|k| p(format!("plots/vessels/{id}/parts/{k}/volume"))).collect(),
+            fill: slot(format!("plots/vessels/{id}/fill")),
+            parts: (0..parts).map(|k| slot(format!("plots/vessels/{id}/parts/{k}/volume"))).collect(),
+            volume: slot(format!("plots/vessels/{id}/volume")),
+            height: slot(format!("plots/vessels/{id}/height")),
+            max_volume: slot(format!("plots/vessels/{id}/max_volume")),
+            displaced: slot(format!("plots/vessels/{id}/displaced")),
+            head: slot(format!("plots/vessels/{id}/head")),
+            outflow_rate: slot(format!("plots/vessels/{id}/outflow_rate")),
+            iterations: slot(format!("solver/uphold/{id}/iterations")),
+            residual: slot(format!("solver/uphold/{id}/residual")),
+            lut_error: slot(format!("lut/{id}/error")),
             transform: p(format!("world/vessels/{id}")),
             surface: p(format!("world/vessels/{id}/surface")),
             liquid: p(format!("world/vessels/{id}/liquid")),
-            volume: p(format!("plots/vessels/{id}/volume")),
-            height: p(format!("plots/vessels/{id}/height")),
-            max_volume: p(format!("plots/vessels/{id}/max_volume")),
-            displaced: p(format!("plots/vessels/{id}/displaced")),
-            head: p(format!("plots/vessels/{id}/head")),
-            outflow_rate: p(format!("plots/vessels/{id}/outflow_rate")),
             wetted: p(format!("world/vessels/{id}/wetted")),
-            iterations: p(format!("solver/uphold/{id}/iterations")),
-            residual: p(format!("solver/uphold/{id}/residual")),
             convergence: p(format!("solver/uphold/{id}/convergence")),
             lut_slice: p(format!("lut/{id}/slice")),
             lut_level: p(format!("lut/{id}/level")),
-            lut_error: p(format!("lut/{id}/error")),
         }
     }
 }
@@ -211,6 +243,8 @@ pub struct Recorder {
     samples: RefCell<std::collections::HashMap<rerun::EntityPath, Vec<(f64, f64)>>>,
     /// Frames between those samples.
     sample_every: u64,
+    /// This frame is one of them.
+    sampling: std::cell::Cell<bool>,
     /// Per compound vessel, the body surfaces drawn at the last change, and the body series
     /// styled so far.
     bodies_shown: Vec<usize>,
@@ -218,17 +252,17 @@ pub struct Recorder {
     /// Per vessel, whether its surface swings or follows g − a (its streams are logged).
     swinging: Vec<bool>,
     paths: Vec<Paths>,
-    liquid: [rerun::EntityPath; 5],
+    liquid: [Slot; 5],
     particles_logged: bool,
     /// Per vessel, the orientation its table slice was last logged at.
     lut_turn: RefCell<Vec<Option<[f64; 4]>>>,
     /// Most particles drawn per frame; beyond it every k-th is (the true count is still logged).
     particle_budget: usize,
     sampling_said: bool,
-    particle_count: rerun::EntityPath,
+    particle_count: Slot,
     particles_path: rerun::EntityPath,
     /// The per-frame rows held back, sent as columns ([`super::columns`]).
-    cols: RefCell<super::columns::Columns>,
+    cols: RefCell<Columns>,
     /// Where the recording is saved, if it is a file.
     pub path: Option<PathBuf>,
     /// The 3-D view's eye (kept for the layout sent at the end).
@@ -546,7 +580,10 @@ impl Recorder {
                 &eye,
             )?;
         }
-        let paths = ids.iter().zip(&parts).map(|(id, &n)| Paths::new(id, n)).collect();
+        let mut cols = Columns::new(live);
+        let paths = ids.iter().zip(&parts).map(|(id, &n)| Paths::new(id, n, &mut cols)).collect();
+        let liquid = LIQUID.map(|n| cols.slot(&rerun::EntityPath::from(format!("plots/liquid/{n}")), Kind::Scalars));
+        let particle_count = cols.slot(&rerun::EntityPath::from("plots/particles/airborne"), Kind::Scalars);
         let mut r = Recorder {
             rec,
             memory,
@@ -561,15 +598,16 @@ impl Recorder {
             activity: RefCell::new(world.vessels.iter().map(|v| (0.0, v.volume)).collect()),
             samples: RefCell::new(std::collections::HashMap::new()),
             sample_every: (bundle.frames / LEGEND_SAMPLES).max(1),
+            sampling: std::cell::Cell::new(false),
             paths,
-            liquid: LIQUID.map(|n| rerun::EntityPath::from(format!("plots/liquid/{n}"))),
+            liquid,
             particles_logged: false,
             lut_turn: RefCell::new(vec![None; session.vessels.len()]),
             particle_budget: drawing.particle_budget.max(1),
             sampling_said: false,
-            particle_count: rerun::EntityPath::from("plots/particles/airborne"),
+            particle_count,
             particles_path: rerun::EntityPath::from("world/particles"),
-            cols: RefCell::new(super::columns::Columns::new(live)),
+            cols: RefCell::new(cols),
             path,
             eye,
             solver_logged: std::cell::Cell::new(false),
@@ -755,7 +793,7 @@ impl Recorder {
                 .with_radii([0.08f32])
                 .with_colors([[255, 60, 60]]),
         );
-        self.scalar(&self.paths[j].lut_error, table - exact);
+        self.put(self.paths[j].lut_error, table - exact);
         Ok(())
     }
 
@@ -763,6 +801,7 @@ impl Recorder {
     /// liquid accounting, the particles, and the step's solver figures and events.
     pub fn frame(&mut self, world: &World, report: Option<&StepReport>) -> Result<(), LogError> {
         self.cols.borrow_mut().begin(&self.rec, world.frame as i64, world.time())?;
+        self.sampling.set(world.frame.is_multiple_of(self.sample_every));
         for j in 0..world.vessels.len() {
             if self.streams.tables {
                 self.log_table(world, j)?;
@@ -796,7 +835,7 @@ impl Recorder {
         let paths = &self.paths[j];
         let q = st.pose.rotation;
         let mut cols = self.cols.borrow_mut();
-        let slot = cols.slot(&paths.transform, super::columns::Kind::Transforms);
+        let slot = cols.slot(&paths.transform, Kind::Transforms);
         cols.transform(slot, v3(st.pose.center), q.as_quat().to_array());
         // The overflow point is a rim vertex (or a part's): drawn at the vessel's own entity (in
         // its frame), in the transform's row, when it moves.
@@ -1024,6 +1063,9 @@ impl Recorder {
     /// Vessel `j`'s surface as it is now, if it is due to be drawn ([`SurfaceMark::due`], a
     /// change of [`Recorder::visible`] cm).
     fn surface_due(&self, world: &World, j: usize) -> Option<SurfaceMark> {
+        if self.last[j].surface.as_ref().is_some_and(|m| m.matches(world, j)) {
+            return None;
+        }
         let now = SurfaceMark::of(world, j);
         let r = world.session.vessels[j].vessel.radius;
         let last = world.frame >= world.session.frames;
@@ -1043,8 +1085,8 @@ impl Recorder {
             world.drained(),
             world.conservation_error(),
         ];
-        for (path, value) in self.liquid.iter().zip(values) {
-            self.scalar(path, value);
+        for (&slot, value) in self.liquid.iter().zip(values) {
+            self.put(slot, value);
         }
     }
 
@@ -1052,7 +1094,7 @@ impl Recorder {
     fn log_particles(&mut self, world: &World) -> Result<(), LogError> {
         let p = &world.particles;
         if self.streams.particles {
-            self.scalar(&self.particle_count, p.len() as f64);
+            self.put(self.particle_count, p.len() as f64);
         }
         if p.is_empty() && !self.particles_logged {
             return Ok(());
@@ -1101,9 +1143,9 @@ impl Recorder {
         for u in &report.upholds {
             let paths = &self.paths[u.container];
             let its = &u.solve.iterates;
-            self.scalar(&paths.iterations, its.len() as f64);
+            self.put(paths.iterations, its.len() as f64);
             let last = its.last().map(|i| i.residual.abs()).unwrap_or(0.0);
-            self.scalar(&paths.residual, last);
+            self.put(paths.residual, last);
             let curve: Vec<[f32; 2]> = its
                 .iter()
                 .enumerate()
@@ -1120,8 +1162,8 @@ impl Recorder {
     fn log_plots(&self, world: &World, j: usize) {
         let st = &world.vessels[j];
         let paths = &self.paths[j];
-        self.scalar(&paths.volume, st.volume);
-        self.scalar(&paths.fill, st.volume / world.session.vessels[j].vessel.capacity());
+        self.put(paths.volume, st.volume);
+        self.put(paths.fill, st.volume / world.session.vessels[j].vessel.capacity());
         {
             let mut a = self.activity.borrow_mut();
             a[j].0 += (st.volume - a[j].1).abs();
@@ -1139,17 +1181,17 @@ impl Recorder {
                 }
             }
             for (k, v) in held.into_iter().enumerate() {
-                self.scalar(&paths.parts[k], v);
+                self.put(paths.parts[k], v);
             }
         }
-        self.scalar(&paths.height, st.height);
-        self.scalar(&paths.max_volume, st.max_volume);
+        self.put(paths.height, st.height);
+        self.put(paths.max_volume, st.max_volume);
         if self.logs(j, "displaced") {
-            self.scalar(&paths.displaced, st.displaced);
+            self.put(paths.displaced, st.displaced);
         }
         if self.logs(j, "head") {
-            self.scalar(&paths.head, st.head);
-            self.scalar(&paths.outflow_rate, st.outflow_rate);
+            self.put(paths.head, st.head);
+            self.put(paths.outflow_rate, st.outflow_rate);
         }
         for (k, b) in st.bodies.iter().enumerate() {
             let base = format!("plots/vessels/{}/bodies/{k}", self.ids[j]);
@@ -1177,14 +1219,21 @@ impl Recorder {
         Ok(())
     }
 
-    /// One scalar at the current frame, held back and sent with its series as a column.
+    /// One scalar at the current frame into the series at `path`, held back and sent with it as
+    /// a column (a series whose path is made at the frame; the fixed ones are [`Recorder::put`]).
     fn scalar(&self, path: &rerun::EntityPath, value: f64) {
+        let slot = self.cols.borrow_mut().slot(path, Kind::Scalars);
+        self.put(slot, value);
+    }
+
+    /// One scalar at the current frame into series `slot` (kept too when the frame is one of the
+    /// legends' samples).
+    fn put(&self, slot: Slot, value: f64) {
         let mut cols = self.cols.borrow_mut();
-        let (frame, time) = cols.now();
-        if (frame as u64).is_multiple_of(self.sample_every) && value.is_finite() {
-            self.samples.borrow_mut().entry(path.clone()).or_default().push((time, value));
+        if self.sampling.get() && value.is_finite() {
+            let time = cols.now().1;
+            self.samples.borrow_mut().entry(cols.path(slot).clone()).or_default().push((time, value));
         }
-        let slot = cols.slot(path, super::columns::Kind::Scalars);
         cols.scalar(slot, value);
     }
 
@@ -1196,7 +1245,7 @@ impl Recorder {
     /// One row of component batches at `path` at the current frame.
     fn row_batches(&self, path: &rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>) {
         let mut cols = self.cols.borrow_mut();
-        let slot = cols.slot(path, super::columns::Kind::Rows);
+        let slot = cols.slot(path, Kind::Rows);
         cols.row(slot, batches);
     }
 
@@ -1365,5 +1414,59 @@ pub fn describe(e: &Event, ids: &[String]) -> String {
                 ids[vessel], ids[container]
             )
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulation::Observer;
+
+    /// What the frame before left, and how often a mark stayed and changed.
+    #[derive(Default)]
+    struct Check {
+        last: Vec<Option<SurfaceMark>>,
+        equal: usize,
+        differ: usize,
+    }
+
+    impl Observer<crate::Error> for Check {
+        fn after_step(&mut self, world: &World, _: &StepReport) -> Result<(), crate::Error> {
+            self.last.resize(world.vessels.len(), None);
+            for j in 0..world.vessels.len() {
+                let now = SurfaceMark::of(world, j);
+                assert!(now.matches(world, j), "frame {}, vessel {j}: its own mark", world.frame);
+                if let Some(before) = self.last[j].take() {
+                    let same = before == now;
+                    assert_eq!(before.matches(world, j), same, "frame {}, vessel {j}", world.frame);
+                    if same { self.equal += 1 } else { self.differ += 1 }
+                }
+                self.last[j] = Some(now);
+            }
+            Ok(())
+        }
+    }
+
+    /// `SurfaceMark::matches` (no mark made) says what comparing a new mark says, at every frame
+    /// and vessel of runs with vessels dipped in (convex and compound) and compound bodies that
+    /// form and merge: against the mark of the frame before, and against its own frame's.
+    #[test]
+    fn a_surface_mark_matches_the_world_exactly_when_a_new_mark_equals_it() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings");
+        let mut check = Check::default();
+        let names = [
+            "catch_hold_spill.json",
+            "uphold.json",
+            "bottle_dip.json",
+            "tray_fill.json",
+            "stability/several_dipped.json",
+        ];
+        for name in names {
+            let s = crate::session::file::load(&dir.join(name)).unwrap();
+            let mut run = crate::prepare(&s, &crate::Setup::frames(s.frames)).unwrap();
+            check.last.clear();
+            run.run(&mut [&mut check]).unwrap();
+        }
+        assert!(check.equal > 100 && check.differ > 100, "{} equal, {} changed", check.equal, check.differ);
     }
 }
