@@ -132,7 +132,25 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
     // heights along up: the paper scene's bowl draws its level rising at one tilt).
     let mut at: Vec<Option<crate::vessel::functions::VesselAt>> = (0..vessels.len()).map(|_| None).collect();
     let mut cols = Columns::new(live);
-    for message in rx {
+    // With a viewer attached, what is held goes out once no job has come for LIVE_LAG_S (the
+    // last surface of a motion is not held until the next one).
+    let lag = std::time::Duration::from_secs_f64(super::columns::LIVE_LAG_S);
+    loop {
+        let message = if live {
+            match rx.recv_timeout(lag) {
+                Ok(m) => m,
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    cols.flush(rec).map_err(|e| e.to_string())?;
+                    continue;
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        } else {
+            match rx.recv() {
+                Ok(m) => m,
+                Err(_) => break,
+            }
+        };
         let job = match message {
             Message::Draw(job) => job,
             Message::Sync(done) => {

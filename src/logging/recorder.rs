@@ -273,7 +273,7 @@ pub struct Recorder {
     faucets: usize,
     /// Whether the held liquid is drawn as a solid (`world/vessels/{id}/liquid`).
     liquid_body: bool,
-    /// The thread drawing the liquid solids (`None`: not drawn).
+    /// The thread drawing the liquid solids and the convex vessels' surfaces (started at open).
     drawer: RefCell<Option<liquid::Drawer>>,
     /// Per vessel, whether its series' names and colours are logged ([`Recorder::style_series`]).
     styled: RefCell<Vec<bool>>,
