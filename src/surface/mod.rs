@@ -128,8 +128,11 @@ fn cut_holes<'v>(dips: &[Dip], vessel: impl Fn(usize) -> &'v Vessel, outline: &[
                 .filter(|(_, negative)| !negative)
                 .map(|(h, _)| crate::vessel::functions::hull_section(h, d.up, d.level))
                 .collect(),
-            None if d.along => vec![vessel.at_up(d.up).outer_section(d.level)],
-            None => vec![crate::vessel::functions::hull_section(&vessel.outer, d.up, d.level)],
+            None => {
+                // Along its view's up, its view's outer section: the cavity's with thin walls.
+                let hull = if d.along && vessel.thickness == 0.0 { &vessel.cavity } else { &vessel.outer };
+                vec![crate::vessel::functions::hull_section(hull, d.up, d.level)]
+            }
         };
         for section in sections {
             let hole: Vec<DVec3> = section.into_iter().map(|p| d.container.to_local(d.pose.to_world(p))).collect();
