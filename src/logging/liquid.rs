@@ -13,6 +13,7 @@ use std::sync::mpsc;
 use rerun::RecordingStream;
 
 use super::columns::{Columns, Kind};
+use super::recorder::surface_row;
 use super::{LogError, mesh, rr};
 use crate::surface::{Cut, Sheet};
 use crate::vessel::Vessel;
@@ -133,23 +134,17 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
     let mut at: Vec<Option<crate::vessel::functions::VesselAt>> = (0..vessels.len()).map(|_| None).collect();
     let mut cols = Columns::new(live);
     // With a viewer attached, what is held goes out once no job has come for LIVE_LAG_S (the
-    // last surface of a motion is not held until the next one).
-    let lag = std::time::Duration::from_secs_f64(super::columns::LIVE_LAG_S);
+    // last surface of a motion is not held until the next one); without, it waits on.
+    use std::time::Duration;
+    let wait = if live { Duration::from_secs_f64(super::columns::LIVE_LAG_S) } else { Duration::MAX };
     loop {
-        let message = if live {
-            match rx.recv_timeout(lag) {
-                Ok(m) => m,
-                Err(mpsc::RecvTimeoutError::Timeout) => {
-                    cols.flush(rec).map_err(|e| e.to_string())?;
-                    continue;
-                }
-                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        let message = match rx.recv_timeout(wait) {
+            Ok(m) => m,
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                cols.flush(rec).map_err(|e| e.to_string())?;
+                continue;
             }
-        } else {
-            match rx.recv() {
-                Ok(m) => m,
-                Err(_) => break,
-            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
         };
         let job = match message {
             Message::Draw(job) => job,
@@ -178,8 +173,9 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
                     s.surface(at, |k| &vessels[k].vessel)
                 });
                 match surface {
-                    Some(surface) => {
-                        row(&v.surface, surface_row(&surface, v.colour));
+                    Some(s) => {
+                        let rings = std::iter::once(&s.outline).chain(&s.holes);
+                        row(&v.surface, surface_row(rings, &s.positions, &s.triangles, v.colour));
                         *shown = true;
                     }
                     None if *shown => {
@@ -213,16 +209,4 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
         shown[job.vessel] = bodies.len();
     }
     cols.flush(rec).map_err(|e| e.to_string())
-}
-
-/// A free surface's row: its outline and holes (closed strips, darker) and its fill, in `colour`.
-fn surface_row(surface: &crate::surface::Surface, colour: [u8; 3]) -> Vec<rerun::SerializedComponentBatch> {
-    let strips: Vec<Vec<[f32; 3]>> = std::iter::once(&surface.outline)
-        .chain(surface.holes.iter())
-        .map(|ring| ring.iter().chain(ring.first()).map(|p| super::recorder::v3(*p)).collect())
-        .collect();
-    let outline = rerun::LineStrips3D::new(strips).with_colors([super::recorder::darker(colour)]).with_radii([0.04f32]);
-    let mut row = rerun::AsComponents::as_serialized_batches(&outline);
-    row.extend(mesh(&surface.positions, &surface.triangles, colour, 150));
-    row
 }

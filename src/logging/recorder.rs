@@ -81,24 +81,14 @@ impl SurfaceMark {
     /// Vessel `j`'s mark now.
     fn of(world: &World, j: usize) -> SurfaceMark {
         let st = &world.vessels[j];
-        let (levels, parts) = match world.session.vessels[j].vessel.kind {
-            crate::vessel::Kind::Compound(_) => {
-                (st.bodies.iter().map(|b| b.level).collect(), st.bodies.iter().map(|b| b.parts.clone()).collect())
-            }
-            crate::vessel::Kind::Convex => (vec![st.surface_level()], Vec::new()),
-        };
-        let inv = st.pose.rotation.inverse();
         SurfaceMark {
             time: At(world.time()),
             holds: st.has_surface(),
             up: world.view(j).up(),
-            levels,
-            parts,
+            levels: Self::levels(world, j).collect(),
+            parts: Self::parts(world, j).cloned().collect(),
             upheld: st.upheld,
-            dips: world
-                .dipped_into(j)
-                .map(|(k, o)| (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation))
-                .collect(),
+            dips: Self::dips(world, j).collect(),
         }
     }
 
@@ -106,28 +96,33 @@ impl SurfaceMark {
     /// one (a vessel at rest costs no allocation a frame).
     fn matches(&self, world: &World, j: usize) -> bool {
         let st = &world.vessels[j];
-        if self.holds != st.has_surface() || self.up != world.view(j).up() || self.upheld != st.upheld {
-            return false;
-        }
-        let bodies = match world.session.vessels[j].vessel.kind {
-            crate::vessel::Kind::Compound(_) => {
-                self.levels.len() == st.bodies.len()
-                    && self.parts.len() == st.bodies.len()
-                    && st.bodies.iter().zip(&self.levels).all(|(b, &l)| b.level == l)
-                    && st.bodies.iter().zip(&self.parts).all(|(b, p)| &b.parts == p)
-            }
-            crate::vessel::Kind::Convex => {
-                self.levels.len() == 1 && self.levels[0] == st.surface_level() && self.parts.is_empty()
-            }
-        };
-        if !bodies {
-            return false;
-        }
+        self.holds == st.has_surface()
+            && self.up == world.view(j).up()
+            && self.upheld == st.upheld
+            && self.levels.iter().copied().eq(Self::levels(world, j))
+            && self.parts.iter().eq(Self::parts(world, j))
+            && self.dips.iter().copied().eq(Self::dips(world, j))
+    }
+
+    /// Vessel `j`'s levels: per body of a compound vessel, or a convex one's surface level.
+    fn levels<'w>(world: &'w World, j: usize) -> impl Iterator<Item = f64> + 'w {
+        let st = &world.vessels[j];
+        let compound = world.session.vessels[j].vessel.is_compound();
+        let bodies = st.bodies.iter().filter(move |_| compound).map(|b| b.level);
+        bodies.chain((!compound).then(|| st.surface_level()))
+    }
+
+    /// A compound vessel `j`'s bodies' parts (a convex one: none).
+    fn parts<'w>(world: &'w World, j: usize) -> impl Iterator<Item = &'w Vec<usize>> + 'w {
+        let compound = world.session.vessels[j].vessel.is_compound();
+        world.vessels[j].bodies.iter().filter(move |_| compound).map(|b| &b.parts)
+    }
+
+    /// The vessels dipped into vessel `j`: index, centre and rotation in its frame.
+    fn dips<'w>(world: &'w World, j: usize) -> impl Iterator<Item = (usize, DVec3, glam::DQuat)> + 'w {
+        let st = &world.vessels[j];
         let inv = st.pose.rotation.inverse();
-        let mut dips = world.dipped_into(j);
-        self.dips.iter().all(|d| {
-            dips.next().is_some_and(|(k, o)| *d == (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation))
-        }) && dips.next().is_none()
+        world.dipped_into(j).map(move |(k, o)| (k, inv * (o.pose.center - st.pose.center), inv * o.pose.rotation))
     }
 
     /// Whether a surface drawn at `self` should be drawn again at `now`, for a vessel of radius
@@ -462,6 +457,22 @@ pub(super) fn v3(p: DVec3) -> [f32; 3] {
 /// a `Mesh3D`'s vertex positions, triangle indices and albedo factor. The two large columns are
 /// built as Arrow arrays straight from flat buffers (the archetype's builder serialises element
 /// by element: 140 µs for a liquid solid of 4 900 triangles, against 10–11 µs this way).
+/// A free surface's row: its rings (outlines and holes) as closed strips in the darker shade of
+/// `colour`, and its fill (`positions`, `triangles`) in `colour`.
+pub(super) fn surface_row<'a>(
+    rings: impl Iterator<Item = &'a Vec<DVec3>>,
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    colour: [u8; 3],
+) -> Vec<rerun::SerializedComponentBatch> {
+    let strips: Vec<Vec<[f32; 3]>> =
+        rings.map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect()).collect();
+    let outline = rerun::LineStrips3D::new(strips).with_colors([darker(colour)]).with_radii([0.04f32]);
+    let mut row = rerun::AsComponents::as_serialized_batches(&outline);
+    row.extend(mesh(positions, triangles, colour, 150));
+    row
+}
+
 pub(super) fn mesh(
     vertices: &[DVec3],
     triangles: &[[u32; 3]],
@@ -936,7 +947,7 @@ impl Recorder {
         let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
         let up = world.view(j).up();
         let base = &self.paths[j].surface;
-        let (colour, edge) = (self.vessel_colour(j), darker(self.vessel_colour(j)));
+        let colour = self.vessel_colour(j);
         for (k, b) in st.bodies.iter().enumerate() {
             let sections: Vec<Vec<DVec3>> = b
                 .parts
@@ -959,29 +970,20 @@ impl Recorder {
                 .iter()
                 .map(|ring| upheld.map_or_else(Vec::new, |level| crate::surface::holes_in(world, j, level, ring)))
                 .collect();
-            let strips: Vec<Vec<[f32; 3]>> = sections
-                .iter()
-                .chain(holes.iter().flatten())
-                .map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect())
-                .collect();
             let (mut positions, mut triangles) = (Vec::new(), Vec::new());
             for (ring, holes) in sections.iter().zip(&holes) {
                 let first = positions.len() as u32;
                 let (p, t) = crate::vessel::polygon::triangulate(ring, holes, up);
-                positions.extend(p.iter().map(|p| v3(*p)));
+                positions.extend(p);
                 triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
             }
-            let outline = rerun::LineStrips3D::new(strips).with_colors([edge]).with_radii([0.04f32]);
-            let fill = rerun::Mesh3D::new(positions)
-                .with_triangle_indices(triangles)
-                .with_albedo_factor([colour[0], colour[1], colour[2], 150]);
-            self.row(&path, &[&outline as &dyn rerun::AsComponents, &fill]);
+            let rings = sections.iter().chain(holes.iter().flatten());
+            self.row_batches(&path, surface_row(rings, &positions, &triangles, colour));
         }
         for k in st.bodies.len()..self.bodies_shown[j] {
             self.row(&format!("{base}/{k}").into(), &rerun::Clear::flat());
         }
         self.bodies_shown[j] = st.bodies.len();
-        let colour = self.vessel_colour(j);
         for k in self.bodies_styled[j]..st.bodies.len() {
             let id = &self.ids[j];
             for (name, unit) in [("volume", "cc"), ("height", "cm")] {
