@@ -462,7 +462,15 @@ def speed(b, meta):
                         [[sc["session"], sc["frames"], sc["peak_particles"], f(sc["fps"]), f(sc["ms_per_frame"], 4)]]))
 
     lg = b["logging"]
-    blocks.append(f"Logging to a .rrd file (medians of {runs(reps)} each, measured in the same call)")
+    if lg.get("process"):
+        pr = lg["process"]
+        blocks.append(f"Logging to a .rrd file, the scene stepped {pr['frames']} frames by `decant run` in its own "
+                      f"process, bare (--no-log) and saving the file, alternating (medians of {runs(reps)}; aim: at "
+                      f"most 1.5×)")
+        blocks.append(table(["s bare", "s logged", "logged / bare"], ["r"] * 3,
+                            [[f(pr["bare_s"], 3), f(pr["logged_s"], 3), f(pr["ratio"], 2)]]))
+    blocks.append(f"The same inside one process: the stepping and the recording alone (medians of {runs(reps)} each, "
+                  "measured in the same call)")
     blocks.append(table(
         ["frames/s bare", "frames/s logged", "logging cost (bare / logged)", "bytes per frame", "open ms",
          "in per-frame calls ms", "finish ms"], ["r"] * 7,

@@ -391,6 +391,42 @@ pub struct LoggedBench {
     pub liquid_body_us_per_frame: f64,
     /// Recording bytes per frame added by the liquid solids.
     pub liquid_body_bytes_per_frame: f64,
+    /// The same scene and frames run as a user runs it, each run its own process
+    /// ([`logged_process`]; `None` until measured).
+    pub process: Option<ProcessLogged>,
+}
+
+/// A session run by `decant run --frames N` in its own process, bare (`--no-log`) and saving
+/// its recording (`--save`), alternating, medians: what logging costs a user's run (loading,
+/// choosing the functions and exiting included), as the logging aims were first measured.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ProcessLogged {
+    /// Frames stepped.
+    pub frames: u64,
+    /// Wall seconds of the bare process (median).
+    pub bare_s: f64,
+    /// Wall seconds of the process saving its recording (median).
+    pub logged_s: f64,
+    /// `logged_s / bare_s` (aim: at most 1.5).
+    pub ratio: f64,
+}
+
+/// [`ProcessLogged`] for the session file `session` stepped `frames` frames, `reps` runs of each.
+pub fn logged_process(session: &std::path::Path, frames: u64, reps: usize) -> Result<ProcessLogged, crate::Error> {
+    let rrd = std::env::temp_dir().join(format!("decant-bench-process-{}.rrd", std::process::id()));
+    let (frames_arg, rrd_arg) = (frames.to_string(), rrd.to_string_lossy().to_string());
+    let (mut bare, mut logged) = (Vec::new(), Vec::new());
+    let result = (|| -> Result<(), crate::Error> {
+        for _ in 0..reps.max(1) {
+            bare.push(child_run(session, &["--frames", &frames_arg, "--no-log"])?.0);
+            logged.push(child_run(session, &["--frames", &frames_arg, "--save", &rrd_arg])?.0);
+        }
+        Ok(())
+    })();
+    let _ = std::fs::remove_file(&rrd);
+    result?;
+    let (bare_s, logged_s) = (median(bare), median(logged));
+    Ok(ProcessLogged { frames, bare_s, logged_s, ratio: logged_s / bare_s })
 }
 
 /// Run `session` `reps` times bare and `reps` times logged to a temporary file.
@@ -443,6 +479,7 @@ pub fn logged_fps(session: &Session, reps: usize) -> Result<LoggedBench, crate::
         liquid_body_cost: t_with / t_without,
         liquid_body_us_per_frame: (t_with - t_without) * 1e6 / session.frames as f64,
         liquid_body_bytes_per_frame: (bytes - bytes_without) / session.frames as f64,
+        process: None,
     })
 }
 

@@ -97,7 +97,7 @@ fn logging_reps(args: &BenchArgs) -> usize {
 fn logging_only(args: &BenchArgs) -> Result<i32, Error> {
     let session = crate::session::file::load(&args.session)?;
     eprintln!("running {} with logging ...", session.name);
-    let logged = bench::logged_fps(&session, logging_reps(args))?;
+    let logged = paper_logged(args, &session, logging_reps(args))?;
     let rows = bench::logging_scaling(&args.scaling_cup, &args.logging_scaling, logging_reps(args))?;
     if args.json {
         println!("{}", serde_json::json!({ "logged": logged, "logging_scaling": rows }));
@@ -106,6 +106,15 @@ fn logging_only(args: &BenchArgs) -> Result<i32, Error> {
         print_logging(&rows);
     }
     Ok(0)
+}
+
+/// The paper scene logged ([`bench::logged_fps`], in this process) and the same frames run as
+/// processes ([`bench::logged_process`]), `reps` runs each.
+fn paper_logged(args: &BenchArgs, session: &crate::session::Session, reps: usize) -> Result<bench::LoggedBench, Error> {
+    let mut logged = bench::logged_fps(session, reps)?;
+    eprintln!("running {} with logging, each run its own process ...", session.name);
+    logged.process = Some(bench::logged_process(&args.session, logged.frames, reps)?);
+    Ok(logged)
 }
 
 /// Every measurement of a full `decant bench`.
@@ -186,7 +195,7 @@ fn measure(args: &BenchArgs) -> Result<Measured, Error> {
     eprintln!("running {} ...", session.name);
     let scene = bench::session_fps(&session, reps)?;
     eprintln!("running {} with logging ...", session.name);
-    let logged = bench::logged_fps(&session, reps)?;
+    let logged = paper_logged(args, &session, reps)?;
     let mut savings = Vec::new();
     for p in &args.plan_sessions {
         let s = crate::session::file::load(p)?;
@@ -341,9 +350,18 @@ fn print_scene(m: &Measured) {
 
 /// The paper scene logged to a file ([`bench::LoggedBench`], medians of `reps` runs).
 fn print_logged(logged: &bench::LoggedBench, reps: usize) {
+    if let Some(p) = &logged.process {
+        println!(
+            "\nLogging to a .rrd file, the scene stepped {} frames by `decant run` in its own process, bare (--no-log) and saving the file, alternating (medians of {reps}; aim: at most 1.5×)\n",
+            p.frames
+        );
+        println!("| s bare | s logged | logged / bare |\n|---:|---:|---:|");
+        println!("| {:.3} | {:.3} | {:.2} |", p.bare_s, p.logged_s, p.ratio);
+    }
     println!(
-        "\nLogging to a .rrd file, the scene stepped {} frames (medians of {reps} runs each, measured in the same call; aim: at most 1.5×)\n",
-        logged.frames
+        "\nThe same inside one process: the stepping and the recording alone (medians of {reps} runs each, measured in the same call; opening and finishing a file are a fixed {:.0} ms or so beside a bare run of {:.0} ms)\n",
+        logged.open_ms + logged.finish_ms,
+        logged.frames as f64 / logged.fps_bare * 1e3
     );
     println!(
         "| frames/s bare | frames/s logged | logging cost (bare / logged) | bytes per frame | open ms | in per-frame calls ms | finish ms |\n|---:|---:|---:|---:|---:|---:|---:|"
