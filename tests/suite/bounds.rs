@@ -69,6 +69,17 @@ fn the_default_tables_bound_holds_on_the_seeds_that_found_the_unchecked_edges() 
     }
 }
 
+/// A coarse table (10° × 10° × 4 r/100, a step a user may ask for with `--dtheta 10`): its cells
+/// are four times the default's, so a hull's vertices and edges cross the level further from the
+/// tilts checked; its bound holds too, certified and pure.
+#[test]
+fn a_coarse_tables_bound_holds_on_two_hundred_generated_vessels() {
+    let coarse = HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 4.0, tolerance: Some(0.1) };
+    assert_within(&audits(coarse, 200, 2000, 509), coarse.tolerance);
+    let pure = HullLutSpec { tolerance: None, ..coarse };
+    assert_within(&audits(pure, 200, 2000, 7), None);
+}
+
 #[test]
 fn a_pure_tables_bound_holds_on_two_hundred_generated_vessels() {
     let pure = HullLutSpec { tolerance: None, ..DEFAULT };
