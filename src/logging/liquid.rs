@@ -3,9 +3,11 @@
 //! ([`crate::surface::Cut`], [`crate::surface::Sheet`]: no clipping, no section), and a drawing
 //! thread cuts them and logs the meshes (and the clears) at that frame's times, in the order they
 //! were asked for. The meshes are the same as cut in place; only the wall time moves to the
-//! other core. The rows leave as columns ([`super::columns`]), and the queue holds at most
-//! [`QUEUE`] jobs (the stepping thread waits beyond). `finish` (and every read of a memory
-//! recording) waits for the queue to drain and sends what is held.
+//! other core. The rows leave as columns ([`super::columns`]). A frame's jobs go over together
+//! ([`Drawer::end_frame`], at most [`BATCH`] a message: one wake of the thread a frame rather
+//! than one a job, which were a sixth of a 300-cup scene's recording on the stepping thread),
+//! and the queue holds at most [`QUEUE`] messages (the stepping thread waits beyond). `finish`
+//! (and every read of a memory recording) waits for the queue to drain and sends what is held.
 
 use std::sync::Arc;
 use std::sync::mpsc;
@@ -18,8 +20,10 @@ use super::{LogError, mesh, rr};
 use crate::surface::{Cut, Sheet};
 use crate::vessel::Vessel;
 
-/// Jobs queued at most before the stepping thread waits for the drawing one.
-pub const QUEUE: usize = 256;
+/// Messages queued at most before the stepping thread waits for the drawing one.
+pub const QUEUE: usize = 32;
+/// Jobs a message holds at most (so at most `QUEUE × BATCH` jobs wait).
+pub const BATCH: usize = 64;
 
 /// One vessel's solids or surface to draw at one frame.
 struct Job {
@@ -38,7 +42,8 @@ enum What {
 }
 
 enum Message {
-    Draw(Job),
+    /// Jobs in the order they were asked for.
+    Draw(Vec<Job>),
     /// Answer once every job before this one is logged.
     Sync(mpsc::Sender<()>),
 }
@@ -59,6 +64,8 @@ pub(super) struct Drawn {
 /// The drawing thread and its queue.
 pub(super) struct Drawer {
     tx: Option<mpsc::SyncSender<Message>>,
+    /// This frame's jobs, not sent yet.
+    pending: std::cell::RefCell<Vec<Job>>,
     handle: Option<std::thread::JoinHandle<Result<(), String>>>,
 }
 
@@ -71,7 +78,7 @@ impl Drawer {
             .name("decant-liquid".into())
             .spawn(move || draw(&rec, &vessels, rx, live))
             .map_err(|e| LogError::Drawing(format!("cannot start the thread drawing the liquid: {e}")))?;
-        Ok(Drawer { tx: Some(tx), handle: Some(handle) })
+        Ok(Drawer { tx: Some(tx), pending: Default::default(), handle: Some(handle) })
     }
 
     /// Queue vessel `vessel`'s solids `cut` at this frame (`frame`, `time` s).
@@ -85,15 +92,33 @@ impl Drawer {
     }
 
     fn send(&self, job: Job) -> Result<(), LogError> {
+        if self.tx.is_none() {
+            return Err(LogError::Drawing("the liquid drawing has finished".into()));
+        }
+        let full = {
+            let mut pending = self.pending.borrow_mut();
+            pending.push(job);
+            pending.len() >= BATCH
+        };
+        if full { self.end_frame() } else { Ok(()) }
+    }
+
+    /// Send the jobs asked for since the last call (the end of a frame).
+    pub fn end_frame(&self) -> Result<(), LogError> {
+        let jobs = std::mem::take(&mut *self.pending.borrow_mut());
+        if jobs.is_empty() {
+            return Ok(());
+        }
         let tx = self.tx.as_ref().ok_or_else(|| LogError::Drawing("the liquid drawing has finished".into()))?;
-        if tx.send(Message::Draw(job)).is_err() {
+        if tx.send(Message::Draw(jobs)).is_err() {
             return Err(self.failure());
         }
         Ok(())
     }
 
-    /// Wait until everything queued is logged.
+    /// Wait until everything asked for is logged.
     pub fn sync(&self) -> Result<(), LogError> {
+        self.end_frame()?;
         let Some(tx) = self.tx.as_ref() else { return Ok(()) };
         let (done, wait) = mpsc::channel();
         if tx.send(Message::Sync(done)).is_err() || wait.recv().is_err() {
@@ -104,12 +129,14 @@ impl Drawer {
 
     /// Drain the queue and stop the thread (again: nothing).
     pub fn finish(&mut self) -> Result<(), LogError> {
+        let sent = if self.tx.is_some() { self.end_frame() } else { Ok(()) };
         self.tx = None;
         match self.handle.take().map(|h| h.join()) {
             None | Some(Ok(Ok(()))) => Ok(()),
             Some(Ok(Err(e))) => Err(rr(e)),
             Some(Err(_)) => Err(LogError::Drawing("the thread drawing the liquid panicked".into())),
         }
+        .and(sent)
     }
 
     fn failure(&self) -> LogError {
@@ -146,67 +173,69 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
             }
             Err(mpsc::RecvTimeoutError::Disconnected) => break,
         };
-        let job = match message {
-            Message::Draw(job) => job,
+        let jobs = match message {
+            Message::Draw(jobs) => jobs,
             Message::Sync(done) => {
                 cols.flush(rec).map_err(|e| e.to_string())?;
                 let _ = done.send(());
                 continue;
             }
         };
-        cols.begin(rec, job.frame, job.time).map_err(|e| e.to_string())?;
-        let v = &vessels[job.vessel];
-        let mut row = |path: &rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>| {
-            let slot = cols.slot(path, Kind::Rows);
-            cols.row(slot, batches);
-        };
-        let clear = || rerun::AsComponents::as_serialized_batches(&rerun::Clear::flat());
-        let cut = match job.what {
-            What::Solids(cut) => cut,
-            What::Surface(sheet) => {
-                let shown = &mut surface_shown[job.vessel];
-                let surface = sheet.and_then(|s| {
-                    let at = match &mut at[job.vessel] {
-                        Some(a) if a.up() == s.up() => a,
-                        slot => slot.insert(v.vessel.at_up(s.up())),
-                    };
-                    s.surface(at, |k| &vessels[k].vessel)
-                });
-                match surface {
-                    Some(s) => {
-                        let rings = std::iter::once(&s.outline).chain(&s.holes);
-                        row(&v.surface, surface_row(rings, &s.positions, &s.triangles, v.colour));
-                        *shown = true;
+        for job in jobs {
+            cols.begin(rec, job.frame, job.time).map_err(|e| e.to_string())?;
+            let v = &vessels[job.vessel];
+            let mut row = |path: &rerun::EntityPath, batches: Vec<rerun::SerializedComponentBatch>| {
+                let slot = cols.slot(path, Kind::Rows);
+                cols.row(slot, batches);
+            };
+            let clear = || rerun::AsComponents::as_serialized_batches(&rerun::Clear::flat());
+            let cut = match job.what {
+                What::Solids(cut) => cut,
+                What::Surface(sheet) => {
+                    let shown = &mut surface_shown[job.vessel];
+                    let surface = sheet.and_then(|s| {
+                        let at = match &mut at[job.vessel] {
+                            Some(a) if a.up() == s.up() => a,
+                            slot => slot.insert(v.vessel.at_up(s.up())),
+                        };
+                        s.surface(at, |k| &vessels[k].vessel)
+                    });
+                    match surface {
+                        Some(s) => {
+                            let rings = std::iter::once(&s.outline).chain(&s.holes);
+                            row(&v.surface, surface_row(rings, &s.positions, &s.triangles, v.colour));
+                            *shown = true;
+                        }
+                        None if *shown => {
+                            row(&v.surface, clear());
+                            *shown = false;
+                        }
+                        None => {}
                     }
-                    None if *shown => {
-                        row(&v.surface, clear());
-                        *shown = false;
-                    }
-                    None => {}
+                    continue;
                 }
-                continue;
+            };
+            let bodies = cut.bodies(|k| &vessels[k].vessel);
+            let compound = v.vessel.is_compound();
+            let path =
+                |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
+            let mut drawn = 0;
+            for (k, b) in bodies.iter().enumerate() {
+                if b.triangles.is_empty() {
+                    row(&path(k), clear());
+                    continue;
+                }
+                row(&path(k), mesh(&b.positions, &b.triangles, v.colour, 90));
+                drawn = k + 1;
             }
-        };
-        let bodies = cut.bodies(|k| &vessels[k].vessel);
-        let compound = v.vessel.is_compound();
-        let path =
-            |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
-        let mut drawn = 0;
-        for (k, b) in bodies.iter().enumerate() {
-            if b.triangles.is_empty() {
+            for k in bodies.len().max(drawn)..shown[job.vessel] {
                 row(&path(k), clear());
-                continue;
             }
-            row(&path(k), mesh(&b.positions, &b.triangles, v.colour, 90));
-            drawn = k + 1;
+            if bodies.is_empty() && shown[job.vessel] > 0 && !compound {
+                row(&v.path, clear());
+            }
+            shown[job.vessel] = bodies.len();
         }
-        for k in bodies.len().max(drawn)..shown[job.vessel] {
-            row(&path(k), clear());
-        }
-        if bodies.is_empty() && shown[job.vessel] > 0 && !compound {
-            row(&v.path, clear());
-        }
-        shown[job.vessel] = bodies.len();
     }
     cols.flush(rec).map_err(|e| e.to_string())
 }

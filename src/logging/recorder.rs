@@ -167,10 +167,12 @@ pub(super) struct Last {
     surface: Option<SurfaceMark>,
 }
 
-/// A vessel's entity paths, parsed once, and its scalar series' slots (resolved once: a lookup
-/// a scalar was a fifth of a frame's logging at rest).
+/// A vessel's entity paths, parsed once, and its series' slots (resolved once: a lookup a
+/// scalar was a fifth of a frame's logging at rest, and one a transform a sixteenth of a 300-cup
+/// scene's).
 pub(super) struct Paths {
-    transform: rerun::EntityPath,
+    /// `world/vessels/{id}`: its transform (and overflow point).
+    pose: Slot,
     surface: rerun::EntityPath,
     liquid: rerun::EntityPath,
     volume: Slot,
@@ -194,8 +196,10 @@ impl Paths {
     /// Vessel `id`'s (with `parts` parts), its scalar series made in `cols`.
     fn new(id: &str, parts: usize, cols: &mut Columns) -> Paths {
         let p = |s: String| rerun::EntityPath::from(s);
+        let pose = cols.slot(&p(format!("world/vessels/{id}")), Kind::Transforms);
         let mut slot = |s: String| cols.slot(&rerun::EntityPath::from(s), Kind::Scalars);
         Paths {
+            pose,
             fill: slot(format!("plots/vessels/{id}/fill")),
             parts: (0..parts).map(|k| slot(format!("plots/vessels/{id}/parts/{k}/volume"))).collect(),
             volume: slot(format!("plots/vessels/{id}/volume")),
@@ -207,7 +211,6 @@ impl Paths {
             iterations: slot(format!("solver/uphold/{id}/iterations")),
             residual: slot(format!("solver/uphold/{id}/residual")),
             lut_error: slot(format!("lut/{id}/error")),
-            transform: p(format!("world/vessels/{id}")),
             surface: p(format!("world/vessels/{id}/surface")),
             liquid: p(format!("world/vessels/{id}/liquid")),
             wetted: p(format!("world/vessels/{id}/wetted")),
@@ -833,7 +836,10 @@ impl Recorder {
                 self.event(Level::Info, &describe(e, &self.ids))?;
             }
         }
-        Ok(())
+        match self.drawer.borrow().as_ref() {
+            Some(d) => d.end_frame(),
+            None => Ok(()),
+        }
     }
 
     /// Vessel `j`'s transform, when its pose changed, and its overflow point, when that moved.
@@ -846,7 +852,7 @@ impl Recorder {
         let paths = &self.paths[j];
         let q = st.pose.rotation;
         let mut cols = self.cols.borrow_mut();
-        let slot = cols.slot(&paths.transform, Kind::Transforms);
+        let slot = paths.pose;
         cols.transform(slot, v3(st.pose.center), q.as_quat().to_array());
         // The overflow point is a rim vertex (or a part's): drawn at the vessel's own entity (in
         // its frame), in the transform's row, when it moves.
