@@ -82,19 +82,37 @@ fn the_liquid_solid_holds_the_held_volume_on_every_frame_of_every_session() {
 /// Run `session` as `decant run` does into a memory sink and decode what was logged.
 fn record(name: &str) -> (decant::session::Session, Logged) {
     let s = file::load(&recordings_dir().join(name)).unwrap();
-    let record = Record::to(Sink::Memory, vec!["test".into()]);
-    let mut run = Prepared::new(&s, &Setup::frames(s.frames), Some(&record)).unwrap();
-    run.run(&mut []).unwrap();
-    let log = Logged::from_messages(run.recorder.unwrap().take()).unwrap();
+    let log = record_session(&s);
     (s, log)
+}
+
+fn record_session(s: &decant::session::Session) -> Logged {
+    let record = Record::to(Sink::Memory, vec!["test".into()]);
+    let mut run = Prepared::new(s, &Setup::frames(s.frames), Some(&record)).unwrap();
+    run.run(&mut []).unwrap();
+    Logged::from_messages(run.recorder.unwrap().take()).unwrap()
 }
 
 #[test]
 fn the_logged_liquid_exists_exactly_while_a_vessel_holds_liquid_and_holds_its_volume() {
     // A convex vessel catching and spilling, a container with a vessel dipped in, a compound
-    // vessel's bodies, a compound vessel dipped.
-    for name in ["catch_hold_spill.json", "skim.json", "tray_fill.json", "bottle_dip.json"] {
-        let (s, log) = record(name);
+    // vessel's bodies, a compound vessel dipped; and a hundred cups filling and tilting, whose
+    // solids and surfaces fall due at the same frames (more than a message of the drawing
+    // thread's queue holds).
+    let cup = crate::common::vessels_dir().join("cylinder_cup.json");
+    let mut cases: Vec<(String, decant::session::Session, Logged)> =
+        ["catch_hold_spill.json", "skim.json", "tray_fill.json", "bottle_dip.json"]
+            .into_iter()
+            .map(|name| {
+                let (s, log) = record(name);
+                (name.to_string(), s, log)
+            })
+            .collect();
+    let grid =
+        crate::common::scratch_session("grid_100.json", &decant::bench::grid_json(&cup, 100).unwrap().to_string());
+    let log = record_session(&grid);
+    cases.push(("grid_100".into(), grid, log));
+    for (name, s, log) in cases {
         for sv in &s.vessels {
             let compound = sv.vessel.is_compound();
             let volume = log.series(&format!("plots/vessels/{}/volume", sv.id)).unwrap();
