@@ -611,3 +611,27 @@ fn report_accuracy_plots_error_against_time_as_an_svg_with_both_axes_labelled() 
     assert_eq!(count("<rect class=\"point\"") + count("<rect class=\"key\""), count("</rect>"));
     assert_eq!(count("<text"), count("</text>"));
 }
+
+/// The suite's scratch folders: those of test processes no longer running are removed; this
+/// process's, a running one's and anything else named so stay.
+#[test]
+fn the_scratch_folders_of_finished_test_runs_are_removed() {
+    if !std::path::Path::new("/proc/self").exists() {
+        eprintln!("skipped: no /proc to tell which processes run");
+        return;
+    }
+    let dir = common::temp_dir("stale");
+    // No process has the id u32::MAX (Linux's pid_max is at most 2^22); process 1 always runs.
+    let gone = [format!("decant-tests-{}", u32::MAX), format!("decant-fuzz-{}", u32::MAX - 1)];
+    let kept = [format!("decant-tests-{}", std::process::id()), "decant-tests-1".into(), "decant-tests-notes".into()];
+    for name in gone.iter().chain(&kept) {
+        std::fs::create_dir_all(dir.join(name).join("inside")).unwrap();
+    }
+    common::remove_stale(&dir);
+    for name in &gone {
+        assert!(!dir.join(name).exists(), "{name} stays");
+    }
+    for name in &kept {
+        assert!(dir.join(name).exists(), "{name} was removed");
+    }
+}

@@ -86,9 +86,40 @@ pub fn decant(args: &[&str], stdin: &str) -> Run {
     }
 }
 
+/// This test process's scratch folder, `decant-tests-{pid}` in the system's temporary folder.
+/// A run's folder is left behind (a failing test's files can be read), and the first call of the
+/// next run removes those of processes no longer running: a run leaves about 64 MB.
+pub fn scratch_root() -> PathBuf {
+    static ROOT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    ROOT.get_or_init(|| {
+        let tmp = std::env::temp_dir();
+        remove_stale(&tmp);
+        tmp.join(format!("decant-tests-{}", std::process::id()))
+    })
+    .clone()
+}
+
+/// Remove the folders in `dir` that test processes no longer running left (`decant-tests-{pid}`,
+/// and `decant-fuzz-{pid}` of older runs); only where a process's liveness can be read (`/proc`).
+pub fn remove_stale(dir: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let pid = ["decant-tests-", "decant-fuzz-"].iter().find_map(|p| name.strip_prefix(p)?.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
 /// A scratch file with `contents`, unique to this test process.
 pub fn scratch(name: &str, contents: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("decant-tests-{}", std::process::id()));
+    let dir = scratch_root();
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, contents).unwrap();
@@ -97,7 +128,7 @@ pub fn scratch(name: &str, contents: &str) -> PathBuf {
 
 /// An empty scratch folder `name`, unique to this test process.
 pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("decant-tests-{}", std::process::id())).join(name);
+    let dir = scratch_root().join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir

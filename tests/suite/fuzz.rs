@@ -81,8 +81,7 @@ fn inputs() -> Vec<PathBuf> {
 
 #[test]
 fn thousands_of_mutated_files_load_or_fail_cleanly() {
-    let dir = std::env::temp_dir().join(format!("decant-fuzz-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::temp_dir("fuzz");
     // Sessions refer to ../vessels/ (the stability ones to ../../vessels/) and to their CSV
     // beside them: mirror that layout.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
