@@ -1,6 +1,7 @@
-//! The liquid solids and the free surfaces of convex vessels drawn off the stepping thread: the
-//! recorder decides when a vessel's solids or surface are due and what they are cut from
-//! ([`crate::surface::Cut`], [`crate::surface::Sheet`]: no clipping, no section), and a drawing
+//! The liquid solids and the free surfaces (a convex vessel's, a compound vessel's bodies') drawn
+//! off the stepping thread: the recorder decides when a vessel's solids or surface are due and
+//! what they are cut from ([`crate::surface::Cut`], [`crate::surface::Sheet`],
+//! [`crate::surface::BodySheets`]: no clipping, no section), and a drawing
 //! thread cuts them and logs the meshes (and the clears) at that frame's times, in the order they
 //! were asked for. The meshes are the same as cut in place; only the wall time moves to the
 //! other core. The rows leave as columns ([`super::columns`]). A frame's jobs go over together
@@ -17,7 +18,7 @@ use rerun::RecordingStream;
 use super::columns::{Columns, Kind};
 use super::recorder::surface_row;
 use super::{LogError, mesh, rr};
-use crate::surface::{Cut, Sheet};
+use crate::surface::{BodySheets, Cut, Sheet};
 use crate::vessel::Vessel;
 
 /// Messages queued at most before the stepping thread waits for the drawing one.
@@ -39,6 +40,8 @@ enum What {
     Solids(Cut),
     /// The free surface (`None`: it has none now).
     Surface(Option<Sheet>),
+    /// A compound vessel's bodies' free surfaces.
+    Bodies(BodySheets),
 }
 
 enum Message {
@@ -89,6 +92,12 @@ impl Drawer {
     /// Queue vessel `vessel`'s free surface `sheet` at this frame (`None`: cleared if shown).
     pub fn surface(&self, frame: i64, time: f64, vessel: usize, sheet: Option<Sheet>) -> Result<(), LogError> {
         self.send(Job { frame, time, vessel, what: What::Surface(sheet) })
+    }
+
+    /// Queue compound vessel `vessel`'s bodies' surfaces `sheets` at this frame (a body's
+    /// entity `…/surface/{k}`, cleared when it has none or is gone).
+    pub fn bodies(&self, frame: i64, time: f64, vessel: usize, sheets: BodySheets) -> Result<(), LogError> {
+        self.send(Job { frame, time, vessel, what: What::Bodies(sheets) })
     }
 
     fn send(&self, job: Job) -> Result<(), LogError> {
@@ -156,6 +165,8 @@ impl Drop for Drawer {
 fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, live: bool) -> Result<(), String> {
     let mut shown = vec![0usize; vessels.len()];
     let mut surface_shown = vec![false; vessels.len()];
+    // Per compound vessel, the bodies whose surfaces were last drawn (those beyond are cleared).
+    let mut bodies_shown = vec![0usize; vessels.len()];
     // Per vessel, its exact functions at the last surface's up (a section needs the hull's
     // heights along up: the paper scene's bowl draws its level rising at one tilt).
     let mut at: Vec<Option<crate::vessel::functions::VesselAt>> = (0..vessels.len()).map(|_| None).collect();
@@ -191,6 +202,22 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
             let clear = || rerun::AsComponents::as_serialized_batches(&rerun::Clear::flat());
             let cut = match job.what {
                 What::Solids(cut) => cut,
+                What::Bodies(sheets) => {
+                    let Some(c) = v.vessel.compound() else { continue };
+                    let surfaces = sheets.surfaces(c, |k| &vessels[k].vessel);
+                    let path = |k: usize| v.surface.join(&rerun::EntityPath::from(k.to_string()));
+                    for (k, s) in surfaces.iter().enumerate() {
+                        match s {
+                            Some(s) => row(&path(k), surface_row(s.rings.iter(), &s.positions, &s.triangles, v.colour)),
+                            None => row(&path(k), clear()),
+                        }
+                    }
+                    for k in surfaces.len()..bodies_shown[job.vessel] {
+                        row(&path(k), clear());
+                    }
+                    bodies_shown[job.vessel] = surfaces.len();
+                    continue;
+                }
                 What::Surface(sheet) => {
                     let shown = &mut surface_shown[job.vessel];
                     let surface = sheet.and_then(|s| {

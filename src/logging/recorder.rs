@@ -243,9 +243,7 @@ pub struct Recorder {
     sample_every: u64,
     /// This frame is one of them.
     sampling: std::cell::Cell<bool>,
-    /// Per compound vessel, the body surfaces drawn at the last change, and the body series
-    /// styled so far.
-    bodies_shown: Vec<usize>,
+    /// Per compound vessel, the body series styled so far.
     bodies_styled: Vec<usize>,
     /// Per vessel, whether its surface swings or follows g − a (its streams are logged).
     swinging: Vec<bool>,
@@ -605,7 +603,6 @@ impl Recorder {
             streams,
             last: vec![Last::default(); session.vessels.len()],
             surface_shown: vec![false; session.vessels.len()],
-            bodies_shown: vec![0; session.vessels.len()],
             bodies_styled: vec![0; session.vessels.len()],
             swinging: swinging.clone(),
             parts,
@@ -948,48 +945,14 @@ impl Recorder {
     /// A compound vessel's bodies: one surface each (`surface/{k}`: each part's section at the
     /// body's level, outline and fill), when the pose or the bodies changed; surfaces of bodies
     /// that are gone are cleared.
-    fn log_bodies(&mut self, world: &World, j: usize, c: &crate::vessel::compound::Compound) -> Result<(), LogError> {
+    fn log_bodies(&mut self, world: &World, j: usize) -> Result<(), LogError> {
         let st = &world.vessels[j];
         let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
-        let up = world.view(j).up();
-        let base = &self.paths[j].surface;
+        // Cut and logged by the drawing thread, as a convex vessel's surface is.
+        if let Some(d) = self.drawer.borrow().as_ref() {
+            d.bodies(world.frame as i64, world.time(), j, crate::surface::bodies(world, j))?;
+        }
         let colour = self.vessel_colour(j);
-        for (k, b) in st.bodies.iter().enumerate() {
-            let sections: Vec<Vec<DVec3>> = b
-                .parts
-                .iter()
-                .map(|&p| {
-                    // An upheld body's surface stands at the upheld level.
-                    let level = st.upheld.filter(|u| u.0 == k).map_or(b.level, |u| u.1);
-                    crate::vessel::functions::hull_section(&c.parts[p], up, level)
-                })
-                .filter(|s| s.len() >= 3)
-                .collect();
-            let path = rerun::EntityPath::from(format!("{base}/{k}"));
-            if sections.is_empty() {
-                self.row(&path, &rerun::Clear::flat());
-                continue;
-            }
-            // The upheld body's surface has the vessels dipped into it cut out, part by part.
-            let upheld = st.upheld.filter(|u| u.0 == k).map(|u| u.1);
-            let holes: Vec<Vec<Vec<DVec3>>> = sections
-                .iter()
-                .map(|ring| upheld.map_or_else(Vec::new, |level| crate::surface::holes_in(world, j, level, ring)))
-                .collect();
-            let (mut positions, mut triangles) = (Vec::new(), Vec::new());
-            for (ring, holes) in sections.iter().zip(&holes) {
-                let first = positions.len() as u32;
-                let (p, t) = crate::vessel::polygon::triangulate(ring, holes, up);
-                positions.extend(p);
-                triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
-            }
-            let rings = sections.iter().chain(holes.iter().flatten());
-            self.row_batches(&path, surface_row(rings, &positions, &triangles, colour));
-        }
-        for k in st.bodies.len()..self.bodies_shown[j] {
-            self.row(&format!("{base}/{k}").into(), &rerun::Clear::flat());
-        }
-        self.bodies_shown[j] = st.bodies.len();
         for k in self.bodies_styled[j]..st.bodies.len() {
             let id = &self.ids[j];
             for (name, unit) in [("volume", "cc"), ("height", "cm")] {
@@ -1048,8 +1011,8 @@ impl Recorder {
     /// into it cut out), when what it depends on changed: the pose, the level, whether it holds
     /// liquid, and the poses of the vessels dipped in.
     fn log_surface(&mut self, world: &World, j: usize) -> Result<(), LogError> {
-        if let Some(c) = world.session.vessels[j].vessel.compound() {
-            return self.log_bodies(world, j, c);
+        if world.session.vessels[j].vessel.is_compound() {
+            return self.log_bodies(world, j);
         }
         let Some(mark) = self.surface_due(world, j) else { return Ok(()) };
         // Cut and logged by the drawing thread (a section of the cavity's mesh and its fill: the

@@ -87,6 +87,90 @@ impl Sheet {
     }
 }
 
+/// What a compound vessel's bodies' free surfaces are cut from at one moment ([`bodies`]): its
+/// up, and per body its parts, the level its surface stands at and, for the upheld body, where
+/// the vessels dipped into it meet that surface, so that the cutting ([`BodySheets::surfaces`])
+/// can run on another thread, as [`Sheet`]'s does. Making it takes no section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodySheets {
+    up: DVec3,
+    bodies: Vec<BodySheet>,
+}
+
+/// One body of [`BodySheets`].
+#[derive(Clone, Debug, PartialEq)]
+struct BodySheet {
+    parts: Vec<usize>,
+    level: f64,
+    dips: Vec<Dip>,
+}
+
+/// One body's free surface, vessel frame: each of its parts' sections at the level, with the
+/// dipped vessels' sections cut out of the upheld body's, filled as one mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodySurface {
+    /// The parts' sections (each convex, counter-clockwise around up), then the holes.
+    pub rings: Vec<Vec<DVec3>>,
+    /// The fill's vertices.
+    pub positions: Vec<DVec3>,
+    /// The fill's triangles (indices into `positions`).
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// What compound vessel `j`'s bodies' surfaces are cut from ([`BodySheets`]): an upheld body's
+/// surface stands at the upheld level, and only it has the vessels dipped in cut out.
+pub fn bodies(world: &World, j: usize) -> BodySheets {
+    let st = &world.vessels[j];
+    let bodies = st
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let upheld = st.upheld.filter(|u| u.0 == k).map(|u| u.1);
+            let level = upheld.unwrap_or(b.level);
+            BodySheet { parts: b.parts.clone(), level, dips: upheld.map_or_else(Vec::new, |h| dips(world, j, h)) }
+        })
+        .collect();
+    BodySheets { up: world.view(j).up(), bodies }
+}
+
+impl BodySheets {
+    /// Each body's surface, cut from `compound`'s parts and `vessel(k)`'s hulls: `None` for a
+    /// body whose parts' sections are all degenerate.
+    pub fn surfaces<'v>(
+        &self,
+        compound: &crate::vessel::compound::Compound,
+        vessel: impl Fn(usize) -> &'v Vessel + Copy,
+    ) -> Vec<Option<BodySurface>> {
+        let up = self.up;
+        self.bodies
+            .iter()
+            .map(|b| {
+                let sections: Vec<Vec<DVec3>> = b
+                    .parts
+                    .iter()
+                    .map(|&p| crate::vessel::functions::hull_section(&compound.parts[p], up, b.level))
+                    .filter(|s| s.len() >= 3)
+                    .collect();
+                if sections.is_empty() {
+                    return None;
+                }
+                let holes: Vec<Vec<Vec<DVec3>>> =
+                    sections.iter().map(|ring| cut_holes(&b.dips, vessel, ring, up)).collect();
+                let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+                for (ring, holes) in sections.iter().zip(&holes) {
+                    let first = positions.len() as u32;
+                    let (p, t) = triangulate(ring, holes, up);
+                    positions.extend(p);
+                    triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
+                }
+                let rings = sections.into_iter().chain(holes.into_iter().flatten()).collect();
+                Some(BodySurface { rings, positions, triangles })
+            })
+            .collect()
+    }
+}
+
 /// The outer sections of the vessels dipped into vessel `j` at its surface (level `height`
 /// relative to its C, along its surface normal), in its frame, each clipped to `outline` (a
 /// convex section of its cavity at that level); those that miss it are left out. A dipped

@@ -503,3 +503,68 @@ fn an_upheld_body_holds_its_liquid_on_every_frame_though_drops_land_after_the_so
     });
     assert_eq!(checked, s.frames as usize, "upheld on every frame");
 }
+
+/// A compound vessel's bodies' surfaces are cut on the drawing thread from what was taken of the
+/// world at their frame ([`decant::surface::BodySheets`]): cut after the run has moved on, they
+/// are what cutting each part's section at the body's level in place, with the dipped vessels'
+/// sections taken out of the upheld body's ([`decant::surface::holes_in`]), gives at that frame.
+#[test]
+fn the_bodies_surfaces_cut_later_are_those_cut_in_place_at_their_frame() {
+    use decant::surface::{BodySurface, bodies, holes_in, triangulate};
+    use decant::vessel::functions::hull_section;
+    // Each body's surface and how many holes it has.
+    let in_place = |w: &World, j: usize| -> Vec<Option<(BodySurface, usize)>> {
+        let (st, c) = (&w.vessels[j], w.session.vessels[j].vessel.compound().unwrap());
+        let up = w.view(j).up();
+        (0..st.bodies.len())
+            .map(|k| {
+                let upheld = st.upheld.filter(|u| u.0 == k).map(|u| u.1);
+                let level = upheld.unwrap_or(st.bodies[k].level);
+                let sections: Vec<Vec<DVec3>> = st.bodies[k]
+                    .parts
+                    .iter()
+                    .map(|&p| hull_section(&c.parts[p], up, level))
+                    .filter(|s| s.len() >= 3)
+                    .collect();
+                if sections.is_empty() {
+                    return None;
+                }
+                let holes: Vec<Vec<Vec<DVec3>>> =
+                    sections.iter().map(|r| upheld.map_or_else(Vec::new, |h| holes_in(w, j, h, r))).collect();
+                let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+                for (ring, holes) in sections.iter().zip(&holes) {
+                    let first = positions.len() as u32;
+                    let (p, t) = triangulate(ring, holes, up);
+                    positions.extend(p);
+                    triangles.extend(t.iter().map(|t| t.map(|i| i + first)));
+                }
+                let cut = holes.iter().map(Vec::len).sum();
+                let rings = sections.into_iter().chain(holes.into_iter().flatten()).collect();
+                Some((BodySurface { rings, positions, triangles }, cut))
+            })
+            .collect()
+    };
+    let mut sessions: Vec<Session> =
+        ["tray_fill.json", "bottle_dip.json", "bottle_pour.json", "communicating.json"].map(shipped_session).into();
+    sessions.push(scratch_session("dip_into_compound_cut_later.json", BOX_INTO_PAIR));
+    let (mut checked, mut with_holes) = (0, 0);
+    for s in &sessions {
+        let mut w = World::new(s, Options::default());
+        let mut taken = Vec::new();
+        while w.frame < s.frames {
+            w.step();
+            for j in (0..s.vessels.len()).filter(|&j| s.vessels[j].vessel.is_compound()) {
+                taken.push((w.frame, j, bodies(&w, j), in_place(&w, j)));
+            }
+        }
+        for (frame, j, sheets, want) in taken {
+            let got = sheets.surfaces(s.vessels[j].vessel.compound().unwrap(), |k| &s.vessels[k].vessel);
+            with_holes += want.iter().flatten().filter(|b| b.1 > 0).count();
+            let want: Vec<Option<BodySurface>> = want.into_iter().map(|b| b.map(|b| b.0)).collect();
+            assert_eq!(got, want, "{} frame {frame}, vessel {}", s.name, s.vessels[j].id);
+            checked += got.iter().flatten().count();
+        }
+    }
+    assert!(checked > 1000, "{checked} body surfaces");
+    assert!(with_holes > 0, "no surface had a dipped vessel cut out");
+}
