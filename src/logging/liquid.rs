@@ -13,11 +13,11 @@
 use std::sync::Arc;
 use std::sync::mpsc;
 
+use glam::DVec3;
 use rerun::RecordingStream;
 
 use super::columns::{Columns, Kind};
-use super::recorder::surface_row;
-use super::{LogError, mesh, rr};
+use super::{LogError, mesh, rr, v3};
 use crate::surface::{BodySheets, Cut, Sheet};
 use crate::vessel::Vessel;
 
@@ -138,7 +138,8 @@ impl Drawer {
 
     /// Drain the queue and stop the thread (again: nothing).
     pub fn finish(&mut self) -> Result<(), LogError> {
-        let sent = if self.tx.is_some() { self.end_frame() } else { Ok(()) };
+        // Nothing is pending once the queue is closed (`send` refuses then).
+        let sent = self.end_frame();
         self.tx = None;
         match self.handle.take().map(|h| h.join()) {
             None | Some(Ok(Ok(()))) => Ok(()),
@@ -200,23 +201,29 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
                 cols.row(slot, batches);
             };
             let clear = || rerun::AsComponents::as_serialized_batches(&rerun::Clear::flat());
-            let cut = match job.what {
-                What::Solids(cut) => cut,
-                What::Bodies(sheets) => {
-                    let Some(c) = v.vessel.compound() else { continue };
-                    let surfaces = sheets.surfaces(c, |k| &vessels[k].vessel);
-                    let path = |k: usize| v.surface.join(&rerun::EntityPath::from(k.to_string()));
-                    for (k, s) in surfaces.iter().enumerate() {
-                        match s {
-                            Some(s) => row(&path(k), surface_row(s.rings.iter(), &s.positions, &s.triangles, v.colour)),
-                            None => row(&path(k), clear()),
+            match job.what {
+                What::Solids(cut) => {
+                    let bodies = cut.bodies(|k| &vessels[k].vessel);
+                    let compound = v.vessel.is_compound();
+                    let path = |k: usize| {
+                        if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() }
+                    };
+                    let mut drawn = 0;
+                    for (k, b) in bodies.iter().enumerate() {
+                        if b.triangles.is_empty() {
+                            row(&path(k), clear());
+                            continue;
                         }
+                        row(&path(k), mesh(&b.positions, &b.triangles, v.colour, 90));
+                        drawn = k + 1;
                     }
-                    for k in surfaces.len()..bodies_shown[job.vessel] {
+                    for k in bodies.len().max(drawn)..shown[job.vessel] {
                         row(&path(k), clear());
                     }
-                    bodies_shown[job.vessel] = surfaces.len();
-                    continue;
+                    if bodies.is_empty() && shown[job.vessel] > 0 && !compound {
+                        row(&v.path, clear());
+                    }
+                    shown[job.vessel] = bodies.len();
                 }
                 What::Surface(sheet) => {
                     let shown = &mut surface_shown[job.vessel];
@@ -239,30 +246,45 @@ fn draw(rec: &RecordingStream, vessels: &[Drawn], rx: mpsc::Receiver<Message>, l
                         }
                         None => {}
                     }
-                    continue;
                 }
-            };
-            let bodies = cut.bodies(|k| &vessels[k].vessel);
-            let compound = v.vessel.is_compound();
-            let path =
-                |k: usize| if compound { v.path.join(&rerun::EntityPath::from(k.to_string())) } else { v.path.clone() };
-            let mut drawn = 0;
-            for (k, b) in bodies.iter().enumerate() {
-                if b.triangles.is_empty() {
-                    row(&path(k), clear());
-                    continue;
+                What::Bodies(sheets) => {
+                    let Some(c) = v.vessel.compound() else { continue };
+                    let surfaces = sheets.surfaces(c, |k| &vessels[k].vessel);
+                    let path = |k: usize| v.surface.join(&rerun::EntityPath::from(k.to_string()));
+                    for (k, s) in surfaces.iter().enumerate() {
+                        match s {
+                            Some(s) => row(&path(k), surface_row(s.rings.iter(), &s.positions, &s.triangles, v.colour)),
+                            None => row(&path(k), clear()),
+                        }
+                    }
+                    for k in surfaces.len()..bodies_shown[job.vessel] {
+                        row(&path(k), clear());
+                    }
+                    bodies_shown[job.vessel] = surfaces.len();
                 }
-                row(&path(k), mesh(&b.positions, &b.triangles, v.colour, 90));
-                drawn = k + 1;
             }
-            for k in bodies.len().max(drawn)..shown[job.vessel] {
-                row(&path(k), clear());
-            }
-            if bodies.is_empty() && shown[job.vessel] > 0 && !compound {
-                row(&v.path, clear());
-            }
-            shown[job.vessel] = bodies.len();
         }
     }
     cols.flush(rec).map_err(|e| e.to_string())
+}
+
+/// A free surface's row: its rings (outlines and holes) as closed strips in the darker shade of
+/// `colour`, and its fill (`positions`, `triangles`) in `colour`.
+fn surface_row<'a>(
+    rings: impl Iterator<Item = &'a Vec<DVec3>>,
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    colour: [u8; 3],
+) -> Vec<rerun::SerializedComponentBatch> {
+    let strips: Vec<Vec<[f32; 3]>> =
+        rings.map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect()).collect();
+    let outline = rerun::LineStrips3D::new(strips).with_colors([darker(colour)]).with_radii([0.04f32]);
+    let mut row = rerun::AsComponents::as_serialized_batches(&outline);
+    row.extend(mesh(positions, triangles, colour, 150));
+    row
+}
+
+/// A colour three quarters as bright (a surface's outline against its fill).
+fn darker(c: [u8; 3]) -> [u8; 3] {
+    c.map(|x| (x as u16 * 3 / 4) as u8)
 }

@@ -269,7 +269,7 @@ pub struct Recorder {
     faucets: usize,
     /// Whether the held liquid is drawn as a solid (`world/vessels/{id}/liquid`).
     liquid_body: bool,
-    /// The thread drawing the liquid solids and the convex vessels' surfaces (started at open).
+    /// The thread drawing the liquid solids and the free surfaces (started at open).
     drawer: RefCell<Option<liquid::Drawer>>,
     /// Per vessel, whether its series' names and colours are logged ([`Recorder::style_series`]).
     styled: RefCell<Vec<bool>>,
@@ -399,11 +399,6 @@ pub(super) const PALETTE: [[u8; 3]; 8] = [
     [200, 200, 200],
 ];
 
-/// A colour three quarters as bright (a surface's outline against its fill).
-pub(super) fn darker(c: [u8; 3]) -> [u8; 3] {
-    c.map(|x| (x as u16 * 3 / 4) as u8)
-}
-
 /// Part `k` of `n`'s shade of a vessel's colour `c`: from three fifths as bright (the first part)
 /// to halfway to white (the last).
 pub(super) fn shade(c: [u8; 3], k: usize, n: usize) -> [u8; 3] {
@@ -458,22 +453,6 @@ pub(super) fn v3(p: DVec3) -> [f32; 3] {
 /// a `Mesh3D`'s vertex positions, triangle indices and albedo factor. The two large columns are
 /// built as Arrow arrays straight from flat buffers (the archetype's builder serialises element
 /// by element: 140 µs for a liquid solid of 4 900 triangles, against 10–11 µs this way).
-/// A free surface's row: its rings (outlines and holes) as closed strips in the darker shade of
-/// `colour`, and its fill (`positions`, `triangles`) in `colour`.
-pub(super) fn surface_row<'a>(
-    rings: impl Iterator<Item = &'a Vec<DVec3>>,
-    positions: &[DVec3],
-    triangles: &[[u32; 3]],
-    colour: [u8; 3],
-) -> Vec<rerun::SerializedComponentBatch> {
-    let strips: Vec<Vec<[f32; 3]>> =
-        rings.map(|ring| ring.iter().chain(ring.first()).map(|p| v3(*p)).collect()).collect();
-    let outline = rerun::LineStrips3D::new(strips).with_colors([darker(colour)]).with_radii([0.04f32]);
-    let mut row = rerun::AsComponents::as_serialized_batches(&outline);
-    row.extend(mesh(positions, triangles, colour, 150));
-    row
-}
-
 pub(super) fn mesh(
     vertices: &[DVec3],
     triangles: &[[u32; 3]],
@@ -631,7 +610,7 @@ impl Recorder {
             liquid_mark: vec![None; session.vessels.len()],
             visible: visible_change(&bounds),
         };
-        // The drawing thread cuts the liquid solids and the convex vessels' surfaces.
+        // The drawing thread cuts the liquid solids and the free surfaces.
         let drawn = (session.vessels.iter().enumerate())
             .map(|(j, sv)| liquid::Drawn {
                 vessel: sv.vessel.clone(),

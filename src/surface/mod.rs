@@ -38,7 +38,6 @@ pub fn free(world: &World, j: usize) -> Option<Surface> {
 /// Making it takes no section.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sheet {
-    vessel: usize,
     up: DVec3,
     level: f64,
     dips: Vec<Dip>,
@@ -64,7 +63,7 @@ pub fn sheet(world: &World, j: usize) -> Option<Sheet> {
         return None;
     }
     let level = st.surface_level();
-    Some(Sheet { vessel: j, up: world.view(j).up(), level, dips: dips(world, j, level) })
+    Some(Sheet { up: world.view(j).up(), level, dips: dips(world, j, level) })
 }
 
 impl Sheet {
