@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 
 use decant::tables::audit::{Audit, audit};
-use decant::tables::{HullLut, HullLutSpec, TiltRange};
+use decant::tables::{HullLut, HullLutSpec, Table, TiltRange};
 use decant::vessel::random;
 
 /// The table runs use by default: 5° × 5° × 2 r/100, cells that could err by more than one
@@ -84,6 +84,45 @@ fn a_coarse_tables_bound_holds_on_two_hundred_generated_vessels() {
 fn a_pure_tables_bound_holds_on_two_hundred_generated_vessels() {
     let pure = HullLutSpec { tolerance: None, ..DEFAULT };
     assert_within(&audits(pure, 200, 2000, 11), None);
+}
+
+/// The real meshes (`../shared/data/meshes/`, skipped without them) as a user loads them, in
+/// metres with z up and cut at the rim: a mug with walls, a rounded rim and a handle, and a tray
+/// of five boxes. The default, coarse and pure tables, 2 000 samples each.
+#[test]
+fn the_tables_bound_holds_on_the_real_meshes() {
+    let coarse = HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 4.0, tolerance: Some(0.1) };
+    let pure = HullLutSpec { tolerance: None, ..DEFAULT };
+    for (name, cut) in [("mug.obj", 0.0995), ("tray_textured.obj", 0.25)] {
+        let Some(mesh) = crate::common::shared_mesh(name) else { return };
+        let json = format!(r#"{{"mesh": "{}", "units": "m", "up": "z", "mouth": {{"cut": {cut}}}}}"#, mesh.display());
+        let path = crate::common::scratch(&format!("bounds_{name}.json"), &json);
+        let v = decant::vessel::file::load(&path).unwrap_or_else(|e| panic!("{e}")).vessel;
+        for (k, spec) in [DEFAULT, coarse, pure].into_iter().enumerate() {
+            let t = HullLut::build(&v, spec, TiltRange::ALL).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let a = audit(&v, &t, 2000, 60 + k as u64);
+            eprintln!(
+                "{name} {}: worst {:.3e} cc of {:.3e} stated, {:.1}% cells exact",
+                t.name(),
+                a.worst,
+                a.bound,
+                100.0 * a.exact_cells
+            );
+            assert!(
+                !a.exceeded(),
+                "{name} {}: {:.3e} cc at θ {:.2}° φ {:.2}° H {:.4}, stated {:.3e}",
+                t.name(),
+                a.worst,
+                a.worst_at[0],
+                a.worst_at[1],
+                a.worst_at[2],
+                a.bound
+            );
+            if let Some(tol) = spec.tolerance {
+                assert!(a.bound <= tol, "{name}: a table certified to {tol} cc states {} cc", a.bound);
+            }
+        }
+    }
 }
 
 #[test]

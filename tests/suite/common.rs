@@ -117,6 +117,17 @@ pub fn remove_stale(dir: &Path) {
     }
 }
 
+/// A real mesh from the shared data, or `None` (the test then skips, saying so).
+pub fn shared_mesh(name: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes/pybullet").join(name);
+    if p.exists() {
+        Some(p.canonicalize().unwrap())
+    } else {
+        eprintln!("skipped: {} is not here", p.display());
+        None
+    }
+}
+
 /// A scratch file with `contents`, unique to this test process.
 pub fn scratch(name: &str, contents: &str) -> PathBuf {
     let dir = scratch_root();

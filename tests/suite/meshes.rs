@@ -2,23 +2,12 @@
 //! (skipped without them) against independent computations, and generated meshes for every defect
 //! decant repairs or refuses.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::DVec3;
 use serde_json::Value;
 
-use crate::common::{decant, scratch};
-
-/// A real mesh from the shared data, or `None` (the test then skips, saying so).
-fn shared_mesh(name: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes/pybullet").join(name);
-    if p.exists() {
-        Some(p.canonicalize().unwrap())
-    } else {
-        eprintln!("skipped: {} is not here", p.display());
-        None
-    }
-}
+use crate::common::{decant, scratch, shared_mesh};
 
 /// A minimal OBJ reader of the test's own (`v`, `f`, `o` lines), in cm with z up read as
 /// (x, z, −y): the mesh as an independent computation sees it, with each triangle's object.
