@@ -1061,7 +1061,8 @@ impl Recorder {
                 self.event(
                     Level::Warn,
                     &format!(
-                        "world/particles shows every {stride}th of {} particles in flight (budget {} per frame); the true count is plots/particles/airborne",
+                        "world/particles shows every {} of {} particles in flight (budget {} per frame); the true count is plots/particles/airborne",
+                        ordinal(stride),
                         p.len(),
                         self.particle_budget
                     ),
@@ -1317,6 +1318,18 @@ impl<E: From<LogError>> Observer<E> for Recorder {
     }
 }
 
+/// `n` as an English ordinal: 1st, 2nd, 3rd, 4th, …, 11th, 12th, 13th, 21st, ….
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
 pub(super) fn text_level(level: Level) -> &'static str {
     match level {
         Level::Info => rerun::TextLogLevel::INFO,
@@ -1394,6 +1407,16 @@ mod tests {
                 self.last[j] = Some(now);
             }
             Ok(())
+        }
+    }
+
+    #[test]
+    fn ordinals_take_the_suffix_english_gives_them() {
+        let cases = [(1, "1st"), (2, "2nd"), (3, "3rd"), (4, "4th"), (10, "10th"), (11, "11th"), (12, "12th")];
+        let more =
+            [(13, "13th"), (21, "21st"), (22, "22nd"), (23, "23rd"), (101, "101st"), (111, "111th"), (112, "112th")];
+        for (n, text) in cases.into_iter().chain(more) {
+            assert_eq!(ordinal(n), text);
         }
     }
 
