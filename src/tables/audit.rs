@@ -40,6 +40,13 @@ pub fn random_tilt(rng: &mut SplitMix64) -> Tilt {
     Tilt::from_up_in_vessel(glam::DVec3::new(s * a.cos(), z, s * a.sin()))
 }
 
+/// A tilt uniform in θ and φ over `range` (a table over part of the sphere: where it answers).
+pub fn random_tilt_in(rng: &mut SplitMix64, range: super::TiltRange) -> Tilt {
+    let theta = rng.range(range.theta[0], range.theta[1]);
+    let phi = range.phi_start + rng.range(0.0, range.phi_span.min(360.0));
+    Tilt::from_degrees(theta, (phi + 180.0).rem_euclid(360.0) - 180.0)
+}
+
 /// `samples` fixed-seed (tilt, level) samples of `table` for `vessel`'s cavity: tilts over the
 /// whole sphere, levels uniform over the cavity's whole height at that tilt (a little past both
 /// ends, where the clamps act).
@@ -67,8 +74,8 @@ pub fn audit(vessel: &Vessel, table: &dyn Table, samples: usize, seed: u64) -> A
     }
 }
 
-/// `samples` fixed-seed samples of a compound vessel's part tables: at tilts over the whole
-/// sphere that the tables answer (not stiff), any set of parts (each in with probability 0.6: a
+/// `samples` fixed-seed samples of a compound vessel's part tables: at tilts over the tables'
+/// range (the whole sphere, or uniform in θ and φ over part of it) that they answer (not stiff), any set of parts (each in with probability 0.6: a
 /// body is one) at a level over the cavity's height, against the exact parts' volumes below it;
 /// and the outer solid's, when tabulated. `exact_cells` is the share of sampled tilts answered
 /// exactly.
@@ -77,8 +84,9 @@ pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, see
     let Some(c) = vessel.compound() else { return Err(TableError::NotCompound { name: vessel.name.clone() }) };
     let mut rng = SplitMix64::new(seed);
     let (mut worst, mut worst_at, mut stiff) = (0.0f64, [0.0; 3], 0usize);
+    let range = table.range();
     for _ in 0..samples {
-        let tilt = random_tilt(&mut rng);
+        let tilt = if range.is_all() { random_tilt(&mut rng) } else { random_tilt_in(&mut rng, range) };
         let up = tilt.up_in_vessel();
         let Some(at) = table.locate(tilt) else {
             stiff += 1;

@@ -88,11 +88,15 @@ fn a_pure_tables_bound_holds_on_two_hundred_generated_vessels() {
 
 /// The real meshes (`../shared/data/meshes/`, skipped without them) as a user loads them, in
 /// metres with z up and cut at the rim: a mug with walls, a rounded rim and a handle, and a tray
-/// of five boxes. The default, coarse and pure tables, 2 000 samples each.
+/// of five boxes. The convex vessel a table is built for (`vessel query`, `report accuracy`: the
+/// mug's hull, the tray's cavity) with the default, coarse and pure tables; and the mug as a
+/// session holds it, three exact convex slabs, with its part tables, for any body and the
+/// outer solid. 2 000 samples each.
 #[test]
 fn the_tables_bound_holds_on_the_real_meshes() {
     let coarse = HullLutSpec { dtheta: 10.0, dphi: 10.0, dh: 4.0, tolerance: Some(0.1) };
     let pure = HullLutSpec { tolerance: None, ..DEFAULT };
+    let mut compound = 0;
     for (name, cut) in [("mug.obj", 0.0995), ("tray_textured.obj", 0.25)] {
         let Some(mesh) = crate::common::shared_mesh(name) else { return };
         let json = format!(r#"{{"mesh": "{}", "units": "m", "up": "z", "mouth": {{"cut": {cut}}}}}"#, mesh.display());
@@ -122,7 +126,33 @@ fn the_tables_bound_holds_on_the_real_meshes() {
                 assert!(a.bound <= tol, "{name}: a table certified to {tol} cc states {} cc", a.bound);
             }
         }
+        let Some(c) = decant::vessel::file::load_compound(&path).unwrap_or_else(|e| panic!("{e}")) else { continue };
+        // At the whole sphere's 5° and 10° steps every cell of its thin slabs is answered
+        // exactly (the bound 0); at a session's range and steps, as `decant run` picks them for
+        // a pour to 60° (its plan: 0.5°), most cells are answered from the table.
+        let pour = TiltRange { theta: [0.0, 60.0], phi_start: -10.0, phi_span: 20.0 };
+        let fine = HullLutSpec { dtheta: 1.0, dphi: 1.0, dh: 1.0, tolerance: Some(0.1) };
+        let lut = decant::tables::PartsLut::build(&c.vessel, fine, pour, true).unwrap();
+        let a = decant::tables::audit::audit_parts(&c.vessel, &lut, 2000, 70).unwrap();
+        eprintln!(
+            "{name} parts: worst {:.3e} cc of {:.3e} stated, {:.1}% exact",
+            a.worst,
+            a.bound,
+            100.0 * a.exact_cells
+        );
+        assert!(a.exact_cells < 0.5, "{name} parts: {:.1}% of the pour's tilts exact", 100.0 * a.exact_cells);
+        assert!(
+            !a.exceeded(),
+            "{name} parts: {:.3e} cc at θ {:.2}° φ {:.2}° level {:.4}, stated {:.3e}",
+            a.worst,
+            a.worst_at[0],
+            a.worst_at[1],
+            a.worst_at[2],
+            a.bound
+        );
+        compound += 1;
     }
+    assert_eq!(compound, 1, "the mug is compound (three slabs), the tray convex");
 }
 
 #[test]
