@@ -779,14 +779,16 @@ def accuracy(acc, b, meta):
         5°×5°×2r/100, against a worst sample of {f(pure5['worst_dv'], 0)} cc): the kink term is
         what such a face can cost, and only the ≤0.1cc table answers those cells exactly."""))
     subs = []
-    subs.append(para("""- *On vessels no test ships*, `decant report bounds` (by default 200
-        generated convex vessels of eight families, 2000 samples each over every tilt and level)
-        holds the stated bound. With the centre of each cell checked alone, generated vessels and
-        two shipped ones (the jug, the frustum glass) erred above it at the default 5°×5°×2r/100
-        ≤0.1cc; checked at five points with the kinks, none does at 5° or 2.5°, at the price of a
-        longer build and more exact cells. At 10°×10°×4r/100 ≤0.1cc a few of 200 still exceed:
-        coarser than runs use (5° at most), but a stated bound should hold there too. Those
-        figures are `decant report bounds`'s, not part of this file's three runs."""))
+    subs.append(para("""- *On vessels no test ships*, `decant report bounds` (by default 200 generated convex
+        vessels of eight families, 2000 samples each over every tilt and level) holds the stated
+        bound. With the centre of each cell checked alone, generated vessels and two shipped ones
+        (the jug, the frustum glass) erred above it at the default 5°×5°×2r/100 ≤0.1cc; checked at
+        five tilts (the centre and halfway to each corner), fresh seeds still did, by up to 2.1×,
+        along a cell's edges; checked at nine (the edges' middles too) and at the four corners, no
+        sample of 146 seeds at 5°×5°×2r/100 ≤0.1cc (29 200 vessels) is above it, the worst 0.954×,
+        nor of 20 seeds at 10°×10°×4r/100 ≤0.1cc, the worst 0.942×; the real mug and tray of
+        `../shared/data/meshes/` hold it at 0.52× at most. Those figures are `decant report
+        bounds`'s and the tests', not part of this file's three runs."""))
 
     coarse, fine = "hull-lut 10°×10°×4r/100", "paper-lut 2.5°×2.5°×1r/100"
     parts, met = [], True
