@@ -535,6 +535,26 @@ fn duplicated_seams_are_welded_and_the_cup_holds_its_box() {
     assert!(repairs(&i).iter().any(|(k, n)| k == "weld" && *n == 12), "{:?}", repairs(&i));
 }
 
+/// A mesh in metres read as centimetres (a 4 cm cup, 0.04 cm across) loads with a warning that
+/// names the units to give; given them, it holds its 64 cc and says nothing of its scale. A mesh
+/// that fails to load so says it in its fix (the real mug, when it is here).
+#[test]
+fn a_mesh_in_metres_read_as_centimetres_is_told_to_give_its_units() {
+    let says_units =
+        |v: &Value| v["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap().contains(r#""units": "m""#));
+    let path = scratch("metres_cup.obj", &quads_obj(&cup_quads(0.04), true));
+    let bare = info(&path);
+    assert!(says_units(&bare), "{bare}");
+    let vessel = scratch("metres_cup.json", &format!(r#"{{"mesh": "{}", "units": "m"}}"#, path.display()));
+    let given = info(&vessel);
+    assert!((given["volume"].as_f64().unwrap() - 64.0).abs() < 1e-9, "{given}");
+    assert!(!says_units(&given), "{given}");
+    let Some(mug) = shared_mesh("mug.obj") else { return };
+    let run = decant(&["vessel", "info", mug.to_str().unwrap()], "");
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains(r#"give "units": "m" (and, z up, "up": "z")"#), "{}", run.stderr);
+}
+
 #[test]
 fn flipped_faces_are_turned_to_match_their_neighbours() {
     let mut q = cup_quads(4.0);

@@ -96,10 +96,45 @@ pub struct MeshCavity {
     pub mouth: Vec<DVec3>,
 }
 
-/// Read, repair, cut and classify the mesh a spec names.
+/// Read, repair, cut and classify the mesh a spec names. A mesh under [`SMALL_CM`] across read in
+/// centimetres is most likely in metres: its error's fix says so, and so does a warning when it
+/// loads.
 pub fn from_spec(spec: &MeshSpec) -> Result<MeshCavity, InputError> {
-    let file = spec.mesh.as_path();
     let read = super::read_mesh(spec)?;
+    let hint = scale_hint(spec, &read);
+    match classify(spec, read) {
+        Ok(mut c) => {
+            c.warnings.extend(hint);
+            Ok(c)
+        }
+        Err(mut e) => {
+            if let Some(h) = hint {
+                e.fix = format!("{}; {h}", e.fix);
+            }
+            Err(e)
+        }
+    }
+}
+
+/// A mesh read in centimetres smaller than this across (cm) is most likely in metres (a 10 cm
+/// mug in metres is 0.1 cm across read as centimetres).
+pub const SMALL_CM: f64 = 1.0;
+
+/// What to say of a mesh's scale: read in centimetres (the default) and under [`SMALL_CM`]
+/// across, that a file in metres needs `"units": "m"` (and a z-up one `"up": "z"`).
+fn scale_hint(spec: &MeshSpec, read: &Mesh) -> Option<String> {
+    let across = read.diagonal();
+    (spec.frame.units == super::Units::Cm && across < SMALL_CM && across > 0.0).then(|| {
+        let up = if spec.frame.up == super::Up::Y { " (and, z up, \"up\": \"z\")" } else { "" };
+        format!(
+            "the mesh is {across:.3} cm across read in centimetres: if the file is in metres, give \"units\": \"m\"{up} in a vessel file that names the mesh"
+        )
+    })
+}
+
+/// [`from_spec`] on the mesh as read.
+fn classify(spec: &MeshSpec, read: Mesh) -> Result<MeshCavity, InputError> {
+    let file = spec.mesh.as_path();
     let mut mesh = read.clone();
     let mut repairs = repair::repair(&mut mesh, &spec.frame, file)?;
     let tol = repair::WELD * mesh.diagonal();
