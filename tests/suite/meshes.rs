@@ -657,7 +657,10 @@ fn a_small_hole_in_a_wall_is_closed_and_a_large_one_is_refused_naming_where_it_i
     let run = decant(&["vessel", "info", path.to_str().unwrap()], "");
     assert_eq!(run.code, 2, "{}", run.stderr);
     assert!(run.stdout.is_empty());
-    for needle in ["holes", "56.250%", "(2, 2, 0) cm", "fix:", "mouth.cut"] {
+    // With no cut, the mouth taken (the largest open loop: the rim, 16 cm² about its middle) is
+    // named, and the fix says how to cut one.
+    let mouth = "the mesh's largest open loop, 6 edges near (2, 4, 2) cm (16 cm²)";
+    for needle in ["holes", "56.250%", "(2, 2, 0) cm", mouth, "fix:", r#""mouth": {"cut": H}"#, "from 0 to 4 cm"] {
         assert!(run.stderr.contains(needle), "`{needle}` missing: {}", run.stderr);
     }
     // With the share raised, the hole is closed (a flat patch: the box's volume).

@@ -605,21 +605,35 @@ fn close_holes(
         let m = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
         let fan: f64 = (0..pts.len()).map(|j| (pts[j] - m).cross(pts[(j + 1) % pts.len()] - m).length() / 2.0).sum();
         if fan > spec.holes * mouth_area {
-            return Err(InputError::new(
-                Some(file),
-                "holes",
-                format!(
-                    "the cavity's wall has a hole of {} edges near {} ({:.3}% of the mouth's area), too large to close",
-                    pts.len(),
-                    frame.show(m),
-                    100.0 * fan / mouth_area
-                ),
-                format!(
-                    "close it in the mesh, cut below it with `mouth.cut`, or raise `holes` above {:.3} (now {})",
-                    fan / mouth_area,
-                    spec.holes
-                ),
-            ));
+            let problem = format!(
+                "the cavity's wall has a hole of {} edges near {} ({:.3}% of the mouth's area), too large to close",
+                pts.len(),
+                frame.show(m),
+                100.0 * fan / mouth_area
+            );
+            let raise = format!("raise `holes` above {:.3} (now {})", fan / mouth_area, spec.holes);
+            if spec.mouth.cut.is_some() {
+                let fix = format!("close it in the mesh, cut below it with `mouth.cut`, or {raise}");
+                return Err(InputError::new(Some(file), "holes", problem, fix));
+            }
+            // Without a cut the mouth is the largest open loop: a rounded or closed rim leaves a
+            // smaller one (a handle's open end) to be taken for it.
+            let mouth = loop_points(&loops[mouth_loop].0);
+            let (lo, hi) = mouth.iter().fold((mouth[0], mouth[0]), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+            let centre = (lo + hi) / 2.0;
+            let area = mouth_area / (frame.units.to_cm() * frame.units.to_cm());
+            let problem = format!(
+                "{problem}; with no `mouth.cut` the mouth is the mesh's largest open loop, {} edges near {} ({} {}²)",
+                mouth.len(),
+                frame.show(centre),
+                super::short(area),
+                frame.units.symbol()
+            );
+            let fix = format!(
+                "{} at the rim if that loop is not the vessel's mouth (a rounded or closed rim leaves none open), close the hole in the mesh, or {raise}",
+                range_hint(spec, t.mesh.bounds())
+            );
+            return Err(InputError::new(Some(file), "holes", problem, fix));
         }
         let c = surface.positions.len() as u32;
         surface.positions.push(m);
