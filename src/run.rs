@@ -261,6 +261,18 @@ impl Progress {
     }
 }
 
+impl Progress {
+    /// A spinner saying `message` while a long step runs (a table's build), when standard error
+    /// is a terminal; cleared when dropped.
+    pub fn spinner(message: String) -> Progress {
+        Progress(std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new_spinner().with_message(message);
+            bar.enable_steady_tick(std::time::Duration::from_millis(120));
+            bar
+        }))
+    }
+}
+
 impl<E> Observer<E> for Progress {
     fn after_step(&mut self, _: &World, _: &StepReport) -> Result<(), E> {
         if let Some(bar) = &self.0 {

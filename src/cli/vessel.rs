@@ -311,6 +311,12 @@ pub const QUERY_TOLERANCE: f64 = 0.1;
 pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
     if let Some(c) = file::load_compound(path)? {
         // A compound vessel's tables: the hull table per part, over every tilt.
+        let building = (method != Method::Exact).then(|| {
+            crate::run::Progress::spinner(format!(
+                "building the {method} part tables of {} over every tilt ({}°×{}°×{}r/100)",
+                c.vessel.name, steps.dtheta, steps.dphi, steps.dh
+            ))
+        });
         let tables = match method {
             Method::Exact => None,
             table => Some(
@@ -323,6 +329,7 @@ pub fn query(path: &Path, method: Method, steps: Steps) -> Result<i32, Error> {
                 })?,
             ),
         };
+        drop(building);
         if let Some(t) = &tables {
             let exact = t.cavity.exact_fraction();
             if exact > 0.5 {
@@ -460,8 +467,13 @@ const ERROR_LEVELS: usize = 32;
 /// interpolation over tilt errs most): row i at θ = 90° − (i + ½)Δθ, column j at φ = −180° + (j + ½)Δφ.
 fn error_map(vessel: &crate::Vessel, method: Method, steps: Steps) -> Result<logging::inspector::TiltMap, Error> {
     use rayon::prelude::*;
+    let building = crate::run::Progress::spinner(format!(
+        "building the {method} table of {} over every tilt ({}°×{}°×{}r/100) for its error map",
+        vessel.name, steps.dtheta, steps.dphi, steps.dh
+    ));
     let tables = VesselTables::build(vessel, method, steps, TiltRange::ALL, false, QUERY_TOLERANCE)
         .map_err(|e| Error::Other(format!("{method} table of {}: {e}", vessel.name)))?;
+    drop(building);
     let table = tables.cavity.as_ref();
     let rows = (180.0 / steps.dtheta).round() as usize;
     let cols = (360.0 / steps.dphi).round() as usize;
