@@ -282,12 +282,8 @@ impl HullLut {
                 let (lo, hi) = at.extent();
                 let first = (((lo + r) / step).floor() as i32).clamp(0, nh - 1);
                 let last = (((hi + r) / step).ceil() as i32).clamp(first, nh - 1);
-                let nodes = (first..=last)
-                    .map(|k| {
-                        let (v, a) = at.below(-r + k as f64 * step);
-                        [v, a]
-                    })
-                    .collect();
+                let levels: Vec<f64> = (first..=last).map(|k| -r + k as f64 * step).collect();
+                let nodes = at.below_column(&levels).into_iter().map(|(v, a)| [v, a]).collect();
                 (first, 0, nodes)
             })
             .collect();
@@ -421,7 +417,7 @@ impl HullLut {
         let at = HullAt::new(hull, up);
         let top = vessel.overflow_of(up).1.min(node_h(khi));
         let kend = (((top + self.radius) / step).ceil() as i32).clamp(klo + 1, khi);
-        let exact: Vec<(f64, f64)> = (klo..=kend).map(|k| at.below(node_h(k))).collect();
+        let exact = at.below_column(&(klo..=kend).map(node_h).collect::<Vec<f64>>());
         let along = Along {
             exact: &exact,
             start: node_h(klo),
@@ -446,7 +442,7 @@ impl HullLut {
         // Below the lowest band and above the highest both are exact (0, and the total).
         let klo = cols.iter().map(|c| c.first).min().unwrap_or(0);
         let khi = cols.iter().map(|c| c.first + c.len as i32).max().unwrap_or(0).clamp(klo + 1, self.nh - 1);
-        let exact: Vec<(f64, f64)> = (klo..=khi).map(|k| at.below(node_h(k) + offset)).collect();
+        let exact = at.below_column(&(klo..=khi).map(|k| node_h(k) + offset).collect::<Vec<f64>>());
         let (lo, hi) = at.extent();
         let along = Along {
             exact: &exact,

@@ -81,7 +81,145 @@ impl<'h> HullAt<'h> {
     pub fn extent(&self) -> (f64, f64) {
         (self.heights.min, self.heights.max)
     }
+
+    /// (volume, cross-section) below each of `levels` (ascending): [`HullAt::below_many`] when
+    /// the hull has at most [`PER_LEVEL`] triangles a level (a cup's 188 over a column's 100
+    /// nodes: its walls cross every level, and clipping them level by level was most of a part
+    /// table's build), else [`HullAt::below`] at each (a fine mesh's clusters skip most of it at
+    /// every level: a 8 190-triangle bowl built 2.5× slower in one pass).
+    pub fn below_column(&self, levels: &[f64]) -> Vec<(f64, f64)> {
+        if self.hull.triangles.len() <= PER_LEVEL * levels.len() {
+            self.below_many(levels)
+        } else {
+            levels.iter().map(|&l| self.below(l)).collect()
+        }
+    }
+
+    /// (volume, cross-section) below each of `levels` (ascending), as [`HullAt::below`] gives
+    /// them to rounding, in one pass over the triangles rather than one a level: a table's column
+    /// of nodes. Below a level each triangle counts a share f of its tetrahedron and area vector
+    /// that is 0, then a quadratic in the level between its corners' heights, then 1 (README.md
+    /// here). A share spanning [`SPAN`] levels or more goes in as its quadratic, expanded about
+    /// the level where it starts and taken out, expanded about the level where it ends; the sum of
+    /// those in force is carried from level to level as a quadratic about the current one (a
+    /// Taylor shift), so no term is larger than the share it stands for. A shorter one (a
+    /// sliver's quadratic, with large coefficients) is added level by level.
+    pub fn below_many(&self, levels: &[f64]) -> Vec<(f64, f64)> {
+        let (hull, hs, up) = (self.hull, &self.heights, self.up);
+        let n = levels.len();
+        debug_assert!(levels.windows(2).all(|w| w[0] <= w[1]), "levels ascending");
+        // Per level, what starts or ends there: for Σ f·α and Σ f·q (α = (x − lowest)·N, q = up·N)
+        // the value, slope and curvature about that level; and what is added there alone.
+        let mut change = vec![[[0.0f64; 3]; 2]; n + 1];
+        let mut direct = vec![[0.0f64; 2]; n];
+        // The first level at or above h: guessed from the mean spacing (exact for a table's
+        // evenly spaced nodes), then walked to it.
+        let (l0, inv) = match levels {
+            [a, .., b] if b > a => (*a, (n - 1) as f64 / (b - a)),
+            _ => (levels.first().copied().unwrap_or(0.0), 0.0),
+        };
+        let first_at = |h: f64| {
+            let mut k = ((h - l0) * inv).ceil().clamp(0.0, n as f64) as usize;
+            while k > 0 && levels[k - 1] >= h {
+                k -= 1;
+            }
+            while k < n && levels[k] < h {
+                k += 1;
+            }
+            k
+        };
+        let lowest = hull.vertices[hs.lowest];
+        for (t, nv) in hull.triangles.iter().zip(&hull.areas) {
+            let [i, j, k] = t.map(|i| i as usize);
+            let (mut h0, mut h1, mut h2) = (hs.of[i], hs.of[j], hs.of[k]);
+            if h0 > h1 {
+                std::mem::swap(&mut h0, &mut h1);
+            }
+            if h1 > h2 {
+                std::mem::swap(&mut h1, &mut h2);
+            }
+            if h0 > h1 {
+                std::mem::swap(&mut h0, &mut h1);
+            }
+            let w = [(hull.vertices[i] - lowest).dot(*nv), up.dot(*nv)];
+            let (k0, k2) = (first_at(h0), first_at(h2));
+            if k0 == k2 {
+                // No level between its corners: all of it from there on.
+                change[k2][0][0] += w[0];
+                change[k2][1][0] += w[1];
+                continue;
+            }
+            let k1 = first_at(h1);
+            // One corner below on [h0, h1): f = s(H − h0)² with s = 1 / ((h1 − h0)(h2 − h0));
+            // two on [h1, h2): f = 1 − s(h2 − H)², s = 1 / ((h2 − h0)(h2 − h1)); from h2: 1.
+            // A piece `s(H − c)²` (or its negative) about level `at`: value, slope, curvature.
+            let taylor = |s: f64, c: f64, at: f64| [s * (at - c) * (at - c), 2.0 * s * (at - c), s];
+            let mut piece = |from: usize, to: usize, s: f64, c: f64| {
+                if to - from >= SPAN {
+                    let (a, b) = (taylor(s, c, levels[from]), (to < n).then(|| taylor(s, c, levels[to])));
+                    for (m, wm) in w.iter().enumerate() {
+                        for p in 0..3 {
+                            change[from][m][p] += a[p] * wm;
+                            if let Some(b) = b {
+                                change[to][m][p] -= b[p] * wm;
+                            }
+                        }
+                    }
+                } else {
+                    for (l, d) in levels[from..to].iter().zip(&mut direct[from..to]) {
+                        let f = s * (l - c) * (l - c);
+                        d[0] += f * w[0];
+                        d[1] += f * w[1];
+                    }
+                }
+            };
+            if k1 > k0 {
+                piece(k0, k1, 1.0 / ((h1 - h0) * (h2 - h0)), h0);
+            }
+            if k2 > k1 {
+                piece(k1, k2, -1.0 / ((h2 - h0) * (h2 - h1)), h2);
+            }
+            // The constant 1 from h1 on (the last piece, and every level from h2 on).
+            let from = if k2 > k1 { k1 } else { k2 };
+            change[from][0][0] += w[0];
+            change[from][1][0] += w[1];
+        }
+        // The shares in force, as a quadratic about the current level.
+        let mut sum = [[0.0f64; 3]; 2];
+        let mut at = levels.first().copied().unwrap_or(0.0);
+        (0..n)
+            .map(|m| {
+                let level = levels[m];
+                let d = level - at;
+                for c in &mut sum {
+                    c[0] += d * (c[1] + d * c[2]);
+                    c[1] += 2.0 * d * c[2];
+                }
+                at = level;
+                for (c, ch) in sum.iter_mut().zip(&change[m]) {
+                    for p in 0..3 {
+                        c[p] += ch[p];
+                    }
+                }
+                if level <= hs.min {
+                    return (0.0, 0.0);
+                }
+                if level >= hs.max {
+                    return (hull.volume, 0.0);
+                }
+                let (sa, sq) = (sum[0][0] + direct[m][0], sum[1][0] + direct[m][1]);
+                ((sa - (level - hs.min) * sq) / 6.0, (-sq / 2.0).max(0.0))
+            })
+            .collect()
+    }
 }
+
+/// Triangles a level at most for [`HullAt::below_column`] to take them in one pass.
+pub const PER_LEVEL: usize = 4;
+
+/// Levels a triangle's share of [`HullAt::below_many`] spans at least to go in as its
+/// quadratic (fewer: level by level).
+pub const SPAN: usize = 4;
 
 /// Volume (cc) and cross-section area (cm²) of `hull` below the plane `n·x = level`.
 ///

@@ -213,3 +213,48 @@ fn the_surface_polygon_has_the_area_a() {
         }
     }
 }
+
+/// A column of levels in one pass (`HullAt::below_many`, what the tables build from) gives what
+/// clipping at each level gives (`HullAt::below`): on the shipped cavities and on generated
+/// vessels of every family (needles, plates, hulls from 1/30 to 100 times the size), at random
+/// tilts over the sphere, at evenly spaced levels from below the hull to above it (a table's
+/// steps, 1r/100 to 10r/100) and at levels exactly on vertex heights: the volume, and the area times r, to 10⁻¹² of the hull's
+/// volume (the tables' bound allows the exact functions 10⁻¹¹ for rounding, README.md there).
+#[test]
+fn a_column_of_levels_in_one_pass_is_each_level_clipped() {
+    use decant::vessel::functions::HullAt;
+    use decant::vessel::random;
+    let mut rng = SplitMix64::new(77);
+    let mut vessels: Vec<Vessel> = common::all_shipped().into_iter().map(|(_, v)| v).collect();
+    vessels.extend((0..80).map(|k| random::vessel(k, 5).0));
+    let (mut worst_v, mut worst_a) = (0.0f64, 0.0f64);
+    for v in &vessels {
+        let hull = &v.cavity;
+        for _ in 0..6 {
+            let up = random_tilt(&mut rng).up_in_vessel();
+            let at = HullAt::new(hull, up);
+            let (lo, hi) = at.extent();
+            let step = v.radius * [0.01, 0.02, 0.04, 0.1][rng.below(4) as usize];
+            let start = lo - rng.range(0.0, 3.0) * step;
+            let mut levels: Vec<f64> =
+                (0..).map(|k| start + k as f64 * step).take_while(|&h| h <= hi + 3.0 * step).collect();
+            // Some levels exactly at vertex heights, where a corner turns from above to below.
+            for p in hull.vertices.iter().take(5) {
+                levels.push(up.dot(*p));
+            }
+            levels.sort_by(f64::total_cmp);
+            let many = at.below_many(&levels);
+            for (l, (v1, a1)) in levels.iter().zip(&many) {
+                let (v0, a0) = at.below(*l);
+                let (dv, da) = ((v1 - v0).abs() / hull.volume, (a1 - a0).abs() * v.radius / hull.volume);
+                (worst_v, worst_a) = (worst_v.max(dv), worst_a.max(da));
+                assert!(
+                    dv <= 1e-12 && da <= 1e-12,
+                    "{}: at {l} ({lo}..{hi}): ({v1}, {a1}) against ({v0}, {a0})",
+                    v.name
+                );
+            }
+        }
+    }
+    eprintln!("{} vessels: worst difference {worst_v:.2e} of the volume, {worst_a:.2e} in area × r", vessels.len());
+}
