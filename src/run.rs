@@ -259,9 +259,7 @@ impl Progress {
             bar
         }))
     }
-}
 
-impl Progress {
     /// A spinner saying `message` while a long step runs (a table's build), when standard error
     /// is a terminal; cleared when dropped.
     pub fn spinner(message: String) -> Progress {

@@ -75,10 +75,10 @@ pub fn audit(vessel: &Vessel, table: &dyn Table, samples: usize, seed: u64) -> A
 }
 
 /// `samples` fixed-seed samples of a compound vessel's part tables: at tilts over the tables'
-/// range (the whole sphere, or uniform in θ and φ over part of it) that they answer (not stiff), any set of parts (each in with probability 0.6: a
-/// body is one) at a level over the cavity's height, against the exact parts' volumes below it;
-/// and the outer solid's, when tabulated. `exact_cells` is the share of sampled tilts answered
-/// exactly.
+/// range (the whole sphere, or uniform in θ and φ over part of it) that they answer (not stiff),
+/// any set of parts (each in with probability 0.6: a body is one) at a level over the cavity's
+/// height, against the exact parts' volumes below it; and the outer solid's, when tabulated.
+/// `exact_cells` is the share of sampled tilts answered exactly.
 pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, seed: u64) -> Result<Audit, TableError> {
     use crate::vessel::pockets::{PartsBelow, volume_and_area};
     let Some(c) = vessel.compound() else { return Err(TableError::NotCompound { name: vessel.name.clone() }) };
