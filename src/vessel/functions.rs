@@ -86,7 +86,7 @@ impl<'h> HullAt<'h> {
     /// the hull has at most [`PER_LEVEL`] triangles a level (a cup's 188 over a column's 100
     /// nodes: its walls cross every level, and clipping them level by level was most of a part
     /// table's build), else [`HullAt::below`] at each (a fine mesh's clusters skip most of it at
-    /// every level: a 8 190-triangle bowl built 2.5× slower in one pass).
+    /// every level: an 8 190-triangle bowl built 2.5× slower in one pass).
     pub fn below_column(&self, levels: &[f64]) -> Vec<(f64, f64)> {
         if self.hull.triangles.len() <= PER_LEVEL * levels.len() {
             self.below_many(levels)

@@ -99,8 +99,7 @@ fn the_tables_bound_holds_on_the_real_meshes() {
     let mut compound = 0;
     for (name, cut) in [("mug.obj", 0.0995), ("tray_textured.obj", 0.25)] {
         let Some(mesh) = crate::common::shared_mesh(name) else { return };
-        let json = format!(r#"{{"mesh": "{}", "units": "m", "up": "z", "mouth": {{"cut": {cut}}}}}"#, mesh.display());
-        let path = crate::common::scratch(&format!("bounds_{name}.json"), &json);
+        let path = crate::common::shared_vessel(&format!("bounds_{name}"), &mesh, cut);
         let v = decant::vessel::file::load(&path).unwrap_or_else(|e| panic!("{e}")).vessel;
         for (k, spec) in [DEFAULT, coarse, pure].into_iter().enumerate() {
             let t = HullLut::build(&v, spec, TiltRange::ALL).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -128,6 +128,16 @@ pub fn shared_mesh(name: &str) -> Option<PathBuf> {
     }
 }
 
+/// A vessel file `{name}.json` in the scratch folder around `mesh`, a real mesh from the shared
+/// data, as a user writes one for a robotics asset: metres, z up, cut at `cut` m along z.
+pub fn shared_vessel(name: &str, mesh: &Path, cut: f64) -> PathBuf {
+    let json = format!(
+        r#"{{"name": "{name}", "mesh": "{}", "units": "m", "up": "z", "mouth": {{"cut": {cut}}}}}"#,
+        mesh.display()
+    );
+    scratch(&format!("{name}.json"), &json)
+}
+
 /// A scratch file with `contents`, unique to this test process.
 pub fn scratch(name: &str, contents: &str) -> PathBuf {
     let dir = scratch_root();

@@ -7,7 +7,7 @@ use std::path::Path;
 use glam::DVec3;
 use serde_json::Value;
 
-use crate::common::{decant, scratch, shared_mesh};
+use crate::common::{decant, scratch, shared_mesh, shared_vessel};
 
 /// A minimal OBJ reader of the test's own (`v`, `f`, `o` lines), in cm with z up read as
 /// (x, z, −y): the mesh as an independent computation sees it, with each triangle's object.
@@ -114,11 +114,7 @@ fn repairs(v: &Value) -> Vec<(String, u64)> {
 fn the_real_mug_loads_with_its_walls_and_holds_what_its_inner_wall_encloses() {
     let Some(mug) = shared_mesh("mug.obj") else { return };
     let cut = 0.0995;
-    let json = format!(
-        r#"{{"name": "mug", "mesh": "{}", "units": "m", "up": "z", "mouth": {{"cut": {cut}}}}}"#,
-        mug.display()
-    );
-    let path = scratch("real_mug.json", &json);
+    let path = shared_vessel("real_mug", &mug, cut);
     // Independently: the inner wall is what is reached from the floor's centre through edges
     // below the cut; clipped there it is the cavity's surface.
     let (v, t, _, warps) = read_obj(&mug, 100.0);
@@ -356,8 +352,7 @@ fn beyond_volume(fixed: &[(DVec3, f64)], walls: &[Beyond]) -> f64 {
 fn the_real_tray_of_five_boxes_holds_the_space_they_enclose() {
     let Some(tray) = shared_mesh("tray_textured.obj") else { return };
     let cut = 0.25;
-    let json = format!(r#"{{"mesh": "{}", "units": "m", "up": "z", "mouth": {{"cut": {cut}}}}}"#, tray.display());
-    let path = scratch("real_tray.json", &json);
+    let path = shared_vessel("real_tray", &tray, cut);
     // Independently: the cavity lies above the floor's top, below the cut, and beyond each
     // wall's face toward the tray's axis (two triangles, not quite coplanar: the walls are a
     // little twisted).
