@@ -1148,3 +1148,153 @@ fn a_recording_of_a_session_with_mesh_vessels_embeds_the_meshes_and_reproduces()
     let v: Value = serde_json::from_str(&again.stdout).unwrap();
     assert_eq!(v["identical"], true, "{v}");
 }
+
+/// Area of the convex hull of points in a plane (x, z), by the monotone chain.
+fn hull_area_2d(mut p: Vec<[f64; 2]>) -> f64 {
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let mut chain: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = chain.len();
+        let pts: Vec<[f64; 2]> = if pass == 0 { p.clone() } else { p.iter().rev().copied().collect() };
+        for q in pts {
+            while chain.len() >= start + 2 && cross(chain[chain.len() - 2], chain[chain.len() - 1], q) <= 0.0 {
+                chain.pop();
+            }
+            chain.push(q);
+        }
+        chain.pop();
+    }
+    (0..chain.len()).map(|k| cross([0.0, 0.0], chain[k], chain[(k + 1) % chain.len()])).sum::<f64>() / 2.0
+}
+
+/// A vase of `n`-gon rings (radii `radii`, 1.5 cm apart, each turned `twist` degrees from the one
+/// below, so the quads between them are warped), a flat bottom, open at the top: its rings'
+/// corners and its faces (the sides as quads, or each quad as two triangles).
+fn twisted_vase(radii: &[f64], n: usize, twist: f64, triangles: bool) -> (Vec<[f64; 3]>, Vec<Vec<usize>>) {
+    let mut verts = Vec::new();
+    for (k, r) in radii.iter().enumerate() {
+        for j in 0..n {
+            let a = (j as f64 / n as f64 * 360.0 + twist * k as f64).to_radians();
+            verts.push([r * a.cos(), 1.5 * k as f64, r * a.sin()]);
+        }
+    }
+    let at = |k: usize, j: usize| k * n + j % n + 1;
+    let mut faces: Vec<Vec<usize>> = vec![(0..n).rev().map(|j| at(0, j)).collect()]; // the bottom, outward −y
+    for k in 0..radii.len() - 1 {
+        for j in 0..n {
+            let q = [at(k, j), at(k + 1, j), at(k + 1, j + 1), at(k, j + 1)];
+            if triangles {
+                faces.push(vec![q[0], q[1], q[2]]);
+                faces.push(vec![q[0], q[2], q[3]]);
+            } else {
+                faces.push(q.to_vec());
+            }
+        }
+    }
+    (verts, faces)
+}
+
+/// The same twisted vase (narrower at its waist, so it is cut into slabs) reads alike whether the
+/// file keeps its warped quads or, as an STL exporter does, cuts each into two triangles: the
+/// triangles that pair into a quad count its warp as the quads do (the slabs, each the hull of two
+/// rings, hold more than the triangles where a quad was cut along its inward diagonal), so both
+/// are the same four exact convex slabs, each the prismatoid h/6 (A₀ + 4A_mid + A₁) of its two
+/// rings, its middle section their Minkowski mean. Given as triangles it used to be refused
+/// slabs and fall back to something else (the real mug so became its hull, 5% larger).
+#[test]
+fn a_vase_of_warped_quads_cut_into_triangles_reads_as_the_quads_do() {
+    let (radii, n, twist) = ([3.0, 2.4, 2.1, 2.6, 3.1], 12, 6.0);
+    let ring = |k: usize| -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|j| {
+                let a = (j as f64 / n as f64 * 360.0 + twist * k as f64).to_radians();
+                [radii[k] * a.cos(), radii[k] * a.sin()]
+            })
+            .collect()
+    };
+    let expected: f64 = (0..radii.len() - 1)
+        .map(|k| {
+            let (p, q) = (ring(k), ring(k + 1));
+            let mid: Vec<[f64; 2]> =
+                p.iter().flat_map(|a| q.iter().map(move |b| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0])).collect();
+            1.5 / 6.0 * (hull_area_2d(p.clone()) + 4.0 * hull_area_2d(mid) + hull_area_2d(q.clone()))
+        })
+        .sum();
+    let mut ambiguity = [0.0; 2];
+    for (w, triangles) in [false, true].into_iter().enumerate() {
+        let (verts, faces) = twisted_vase(&radii, n, twist, triangles);
+        let path = scratch(if triangles { "vase_tris.obj" } else { "vase_quads.obj" }, &obj(&verts, &faces));
+        let i = info(&path);
+        assert_eq!(i["mesh"]["cavity"], "4 convex slabs", "{}: {i}", path.display());
+        let v = i["volume"].as_f64().unwrap();
+        assert!(
+            (v - expected).abs() < 1e-9 * expected,
+            "{}: {v} cc against the prismatoids' {expected}",
+            path.display()
+        );
+        let warped = i["repairs"].as_array().unwrap().iter().find(|r| r["kind"] == "warped").expect("a warped repair");
+        ambiguity[w] = warped["volume_change"].as_f64().unwrap();
+        let mesh = i["mesh_volume"].as_f64().unwrap();
+        assert!((v - mesh).abs() <= ambiguity[w], "{}: slabs {v}, mesh {mesh}, warp {}", path.display(), ambiguity[w]);
+        assert!(
+            !triangles || warped["detail"].as_str().unwrap().contains(&format!("{} of its triangles pair", 2 * 4 * n)),
+            "{warped}"
+        );
+    }
+    // Each quad's warp is the tetrahedron of its corners, however it is given.
+    assert!((ambiguity[0] - ambiguity[1]).abs() < 1e-12 * ambiguity[0], "{ambiguity:?}");
+}
+
+/// The real mug as an exporter that triangulates writes it (its quads and n-gons fanned into
+/// triangles: an OBJ of triangles, and a binary STL in f32) reads as the file with its quads does:
+/// three exact convex slabs holding the same volume (the STL to its f32 rounding), where before
+/// the triangles were taken for a non-convex surface no slab could hold and the mug for its hull,
+/// 316.18 cc against 301.10. Skipped without `../shared`.
+#[test]
+fn the_real_mug_cut_into_triangles_reads_as_its_quads_do() {
+    let Some(mug) = shared_mesh("mug.obj") else { return };
+    let text = std::fs::read_to_string(&mug).unwrap();
+    let (mut tris_obj, mut verts, mut tris) = (String::new(), Vec::new(), Vec::new());
+    for line in text.lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.first() {
+            Some(&"f") => {
+                let idx: Vec<usize> =
+                    words[1..].iter().map(|w| w.split('/').next().unwrap().parse().unwrap()).collect();
+                for k in 1..idx.len() - 1 {
+                    tris_obj += &format!("f {} {} {}\n", idx[0], idx[k], idx[k + 1]);
+                    tris.push([idx[0] - 1, idx[k] - 1, idx[k + 1] - 1]);
+                }
+            }
+            Some(&"v") => {
+                verts.push([1, 2, 3].map(|k| words[k].parse::<f32>().unwrap()));
+                tris_obj += line;
+                tris_obj += "\n";
+            }
+            _ => {
+                tris_obj += line;
+                tris_obj += "\n";
+            }
+        }
+    }
+    let stl = crate::common::temp_dir("stl").join("mug.stl");
+    let facets: Vec<stl_io::Triangle> = tris
+        .iter()
+        .map(|t| stl_io::Triangle {
+            normal: stl_io::Normal::new([0.0; 3]),
+            vertices: t.map(|i| stl_io::Vertex::new(verts[i])),
+        })
+        .collect();
+    stl_io::write_stl(&mut std::fs::File::create(&stl).unwrap(), facets.iter()).unwrap();
+    let read = |name: &str, mesh: &Path| info(&shared_vessel(name, mesh, 0.0995));
+    let quads = read("mug_quads", &mug);
+    let v = quads["volume"].as_f64().unwrap();
+    for (name, mesh, within) in [("mug_tris", scratch("mug_tris.obj", &tris_obj), 1e-12), ("mug_stl", stl, 1e-6)] {
+        let i = read(name, &mesh);
+        assert_eq!(i["mesh"]["cavity"], "3 convex slabs", "{name}: {}", i["warnings"]);
+        let w = i["volume"].as_f64().unwrap();
+        assert!((w - v).abs() <= within * v, "{name}: {w} cc against the quads' {v}");
+        assert!(!i["warnings"].to_string().contains("outer wall is not convex"), "{name}: {}", i["warnings"]);
+    }
+}

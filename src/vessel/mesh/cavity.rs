@@ -191,10 +191,14 @@ fn classify(spec: &MeshSpec, read: Mesh) -> Result<MeshCavity, InputError> {
     let mut surface = piece_mesh(&mesh, &piece_of, cavity_piece);
     // How much the cavity's volume depends on how its non-planar polygons are cut into
     // triangles: the tolerance of every "exact" below.
-    let warped: Vec<usize> =
-        (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == cavity_piece && mesh.warp[t] > 0.0).collect();
-    let ambiguity: f64 = warped.iter().map(|&t| mesh.warp[t]).sum();
+    // Triangles given as such count the warp of the quads they pair into along the mouth's axis.
     let mouth_pts = loop_points(&loops[mouth_loop].0);
+    let quads = super::quad_warp(&mesh, &edges, vector_area(&mouth_pts).normalize_or_zero(), tol);
+    let warp_of = |t: usize| mesh.warp[t] + quads[t];
+    let warped: Vec<usize> =
+        (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == cavity_piece && warp_of(t) > 0.0).collect();
+    let ambiguity: f64 = warped.iter().map(|&t| warp_of(t)).sum();
+    let paired = warped.iter().filter(|&&t| quads[t] > 0.0).count();
     let mouth_area = vector_area(&mouth_pts).length();
     let mouth_idx = loops[mouth_loop].0.clone();
     if pinches > 0 {
@@ -230,7 +234,12 @@ fn classify(spec: &MeshSpec, read: Mesh) -> Result<MeshCavity, InputError> {
             "warped",
             warped.len(),
             format!(
-                "the cavity's polygons are not all planar: how they are cut into triangles changes its volume by at most {ambiguity:.3e} cc ({:.1e} of it); decant's cavity is exact to that",
+                "the cavity's polygons are not all planar{}: how they are cut into triangles changes its volume by at most {ambiguity:.3e} cc ({:.1e} of it); decant's cavity is exact to that",
+                if paired > 0 {
+                    format!(" ({paired} of its triangles pair into quads cut along a diagonal, two corners at each of two heights)")
+                } else {
+                    String::new()
+                },
                 ambiguity / volume
             ),
             ambiguity,
@@ -267,7 +276,7 @@ fn classify(spec: &MeshSpec, read: Mesh) -> Result<MeshCavity, InputError> {
     let (outer, wall) = match outer_piece.zip(outer_hull) {
         Some((op, oh)) => {
             let oh = oh.map_err(|e| InputError::new(Some(file), "mesh", format!("the outer wall: {e}"), e.fix()))?.0;
-            outer_wall(&t, op as usize, oh, &points, &mut warnings)
+            outer_wall(&t, op as usize, oh, &points, &quads, &mut warnings)
         }
         None => (None, None),
     };
@@ -734,20 +743,24 @@ fn cavity_shape(
     }
 }
 
-/// The outer wall's hull `oh` as the outer solid, a warning when the wall is not convex, and the
-/// wall's thickness from the cavity's `points` to it.
+/// The outer wall's hull `oh` as the outer solid, a warning when the wall is not convex (beyond
+/// its warp and its triangles' `quads`), and the wall's thickness from the cavity's `points` to
+/// it.
 fn outer_wall(
     t: &Topology,
     op: usize,
     oh: crate::vessel::Hull,
     points: &[DVec3],
+    quads: &[f64],
     warnings: &mut Vec<String>,
 ) -> (Option<crate::vessel::Hull>, Option<[f64; 2]>) {
     let (mesh, piece_of, loops) = (t.mesh, t.piece_of, t.loops);
     let ov = capped_volume(mesh, piece_of, op, loops).abs();
 
-    // The outer wall's own warped polygons leave its volume that uncertain.
-    let warp: f64 = (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == op).map(|t| mesh.warp[t]).sum();
+    // The outer wall's own warped polygons (and quads, [`super::quad_warp`]) leave its volume
+    // that uncertain.
+    let warp: f64 =
+        (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == op).map(|t| mesh.warp[t] + quads[t]).sum();
     if (oh.volume - ov).abs() > CONVEX * oh.volume + warp {
         warnings.push(format!(
             "the outer wall is not convex: v⁺ (what the vessel displaces when dipped) comes from its hull, {:.6} cc against the wall's {:.6} cc",

@@ -337,6 +337,64 @@ pub fn warp(pts: &[DVec3]) -> f64 {
     }
 }
 
+/// The largest angle (degrees) between the two triangles of a quad cut along its diagonal that
+/// [`quad_warp`] takes for one: a quad bent more than that is no quad a modeller drew.
+pub const QUAD_BEND_DEG: f64 = 10.0;
+
+/// Each triangle's share of the warp of the quad it was most likely cut from, for triangles the
+/// file gave as triangles (their [`Mesh::warp`] is 0: an exporter that triangulates, as STL
+/// always does, drops the quads). Two triangles sharing an edge whose ends are at two heights
+/// along `axis`, with their other corners one at each of those heights (a quad of a strip
+/// between two rings, cut along that edge), each the other's most nearly coplanar such
+/// neighbour and bent by at most [`QUAD_BEND_DEG`], are taken for one quad: each gets half its
+/// [`warp`], the tetrahedron of its corners. Heights match within `tol` (cm); `edges` is the
+/// mesh's edge map. A strip's other height-spanning edges (between neighbouring quads) pair
+/// triangles bent by the rings' own angle, so each triangle's partner is its quad's.
+pub fn quad_warp(mesh: &Mesh, edges: &repair::Edges, axis: DVec3, tol: f64) -> Vec<f64> {
+    let n = mesh.triangles.len();
+    let h = |i: u32| axis.dot(mesh.positions[i as usize]);
+    let normal = |t: u32| {
+        let [a, b, c] = mesh.corners(t as usize);
+        (b - a).cross(c - a).normalize_or_zero()
+    };
+    let opposite = |t: u32, a: u32, b: u32| mesh.triangles[t as usize].into_iter().find(|&v| v != a && v != b);
+    // Candidate pairs: (1 − cos of the bend, t1, t2, the quad's corners).
+    let mut pairs: Vec<(f64, u32, u32, [u32; 4])> = Vec::new();
+    for (&(a, b), faces) in edges.iter() {
+        if faces.len() != 2 || (h(a) - h(b)).abs() <= tol {
+            continue;
+        }
+        let (t1, t2) = (faces.get(0), faces.get(1));
+        if mesh.warp[t1 as usize] != 0.0 || mesh.warp[t2 as usize] != 0.0 {
+            continue;
+        }
+        let (Some(c), Some(d)) = (opposite(t1, a, b), opposite(t2, a, b)) else { continue };
+        let at = |x: u32, y: u32| (h(x) - h(y)).abs() <= tol;
+        if !((at(c, a) && at(d, b)) || (at(c, b) && at(d, a))) {
+            continue;
+        }
+        pairs.push((1.0 - normal(t1).dot(normal(t2)), t1, t2, [a, c, b, d]));
+    }
+    let mut best = vec![(f64::INFINITY, u32::MAX); n];
+    for &(bend, t1, t2, _) in &pairs {
+        for (t, other) in [(t1, t2), (t2, t1)] {
+            if bend < best[t as usize].0 {
+                best[t as usize] = (bend, other);
+            }
+        }
+    }
+    let most = 1.0 - QUAD_BEND_DEG.to_radians().cos();
+    let mut share = vec![0.0; n];
+    for (bend, t1, t2, q) in pairs {
+        if bend <= most && best[t1 as usize].1 == t2 && best[t2 as usize].1 == t1 {
+            let w = warp(&q.map(|i| mesh.positions[i as usize])) / 2.0;
+            share[t1 as usize] = w;
+            share[t2 as usize] = w;
+        }
+    }
+    share
+}
+
 /// Signed volume of a closed triangle soup about `o`, cc (positive for outward faces).
 pub fn signed_volume(positions: &[DVec3], triangles: &[[u32; 3]], o: DVec3) -> f64 {
     triangles
