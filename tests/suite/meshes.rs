@@ -1205,14 +1205,8 @@ fn twisted_vase(radii: &[f64], n: usize, twist: f64, triangles: bool) -> (Vec<[f
 #[test]
 fn a_vase_of_warped_quads_cut_into_triangles_reads_as_the_quads_do() {
     let (radii, n, twist) = ([3.0, 2.4, 2.1, 2.6, 3.1], 12, 6.0);
-    let ring = |k: usize| -> Vec<[f64; 2]> {
-        (0..n)
-            .map(|j| {
-                let a = (j as f64 / n as f64 * 360.0 + twist * k as f64).to_radians();
-                [radii[k] * a.cos(), radii[k] * a.sin()]
-            })
-            .collect()
-    };
+    let corners = twisted_vase(&radii, n, twist, false).0;
+    let ring = |k: usize| -> Vec<[f64; 2]> { corners[k * n..(k + 1) * n].iter().map(|c| [c[0], c[2]]).collect() };
     let expected: f64 = (0..radii.len() - 1)
         .map(|k| {
             let (p, q) = (ring(k), ring(k + 1));
@@ -1254,30 +1248,13 @@ fn a_vase_of_warped_quads_cut_into_triangles_reads_as_the_quads_do() {
 #[test]
 fn the_real_mug_cut_into_triangles_reads_as_its_quads_do() {
     let Some(mug) = shared_mesh("mug.obj") else { return };
-    let text = std::fs::read_to_string(&mug).unwrap();
-    let (mut tris_obj, mut verts, mut tris) = (String::new(), Vec::new(), Vec::new());
-    for line in text.lines() {
-        let words: Vec<&str> = line.split_whitespace().collect();
-        match words.first() {
-            Some(&"f") => {
-                let idx: Vec<usize> =
-                    words[1..].iter().map(|w| w.split('/').next().unwrap().parse().unwrap()).collect();
-                for k in 1..idx.len() - 1 {
-                    tris_obj += &format!("f {} {} {}\n", idx[0], idx[k], idx[k + 1]);
-                    tris.push([idx[0] - 1, idx[k] - 1, idx[k + 1] - 1]);
-                }
-            }
-            Some(&"v") => {
-                verts.push([1, 2, 3].map(|k| words[k].parse::<f32>().unwrap()));
-                tris_obj += line;
-                tris_obj += "\n";
-            }
-            _ => {
-                tris_obj += line;
-                tris_obj += "\n";
-            }
-        }
-    }
+    // The test's own reader fans the file's polygons; its (x, z, −y) undone gives the file's
+    // coordinates exactly.
+    let (v, tris, _, _) = read_obj(&mug, 1.0);
+    let file: Vec<[f64; 3]> = v.iter().map(|p| [p.x, -p.z, p.y]).collect();
+    let faces: Vec<Vec<usize>> = tris.iter().map(|t| t.iter().map(|i| i + 1).collect()).collect();
+    let tris_obj = obj(&file, &faces);
+    let verts: Vec<[f32; 3]> = file.iter().map(|p| p.map(|c| c as f32)).collect();
     let stl = crate::common::temp_dir("stl").join("mug.stl");
     let facets: Vec<stl_io::Triangle> = tris
         .iter()

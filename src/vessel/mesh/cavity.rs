@@ -193,13 +193,14 @@ fn classify(spec: &MeshSpec, read: Mesh) -> Result<MeshCavity, InputError> {
     // triangles: the tolerance of every "exact" below.
     // Triangles given as such count the warp of the quads they pair into along the mouth's axis.
     let mouth_pts = loop_points(&loops[mouth_loop].0);
-    let quads = super::quad_warp(&mesh, &edges, vector_area(&mouth_pts).normalize_or_zero(), tol);
+    let mouth_vector = vector_area(&mouth_pts);
+    let quads = super::quad_warp(&mesh, &edges, mouth_vector.normalize_or_zero(), tol);
     let warp_of = |t: usize| mesh.warp[t] + quads[t];
     let warped: Vec<usize> =
         (0..mesh.triangles.len()).filter(|&t| piece_of[t] as usize == cavity_piece && warp_of(t) > 0.0).collect();
     let ambiguity: f64 = warped.iter().map(|&t| warp_of(t)).sum();
     let paired = warped.iter().filter(|&&t| quads[t] > 0.0).count();
-    let mouth_area = vector_area(&mouth_pts).length();
+    let mouth_area = mouth_vector.length();
     let mouth_idx = loops[mouth_loop].0.clone();
     if pinches > 0 {
         repairs.push(Repair::new(
