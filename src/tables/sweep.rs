@@ -19,12 +19,38 @@ use glam::DVec3;
 
 use crate::vessel::hull::Hull;
 
-/// Corners of a clipped triangle (a triangle cut by at most four planes has at most 7).
-type Polygon = Vec<DVec3>;
+/// Corners of a clipped triangle, on the stack (a triangle cut by six planes has at most 9).
+#[derive(Clone, Copy)]
+struct Polygon {
+    pts: [DVec3; 12],
+    len: usize,
+}
+
+impl Polygon {
+    fn of(pts: &[DVec3]) -> Polygon {
+        let mut p = Polygon { pts: [DVec3::ZERO; 12], len: 0 };
+        for &x in pts {
+            p.push(x);
+        }
+        p
+    }
+
+    fn push(&mut self, x: DVec3) {
+        self.pts[self.len] = x;
+        self.len += 1;
+    }
+}
+
+impl std::ops::Deref for Polygon {
+    type Target = [DVec3];
+    fn deref(&self) -> &[DVec3] {
+        &self.pts[..self.len]
+    }
+}
 
 /// `poly` cut to `n·x ≤ c` (Sutherland–Hodgman).
 fn clip(poly: &[DVec3], n: DVec3, c: f64) -> Polygon {
-    let mut out = Vec::with_capacity(poly.len() + 1);
+    let mut out = Polygon { pts: [DVec3::ZERO; 12], len: 0 };
     for (i, &p) in poly.iter().enumerate() {
         let q = poly[(i + 1) % poly.len()];
         let (dp, dq) = (n.dot(p) - c, n.dot(q) - c);
@@ -75,7 +101,7 @@ fn split_linear(poly: &[DVec3], g: DVec3) -> (f64, f64) {
 /// n_mid·x − level lies in [−ρ(1 − cos δ/2), ρ(1 − cos δ)]).
 pub fn turn_sweep(hull: &Hull, center: DVec3, n0: DVec3, axis: DVec3, delta: f64, level: f64) -> f64 {
     let radius = radius_about(hull, center);
-    sweep(hull, center, Turn { n0, axis, delta, level, radius, slack: 0.0, lift: 0.0 })
+    sweep(hull, center, Turn { n0, axis, delta, level, radius, slack: 0.0, lift: 0.0 }, None)
 }
 
 /// The hull's radius about `center`, cm (what bounds ρ in the sliver's slab).
@@ -110,7 +136,8 @@ struct Turn {
 /// N(s) ≤ s(1 − s)δ·N, both ≥ 0, and |error| ≤ s(1 − s)δ·max(P, N). The sliver, where n·x does
 /// not move monotonically, goes to both. A lift bounds how far ν·(w × x) moves for the turns
 /// the cover holds, so it moves the positive and the negative part each by at most lift × area.
-fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
+/// Only the triangles `among` lists are visited when given (the others known to lie outside W).
+fn sweep(hull: &Hull, center: DVec3, turn: Turn, among: Option<&[usize]>) -> f64 {
     let Turn { n0, axis, delta, level, radius: r, slack, lift } = turn;
     let w = axis.normalize();
     let rotate = |a: f64| glam::DQuat::from_axis_angle(w, a) * n0;
@@ -125,18 +152,42 @@ fn sweep(hull: &Hull, center: DVec3, turn: Turn) -> f64 {
     let widened = slack > 0.0 || lift > 0.0;
     let area = |poly: &[DVec3]| area_centroid(poly).0;
     let (mut pos, mut neg, mut both) = (0.0, 0.0, 0.0);
-    for (t, a) in hull.triangles.iter().zip(&hull.areas) {
+    let all = 0..hull.triangles.len();
+    let visit: &mut dyn Iterator<Item = usize> = match among {
+        Some(list) => &mut list.iter().copied(),
+        None => &mut all.into_iter(),
+    };
+    for k in visit {
+        let (t, a) = (&hull.triangles[k], &hull.areas[k]);
         let nu = a.normalize_or_zero();
         let g = nu.cross(w);
-        let f: Polygon = t.iter().map(|&i| hull.vertices[i as usize] - center).collect();
+        let f = Polygon::of(&t.map(|i| hull.vertices[i as usize] - center));
+        // The heights of its corners along the end planes' and the middle normal: a region the
+        // corners all lie outside of is empty (as clipping to it would find), and skipped.
+        let lo_hi = |n: DVec3| {
+            let h = [n.dot(f[0]), n.dot(f[1]), n.dot(f[2])];
+            (h[0].min(h[1]).min(h[2]), h[0].max(h[1]).max(h[2]))
+        };
+        let ((lo0, hi0), (lo1, hi1), (lom, him)) = (lo_hi(n0), lo_hi(n1), lo_hi(mid));
         // The double wedge: n0·x ≥ H ≥ n1·x (the arc's end), and n0·x ≤ H ≤ n1·x (its start),
         // each plane moved by the slack.
-        let down = clip(&clip(&f, -n0, -(level - slack)), n1, level + slack);
-        let up = clip(&clip(&f, n0, level + slack), -n1, -(level - slack));
-        let ((dp, dn), (up_p, up_n)) = (split_linear(&down, g), split_linear(&up, g));
-        pos += dp + up_n;
-        neg += dn + up_p;
-        both += lift * (area(&down) + area(&up));
+        if hi0 >= level - slack && lo1 <= level + slack {
+            let down = clip(&clip(&f, -n0, -(level - slack)), n1, level + slack);
+            let (dp, dn) = split_linear(&down, g);
+            pos += dp;
+            neg += dn;
+            both += lift * area(&down);
+        }
+        if lo0 <= level + slack && hi1 >= level - slack {
+            let up = clip(&clip(&f, n0, level + slack), -n1, -(level - slack));
+            let (up_p, up_n) = split_linear(&up, g);
+            pos += up_n;
+            neg += up_p;
+            both += lift * area(&up);
+        }
+        if lom > level + slab || him < level - slab {
+            continue;
+        }
         // The sliver: in the slab, and (for one turn) in the sector on either side of the axis.
         let slabbed = |q: &[DVec3]| clip(&clip(q, mid, level + slab), -mid, -(level - slab));
         let mut sliver = |q: &[DVec3]| {
@@ -174,7 +225,23 @@ fn normal(theta: f64, phi: f64) -> DVec3 {
 /// |ν·(w × x)| raised by r·δφ/2 (how far w turns); the level interval moves every plane by
 /// half its width more.
 pub fn cell_bound(hull: &Hull, center: DVec3, theta: [f64; 2], phi: [f64; 2], level: [f64; 2], pieces: usize) -> f64 {
-    let r = radius_about(hull, center);
+    cell_bound_among(hull, center, theta, phi, level, pieces, radius_about(hull, center), None)
+}
+
+/// [`cell_bound`] with the hull's radius about `center` given, visiting only the triangles
+/// `among` lists when given: the caller vouches that no other reaches within the cover's reach
+/// of a plane of the cell's turns (see [`cell_reach`]).
+#[allow(clippy::too_many_arguments)]
+pub fn cell_bound_among(
+    hull: &Hull,
+    center: DVec3,
+    theta: [f64; 2],
+    phi: [f64; 2],
+    level: [f64; 2],
+    pieces: usize,
+    r: f64,
+    among: Option<&[usize]>,
+) -> f64 {
     let (dtheta, dphi) = (theta[1] - theta[0], phi[1] - phi[0]);
     let (h, dh) = ((level[0] + level[1]) / 2.0, (level[1] - level[0]).abs() / 2.0);
     // The largest cos θ over the cell (θ ∈ [−90°, 90°]).
@@ -194,7 +261,7 @@ pub fn cell_bound(hull: &Hull, center: DVec3, theta: [f64; 2], phi: [f64; 2], le
                 slack: dh + r * cos_max * piece / 2.0,
                 lift: r * piece / 2.0,
             };
-            dtheta * sweep(hull, center, turn) / 4.0
+            dtheta * sweep(hull, center, turn, among) / 4.0
         })
         .fold(0.0, f64::max);
     let along_phi = theta
@@ -202,10 +269,29 @@ pub fn cell_bound(hull: &Hull, center: DVec3, theta: [f64; 2], phi: [f64; 2], le
         .map(|&t| {
             let turn =
                 Turn { n0: normal(t, phi[0]), axis: -DVec3::X, delta: dphi, level: h, radius: r, slack: dh, lift: 0.0 };
-            dphi * sweep(hull, center, turn) / 4.0
+            dphi * sweep(hull, center, turn, among) / 4.0
         })
         .fold(0.0, f64::max);
     along_theta + along_phi
+}
+
+/// How far from the level, along the normal n_c at the middle of the tilt cell θ × φ (radians),
+/// a point of the hull (within `r` of the centre) can be and still lie in the cover of one of
+/// [`cell_bound_among`]'s turns at a level in `level` (cm), its φ range cut in `pieces`: any
+/// normal of the cell is within (Δθ + Δφ)/2 of n_c (|∂n/∂θ|, |∂n/∂φ| ≤ 1), so
+/// |n·x − n_c·x| ≤ r(Δθ + Δφ)/2, and the cover reaches past a turn's planes by its slack (the level
+/// interval's half width, and r·Δφ/2 a piece) and its sliver's slab (r δ²/2). A triangle whose
+/// heights along n_c all lie farther than this from the level interval adds nothing to the
+/// bound. A hundredth more, and 10⁻⁹ r, for rounding's sake.
+pub fn cell_reach(theta: [f64; 2], phi: [f64; 2], level: [f64; 2], pieces: usize, r: f64) -> f64 {
+    let (dt, dp) = ((theta[1] - theta[0]).abs(), (phi[1] - phi[0]).abs());
+    let slack = (level[1] - level[0]).abs() / 2.0 + r * dp / pieces.max(1) as f64 / 2.0;
+    1.01 * (r * (dt + dp) / 2.0 + slack + r * dt.max(dp).powi(2) / 2.0) + 1e-9 * r
+}
+
+/// The hull's radius about `center`, cm (public for [`cell_bound_among`]'s callers).
+pub fn radius_of(hull: &Hull, center: DVec3) -> f64 {
+    radius_about(hull, center)
 }
 
 /// The largest error of the linear blend of v̂ between the ends of the turn [`turn_sweep`]
