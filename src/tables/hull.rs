@@ -406,6 +406,21 @@ impl HullLut {
     /// (F_y), for the closed `hull` the table holds: bounded over H, not sampled
     /// ([`Along`]).
     fn error_at(&self, vessel: &Vessel, hull: &Hull, cell: &Cell, i: f64, j: f64) -> f64 {
+        self.spans_at(vessel, hull, cell, i, j, None).1.into_iter().map(|s| s.2).fold(0.0, f64::max)
+    }
+
+    /// The bounds [`HullLut::error_at`] takes the largest of, span by span (lowest and highest
+    /// height, bound; each span within one node interval), with the first node's index: up to the
+    /// tilt's F_y, or to `until` when given (a level a query elsewhere in the cell may reach).
+    pub(super) fn spans_at(
+        &self,
+        vessel: &Vessel,
+        hull: &Hull,
+        cell: &Cell,
+        i: f64,
+        j: f64,
+        until: Option<f64>,
+    ) -> (i32, Vec<(f64, f64, f64)>) {
         let (g, step) = (self.grid, self.step);
         let node_h = |k: i32| -self.radius + k as f64 * step;
         // Below the lowest band's first node the blend and v̂ are both 0; no band ends below F_y
@@ -415,7 +430,7 @@ impl HullLut {
         let khi = cols.iter().map(|c| c.first + c.len as i32 - 1).min().unwrap_or(0).max(klo + 1);
         let up = g.tilt_at(i, j).up_in_vessel();
         let at = HullAt::new(hull, up);
-        let top = vessel.overflow_of(up).1.min(node_h(khi));
+        let top = until.unwrap_or_else(|| vessel.overflow_of(up).1).min(node_h(khi));
         let kend = (((top + self.radius) / step).ceil() as i32).clamp(klo + 1, khi);
         let exact = at.below_column(&(klo..=kend).map(node_h).collect::<Vec<f64>>());
         let along = Along {
@@ -428,7 +443,50 @@ impl HullLut {
             at: |h| at.below(h),
             enough: self.enough(),
         };
-        along.spans(|k| self.piece(cell, klo + k as i32), 0).into_iter().map(|s| s.2).fold(0.0, f64::max)
+        (klo, along.spans(|k| self.piece(cell, klo + k as i32), 0))
+    }
+
+    /// Certify the stated bound from the geometry ([`super::certify`]), each cell split into
+    /// quarters up to `depth` times, and answer exactly every cell it does not certify, so that
+    /// the stated bound, unchanged, is derived on every cell the table answers from its nodes.
+    /// A table without a tolerance (no cell answered exactly for its error) is only certified,
+    /// not changed. The certificate says what was found before the cells were marked.
+    pub fn certify(&mut self, vessel: &Vessel, depth: u32) -> super::certify::Certificate {
+        let certificate = super::certify::certify(vessel, self, depth);
+        if self.spec.tolerance.is_some() && !certificate.failed.is_empty() {
+            let g = self.grid;
+            for &n in &certificate.failed {
+                self.stiff[g.cell_centre(n).1.cols[0]] = true;
+            }
+            self.exact.get_or_insert_with(|| Box::new(vessel.clone()));
+        }
+        certificate
+    }
+
+    /// What a certificate of the table ([`super::certify`]) reads: the H node step and the node
+    /// heights' origin (cm about C), the node range a cell's four bands share (first, last), and
+    /// whether a cell (by its first column) answers exactly.
+    pub(super) fn node_step(&self) -> (f64, f64) {
+        (self.step, -self.radius)
+    }
+
+    /// The node range a cell's blend holds data for: the lowest first node of its four bands to
+    /// the lowest last one.
+    pub(super) fn shared_nodes(&self, cell: &Cell) -> (i32, i32) {
+        let cols = cell.cols.map(|c| self.columns[c]);
+        let klo = cols.iter().map(|c| c.first).min().unwrap_or(0);
+        let khi = cols.iter().map(|c| c.first + c.len as i32 - 1).min().unwrap_or(0).max(klo + 1);
+        (klo, khi)
+    }
+
+    /// Whether the cell whose first column is `c` answers by exact evaluation.
+    pub(super) fn is_stiff_cell(&self, c: usize) -> bool {
+        self.stiff.get(c).copied().unwrap_or(false)
+    }
+
+    /// The closed solid the table holds for `vessel`: its cavity, or its outer hull.
+    pub(super) fn solid<'v>(&self, vessel: &'v Vessel) -> &'v Hull {
+        if self.outer && vessel.thickness != 0.0 { &vessel.outer } else { &vessel.cavity }
     }
 
     /// For a closed table ([`HullLut::closed`]) of a solid seen through `at` in another frame

@@ -6,6 +6,7 @@
 
 pub mod audit;
 mod bound;
+pub mod certify;
 pub mod grid;
 pub mod paper;
 pub mod sweep;

@@ -469,3 +469,81 @@ fn sorted_ratios(pairs: impl Iterator<Item = (f64, f64)>) -> Vec<f64> {
     ratios.sort_by(f64::total_cmp);
     ratios
 }
+
+/// The certificate's derived bound of a cell (`tables::certify::cell`: its corners' errors
+/// bounded along H plus the swept strip of the blend against v̂, no smoothness assumed) is above
+/// the table's error at 9 × 9 tilts of the cell and 48 levels each over the whole height, on
+/// random cells of generated vessels' default tables (every family): the whole cell's bound, and
+/// the bound found splitting it in quarters up to three times against a target of a twelfth of
+/// that (there the corners' errors are most of it: left out, 32 of 90 cells err above it).
+/// How close each is is printed.
+#[test]
+fn the_certified_bound_of_a_cell_is_above_its_errors_at_every_tilt_and_level_tried() {
+    use decant::rng::SplitMix64;
+    use decant::tables::certify::{answered, cell};
+    use decant::tilt::Tilt;
+    let rows: Vec<(f64, f64, f64, Option<String>)> = (0..16)
+        .into_par_iter()
+        .flat_map_iter(|k| {
+            let (v, family) = random::vessel(k, 41);
+            let t = HullLut::build(&v, DEFAULT, TiltRange::ALL).unwrap_or_else(|e| panic!("{}: {e}", v.name));
+            let cells = answered(&t);
+            let mut rng = SplitMix64::new(0xce27 ^ k as u64);
+            (0..6)
+                .filter(|_| !cells.is_empty())
+                .map(|_| {
+                    let n = cells[rng.below(cells.len() as u64) as usize];
+                    let whole = cell(&v, &t, n, f64::INFINITY, 0);
+                    let split = cell(&v, &t, n, whole.bound / 12.0, 3);
+                    let mut worst = 0.0f64;
+                    for a in 0..=8 {
+                        for b in 0..=8 {
+                            let theta = whole.theta[0] + (whole.theta[1] - whole.theta[0]) * a as f64 / 8.0;
+                            let phi = whole.phi[0] + (whole.phi[1] - whole.phi[0]) * b as f64 / 8.0;
+                            let tilt = Tilt { theta, phi };
+                            let at = v.at(tilt);
+                            let (lo, hi) = (at.bottom(), at.top());
+                            for l in 0..48 {
+                                let h = lo - 0.02 * (hi - lo) + 1.04 * (hi - lo) * l as f64 / 47.0;
+                                worst = worst.max((t.volume(tilt, h) - at.volume(h)).abs());
+                            }
+                        }
+                    }
+                    let tol = 1e-9 * whole.bound + 1e-10 * v.cavity.volume;
+                    let fail = if worst > whole.bound + tol {
+                        Some(format!(
+                            "{} ({family}) cell {n}: {worst:.4e} cc above its whole bound {:.4e}",
+                            v.name, whole.bound
+                        ))
+                    } else if split.certified && worst > split.bound + tol {
+                        Some(format!(
+                            "{} ({family}) cell {n}: {worst:.4e} cc above its split bound {:.4e}",
+                            v.name, split.bound
+                        ))
+                    } else {
+                        None
+                    };
+                    (worst, whole.bound, if split.certified { split.bound } else { f64::NAN }, fail)
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    none_above(rows.iter().map(|r| &r.3), "cells");
+    let whole = sorted_ratios(rows.iter().map(|r| (r.0, r.1)));
+    let split = sorted_ratios(rows.iter().filter(|r| r.2.is_finite()).map(|r| (r.0, r.2)));
+    assert!(
+        whole.len() >= 60 && split.len() >= 15,
+        "{} cells erred, {} split ones certified",
+        whole.len(),
+        split.len()
+    );
+    eprintln!(
+        "{} cells: whole bound / largest error at the median {:.2} (least {:.2}); split, {} certified: {:.2} (least {:.2})",
+        whole.len(),
+        whole[whole.len() / 2],
+        whole[0],
+        split.len(),
+        split[split.len() / 2],
+        split[0]
+    );
+}
