@@ -624,8 +624,15 @@ pub fn accuracy(vessel: &Vessel, specs: &[TableSpec], effort: Effort) -> Vec<Acc
         let (v_ns_view, h_ns_view) = match kind {
             Some(method) => {
                 let range = crate::tables::TiltRange::ALL;
-                let tables =
-                    crate::tables::VesselTables { method, cavity: table, outer: None, range, build_ms, parts: None };
+                let tables = crate::tables::VesselTables {
+                    method,
+                    cavity: table,
+                    outer: None,
+                    range,
+                    build_ms,
+                    parts: None,
+                    certified: None,
+                };
                 view_ns(Some(&std::sync::Arc::new(tables)))
             }
             None => (f64::NAN, f64::NAN),

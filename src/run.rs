@@ -30,6 +30,9 @@ pub struct Setup {
     pub everything: bool,
     /// The catch tests' broad phase (`--no-broad-phase` turns it off, to measure it).
     pub broad_phase: bool,
+    /// Certify the hull tables' stated bound from the geometry, cells split in quarters up to
+    /// this many times (`--certify`; [`crate::tables::certify`]); `None`: as the plan says.
+    pub certify: Option<u32>,
 }
 
 impl Setup {
@@ -42,6 +45,7 @@ impl Setup {
             choice: Choice::Auto(None),
             everything: false,
             broad_phase: true,
+            certify: None,
         }
     }
 }
@@ -87,7 +91,12 @@ pub struct Prepared<'s> {
 /// Plan `session` as `setup` says, build the plan's tables, make the world and limit it to the
 /// plan's interfering pairs.
 pub fn prepare<'s>(session: &'s Session, setup: &Setup) -> Result<Prepared<'s>, Error> {
-    let plan = Plan::make(session, setup.frames, &setup.choice, setup.everything);
+    let mut plan = Plan::make(session, setup.frames, &setup.choice, setup.everything);
+    if let Some(depth) = setup.certify {
+        for f in plan.functions.iter_mut().filter(|f| f.method == crate::tables::Method::HullLut) {
+            f.certify = Some(depth);
+        }
+    }
     let start = Instant::now();
     let tables = choice::build(session, &plan.functions)?;
     let build_ms = start.elapsed().as_secs_f64() * 1e3;

@@ -59,6 +59,12 @@ pub enum ReportCommand {
         /// body and the outer solid, instead of convex vessels.
         #[arg(long)]
         compound: bool,
+        /// Certify each table's stated bound from the geometry first (`tables::certify`: each
+        /// cell's corners' errors bounded along H plus the swept strip, cells split in quarters
+        /// up to DEPTH times) and answer exactly the cells it does not certify; then sample.
+        /// Convex tables only (not with --compound).
+        #[arg(long, value_name = "DEPTH", conflicts_with = "compound", value_parser = clap::value_parser!(u32).range(0..=5))]
+        certify: Option<u32>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -87,10 +93,10 @@ pub fn run(cmd: &ReportCommand) -> Result<i32, Error> {
         ReportCommand::Session { session, json, repeats, save } => {
             return session_report(session, *json, *repeats as usize, save);
         }
-        ReportCommand::Bounds { vessels, samples, seed, step, dh, tolerance, compound, json } => {
+        ReportCommand::Bounds { vessels, samples, seed, step, dh, tolerance, compound, certify, json } => {
             let tolerance = (*tolerance > 0.0).then_some(*tolerance);
             let spec = HullLutSpec { dtheta: *step, dphi: *step, dh: *dh, tolerance };
-            return bounds_report(*vessels as usize, *samples as usize, *seed, spec, *compound, *json);
+            return bounds_report(*vessels as usize, *samples as usize, *seed, spec, *compound, *certify, *json);
         }
     };
     let mut specs = vec![
@@ -346,6 +352,20 @@ struct BoundRow {
     radius: f64,
     #[serde(flatten)]
     audit: crate::tables::audit::Audit,
+    /// With `--certify`: what certifying its table found.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    certified: Option<Certified>,
+}
+
+/// What certifying one generated vessel's table found (`report bounds --certify`).
+#[derive(Clone, Debug, serde::Serialize)]
+struct Certified {
+    /// The share of cells answered exactly before (after: the audit's `exact_cells`).
+    exact_before: f64,
+    /// Cells the table answered from nodes before, and how many of them were certified.
+    cells: usize,
+    certified: usize,
+    seconds: f64,
 }
 
 /// `decant report bounds`: the hull table of each generated vessel against exact.
@@ -355,6 +375,7 @@ fn bounds_report(
     seed: u64,
     spec: HullLutSpec,
     compound: bool,
+    certify: Option<u32>,
     json: bool,
 ) -> Result<i32, Error> {
     use rayon::prelude::*;
@@ -364,22 +385,27 @@ fn bounds_report(
     let rows: Vec<Result<BoundRow, crate::tables::TableError>> = (0..count)
         .into_par_iter()
         .map(|k| {
-            let (v, family, audit) = if compound {
+            let (v, family, audit, certified) = if compound {
                 let v = crate::vessel::random::compound(k, seed);
                 let table = crate::tables::PartsLut::build(&v, spec, crate::tables::TiltRange::ALL, true)?;
                 let audit = crate::tables::audit::audit_parts(&v, &table, samples, seed.wrapping_add(k as u64))?;
-                (v, crate::vessel::random::COMPOUND, audit)
+                (v, crate::vessel::random::COMPOUND, audit, None)
             } else {
                 let (v, family) = crate::vessel::random::vessel(k, seed);
-                let table = crate::tables::HullLut::build(&v, spec, crate::tables::TiltRange::ALL)?;
+                let mut table = crate::tables::HullLut::build(&v, spec, crate::tables::TiltRange::ALL)?;
+                let certified = certify.map(|depth| {
+                    let before = crate::tables::Table::exact_fraction(&table);
+                    let c = table.certify(&v, depth);
+                    Certified { exact_before: before, cells: c.cells, certified: c.certified, seconds: c.seconds }
+                });
                 let audit = crate::tables::audit::audit(&v, &table, samples, seed.wrapping_add(k as u64));
-                (v, family, audit)
+                (v, family, audit, certified)
             };
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if n.is_multiple_of(20) || n == count {
                 eprint!("\r{n}/{count} vessels, {:.1} s", start.elapsed().as_secs_f64());
             }
-            Ok(BoundRow { vessel: v.name.clone(), family, volume: v.cavity.volume, radius: v.radius, audit })
+            Ok(BoundRow { vessel: v.name.clone(), family, volume: v.cavity.volume, radius: v.radius, audit, certified })
         })
         .collect();
     eprintln!();
@@ -403,17 +429,38 @@ fn bounds_report(
         spec.dh,
         spec.tolerance.map_or(String::new(), |t| format!(" ≤{t}cc"))
     );
+    let certifying = certify.is_some();
+    if let Some(depth) = certify {
+        println!(
+            "each table certified first (cells split in quarters up to {depth} times), the cells it does not certify answered exactly\n"
+        );
+    }
     println!(
-        "| family | vessels | worst sample / stated bound | exceeded | largest stated bound cc | exact cells (mean) |"
+        "| family | vessels | worst sample / stated bound | exceeded | largest stated bound cc | exact cells (mean) |{}",
+        if certifying { " cells certified | exact cells before (mean) | certifying s (mean) |" } else { "" }
     );
-    println!("|---|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|{}", if certifying { "---:|---:|---:|" } else { "" });
     for family in crate::vessel::random::FAMILIES.iter().chain(&[crate::vessel::random::COMPOUND]) {
         let of: Vec<&BoundRow> = rows.iter().filter(|r| r.family == *family).collect();
         if of.is_empty() {
             continue;
         }
+        let certified: Vec<&Certified> = of.iter().filter_map(|r| r.certified.as_ref()).collect();
+        let extra = if certified.is_empty() {
+            String::new()
+        } else {
+            let mean =
+                |f: &dyn Fn(&Certified) -> f64| certified.iter().map(|c| f(c)).sum::<f64>() / certified.len() as f64;
+            format!(
+                " {:.1}% | {:.1}% | {:.2} |",
+                100.0 * certified.iter().map(|c| c.certified).sum::<usize>() as f64
+                    / certified.iter().map(|c| c.cells).sum::<usize>().max(1) as f64,
+                100.0 * mean(&|c| c.exact_before),
+                mean(&|c| c.seconds)
+            )
+        };
         println!(
-            "| {family} | {} | {:.3} | {} | {:.3e} | {:.1}% |",
+            "| {family} | {} | {:.3} | {} | {:.3e} | {:.1}% |{extra}",
             of.len(),
             ratio(&of),
             of.iter().filter(|r| r.audit.exceeded()).count(),

@@ -116,6 +116,7 @@ fn reproduce(bundle: &Bundle, session_path: &Path) -> Result<Logged, Error> {
         choice: Choice::Given(bundle.functions.clone()),
         everything: bundle.everything,
         broad_phase: true,
+        certify: None,
     };
     let mut run = Prepared::new(&session, &setup, Some(&Record::to(Sink::Memory, bundle.command.clone())))?;
     run.run(&mut [])?;

@@ -40,6 +40,14 @@ pub struct RunArgs {
     /// Table step ΔH, r/100 (divides 200).
     #[arg(long, requires_all = ["dtheta", "dphi"])]
     dh: Option<f64>,
+    /// Certify each hull table's stated bound from the geometry before the run (every cell it
+    /// answers from nodes bounded by its corners' errors along H plus the swept strip, split in
+    /// quarters up to DEPTH times, 3 when not given), and answer exactly the cells it does not
+    /// certify: the bound then holds on every cell, derived, not checked at points. Costs
+    /// seconds to minutes for a fine table of a many-sided hull (the summary says how long).
+    #[arg(long, value_name = "DEPTH", num_args = 0..=1, default_missing_value = "3",
+          value_parser = clap::value_parser!(u32).range(0..=5))]
+    certify: Option<u32>,
     /// Print one JSON object instead of the human summary.
     #[arg(long)]
     json: bool,
@@ -229,7 +237,14 @@ fn setup(args: &RunArgs, frames: u64) -> Result<Setup, Error> {
         Some(m) => Choice::Forced(m.into(), steps),
         None => Choice::Auto(steps),
     };
-    Ok(Setup { frames, uphold: method, choice, everything: args.no_plan, broad_phase: !args.no_broad_phase })
+    Ok(Setup {
+        frames,
+        uphold: method,
+        choice,
+        everything: args.no_plan,
+        broad_phase: !args.no_broad_phase,
+        certify: args.certify,
+    })
 }
 
 /// `--plan`: what the run would need and log, without running it.
@@ -359,9 +374,23 @@ fn print_functions(world: &World, functions: &[VesselFunctions]) {
     let lines = functions.iter().enumerate().map(|(j, f)| {
         let table = world.tables(j).map_or(String::new(), |t| {
             let exact = t.cavity.exact_fraction();
+            let certified = t.certified.map_or(String::new(), |c| {
+                if c.cells == 0 {
+                    return "; no cell answers from nodes, so nothing to certify".to_string();
+                }
+                format!(
+                    "; its stated bound {:.3} cc certified from the geometry on {} of the {} cells it answers from \
+                     nodes, the other {} answered exactly ({:.0} ms)",
+                    t.cavity.error_bound().unwrap_or(f64::NAN),
+                    c.certified,
+                    c.cells,
+                    c.cells - c.certified,
+                    c.ms
+                )
+            });
             format!(
                 " {} ({:.0} KiB, built in {:.0} ms; {:.0}% of its cells answer exactly: a face level within \
-                 the cell, or an error that finer --dtheta/--dphi would need for one particle)",
+                 the cell, or an error that finer --dtheta/--dphi would need for one particle{certified})",
                 t.cavity.name(),
                 t.bytes() as f64 / 1024.0,
                 t.build_ms,
@@ -434,7 +463,8 @@ fn functions_json(world: &World, functions: &[VesselFunctions], build_ms: f64) -
             let mut v = serde_json::to_value(f).unwrap_or_default();
             if let Some(t) = world.tables(j) {
                 v["table"] = json!({ "name": t.cavity.name(), "bytes": t.bytes(), "build_ms": t.build_ms,
-                                     "stated_bound": t.cavity.error_bound(), "exact_cells": t.cavity.exact_fraction() });
+                                     "stated_bound": t.cavity.error_bound(), "exact_cells": t.cavity.exact_fraction(),
+                                     "certified": t.certified });
             }
             v["fallback_frames"] = json!(world.fallbacks(j));
             v

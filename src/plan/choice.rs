@@ -30,6 +30,10 @@ pub struct VesselFunctions {
     pub range: [f64; 4],
     /// Whether the v⁺ table is built too.
     pub outer: bool,
+    /// Its hull tables' bound certified, cells split up to this many times
+    /// ([`VesselTables::build_certified`]; `--certify`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certify: Option<u32>,
     /// Why this method.
     pub reason: String,
 }
@@ -152,6 +156,7 @@ pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunc
                 tolerance,
                 range: [range.theta[0], range.theta[1], range.phi_start, range.phi_span],
                 outer: several && sv.vessel.thickness > 0.0,
+                certify: None,
                 reason,
             }
         })
@@ -159,7 +164,8 @@ pub fn choose(session: &Session, choice: &Choice, frames: u64) -> Vec<VesselFunc
 }
 
 /// Build the tables `functions` asks for (vessels in parallel; each table is bit-identical
-/// however it is scheduled). `None` for vessels answered exactly.
+/// however it is scheduled), a hull table's stated bound certified cell by cell where the plan
+/// says so (the cells it does not certify answered exactly). `None` for vessels answered exactly.
 pub fn build(session: &Session, functions: &[VesselFunctions]) -> Result<Vec<Option<Arc<VesselTables>>>, TableError> {
     functions
         .par_iter()
@@ -171,7 +177,7 @@ pub fn build(session: &Session, functions: &[VesselFunctions]) -> Result<Vec<Opt
             }
             let steps = Steps { dtheta: p.steps[0], dphi: p.steps[1], dh: p.steps[2] };
             let range = TiltRange { theta: [p.range[0], p.range[1]], phi_start: p.range[2], phi_span: p.range[3] };
-            VesselTables::build(&sv.vessel, method, steps, range, p.outer, p.tolerance)
+            VesselTables::build_certified(&sv.vessel, method, steps, range, p.outer, p.tolerance, p.certify)
                 .map(|t| Some(Arc::new(t)))
                 .map_err(|e| TableError::Vessel { id: p.id.clone(), source: Box::new(e) })
         })

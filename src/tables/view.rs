@@ -78,6 +78,22 @@ pub struct VesselTables {
     /// A compound vessel's part tables: its bodies' functions (`cavity` then answers the
     /// functions filled from the lowest point, [`super::parts::PartsTable`]).
     pub parts: Option<Arc<PartsLut>>,
+    /// Hull tables certified ([`VesselTables::build_certified`]): over the cavity's table and the
+    /// outer one, the cells certified and those then answered exactly.
+    pub certified: Option<Certified>,
+}
+
+/// What certifying a vessel's hull tables found ([`super::certify`]).
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Certified {
+    /// Cells the tables answered from nodes after their build.
+    pub cells: usize,
+    /// Of those, the cells certified (the others now answer exactly).
+    pub certified: usize,
+    /// Halvings a cell could take.
+    pub depth: u32,
+    /// Time taken, ms (part of `build_ms`).
+    pub ms: f64,
 }
 
 impl std::fmt::Debug for VesselTables {
@@ -98,6 +114,22 @@ impl VesselTables {
         outer: bool,
         tolerance: f64,
     ) -> Result<VesselTables, TableError> {
+        Self::build_certified(vessel, method, steps, range, outer, tolerance, None)
+    }
+
+    /// [`VesselTables::build`], and with `certify` a hull table's stated bound certified from the
+    /// geometry cell by cell ([`HullLut::certify`], cells split in quarters up to that many
+    /// times), the cells it does not certify answered exactly: what a run does. A compound
+    /// vessel's part tables are not certified.
+    pub fn build_certified(
+        vessel: &Vessel,
+        method: Method,
+        steps: Steps,
+        range: TiltRange,
+        outer: bool,
+        tolerance: f64,
+        certify: Option<u32>,
+    ) -> Result<VesselTables, TableError> {
         let start = std::time::Instant::now();
         let outer = outer && vessel.thickness > 0.0;
         if let crate::vessel::Kind::Compound(compound) = &vessel.kind {
@@ -110,8 +142,17 @@ impl VesselTables {
             let lut = Arc::new(PartsLut::build(vessel, spec, range, outer)?);
             let cavity = Box::new(PartsTable { lut: lut.clone(), compound: compound.clone() });
             let build_ms = start.elapsed().as_secs_f64() * 1e3;
-            return Ok(VesselTables { method, cavity, outer: None, range, build_ms, parts: Some(lut) });
+            return Ok(VesselTables {
+                method,
+                cavity,
+                outer: None,
+                range,
+                build_ms,
+                parts: Some(lut),
+                certified: None,
+            });
         }
+        let mut certified = None;
         let (cavity, outer): (Box<dyn Table>, Option<Box<dyn Table>>) = match method {
             Method::Exact => return Err(TableError::ExactNeedsNoTable),
             Method::PaperLut => {
@@ -123,16 +164,28 @@ impl VesselTables {
             Method::HullLut => {
                 let spec =
                     HullLutSpec { dtheta: steps.dtheta, dphi: steps.dphi, dh: steps.dh, tolerance: Some(tolerance) };
-                let o = if outer {
-                    Some(Box::new(HullLut::build_outer(vessel, spec, range)?) as Box<dyn Table>)
-                } else {
-                    None
-                };
-                (Box::new(HullLut::build(vessel, spec, range)?), o)
+                let mut tables = vec![HullLut::build(vessel, spec, range)?];
+                if outer {
+                    tables.push(HullLut::build_outer(vessel, spec, range)?);
+                }
+                if let Some(depth) = certify {
+                    let begun = std::time::Instant::now();
+                    let (mut cells, mut good) = (0, 0);
+                    for t in &mut tables {
+                        let c = t.certify(vessel, depth);
+                        (cells, good) = (cells + c.cells, good + c.certified);
+                    }
+                    let ms = begun.elapsed().as_secs_f64() * 1e3;
+                    certified = Some(Certified { cells, certified: good, depth, ms });
+                }
+                let mut tables = tables.into_iter().map(|t| Box::new(t) as Box<dyn Table>);
+                let cavity = tables.next().expect("the cavity's table");
+                (cavity, tables.next())
             }
         };
         let range = if method == Method::PaperLut { TiltRange::ALL } else { range };
-        Ok(VesselTables { method, cavity, outer, range, build_ms: start.elapsed().as_secs_f64() * 1e3, parts: None })
+        let build_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(VesselTables { method, cavity, outer, range, build_ms, parts: None, certified })
     }
 
     /// Bytes held by the tables.
