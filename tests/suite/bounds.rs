@@ -547,3 +547,65 @@ fn the_certified_bound_of_a_cell_is_above_its_errors_at_every_tilt_and_level_tri
         split[0]
     );
 }
+
+/// The swept strip of a cell visiting only the triangles within `cell_reach` of the level along
+/// the cell's middle normal (what certifying does) is the bound visiting every triangle, on random
+/// 5° and 0.625° cells and node intervals of generated vessels (every family); with the reach cut
+/// to a third some differ.
+#[test]
+fn the_swept_strip_of_a_cell_loses_nothing_to_the_triangles_it_skips() {
+    use decant::rng::SplitMix64;
+    use decant::tables::sweep::{cell_bound, cell_bound_among, cell_reach, radius_of};
+    use decant::tilt::Tilt;
+    use glam::DVec3;
+    let checks: Vec<(bool, bool)> = (0..32)
+        .into_par_iter()
+        .flat_map_iter(|k| {
+            let (v, _) = random::vessel(k, 2028);
+            let mut rng = SplitMix64::new(0x5c1b ^ k as u64);
+            let hull = &v.cavity;
+            let r = radius_of(hull, DVec3::ZERO);
+            (0..8)
+                .map(|c| {
+                    let step = if c % 2 == 0 { 5f64 } else { 0.625 }.to_radians();
+                    let theta0 = rng.range(-85f64.to_radians(), 80f64.to_radians());
+                    let phi0 = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
+                    let (theta, phi) = ([theta0, theta0 + step], [phi0, phi0 + step]);
+                    let mid = Tilt { theta: theta0 + step / 2.0, phi: phi0 + step / 2.0 }.up_in_vessel();
+                    let heights: Vec<f64> = hull.vertices.iter().map(|x| mid.dot(*x)).collect();
+                    let (lo, hi) =
+                        heights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| (a.min(*h), b.max(*h)));
+                    let h0 = rng.range(lo, hi);
+                    let level = [h0, h0 + 2.0 * v.radius / 100.0];
+                    let among = |near: f64| -> Vec<usize> {
+                        (0..hull.triangles.len())
+                            .filter(|&t| {
+                                let h = hull.triangles[t].map(|i| heights[i as usize]);
+                                h.iter().cloned().fold(f64::NEG_INFINITY, f64::max) >= level[0] - near
+                                    && h.iter().cloned().fold(f64::INFINITY, f64::min) <= level[1] + near
+                            })
+                            .collect()
+                    };
+                    let all = cell_bound(hull, DVec3::ZERO, theta, phi, level, 4);
+                    let near = cell_reach(theta, phi, level, 4, r);
+                    let same = |near: f64| {
+                        let some = cell_bound_among(hull, DVec3::ZERO, theta, phi, level, 4, r, Some(&among(near)));
+                        (some - all).abs() <= 1e-12 * all.abs() + 1e-15 * hull.volume
+                    };
+                    (same(near), same(near / 3.0))
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let kept = checks.iter().filter(|c| c.0).count();
+    let cut = checks.iter().filter(|c| !c.1).count();
+    assert_eq!(
+        kept,
+        checks.len(),
+        "{} of {} cells lost bound to the skipped triangles",
+        checks.len() - kept,
+        checks.len()
+    );
+    assert!(cut > 0, "with a third of the reach no cell changed: the check cannot see a reach too short");
+    eprintln!("{} cells the same; {cut} of them differ with a third of the reach", checks.len());
+}

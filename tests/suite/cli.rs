@@ -635,3 +635,61 @@ fn the_scratch_folders_of_finished_test_runs_are_removed() {
         assert!(dir.join(name).exists(), "{name} was removed");
     }
 }
+
+/// `run --certify`: the jug's table of the tower (the hull table over its pour's tilts) is
+/// certified cell by cell, the cells it does not certify answered exactly, so its share of exact
+/// cells rises by exactly those (against the same run without it); the recording keeps the depth,
+/// and `reproduce` makes the same run again.
+#[test]
+fn run_certify_answers_exactly_the_cells_it_does_not_certify_and_reproduces() {
+    let jug = |args: &[&str]| -> Value {
+        let r = common::decant(args, "");
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let all = json(&r.stdout);
+        all["functions"]["vessels"].as_array().unwrap().iter().find(|v| v["id"] == "jug").cloned().expect("the jug")
+    };
+    let base = ["run", "recordings/champagne_tower.json", "--vessel-functions", "hull-lut", "--json"];
+    let plain = jug(&[&base[..], &["--no-log"]].concat());
+    assert!(plain["table"]["certified"].is_null() && plain["certify"].is_null(), "{plain}");
+    let file = common::scratch_root().join("tower_certified.rrd");
+    let file_s = file.to_str().unwrap();
+    let certified = jug(&[&base[..], &["--certify", "1", "--save", file_s]].concat());
+    assert_eq!(certified["certify"], 1, "{certified}");
+    let c = &certified["table"]["certified"];
+    let (cells, good) = (c["cells"].as_u64().unwrap() as f64, c["certified"].as_u64().unwrap() as f64);
+    assert!(cells > 100.0 && good > 0.5 * cells && good <= cells, "{c}");
+    let before = plain["table"]["exact_cells"].as_f64().unwrap();
+    let after = certified["table"]["exact_cells"].as_f64().unwrap();
+    // cells = (1 − before)·N of the grid's N cells answered from nodes; the others turn exact.
+    let expected = before + (cells - good) * (1.0 - before) / cells;
+    assert!((after - expected).abs() < 1e-9, "exact cells {before} → {after}, expected {expected}");
+    let r = common::decant(&["reproduce", file_s], "");
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("identical"), "{}", r.stdout);
+}
+
+/// `report bounds --certify`: per family the share of cells certified and the exact cells before
+/// (the JSON's per vessel), no sample above the stated bound (exit 0), and `--compound` refused
+/// with it (exit 2).
+#[test]
+fn report_bounds_certifies_each_table_before_sampling_it() {
+    let r = common::decant(
+        &["report", "bounds", "--vessels", "8", "--samples", "300", "--seed", "5", "--certify", "1", "--json"],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let all = json(&r.stdout);
+    let rows = all["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 8);
+    for row in rows {
+        let c = &row["certified"];
+        let (cells, good) = (c["cells"].as_u64().unwrap(), c["certified"].as_u64().unwrap());
+        assert!(good <= cells, "{row}");
+        // Every cell not certified is now exact: the share can only have risen.
+        assert!(row["exact_cells"].as_f64().unwrap() >= c["exact_before"].as_f64().unwrap(), "{row}");
+        assert!(row["worst"].as_f64().unwrap() <= row["bound"].as_f64().unwrap(), "{row}");
+    }
+    let r = common::decant(&["report", "bounds", "--vessels", "2", "--compound", "--certify", "1"], "");
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--certify") && r.stderr.contains("--compound"), "{}", r.stderr);
+}
