@@ -119,7 +119,7 @@ impl VesselTables {
 
     /// [`VesselTables::build`], and with `certify` a hull table's stated bound certified from the
     /// geometry cell by cell ([`HullLut::certify`], cells split in quarters up to that many
-    /// times), the cells it does not certify answered exactly: what a run does. A compound
+    /// times), the cells it does not certify answered exactly (`decant run --certify`). A compound
     /// vessel's part tables are not certified.
     pub fn build_certified(
         vessel: &Vessel,
