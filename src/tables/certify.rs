@@ -153,21 +153,22 @@ fn cell_verdict(vessel: &Vessel, table: &HullLut, n: usize, target: f64, depth: 
     let highest = reach(&[point(0.0, 0.0), point(1.0, 0.0), point(0.0, 1.0), point(1.0, 1.0)], dt, dp);
     let top = highest.min(node_h(khi));
     let intervals = ((((top - origin) / step).ceil() as i32).clamp(klo + 1, khi) - klo) as usize;
-    // At lattice points (a, b) of the finest split (units of 1 / 2^depth of the cell): F_y, and
-    // the error bound per node interval from klo as spans (lowest height, bound), up to `top`.
+    // At lattice points (a, b) of the finest split (units of 1 / 2^depth of the cell): the
+    // normal and overflow vertex, and the error bound per node interval from klo as spans (lowest
+    // height, bound) up to a rectangle's `top`, each kept for the rectangles that share it.
     let unit = 1u32 << depth;
-    let mut lattice: HashMap<(u32, u32), (Lattice, PerInterval)> = HashMap::new();
-    let mut at = |a: u32, b: u32| -> (Lattice, PerInterval) {
-        lattice
-            .entry((a, b))
+    let frac = |a: u32| a as f64 / unit as f64;
+    let mut errors: HashMap<(u32, u32, u64), PerInterval> = HashMap::new();
+    let mut spans = |a: u32, b: u32, until: f64| -> PerInterval {
+        errors
+            .entry((a, b, until.to_bits()))
             .or_insert_with(|| {
-                let (s, t) = (a as f64 / unit as f64, b as f64 / unit as f64);
+                let (s, t) = (frac(a), frac(b));
                 let here = super::grid::Cell {
                     cols: cell.cols,
                     w: [(1.0 - s) * (1.0 - t), (1.0 - s) * t, s * (1.0 - t), s * t],
                 };
-                let lattice_point = point(s, t);
-                let (_, spans) = table.spans_at(vessel, hull, &here, i + s, j + t, Some(top));
+                let (_, spans) = table.spans_at(vessel, hull, &here, i + s, j + t, Some(until));
                 let mut per = vec![Vec::new(); intervals];
                 for (lo, _, b) in spans {
                     let k = ((lo - node_h(klo)) / step + 1e-9).floor() as usize;
@@ -175,7 +176,7 @@ fn cell_verdict(vessel: &Vessel, table: &HullLut, n: usize, target: f64, depth: 
                         x.push((lo, b));
                     }
                 }
-                (lattice_point, per)
+                per
             })
             .clone()
     };
@@ -186,9 +187,14 @@ fn cell_verdict(vessel: &Vessel, table: &HullLut, n: usize, target: f64, depth: 
     let mut todo = vec![(0u32, 0u32, unit)];
     while let Some((a, b, side)) = todo.pop() {
         rectangles += 1;
-        let corners = [at(a, b), at(a + side, b), at(a, b + side), at(a + side, b + side)];
+        let at = [(a, b), (a + side, b), (a, b + side), (a + side, b + side)];
         let (ds, dq) = (dt * side as f64 / unit as f64, dp * side as f64 / unit as f64);
-        let top = reach(&corners.iter().map(|c| c.0).collect::<Vec<_>>(), ds, dq).min(top);
+        // The corners' errors are bounded up to the highest level a query in this rectangle
+        // reaches, not the cell's: above its own F_y a corner's column may err much more (where
+        // the mouth face is crossed), and bounding it there to the cell's reach kept a twentieth
+        // of the cup's cells and most of the cube's from certifying.
+        let top = reach(&at.map(|(a, b)| point(frac(a), frac(b))), ds, dq).min(top);
+        let corners = at.map(|(a, b)| spans(a, b, top));
         let theta = [corner.theta + dt * a as f64 / unit as f64, corner.theta + dt * (a + side) as f64 / unit as f64];
         let phi = [corner.phi + dp * b as f64 / unit as f64, corner.phi + dp * (b + side) as f64 / unit as f64];
         // The triangles' heights along the rectangle's middle normal: only those near a level
@@ -211,8 +217,7 @@ fn cell_verdict(vessel: &Vessel, table: &HullLut, n: usize, target: f64, depth: 
             if level[0] >= top {
                 break;
             }
-            let ends =
-                corners.iter().flat_map(|c| c.1[k].iter()).filter(|x| x.0 < top).map(|x| x.1).fold(0.0, f64::max);
+            let ends = corners.iter().flat_map(|c| c[k].iter()).filter(|x| x.0 < top).map(|x| x.1).fold(0.0, f64::max);
             // Past the corners' own errors (a split lowers `top`, so may leave some out), the
             // blend's against v̂ over the levels of this interval a query here reaches.
             let bound = if ends + slack > target {
