@@ -36,6 +36,18 @@ pub struct Setup {
 }
 
 impl Setup {
+    /// The plan of `session` this set-up makes: its choice of functions, and `certify` on every
+    /// hull table (what the run builds and `--plan` prints).
+    pub fn plan(&self, session: &Session) -> Plan {
+        let mut plan = Plan::make(session, self.frames, &self.choice, self.everything);
+        if let Some(depth) = self.certify {
+            for f in plan.functions.iter_mut().filter(|f| f.method == crate::tables::Method::HullLut) {
+                f.certify = Some(depth);
+            }
+        }
+        plan
+    }
+
     /// `frames` frames with the defaults of `decant run`: Newton, functions by the cost model,
     /// the plan on.
     pub fn frames(frames: u64) -> Setup {
@@ -91,12 +103,7 @@ pub struct Prepared<'s> {
 /// Plan `session` as `setup` says, build the plan's tables, make the world and limit it to the
 /// plan's interfering pairs.
 pub fn prepare<'s>(session: &'s Session, setup: &Setup) -> Result<Prepared<'s>, Error> {
-    let mut plan = Plan::make(session, setup.frames, &setup.choice, setup.everything);
-    if let Some(depth) = setup.certify {
-        for f in plan.functions.iter_mut().filter(|f| f.method == crate::tables::Method::HullLut) {
-            f.certify = Some(depth);
-        }
-    }
+    let plan = setup.plan(session);
     let start = Instant::now();
     let tables = choice::build(session, &plan.functions)?;
     let build_ms = start.elapsed().as_secs_f64() * 1e3;

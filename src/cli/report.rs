@@ -357,15 +357,14 @@ struct BoundRow {
     certified: Option<Certified>,
 }
 
-/// What certifying one generated vessel's table found (`report bounds --certify`).
+/// What certifying one generated vessel's table found (`report bounds --certify`): as a run's
+/// summary has it, and the share of cells answered exactly before (after: the audit's
+/// `exact_cells`).
 #[derive(Clone, Debug, serde::Serialize)]
 struct Certified {
-    /// The share of cells answered exactly before (after: the audit's `exact_cells`).
     exact_before: f64,
-    /// Cells the table answered from nodes before, and how many of them were certified.
-    cells: usize,
-    certified: usize,
-    seconds: f64,
+    #[serde(flatten)]
+    found: crate::tables::view::Certified,
 }
 
 /// `decant report bounds`: the hull table of each generated vessel against exact.
@@ -396,7 +395,13 @@ fn bounds_report(
                 let certified = certify.map(|depth| {
                     let before = crate::tables::Table::exact_fraction(&table);
                     let c = table.certify(&v, depth);
-                    Certified { exact_before: before, cells: c.cells, certified: c.certified, seconds: c.seconds }
+                    let found = crate::tables::view::Certified {
+                        cells: c.cells,
+                        certified: c.certified,
+                        depth,
+                        ms: c.seconds * 1e3,
+                    };
+                    Certified { exact_before: before, found }
                 });
                 let audit = crate::tables::audit::audit(&v, &table, samples, seed.wrapping_add(k as u64));
                 (v, family, audit, certified)
@@ -453,10 +458,10 @@ fn bounds_report(
                 |f: &dyn Fn(&Certified) -> f64| certified.iter().map(|c| f(c)).sum::<f64>() / certified.len() as f64;
             format!(
                 " {:.1}% | {:.1}% | {:.2} |",
-                100.0 * certified.iter().map(|c| c.certified).sum::<usize>() as f64
-                    / certified.iter().map(|c| c.cells).sum::<usize>().max(1) as f64,
+                100.0 * certified.iter().map(|c| c.found.certified).sum::<usize>() as f64
+                    / certified.iter().map(|c| c.found.cells).sum::<usize>().max(1) as f64,
                 100.0 * mean(&|c| c.exact_before),
-                mean(&|c| c.seconds)
+                mean(&|c| c.found.ms / 1e3)
             )
         };
         println!(

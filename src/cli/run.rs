@@ -249,7 +249,7 @@ fn setup(args: &RunArgs, frames: u64) -> Result<Setup, Error> {
 
 /// `--plan`: what the run would need and log, without running it.
 fn print_plan(args: &RunArgs, session: &Session, frames: u64, setup: &Setup) {
-    let plan = crate::plan::Plan::make(session, frames, &setup.choice, setup.everything);
+    let plan = setup.plan(session);
     let lines = plan.lines(session);
     if args.json {
         println!("{}", json!({ "session": session.name, "frames": frames, "plan": plan_json(&plan, &lines) }));

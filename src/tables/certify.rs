@@ -1,5 +1,5 @@
 //! A hull table's stated bound certified from the geometry, cell by cell, with nothing sampled:
-//! what `decant report accuracy --certify` and `report bounds --certify` run. See
+//! what `decant run --certify` and `report bounds --certify` run. See
 //! `src/tables/README.md` ("Across tilt: certified").
 //!
 //! The table's blend is bilinear in (θ, φ) at every level, so on any sub-rectangle S of a cell it
@@ -17,7 +17,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::hull::HullLut;
-use super::sweep::{cell_bound_among, cell_reach, radius_of};
+use super::sweep::{cell_bound_among, cell_reach, radius_about};
 use crate::vessel::Vessel;
 
 /// How many pieces a sub-rectangle's φ range is cut in for its θ turns ([`cell_bound_among`]).
@@ -34,24 +34,15 @@ pub struct Certificate {
     pub worst: f64,
     /// The table's stated bound, cc.
     pub stated: f64,
-    /// Per cell not certified: its index and the least derived bound found on its worst
-    /// sub-rectangle and node interval, cc (at most 20, the largest first).
-    pub uncertified: Vec<(usize, f64)>,
-    /// Every cell not certified, by index.
-    pub failed: Vec<usize>,
+    /// Every cell not certified: its index and the bound found on the sub-rectangle and node
+    /// interval where it failed, cc, the largest first.
+    pub failed: Vec<(usize, f64)>,
     /// Sub-rectangles bounded (each over every node interval it needed), over all cells.
     pub rectangles: usize,
     /// How many halvings a cell may take.
     pub depth: u32,
     /// Wall time, s.
     pub seconds: f64,
-}
-
-impl Certificate {
-    /// Whether every cell the table answers from nodes is certified.
-    pub fn holds(&self) -> bool {
-        self.certified == self.cells
-    }
 }
 
 /// Per node interval, a lattice point's error bounds as (lowest height of the span, bound).
@@ -116,17 +107,14 @@ pub fn certify(vessel: &Vessel, table: &HullLut, depth: u32) -> Certificate {
     let cells = answered(table);
     let verdicts: Vec<(usize, Verdict)> =
         cells.par_iter().map(|&n| (n, cell_verdict(vessel, table, n, stated, depth))).collect();
-    let mut uncertified: Vec<(usize, f64)> =
-        verdicts.iter().filter(|(_, v)| !v.ok).map(|(n, v)| (*n, v.bound)).collect();
-    uncertified.sort_by(|a, b| b.1.total_cmp(&a.1));
-    uncertified.truncate(20);
+    let mut failed: Vec<(usize, f64)> = verdicts.iter().filter(|(_, v)| !v.ok).map(|(n, v)| (*n, v.bound)).collect();
+    failed.sort_by(|a, b| b.1.total_cmp(&a.1));
     Certificate {
-        failed: verdicts.iter().filter(|(_, v)| !v.ok).map(|(n, _)| *n).collect(),
+        failed,
         cells: cells.len(),
         certified: verdicts.iter().filter(|(_, v)| v.ok).count(),
         worst: verdicts.iter().filter(|(_, v)| v.ok).map(|(_, v)| v.bound).fold(0.0, f64::max),
         stated,
-        uncertified,
         rectangles: verdicts.iter().map(|(_, v)| v.rectangles).sum(),
         depth,
         seconds: start.elapsed().as_secs_f64(),
@@ -181,7 +169,7 @@ fn cell_verdict(vessel: &Vessel, table: &HullLut, n: usize, target: f64, depth: 
             .clone()
     };
     let slack = 1e-11 * hull.volume;
-    let radius = radius_of(hull, DVec3::ZERO);
+    let radius = radius_about(hull, DVec3::ZERO);
     let (mut rectangles, mut worst) = (0usize, 0.0f64);
     // Sub-rectangles still to bound: lower corner and side in lattice units.
     let mut todo = vec![(0u32, 0u32, unit)];

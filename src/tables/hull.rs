@@ -425,9 +425,7 @@ impl HullLut {
         let node_h = |k: i32| -self.radius + k as f64 * step;
         // Below the lowest band's first node the blend and v̂ are both 0; no band ends below F_y
         // in the cells around its column.
-        let cols = cell.cols.map(|c| self.columns[c]);
-        let klo = cols.iter().map(|c| c.first).min().unwrap_or(0);
-        let khi = cols.iter().map(|c| c.first + c.len as i32 - 1).min().unwrap_or(0).max(klo + 1);
+        let (klo, khi) = self.shared_nodes(cell);
         let up = g.tilt_at(i, j).up_in_vessel();
         let at = HullAt::new(hull, up);
         let top = until.unwrap_or_else(|| vessel.overflow_of(up).1).min(node_h(khi));
@@ -455,7 +453,7 @@ impl HullLut {
         let certificate = super::certify::certify(vessel, self, depth);
         if self.spec.tolerance.is_some() && !certificate.failed.is_empty() {
             let g = self.grid;
-            for &n in &certificate.failed {
+            for &(n, _) in &certificate.failed {
                 self.stiff[g.cell_centre(n).1.cols[0]] = true;
             }
             self.exact.get_or_insert_with(|| Box::new(vessel.clone()));

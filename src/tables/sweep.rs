@@ -104,8 +104,9 @@ pub fn turn_sweep(hull: &Hull, center: DVec3, n0: DVec3, axis: DVec3, delta: f64
     sweep(hull, center, Turn { n0, axis, delta, level, radius, slack: 0.0, lift: 0.0 }, None)
 }
 
-/// The hull's radius about `center`, cm (what bounds ρ in the sliver's slab).
-fn radius_about(hull: &Hull, center: DVec3) -> f64 {
+/// The hull's radius about `center`, cm (what bounds ρ in the sliver's slab, and the `r` of
+/// [`cell_bound_among`] and [`cell_reach`]).
+pub fn radius_about(hull: &Hull, center: DVec3) -> f64 {
     hull.vertices.iter().map(|v| (*v - center).length()).fold(0.0, f64::max)
 }
 
@@ -287,11 +288,6 @@ pub fn cell_reach(theta: [f64; 2], phi: [f64; 2], level: [f64; 2], pieces: usize
     let (dt, dp) = ((theta[1] - theta[0]).abs(), (phi[1] - phi[0]).abs());
     let slack = (level[1] - level[0]).abs() / 2.0 + r * dp / pieces.max(1) as f64 / 2.0;
     1.01 * (r * (dt + dp) / 2.0 + slack + r * dt.max(dp).powi(2) / 2.0) + 1e-9 * r
-}
-
-/// The hull's radius about `center`, cm (public for [`cell_bound_among`]'s callers).
-pub fn radius_of(hull: &Hull, center: DVec3) -> f64 {
-    radius_about(hull, center)
 }
 
 /// The largest error of the linear blend of v̂ between the ends of the turn [`turn_sweep`]

@@ -555,7 +555,7 @@ fn the_certified_bound_of_a_cell_is_above_its_errors_at_every_tilt_and_level_tri
 #[test]
 fn the_swept_strip_of_a_cell_loses_nothing_to_the_triangles_it_skips() {
     use decant::rng::SplitMix64;
-    use decant::tables::sweep::{cell_bound, cell_bound_among, cell_reach, radius_of};
+    use decant::tables::sweep::{cell_bound, cell_bound_among, cell_reach, radius_about};
     use decant::tilt::Tilt;
     use glam::DVec3;
     let checks: Vec<(bool, bool)> = (0..32)
@@ -564,7 +564,7 @@ fn the_swept_strip_of_a_cell_loses_nothing_to_the_triangles_it_skips() {
             let (v, _) = random::vessel(k, 2028);
             let mut rng = SplitMix64::new(0x5c1b ^ k as u64);
             let hull = &v.cavity;
-            let r = radius_of(hull, DVec3::ZERO);
+            let r = radius_about(hull, DVec3::ZERO);
             (0..8)
                 .map(|c| {
                     let step = if c % 2 == 0 { 5f64 } else { 0.625 }.to_radians();
