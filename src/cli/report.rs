@@ -61,9 +61,9 @@ pub enum ReportCommand {
         compound: bool,
         /// Certify each table's stated bound from the geometry first (`tables::certify`: each
         /// cell's corners' errors bounded along H plus the swept strip, cells split in quarters
-        /// up to DEPTH times) and answer exactly the cells it does not certify; then sample.
-        /// Convex tables only (not with --compound).
-        #[arg(long, value_name = "DEPTH", conflicts_with = "compound", value_parser = clap::value_parser!(u32).range(0..=5))]
+        /// up to DEPTH times; with --compound each part's, summed over the parts at each level)
+        /// and answer exactly the cells it does not certify; then sample.
+        #[arg(long, value_name = "DEPTH", value_parser = clap::value_parser!(u32).range(0..=5))]
         certify: Option<u32>,
         /// Print one JSON object.
         #[arg(long)]
@@ -384,24 +384,33 @@ fn bounds_report(
     let rows: Vec<Result<BoundRow, crate::tables::TableError>> = (0..count)
         .into_par_iter()
         .map(|k| {
+            let found = |c: crate::tables::certify::Certificate, exact_before: f64| Certified {
+                exact_before,
+                found: crate::tables::view::Certified {
+                    cells: c.cells,
+                    certified: c.certified,
+                    depth: c.depth,
+                    ms: c.seconds * 1e3,
+                },
+            };
             let (v, family, audit, certified) = if compound {
                 let v = crate::vessel::random::compound(k, seed);
-                let table = crate::tables::PartsLut::build(&v, spec, crate::tables::TiltRange::ALL, true)?;
+                let mut table = crate::tables::PartsLut::build(&v, spec, crate::tables::TiltRange::ALL, true)?;
+                let certified = match certify {
+                    Some(depth) => {
+                        let (cells, stiff) = table.stiff_cells();
+                        Some(found(table.certify(&v, depth)?, stiff as f64 / cells.max(1) as f64))
+                    }
+                    None => None,
+                };
                 let audit = crate::tables::audit::audit_parts(&v, &table, samples, seed.wrapping_add(k as u64))?;
-                (v, crate::vessel::random::COMPOUND, audit, None)
+                (v, crate::vessel::random::COMPOUND, audit, certified)
             } else {
                 let (v, family) = crate::vessel::random::vessel(k, seed);
                 let mut table = crate::tables::HullLut::build(&v, spec, crate::tables::TiltRange::ALL)?;
                 let certified = certify.map(|depth| {
                     let before = crate::tables::Table::exact_fraction(&table);
-                    let c = table.certify(&v, depth);
-                    let found = crate::tables::view::Certified {
-                        cells: c.cells,
-                        certified: c.certified,
-                        depth,
-                        ms: c.seconds * 1e3,
-                    };
-                    Certified { exact_before: before, found }
+                    found(table.certify(&v, depth), before)
                 });
                 let audit = crate::tables::audit::audit(&v, &table, samples, seed.wrapping_add(k as u64));
                 (v, family, audit, certified)

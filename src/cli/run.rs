@@ -40,11 +40,12 @@ pub struct RunArgs {
     /// Table step ΔH, r/100 (divides 200).
     #[arg(long, requires_all = ["dtheta", "dphi"])]
     dh: Option<f64>,
-    /// Certify each hull table's stated bound from the geometry before the run (every cell it
+    /// Certify each table's stated bound from the geometry before the run (every cell it
     /// answers from nodes bounded by its corners' errors along H plus the swept strip, split in
     /// quarters up to DEPTH times, 3 when not given), and answer exactly the cells it does not
-    /// certify: the bound then holds on every cell, derived, not checked at points. Costs
-    /// seconds to minutes for a fine table of a many-sided hull (the summary says how long).
+    /// certify: the bound then holds on every cell, derived, not checked at points; a compound
+    /// vessel's part tables the same, the parts' bounds summed at each level. Costs seconds to
+    /// minutes for a fine table of a many-sided hull (the summary says how long).
     #[arg(long, value_name = "DEPTH", num_args = 0..=1, default_missing_value = "3",
           value_parser = clap::value_parser!(u32).range(0..=5))]
     certify: Option<u32>,

@@ -78,20 +78,16 @@ pub fn audit(vessel: &Vessel, table: &dyn Table, samples: usize, seed: u64) -> A
 /// range (the whole sphere, or uniform in θ and φ over part of it) that they answer (not stiff),
 /// any set of parts (each in with probability 0.6: a body is one) at a level over the cavity's
 /// height, against the exact parts' volumes below it; and the outer solid's, when tabulated.
-/// `exact_cells` is the share of sampled tilts answered exactly.
 pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, seed: u64) -> Result<Audit, TableError> {
     use crate::vessel::pockets::{PartsBelow, volume_and_area};
     let Some(c) = vessel.compound() else { return Err(TableError::NotCompound { name: vessel.name.clone() }) };
     let mut rng = SplitMix64::new(seed);
-    let (mut worst, mut worst_at, mut stiff) = (0.0f64, [0.0; 3], 0usize);
+    let (mut worst, mut worst_at) = (0.0f64, [0.0; 3]);
     let range = table.range();
     for _ in 0..samples {
         let tilt = if range.is_all() { random_tilt(&mut rng) } else { random_tilt_in(&mut rng, range) };
         let up = tilt.up_in_vessel();
-        let Some(at) = table.locate(tilt) else {
-            stiff += 1;
-            continue;
-        };
+        let Some(at) = table.locate(tilt) else { continue };
         let mask: Vec<bool> = (0..c.parts.len()).map(|_| rng.unit() < 0.6).collect();
         let (lo, hi) = c.extent(up);
         let level = rng.range(lo - 0.02 * (hi - lo), hi + 0.02 * (hi - lo));
@@ -110,6 +106,9 @@ pub fn audit_parts(vessel: &Vessel, table: &super::PartsLut, samples: usize, see
         worst,
         worst_at,
         bound: table.error_bound(),
-        exact_cells: stiff as f64 / samples.max(1) as f64,
+        exact_cells: {
+            let (cells, stiff) = table.stiff_cells();
+            stiff as f64 / cells.max(1) as f64
+        },
     })
 }

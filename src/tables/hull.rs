@@ -406,21 +406,15 @@ impl HullLut {
     /// (F_y), for the closed `hull` the table holds: bounded over H, not sampled
     /// ([`Along`]).
     fn error_at(&self, vessel: &Vessel, hull: &Hull, cell: &Cell, i: f64, j: f64) -> f64 {
-        self.spans_at(vessel, hull, cell, i, j, None).1.into_iter().map(|s| s.2).fold(0.0, f64::max)
+        let top = vessel.overflow_of(self.grid.tilt_at(i, j).up_in_vessel()).1;
+        self.spans_at(hull, cell, i, j, top).1.into_iter().map(|s| s.2).fold(0.0, f64::max)
     }
 
     /// The bounds [`HullLut::error_at`] takes the largest of, span by span (lowest and highest
-    /// height, bound; each span within one node interval), with the first node's index: up to the
-    /// tilt's F_y, or to `until` when given (a level a query elsewhere in the cell may reach).
-    pub(super) fn spans_at(
-        &self,
-        vessel: &Vessel,
-        hull: &Hull,
-        cell: &Cell,
-        i: f64,
-        j: f64,
-        until: Option<f64>,
-    ) -> (i32, Vec<(f64, f64, f64)>) {
+    /// height, bound; each span within one node interval), with the first node's index: up to
+    /// `until` (the tilt's F_y, or a level a query elsewhere in the cell may reach; a closed
+    /// solid's table, infinity: every level).
+    pub(super) fn spans_at(&self, hull: &Hull, cell: &Cell, i: f64, j: f64, until: f64) -> (i32, Vec<(f64, f64, f64)>) {
         let (g, step) = (self.grid, self.step);
         let node_h = |k: i32| -self.radius + k as f64 * step;
         // Below the lowest band's first node the blend and v̂ are both 0; no band ends below F_y
@@ -428,7 +422,7 @@ impl HullLut {
         let (klo, khi) = self.shared_nodes(cell);
         let up = g.tilt_at(i, j).up_in_vessel();
         let at = HullAt::new(hull, up);
-        let top = until.unwrap_or_else(|| vessel.overflow_of(up).1).min(node_h(khi));
+        let top = until.min(node_h(khi));
         let kend = (((top + self.radius) / step).ceil() as i32).clamp(klo + 1, khi);
         let exact = at.below_column(&(klo..=kend).map(node_h).collect::<Vec<f64>>());
         let along = Along {
@@ -469,12 +463,16 @@ impl HullLut {
     }
 
     /// The node range a cell's blend holds data for: the lowest first node of its four bands to
-    /// the lowest last one.
+    /// the lowest last one. A closed solid's table ([`HullLut::closed`]) holds the exact v̂ at
+    /// every node (0 below a band, the total above it), so its range runs to the highest last
+    /// node, past which all four columns hold the total.
     pub(super) fn shared_nodes(&self, cell: &Cell) -> (i32, i32) {
         let cols = cell.cols.map(|c| self.columns[c]);
         let klo = cols.iter().map(|c| c.first).min().unwrap_or(0);
-        let khi = cols.iter().map(|c| c.first + c.len as i32 - 1).min().unwrap_or(0).max(klo + 1);
-        (klo, khi)
+        let last = cols.iter().map(|c| c.first + c.len as i32 - 1);
+        let khi =
+            if self.mouth.is_empty() { last.max().unwrap_or(0).min(self.nh - 1) } else { last.min().unwrap_or(0) };
+        (klo, khi.max(klo + 1))
     }
 
     /// Whether the cell whose first column is `c` answers by exact evaluation.

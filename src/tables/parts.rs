@@ -22,12 +22,12 @@ use crate::vessel::{Hull, Vessel};
 
 /// One closed convex solid's table, about the solid's own centre.
 #[derive(Clone, Debug)]
-struct Solid {
-    table: HullLut,
+pub(super) struct Solid {
+    pub(super) table: HullLut,
     /// The centre it is tabulated about (vessel frame relative to C, cm).
-    center: DVec3,
+    pub(super) center: DVec3,
     /// +1, or −1 for an outer solid counted negatively (an overlap of grown parts).
-    sign: f64,
+    pub(super) sign: f64,
 }
 
 /// The part tables of one compound vessel: its parts' and, when asked and it has walls, its
@@ -53,11 +53,18 @@ pub struct PartsAt<'a> {
     offsets: Vec<f64>,
 }
 
-fn solid(h: &Hull, sign: f64, step: f64, spec: HullLutSpec, range: TiltRange) -> Result<Solid, TableError> {
+/// A solid about its own centre (its minimal enclosing sphere's): the moved hull, the centre and
+/// the radius about it.
+pub(super) fn about_centre(h: &Hull) -> (Hull, DVec3, f64) {
     let sphere = crate::vessel::sphere::minimal_enclosing_sphere(&h.vertices);
     let local = h.relative_to(sphere.center);
     let radius = local.vertices.iter().map(|v| v.length()).fold(sphere.radius, f64::max);
-    Ok(Solid { table: HullLut::closed(&local, radius, step, spec, range)?, center: sphere.center, sign })
+    (local, sphere.center, radius)
+}
+
+fn solid(h: &Hull, sign: f64, step: f64, spec: HullLutSpec, range: TiltRange) -> Result<Solid, TableError> {
+    let (local, center, radius) = about_centre(h);
+    Ok(Solid { table: HullLut::closed(&local, radius, step, spec, range)?, center, sign })
 }
 
 impl PartsLut {
@@ -153,6 +160,36 @@ impl PartsLut {
             .collect();
         let total: f64 = c.volume + outer.iter().map(|(h, _)| h.volume).sum::<f64>();
         (self.stiff, self.bound) = super::hull::certify(errors, g.len(), self.spec.tolerance, total);
+    }
+
+    /// Certify the stated bound from the geometry ([`super::certify::certify_parts`]), each
+    /// part's cells split into quarters up to `depth` times, and answer exactly every cell it does
+    /// not certify, as [`HullLut::certify`] does for a convex vessel's table.
+    pub fn certify(&mut self, vessel: &Vessel, depth: u32) -> Result<super::certify::Certificate, TableError> {
+        let certificate = super::certify::certify_parts(vessel, self, depth)?;
+        if self.spec.tolerance.is_some() {
+            let g = self.grid;
+            for &(n, _) in &certificate.failed {
+                self.stiff[g.cell_centre(n).1.cols[0]] = true;
+            }
+        }
+        Ok(certificate)
+    }
+
+    /// What a certificate reads ([`super::certify::certify_parts`]): the tilt grid, the parts'
+    /// solids and the outer ones, and whether a cell (by its first column) answers exactly.
+    pub(super) fn grid(&self) -> TiltGrid {
+        self.grid
+    }
+
+    /// See [`PartsLut::grid`].
+    pub(super) fn solids(&self) -> (&[Solid], &[Solid]) {
+        (&self.parts, &self.outer)
+    }
+
+    /// See [`PartsLut::grid`].
+    pub(super) fn is_stiff_cell(&self, c: usize) -> bool {
+        self.stiff[c]
     }
 
     /// The steps and the tolerance.

@@ -78,12 +78,13 @@ pub struct VesselTables {
     /// A compound vessel's part tables: its bodies' functions (`cavity` then answers the
     /// functions filled from the lowest point, [`super::parts::PartsTable`]).
     pub parts: Option<Arc<PartsLut>>,
-    /// Hull tables certified ([`VesselTables::build_certified`]): over the cavity's table and the
-    /// outer one, the cells certified and those then answered exactly.
+    /// Tables certified ([`VesselTables::build_certified`]): over the cavity's table and the
+    /// outer one (or a compound vessel's part tables), the cells certified and those then
+    /// answered exactly.
     pub certified: Option<Certified>,
 }
 
-/// What certifying a vessel's hull tables found ([`super::certify`]).
+/// What certifying a vessel's tables found ([`super::certify`]).
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct Certified {
     /// Cells the tables answered from nodes after their build.
@@ -119,8 +120,8 @@ impl VesselTables {
 
     /// [`VesselTables::build`], and with `certify` a hull table's stated bound certified from the
     /// geometry cell by cell ([`HullLut::certify`], cells split in quarters up to that many
-    /// times), the cells it does not certify answered exactly (`decant run --certify`). A compound
-    /// vessel's part tables are not certified.
+    /// times), the cells it does not certify answered exactly (`decant run --certify`); a
+    /// compound vessel's part tables the same ([`PartsLut::certify`]).
     pub fn build_certified(
         vessel: &Vessel,
         method: Method,
@@ -139,18 +140,18 @@ impl VesselTables {
                 return Err(TableError::CompoundNeedsHullLut { method: method.name() });
             }
             let spec = HullLutSpec { dtheta: steps.dtheta, dphi: steps.dphi, dh: steps.dh, tolerance: Some(tolerance) };
-            let lut = Arc::new(PartsLut::build(vessel, spec, range, outer)?);
+            let mut lut = PartsLut::build(vessel, spec, range, outer)?;
+            let certified = match certify {
+                Some(depth) => {
+                    let c = lut.certify(vessel, depth)?;
+                    Some(Certified { cells: c.cells, certified: c.certified, depth, ms: c.seconds * 1e3 })
+                }
+                None => None,
+            };
+            let lut = Arc::new(lut);
             let cavity = Box::new(PartsTable { lut: lut.clone(), compound: compound.clone() });
             let build_ms = start.elapsed().as_secs_f64() * 1e3;
-            return Ok(VesselTables {
-                method,
-                cavity,
-                outer: None,
-                range,
-                build_ms,
-                parts: Some(lut),
-                certified: None,
-            });
+            return Ok(VesselTables { method, cavity, outer: None, range, build_ms, parts: Some(lut), certified });
         }
         let mut certified = None;
         let (cavity, outer): (Box<dyn Table>, Option<Box<dyn Table>>) = match method {

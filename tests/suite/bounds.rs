@@ -609,3 +609,89 @@ fn the_swept_strip_of_a_cell_loses_nothing_to_the_triangles_it_skips() {
     assert!(cut > 0, "with a third of the reach no cell changed: the check cannot see a reach too short");
     eprintln!("{} cells the same; {cut} of them differ with a third of the reach", checks.len());
 }
+
+/// The certified bound of a compound vessel's part tables (`certify_parts`: each solid's bound
+/// over a sub-rectangle, moved by its centre's heights there and summed over the solids at each
+/// level) is above the table's error, for bodies of any set of parts and the outer solid, at 7 × 7
+/// tilts and 32 levels of random cells of generated bottles (half of them walled): the whole
+/// cell's bound, and the one found splitting it up to twice against a fifth of that. How close each is is
+/// printed.
+#[test]
+fn the_certified_bound_of_a_part_tables_cell_is_above_its_bodies_errors() {
+    use decant::rng::SplitMix64;
+    use decant::tables::PartsLut;
+    use decant::tables::certify::{answered_parts, parts_cell};
+    use decant::tilt::Tilt;
+    use decant::vessel::pockets::{PartsBelow, volume_and_area};
+    let rows: Vec<(f64, f64, f64, Option<String>)> = (0..8)
+        .into_par_iter()
+        .flat_map_iter(|k| {
+            let v = random::compound(k, 41);
+            let t = PartsLut::build(&v, DEFAULT, TiltRange::ALL, true).unwrap_or_else(|e| panic!("{}: {e}", v.name));
+            let c = v.compound().unwrap().clone();
+            let cells = answered_parts(&t);
+            let mut rng = SplitMix64::new(0x9a27 ^ k as u64);
+            (0..4)
+                .filter(|_| !cells.is_empty())
+                .map(|_| {
+                    let n = cells[rng.below(cells.len() as u64) as usize];
+                    let whole = parts_cell(&v, &t, n, f64::INFINITY, 0).unwrap();
+                    let split = parts_cell(&v, &t, n, whole.bound / 5.0, 2).unwrap();
+                    let mut worst = 0.0f64;
+                    for a in 0..=6 {
+                        for b in 0..=6 {
+                            let theta = whole.theta[0] + (whole.theta[1] - whole.theta[0]) * a as f64 / 6.0;
+                            let phi = whole.phi[0] + (whole.phi[1] - whole.phi[0]) * b as f64 / 6.0;
+                            let tilt = Tilt { theta, phi };
+                            let up = tilt.up_in_vessel();
+                            let Some(at) = t.locate(tilt) else { continue };
+                            let (lo, hi) = c.extent(up);
+                            let masks: Vec<Vec<bool>> = vec![
+                                vec![true; c.parts.len()],
+                                (0..c.parts.len()).map(|_| rng.unit() < 0.5).collect(),
+                                (0..c.parts.len()).map(|p| p == (a + b) % c.parts.len()).collect(),
+                            ];
+                            for l in 0..32 {
+                                let h = lo - 0.02 * (hi - lo) + 1.04 * (hi - lo) * l as f64 / 31.0;
+                                for mask in &masks {
+                                    let exact = volume_and_area(&c, up, mask, h, None).0;
+                                    worst = worst.max((at.below(&|p| mask[p], h).0 - exact).abs());
+                                }
+                                if let Some((o, _)) = at.outer(h) {
+                                    worst = worst.max((o - c.outer_below(up, h).0).abs());
+                                }
+                            }
+                        }
+                    }
+                    let tol = 1e-9 * whole.bound + 1e-10 * v.cavity.volume;
+                    let fail = if worst > whole.bound + tol {
+                        Some(format!("{} cell {n}: {worst:.4e} cc above its whole bound {:.4e}", v.name, whole.bound))
+                    } else if split.certified && worst > split.bound + tol {
+                        Some(format!("{} cell {n}: {worst:.4e} cc above its split bound {:.4e}", v.name, split.bound))
+                    } else {
+                        None
+                    };
+                    (worst, whole.bound, if split.certified { split.bound } else { f64::NAN }, fail)
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    none_above(rows.iter().map(|r| &r.3), "part cells");
+    let whole = sorted_ratios(rows.iter().map(|r| (r.0, r.1)));
+    let split = sorted_ratios(rows.iter().filter(|r| r.2.is_finite()).map(|r| (r.0, r.2)));
+    assert!(
+        whole.len() >= 16 && !split.is_empty(),
+        "{} cells erred, {} split ones certified",
+        whole.len(),
+        split.len()
+    );
+    eprintln!(
+        "{} part cells: whole bound / largest error at the median {:.2} (least {:.2}); split, {} certified: {:.2} (least {:.2})",
+        whole.len(),
+        whole[whole.len() / 2],
+        whole[0],
+        split.len(),
+        split[split.len() / 2],
+        split[0]
+    );
+}

@@ -669,8 +669,8 @@ fn run_certify_answers_exactly_the_cells_it_does_not_certify_and_reproduces() {
 }
 
 /// `report bounds --certify`: per family the share of cells certified and the exact cells before
-/// (the JSON's per vessel), no sample above the stated bound (exit 0), and `--compound` refused
-/// with it (exit 2).
+/// (the JSON's per vessel), no sample above the stated bound (exit 0); with `--compound` the part
+/// tables' likewise.
 #[test]
 fn report_bounds_certifies_each_table_before_sampling_it() {
     let r = common::decant(
@@ -689,7 +689,29 @@ fn report_bounds_certifies_each_table_before_sampling_it() {
         assert!(row["exact_cells"].as_f64().unwrap() >= c["exact_before"].as_f64().unwrap(), "{row}");
         assert!(row["worst"].as_f64().unwrap() <= row["bound"].as_f64().unwrap(), "{row}");
     }
-    let r = common::decant(&["report", "bounds", "--vessels", "2", "--compound", "--certify", "1"], "");
-    assert_eq!(r.code, 2, "{}", r.stderr);
-    assert!(r.stderr.contains("--certify") && r.stderr.contains("--compound"), "{}", r.stderr);
+    // Part tables too: every cell not certified answered exactly, and no sample above.
+    let r = common::decant(
+        &[
+            "report",
+            "bounds",
+            "--vessels",
+            "2",
+            "--samples",
+            "300",
+            "--seed",
+            "5",
+            "--compound",
+            "--certify",
+            "1",
+            "--json",
+        ],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for row in json(&r.stdout)["rows"].as_array().unwrap() {
+        let c = &row["certified"];
+        assert!(c["certified"].as_u64().unwrap() <= c["cells"].as_u64().unwrap(), "{row}");
+        assert!(row["exact_cells"].as_f64().unwrap() >= c["exact_before"].as_f64().unwrap(), "{row}");
+        assert!(row["worst"].as_f64().unwrap() <= row["bound"].as_f64().unwrap(), "{row}");
+    }
 }
