@@ -9,7 +9,9 @@
 //! against v̂ itself over S, bounded by the swept strip ([`super::sweep::cell_bound`], no
 //! smoothness of v̂ assumed). A cell is certified when, on every node interval up to the highest
 //! level a query in it can reach, that sum is at most the table's stated bound on the cell or on
-//! the quarters it is split into, down to `depth` halvings.
+//! the quarters it is split into, down to `depth` halvings. A compound vessel's part tables
+//! ([`certify_parts`]) the same, each part's bounds moved by its centre's height and summed over
+//! the parts at each level.
 
 use std::collections::HashMap;
 
@@ -269,7 +271,7 @@ fn summed_verdict(solids: &[Solid], hulls: &[Hull], table: &PartsLut, n: usize, 
             }
             over = None;
             for (k, bounder) in bounders.iter().enumerate() {
-                match bounder.swept(a, b, side, tops[k], &ends[k], target, fine) {
+                match bounder.swept((a, b, side), tops[k], &ends[k], target, fine) {
                     Ok(bounds) => {
                         each[k].bounds = bounds;
                         over = Some(largest_sum(&each)).filter(|&sum| sum > target);
@@ -469,8 +471,8 @@ impl<'a> Bounder<'a> {
     /// bound at the first interval above `target`.
     fn rect(&mut self, a: u32, b: u32, side: u32, target: f64) -> Result<Vec<f64>, f64> {
         let (top, ends) = self.corners(a, b, side);
-        match self.swept(a, b, side, top, &ends, target, false) {
-            Err(_) if self.finer(side) => self.swept(a, b, side, top, &ends, target, true),
+        match self.swept((a, b, side), top, &ends, target, false) {
+            Err(_) if self.finer(side) => self.swept((a, b, side), top, &ends, target, true),
             found => found,
         }
     }
@@ -507,12 +509,11 @@ impl<'a> Bounder<'a> {
         (top, ends)
     }
 
-    /// [`Bounder::rect`] from its corners' errors ([`Bounder::corners`]).
+    /// [`Bounder::rect`] from its corners' errors ([`Bounder::corners`]), for the sub-rectangle
+    /// (a, b, side).
     fn swept(
         &self,
-        a: u32,
-        b: u32,
-        side: u32,
+        (a, b, side): (u32, u32, u32),
         top: f64,
         ends: &[f64],
         target: f64,

@@ -614,8 +614,9 @@ fn the_swept_strip_of_a_cell_loses_nothing_to_the_triangles_it_skips() {
 /// over a sub-rectangle, moved by its centre's heights there and summed over the solids at each
 /// level) is above the table's error, for bodies of any set of parts and the outer solid, at 7 × 7
 /// tilts and 32 levels of random cells of generated bottles (half of them walled): the whole
-/// cell's bound, and the one found splitting it up to twice against a fifth of that. How close each is is
-/// printed.
+/// cell's bound, and the one found splitting it up to three times against a tenth of that (there
+/// the sum over the parts matters: with the largest solid's bound in its place, 2 of the 24 cells
+/// err above it). How close each is is printed.
 #[test]
 fn the_certified_bound_of_a_part_tables_cell_is_above_its_bodies_errors() {
     use decant::rng::SplitMix64;
@@ -636,7 +637,7 @@ fn the_certified_bound_of_a_part_tables_cell_is_above_its_bodies_errors() {
                 .map(|_| {
                     let n = cells[rng.below(cells.len() as u64) as usize];
                     let whole = parts_cell(&v, &t, n, f64::INFINITY, 0).unwrap();
-                    let split = parts_cell(&v, &t, n, whole.bound / 5.0, 2).unwrap();
+                    let split = parts_cell(&v, &t, n, whole.bound / 10.0, 3).unwrap();
                     let mut worst = 0.0f64;
                     for a in 0..=6 {
                         for b in 0..=6 {
