@@ -405,6 +405,14 @@ impl<'a> Bounder<'a> {
         let cell = g.cell_centre(n).1;
         let (step, origin) = table.node_step();
         let (klo, khi) = table.shared_nodes(&cell);
+        // Between its corners the hull's lowest point (and a closed solid's highest) can pass
+        // the corners' by up to r(Δθ² + Δφ²)/8, past the nodes the blend holds data for: there
+        // the blend is 0 (the total), as are the corners' errors, and v̂ need not be, so those
+        // levels are bounded too (no corner error, the swept strip alone).
+        let (dt, dp) = (g.dtheta.to_radians(), g.dphi.to_radians());
+        let radius = radius_about(hull, DVec3::ZERO);
+        let past = (radius * (dt * dt + dp * dp) / 8.0 / step).ceil() as i32 + 1;
+        let (klo, khi) = (klo - past, if matches!(subject, Subject::Closed(_)) { khi + past } else { khi });
         let mut b = Bounder {
             subject,
             table,
@@ -413,8 +421,8 @@ impl<'a> Bounder<'a> {
             j,
             cell,
             corner: g.tilt_at(i, j),
-            dt: g.dtheta.to_radians(),
-            dp: g.dphi.to_radians(),
+            dt,
+            dp,
             step,
             origin,
             klo,
@@ -422,7 +430,7 @@ impl<'a> Bounder<'a> {
             top: origin + khi as f64 * step,
             unit: 1 << depth,
             slack: 1e-11 * hull.volume,
-            radius: radius_about(hull, DVec3::ZERO),
+            radius,
             errors: HashMap::new(),
         };
         b.top = b.reach_of(&[(0, 0), (b.unit, 0), (0, b.unit), (b.unit, b.unit)], b.unit).min(b.top);
