@@ -73,8 +73,12 @@ struct Verdict {
 
 /// The cells `table` answers from its nodes (not exactly), by index.
 pub fn answered(table: &HullLut) -> Vec<usize> {
-    let g = table.grid();
-    (0..g.cells()).filter(|&n| !table.is_stiff_cell(g.cell_centre(n).1.cols[0])).collect()
+    answered_in(table.grid(), |c| table.is_stiff_cell(c))
+}
+
+/// The cells of `g` not answered exactly (`stiff`, by a cell's first column).
+fn answered_in(g: super::grid::TiltGrid, stiff: impl Fn(usize) -> bool) -> Vec<usize> {
+    (0..g.cells()).filter(|&n| !stiff(g.cell_centre(n).1.cols[0])).collect()
 }
 
 /// One cell's derived bound ([`cell`]).
@@ -118,17 +122,25 @@ pub fn certify(vessel: &Vessel, table: &HullLut, depth: u32) -> Certificate {
     let cells = answered(table);
     let verdicts: Vec<(usize, Verdict)> =
         cells.par_iter().map(|&n| (n, cell_verdict(vessel, table, n, stated, depth))).collect();
-    let mut failed: Vec<(usize, f64)> = verdicts.iter().filter(|(_, v)| !v.ok).map(|(n, v)| (*n, v.bound)).collect();
-    failed.sort_by(|a, b| b.1.total_cmp(&a.1));
-    Certificate {
-        failed,
-        cells: cells.len(),
-        certified: verdicts.iter().filter(|(_, v)| v.ok).count(),
-        worst: verdicts.iter().filter(|(_, v)| v.ok).map(|(_, v)| v.bound).fold(0.0, f64::max),
-        stated,
-        rectangles: verdicts.iter().map(|(_, v)| v.rectangles).sum(),
-        depth,
-        seconds: start.elapsed().as_secs_f64(),
+    Certificate::of(&verdicts, stated, depth, start)
+}
+
+impl Certificate {
+    /// The certificate of these cells' verdicts against `stated`, begun at `start`.
+    fn of(verdicts: &[(usize, Verdict)], stated: f64, depth: u32, start: std::time::Instant) -> Certificate {
+        let mut failed: Vec<(usize, f64)> =
+            verdicts.iter().filter(|(_, v)| !v.ok).map(|(n, v)| (*n, v.bound)).collect();
+        failed.sort_by(|a, b| b.1.total_cmp(&a.1));
+        Certificate {
+            failed,
+            cells: verdicts.len(),
+            certified: verdicts.iter().filter(|(_, v)| v.ok).count(),
+            worst: verdicts.iter().filter(|(_, v)| v.ok).map(|(_, v)| v.bound).fold(0.0, f64::max),
+            stated,
+            rectangles: verdicts.iter().map(|(_, v)| v.rectangles).sum(),
+            depth,
+            seconds: start.elapsed().as_secs_f64(),
+        }
     }
 }
 
@@ -155,24 +167,12 @@ pub fn certify_parts(vessel: &Vessel, table: &PartsLut, depth: u32) -> Result<Ce
     let cells = answered_parts(table);
     let verdicts: Vec<(usize, Verdict)> =
         cells.par_iter().map(|&n| (n, parts_verdict(table, &hulls, n, stated, depth))).collect();
-    let mut failed: Vec<(usize, f64)> = verdicts.iter().filter(|(_, v)| !v.ok).map(|(n, v)| (*n, v.bound)).collect();
-    failed.sort_by(|a, b| b.1.total_cmp(&a.1));
-    Ok(Certificate {
-        failed,
-        cells: cells.len(),
-        certified: verdicts.iter().filter(|(_, v)| v.ok).count(),
-        worst: verdicts.iter().filter(|(_, v)| v.ok).map(|(_, v)| v.bound).fold(0.0, f64::max),
-        stated,
-        rectangles: verdicts.iter().map(|(_, v)| v.rectangles).sum(),
-        depth,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+    Ok(Certificate::of(&verdicts, stated, depth, start))
 }
 
 /// The cells a compound vessel's part tables answer from their nodes (not exactly), by index.
 pub fn answered_parts(table: &PartsLut) -> Vec<usize> {
-    let g = table.grid();
-    (0..g.cells()).filter(|&n| !table.is_stiff_cell(g.cell_centre(n).1.cols[0])).collect()
+    answered_in(table.grid(), |c| table.is_stiff_cell(c))
 }
 
 /// The derived bound of cell `n` of a compound vessel's part tables against `target` (cc), for
@@ -262,33 +262,33 @@ fn summed_verdict(solids: &[Solid], hulls: &[Hull], table: &PartsLut, n: usize, 
             tops.push(top);
         }
         let ends: Vec<Vec<f64>> = each.iter().map(|e| e.bounds.clone()).collect();
-        let mut over = Some(largest_sum(&each)).filter(|&sum| sum > target);
-        let corners_over = over.is_some();
-        let finer = bounders.iter().any(|b| b.finer(side));
-        for fine in [false, true] {
-            if corners_over || (fine && !finer) {
-                break;
-            }
-            over = None;
-            for (k, bounder) in bounders.iter().enumerate() {
-                match bounder.swept((a, b, side), tops[k], &ends[k], target, fine) {
-                    Ok(bounds) => {
-                        each[k].bounds = bounds;
-                        over = Some(largest_sum(&each)).filter(|&sum| sum > target);
-                    }
-                    Err(bound) => over = Some(bound),
-                }
-                if over.is_some() {
-                    break;
-                }
-            }
-            if over.is_none() {
-                break;
-            }
-            // The sum over: once more with the strips' levels cut finer ([`Bounder::swept`]).
+        // One pass from the corners' errors: their sum, then each solid's strip in its place,
+        // the sum after each (while some are still their corners' errors alone it is a lower
+        // bound on the pass's); the sum where it went over the target, if it did.
+        let pass = |fine: bool, each: &mut [Shifted]| -> Option<f64> {
             for (e, ends) in each.iter_mut().zip(&ends) {
                 e.bounds.clone_from(ends);
             }
+            let sum = largest_sum(each);
+            if sum > target {
+                return Some(sum);
+            }
+            for (k, bounder) in bounders.iter().enumerate() {
+                match bounder.swept((a, b, side), tops[k], &ends[k], target, fine) {
+                    Ok(bounds) => each[k].bounds = bounds,
+                    Err(bound) => return Some(bound),
+                }
+                let sum = largest_sum(each);
+                if sum > target {
+                    return Some(sum);
+                }
+            }
+            None
+        };
+        let mut over = pass(false, &mut each);
+        // The sum over: once more with the strips' levels cut finer ([`Bounder::swept`]).
+        if over.is_some() && bounders.iter().any(|b| b.finer(side)) {
+            over = pass(true, &mut each);
         }
         let bound = over.unwrap_or_else(|| largest_sum(&each));
         if bound <= target {

@@ -509,36 +509,49 @@ fn the_certified_bound_of_a_cell_is_above_its_errors_at_every_tilt_and_level_tri
                             }
                         }
                     }
-                    let tol = 1e-9 * whole.bound + 1e-10 * v.cavity.volume;
-                    let fail = if worst > whole.bound + tol {
-                        Some(format!(
-                            "{} ({family}) cell {n}: {worst:.4e} cc above its whole bound {:.4e}",
-                            v.name, whole.bound
-                        ))
-                    } else if split.certified && worst > split.bound + tol {
-                        Some(format!(
-                            "{} ({family}) cell {n}: {worst:.4e} cc above its split bound {:.4e}",
-                            v.name, split.bound
-                        ))
-                    } else {
-                        None
-                    };
-                    (worst, whole.bound, if split.certified { split.bound } else { f64::NAN }, fail)
+                    cell_row(&format!("{} ({family}) cell {n}", v.name), worst, whole, split, v.cavity.volume)
                 })
                 .collect::<Vec<_>>()
         })
         .collect();
-    none_above(rows.iter().map(|r| &r.3), "cells");
+    judge_cells(&rows, "cells", 60, 15);
+}
+
+/// One sampled cell's row for [`judge_cells`]: its largest error, its whole and split bounds (NaN:
+/// the split one not certified), and what erred above a bound (rounding's tolerance allowed).
+fn cell_row(
+    name: &str,
+    worst: f64,
+    whole: decant::tables::certify::CellBound,
+    split: decant::tables::certify::CellBound,
+    volume: f64,
+) -> (f64, f64, f64, Option<String>) {
+    let tol = 1e-9 * whole.bound + 1e-10 * volume;
+    let fail = if worst > whole.bound + tol {
+        Some(format!("{name}: {worst:.4e} cc above its whole bound {:.4e}", whole.bound))
+    } else if split.certified && worst > split.bound + tol {
+        Some(format!("{name}: {worst:.4e} cc above its split bound {:.4e}", split.bound))
+    } else {
+        None
+    };
+    (worst, whole.bound, if split.certified { split.bound } else { f64::NAN }, fail)
+}
+
+/// No cell's error above its bounds, at least `whole` cells that erred and `split` split ones
+/// certified; how close the bounds are is printed.
+fn judge_cells(rows: &[(f64, f64, f64, Option<String>)], what: &str, whole: usize, split: usize) {
+    none_above(rows.iter().map(|r| &r.3), what);
+    let (least_whole, least_split) = (whole, split);
     let whole = sorted_ratios(rows.iter().map(|r| (r.0, r.1)));
     let split = sorted_ratios(rows.iter().filter(|r| r.2.is_finite()).map(|r| (r.0, r.2)));
     assert!(
-        whole.len() >= 60 && split.len() >= 15,
+        whole.len() >= least_whole && split.len() >= least_split,
         "{} cells erred, {} split ones certified",
         whole.len(),
         split.len()
     );
     eprintln!(
-        "{} cells: whole bound / largest error at the median {:.2} (least {:.2}); split, {} certified: {:.2} (least {:.2})",
+        "{} {what}: whole bound / largest error at the median {:.2} (least {:.2}); split, {} certified: {:.2} (least {:.2})",
         whole.len(),
         whole[whole.len() / 2],
         whole[0],
@@ -664,35 +677,10 @@ fn the_certified_bound_of_a_part_tables_cell_is_above_its_bodies_errors() {
                             }
                         }
                     }
-                    let tol = 1e-9 * whole.bound + 1e-10 * v.cavity.volume;
-                    let fail = if worst > whole.bound + tol {
-                        Some(format!("{} cell {n}: {worst:.4e} cc above its whole bound {:.4e}", v.name, whole.bound))
-                    } else if split.certified && worst > split.bound + tol {
-                        Some(format!("{} cell {n}: {worst:.4e} cc above its split bound {:.4e}", v.name, split.bound))
-                    } else {
-                        None
-                    };
-                    (worst, whole.bound, if split.certified { split.bound } else { f64::NAN }, fail)
+                    cell_row(&format!("{} cell {n}", v.name), worst, whole, split, v.cavity.volume)
                 })
                 .collect::<Vec<_>>()
         })
         .collect();
-    none_above(rows.iter().map(|r| &r.3), "part cells");
-    let whole = sorted_ratios(rows.iter().map(|r| (r.0, r.1)));
-    let split = sorted_ratios(rows.iter().filter(|r| r.2.is_finite()).map(|r| (r.0, r.2)));
-    assert!(
-        whole.len() >= 16 && !split.is_empty(),
-        "{} cells erred, {} split ones certified",
-        whole.len(),
-        split.len()
-    );
-    eprintln!(
-        "{} part cells: whole bound / largest error at the median {:.2} (least {:.2}); split, {} certified: {:.2} (least {:.2})",
-        whole.len(),
-        whole[whole.len() / 2],
-        whole[0],
-        split.len(),
-        split[split.len() / 2],
-        split[0]
-    );
+    judge_cells(&rows, "part cells", 16, 1);
 }
